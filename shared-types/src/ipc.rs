@@ -1,0 +1,751 @@
+//! The one IPC layer: typed publish/subscribe over iceoryx2, paired with event notification.
+//!
+//! iceoryx2 moves samples through shared memory but wakes nobody by itself, so each topic is
+//! two services of one name: publish/subscribe for the data and an event service whose
+//! notification follows every send. A subscriber sleeps on its listener's file descriptor
+//! (`poll(2)`, no busy polling) until data arrives or its timeout passes, so a silent peer is
+//! noticed. [`wait_any`] sleeps on several at once.
+//!
+//! History topics (map, goal, plan) keep the last sample for late joiners. iceoryx2 hands
+//! history to a new subscriber only when the publisher updates its connections, so a new
+//! subscriber announces itself on `<topic>/joins` and the publisher, woken there, calls
+//! `update_connections()` and notifies ([`Publisher::serve_late_joiners`]).
+//!
+//! Every received sample is validated ([`crate::validate`]); a bad one is counted and skipped,
+//! never returned.
+//!
+//! ```no_run
+//! use shared_types::ipc::Node;
+//! use shared_types::topics::OdomTopic;
+//! use std::time::Duration;
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let node = Node::new("demo", "odom-printer")?;
+//! let odom = node.subscriber::<OdomTopic>()?;
+//! while !Node::termination_requested() {
+//!     if let Some(sample) = odom.wait(Duration::from_millis(500))? {
+//!         println!("x = {:.2} m", sample.pose.x);
+//!     }
+//! }
+//! # Ok(())
+//! # }
+//! ```
+
+use crate::topics::{self, FixedTopic, SliceTopic, Topic};
+use crate::validate::{InvalidMessage, Validate};
+use core::cell::{Cell, RefCell};
+use core::mem::MaybeUninit;
+use core::time::Duration;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::*;
+use iceoryx2::service::static_config::messaging_pattern::MessagingPattern as StaticPattern;
+use std::os::fd::RawFd;
+use std::time::Instant;
+
+/// The iceoryx2 service variant: inter-process, shared memory.
+pub type Svc = ipc::Service;
+
+/// A received fixed-size sample; derefs to the payload. Holding it keeps the shared memory
+/// chunk borrowed (no copy was made).
+pub type Sample<T> = iceoryx2::sample::Sample<Svc, <T as FixedTopic>::Payload, ()>;
+
+/// A received slice sample: `user_header()` is the header, `payload()` the slice.
+pub type SliceSample<T> = iceoryx2::sample::Sample<
+    Svc,
+    [<T as SliceTopic>::Element],
+    <T as SliceTopic>::Header,
+>;
+
+/// What went wrong in the IPC layer.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum IpcError {
+    /// The namespace is not a valid path segment.
+    #[error(transparent)]
+    Namespace(#[from] topics::InvalidNamespace),
+    /// A node, service or port could not be created (iceoryx2's reason in `detail`).
+    #[error("cannot create {what} for {service}: {detail}")]
+    Create {
+        /// What was being created ("node", "publisher", ...).
+        what: &'static str,
+        /// The service (or node) name.
+        service: String,
+        /// iceoryx2's error.
+        detail: String,
+    },
+    /// Loaning or sending a sample failed.
+    #[error("cannot send on {service}: {detail}")]
+    Send {
+        /// The service name.
+        service: String,
+        /// iceoryx2's error.
+        detail: String,
+    },
+    /// Receiving failed (not a bad message: those are counted, not errors).
+    #[error("cannot receive on {service}: {detail}")]
+    Receive {
+        /// The service name.
+        service: String,
+        /// iceoryx2's error.
+        detail: String,
+    },
+    /// Waiting for events failed.
+    #[error("cannot wait for events: {0}")]
+    Wait(String),
+}
+
+fn create_err(what: &'static str, service: &str, e: impl core::fmt::Debug) -> IpcError {
+    IpcError::Create {
+        what,
+        service: service.to_string(),
+        detail: format!("{e:?}"),
+    }
+}
+
+/// Sets iceoryx2's log level once: `IOX2_LOG_LEVEL` when set, otherwise `Error`, so a normal
+/// run does not print the "no config file" warning.
+pub fn quiet_iceoryx2_logs() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| set_log_level_from_env_or(LogLevel::Error));
+}
+
+/// Two processes may open the same service at the same moment; iceoryx2 then reports the
+/// service as being created or not yet initialised. Such a failure passes within milliseconds.
+fn retry<R, E: core::fmt::Debug>(mut f: impl FnMut() -> Result<R, E>) -> Result<R, E> {
+    const ATTEMPTS: u32 = 50;
+    const PAUSE: Duration = Duration::from_millis(10);
+    let mut attempt = 0;
+    loop {
+        match f() {
+            Ok(r) => return Ok(r),
+            Err(e) if attempt + 1 >= ATTEMPTS => return Err(e),
+            Err(_) => {
+                attempt += 1;
+                std::thread::sleep(PAUSE);
+            }
+        }
+    }
+}
+
+/// One process's handle on the stack's IPC: an iceoryx2 node in a namespace.
+#[derive(Debug)]
+pub struct Node {
+    node: iceoryx2::node::Node<Svc>,
+    namespace: String,
+}
+
+impl Node {
+    /// Creates the node `name@namespace`, installs the SIGINT/SIGTERM handler that
+    /// [`Node::termination_requested`] reads, and removes the resources of dead nodes (so a
+    /// restart after `kill -9` never trips over stale shared memory).
+    pub fn new(namespace: &str, name: &str) -> Result<Self, IpcError> {
+        topics::check_namespace(namespace)?;
+        quiet_iceoryx2_logs();
+        let full = format!("{name}@{namespace}");
+        let node_name = NodeName::new(&full).map_err(|e| create_err("node", &full, e))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+            .create::<Svc>()
+            .map_err(|e| create_err("node", &full, e))?;
+        let _ = Self::termination_requested(); // installs the handler now
+        node.try_cleanup_dead_nodes();
+        Ok(Self {
+            node,
+            namespace: namespace.to_string(),
+        })
+    }
+
+    /// The namespace this node's topics live in.
+    pub fn namespace(&self) -> &str {
+        &self.namespace
+    }
+
+    /// True once SIGINT or SIGTERM was received.
+    pub fn termination_requested() -> bool {
+        iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
+    }
+
+    fn service_name(&self, topic: &str) -> Result<(String, ServiceName), IpcError> {
+        let name = topics::service_name(&self.namespace, topic);
+        let service = ServiceName::new(&name).map_err(|e| create_err("service name", &name, e))?;
+        Ok((name, service))
+    }
+
+    fn event(&self, name: &str) -> Result<PortFactoryEvent, IpcError> {
+        let service = ServiceName::new(name).map_err(|e| create_err("service name", name, e))?;
+        retry(|| {
+            self.node
+                .service_builder(&service)
+                .event()
+                .max_nodes(topics::MAX_NODES)
+                .max_listeners(topics::MAX_SUBSCRIBERS + 1)
+                .max_notifiers(topics::MAX_PUBLISHERS + topics::MAX_SUBSCRIBERS)
+                .open_or_create()
+        })
+        .map_err(|e| create_err("event service", name, e))
+    }
+
+    fn announcer<T: Topic>(&self, name: &str) -> Result<Announcer, IpcError> {
+        let notifier = self
+            .event(name)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| create_err("notifier", name, e))?;
+        let joins = if T::HISTORY > 0 {
+            let joins_name = topics::joins_service_name(&self.namespace, T::NAME);
+            let listener = self
+                .event(&joins_name)?
+                .listener_builder()
+                .create()
+                .map_err(|e| create_err("listener", &joins_name, e))?;
+            Some(listener)
+        } else {
+            None
+        };
+        Ok(Announcer {
+            notifier,
+            joins,
+            service: name.to_string(),
+        })
+    }
+
+    fn wakeup<T: Topic>(&self, name: &str) -> Result<Wakeup, IpcError> {
+        let listener = self
+            .event(name)?
+            .listener_builder()
+            .create()
+            .map_err(|e| create_err("listener", name, e))?;
+        Ok(Wakeup {
+            listener,
+            rejected: Cell::new(0),
+            last_rejection: RefCell::new(None),
+            service: name.to_string(),
+        })
+    }
+
+    /// Tells the publisher of a history topic that a subscriber joined.
+    fn announce_join<T: Topic>(&self) -> Result<(), IpcError> {
+        if T::HISTORY == 0 {
+            return Ok(());
+        }
+        let name = topics::joins_service_name(&self.namespace, T::NAME);
+        let notifier = self
+            .event(&name)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| create_err("notifier", &name, e))?;
+        notifier.notify().map_err(|e| IpcError::Send {
+            service: name,
+            detail: format!("{e:?}"),
+        })?;
+        Ok(())
+    }
+
+    /// A publisher of a fixed-size topic.
+    pub fn publisher<T: FixedTopic>(&self) -> Result<Publisher<T>, IpcError> {
+        let (name, service) = self.service_name(T::NAME)?;
+        let factory = retry(|| {
+            self.node
+                .service_builder(&service)
+                .publish_subscribe::<T::Payload>()
+                .history_size(T::HISTORY)
+                .subscriber_max_buffer_size(T::BUFFER)
+                .subscriber_max_borrowed_samples(topics::MAX_BORROWED)
+                .max_publishers(topics::MAX_PUBLISHERS)
+                .max_subscribers(topics::MAX_SUBSCRIBERS)
+                .max_nodes(topics::MAX_NODES)
+                .enable_safe_overflow(true)
+                .open_or_create()
+        })
+        .map_err(|e| create_err("service", &name, e))?;
+        let port = factory
+            .publisher_builder()
+            .create()
+            .map_err(|e| create_err("publisher", &name, e))?;
+        Ok(Publisher {
+            announcer: self.announcer::<T>(&name)?,
+            port,
+        })
+    }
+
+    /// A subscriber of a fixed-size topic.
+    pub fn subscriber<T: FixedTopic>(&self) -> Result<Subscriber<T>, IpcError> {
+        let (name, service) = self.service_name(T::NAME)?;
+        let factory = retry(|| {
+            self.node
+                .service_builder(&service)
+                .publish_subscribe::<T::Payload>()
+                .history_size(T::HISTORY)
+                .subscriber_max_buffer_size(T::BUFFER)
+                .subscriber_max_borrowed_samples(topics::MAX_BORROWED)
+                .max_publishers(topics::MAX_PUBLISHERS)
+                .max_subscribers(topics::MAX_SUBSCRIBERS)
+                .max_nodes(topics::MAX_NODES)
+                .enable_safe_overflow(true)
+                .open_or_create()
+        })
+        .map_err(|e| create_err("service", &name, e))?;
+        let wakeup = self.wakeup::<T>(&name)?;
+        let port = factory
+            .subscriber_builder()
+            .buffer_size(T::BUFFER)
+            .create()
+            .map_err(|e| create_err("subscriber", &name, e))?;
+        self.announce_join::<T>()?;
+        Ok(Subscriber { port, wakeup })
+    }
+
+    /// A publisher of a slice topic. `initial_max_len` sizes the first shared memory segment;
+    /// longer slices get a larger one (power-of-two growth), so any length can be sent.
+    pub fn slice_publisher<T: SliceTopic>(
+        &self,
+        initial_max_len: usize,
+    ) -> Result<SlicePublisher<T>, IpcError> {
+        let (name, service) = self.service_name(T::NAME)?;
+        let factory = retry(|| {
+            self.node
+                .service_builder(&service)
+                .publish_subscribe::<[T::Element]>()
+                .user_header::<T::Header>()
+                .history_size(T::HISTORY)
+                .subscriber_max_buffer_size(T::BUFFER)
+                .subscriber_max_borrowed_samples(topics::MAX_BORROWED)
+                .max_publishers(topics::MAX_PUBLISHERS)
+                .max_subscribers(topics::MAX_SUBSCRIBERS)
+                .max_nodes(topics::MAX_NODES)
+                .enable_safe_overflow(true)
+                .open_or_create()
+        })
+        .map_err(|e| create_err("service", &name, e))?;
+        let port = factory
+            .publisher_builder()
+            .initial_max_slice_len(initial_max_len.max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| create_err("publisher", &name, e))?;
+        Ok(SlicePublisher {
+            announcer: self.announcer::<T>(&name)?,
+            port,
+        })
+    }
+
+    /// A subscriber of a slice topic.
+    pub fn slice_subscriber<T: SliceTopic>(&self) -> Result<SliceSubscriber<T>, IpcError> {
+        let (name, service) = self.service_name(T::NAME)?;
+        let factory = retry(|| {
+            self.node
+                .service_builder(&service)
+                .publish_subscribe::<[T::Element]>()
+                .user_header::<T::Header>()
+                .history_size(T::HISTORY)
+                .subscriber_max_buffer_size(T::BUFFER)
+                .subscriber_max_borrowed_samples(topics::MAX_BORROWED)
+                .max_publishers(topics::MAX_PUBLISHERS)
+                .max_subscribers(topics::MAX_SUBSCRIBERS)
+                .max_nodes(topics::MAX_NODES)
+                .enable_safe_overflow(true)
+                .open_or_create()
+        })
+        .map_err(|e| create_err("service", &name, e))?;
+        let wakeup = self.wakeup::<T>(&name)?;
+        let port = factory
+            .subscriber_builder()
+            .buffer_size(T::BUFFER)
+            .create()
+            .map_err(|e| create_err("subscriber", &name, e))?;
+        self.announce_join::<T>()?;
+        Ok(SliceSubscriber { port, wakeup })
+    }
+}
+
+type PortFactoryEvent = iceoryx2::service::port_factory::event::PortFactory<Svc>;
+
+/// Something a process can sleep on: it has a file descriptor that becomes readable when there
+/// is something to do.
+pub trait Wakeable {
+    /// The descriptor to poll.
+    fn wake_fd(&self) -> RawFd;
+}
+
+/// The sending half shared by both publisher kinds: the data notification, and for history
+/// topics the listener on which late joiners announce themselves.
+#[derive(Debug)]
+struct Announcer {
+    notifier: Notifier<Svc>,
+    joins: Option<Listener<Svc>>,
+    service: String,
+}
+
+impl Announcer {
+    fn notify(&self) -> Result<(), IpcError> {
+        self.notifier.notify().map_err(|e| IpcError::Send {
+            service: self.service.clone(),
+            detail: format!("{e:?}"),
+        })?;
+        Ok(())
+    }
+
+    fn serve_late_joiners(&self, port: &impl UpdateConnections) -> Result<bool, IpcError> {
+        let Some(joins) = &self.joins else {
+            return Ok(false);
+        };
+        let joined = joins.try_wait(|_| {}).map_err(|e| IpcError::Wait(format!("{e:?}")))?;
+        if joined == 0 {
+            return Ok(false);
+        }
+        port.update_connections().map_err(|e| IpcError::Send {
+            service: self.service.clone(),
+            detail: format!("{e:?}"),
+        })?;
+        self.notify()?;
+        Ok(true)
+    }
+
+    fn joins_fd(&self) -> Option<RawFd> {
+        self.joins
+            .as_ref()
+            .map(|l| unsafe { l.file_descriptor().native_handle() })
+    }
+}
+
+/// Publishes one fixed-size message type.
+#[derive(Debug)]
+pub struct Publisher<T: FixedTopic> {
+    port: iceoryx2::port::publisher::Publisher<Svc, T::Payload, ()>,
+    announcer: Announcer,
+}
+
+impl<T: FixedTopic> Publisher<T> {
+    /// Sends one message (written straight into shared memory) and wakes the subscribers.
+    pub fn send(&self, value: T::Payload) -> Result<(), IpcError> {
+        let err = |e: &dyn core::fmt::Debug| IpcError::Send {
+            service: self.announcer.service.clone(),
+            detail: format!("{e:?}"),
+        };
+        let sample = self.port.loan_uninit().map_err(|e| err(&e))?;
+        sample.write_payload(value).send().map_err(|e| err(&e))?;
+        self.announcer.notify()
+    }
+
+    /// For history topics: if subscribers joined since the last call, hands them the latest
+    /// message. Call it when [`Publisher::joins_fd`] becomes readable (or periodically).
+    /// Returns whether anyone joined.
+    pub fn serve_late_joiners(&self) -> Result<bool, IpcError> {
+        self.announcer.serve_late_joiners(&self.port)
+    }
+
+    /// For history topics, the descriptor that becomes readable when a subscriber joins.
+    pub fn joins_fd(&self) -> Option<RawFd> {
+        self.announcer.joins_fd()
+    }
+}
+
+/// Publishes one slice message type (header + elements).
+#[derive(Debug)]
+pub struct SlicePublisher<T: SliceTopic> {
+    port: iceoryx2::port::publisher::Publisher<Svc, [T::Element], T::Header>,
+    announcer: Announcer,
+}
+
+impl<T: SliceTopic> SlicePublisher<T> {
+    /// Loans `len` elements of shared memory, lets `fill` write the header and every element
+    /// in place (no intermediate buffer), sends, and wakes the subscribers.
+    pub fn send_with(
+        &self,
+        len: usize,
+        fill: impl FnOnce(&mut T::Header, &mut [MaybeUninit<T::Element>]),
+    ) -> Result<(), IpcError> {
+        let err = |e: &dyn core::fmt::Debug| IpcError::Send {
+            service: self.announcer.service.clone(),
+            detail: format!("{e:?}"),
+        };
+        let mut sample = self.port.loan_slice_uninit(len).map_err(|e| err(&e))?;
+        let mut header = T::Header::default();
+        fill(&mut header, sample.payload_mut());
+        *sample.user_header_mut() = header;
+        // SAFETY: `fill` is documented to write every element; the element types are plain
+        // data (ZeroCopySend + Copy), so even a careless `fill` exposes no invalid value
+        // beyond stale bytes of a previous sample.
+        let sample = unsafe { sample.assume_init() };
+        sample.send().map_err(|e| err(&e))?;
+        self.announcer.notify()
+    }
+
+    /// Sends a header and a copy of `elements` (one copy, straight into shared memory).
+    pub fn send_slice(&self, header: T::Header, elements: &[T::Element]) -> Result<(), IpcError> {
+        self.send_with(elements.len(), |h, out| {
+            *h = header;
+            for (o, e) in out.iter_mut().zip(elements) {
+                o.write(*e);
+            }
+        })
+    }
+
+    /// See [`Publisher::serve_late_joiners`].
+    pub fn serve_late_joiners(&self) -> Result<bool, IpcError> {
+        self.announcer.serve_late_joiners(&self.port)
+    }
+
+    /// See [`Publisher::joins_fd`].
+    pub fn joins_fd(&self) -> Option<RawFd> {
+        self.announcer.joins_fd()
+    }
+}
+
+/// The receiving half shared by both subscriber kinds: the listener to sleep on, and the count
+/// of refused messages.
+#[derive(Debug)]
+struct Wakeup {
+    listener: Listener<Svc>,
+    rejected: Cell<u64>,
+    last_rejection: RefCell<Option<InvalidMessage>>,
+    service: String,
+}
+
+impl Wakeup {
+    /// Consumes pending notifications. Called before receiving, so a sample that arrives after
+    /// the receive loop leaves a fresh notification behind and is never missed.
+    fn drain(&self) -> Result<(), IpcError> {
+        self.listener
+            .try_wait(|_| {})
+            .map_err(|e| IpcError::Wait(format!("{e:?}")))?;
+        Ok(())
+    }
+
+    fn fd(&self) -> RawFd {
+        unsafe { self.listener.file_descriptor().native_handle() }
+    }
+
+    fn reject(&self, why: InvalidMessage) {
+        self.rejected.set(self.rejected.get() + 1);
+        *self.last_rejection.borrow_mut() = Some(why);
+    }
+
+    fn receive_err(&self, e: impl core::fmt::Debug) -> IpcError {
+        IpcError::Receive {
+            service: self.service.clone(),
+            detail: format!("{e:?}"),
+        }
+    }
+
+    /// Sleeps until the descriptor is readable or `deadline` passes.
+    fn sleep_until(&self, deadline: Instant) -> Result<bool, IpcError> {
+        let now = Instant::now();
+        if now >= deadline {
+            return Ok(false);
+        }
+        let ready = wait_fds(&[self.fd()], deadline - now)?;
+        Ok(ready != 0)
+    }
+}
+
+/// Messages refused since the last call, and the reason for the last one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rejections {
+    /// How many.
+    pub count: u64,
+    /// Why the last one was refused.
+    pub last: InvalidMessage,
+}
+
+macro_rules! subscriber_common {
+    () => {
+        /// The total number of messages refused by validation so far.
+        pub fn rejected(&self) -> u64 {
+            self.wakeup.rejected.get()
+        }
+
+        /// The reason for the last refused message since the previous call, for logging.
+        pub fn take_rejection(&self) -> Option<InvalidMessage> {
+            self.wakeup.last_rejection.borrow_mut().take()
+        }
+
+        /// The newest valid message, dropping older ones; `None` when nothing new arrived.
+        pub fn latest(&self) -> Result<Option<<Self as Receive>::Item>, IpcError> {
+            self.wakeup.drain()?;
+            let mut newest = None;
+            while let Some(sample) = self.receive()? {
+                newest = Some(sample);
+            }
+            Ok(newest)
+        }
+
+        /// Sleeps until a valid message arrives (returns the newest) or `timeout` passes
+        /// (returns `None`, also on SIGINT/SIGTERM).
+        pub fn wait(&self, timeout: Duration) -> Result<Option<<Self as Receive>::Item>, IpcError> {
+            let deadline = Instant::now() + timeout;
+            loop {
+                if let Some(sample) = self.latest()? {
+                    return Ok(Some(sample));
+                }
+                if Node::termination_requested() || !self.wakeup.sleep_until(deadline)? {
+                    return Ok(None);
+                }
+            }
+        }
+    };
+}
+
+/// What a subscriber yields.
+pub trait Receive {
+    /// The sample type.
+    type Item;
+}
+
+/// Subscribes to one fixed-size message type.
+#[derive(Debug)]
+pub struct Subscriber<T: FixedTopic> {
+    port: iceoryx2::port::subscriber::Subscriber<Svc, T::Payload, ()>,
+    wakeup: Wakeup,
+}
+
+impl<T: FixedTopic> Receive for Subscriber<T> {
+    type Item = Sample<T>;
+}
+
+impl<T: FixedTopic> Subscriber<T> {
+    /// The next valid message in arrival order, without waiting; invalid ones are counted and
+    /// skipped.
+    pub fn receive(&self) -> Result<Option<Sample<T>>, IpcError> {
+        loop {
+            let Some(sample) = self.port.receive().map_err(|e| self.wakeup.receive_err(e))? else {
+                return Ok(None);
+            };
+            match sample.payload().validate() {
+                Ok(()) => return Ok(Some(sample)),
+                Err(why) => self.wakeup.reject(why),
+            }
+        }
+    }
+
+    subscriber_common!();
+}
+
+impl<T: FixedTopic> Wakeable for Subscriber<T> {
+    fn wake_fd(&self) -> RawFd {
+        self.wakeup.fd()
+    }
+}
+
+/// Subscribes to one slice message type.
+#[derive(Debug)]
+pub struct SliceSubscriber<T: SliceTopic> {
+    port: iceoryx2::port::subscriber::Subscriber<Svc, [T::Element], T::Header>,
+    wakeup: Wakeup,
+}
+
+impl<T: SliceTopic> Receive for SliceSubscriber<T> {
+    type Item = SliceSample<T>;
+}
+
+impl<T: SliceTopic> SliceSubscriber<T> {
+    /// The next valid message in arrival order, without waiting; invalid ones are counted and
+    /// skipped.
+    pub fn receive(&self) -> Result<Option<SliceSample<T>>, IpcError> {
+        loop {
+            let Some(sample) = self.port.receive().map_err(|e| self.wakeup.receive_err(e))? else {
+                return Ok(None);
+            };
+            match T::validate(sample.user_header(), sample.payload()) {
+                Ok(()) => return Ok(Some(sample)),
+                Err(why) => self.wakeup.reject(why),
+            }
+        }
+    }
+
+    subscriber_common!();
+}
+
+impl<T: SliceTopic> Wakeable for SliceSubscriber<T> {
+    fn wake_fd(&self) -> RawFd {
+        self.wakeup.fd()
+    }
+}
+
+/// A raw descriptor as a [`Wakeable`] (e.g. [`Publisher::joins_fd`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Fd(pub RawFd);
+
+impl Wakeable for Fd {
+    fn wake_fd(&self) -> RawFd {
+        self.0
+    }
+}
+
+/// Sleeps until one of `sources` has something to do or `timeout` passes; returns a bit mask
+/// of the ready sources (bit i for `sources[i]`, at most 64), 0 on timeout or when a signal
+/// interrupted the sleep (check [`Node::termination_requested`]).
+pub fn wait_any(sources: &[&dyn Wakeable], timeout: Duration) -> Result<u64, IpcError> {
+    let fds: Vec<RawFd> = sources.iter().map(|s| s.wake_fd()).collect();
+    wait_fds(&fds, timeout)
+}
+
+fn wait_fds(fds: &[RawFd], timeout: Duration) -> Result<u64, IpcError> {
+    assert!(fds.len() <= 64, "wait_any takes at most 64 sources");
+    let mut polls = [libc::pollfd {
+        fd: -1,
+        events: 0,
+        revents: 0,
+    }; 64];
+    for (p, &fd) in polls.iter_mut().zip(fds) {
+        p.fd = fd;
+        p.events = libc::POLLIN;
+    }
+    // Round up so a short timeout never becomes a busy loop of zero-millisecond polls.
+    let ms = timeout.as_nanos().div_ceil(1_000_000).min(i32::MAX as u128) as i32;
+    // SAFETY: `polls` holds `fds.len()` initialised entries.
+    let n = unsafe { libc::poll(polls.as_mut_ptr(), fds.len() as libc::nfds_t, ms) };
+    if n < 0 {
+        let err = std::io::Error::last_os_error();
+        if err.kind() == std::io::ErrorKind::Interrupted {
+            return Ok(0);
+        }
+        return Err(IpcError::Wait(err.to_string()));
+    }
+    let mut mask = 0u64;
+    for (i, p) in polls.iter().take(fds.len()).enumerate() {
+        if p.revents != 0 {
+            mask |= 1 << i;
+        }
+    }
+    Ok(mask)
+}
+
+/// One live service of the stack, as `topic list` shows it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ServiceEntry {
+    /// The full service name (`zeronav/<ns>/<topic>`).
+    pub name: String,
+    /// "publish_subscribe" or "event".
+    pub pattern: &'static str,
+}
+
+/// Lists the stack's live services, in `namespace` or in every namespace.
+pub fn list_services(namespace: Option<&str>) -> Result<Vec<ServiceEntry>, IpcError> {
+    quiet_iceoryx2_logs();
+    let prefix = match namespace {
+        Some(ns) => format!("{}/{ns}/", topics::PREFIX),
+        None => format!("{}/", topics::PREFIX),
+    };
+    let mut out = Vec::new();
+    <Svc as iceoryx2::service::Service>::list(iceoryx2::config::Config::global_config(), |s| {
+        let name = s.static_details.name().as_str().to_string();
+        if name.starts_with(&prefix) {
+            let pattern = match s.static_details.messaging_pattern() {
+                StaticPattern::PublishSubscribe(_) => "publish_subscribe",
+                StaticPattern::Event(_) => "event",
+                _ => "other",
+            };
+            out.push(ServiceEntry { name, pattern });
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| IpcError::Receive {
+        service: prefix.clone(),
+        detail: format!("{e:?}"),
+    })?;
+    out.sort_by(|a, b| a.name.cmp(&b.name).then(a.pattern.cmp(b.pattern)));
+    Ok(out)
+}

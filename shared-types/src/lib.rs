@@ -1,0 +1,41 @@
+//! The message contract of zeronav and the one IPC layer every process uses.
+//!
+//! - [`messages`]: the `#[repr(C)]` payloads (grid, goal, odometry, scan, plan, cmd_vel,
+//!   status), each with an explicit iceoryx2 type name, so a base in C, C++ or Python can
+//!   declare the same layout and connect.
+//! - [`topics`]: which payload travels on which topic, with its quality of service, declared
+//!   once; service names are `zeronav/<namespace>/<topic>`.
+//! - [`validate`]: the checks every received message passes before anyone reads it.
+//! - [`ipc`]: typed publishers and subscribers over iceoryx2, paired with event notification
+//!   so a process sleeps until data arrives.
+//! - [`clock`]: the system-wide monotonic clock the stamps come from.
+//!
+//! Design decision: nothing else in the tree calls iceoryx2. The process libraries are pure
+//! (no IPC), their binaries wire them to this crate, and a change of transport stays here.
+//!
+//! ```no_run
+//! use shared_types::ipc::Node;
+//! use shared_types::messages::Goal;
+//! use shared_types::topics::GoalTopic;
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let node = Node::new("my-run", "goal-sender")?;
+//! let goals = node.publisher::<GoalTopic>()?;
+//! let mut goal = Goal::default();
+//! goal.pose.x = 28.0;
+//! goal.pose.y = 20.0;
+//! goals.send(goal)?;
+//! # Ok(())
+//! # }
+//! ```
+#![deny(missing_docs)]
+
+pub mod cli;
+pub mod clock;
+pub mod ipc;
+pub mod messages;
+pub mod topics;
+pub mod validate;
+
+pub use ipc::{IpcError, Node};
+pub use messages::*;
+pub use validate::{InvalidMessage, TwistLimits, Validate};

@@ -1,0 +1,439 @@
+//! Validation of every received message: nothing that came through shared memory is trusted.
+//!
+//! A message is checked for finite numbers, enum values in range, header sizes matching slice
+//! lengths, and the [`limits`](self::limits) below. Limits that depend on a robot (speed,
+//! acceleration) are checked by the receiver that knows them ([`TwistLimits`]).
+
+use crate::messages::*;
+
+/// Bounds that hold for every deployment, whatever the robot.
+pub mod limits {
+    /// Largest grid accepted, in cells (16384 x 16384): bounds the memory a bad header can claim.
+    pub const MAX_GRID_CELLS: usize = 1 << 28;
+    /// Largest grid resolution [m/cell].
+    pub const MAX_RESOLUTION: f64 = 1000.0;
+    /// Largest coordinate accepted anywhere [m]: a kilometre-scale map is plenty for a mobile
+    /// robot, and it keeps arithmetic on positions far from overflow.
+    pub const MAX_COORDINATE: f64 = 1.0e6;
+    /// Most beams in one scan.
+    pub const MAX_SCAN_BEAMS: usize = 1 << 16;
+    /// Most points in one plan.
+    pub const MAX_PLAN_POINTS: usize = 1 << 20;
+}
+
+/// Why a received message was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum InvalidMessage {
+    /// A number is NaN or infinite where a finite one is required.
+    #[error("{field} must be finite, got {value}")]
+    NonFinite {
+        /// The field's name, as in the contract.
+        field: &'static str,
+        /// What was received.
+        value: f64,
+    },
+    /// A number lies outside its allowed range.
+    #[error("{field} must be within [{min}, {max}], got {value}")]
+    OutOfRange {
+        /// The field's name.
+        field: &'static str,
+        /// What was received.
+        value: f64,
+        /// Smallest allowed value.
+        min: f64,
+        /// Largest allowed value.
+        max: f64,
+    },
+    /// A header's size field disagrees with the slice that came with it.
+    #[error("{field} says {header} but the message carries {slice}")]
+    LengthMismatch {
+        /// The header field.
+        field: &'static str,
+        /// The header's value.
+        header: usize,
+        /// The slice's actual length.
+        slice: usize,
+    },
+    /// An enum field holds a value the contract does not define.
+    #[error("{field} has no meaning for value {value}")]
+    BadEnum {
+        /// The field's name.
+        field: &'static str,
+        /// What was received.
+        value: u32,
+    },
+    /// A grid cell holds a value outside -1..=100.
+    #[error("cell {index} must be -1 (unknown) or 0..=100, got {value}")]
+    BadCell {
+        /// Index of the first bad cell.
+        index: usize,
+        /// Its value.
+        value: i8,
+    },
+}
+
+fn finite(field: &'static str, value: f64) -> Result<(), InvalidMessage> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(InvalidMessage::NonFinite { field, value })
+    }
+}
+
+fn within(field: &'static str, value: f64, min: f64, max: f64) -> Result<(), InvalidMessage> {
+    finite(field, value)?;
+    if (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(InvalidMessage::OutOfRange {
+            field,
+            value,
+            min,
+            max,
+        })
+    }
+}
+
+fn length(field: &'static str, header: usize, slice: usize) -> Result<(), InvalidMessage> {
+    if header == slice {
+        Ok(())
+    } else {
+        Err(InvalidMessage::LengthMismatch {
+            field,
+            header,
+            slice,
+        })
+    }
+}
+
+fn pose(prefix: [&'static str; 3], p: &Pose2D) -> Result<(), InvalidMessage> {
+    let m = limits::MAX_COORDINATE;
+    within(prefix[0], p.x, -m, m)?;
+    within(prefix[1], p.y, -m, m)?;
+    finite(prefix[2], p.yaw)
+}
+
+fn twist(prefix: [&'static str; 3], t: &Twist2D) -> Result<(), InvalidMessage> {
+    finite(prefix[0], t.v_x)?;
+    finite(prefix[1], t.v_y)?;
+    finite(prefix[2], t.w)
+}
+
+/// A fixed-size message that can check itself.
+pub trait Validate {
+    /// `Ok` when every field is within the contract.
+    fn validate(&self) -> Result<(), InvalidMessage>;
+}
+
+impl Validate for Goal {
+    fn validate(&self) -> Result<(), InvalidMessage> {
+        pose(["pose.x", "pose.y", "pose.yaw"], &self.pose)?;
+        if self.use_yaw > 1 {
+            return Err(InvalidMessage::BadEnum {
+                field: "use_yaw",
+                value: self.use_yaw,
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Validate for Odometry {
+    fn validate(&self) -> Result<(), InvalidMessage> {
+        pose(["pose.x", "pose.y", "pose.yaw"], &self.pose)?;
+        twist(["twist.v_x", "twist.v_y", "twist.w"], &self.twist)
+    }
+}
+
+impl Validate for CmdVel {
+    fn validate(&self) -> Result<(), InvalidMessage> {
+        twist(["twist.v_x", "twist.v_y", "twist.w"], &self.twist)?;
+        for (field, value) in [
+            ("weights.alpha", self.weights.alpha),
+            ("weights.beta", self.weights.beta),
+            ("weights.gamma", self.weights.gamma),
+            ("weights.smooth", self.weights.smooth),
+        ] {
+            finite(field, value as f64)?;
+        }
+        if PlannerState::from_wire(self.state).is_none() {
+            return Err(InvalidMessage::BadEnum {
+                field: "state",
+                value: self.state,
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Validate for Status {
+    fn validate(&self) -> Result<(), InvalidMessage> {
+        if ProcessKind::from_wire(self.process).is_none() {
+            return Err(InvalidMessage::BadEnum {
+                field: "process",
+                value: self.process,
+            });
+        }
+        if StatusEvent::from_wire(self.event).is_none() {
+            return Err(InvalidMessage::BadEnum {
+                field: "event",
+                value: self.event,
+            });
+        }
+        // NaN is allowed in `value` only as "no value"; infinities are not.
+        if self.value.is_infinite() {
+            return Err(InvalidMessage::NonFinite {
+                field: "value",
+                value: self.value,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Checks a grid header against its cells: sizes, geometry, and every cell's value.
+pub fn validate_grid(header: &GridHeader, cells: &[i8]) -> Result<(), InvalidMessage> {
+    let count = header.width as usize * header.height as usize;
+    if header.width == 0 || header.height == 0 || count > limits::MAX_GRID_CELLS {
+        return Err(InvalidMessage::OutOfRange {
+            field: "width * height",
+            value: count as f64,
+            min: 1.0,
+            max: limits::MAX_GRID_CELLS as f64,
+        });
+    }
+    length("width * height", count, cells.len())?;
+    within(
+        "resolution",
+        header.resolution,
+        f64::MIN_POSITIVE,
+        limits::MAX_RESOLUTION,
+    )?;
+    pose(["origin.x", "origin.y", "origin.yaw"], &header.origin)?;
+    if let Some(index) = cells.iter().position(|&c| !(-1..=100).contains(&c)) {
+        return Err(InvalidMessage::BadCell {
+            index,
+            value: cells[index],
+        });
+    }
+    Ok(())
+}
+
+/// Checks a scan header against its ranges. Each range is finite and >= 0, or `+inf` (nothing
+/// hit); NaN and negative ranges are refused.
+pub fn validate_scan(header: &ScanHeader, ranges: &[f32]) -> Result<(), InvalidMessage> {
+    length("count", header.count as usize, ranges.len())?;
+    if ranges.len() > limits::MAX_SCAN_BEAMS {
+        return Err(InvalidMessage::OutOfRange {
+            field: "count",
+            value: ranges.len() as f64,
+            min: 0.0,
+            max: limits::MAX_SCAN_BEAMS as f64,
+        });
+    }
+    pose(["pose.x", "pose.y", "pose.yaw"], &header.pose)?;
+    finite("angle_min", header.angle_min as f64)?;
+    finite("angle_increment", header.angle_increment as f64)?;
+    within("range_min", header.range_min as f64, 0.0, f32::MAX as f64)?;
+    within(
+        "range_max",
+        header.range_max as f64,
+        header.range_min as f64,
+        f32::MAX as f64,
+    )?;
+    for &r in ranges {
+        if !(r >= 0.0) {
+            // also catches NaN
+            return Err(InvalidMessage::OutOfRange {
+                field: "ranges[i]",
+                value: r as f64,
+                min: 0.0,
+                max: f64::INFINITY,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checks a plan header against its points.
+pub fn validate_plan(header: &PlanHeader, poses: &[Pose2D]) -> Result<(), InvalidMessage> {
+    length("count", header.count as usize, poses.len())?;
+    if poses.len() > limits::MAX_PLAN_POINTS {
+        return Err(InvalidMessage::OutOfRange {
+            field: "count",
+            value: poses.len() as f64,
+            min: 0.0,
+            max: limits::MAX_PLAN_POINTS as f64,
+        });
+    }
+    let status = PlanStatus::from_wire(header.status).ok_or(InvalidMessage::BadEnum {
+        field: "status",
+        value: header.status,
+    })?;
+    if status == PlanStatus::Valid && poses.is_empty() {
+        return Err(InvalidMessage::LengthMismatch {
+            field: "count (a valid plan has at least one point)",
+            header: 1,
+            slice: 0,
+        });
+    }
+    finite("length_m", header.length_m)?;
+    finite("raw_length_m", header.raw_length_m)?;
+    for p in poses {
+        pose(["poses[i].x", "poses[i].y", "poses[i].yaw"], p)?;
+    }
+    Ok(())
+}
+
+/// The velocity and acceleration limits a base enforces on commands (Table III by default).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TwistLimits {
+    /// Largest |v_x| accepted [m/s].
+    pub max_v_x: f64,
+    /// Largest |v_y| accepted [m/s] (0 for a differential drive).
+    pub max_v_y: f64,
+    /// Largest |w| accepted [rad/s].
+    pub max_w: f64,
+}
+
+impl TwistLimits {
+    /// `Ok` when the twist is finite and within the limits (with a small tolerance for
+    /// rounding, 1e-9).
+    pub fn check(&self, t: &Twist2D) -> Result<(), InvalidMessage> {
+        const EPS: f64 = 1e-9;
+        within("twist.v_x", t.v_x, -self.max_v_x - EPS, self.max_v_x + EPS)?;
+        within("twist.v_y", t.v_y, -self.max_v_y - EPS, self.max_v_y + EPS)?;
+        within("twist.w", t.w, -self.max_w - EPS, self.max_w + EPS)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(w: u32, h: u32) -> GridHeader {
+        GridHeader {
+            width: w,
+            height: h,
+            resolution: 0.05,
+            ..GridHeader::default()
+        }
+    }
+
+    #[test]
+    fn grid_header_must_match_cells() {
+        assert!(validate_grid(&grid(3, 2), &[0; 6]).is_ok());
+        assert_eq!(
+            validate_grid(&grid(3, 2), &[0; 5]),
+            Err(InvalidMessage::LengthMismatch {
+                field: "width * height",
+                header: 6,
+                slice: 5
+            })
+        );
+        assert!(validate_grid(&grid(0, 2), &[]).is_err());
+    }
+
+    #[test]
+    fn grid_rejects_bad_resolution_origin_and_cells() {
+        let mut h = grid(2, 1);
+        h.resolution = -0.05;
+        assert!(validate_grid(&h, &[0, 0]).is_err());
+        h.resolution = f64::NAN;
+        assert!(validate_grid(&h, &[0, 0]).is_err());
+        let mut h = grid(2, 1);
+        h.origin.yaw = f64::INFINITY;
+        assert!(validate_grid(&h, &[0, 0]).is_err());
+        let err = validate_grid(&grid(2, 1), &[0, 101]).unwrap_err();
+        assert_eq!(
+            err,
+            InvalidMessage::BadCell {
+                index: 1,
+                value: 101
+            }
+        );
+        assert!(validate_grid(&grid(2, 1), &[-1, 100]).is_ok());
+    }
+
+    #[test]
+    fn scan_ranges_allow_inf_but_not_nan_or_negative() {
+        let h = ScanHeader {
+            count: 3,
+            angle_increment: 0.1,
+            range_min: 0.05,
+            range_max: 30.0,
+            ..ScanHeader::default()
+        };
+        assert!(validate_scan(&h, &[1.0, f32::INFINITY, 0.0]).is_ok());
+        assert!(validate_scan(&h, &[1.0, f32::NAN, 0.0]).is_err());
+        assert!(validate_scan(&h, &[1.0, -1.0, 0.0]).is_err());
+        assert!(validate_scan(&h, &[1.0, 2.0]).is_err());
+        let mut bad = h;
+        bad.range_max = 0.01; // below range_min
+        assert!(validate_scan(&bad, &[1.0, 1.0, 1.0]).is_err());
+    }
+
+    #[test]
+    fn cmd_vel_nan_and_limits() {
+        let mut c = CmdVel::default();
+        assert!(c.validate().is_ok());
+        c.twist.w = f64::NAN;
+        let msg = c.validate().unwrap_err().to_string();
+        assert_eq!(msg, "twist.w must be finite, got NaN");
+        let limits = TwistLimits {
+            max_v_x: 1.0,
+            max_v_y: 0.0,
+            max_w: 0.35,
+        };
+        let ok = Twist2D {
+            v_x: 1.0,
+            v_y: 0.0,
+            w: -0.35,
+        };
+        assert!(limits.check(&ok).is_ok());
+        let fast = Twist2D { v_x: 1.5, ..ok };
+        assert!(limits.check(&fast).is_err());
+        let sideways = Twist2D { v_y: 0.1, ..ok };
+        assert!(limits.check(&sideways).is_err());
+        c.twist = Twist2D::ZERO;
+        c.state = 17;
+        assert!(c.validate().is_err());
+    }
+
+    #[test]
+    fn plan_status_and_count() {
+        let h = PlanHeader {
+            count: 2,
+            ..PlanHeader::default()
+        };
+        assert!(validate_plan(&h, &[Pose2D::default(); 2]).is_ok());
+        assert!(validate_plan(&h, &[Pose2D::default(); 1]).is_err());
+        let empty_valid = PlanHeader::default();
+        assert!(validate_plan(&empty_valid, &[]).is_err());
+        let no_path = PlanHeader {
+            status: PlanStatus::NoPath as u32,
+            ..PlanHeader::default()
+        };
+        assert!(validate_plan(&no_path, &[]).is_ok());
+        let bad = PlanHeader {
+            status: 9,
+            ..PlanHeader::default()
+        };
+        assert!(validate_plan(&bad, &[]).is_err());
+    }
+
+    #[test]
+    fn goal_outside_coordinate_limit_is_refused() {
+        let g = Goal {
+            pose: Pose2D::new(2.0e6, 0.0, 0.0),
+            ..Goal::default()
+        };
+        assert!(g.validate().is_err());
+        let g = Goal {
+            pose: Pose2D::new(1.0, 2.0, 0.0),
+            ..Goal::default()
+        };
+        assert!(g.validate().is_ok());
+    }
+}
