@@ -1,1 +1,6 @@
+//! zeronav's end-to-end tests: one test binary (ripgrep's layout), one module per feature.
 
+// Map loading through `map-server --check`, on every shipped map and on bad input.
+mod maps;
+// The map topic across processes: a 1000 x 1000 grid, late joiners, clean shutdown.
+mod map_topic;

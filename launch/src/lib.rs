@@ -1,1 +1,7 @@
-pub fn x(){}
+//! The launcher of zeronav and its tools.
+//!
+//! - [`json`]: every message of the contract as one JSON object, the form `topic echo --json`
+//!   prints and the launcher's reports reuse.
+#![deny(missing_docs)]
+
+pub mod json;

@@ -39,6 +39,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
+pub use iceoryx2::prelude::ZeroCopySend;
 use iceoryx2::service::static_config::messaging_pattern::MessagingPattern as StaticPattern;
 use std::os::fd::RawFd;
 use std::time::Instant;

@@ -1,1 +1,174 @@
+//! Helpers for zeronav's end-to-end tests: finding the binaries, unique namespaces, child
+//! processes that are always stopped and reaped, and watchdogs.
+#![deny(missing_docs)]
 
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+/// The workspace root (this package's manifest directory).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A file of the test data (`tests/data/...`).
+pub fn data(rel: &str) -> PathBuf {
+    root().join("tests/data").join(rel)
+}
+
+fn target_profile_dir() -> PathBuf {
+    // The test binary lives in target/<profile>/deps/; the binaries in target/<profile>/.
+    let exe = std::env::current_exe().expect("test executable path");
+    exe.parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>/deps")
+        .to_path_buf()
+}
+
+/// The path of one of the stack's binaries, built once per test run.
+///
+/// Cargo only builds binaries of a test's own package, so the first call builds every binary
+/// of the workspace with the same profile (a no-op when they are up to date).
+pub fn bin(name: &str) -> PathBuf {
+    static BUILT: OnceLock<()> = OnceLock::new();
+    BUILT.get_or_init(|| {
+        let dir = target_profile_dir();
+        let release = dir.file_name().is_some_and(|n| n == "release");
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let mut cmd = Command::new(cargo);
+        cmd.current_dir(root()).args(["build", "--workspace", "--bins", "--quiet"]);
+        if release {
+            cmd.arg("--release");
+        }
+        if let Some(target_dir) = dir.parent() {
+            cmd.arg("--target-dir").arg(target_dir);
+        }
+        let status = cmd.status().expect("running cargo build for the binaries");
+        assert!(status.success(), "cargo build --workspace --bins failed");
+    });
+    let path = target_profile_dir().join(name);
+    assert!(path.exists(), "binary {} missing after build", path.display());
+    path
+}
+
+/// A namespace no other test (or test run) uses: the test's name, the process id and a counter.
+pub fn namespace(test: &str) -> String {
+    static N: AtomicU32 = AtomicU32::new(0);
+    let n = N.fetch_add(1, Ordering::Relaxed);
+    let mut ns: String = test
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+        .take(40)
+        .collect();
+    ns.push_str(&format!("-{}-{n}", std::process::id()));
+    ns
+}
+
+/// A child process that is stopped (SIGTERM, then SIGKILL) and reaped when dropped, so a
+/// failing test leaves nothing behind.
+pub struct Proc {
+    /// The child.
+    pub child: Child,
+    name: String,
+}
+
+impl Proc {
+    /// Starts `bin(name)` with `args`, stdout piped, stderr inherited.
+    pub fn start(name: &str, args: &[&str]) -> Proc {
+        let child = Command::new(bin(name))
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap_or_else(|e| panic!("starting {name}: {e}"));
+        Proc {
+            child,
+            name: name.to_string(),
+        }
+    }
+
+    /// Sends SIGINT and waits (up to `timeout`) for the exit status.
+    pub fn interrupt(&mut self, timeout: Duration) -> std::process::ExitStatus {
+        signal(self.child.id(), libc_sigint());
+        self.wait_timeout(timeout)
+            .unwrap_or_else(|| panic!("{} did not exit within {timeout:?} of SIGINT", self.name))
+    }
+
+    /// Waits up to `timeout` for the exit status.
+    pub fn wait_timeout(&mut self, timeout: Duration) -> Option<std::process::ExitStatus> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(status) = self.child.try_wait().expect("try_wait") {
+                return Some(status);
+            }
+            if Instant::now() >= deadline {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            signal(self.child.id(), 15);
+            if self.wait_timeout(Duration::from_secs(3)).is_none() {
+                let _ = self.child.kill();
+                let _ = self.child.wait();
+            }
+        }
+    }
+}
+
+fn libc_sigint() -> i32 {
+    2
+}
+
+/// Sends a signal by number (2 SIGINT, 9 SIGKILL, 15 SIGTERM) through `kill(1)`.
+pub fn signal(pid: u32, sig: i32) {
+    let _ = Command::new("kill")
+        .arg(format!("-{sig}"))
+        .arg(pid.to_string())
+        .status();
+}
+
+/// Runs `bin(name)` with `args` to completion (with a watchdog) and returns
+/// (exit code, stdout, stderr).
+pub fn run(name: &str, args: &[&str], timeout: Duration) -> (i32, String, String) {
+    let mut child = Command::new(bin(name))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("starting {name}: {e}"));
+    let deadline = Instant::now() + timeout;
+    loop {
+        if child.try_wait().expect("try_wait").is_some() {
+            break;
+        }
+        if Instant::now() >= deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{name} {args:?} did not finish within {timeout:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let out = child.wait_with_output().expect("output");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Live services of a namespace according to `topic list` (empty when all were cleaned up).
+pub fn live_services(namespace: &str) -> Vec<String> {
+    let (code, out, err) = run("topic", &["list", "--namespace", namespace], Duration::from_secs(20));
+    assert_eq!(code, 0, "topic list failed: {err}");
+    out.lines().map(str::to_string).collect()
+}

@@ -17,7 +17,6 @@
 use crate::error::MapError;
 use crate::grid::{GridInfo, OccupancyGrid, FREE, OCCUPIED, UNKNOWN};
 use image::DynamicImage;
-use serde::Deserialize;
 use shared_types::messages::Pose2D;
 use shared_types::validate::limits::MAX_GRID_CELLS;
 use std::path::{Path, PathBuf};
@@ -52,25 +51,6 @@ pub struct MapYaml {
     pub mode: MapMode,
 }
 
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum IntOrBool {
-    Int(i64),
-    Bool(bool),
-}
-
-#[derive(Deserialize)]
-struct RawYaml {
-    image: String,
-    resolution: f64,
-    origin: Vec<f64>,
-    negate: IntOrBool,
-    occupied_thresh: f64,
-    free_thresh: f64,
-    #[serde(default)]
-    mode: Option<String>,
-}
-
 fn field_err(path: &Path, field: &'static str, message: String) -> MapError {
     MapError::Field {
         path: path.to_path_buf(),
@@ -91,58 +71,94 @@ fn short(message: &str) -> String {
 
 /// Parses and validates a map YAML's text; `path` names it in errors and anchors `image`.
 pub fn parse_yaml(text: &str, path: &Path) -> Result<MapYaml, MapError> {
-    let yaml_err = |e: serde_yaml_ng::Error| MapError::Yaml {
-        path: path.to_path_buf(),
-        message: short(&e.to_string()),
-    };
-    let value: serde_yaml_ng::Value = serde_yaml_ng::from_str(text).map_err(yaml_err)?;
-    if !value.is_mapping() {
+    let value: serde_yaml_ng::Value =
+        serde_yaml_ng::from_str(text).map_err(|e| MapError::Yaml {
+            path: path.to_path_buf(),
+            message: short(&e.to_string()),
+        })?;
+    let Some(map) = value.as_mapping() else {
         return Err(MapError::Yaml {
             path: path.to_path_buf(),
             message: "expected a map YAML (image, resolution, origin, negate, occupied_thresh, free_thresh, mode)".into(),
         });
-    }
-    let raw: RawYaml = serde_yaml_ng::from_value(value).map_err(yaml_err)?;
-    if !(raw.resolution.is_finite() && raw.resolution > 0.0) {
+    };
+    let get = |field: &'static str| -> Result<&serde_yaml_ng::Value, MapError> {
+        map.get(field).ok_or_else(|| MapError::Yaml {
+            path: path.to_path_buf(),
+            message: format!("missing field `{field}`"),
+        })
+    };
+    let shown = |v: &serde_yaml_ng::Value| {
+        short(serde_yaml_ng::to_string(v).unwrap_or_default().trim())
+    };
+    let number = |field: &'static str| -> Result<f64, MapError> {
+        let v = get(field)?;
+        v.as_f64()
+            .ok_or_else(|| field_err(path, field, format!("must be a number, got {}", shown(v))))
+    };
+    let image = match get("image")? {
+        serde_yaml_ng::Value::String(s) => s.clone(),
+        other => {
+            return Err(field_err(path, "image", format!("must be a file name, got {}", shown(other))))
+        }
+    };
+    let resolution = number("resolution")?;
+    let origin: Vec<f64> = match get("origin")?.as_sequence() {
+        Some(seq) => seq.iter().map(|v| v.as_f64().unwrap_or(f64::NAN)).collect(),
+        None => Vec::new(),
+    };
+    let negate_value = get("negate")?;
+    let occupied_thresh = number("occupied_thresh")?;
+    let free_thresh = number("free_thresh")?;
+    let mode = match map.get("mode") {
+        None => None,
+        Some(serde_yaml_ng::Value::String(s)) => Some(s.as_str()),
+        Some(other) => {
+            return Err(field_err(path, "mode", format!("must be trinary, scale or raw, got {}", shown(other))))
+        }
+    };
+    if !(resolution.is_finite() && resolution > 0.0) {
         return Err(field_err(
             path,
             "resolution",
-            format!("must be a positive number of metres per cell, got {}", raw.resolution),
+            format!("must be a positive number of metres per cell, got {resolution}"),
         ));
     }
-    if raw.origin.len() != 3 || raw.origin.iter().any(|v| !v.is_finite()) {
+    if origin.len() != 3 || origin.iter().any(|v| !v.is_finite()) {
         return Err(field_err(
             path,
             "origin",
-            format!("must be three finite numbers [x, y, yaw], got {:?}", raw.origin),
+            format!("must be three finite numbers [x, y, yaw], got {}", shown(get("origin")?)),
         ));
     }
-    let negate = match raw.negate {
-        IntOrBool::Int(0) | IntOrBool::Bool(false) => false,
-        IntOrBool::Int(1) | IntOrBool::Bool(true) => true,
-        IntOrBool::Int(v) => {
-            return Err(field_err(path, "negate", format!("must be 0 or 1, got {v}")));
+    // Nav2 reads negate as an int, falling back to a bool.
+    let negate = match (negate_value.as_i64(), negate_value.as_bool()) {
+        (Some(0), _) | (_, Some(false)) => false,
+        (Some(1), _) | (_, Some(true)) => true,
+        _ => {
+            return Err(field_err(
+                path,
+                "negate",
+                format!("must be 0, 1, true or false, got {}", shown(negate_value)),
+            ));
         }
     };
-    for (field, v) in [
-        ("occupied_thresh", raw.occupied_thresh),
-        ("free_thresh", raw.free_thresh),
-    ] {
+    for (field, v) in [("occupied_thresh", occupied_thresh), ("free_thresh", free_thresh)] {
         if !(0.0..=1.0).contains(&v) {
             return Err(field_err(path, field, format!("must be within [0, 1], got {v}")));
         }
     }
-    if raw.free_thresh >= raw.occupied_thresh {
+    if free_thresh >= occupied_thresh {
         return Err(field_err(
             path,
             "free_thresh",
             format!(
                 "must be below occupied_thresh, got free_thresh {} >= occupied_thresh {}",
-                raw.free_thresh, raw.occupied_thresh
+                free_thresh, occupied_thresh
             ),
         ));
     }
-    let mode = match raw.mode.as_deref() {
+    let mode = match mode {
         None | Some("trinary") => MapMode::Trinary,
         Some("scale") => MapMode::Scale,
         Some("raw") => MapMode::Raw,
@@ -154,20 +170,20 @@ pub fn parse_yaml(text: &str, path: &Path) -> Result<MapYaml, MapError> {
             ));
         }
     };
-    if raw.image.is_empty() {
+    if image.is_empty() {
         return Err(field_err(path, "image", "must name an image file, got \"\"".into()));
     }
-    let image = match Path::new(&raw.image) {
+    let image = match Path::new(&image) {
         p if p.is_absolute() => p.to_path_buf(),
         p => path.parent().unwrap_or(Path::new("")).join(p),
     };
     Ok(MapYaml {
         image,
-        resolution: raw.resolution,
-        origin: Pose2D::new(raw.origin[0], raw.origin[1], raw.origin[2]),
+        resolution,
+        origin: Pose2D::new(origin[0], origin[1], origin[2]),
         negate,
-        occupied_thresh: raw.occupied_thresh,
-        free_thresh: raw.free_thresh,
+        occupied_thresh,
+        free_thresh,
         mode,
     })
 }

@@ -1,0 +1,135 @@
+//! Messages as JSON objects (`topic echo --json`): the fields of the contract, in SI units,
+//! with infinite ranges as `null`.
+
+use serde_json::{json, Value};
+use shared_types::messages::*;
+
+/// A map as the summary `map-server --check --json` prints, plus `seq`, `stamp_ns` and
+/// `map_id` (hex); the cells themselves are left out.
+pub fn grid(header: &GridHeader, cells: &[i8]) -> Value {
+    let counts = map_server::grid::count_cells(cells);
+    json!({
+        "width": header.width,
+        "height": header.height,
+        "resolution": header.resolution,
+        "origin": [header.origin.x, header.origin.y, header.origin.yaw],
+        "occupied": counts.occupied,
+        "free": counts.free,
+        "unknown": counts.unknown,
+        "map_id": format!("{:016x}", header.map_id),
+        "seq": header.seq,
+        "stamp_ns": header.stamp_ns,
+    })
+}
+
+/// An odometry message.
+pub fn odometry(o: &Odometry) -> Value {
+    json!({
+        "x": o.pose.x, "y": o.pose.y, "yaw": o.pose.yaw,
+        "v": o.twist.v_x, "vy": o.twist.v_y, "w": o.twist.w,
+        "sim_time_ns": o.sim_time_ns,
+        "seq": o.seq, "stamp_ns": o.stamp_ns,
+    })
+}
+
+/// A laser scan; `+inf` ranges (nothing hit) become `null`.
+pub fn scan(h: &ScanHeader, ranges: &[f32]) -> Value {
+    let ranges: Vec<Value> = ranges
+        .iter()
+        .map(|&r| if r.is_finite() { json!(r) } else { Value::Null })
+        .collect();
+    json!({
+        "angle_min": h.angle_min,
+        "angle_increment": h.angle_increment,
+        "range_min": h.range_min,
+        "range_max": h.range_max,
+        "pose": [h.pose.x, h.pose.y, h.pose.yaw],
+        "ranges": ranges,
+        "seq": h.seq, "stamp_ns": h.stamp_ns,
+    })
+}
+
+/// A plan with its points as `[x, y, yaw]`.
+pub fn plan(h: &PlanHeader, poses: &[Pose2D]) -> Value {
+    let status = PlanStatus::from_wire(h.status).map(PlanStatus::name).unwrap_or("?");
+    let path: Vec<Value> = poses.iter().map(|p| json!([p.x, p.y, p.yaw])).collect();
+    json!({
+        "status": status,
+        "goal_seq": h.goal_seq,
+        "length_m": h.length_m,
+        "raw_length_m": h.raw_length_m,
+        "raw_count": h.raw_count,
+        "path": path,
+        "seq": h.seq, "stamp_ns": h.stamp_ns,
+    })
+}
+
+/// A goal.
+pub fn goal(g: &Goal) -> Value {
+    json!({
+        "x": g.pose.x, "y": g.pose.y, "yaw": g.pose.yaw, "use_yaw": g.use_yaw == 1,
+        "seq": g.seq, "stamp_ns": g.stamp_ns,
+    })
+}
+
+/// A velocity command with the stamps and weights it carries.
+pub fn cmd_vel(c: &CmdVel) -> Value {
+    let state = PlannerState::from_wire(c.state).map(PlannerState::name).unwrap_or("?");
+    json!({
+        "v": c.twist.v_x, "vy": c.twist.v_y, "w": c.twist.w,
+        "state": state,
+        "sub_target": c.sub_target,
+        "weights": {
+            "alpha": c.weights.alpha, "beta": c.weights.beta,
+            "gamma": c.weights.gamma, "smooth": c.weights.smooth,
+        },
+        "odom_seq": c.odom_seq,
+        "odom_stamp_ns": c.odom_stamp_ns,
+        "receive_stamp_ns": c.receive_stamp_ns,
+        "send_stamp_ns": c.send_stamp_ns,
+    })
+}
+
+/// A status message.
+pub fn status(s: &Status) -> Value {
+    let process = ProcessKind::from_wire(s.process).map(ProcessKind::name).unwrap_or("?");
+    let event = StatusEvent::from_wire(s.event).map(StatusEvent::name).unwrap_or("?");
+    json!({
+        "process": process, "pid": s.pid, "event": event, "code": s.code,
+        "value": if s.value.is_finite() { json!(s.value) } else { Value::Null },
+        "text": s.text(),
+        "seq": s.seq, "stamp_ns": s.stamp_ns,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn infinite_ranges_are_null() {
+        let h = ScanHeader {
+            count: 2,
+            ..ScanHeader::default()
+        };
+        let v = scan(&h, &[1.5, f32::INFINITY]);
+        assert_eq!(v["ranges"], json!([1.5, null]));
+    }
+
+    #[test]
+    fn grid_summary_has_check_keys() {
+        let h = GridHeader {
+            width: 2,
+            height: 1,
+            resolution: 1.0,
+            seq: 3,
+            ..GridHeader::default()
+        };
+        let v = grid(&h, &[100, -1]);
+        for k in ["width", "height", "resolution", "origin", "occupied", "free", "unknown", "seq", "stamp_ns"] {
+            assert!(v.get(k).is_some(), "{k}");
+        }
+        assert_eq!(v["occupied"], 1);
+        assert_eq!(v["unknown"], 1);
+    }
+}
