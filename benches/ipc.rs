@@ -72,7 +72,8 @@ fn peer(namespace: &str) {
     let idle = Instant::now();
     let mut last = Instant::now();
     while !Node::termination_requested() && last.elapsed() < Duration::from_secs(30) {
-        let ready = shared_types::ipc::wait_any(&[&ping, &grid], Duration::from_millis(200)).unwrap();
+        let ready =
+            shared_types::ipc::wait_any(&[&ping, &grid], Duration::from_millis(200)).unwrap();
         if ready & 1 != 0 {
             while let Some(s) = ping.latest().unwrap() {
                 pong.send(*s).unwrap();
@@ -114,7 +115,9 @@ fn round_trips(c: &mut Criterion) {
     let grid = node.slice_publisher::<GridPing>(GRID_CELLS).unwrap();
     let pong = node.subscriber::<Pong>().unwrap();
     let _peer = start_peer(&namespace);
-    pong.wait(Duration::from_secs(20)).unwrap().expect("peer did not start");
+    pong.wait(Duration::from_secs(20))
+        .unwrap()
+        .expect("peer did not start");
 
     let mut seq = 0u64;
     let mut round_trip = |send: &dyn Fn(u64)| {
@@ -133,7 +136,13 @@ fn round_trips(c: &mut Criterion) {
         b.iter_custom(|iters| {
             let start = Instant::now();
             for _ in 0..iters {
-                round_trip(&|seq| ping.send(Ping64 { seq, filler: [0; 7] }).unwrap());
+                round_trip(&|seq| {
+                    ping.send(Ping64 {
+                        seq,
+                        filler: [0; 7],
+                    })
+                    .unwrap()
+                });
             }
             start.elapsed()
         })
@@ -143,8 +152,13 @@ fn round_trips(c: &mut Criterion) {
             let start = Instant::now();
             for _ in 0..iters {
                 round_trip(&|seq| {
-                    grid.send_with(GRID_CELLS, |h, _cells| *h = Ping64 { seq, filler: [0; 7] })
-                        .unwrap()
+                    grid.send_with(GRID_CELLS, |h, _cells| {
+                        *h = Ping64 {
+                            seq,
+                            filler: [0; 7],
+                        }
+                    })
+                    .unwrap()
                 });
             }
             start.elapsed()

@@ -53,8 +53,14 @@ fn a_1000x1000_grid_arrives_intact_in_another_process() {
     // Subscribe first: the map must arrive as it is published.
     let node = Node::new(&ns, "test-subscriber").unwrap();
     let sub = node.slice_subscriber::<MapTopic>().unwrap();
-    let mut server = Proc::start("map-server", &["--map", yaml.to_str().unwrap(), "--namespace", &ns]);
-    let sample = sub.wait(Duration::from_secs(30)).unwrap().expect("map within 30 s");
+    let mut server = Proc::start(
+        "map-server",
+        &["--map", yaml.to_str().unwrap(), "--namespace", &ns],
+    );
+    let sample = sub
+        .wait(Duration::from_secs(30))
+        .unwrap()
+        .expect("map within 30 s");
     let h = sample.user_header();
     assert_eq!((h.width, h.height), (1000, 1000));
     assert_eq!(h.resolution, 0.03);
@@ -87,17 +93,27 @@ fn a_late_subscriber_still_gets_the_map_and_shutdown_leaves_nothing() {
     // this subscriber exists.
     let start = Instant::now();
     while !live_services(&ns).iter().any(|s| s.ends_with("/map")) {
-        assert!(start.elapsed() < Duration::from_secs(30), "map-server never came up");
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "map-server never came up"
+        );
         std::thread::sleep(Duration::from_millis(50));
     }
     std::thread::sleep(Duration::from_millis(300));
     {
         let node = Node::new(&ns, "late-subscriber").unwrap();
         let sample = wait_for_map(&node, Duration::from_secs(10));
-        assert_eq!((sample.user_header().width, sample.user_header().height), (32, 24));
+        assert_eq!(
+            (sample.user_header().width, sample.user_header().height),
+            (32, 24)
+        );
         assert_eq!(sample.payload().iter().filter(|&&c| c == 100).count(), 236);
     }
     let status = server.interrupt(Duration::from_secs(10));
     assert!(status.success(), "map-server exit: {status:?}");
-    assert_eq!(live_services(&ns), Vec::<String>::new(), "services left behind");
+    assert_eq!(
+        live_services(&ns),
+        Vec::<String>::new(),
+        "services left behind"
+    );
 }

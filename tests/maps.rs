@@ -9,8 +9,17 @@ use zeronav::{data, run};
 const T: Duration = Duration::from_secs(30);
 
 fn check(map: &Path) -> Value {
-    let (code, out, err) = run("map-server", &["--map", map.to_str().unwrap(), "--check", "--json"], T);
-    assert_eq!(code, 0, "map-server --check {} failed: {err}", map.display());
+    let (code, out, err) = run(
+        "map-server",
+        &["--map", map.to_str().unwrap(), "--check", "--json"],
+        T,
+    );
+    assert_eq!(
+        code,
+        0,
+        "map-server --check {} failed: {err}",
+        map.display()
+    );
     serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("not JSON ({e}): {out}"))
 }
 
@@ -69,18 +78,61 @@ fn counts(v: &Value) -> (u64, u64, u64) {
 #[test]
 fn ros_trinary_maps_match_nav2_rule_on_raw_pixels() {
     for (yaml, pgm, occ, free, w, h, origin) in [
-        ("ros-maps/tb3_sandbox/tb3_sandbox.yaml", "ros-maps/tb3_sandbox/tb3_sandbox.pgm", 0.65, 0.196, 384, 384, [-10.0, -10.0, 0.0]),
-        ("ros-maps/turtlebot3_world_robotis/map.yaml", "ros-maps/turtlebot3_world_robotis/map.pgm", 0.65, 0.196, 384, 384, [-10.0, -10.0, 0.0]),
-        ("ros-maps/depot/depot.yaml", "ros-maps/depot/depot.pgm", 0.65, 0.25, 604, 307, [0.0, 0.0, 0.0]),
-        ("paper/paper.yaml", "paper/paper.pgm", 0.65, 0.196, 32, 24, [-0.5, -0.5, 0.0]),
+        (
+            "ros-maps/tb3_sandbox/tb3_sandbox.yaml",
+            "ros-maps/tb3_sandbox/tb3_sandbox.pgm",
+            0.65,
+            0.196,
+            384,
+            384,
+            [-10.0, -10.0, 0.0],
+        ),
+        (
+            "ros-maps/turtlebot3_world_robotis/map.yaml",
+            "ros-maps/turtlebot3_world_robotis/map.pgm",
+            0.65,
+            0.196,
+            384,
+            384,
+            [-10.0, -10.0, 0.0],
+        ),
+        (
+            "ros-maps/depot/depot.yaml",
+            "ros-maps/depot/depot.pgm",
+            0.65,
+            0.25,
+            604,
+            307,
+            [0.0, 0.0, 0.0],
+        ),
+        (
+            "paper/paper.yaml",
+            "paper/paper.pgm",
+            0.65,
+            0.196,
+            32,
+            24,
+            [-0.5, -0.5, 0.0],
+        ),
     ] {
         let v = check(&data(yaml));
         let (pw, ph, pixels) = read_pgm(&data(pgm));
-        assert_eq!((v["width"].as_u64().unwrap(), v["height"].as_u64().unwrap()), (pw as u64, ph as u64));
+        assert_eq!(
+            (v["width"].as_u64().unwrap(), v["height"].as_u64().unwrap()),
+            (pw as u64, ph as u64)
+        );
         assert_eq!((pw, ph), (w, h), "{yaml}");
         assert_eq!(counts(&v), trinary_counts(&pixels, occ, free), "{yaml}");
-        assert_eq!(v["resolution"].as_f64().unwrap(), if yaml.starts_with("paper") { 1.0 } else { 0.05 });
-        let o: Vec<f64> = v["origin"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        assert_eq!(
+            v["resolution"].as_f64().unwrap(),
+            if yaml.starts_with("paper") { 1.0 } else { 0.05 }
+        );
+        let o: Vec<f64> = v["origin"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
         assert_eq!(o, origin, "{yaml}");
     }
 }
@@ -112,11 +164,22 @@ fn nav2_testmap_is_the_same_in_png_pgm_and_bmp() {
     let (_, _, pixels) = read_pgm(&src.join("testmap.pgm"));
     assert_eq!(counts(&png), trinary_counts(&pixels, 0.65, 0.196));
     assert_eq!(counts(&png), (29, 71, 0));
-    let o: Vec<f64> = png["origin"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let o: Vec<f64> = png["origin"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
     assert_eq!(o, [2.0, 3.0, 1.0]);
     for ext in ["pgm", "bmp"] {
-        std::fs::copy(src.join(format!("testmap.{ext}")), dir.join(format!("testmap.{ext}"))).unwrap();
-        let yaml = std::fs::read_to_string(src.join("testmap.yaml")).unwrap().replace("testmap.png", &format!("testmap.{ext}"));
+        std::fs::copy(
+            src.join(format!("testmap.{ext}")),
+            dir.join(format!("testmap.{ext}")),
+        )
+        .unwrap();
+        let yaml = std::fs::read_to_string(src.join("testmap.yaml"))
+            .unwrap()
+            .replace("testmap.png", &format!("testmap.{ext}"));
         let path = dir.join(format!("testmap-{ext}.yaml"));
         std::fs::write(&path, yaml).unwrap();
         assert_eq!(check(&path), png, "{ext}");
@@ -126,9 +189,16 @@ fn nav2_testmap_is_the_same_in_png_pgm_and_bmp() {
 #[test]
 fn movingai_maps_match_their_characters() {
     for map in [
-        "dao/den201d.map", "dao/den312d.map", "dao/arena2.map", "dao/den602d.map",
-        "street/Boston_0_256.map", "street/Berlin_0_512.map", "maze/maze512-4-6.map",
-        "random/random512-10-0.map", "room/8room_000.map", "bg512/AR0011SR.map",
+        "dao/den201d.map",
+        "dao/den312d.map",
+        "dao/arena2.map",
+        "dao/den602d.map",
+        "street/Boston_0_256.map",
+        "street/Berlin_0_512.map",
+        "maze/maze512-4-6.map",
+        "random/random512-10-0.map",
+        "room/8room_000.map",
+        "bg512/AR0011SR.map",
     ] {
         let path = data(&format!("movingai/{map}"));
         let v = check(&path);
@@ -137,9 +207,21 @@ fn movingai_maps_match_their_characters() {
         let h: u64 = lines[1].strip_prefix("height ").unwrap().parse().unwrap();
         let w: u64 = lines[2].strip_prefix("width ").unwrap().parse().unwrap();
         let rows = &lines[4..4 + h as usize];
-        let free = rows.iter().flat_map(|r| r.chars()).filter(|c| ".GS".contains(*c)).count() as u64;
-        let blocked = rows.iter().flat_map(|r| r.chars()).filter(|c| "@OTW".contains(*c)).count() as u64;
-        assert_eq!((v["width"].as_u64().unwrap(), v["height"].as_u64().unwrap()), (w, h), "{map}");
+        let free = rows
+            .iter()
+            .flat_map(|r| r.chars())
+            .filter(|c| ".GS".contains(*c))
+            .count() as u64;
+        let blocked = rows
+            .iter()
+            .flat_map(|r| r.chars())
+            .filter(|c| "@OTW".contains(*c))
+            .count() as u64;
+        assert_eq!(
+            (v["width"].as_u64().unwrap(), v["height"].as_u64().unwrap()),
+            (w, h),
+            "{map}"
+        );
         assert_eq!(counts(&v), (blocked, free, 0), "{map}");
         assert_eq!(v["resolution"], 1.0);
         assert_eq!(v["origin"], serde_json::json!([0.0, 0.0, 0.0]));
@@ -164,8 +246,17 @@ fn tempdir(name: &str) -> std::path::PathBuf {
 
 /// Runs `--check` on a bad map and returns the one error line.
 fn bad(path: &Path) -> String {
-    let (code, out, err) = run("map-server", &["--map", path.to_str().unwrap(), "--check", "--json"], T);
-    assert_eq!(code, 1, "expected exit 1 for {}, got {code}; stdout {out:?} stderr {err:?}", path.display());
+    let (code, out, err) = run(
+        "map-server",
+        &["--map", path.to_str().unwrap(), "--check", "--json"],
+        T,
+    );
+    assert_eq!(
+        code,
+        1,
+        "expected exit 1 for {}, got {code}; stdout {out:?} stderr {err:?}",
+        path.display()
+    );
     assert!(out.is_empty(), "nothing on stdout for a bad map: {out:?}");
     assert!(!err.contains("panicked"), "{err}");
     let lines: Vec<&str> = err.lines().collect();
@@ -190,36 +281,81 @@ fn bad_maps_give_one_line_naming_file_and_problem() {
     assert_eq!(check(&write("good.yaml", GOOD_YAML))["width"], 32);
 
     let e = bad(&dir.join("missing.yaml"));
-    assert!(e.contains("missing.yaml") && e.contains("No such file"), "{e}");
+    assert!(
+        e.contains("missing.yaml") && e.contains("No such file"),
+        "{e}"
+    );
 
-    let e = bad(&write("nores.yaml", &GOOD_YAML.replace("resolution: 0.05\n", "")));
-    assert!(e.contains("nores.yaml") && e.contains("missing field `resolution`"), "{e}");
+    let e = bad(&write(
+        "nores.yaml",
+        &GOOD_YAML.replace("resolution: 0.05\n", ""),
+    ));
+    assert!(
+        e.contains("nores.yaml") && e.contains("missing field `resolution`"),
+        "{e}"
+    );
 
-    let e = bad(&write("wrongtype.yaml", &GOOD_YAML.replace("negate: 0", "negate: maybe")));
+    let e = bad(&write(
+        "wrongtype.yaml",
+        &GOOD_YAML.replace("negate: 0", "negate: maybe"),
+    ));
     assert!(e.contains("wrongtype.yaml") && e.contains("negate"), "{e}");
 
     let e = bad(&write("negres.yaml", &GOOD_YAML.replace("0.05", "-0.05")));
-    assert!(e.contains("negres.yaml") && e.contains("resolution") && e.contains("-0.05"), "{e}");
+    assert!(
+        e.contains("negres.yaml") && e.contains("resolution") && e.contains("-0.05"),
+        "{e}"
+    );
 
-    let e = bad(&write("order.yaml", &GOOD_YAML.replace("free_thresh: 0.196", "free_thresh: 0.9")));
-    assert!(e.contains("order.yaml") && e.contains("free_thresh") && e.contains("occupied_thresh"), "{e}");
+    let e = bad(&write(
+        "order.yaml",
+        &GOOD_YAML.replace("free_thresh: 0.196", "free_thresh: 0.9"),
+    ));
+    assert!(
+        e.contains("order.yaml") && e.contains("free_thresh") && e.contains("occupied_thresh"),
+        "{e}"
+    );
 
     std::fs::write(dir.join("trunc.pgm"), &pgm[..pgm.len() / 2]).unwrap();
-    let e = bad(&write("trunc.yaml", &GOOD_YAML.replace("m.pgm", "trunc.pgm")));
-    assert!(e.contains("trunc.pgm") && e.contains("cannot decode image"), "{e}");
+    let e = bad(&write(
+        "trunc.yaml",
+        &GOOD_YAML.replace("m.pgm", "trunc.pgm"),
+    ));
+    assert!(
+        e.contains("trunc.pgm") && e.contains("cannot decode image"),
+        "{e}"
+    );
 
     std::fs::write(dir.join("junk.pgm"), b"P5\n32 x\n255\n\x00\x01").unwrap();
     let e = bad(&write("junk.yaml", &GOOD_YAML.replace("m.pgm", "junk.pgm")));
-    assert!(e.contains("junk.pgm") && e.contains("cannot decode image"), "{e}");
+    assert!(
+        e.contains("junk.pgm") && e.contains("cannot decode image"),
+        "{e}"
+    );
 
-    let e = bad(&write("noimage.yaml", &GOOD_YAML.replace("m.pgm", "gone.pgm")));
+    let e = bad(&write(
+        "noimage.yaml",
+        &GOOD_YAML.replace("m.pgm", "gone.pgm"),
+    ));
     assert!(e.contains("gone.pgm") && e.contains("cannot read"), "{e}");
 
-    let e = bad(&write("ragged.map", "type octile\nheight 3\nwidth 4\nmap\n....\n...\n....\n"));
-    assert!(e.contains("ragged.map:6") && e.contains("row 1 has 3 characters, expected width 4"), "{e}");
+    let e = bad(&write(
+        "ragged.map",
+        "type octile\nheight 3\nwidth 4\nmap\n....\n...\n....\n",
+    ));
+    assert!(
+        e.contains("ragged.map:6") && e.contains("row 1 has 3 characters, expected width 4"),
+        "{e}"
+    );
 
-    let e = bad(&write("terrain.map", "type octile\nheight 1\nwidth 2\nmap\n.x\n"));
-    assert!(e.contains("terrain.map:5") && e.contains("unknown terrain"), "{e}");
+    let e = bad(&write(
+        "terrain.map",
+        "type octile\nheight 1\nwidth 2\nmap\n.x\n",
+    ));
+    assert!(
+        e.contains("terrain.map:5") && e.contains("unknown terrain"),
+        "{e}"
+    );
 
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -51,7 +51,9 @@ pub fn scan(h: &ScanHeader, ranges: &[f32]) -> Value {
 
 /// A plan with its points as `[x, y, yaw]`.
 pub fn plan(h: &PlanHeader, poses: &[Pose2D]) -> Value {
-    let status = PlanStatus::from_wire(h.status).map(PlanStatus::name).unwrap_or("?");
+    let status = PlanStatus::from_wire(h.status)
+        .map(PlanStatus::name)
+        .unwrap_or("?");
     let path: Vec<Value> = poses.iter().map(|p| json!([p.x, p.y, p.yaw])).collect();
     json!({
         "status": status,
@@ -74,7 +76,9 @@ pub fn goal(g: &Goal) -> Value {
 
 /// A velocity command with the stamps and weights it carries.
 pub fn cmd_vel(c: &CmdVel) -> Value {
-    let state = PlannerState::from_wire(c.state).map(PlannerState::name).unwrap_or("?");
+    let state = PlannerState::from_wire(c.state)
+        .map(PlannerState::name)
+        .unwrap_or("?");
     json!({
         "v": c.twist.v_x, "vy": c.twist.v_y, "w": c.twist.w,
         "state": state,
@@ -92,8 +96,12 @@ pub fn cmd_vel(c: &CmdVel) -> Value {
 
 /// A status message.
 pub fn status(s: &Status) -> Value {
-    let process = ProcessKind::from_wire(s.process).map(ProcessKind::name).unwrap_or("?");
-    let event = StatusEvent::from_wire(s.event).map(StatusEvent::name).unwrap_or("?");
+    let process = ProcessKind::from_wire(s.process)
+        .map(ProcessKind::name)
+        .unwrap_or("?");
+    let event = StatusEvent::from_wire(s.event)
+        .map(StatusEvent::name)
+        .unwrap_or("?");
     json!({
         "process": process, "pid": s.pid, "event": event, "code": s.code,
         "value": if s.value.is_finite() { json!(s.value) } else { Value::Null },
@@ -126,7 +134,17 @@ mod tests {
             ..GridHeader::default()
         };
         let v = grid(&h, &[100, -1]);
-        for k in ["width", "height", "resolution", "origin", "occupied", "free", "unknown", "seq", "stamp_ns"] {
+        for k in [
+            "width",
+            "height",
+            "resolution",
+            "origin",
+            "occupied",
+            "free",
+            "unknown",
+            "seq",
+            "stamp_ns",
+        ] {
             assert!(v.get(k).is_some(), "{k}");
         }
         assert_eq!(v["occupied"], 1);

@@ -38,8 +38,8 @@ use core::time::Duration;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::update_connections::UpdateConnections;
-use iceoryx2::prelude::*;
 pub use iceoryx2::prelude::ZeroCopySend;
+use iceoryx2::prelude::*;
 use iceoryx2::service::static_config::messaging_pattern::MessagingPattern as StaticPattern;
 use std::os::fd::RawFd;
 use std::time::Instant;
@@ -52,11 +52,8 @@ pub type Svc = ipc::Service;
 pub type Sample<T> = iceoryx2::sample::Sample<Svc, <T as FixedTopic>::Payload, ()>;
 
 /// A received slice sample: `user_header()` is the header, `payload()` the slice.
-pub type SliceSample<T> = iceoryx2::sample::Sample<
-    Svc,
-    [<T as SliceTopic>::Element],
-    <T as SliceTopic>::Header,
->;
+pub type SliceSample<T> =
+    iceoryx2::sample::Sample<Svc, [<T as SliceTopic>::Element], <T as SliceTopic>::Header>;
 
 /// What went wrong in the IPC layer.
 #[derive(Debug, thiserror::Error)]
@@ -212,7 +209,7 @@ impl Node {
         })
     }
 
-    fn wakeup<T: Topic>(&self, name: &str) -> Result<Wakeup, IpcError> {
+    fn wakeup(&self, name: &str) -> Result<Wakeup, IpcError> {
         let listener = self
             .event(name)?
             .listener_builder()
@@ -288,7 +285,7 @@ impl Node {
                 .open_or_create()
         })
         .map_err(|e| create_err("service", &name, e))?;
-        let wakeup = self.wakeup::<T>(&name)?;
+        let wakeup = self.wakeup(&name)?;
         let port = factory
             .subscriber_builder()
             .buffer_size(T::BUFFER)
@@ -350,7 +347,7 @@ impl Node {
                 .open_or_create()
         })
         .map_err(|e| create_err("service", &name, e))?;
-        let wakeup = self.wakeup::<T>(&name)?;
+        let wakeup = self.wakeup(&name)?;
         let port = factory
             .subscriber_builder()
             .buffer_size(T::BUFFER)
@@ -392,7 +389,9 @@ impl Announcer {
         let Some(joins) = &self.joins else {
             return Ok(false);
         };
-        let joined = joins.try_wait(|_| {}).map_err(|e| IpcError::Wait(format!("{e:?}")))?;
+        let joined = joins
+            .try_wait(|_| {})
+            .map_err(|e| IpcError::Wait(format!("{e:?}")))?;
         if joined == 0 {
             return Ok(false);
         }
@@ -611,7 +610,11 @@ impl<T: FixedTopic> Subscriber<T> {
     /// skipped.
     pub fn receive(&self) -> Result<Option<Sample<T>>, IpcError> {
         loop {
-            let Some(sample) = self.port.receive().map_err(|e| self.wakeup.receive_err(e))? else {
+            let Some(sample) = self
+                .port
+                .receive()
+                .map_err(|e| self.wakeup.receive_err(e))?
+            else {
                 return Ok(None);
             };
             match sample.payload().validate() {
@@ -646,7 +649,11 @@ impl<T: SliceTopic> SliceSubscriber<T> {
     /// skipped.
     pub fn receive(&self) -> Result<Option<SliceSample<T>>, IpcError> {
         loop {
-            let Some(sample) = self.port.receive().map_err(|e| self.wakeup.receive_err(e))? else {
+            let Some(sample) = self
+                .port
+                .receive()
+                .map_err(|e| self.wakeup.receive_err(e))?
+            else {
                 return Ok(None);
             };
             match T::validate(sample.user_header(), sample.payload()) {

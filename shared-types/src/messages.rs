@@ -450,7 +450,11 @@ impl Status {
 
     /// The text up to the first NUL; invalid UTF-8 is replaced.
     pub fn text(&self) -> String {
-        let end = self.text.iter().position(|&b| b == 0).unwrap_or(STATUS_TEXT_LEN);
+        let end = self
+            .text
+            .iter()
+            .position(|&b| b == 0)
+            .unwrap_or(STATUS_TEXT_LEN);
         String::from_utf8_lossy(&self.text[..end]).into_owned()
     }
 }

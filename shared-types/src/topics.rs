@@ -158,9 +158,7 @@ pub const PREFIX: &str = "zeronav";
 
 /// Why a namespace was refused.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error(
-    "namespace {0:?} must be 1 to 64 characters of ASCII letters, digits, '-' or '_'"
-)]
+#[error("namespace {0:?} must be 1 to 64 characters of ASCII letters, digits, '-' or '_'")]
 pub struct InvalidNamespace(pub String);
 
 /// Checks a namespace: 1 to 64 ASCII letters, digits, `-` or `_` (so it is one path segment

@@ -243,8 +243,7 @@ pub fn validate_scan(header: &ScanHeader, ranges: &[f32]) -> Result<(), InvalidM
         f32::MAX as f64,
     )?;
     for &r in ranges {
-        if !(r >= 0.0) {
-            // also catches NaN
+        if r.is_nan() || r < 0.0 {
             return Err(InvalidMessage::OutOfRange {
                 field: "ranges[i]",
                 value: r as f64,

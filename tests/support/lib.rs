@@ -38,7 +38,8 @@ pub fn bin(name: &str) -> PathBuf {
         let release = dir.file_name().is_some_and(|n| n == "release");
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
-        cmd.current_dir(root()).args(["build", "--workspace", "--bins", "--quiet"]);
+        cmd.current_dir(root())
+            .args(["build", "--workspace", "--bins", "--quiet"]);
         if release {
             cmd.arg("--release");
         }
@@ -49,7 +50,11 @@ pub fn bin(name: &str) -> PathBuf {
         assert!(status.success(), "cargo build --workspace --bins failed");
     });
     let path = target_profile_dir().join(name);
-    assert!(path.exists(), "binary {} missing after build", path.display());
+    assert!(
+        path.exists(),
+        "binary {} missing after build",
+        path.display()
+    );
     path
 }
 
@@ -168,7 +173,11 @@ pub fn run(name: &str, args: &[&str], timeout: Duration) -> (i32, String, String
 
 /// Live services of a namespace according to `topic list` (empty when all were cleaned up).
 pub fn live_services(namespace: &str) -> Vec<String> {
-    let (code, out, err) = run("topic", &["list", "--namespace", namespace], Duration::from_secs(20));
+    let (code, out, err) = run(
+        "topic",
+        &["list", "--namespace", namespace],
+        Duration::from_secs(20),
+    );
     assert_eq!(code, 0, "topic list failed: {err}");
     out.lines().map(str::to_string).collect()
 }

@@ -118,7 +118,10 @@ fn run(args: Args) -> anyhow::Result<i32> {
 
 fn check_topic(topic: &str) -> anyhow::Result<()> {
     if !topics::ALL.contains(&topic) {
-        bail!("unknown topic {topic:?}; the topics are {}", topics::ALL.join(", "));
+        bail!(
+            "unknown topic {topic:?}; the topics are {}",
+            topics::ALL.join(", ")
+        );
     }
     Ok(())
 }
@@ -168,24 +171,60 @@ fn for_each_message(
         }};
     }
     match topic {
-        "map" => pump!(node.slice_subscriber::<MapTopic>()?, |s: &shared_types::ipc::SliceSample<MapTopic>| json::grid(s.user_header(), s.payload())),
-        "scan" => pump!(node.slice_subscriber::<ScanTopic>()?, |s: &shared_types::ipc::SliceSample<ScanTopic>| json::scan(s.user_header(), s.payload())),
-        "plan" => pump!(node.slice_subscriber::<PlanTopic>()?, |s: &shared_types::ipc::SliceSample<PlanTopic>| json::plan(s.user_header(), s.payload())),
-        "goal" => pump!(node.subscriber::<GoalTopic>()?, |s: &shared_types::ipc::Sample<GoalTopic>| json::goal(s)),
-        "odom" => pump!(node.subscriber::<OdomTopic>()?, |s: &shared_types::ipc::Sample<OdomTopic>| json::odometry(s)),
-        "cmd_vel" => pump!(node.subscriber::<CmdVelTopic>()?, |s: &shared_types::ipc::Sample<CmdVelTopic>| json::cmd_vel(s)),
-        "status" => pump!(node.subscriber::<StatusTopic>()?, |s: &shared_types::ipc::Sample<StatusTopic>| json::status(s)),
+        "map" => pump!(
+            node.slice_subscriber::<MapTopic>()?,
+            |s: &shared_types::ipc::SliceSample<MapTopic>| json::grid(s.user_header(), s.payload())
+        ),
+        "scan" => pump!(
+            node.slice_subscriber::<ScanTopic>()?,
+            |s: &shared_types::ipc::SliceSample<ScanTopic>| json::scan(
+                s.user_header(),
+                s.payload()
+            )
+        ),
+        "plan" => pump!(
+            node.slice_subscriber::<PlanTopic>()?,
+            |s: &shared_types::ipc::SliceSample<PlanTopic>| json::plan(
+                s.user_header(),
+                s.payload()
+            )
+        ),
+        "goal" => pump!(
+            node.subscriber::<GoalTopic>()?,
+            |s: &shared_types::ipc::Sample<GoalTopic>| json::goal(s)
+        ),
+        "odom" => pump!(
+            node.subscriber::<OdomTopic>()?,
+            |s: &shared_types::ipc::Sample<OdomTopic>| json::odometry(s)
+        ),
+        "cmd_vel" => pump!(
+            node.subscriber::<CmdVelTopic>()?,
+            |s: &shared_types::ipc::Sample<CmdVelTopic>| json::cmd_vel(s)
+        ),
+        "status" => pump!(
+            node.subscriber::<StatusTopic>()?,
+            |s: &shared_types::ipc::Sample<StatusTopic>| json::status(s)
+        ),
         _ => unreachable!("checked above"),
     }
 }
 
-fn echo(topic: &str, namespace: &str, once: bool, as_json: bool, timeout: f64) -> anyhow::Result<i32> {
+fn echo(
+    topic: &str,
+    namespace: &str,
+    once: bool,
+    as_json: bool,
+    timeout: f64,
+) -> anyhow::Result<i32> {
     let timeout = (timeout > 0.0).then(|| Duration::from_secs_f64(timeout));
     for_each_message(topic, namespace, "topic-echo", timeout, |v| {
         if as_json {
             println!("{v}");
         } else {
-            println!("{}\n---", serde_json::to_string_pretty(&v).unwrap_or_default());
+            println!(
+                "{}\n---",
+                serde_json::to_string_pretty(&v).unwrap_or_default()
+            );
         }
         !once
     })?;
@@ -202,7 +241,10 @@ fn hz(topic: &str, namespace: &str, duration: f64) -> anyhow::Result<i32> {
             println!("no messages");
             return;
         }
-        let gaps: Vec<f64> = stamps.windows(2).map(|w| (w[1] - w[0]).as_secs_f64()).collect();
+        let gaps: Vec<f64> = stamps
+            .windows(2)
+            .map(|w| (w[1] - w[0]).as_secs_f64())
+            .collect();
         let mean = gaps.iter().sum::<f64>() / gaps.len() as f64;
         let min = gaps.iter().cloned().fold(f64::INFINITY, f64::min);
         let max = gaps.iter().cloned().fold(0.0, f64::max);
@@ -240,7 +282,13 @@ fn numbers(values: &str, topic: &str, expected: &str) -> anyhow::Result<Vec<f64>
         .collect()
 }
 
-fn publish(topic: &str, namespace: &str, count: u64, rate: f64, values: &str) -> anyhow::Result<i32> {
+fn publish(
+    topic: &str,
+    namespace: &str,
+    count: u64,
+    rate: f64,
+    values: &str,
+) -> anyhow::Result<i32> {
     if !(rate.is_finite() && rate > 0.0) {
         bail!("--rate must be a positive number of messages per second, got {rate}");
     }

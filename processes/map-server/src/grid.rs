@@ -41,7 +41,10 @@ impl GridInfo {
 
     /// The centre of cell (column, row) in the map frame [m].
     pub fn cell_center(&self, col: usize, row: usize) -> (f64, f64) {
-        self.grid_to_world((col as f64 + 0.5) * self.resolution, (row as f64 + 0.5) * self.resolution)
+        self.grid_to_world(
+            (col as f64 + 0.5) * self.resolution,
+            (row as f64 + 0.5) * self.resolution,
+        )
     }
 
     /// A point in the grid's own frame (metres from the origin corner, along its axes) to the
@@ -66,8 +69,7 @@ impl GridInfo {
         let (gx, gy) = self.world_to_grid(x, y);
         let col = (gx / self.resolution).floor();
         let row = (gy / self.resolution).floor();
-        if col >= 0.0 && row >= 0.0 && (col as usize) < self.width && (row as usize) < self.height
-        {
+        if col >= 0.0 && row >= 0.0 && (col as usize) < self.width && (row as usize) < self.height {
             Some((col as usize, row as usize))
         } else {
             None

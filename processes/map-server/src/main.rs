@@ -66,13 +66,24 @@ fn print_summary(grid: &OccupancyGrid, json: bool) {
     } else {
         println!(
             "{} x {} cells of {} m, origin ({}, {}, {} rad): {} occupied, {} free, {} unknown",
-            i.width, i.height, i.resolution, i.origin.x, i.origin.y, i.origin.yaw, c.occupied,
-            c.free, c.unknown
+            i.width,
+            i.height,
+            i.resolution,
+            i.origin.x,
+            i.origin.y,
+            i.origin.yaw,
+            c.occupied,
+            c.free,
+            c.unknown
         );
     }
 }
 
-fn publish(publisher: &SlicePublisher<MapTopic>, grid: &OccupancyGrid, seq: u64) -> anyhow::Result<()> {
+fn publish(
+    publisher: &SlicePublisher<MapTopic>,
+    grid: &OccupancyGrid,
+    seq: u64,
+) -> anyhow::Result<()> {
     publisher.send_with(grid.cells.len(), |header, cells| {
         *header = grid.header(seq, monotonic_ns());
         for (out, &c) in cells.iter_mut().zip(&grid.cells) {
@@ -83,7 +94,9 @@ fn publish(publisher: &SlicePublisher<MapTopic>, grid: &OccupancyGrid, seq: u64)
 }
 
 fn modified(spec: &str) -> Option<SystemTime> {
-    std::fs::metadata(Path::new(spec)).and_then(|m| m.modified()).ok()
+    std::fs::metadata(Path::new(spec))
+        .and_then(|m| m.modified())
+        .ok()
 }
 
 fn serve(args: &Args, mut grid: OccupancyGrid) -> anyhow::Result<()> {
@@ -94,9 +107,17 @@ fn serve(args: &Args, mut grid: OccupancyGrid) -> anyhow::Result<()> {
     publish(&publisher, &grid, seq)?;
     tracing::info!(
         "serving {} ({} x {} cells, map_id {:016x}) on zeronav/{}/map",
-        args.map, grid.info.width, grid.info.height, grid.map_id(), args.namespace
+        args.map,
+        grid.info.width,
+        grid.info.height,
+        grid.map_id(),
+        args.namespace
     );
-    status.send(Status::new(ProcessKind::MapServer, StatusEvent::Ready, &args.map))?;
+    status.send(Status::new(
+        ProcessKind::MapServer,
+        StatusEvent::Ready,
+        &args.map,
+    ))?;
 
     let joins = Fd(publisher.joins_fd().expect("map is a history topic"));
     let watch = Duration::from_secs_f64(args.watch_period.max(0.05));
@@ -127,7 +148,11 @@ fn serve(args: &Args, mut grid: OccupancyGrid) -> anyhow::Result<()> {
             Err(e) => tracing::error!("{e}; still serving the previous map"),
         }
     }
-    let _ = status.send(Status::new(ProcessKind::MapServer, StatusEvent::Stopping, "signal"));
+    let _ = status.send(Status::new(
+        ProcessKind::MapServer,
+        StatusEvent::Stopping,
+        "signal",
+    ));
     tracing::info!("stopped");
     Ok(())
 }

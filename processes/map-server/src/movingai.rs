@@ -21,7 +21,10 @@ fn format_err(path: &Path, line: usize, message: impl Into<String>) -> MapError 
 
 /// Parses a `.map` file's text; `path` names it in errors.
 pub fn parse_map(text: &str, path: &Path) -> Result<OccupancyGrid, MapError> {
-    let mut lines = text.lines().map(|l| l.strip_suffix('\r').unwrap_or(l)).enumerate();
+    let mut lines = text
+        .lines()
+        .map(|l| l.strip_suffix('\r').unwrap_or(l))
+        .enumerate();
     let mut height = None;
     let mut width = None;
     // Header: `type ...`, `height H`, `width W` in any order, ended by `map`.
@@ -45,7 +48,11 @@ pub fn parse_map(text: &str, path: &Path) -> Result<OccupancyGrid, MapError> {
         }
     }
     let (Some(height), Some(width)) = (height, width) else {
-        return Err(format_err(path, 1, "header must give both height and width"));
+        return Err(format_err(
+            path,
+            1,
+            "header must give both height and width",
+        ));
     };
     if width.saturating_mul(height) > MAX_GRID_CELLS {
         return Err(MapError::Size {
@@ -68,23 +75,24 @@ pub fn parse_map(text: &str, path: &Path) -> Result<OccupancyGrid, MapError> {
             return Err(format_err(
                 path,
                 n + 1,
-                format!("row {row} has {} characters, expected width {width}", line.len()),
+                format!(
+                    "row {row} has {} characters, expected width {width}",
+                    line.len()
+                ),
             ));
         }
         for (col, ch) in line.bytes().enumerate() {
             cells.push(match ch {
                 b'.' | b'G' | b'S' => FREE,
                 b'@' | b'O' | b'T' | b'W' => OCCUPIED,
-                other => {
-                    return Err(format_err(
-                        path,
-                        n + 1,
-                        format!(
-                            "unknown terrain {:?} at column {col} (passable: . G S; blocked: @ O T W)",
-                            other as char
-                        ),
-                    ))
-                }
+                other => return Err(format_err(
+                    path,
+                    n + 1,
+                    format!(
+                        "unknown terrain {:?} at column {col} (passable: . G S; blocked: @ O T W)",
+                        other as char
+                    ),
+                )),
             });
         }
     }
@@ -152,7 +160,10 @@ pub struct ScenProblem {
 /// Parses a `.scen` file: `version 1` (tab-separated) or the old `version 1.0`
 /// (space-separated), CRLF or LF.
 pub fn parse_scen(text: &str, path: &Path) -> Result<Vec<ScenProblem>, MapError> {
-    let mut lines = text.lines().map(|l| l.strip_suffix('\r').unwrap_or(l)).enumerate();
+    let mut lines = text
+        .lines()
+        .map(|l| l.strip_suffix('\r').unwrap_or(l))
+        .enumerate();
     match lines.next() {
         Some((_, l)) if matches!(l.trim(), "version 1" | "version 1.0") => {}
         other => {
@@ -176,12 +187,19 @@ pub fn parse_scen(text: &str, path: &Path) -> Result<Vec<ScenProblem>, MapError>
             return Err(format_err(
                 path,
                 n + 1,
-                format!("expected 9 fields (bucket map width height sx sy gx gy length), got {}", fields.len()),
+                format!(
+                    "expected 9 fields (bucket map width height sx sy gx gy length), got {}",
+                    fields.len()
+                ),
             ));
         }
         let int = |i: usize, what: &str| -> Result<usize, MapError> {
             fields[i].parse::<usize>().map_err(|_| {
-                format_err(path, n + 1, format!("{what} must be a whole number, got {:?}", fields[i]))
+                format_err(
+                    path,
+                    n + 1,
+                    format!("{what} must be a whole number, got {:?}", fields[i]),
+                )
             })
         };
         let optimal_length = fields[8]
@@ -189,7 +207,11 @@ pub fn parse_scen(text: &str, path: &Path) -> Result<Vec<ScenProblem>, MapError>
             .ok()
             .filter(|v| v.is_finite() && *v >= 0.0)
             .ok_or_else(|| {
-                format_err(path, n + 1, format!("optimal length must be a number >= 0, got {:?}", fields[8]))
+                format_err(
+                    path,
+                    n + 1,
+                    format!("optimal length must be a number >= 0, got {:?}", fields[8]),
+                )
             })?;
         problems.push(ScenProblem {
             bucket: int(0, "bucket")? as u32,
@@ -235,9 +257,15 @@ mod tests {
         let e = parse_map(text, Path::new("r.map")).unwrap_err().to_string();
         assert_eq!(e, "r.map:6: row 1 has 2 characters, expected width 3");
         let short = "type octile\nheight 3\nwidth 1\nmap\n.\n";
-        assert!(parse_map(short, Path::new("s.map")).unwrap_err().to_string().contains("expected 3 map rows"));
+        assert!(parse_map(short, Path::new("s.map"))
+            .unwrap_err()
+            .to_string()
+            .contains("expected 3 map rows"));
         let bad = "type octile\nheight 1\nwidth 1\nmap\nx\n";
-        assert!(parse_map(bad, Path::new("b.map")).unwrap_err().to_string().contains("unknown terrain"));
+        assert!(parse_map(bad, Path::new("b.map"))
+            .unwrap_err()
+            .to_string()
+            .contains("unknown terrain"));
     }
 
     #[test]

@@ -88,9 +88,8 @@ pub fn parse_yaml(text: &str, path: &Path) -> Result<MapYaml, MapError> {
             message: format!("missing field `{field}`"),
         })
     };
-    let shown = |v: &serde_yaml_ng::Value| {
-        short(serde_yaml_ng::to_string(v).unwrap_or_default().trim())
-    };
+    let shown =
+        |v: &serde_yaml_ng::Value| short(serde_yaml_ng::to_string(v).unwrap_or_default().trim());
     let number = |field: &'static str| -> Result<f64, MapError> {
         let v = get(field)?;
         v.as_f64()
@@ -99,7 +98,11 @@ pub fn parse_yaml(text: &str, path: &Path) -> Result<MapYaml, MapError> {
     let image = match get("image")? {
         serde_yaml_ng::Value::String(s) => s.clone(),
         other => {
-            return Err(field_err(path, "image", format!("must be a file name, got {}", shown(other))))
+            return Err(field_err(
+                path,
+                "image",
+                format!("must be a file name, got {}", shown(other)),
+            ))
         }
     };
     let resolution = number("resolution")?;
@@ -114,7 +117,11 @@ pub fn parse_yaml(text: &str, path: &Path) -> Result<MapYaml, MapError> {
         None => None,
         Some(serde_yaml_ng::Value::String(s)) => Some(s.as_str()),
         Some(other) => {
-            return Err(field_err(path, "mode", format!("must be trinary, scale or raw, got {}", shown(other))))
+            return Err(field_err(
+                path,
+                "mode",
+                format!("must be trinary, scale or raw, got {}", shown(other)),
+            ))
         }
     };
     if !(resolution.is_finite() && resolution > 0.0) {
@@ -128,7 +135,10 @@ pub fn parse_yaml(text: &str, path: &Path) -> Result<MapYaml, MapError> {
         return Err(field_err(
             path,
             "origin",
-            format!("must be three finite numbers [x, y, yaw], got {}", shown(get("origin")?)),
+            format!(
+                "must be three finite numbers [x, y, yaw], got {}",
+                shown(get("origin")?)
+            ),
         ));
     }
     // Nav2 reads negate as an int, falling back to a bool.
@@ -143,9 +153,16 @@ pub fn parse_yaml(text: &str, path: &Path) -> Result<MapYaml, MapError> {
             ));
         }
     };
-    for (field, v) in [("occupied_thresh", occupied_thresh), ("free_thresh", free_thresh)] {
+    for (field, v) in [
+        ("occupied_thresh", occupied_thresh),
+        ("free_thresh", free_thresh),
+    ] {
         if !(0.0..=1.0).contains(&v) {
-            return Err(field_err(path, field, format!("must be within [0, 1], got {v}")));
+            return Err(field_err(
+                path,
+                field,
+                format!("must be within [0, 1], got {v}"),
+            ));
         }
     }
     if free_thresh >= occupied_thresh {
@@ -171,7 +188,11 @@ pub fn parse_yaml(text: &str, path: &Path) -> Result<MapYaml, MapError> {
         }
     };
     if image.is_empty() {
-        return Err(field_err(path, "image", "must name an image file, got \"\"".into()));
+        return Err(field_err(
+            path,
+            "image",
+            "must name an image file, got \"\"".into(),
+        ));
     }
     let image = match Path::new(&image) {
         p if p.is_absolute() => p.to_path_buf(),
@@ -250,7 +271,11 @@ pub fn grid_from_image(yaml: &MapYaml, img: &DynamicImage) -> Result<OccupancyGr
         DynamicImage::ImageRgba8(b) => {
             for (i, p) in b.pixels().enumerate() {
                 let [r, g, bl, a] = p.0;
-                put(i, (r as f64 + g as f64 + bl as f64) / 3.0 / M8, Some(a as f64 / M8));
+                put(
+                    i,
+                    (r as f64 + g as f64 + bl as f64) / 3.0 / M8,
+                    Some(a as f64 / M8),
+                );
             }
         }
         DynamicImage::ImageLuma16(b) => {
@@ -373,13 +398,25 @@ mod tests {
         assert!(e.contains("resolution") && e.contains("-0.05"), "{e}");
         let swapped = base.replace("0.65", "0.1");
         let e = parse_yaml(&swapped, p).unwrap_err().to_string();
-        assert!(e.contains("free_thresh") && e.contains("occupied_thresh"), "{e}");
+        assert!(
+            e.contains("free_thresh") && e.contains("occupied_thresh"),
+            "{e}"
+        );
         let wrong_type = base.replace("resolution: 0.05", "resolution: fine");
-        assert!(parse_yaml(&wrong_type, p).unwrap_err().to_string().contains("resolution"));
+        assert!(parse_yaml(&wrong_type, p)
+            .unwrap_err()
+            .to_string()
+            .contains("resolution"));
         let origin2 = base.replace("[0, 0, 0]", "[0, 0]");
-        assert!(parse_yaml(&origin2, p).unwrap_err().to_string().contains("origin"));
+        assert!(parse_yaml(&origin2, p)
+            .unwrap_err()
+            .to_string()
+            .contains("origin"));
         let mode = format!("{base}mode: fancy\n");
-        assert!(parse_yaml(&mode, p).unwrap_err().to_string().contains("mode"));
+        assert!(parse_yaml(&mode, p)
+            .unwrap_err()
+            .to_string()
+            .contains("mode"));
         let negate_bool = base.replace("negate: 0", "negate: true");
         assert!(parse_yaml(&negate_bool, p).unwrap().negate);
     }
