@@ -1,1 +1,391 @@
-pub fn x() {}
+//! The global planner of zeronav: grid A* as in the paper's Sec. II, pure (no IPC).
+//!
+//! - [`config`]: [`GlobalPlannerConfig`], every parameter with its default.
+//! - [`costmap`]: what the search sees of a map: obstacles, inflation, the safety cost s(n).
+//! - [`astar`]: the search engine, traditional (8 directions) or improved (24 directions).
+//! - [`optimize`]: path-point optimisation (collinear removal, line-of-sight pruning).
+//! - [`path`]: points and the metrics of Tables I and II.
+//!
+//! A [`Planner`] ties them together for one map: it prepares the costmap once and reuses the
+//! search's memory for every plan. Design decision: the safety cost is accumulated along the
+//! path (a sum over its steps) rather than added once per node, so the search stays a
+//! consistent best-first search and is optimal for a * length + c * safety when b <= a.
+//!
+//! ```
+//! use global_planner::{GlobalPlannerConfig, Planner, Point};
+//! let grid = map_server::load("paper")?;
+//! let mut planner = Planner::new(&grid, GlobalPlannerConfig::traditional())?;
+//! let plan = planner.plan(Point::new(3.0, 3.0), Point::new(28.0, 20.0))?;
+//! assert!((plan.raw_metrics().length_m - 34.971).abs() < 1e-3);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![deny(missing_docs)]
+
+pub mod astar;
+pub mod config;
+pub mod costmap;
+pub mod optimize;
+pub mod path;
+
+pub use config::{Algorithm, GlobalPlannerConfig};
+pub use path::{metrics, PathMetrics, Point};
+
+use astar::{Search, SearchFailure, Weights};
+use costmap::Costmap;
+use map_server::OccupancyGrid;
+
+/// Why no plan came back (Nav2's planner error kinds).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlanError {
+    /// A configuration value is out of range.
+    #[error("invalid global planner configuration: {0}")]
+    InvalidConfig(String),
+    /// The start lies outside the map.
+    #[error("start ({x}, {y}) is outside the map")]
+    StartOutsideMap {
+        /// x [m].
+        x: f64,
+        /// y [m].
+        y: f64,
+    },
+    /// The goal lies outside the map.
+    #[error("goal ({x}, {y}) is outside the map")]
+    GoalOutsideMap {
+        /// x [m].
+        x: f64,
+        /// y [m].
+        y: f64,
+    },
+    /// The start cell is an obstacle or within the inflation radius of one.
+    #[error("start ({x}, {y}) is in an obstacle (or within the inflation radius of one)")]
+    StartOccupied {
+        /// x [m].
+        x: f64,
+        /// y [m].
+        y: f64,
+    },
+    /// The goal cell is an obstacle or within the inflation radius of one.
+    #[error("goal ({x}, {y}) is in an obstacle (or within the inflation radius of one)")]
+    GoalOccupied {
+        /// x [m].
+        x: f64,
+        /// y [m].
+        y: f64,
+    },
+    /// No path connects start and goal.
+    #[error("no path from start to goal ({expansions} cells searched)")]
+    NoPath {
+        /// Cells expanded before the open list ran empty.
+        expansions: u64,
+    },
+    /// The search hit `max_expansions`.
+    #[error("search gave up after {expansions} expansions (max_expansions)")]
+    IterationLimit {
+        /// The limit that was reached.
+        expansions: u64,
+    },
+}
+
+impl PlanError {
+    /// True for the failures that mean "unreachable", not "bad input".
+    pub fn is_unreachable(&self) -> bool {
+        matches!(self, Self::NoPath { .. } | Self::IterationLimit { .. })
+    }
+}
+
+/// A plan: the search's path and, when optimisation is on, the optimised one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// The search's path through cell centres, start cell first, goal cell last.
+    pub raw: Vec<Point>,
+    /// The path to follow: `raw` after optimisation (or `raw` itself when it is off).
+    pub path: Vec<Point>,
+    /// Cells expanded by the search.
+    pub expansions: u64,
+}
+
+impl Plan {
+    /// Metrics of the search's path.
+    pub fn raw_metrics(&self) -> PathMetrics {
+        metrics(&self.raw)
+    }
+
+    /// Metrics of the path to follow.
+    pub fn metrics(&self) -> PathMetrics {
+        metrics(&self.path)
+    }
+}
+
+/// Plans on one map with one configuration, reusing its memory between plans.
+#[derive(Debug, Clone)]
+pub struct Planner {
+    config: GlobalPlannerConfig,
+    costmap: Costmap,
+    search: Search,
+}
+
+impl Planner {
+    /// Prepares planning on `grid` (costmap, safety cost, search memory).
+    pub fn new(grid: &OccupancyGrid, config: GlobalPlannerConfig) -> Result<Self, PlanError> {
+        config.validate().map_err(PlanError::InvalidConfig)?;
+        let costmap = Costmap::new(grid, &config);
+        let search = Search::new(config.algorithm, &costmap);
+        Ok(Planner {
+            config,
+            costmap,
+            search,
+        })
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &GlobalPlannerConfig {
+        &self.config
+    }
+
+    /// The costmap the search runs on.
+    pub fn costmap(&self) -> &Costmap {
+        &self.costmap
+    }
+
+    /// True when the cell containing (x, y) is inside the map and traversable.
+    pub fn is_free(&self, x: f64, y: f64) -> bool {
+        self.costmap
+            .info
+            .world_to_cell(x, y)
+            .is_some_and(|(c, r)| !self.costmap.blocked[self.costmap.index(c, r)])
+    }
+
+    /// The centre of the traversable cell nearest to `p` within `max_m` [m], if any.
+    pub fn nearest_free(&self, p: Point, max_m: f64) -> Option<Point> {
+        let info = self.costmap.info;
+        let (gx, gy) = info.world_to_grid(p.x, p.y);
+        let (cx, cy) = ((gx / info.resolution).floor() as i64, (gy / info.resolution).floor() as i64);
+        let k = (max_m / info.resolution).ceil() as i64;
+        let mut best: Option<(f64, Point)> = None;
+        for r in cy - k..=cy + k {
+            for c in cx - k..=cx + k {
+                if c < 0 || r < 0 || c >= info.width as i64 || r >= info.height as i64 {
+                    continue;
+                }
+                let (c, r) = (c as usize, r as usize);
+                if self.costmap.blocked[self.costmap.index(c, r)] {
+                    continue;
+                }
+                let (x, y) = info.cell_center(c, r);
+                let q = Point::new(x, y);
+                let d = q.distance(&p);
+                if d <= max_m && best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, q));
+                }
+            }
+        }
+        best.map(|(_, q)| q)
+    }
+
+    /// Plans from `start` to `goal` (map frame, metres).
+    pub fn plan(&mut self, start: Point, goal: Point) -> Result<Plan, PlanError> {
+        let info = self.costmap.info;
+        let s = info
+            .world_to_cell(start.x, start.y)
+            .ok_or(PlanError::StartOutsideMap { x: start.x, y: start.y })?;
+        let g = info
+            .world_to_cell(goal.x, goal.y)
+            .ok_or(PlanError::GoalOutsideMap { x: goal.x, y: goal.y })?;
+        if self.costmap.blocked[self.costmap.index(s.0, s.1)] {
+            return Err(PlanError::StartOccupied { x: start.x, y: start.y });
+        }
+        if self.costmap.blocked[self.costmap.index(g.0, g.1)] {
+            return Err(PlanError::GoalOccupied { x: goal.x, y: goal.y });
+        }
+        self.plan_cells(s, g)
+    }
+
+    /// Plans between two cells (column, row), which must be traversable.
+    pub fn plan_cells(
+        &mut self,
+        start: (usize, usize),
+        goal: (usize, usize),
+    ) -> Result<Plan, PlanError> {
+        let cm = &self.costmap;
+        let weights = Weights {
+            length: self.config.length_weight,
+            heuristic: self.config.heuristic_weight,
+            // The traditional search is eq. 1: no safety term.
+            safety: match self.config.algorithm {
+                Algorithm::Traditional => 0.0,
+                Algorithm::Improved => self.config.safety_weight,
+            },
+        };
+        let result = self
+            .search
+            .run(
+                cm,
+                cm.index(start.0, start.1),
+                cm.index(goal.0, goal.1),
+                weights,
+                self.config.max_expansions,
+            )
+            .map_err(|f| match f {
+                SearchFailure::NoPath => PlanError::NoPath {
+                    expansions: self.search.expansions,
+                },
+                SearchFailure::IterationLimit => PlanError::IterationLimit {
+                    expansions: self.search.expansions,
+                },
+            })?;
+        let raw: Vec<Point> = result
+            .cells
+            .iter()
+            .map(|&(c, r)| {
+                let (x, y) = cm.info.cell_center(c, r);
+                Point::new(x, y)
+            })
+            .collect();
+        let path = if self.config.optimize {
+            // Shortcuts must also respect the inflation: a robot with a body follows them.
+            let threshold = self
+                .config
+                .safety_threshold_m
+                .max(self.config.inflation_radius_m);
+            let key = optimize::remove_collinear(&raw);
+            optimize::prune_line_of_sight(&key, cm, threshold)
+        } else {
+            raw.clone()
+        };
+        Ok(Plan {
+            raw,
+            path,
+            expansions: result.expansions,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use map_server::GridInfo;
+    use shared_types::messages::Pose2D;
+
+    /// A grid drawn as text, top row first; `#` is occupied.
+    pub(crate) fn grid(rows: &[&str]) -> OccupancyGrid {
+        let h = rows.len();
+        let w = rows[0].len();
+        let mut cells = vec![0i8; w * h];
+        for (i, r) in rows.iter().enumerate() {
+            for (c, ch) in r.bytes().enumerate() {
+                cells[(h - 1 - i) * w + c] = if ch == b'#' { 100 } else { 0 };
+            }
+        }
+        OccupancyGrid {
+            info: GridInfo {
+                width: w,
+                height: h,
+                resolution: 1.0,
+                origin: Pose2D::default(),
+            },
+            cells,
+        }
+    }
+
+    fn centre(c: usize, r: usize) -> Point {
+        Point::new(c as f64 + 0.5, r as f64 + 0.5)
+    }
+
+    #[test]
+    fn tiny_map_traditional_and_improved() {
+        let g = grid(&[
+            "......", //
+            ".####.", //
+            "......", //
+        ]);
+        let mut t = Planner::new(&g, GlobalPlannerConfig::traditional()).unwrap();
+        let p = t.plan(centre(0, 0), centre(5, 2)).unwrap();
+        // around the wall: 5 along the bottom... optimal 8-connected length
+        let opt = 3.0 + 2.0 * 2f64.sqrt(); // (0,0)->(5,0) diagonal up twice at the end is blocked by no-corner-cutting
+        assert!(p.raw_metrics().length_m <= 5.0 + 2.0 + 1e-9);
+        assert!(p.raw_metrics().length_m >= opt - 1e-9);
+        let mut i = Planner::new(
+            &g,
+            GlobalPlannerConfig {
+                safety_weight: 0.0,
+                optimize: false,
+                ..GlobalPlannerConfig::default()
+            },
+        )
+        .unwrap();
+        let q = i.plan(centre(0, 0), centre(5, 2)).unwrap();
+        assert!(q.raw_metrics().length_m <= p.raw_metrics().length_m + 1e-9);
+    }
+
+    #[test]
+    fn no_corner_cutting() {
+        let g = grid(&[
+            ".#", //
+            "#.", //
+        ]);
+        let mut t = Planner::new(&g, GlobalPlannerConfig::traditional()).unwrap();
+        assert!(matches!(
+            t.plan(centre(0, 1), centre(1, 0)),
+            Err(PlanError::NoPath { .. })
+        ));
+    }
+
+    #[test]
+    fn errors_for_bad_start_and_goal() {
+        let g = grid(&["..#"]);
+        let mut t = Planner::new(&g, GlobalPlannerConfig::traditional()).unwrap();
+        assert!(matches!(
+            t.plan(Point::new(-1.0, 0.5), centre(0, 0)),
+            Err(PlanError::StartOutsideMap { .. })
+        ));
+        assert!(matches!(
+            t.plan(centre(0, 0), Point::new(9.0, 0.5)),
+            Err(PlanError::GoalOutsideMap { .. })
+        ));
+        assert!(matches!(
+            t.plan(centre(2, 0), centre(0, 0)),
+            Err(PlanError::StartOccupied { .. })
+        ));
+        assert!(matches!(
+            t.plan(centre(0, 0), centre(2, 0)),
+            Err(PlanError::GoalOccupied { .. })
+        ));
+    }
+
+    #[test]
+    fn iteration_limit_is_reported() {
+        let g = grid(&["..........", ".........."]);
+        let cfg = GlobalPlannerConfig {
+            max_expansions: 3,
+            ..GlobalPlannerConfig::traditional()
+        };
+        let mut t = Planner::new(&g, cfg).unwrap();
+        assert_eq!(
+            t.plan(centre(0, 0), centre(9, 1)),
+            Err(PlanError::IterationLimit { expansions: 3 })
+        );
+    }
+
+    #[test]
+    fn optimised_path_is_shorter_and_has_fewer_points() {
+        let g = grid(&[
+            "..........", //
+            "..........", //
+            "....##....", //
+            "..........", //
+            "..........", //
+        ]);
+        let mut p = Planner::new(&g, GlobalPlannerConfig::default()).unwrap();
+        let plan = p.plan(centre(0, 0), centre(9, 4)).unwrap();
+        let (raw, opt) = (plan.raw_metrics(), plan.metrics());
+        assert!(opt.points < raw.points, "{raw:?} {opt:?}");
+        assert!(opt.length_m <= raw.length_m + 1e-9);
+        // every optimised segment keeps its clearance, or is a straight run of the raw path
+        let key = optimize::remove_collinear(&plan.raw);
+        let mut c = optimize::Clearance::new(p.costmap());
+        for w in plan.path.windows(2) {
+            assert!(c.segment_clear(w[0], w[1], 0.5) || key.windows(2).any(|k| k == w), "{w:?}");
+        }
+    }
+}

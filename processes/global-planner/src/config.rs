@@ -1,0 +1,117 @@
+//! The global planner's parameters, one struct, loadable from a launch file's
+//! `[global_planner]` table. Defaults follow the paper (Sec. II) and PAPER-NOTES.
+
+use serde::{Deserialize, Serialize};
+
+/// Which search runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algorithm {
+    /// 8-connected A* (eq. 1, 2): sqrt 2 diagonals, no corner cutting.
+    Traditional,
+    /// 24-direction A* with the safety cost (eq. 3), Fig. 2/3.
+    Improved,
+}
+
+impl std::str::FromStr for Algorithm {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "traditional" => Ok(Self::Traditional),
+            "improved" => Ok(Self::Improved),
+            _ => Err(format!("planner must be traditional or improved, got {s:?}")),
+        }
+    }
+}
+
+/// Parameters of the global planner. Distances are in metres, so one configuration serves a
+/// 1 m grid and a 3 cm SLAM map alike.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GlobalPlannerConfig {
+    /// Search variant. Default `improved`.
+    pub algorithm: Algorithm,
+    /// Weight a of the path length g(n) in eq. 3. Default 1.
+    pub length_weight: f64,
+    /// Weight b of the heuristic h(n) in eq. 3 (b <= a keeps the search optimal). Default 1.
+    pub heuristic_weight: f64,
+    /// Weight c of the safety cost s(n) in eq. 3; 0 turns it off. Only the improved search
+    /// uses it. Default 0.5: on the paper map this keeps the path in the middle of the 3-cell
+    /// passage (Fig. 5) while lengthening it by under 2 %.
+    pub safety_weight: f64,
+    /// Radius of the window in which s(n) counts occupied cells [m]. Default 1.0 (the 8
+    /// neighbours on the paper's 1 m grid).
+    pub safety_window_m: f64,
+    /// Run the path-point optimisation (Sec. II.E). Default true.
+    pub optimize: bool,
+    /// Line-of-sight shortcuts keep more than this clearance from obstacle cell squares [m].
+    /// Default 0.5 (half a cell of the paper's grid).
+    pub safety_threshold_m: f64,
+    /// Cells whose centre is closer than this to an occupied cell's square are not traversable
+    /// [m]; the process sets it to the robot radius. Default 0.
+    pub inflation_radius_m: f64,
+    /// Treat unknown cells (-1) as occupied. Default true.
+    pub unknown_is_occupied: bool,
+    /// Cells with at least this occupancy (0..100) are obstacles. Default 65 (as ROS's
+    /// occupied_thresh 0.65).
+    pub occupied_threshold: i8,
+    /// Most node expansions before a search gives up with `IterationLimit`. Default 50,000,000.
+    pub max_expansions: u64,
+}
+
+impl Default for GlobalPlannerConfig {
+    fn default() -> Self {
+        Self {
+            algorithm: Algorithm::Improved,
+            length_weight: 1.0,
+            heuristic_weight: 1.0,
+            safety_weight: 0.5,
+            safety_window_m: 1.0,
+            optimize: true,
+            safety_threshold_m: 0.5,
+            inflation_radius_m: 0.0,
+            unknown_is_occupied: true,
+            occupied_threshold: 65,
+            max_expansions: 50_000_000,
+        }
+    }
+}
+
+impl GlobalPlannerConfig {
+    /// The paper's traditional A*: 8-connected, no safety cost, no optimisation.
+    pub fn traditional() -> Self {
+        Self {
+            algorithm: Algorithm::Traditional,
+            safety_weight: 0.0,
+            optimize: false,
+            ..Self::default()
+        }
+    }
+
+    /// Checks every value; the error names the field and the value.
+    pub fn validate(&self) -> Result<(), String> {
+        let non_negative = [
+            ("length_weight", self.length_weight),
+            ("heuristic_weight", self.heuristic_weight),
+            ("safety_weight", self.safety_weight),
+            ("safety_window_m", self.safety_window_m),
+            ("safety_threshold_m", self.safety_threshold_m),
+            ("inflation_radius_m", self.inflation_radius_m),
+        ];
+        for (field, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{field} must be a finite number >= 0, got {v}"));
+            }
+        }
+        if self.length_weight <= 0.0 {
+            return Err(format!("length_weight must be > 0, got {}", self.length_weight));
+        }
+        if !(0..=100).contains(&self.occupied_threshold) {
+            return Err(format!(
+                "occupied_threshold must be within 0..=100, got {}",
+                self.occupied_threshold
+            ));
+        }
+        Ok(())
+    }
+}
