@@ -104,7 +104,10 @@ impl RejectionReport {
             .2
             .is_none_or(|t| t.elapsed() >= Self::LOG_PERIOD);
         if due {
-            tracing::warn!("refused a message on {topic}: {reason} ({} refused so far)", self.total);
+            tracing::warn!(
+                "refused a message on {topic}: {reason} ({} refused so far)",
+                self.total
+            );
             self.seen[entry].2 = Some(std::time::Instant::now());
         }
         let mut s = crate::messages::Status::new(

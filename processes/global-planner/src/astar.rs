@@ -1,8 +1,9 @@
 //! Grid A*: the traditional 8-connected search (eq. 1, 2) and the improved 24-direction search
 //! with the safety cost (eq. 3, Fig. 2/3).
 //!
-//! Both run on one engine: flat arrays indexed by padded cell, a binary heap with lazy
-//! deletion, generation stamps instead of clearing arrays between searches, and no hashing.
+//! Both run on one engine: flat arrays indexed by padded cell, a bucketed open list with
+//! lazy deletion, generation stamps instead of clearing arrays between searches, and no hashing.
+//! Parents are not stored: a cell's state word records the move that reached it.
 //! A step's cost is `(a + c * s(target)) * length` [m]; the priority adds `b * h(n)`, with
 //! h the Euclidean distance to the goal (eq. 2). PAPER-NOTES: s is weighted by the step length
 //! and normalised by the window size so the cost does not depend on the grid's resolution; on
@@ -17,7 +18,6 @@
 
 use crate::config::Algorithm;
 use crate::costmap::Costmap;
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 /// One move: the cell offset, its length in cells, and the cells that must be free besides
@@ -100,42 +100,115 @@ fn moves(algorithm: Algorithm) -> Vec<Move> {
     out
 }
 
+/// Most cells a move's segment passes besides its endpoints (the long diagonal: 5).
+const MAX_THROUGH: usize = 5;
+
 /// A move resolved to padded-index offsets for one costmap stride.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 struct IndexedMove {
     offset: isize,
     length_m: f64,
-    through: Vec<isize>,
+    through_len: usize,
+    through: [isize; MAX_THROUGH],
 }
 
-/// An entry of the open list; ordered so the heap pops the smallest f, ties going to the
-/// larger cost so far (deeper nodes first: fewer expansions on open ground).
-#[derive(Debug, Clone, Copy)]
-struct Open {
-    f: f64,
-    cost: f64,
-    index: u32,
+/// An open-list entry packed into one integer for a fast heap: the max-heap pops the
+/// smallest f first and, among equal f, the larger cost so far (deeper nodes: fewer expansions
+/// on open ground). f is >= 0, so its IEEE bits order like the numbers.
+#[inline]
+fn open_key(f: f64, cost: f64, index: usize) -> u128 {
+    let f_part = (u64::MAX - f.to_bits()) as u128;
+    let cost_part = (cost as f32).to_bits() as u128;
+    (f_part << 64) | (cost_part << 32) | index as u128
 }
 
-impl PartialEq for Open {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
+/// The open list: a ring of f-buckets with an exact heap for the current bucket only.
+///
+/// With a consistent heuristic A* pops f in non-decreasing order, and every open entry's f
+/// lies within `span` (the most one step can raise f: (a + c) * longest move + b * longest
+/// move) of the smallest one. So entries are dropped into buckets of width `span / BUCKETS`
+/// in O(1), and only the bucket being expanded is kept as a heap: the order stays exact, and
+/// the heap a pop walks holds a few dozen entries instead of thousands.
+#[derive(Debug, Clone)]
+struct OpenList {
+    /// 1 / bucket width.
+    inv_width: f64,
+    current: u64,
+    ring: Vec<Vec<u128>>,
+    heap: BinaryHeap<u128>,
+    len: usize,
+}
+
+/// Buckets across one span of f.
+const BUCKETS: usize = 256;
+/// Ring size: a power of two above `BUCKETS + 1`, so a slot is a mask, not a division.
+const RING: usize = 512;
+
+impl OpenList {
+    fn new() -> Self {
+        OpenList {
+            inv_width: 1.0,
+            current: 0,
+            ring: vec![Vec::new(); RING],
+            heap: BinaryHeap::new(),
+            len: 0,
+        }
+    }
+
+    /// Empties the list for a search whose f can rise by at most `span` per step, starting at
+    /// `f0`.
+    fn reset(&mut self, span: f64, f0: f64) {
+        for b in &mut self.ring {
+            b.clear();
+        }
+        self.heap.clear();
+        self.len = 0;
+        // widen a little: rounding can make a step raise f by an ulp more than the bound
+        let width = (span * (1.0 + 1e-9)).max(f64::MIN_POSITIVE) / BUCKETS as f64;
+        self.inv_width = 1.0 / width;
+        self.current = (f0 * self.inv_width) as u64;
+    }
+
+    #[inline]
+    fn push(&mut self, f: f64, key: u128) {
+        let b = (f * self.inv_width) as u64;
+        if b <= self.current {
+            self.heap.push(key);
+        } else {
+            debug_assert!(b - self.current < RING as u64, "f {f} beyond the span");
+            let slot = b as usize & (RING - 1);
+            self.ring[slot].push(key);
+        }
+        self.len += 1;
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<u128> {
+        loop {
+            if let Some(key) = self.heap.pop() {
+                self.len -= 1;
+                return Some(key);
+            }
+            if self.len == 0 {
+                return None;
+            }
+            self.current += 1;
+            let slot = self.current as usize & (RING - 1);
+            let bucket = std::mem::take(&mut self.ring[slot]);
+            // reuse both allocations: the heap's vector becomes the bucket's
+            let mut heap_vec = std::mem::take(&mut self.heap).into_vec();
+            heap_vec.clear();
+            self.ring[slot] = heap_vec;
+            self.heap = BinaryHeap::from(bucket);
+        }
     }
 }
-impl Eq for Open {}
-impl PartialOrd for Open {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Open {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other
-            .f
-            .total_cmp(&self.f)
-            .then(self.cost.total_cmp(&other.cost))
-    }
-}
+
+/// Per-cell search state word: `BLOCKED`, or the search's stamp in the high bits and the move
+/// that reached the cell in the low 5 bits.
+const BLOCKED: u32 = u32::MAX;
+const MOVE_BITS: u32 = 5;
+const MOVE_MASK: u32 = (1 << MOVE_BITS) - 1;
 
 /// Weights of eq. 3 for one search.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -167,62 +240,75 @@ pub enum SearchFailure {
 }
 
 /// The A* engine with memory reused between searches.
+///
+/// The state of each cell is one `u32` (blocked, or when this search saw or closed it and by
+/// which move), so the hot test of a neighbour touches a 4-byte array that stays in cache; the
+/// cost array is touched only for cells that are relaxed.
 #[derive(Debug, Clone)]
 pub struct Search {
     moves: Vec<IndexedMove>,
     stride: usize,
     generation: u32,
-    seen: Vec<u32>,
-    closed: Vec<u32>,
+    state: Vec<u32>,
     cost: Vec<f64>,
-    parent: Vec<u32>,
-    heap: BinaryHeap<Open>,
+    open: OpenList,
     /// Nodes taken off the open list by the last search.
     pub expansions: u64,
 }
 
 impl Search {
-    /// An engine for `algorithm` on costmaps shaped like `costmap`.
+    /// An engine for `algorithm` on `costmap` (its blocked cells are copied in).
     pub fn new(algorithm: Algorithm, costmap: &Costmap) -> Self {
         let stride = costmap.stride as isize;
         let res = costmap.info.resolution;
-        let moves = moves(algorithm)
+        let moves: Vec<IndexedMove> = moves(algorithm)
             .into_iter()
-            .map(|m| IndexedMove {
-                offset: m.dr as isize * stride + m.dc as isize,
-                length_m: m.length * res,
-                through: m
-                    .through
-                    .iter()
-                    .map(|&(c, r)| r as isize * stride + c as isize)
-                    .collect(),
+            .map(|m| {
+                let mut through = [0isize; MAX_THROUGH];
+                for (t, &(c, r)) in through.iter_mut().zip(&m.through) {
+                    *t = r as isize * stride + c as isize;
+                }
+                IndexedMove {
+                    offset: m.dr as isize * stride + m.dc as isize,
+                    length_m: m.length * res,
+                    through_len: m.through.len(),
+                    through,
+                }
             })
             .collect();
-        let n = costmap.blocked.len();
+        debug_assert!(moves.len() <= MOVE_MASK as usize);
+        let state = costmap
+            .blocked
+            .iter()
+            .map(|&b| if b { BLOCKED } else { 0 })
+            .collect();
         Search {
             moves,
             stride: costmap.stride,
             generation: 0,
-            seen: vec![0; n],
-            closed: vec![0; n],
-            cost: vec![0.0; n],
-            parent: vec![0; n],
-            heap: BinaryHeap::new(),
+            state,
+            cost: vec![0.0; costmap.blocked.len()],
+            open: OpenList::new(),
             expansions: 0,
         }
     }
 
     fn next_generation(&mut self) {
-        self.generation = self.generation.wrapping_add(1);
-        if self.generation == 0 {
-            // After 2^32 searches the stamps wrap: clear once.
-            self.seen.fill(0);
-            self.closed.fill(0);
+        self.generation += 1;
+        // stamps are 2 * generation (+1 when closed) shifted by MOVE_BITS and must stay
+        // below BLOCKED
+        if (2 * self.generation + 1) >= (BLOCKED >> MOVE_BITS) {
+            for s in &mut self.state {
+                if *s != BLOCKED {
+                    *s = 0;
+                }
+            }
             self.generation = 1;
         }
     }
 
-    /// Searches from `start` to `goal` (padded indices of traversable cells).
+    /// Searches from `start` to `goal` (padded indices of traversable cells of the costmap
+    /// this engine was made for).
     pub fn run(
         &mut self,
         costmap: &Costmap,
@@ -232,66 +318,92 @@ impl Search {
         max_expansions: u64,
     ) -> Result<SearchResult, SearchFailure> {
         debug_assert_eq!(costmap.stride, self.stride);
+        assert_eq!(
+            costmap.blocked.len(),
+            self.state.len(),
+            "costmap of another shape"
+        );
         self.next_generation();
-        self.heap.clear();
         self.expansions = 0;
-        let generation = self.generation;
+        let found = if weights.safety == 0.0 {
+            self.expand::<false>(costmap, start, goal, weights, max_expansions)
+        } else {
+            self.expand::<true>(costmap, start, goal, weights, max_expansions)
+        };
+        found.map(|()| SearchResult {
+            cells: self.trace(costmap, start, goal),
+            expansions: self.expansions,
+        })
+    }
+
+    /// The search loop; `SAFETY` compiles the safety term in or out.
+    fn expand<const SAFETY: bool>(
+        &mut self,
+        costmap: &Costmap,
+        start: usize,
+        goal: usize,
+        weights: Weights,
+        max_expansions: u64,
+    ) -> Result<(), SearchFailure> {
+        let seen = (2 * self.generation) << MOVE_BITS;
+        let closed = (2 * self.generation + 1) << MOVE_BITS;
         let res = costmap.info.resolution;
         let stride = self.stride;
         let (gc, gr) = ((goal % stride) as f64, (goal / stride) as f64);
+        let hw = weights.heuristic * res;
         // eq. 2, scaled by b
         let h = |i: usize| -> f64 {
             let (c, r) = ((i % stride) as f64, (i / stride) as f64);
-            weights.heuristic * res * ((gc - c).powi(2) + (gr - r).powi(2)).sqrt()
+            hw * ((gc - c) * (gc - c) + (gr - r) * (gr - r)).sqrt()
         };
-        self.seen[start] = generation;
-        self.cost[start] = 0.0;
-        self.parent[start] = start as u32;
-        self.heap.push(Open {
-            f: h(start),
-            cost: 0.0,
-            index: start as u32,
-        });
-        let blocked = &costmap.blocked;
-        let safety = &costmap.safety;
-        while let Some(Open { cost, index, .. }) = self.heap.pop() {
-            let i = index as usize;
-            if self.closed[i] == generation || cost > self.cost[i] {
-                continue; // a stale duplicate
+        let safety = &costmap.safety[..];
+        let state = &mut self.state[..];
+        let cost = &mut self.cost[..];
+        state[start] = seen;
+        cost[start] = 0.0;
+        let longest = self.moves.iter().map(|m| m.length_m).fold(0.0, f64::max);
+        let span = (weights.length + weights.safety + weights.heuristic) * longest;
+        self.open.reset(span, h(start));
+        self.open.push(h(start), open_key(h(start), 0.0, start));
+        while let Some(key) = self.open.pop() {
+            let i = (key as u32) as usize;
+            if state[i] & !MOVE_MASK == closed {
+                // A stale duplicate: with a consistent heuristic the better entry of the same
+                // node always pops first and closes it.
+                continue;
             }
-            self.closed[i] = generation;
+            state[i] = closed | (state[i] & MOVE_MASK);
             self.expansions += 1;
             if i == goal {
-                return Ok(SearchResult {
-                    cells: self.trace(costmap, start, goal),
-                    expansions: self.expansions,
-                });
+                return Ok(());
             }
             if self.expansions >= max_expansions {
                 return Err(SearchFailure::IterationLimit);
             }
-            'moves: for m in &self.moves {
+            let here = cost[i];
+            'moves: for (k, m) in self.moves.iter().enumerate() {
                 let j = (i as isize + m.offset) as usize;
-                if blocked[j] || self.closed[j] == generation {
+                let sj = state[j];
+                if sj == BLOCKED || sj & !MOVE_MASK == closed {
                     continue;
                 }
-                for &t in &m.through {
-                    if blocked[(i as isize + t) as usize] {
+                for &t in &m.through[..m.through_len] {
+                    if state[(i as isize + t) as usize] == BLOCKED {
                         continue 'moves;
                     }
                 }
                 // eq. 3 without the heuristic: a * g + c * s, accumulated along the path
-                let step = (weights.length + weights.safety * safety[j] as f64) * m.length_m;
-                let new_cost = cost + step;
-                if self.seen[j] != generation || new_cost < self.cost[j] {
-                    self.seen[j] = generation;
-                    self.cost[j] = new_cost;
-                    self.parent[j] = i as u32;
-                    self.heap.push(Open {
-                        f: new_cost + h(j),
-                        cost: new_cost,
-                        index: j as u32,
-                    });
+                let step = if SAFETY {
+                    (weights.length + weights.safety * safety[j] as f64) * m.length_m
+                } else {
+                    weights.length * m.length_m
+                };
+                let new_cost = here + step;
+                if sj & !MOVE_MASK != seen || new_cost < cost[j] {
+                    state[j] = seen | k as u32;
+                    cost[j] = new_cost;
+                    let f = new_cost + h(j);
+                    self.open.push(f, open_key(f, new_cost, j));
                 }
             }
         }
@@ -302,7 +414,8 @@ impl Search {
         let mut cells = vec![costmap.cell(goal)];
         let mut i = goal;
         while i != start {
-            i = self.parent[i] as usize;
+            let m = &self.moves[(self.state[i] & MOVE_MASK) as usize];
+            i = (i as isize - m.offset) as usize;
             cells.push(costmap.cell(i));
         }
         cells.reverse();

@@ -19,7 +19,9 @@ impl std::str::FromStr for Algorithm {
         match s {
             "traditional" => Ok(Self::Traditional),
             "improved" => Ok(Self::Improved),
-            _ => Err(format!("planner must be traditional or improved, got {s:?}")),
+            _ => Err(format!(
+                "planner must be traditional or improved, got {s:?}"
+            )),
         }
     }
 }
@@ -104,7 +106,10 @@ impl GlobalPlannerConfig {
             }
         }
         if self.length_weight <= 0.0 {
-            return Err(format!("length_weight must be > 0, got {}", self.length_weight));
+            return Err(format!(
+                "length_weight must be > 0, got {}",
+                self.length_weight
+            ));
         }
         if !(0..=100).contains(&self.occupied_threshold) {
             return Err(format!(

@@ -48,7 +48,13 @@ impl Costmap {
                 blocked[(row + PAD) * stride + col + PAD] = obstacle[row * w + col];
             }
         }
-        inflate(&info, &obstacle, config.inflation_radius_m, stride, &mut blocked);
+        inflate(
+            &info,
+            &obstacle,
+            config.inflation_radius_m,
+            stride,
+            &mut blocked,
+        );
         let safety = safety_cost(&info, &obstacle, config.safety_window_m, stride);
         Costmap {
             info,

@@ -160,7 +160,10 @@ impl Planner {
     pub fn nearest_free(&self, p: Point, max_m: f64) -> Option<Point> {
         let info = self.costmap.info;
         let (gx, gy) = info.world_to_grid(p.x, p.y);
-        let (cx, cy) = ((gx / info.resolution).floor() as i64, (gy / info.resolution).floor() as i64);
+        let (cx, cy) = (
+            (gx / info.resolution).floor() as i64,
+            (gy / info.resolution).floor() as i64,
+        );
         let k = (max_m / info.resolution).ceil() as i64;
         let mut best: Option<(f64, Point)> = None;
         for r in cy - k..=cy + k {
@@ -188,15 +191,27 @@ impl Planner {
         let info = self.costmap.info;
         let s = info
             .world_to_cell(start.x, start.y)
-            .ok_or(PlanError::StartOutsideMap { x: start.x, y: start.y })?;
+            .ok_or(PlanError::StartOutsideMap {
+                x: start.x,
+                y: start.y,
+            })?;
         let g = info
             .world_to_cell(goal.x, goal.y)
-            .ok_or(PlanError::GoalOutsideMap { x: goal.x, y: goal.y })?;
+            .ok_or(PlanError::GoalOutsideMap {
+                x: goal.x,
+                y: goal.y,
+            })?;
         if self.costmap.blocked[self.costmap.index(s.0, s.1)] {
-            return Err(PlanError::StartOccupied { x: start.x, y: start.y });
+            return Err(PlanError::StartOccupied {
+                x: start.x,
+                y: start.y,
+            });
         }
         if self.costmap.blocked[self.costmap.index(g.0, g.1)] {
-            return Err(PlanError::GoalOccupied { x: goal.x, y: goal.y });
+            return Err(PlanError::GoalOccupied {
+                x: goal.x,
+                y: goal.y,
+            });
         }
         self.plan_cells(s, g)
     }
@@ -385,7 +400,10 @@ mod tests {
         let key = optimize::remove_collinear(&plan.raw);
         let mut c = optimize::Clearance::new(p.costmap());
         for w in plan.path.windows(2) {
-            assert!(c.segment_clear(w[0], w[1], 0.5) || key.windows(2).any(|k| k == w), "{w:?}");
+            assert!(
+                c.segment_clear(w[0], w[1], 0.5) || key.windows(2).any(|k| k == w),
+                "{w:?}"
+            );
         }
     }
 }

@@ -5,7 +5,9 @@ mod node;
 
 use anyhow::{bail, Context};
 use clap::{Parser, Subcommand};
-use global_planner::{Algorithm, GlobalPlannerConfig, PathMetrics, Plan, PlanError, Planner, Point};
+use global_planner::{
+    Algorithm, GlobalPlannerConfig, PathMetrics, Plan, PlanError, Planner, Point,
+};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -208,7 +210,13 @@ fn plan_json(found: Option<(&Plan, u128)>, reason: Option<&str>) -> serde_json::
     }
 }
 
-fn plan(map: &str, start: &str, goal: &str, search: &SearchOptions, one_line: bool) -> anyhow::Result<i32> {
+fn plan(
+    map: &str,
+    start: &str,
+    goal: &str,
+    search: &SearchOptions,
+    one_line: bool,
+) -> anyhow::Result<i32> {
     let (start, goal) = (point(start, "start")?, point(goal, "goal")?);
     let grid = map_server::load(map)?;
     let mut planner = Planner::new(&grid, search.config())?;
@@ -274,7 +282,10 @@ fn run_scen(
             );
         }
         if p.start_x >= w || p.start_y >= h || p.goal_x >= w || p.goal_y >= h {
-            bail!("{}: a problem lies outside the {w} x {h} map", scen.display());
+            bail!(
+                "{}: a problem lies outside the {w} x {h} map",
+                scen.display()
+            );
         }
         let t = Instant::now();
         let result = planner.plan_cells((p.start_x, p.start_y), (p.goal_x, p.goal_y));
@@ -349,13 +360,21 @@ fn tables(traditional: &PathMetrics, improved: &PathMetrics, optimised: &PathMet
     );
     s += &format!(
         "{:<24} {:>9} {:>9} {:>11.1} {:>9} {:>10.2}\n",
-        "traditional A*", traditional.turning_points, "", traditional.turning_angle_deg, "", traditional.length_m
+        "traditional A*",
+        traditional.turning_points,
+        "",
+        traditional.turning_angle_deg,
+        "",
+        traditional.length_m
     );
     s += &format!(
         "{:<24} {:>9} {:>9} {:>11.1} {:>9} {:>10.2}\n\n",
         "improved A*",
         improved.turning_points,
-        decline(traditional.turning_points as f64, improved.turning_points as f64),
+        decline(
+            traditional.turning_points as f64,
+            improved.turning_points as f64
+        ),
         improved.turning_angle_deg,
         decline(traditional.turning_angle_deg, improved.turning_angle_deg),
         improved.length_m
@@ -375,7 +394,10 @@ fn tables(traditional: &PathMetrics, improved: &PathMetrics, optimised: &PathMet
         optimised.points,
         decline(improved.points as f64, optimised.points as f64),
         optimised.turning_points,
-        decline(improved.turning_points as f64, optimised.turning_points as f64),
+        decline(
+            improved.turning_points as f64,
+            optimised.turning_points as f64
+        ),
         optimised.length_m
     );
     s

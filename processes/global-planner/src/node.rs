@@ -39,7 +39,11 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
     let status_pub = node.publisher::<StatusTopic>()?;
     let joins = Fd(plan_pub.joins_fd().expect("plan is a history topic"));
     let mut rejections = RejectionReport::new(ProcessKind::GlobalPlanner);
-    status_pub.send(Status::new(ProcessKind::GlobalPlanner, StatusEvent::Ready, "waiting for map and goal"))?;
+    status_pub.send(Status::new(
+        ProcessKind::GlobalPlanner,
+        StatusEvent::Ready,
+        "waiting for map and goal",
+    ))?;
     tracing::info!("ready on zeronav/{namespace}");
     let mut s = State {
         planner: None,
@@ -56,7 +60,11 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
             let h = map.user_header();
             let same = s.planner.as_ref().is_some_and(|(id, _)| *id == h.map_id);
             if same {
-                tracing::info!("map {:016x} received again (seq {}): keeping the planner", h.map_id, h.seq);
+                tracing::info!(
+                    "map {:016x} received again (seq {}): keeping the planner",
+                    h.map_id,
+                    h.seq
+                );
             } else {
                 let grid = OccupancyGrid::from_wire(h, map.payload());
                 let planner = Planner::new(&grid, config.clone())?;
@@ -68,7 +76,12 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         if let Some(goal) = goal_sub.latest()? {
             s.goal = Some(*goal);
             s.pending = true;
-            tracing::info!("goal ({:.2}, {:.2}) seq {}", goal.pose.x, goal.pose.y, goal.seq);
+            tracing::info!(
+                "goal ({:.2}, {:.2}) seq {}",
+                goal.pose.x,
+                goal.pose.y,
+                goal.seq
+            );
         }
         if let Some(odom) = odom_sub.latest()? {
             s.pose = Some(odom.pose);
@@ -76,23 +89,48 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         while let Some(st) = status_sub.receive()? {
             let blocked = st.process == ProcessKind::LocalPlanner as u32
                 && st.event == StatusEvent::Blocked as u32;
-            let due = s.last_replan.is_none_or(|t| t.elapsed() >= REPLAN_MIN_PERIOD);
+            let due = s
+                .last_replan
+                .is_none_or(|t| t.elapsed() >= REPLAN_MIN_PERIOD);
             if blocked && s.goal.is_some() && due {
                 tracing::info!("local planner blocked: replanning from the current pose");
-                status_pub.send(Status::new(ProcessKind::GlobalPlanner, StatusEvent::Replanning, &st.text()))?;
+                status_pub.send(Status::new(
+                    ProcessKind::GlobalPlanner,
+                    StatusEvent::Replanning,
+                    &st.text(),
+                ))?;
                 s.pending = true;
             }
         }
-        rejections.update("map", map_sub.rejected(), map_sub.take_rejection(), &status_pub);
-        rejections.update("goal", goal_sub.rejected(), goal_sub.take_rejection(), &status_pub);
-        rejections.update("odom", odom_sub.rejected(), odom_sub.take_rejection(), &status_pub);
+        rejections.update(
+            "map",
+            map_sub.rejected(),
+            map_sub.take_rejection(),
+            &status_pub,
+        );
+        rejections.update(
+            "goal",
+            goal_sub.rejected(),
+            goal_sub.take_rejection(),
+            &status_pub,
+        );
+        rejections.update(
+            "odom",
+            odom_sub.rejected(),
+            odom_sub.take_rejection(),
+            &status_pub,
+        );
         if s.pending && s.planner.is_some() && s.pose.is_some() {
             s.pending = false;
             s.last_replan = Some(Instant::now());
             plan_and_publish(&mut s, &plan_pub, &status_pub, &mut rejections)?;
         }
     }
-    let _ = status_pub.send(Status::new(ProcessKind::GlobalPlanner, StatusEvent::Stopping, "signal"));
+    let _ = status_pub.send(Status::new(
+        ProcessKind::GlobalPlanner,
+        StatusEvent::Stopping,
+        "signal",
+    ));
     Ok(())
 }
 
@@ -148,7 +186,12 @@ fn plan_and_publish(
             plan_pub.send_slice(header, &poses)?;
             tracing::info!(
                 "plan {}: {} points, {:.2} m ({} raw points, {:.2} m), {} expansions, {} us",
-                s.plan_seq, n, m.length_m, plan.raw.len(), raw.length_m, plan.expansions,
+                s.plan_seq,
+                n,
+                m.length_m,
+                plan.raw.len(),
+                raw.length_m,
+                plan.expansions,
                 t.elapsed().as_micros()
             );
             let mut st = Status::new(ProcessKind::GlobalPlanner, StatusEvent::Planned, "");
@@ -157,8 +200,12 @@ fn plan_and_publish(
         }
         Err(e) => {
             header.status = match e {
-                PlanError::GoalOutsideMap { .. } | PlanError::GoalOccupied { .. } => PlanStatus::InvalidGoal,
-                PlanError::StartOutsideMap { .. } | PlanError::StartOccupied { .. } => PlanStatus::InvalidStart,
+                PlanError::GoalOutsideMap { .. } | PlanError::GoalOccupied { .. } => {
+                    PlanStatus::InvalidGoal
+                }
+                PlanError::StartOutsideMap { .. } | PlanError::StartOccupied { .. } => {
+                    PlanStatus::InvalidStart
+                }
                 _ => PlanStatus::NoPath,
             } as u32;
             if header.status == PlanStatus::InvalidGoal as u32 {
@@ -167,7 +214,11 @@ fn plan_and_publish(
             header.stamp_ns = monotonic_ns();
             plan_pub.send_slice(header, &[])?;
             tracing::warn!("no plan: {e}");
-            status_pub.send(Status::new(ProcessKind::GlobalPlanner, StatusEvent::NoPath, &e.to_string()))?;
+            status_pub.send(Status::new(
+                ProcessKind::GlobalPlanner,
+                StatusEvent::NoPath,
+                &e.to_string(),
+            ))?;
         }
     }
     Ok(())

@@ -193,7 +193,10 @@ mod tests {
         // square [2,3]x[0,1]; horizontal segment at y = 2 from x 0..5: distance 1
         assert!((segment_square_distance((0.0, 2.0), (5.0, 2.0), 2.0, 0.0) - 1.0).abs() < 1e-12);
         // crossing
-        assert_eq!(segment_square_distance((0.0, 0.5), (5.0, 0.5), 2.0, 0.0), 0.0);
+        assert_eq!(
+            segment_square_distance((0.0, 0.5), (5.0, 0.5), 2.0, 0.0),
+            0.0
+        );
         // diagonal corner: segment ends at (1,2), corner (2,1) at sqrt 2
         let d = segment_square_distance((0.0, 3.0), (1.0, 2.0), 2.0, 0.0);
         assert!((d - 2f64.sqrt()).abs() < 1e-12);

@@ -85,14 +85,16 @@ pub fn parse_map(text: &str, path: &Path) -> Result<OccupancyGrid, MapError> {
             cells.push(match ch {
                 b'.' | b'G' | b'S' => FREE,
                 b'@' | b'O' | b'T' | b'W' => OCCUPIED,
-                other => return Err(format_err(
-                    path,
-                    n + 1,
-                    format!(
+                other => {
+                    return Err(format_err(
+                        path,
+                        n + 1,
+                        format!(
                         "unknown terrain {:?} at column {col} (passable: . G S; blocked: @ O T W)",
                         other as char
                     ),
-                )),
+                    ))
+                }
             });
         }
     }
