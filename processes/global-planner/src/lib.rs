@@ -406,4 +406,41 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn inflation_keeps_the_body_off_the_walls() {
+        let g = grid(&[
+            "..........", //
+            "..........", //
+            "....##....", //
+            "..........", //
+            "..........", //
+        ]);
+        // distance from a cell centre to the nearest obstacle square
+        let clearance = |p: &Point| -> f64 {
+            let mut best = f64::INFINITY;
+            for r in 0..g.info.height {
+                for c in 0..g.info.width {
+                    if g.get(c, r) == 100 {
+                        let (cx, cy) = g.info.cell_center(c, r);
+                        let dx = ((p.x - cx).abs() - 0.5).max(0.0);
+                        let dy = ((p.y - cy).abs() - 0.5).max(0.0);
+                        best = best.min(dx.hypot(dy));
+                    }
+                }
+            }
+            best
+        };
+        let closest = |inflation: f64| {
+            let config = GlobalPlannerConfig {
+                inflation_radius_m: inflation,
+                optimize: false,
+                ..GlobalPlannerConfig::default()
+            };
+            let plan = Planner::new(&g, config).unwrap().plan(centre(0, 2), centre(9, 2)).unwrap();
+            plan.raw.iter().map(clearance).fold(f64::INFINITY, f64::min)
+        };
+        assert!(closest(0.0) < 0.6);
+        assert!(closest(0.6) >= 0.6);
+    }
 }

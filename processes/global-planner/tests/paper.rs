@@ -78,19 +78,3 @@ fn safety_cost_keeps_to_the_middle_of_the_narrow_passage_fig_5() {
     assert!((min_clearance(&with) - 1.5).abs() < 1e-9, "c > 0 keeps to the middle row");
     assert!(with.iter().filter(|p| in_passage(p)).all(|p| p.y == 11.0));
 }
-
-#[test]
-fn inflation_keeps_the_body_off_the_walls() {
-    let grid = map_server::load("paper").unwrap();
-    let config = GlobalPlannerConfig {
-        inflation_radius_m: 0.45,
-        ..GlobalPlannerConfig::default()
-    };
-    let p = Planner::new(&grid, config)
-        .unwrap()
-        .plan(Point::new(3.0, 3.0), Point::new(28.0, 20.0))
-        .unwrap();
-    for q in &p.raw {
-        assert!(clearance(&grid, q.x, q.y) >= 0.45, "{q:?}");
-    }
-}
