@@ -437,7 +437,10 @@ mod tests {
                 optimize: false,
                 ..GlobalPlannerConfig::default()
             };
-            let plan = Planner::new(&g, config).unwrap().plan(centre(0, 2), centre(9, 2)).unwrap();
+            let plan = Planner::new(&g, config)
+                .unwrap()
+                .plan(centre(0, 2), centre(9, 2))
+                .unwrap();
             plan.raw.iter().map(clearance).fold(f64::INFINITY, f64::min)
         };
         assert!(closest(0.0) < 0.6);

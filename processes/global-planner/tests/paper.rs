@@ -19,8 +19,14 @@ fn improved_turns_less_than_traditional_table_1() {
     })
     .metrics();
     // The reconstruction's optimum, stated in tests/data/paper/README.md
-    assert!((traditional.length_m - 34.971).abs() < 1e-3, "{traditional:?}");
-    assert!(improved.turning_points < traditional.turning_points, "{improved:?} vs {traditional:?}");
+    assert!(
+        (traditional.length_m - 34.971).abs() < 1e-3,
+        "{traditional:?}"
+    );
+    assert!(
+        improved.turning_points < traditional.turning_points,
+        "{improved:?} vs {traditional:?}"
+    );
     assert!(improved.turning_angle_deg < traditional.turning_angle_deg);
     assert!(improved.length_m <= traditional.length_m);
 }
@@ -74,7 +80,13 @@ fn safety_cost_keeps_to_the_middle_of_the_narrow_passage_fig_5() {
     let without = raw(0.0);
     let with = raw(GlobalPlannerConfig::default().safety_weight);
     assert!(without.iter().any(in_passage) && with.iter().any(in_passage));
-    assert!((min_clearance(&without) - 0.5).abs() < 1e-9, "c = 0 hugs the wall");
-    assert!((min_clearance(&with) - 1.5).abs() < 1e-9, "c > 0 keeps to the middle row");
+    assert!(
+        (min_clearance(&without) - 0.5).abs() < 1e-9,
+        "c = 0 hugs the wall"
+    );
+    assert!(
+        (min_clearance(&with) - 1.5).abs() < 1e-9,
+        "c > 0 keeps to the middle row"
+    );
     assert!(with.iter().filter(|p| in_passage(p)).all(|p| p.y == 11.0));
 }

@@ -6,7 +6,9 @@ use map_server::movingai::{load_map, load_scen, ScenProblem};
 use std::path::PathBuf;
 
 fn data(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/movingai").join(rel)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/movingai")
+        .join(rel)
 }
 
 fn improved_c0() -> GlobalPlannerConfig {
@@ -25,7 +27,9 @@ fn check(map: &str, problems: &[ScenProblem], tolerance: f64) {
     assert!(!problems.is_empty());
     for (n, p) in problems.iter().enumerate() {
         let (s, g) = ((p.start_x, p.start_y), (p.goal_x, p.goal_y));
-        let t = traditional.plan_cells(s, g).unwrap_or_else(|e| panic!("{map} #{n}: {e}"));
+        let t = traditional
+            .plan_cells(s, g)
+            .unwrap_or_else(|e| panic!("{map} #{n}: {e}"));
         let found = t.metrics().length_m;
         assert!(
             (found - p.optimal_length).abs() < tolerance,
@@ -33,7 +37,9 @@ fn check(map: &str, problems: &[ScenProblem], tolerance: f64) {
             p.bucket,
             p.optimal_length
         );
-        let i = improved.plan_cells(s, g).unwrap_or_else(|e| panic!("{map} #{n}: {e}"));
+        let i = improved
+            .plan_cells(s, g)
+            .unwrap_or_else(|e| panic!("{map} #{n}: {e}"));
         let better = i.metrics().length_m;
         assert!(
             better <= found + 1e-9,
@@ -53,14 +59,25 @@ fn sample(map: &str, per_bucket: usize) -> Vec<ScenProblem> {
     let max_bucket = problems.iter().map(|p| p.bucket).max().unwrap();
     // buckets spread over the whole range, short and long problems alike
     for bucket in (0..=max_bucket).step_by(((max_bucket as usize) / 12).max(1)) {
-        out.extend(problems.iter().filter(|p| p.bucket == bucket).take(per_bucket).cloned());
+        out.extend(
+            problems
+                .iter()
+                .filter(|p| p.bucket == bucket)
+                .take(per_bucket)
+                .cloned(),
+        );
     }
     out
 }
 
 #[test]
 fn small_maps_every_problem() {
-    for map in ["dao/den201d.map", "dao/den312d.map", "dao/arena2.map", "street/Boston_0_256.map"] {
+    for map in [
+        "dao/den201d.map",
+        "dao/den312d.map",
+        "dao/arena2.map",
+        "street/Boston_0_256.map",
+    ] {
         check(map, &all(map), 1e-4);
     }
 }

@@ -1,1 +1,30 @@
-pub fn x() {}
+//! The local planner of zeronav: the paper's adaptive DWA fused with the global path, pure
+//! (no IPC, no clock: time comes in as an argument).
+//!
+//! - [`config`]: [`LocalPlannerConfig`] with the defaults of Tables III and IV.
+//! - [`obstacles`]: the static map's distance field and the scan's bucketed points.
+//! - [`dwa`]: the window, the motion model (eq. 4), the evaluation (eq. 5, 6), the adaptive
+//!   weights (Sec. III.A), sub-target tracking (Sec. IV) and the progress checker.
+//!
+//! Design decision: obstacles that are not on the map (moving ones, unknown ones) reach the
+//! planner only through the laser scan, as on a real robot; the static map is a distance field
+//! computed once per map, so a clearance query costs a few lookups whatever the map's size.
+//!
+//! ```
+//! use local_planner::{LocalPlanner, LocalPlannerConfig, RobotState};
+//! let grid = map_server::load("paper")?;
+//! let mut planner = LocalPlanner::new(LocalPlannerConfig::default())?;
+//! planner.set_map(&grid);
+//! planner.set_path(&[(3.0, 3.0), (9.0, 6.0), (12.0, 10.0)]);
+//! let d = planner.step(RobotState { x: 3.0, y: 3.0, ..RobotState::default() }, 0.0);
+//! assert!(d.twist.v_x >= 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![deny(missing_docs)]
+
+pub mod config;
+pub mod dwa;
+pub mod obstacles;
+
+pub use config::{LocalPlannerConfig, Variant};
+pub use dwa::{Decision, LocalPlanner, RobotState};

@@ -1,0 +1,183 @@
+//! The local planner's parameters, one struct, loadable from a launch file's
+//! `[local_planner]` table. Defaults from the paper's Tables III and IV.
+
+use serde::{Deserialize, Serialize};
+
+/// Which DWA runs (PAPER-NOTES, "Fusion").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Variant {
+    /// Fixed weights, heading toward the goal only (no global path).
+    Classic,
+    /// Adaptive weights (Sec. III.A), goal only.
+    Adaptive,
+    /// Adaptive weights, the global path's points as sub-targets, no smoothing.
+    Fusion,
+    /// Fusion plus eq. 6's head_smooth term toward the next sub-target.
+    Smoothed,
+}
+
+impl Variant {
+    /// True for the variants that follow the global path.
+    pub fn uses_path(self) -> bool {
+        matches!(self, Variant::Fusion | Variant::Smoothed)
+    }
+}
+
+/// Parameters of the local planner. Angles in radians, distances in metres, times in seconds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LocalPlannerConfig {
+    /// DWA variant. Default `smoothed`.
+    pub variant: Variant,
+    /// Slowest forward speed [m/s]. Table III: 0.
+    pub min_v: f64,
+    /// Fastest forward speed [m/s]. Table III: 1.0.
+    pub max_v: f64,
+    /// Largest yaw rate [rad/s]. Table III: 20 deg/s.
+    pub max_w: f64,
+    /// Linear acceleration limit [m/s^2]. Table III: 0.2.
+    pub acc_v: f64,
+    /// Angular acceleration limit [rad/s^2]. Table III: 50 deg/s^2.
+    pub acc_w: f64,
+    /// Sideways speed limit of a holonomic base [m/s]; 0 for a differential drive. Default 0.
+    pub max_vy: f64,
+    /// Linear speed resolution [m/s]. Table IV: 0.02.
+    pub v_resolution: f64,
+    /// Angular speed resolution [rad/s]. Table IV: 2 deg/s.
+    pub w_resolution: f64,
+    /// Forward simulation time [s]. Table IV: 2.0.
+    pub predict_time: f64,
+    /// Simulation step [s]. Table IV: 0.1.
+    pub sim_step: f64,
+    /// The control period the dynamic window spans [s] (the paper's dt). Default 0.1.
+    pub control_period: f64,
+    /// alpha, heading weight. Table IV: 0.4.
+    pub alpha: f64,
+    /// beta, clearance weight. Table IV: 0.1.
+    pub beta: f64,
+    /// gamma, velocity weight. Table IV: 0.5.
+    pub gamma: f64,
+    /// Weight of eq. 6's head_smooth (the paper leaves it implicit). Default 0.2.
+    pub smooth_weight: f64,
+    /// The clearance term saturates here: farther obstacles do not matter [m]. Default 2.0.
+    pub dist_cap: f64,
+    /// dist_safe of the adaptive rule [m]. Default 1.0.
+    pub dist_safe: f64,
+    /// How strongly the adaptive rule moves the weights (0: not at all, < 1). Default 0.5.
+    pub adaptive_gain: f64,
+    /// Robot radius: trajectories never come closer to an obstacle [m]. Default 0.2.
+    pub robot_radius: f64,
+    /// A sub-target counts as reached within this distance [m]. Default 0.6.
+    pub sub_target_radius: f64,
+    /// The goal counts as reached within this distance [m]. Default 0.25.
+    pub goal_tolerance: f64,
+    /// Progress checker: the robot must move this far ... [m]. Default 0.5 (Nav2).
+    pub progress_distance: f64,
+    /// ... within this time, or the planner reports `blocked` [s]. Default 10 (Nav2).
+    pub progress_time: f64,
+    /// Odometry or scan older than this means stop [s]. Default 0.5.
+    pub stale_timeout: f64,
+}
+
+impl Default for LocalPlannerConfig {
+    fn default() -> Self {
+        Self {
+            variant: Variant::Smoothed,
+            min_v: 0.0,
+            max_v: 1.0,
+            max_w: 20f64.to_radians(),
+            acc_v: 0.2,
+            acc_w: 50f64.to_radians(),
+            max_vy: 0.0,
+            v_resolution: 0.02,
+            w_resolution: 2f64.to_radians(),
+            predict_time: 2.0,
+            sim_step: 0.1,
+            control_period: 0.1,
+            alpha: 0.4,
+            beta: 0.1,
+            gamma: 0.5,
+            smooth_weight: 0.2,
+            dist_cap: 2.0,
+            dist_safe: 1.0,
+            adaptive_gain: 0.5,
+            robot_radius: 0.2,
+            sub_target_radius: 0.6,
+            goal_tolerance: 0.25,
+            progress_distance: 0.5,
+            progress_time: 10.0,
+            stale_timeout: 0.5,
+        }
+    }
+}
+
+impl LocalPlannerConfig {
+    /// Checks every value; the error names the field and the value.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("max_v", self.max_v),
+            ("max_w", self.max_w),
+            ("acc_v", self.acc_v),
+            ("acc_w", self.acc_w),
+            ("v_resolution", self.v_resolution),
+            ("w_resolution", self.w_resolution),
+            ("predict_time", self.predict_time),
+            ("sim_step", self.sim_step),
+            ("control_period", self.control_period),
+            ("dist_cap", self.dist_cap),
+            ("dist_safe", self.dist_safe),
+            ("sub_target_radius", self.sub_target_radius),
+            ("goal_tolerance", self.goal_tolerance),
+            ("progress_time", self.progress_time),
+            ("stale_timeout", self.stale_timeout),
+        ];
+        for (field, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{field} must be a finite number > 0, got {v}"));
+            }
+        }
+        let non_negative = [
+            ("min_v", self.min_v),
+            ("max_vy", self.max_vy),
+            ("alpha", self.alpha),
+            ("beta", self.beta),
+            ("gamma", self.gamma),
+            ("smooth_weight", self.smooth_weight),
+            ("robot_radius", self.robot_radius),
+            ("progress_distance", self.progress_distance),
+        ];
+        for (field, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{field} must be a finite number >= 0, got {v}"));
+            }
+        }
+        if self.min_v > self.max_v {
+            return Err(format!(
+                "min_v {} must not exceed max_v {}",
+                self.min_v, self.max_v
+            ));
+        }
+        if !(0.0..1.0).contains(&self.adaptive_gain) {
+            return Err(format!(
+                "adaptive_gain must be within [0, 1), got {}",
+                self.adaptive_gain
+            ));
+        }
+        if self.sim_step > self.predict_time {
+            return Err(format!(
+                "sim_step {} must not exceed predict_time {}",
+                self.sim_step, self.predict_time
+            ));
+        }
+        Ok(())
+    }
+
+    /// Trajectories per cycle at most, and steps per trajectory: the work one cycle can do.
+    pub fn sizes(&self) -> (usize, usize) {
+        let nv = (2.0 * self.acc_v * self.control_period / self.v_resolution).floor() as usize + 2;
+        let nw = (2.0 * self.acc_w * self.control_period / self.w_resolution).floor() as usize + 2;
+        let steps = (self.predict_time / self.sim_step).round() as usize;
+        (nv * nw, steps)
+    }
+}

@@ -1,0 +1,522 @@
+//! The dynamic window approach (Sec. III), its adaptive weights (Sec. III.A) and its fusion
+//! with the global path (Sec. IV), one cycle at a time.
+//!
+//! A cycle: the dynamic window V = V1 ∩ V2 from the limits and what the accelerations reach
+//! in one control period; every sampled (v, w) is rolled out with the motion model (eq. 4);
+//! a rollout is admissible when it never comes within the robot radius of an obstacle and the
+//! robot can still stop in the clearance it has; admissible rollouts are scored with eq. 5
+//! (eq. 6 for the smoothed variant), each term normalised by its sum over the admissible set.
+
+use crate::config::{LocalPlannerConfig, Variant};
+use crate::obstacles::{DistanceField, ScanObstacles};
+use shared_types::messages::{DwaWeights, PlannerState, Twist2D};
+use std::f64::consts::PI;
+
+/// The robot's state as the planner sees it: pose in the map frame and body velocity.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RobotState {
+    /// x [m].
+    pub x: f64,
+    /// y [m].
+    pub y: f64,
+    /// Heading [rad].
+    pub yaw: f64,
+    /// Forward speed [m/s].
+    pub v: f64,
+    /// Sideways speed [m/s] (holonomic bases).
+    pub vy: f64,
+    /// Yaw rate [rad/s].
+    pub w: f64,
+}
+
+/// What one cycle decided.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decision {
+    /// The command.
+    pub twist: Twist2D,
+    /// The weights used (after adaptation).
+    pub weights: DwaWeights,
+    /// The planner's state.
+    pub state: PlannerState,
+    /// Index of the sub-target being tracked.
+    pub sub_target: usize,
+    /// Admissible samples this cycle.
+    pub admissible: usize,
+    /// Samples rolled out this cycle.
+    pub samples: usize,
+}
+
+/// eq. 4: one step of the motion model.
+#[inline]
+pub fn motion_step(x: f64, y: f64, yaw: f64, v: f64, vy: f64, w: f64, dt: f64) -> (f64, f64, f64) {
+    let (s, c) = yaw.sin_cos();
+    (
+        x + (v * c - vy * s) * dt,
+        y + (v * s + vy * c) * dt,
+        yaw + w * dt,
+    )
+}
+
+/// `a - b` wrapped to (-pi, pi].
+#[inline]
+pub fn angle_diff(a: f64, b: f64) -> f64 {
+    let mut d = (a - b) % (2.0 * PI);
+    if d > PI {
+        d -= 2.0 * PI;
+    } else if d <= -PI {
+        d += 2.0 * PI;
+    }
+    d
+}
+
+/// The dynamic window V1 ∩ V2 (Sec. III b): speeds the limits allow that the accelerations
+/// reach within one control period. Returns (v_lo, v_hi, w_lo, w_hi).
+pub fn dynamic_window(c: &LocalPlannerConfig, v: f64, w: f64) -> (f64, f64, f64, f64) {
+    let t = c.control_period;
+    let v_lo = (v - c.acc_v * t).max(c.min_v);
+    let v_hi = (v + c.acc_v * t).min(c.max_v);
+    let w_lo = (w - c.acc_w * t).max(-c.max_w);
+    let w_hi = (w + c.acc_w * t).min(c.max_w);
+    // A state outside the limits (e.g. after a bad command) still gets a window: clamp it.
+    (
+        v_lo.min(v_hi),
+        v_hi.max(v_lo),
+        w_lo.min(w_hi),
+        w_hi.max(w_lo),
+    )
+}
+
+/// Sec. III.A, as PAPER-NOTES resolves it: far from obstacles (dist_min > dist_safe) alpha and
+/// gamma grow and beta shrinks; close, beta grows and gamma (and alpha) shrink. The change is
+/// `gain * tanh(dist_min / dist_safe - 1)`, continuous through dist_min = dist_safe.
+pub fn adaptive_weights(c: &LocalPlannerConfig, dist_min: f64) -> (f64, f64, f64) {
+    let s = c.adaptive_gain * (dist_min / c.dist_safe - 1.0).tanh();
+    (c.alpha * (1.0 + s), c.beta * (1.0 - s), c.gamma * (1.0 + s))
+}
+
+/// The heading term: pi minus the angle between the heading at `end` and the direction from
+/// `end` to `target` (eq. 5's head, and eq. 6's head_smooth toward the smooth point).
+#[inline]
+pub fn heading_score(end: (f64, f64, f64), target: (f64, f64)) -> f64 {
+    let bearing = (target.1 - end.1).atan2(target.0 - end.0);
+    PI - angle_diff(bearing, end.2).abs()
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Sample {
+    v: f64,
+    w: f64,
+    head: f64,
+    dist: f64,
+    smooth: f64,
+}
+
+/// Nav2's progress checker: the robot must move `distance` within `time`.
+#[derive(Debug, Clone, Copy, Default)]
+struct ProgressChecker {
+    anchor: Option<(f64, f64, f64)>,
+}
+
+impl ProgressChecker {
+    /// True when the robot has not moved far enough since the anchor for too long.
+    fn stuck(&mut self, x: f64, y: f64, now: f64, distance: f64, time: f64) -> bool {
+        match self.anchor {
+            None => {
+                self.anchor = Some((x, y, now));
+                false
+            }
+            Some((ax, ay, at)) => {
+                if (x - ax).hypot(y - ay) >= distance {
+                    self.anchor = Some((x, y, now));
+                    false
+                } else if now - at >= time {
+                    self.anchor = Some((x, y, now));
+                    true
+                } else {
+                    false
+                }
+            }
+        }
+    }
+
+    fn reset(&mut self) {
+        self.anchor = None;
+    }
+}
+
+/// The local planner: DWA over a distance field and the latest scan, tracking sub-targets.
+#[derive(Debug, Clone)]
+pub struct LocalPlanner {
+    config: LocalPlannerConfig,
+    field: Option<DistanceField>,
+    scan: ScanObstacles,
+    path: Vec<(f64, f64)>,
+    sub_target: usize,
+    progress: ProgressChecker,
+    samples: Vec<Sample>,
+}
+
+impl LocalPlanner {
+    /// A planner with `config` (validated) and no map, scan or path yet.
+    pub fn new(config: LocalPlannerConfig) -> Result<Self, String> {
+        config.validate()?;
+        let (n, _) = config.sizes();
+        Ok(LocalPlanner {
+            config,
+            field: None,
+            scan: ScanObstacles::default(),
+            path: Vec::new(),
+            sub_target: 0,
+            progress: ProgressChecker::default(),
+            samples: Vec::with_capacity(n),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &LocalPlannerConfig {
+        &self.config
+    }
+
+    /// Sets the static map (builds its distance field).
+    pub fn set_map(&mut self, grid: &map_server::OccupancyGrid) {
+        self.field = Some(DistanceField::new(grid, 65));
+    }
+
+    /// True once a map was set.
+    pub fn has_map(&self) -> bool {
+        self.field.is_some()
+    }
+
+    /// Sets the global path (start first, goal last); tracking starts at its second point.
+    /// An empty path clears it (no plan: stand still).
+    pub fn set_path(&mut self, points: &[(f64, f64)]) {
+        self.path.clear();
+        self.path.extend_from_slice(points);
+        self.sub_target = if points.len() > 1 { 1 } else { 0 };
+        self.progress.reset();
+    }
+
+    /// True when there is a path to follow.
+    pub fn has_path(&self) -> bool {
+        !self.path.is_empty()
+    }
+
+    /// The path being followed.
+    pub fn path(&self) -> &[(f64, f64)] {
+        &self.path
+    }
+
+    /// Replaces the scan obstacles (beams from `pose`, see [`ScanObstacles::update`]).
+    pub fn set_scan(
+        &mut self,
+        pose: (f64, f64, f64),
+        angle_min: f64,
+        angle_increment: f64,
+        ranges: &[f32],
+        range_min: f64,
+        range_max: f64,
+    ) {
+        let c = &self.config;
+        let reach = c.max_v * c.predict_time + c.dist_cap + c.robot_radius;
+        let bucket = (c.dist_cap / 2.0).max(0.25);
+        self.scan.update(
+            pose,
+            angle_min,
+            angle_increment,
+            ranges,
+            range_min,
+            range_max,
+            reach,
+            bucket,
+        );
+    }
+
+    /// Clearance of a point: the nearer of the static map and the scan, capped at `dist_cap`.
+    pub fn clearance(&self, x: f64, y: f64) -> f64 {
+        let cap = self.config.dist_cap;
+        let static_ = self
+            .field
+            .as_ref()
+            .map_or(cap, |f| f.clearance(x, y))
+            .min(cap);
+        static_.min(self.scan.clearance(x, y, cap))
+    }
+
+    fn goal(&self) -> Option<(f64, f64)> {
+        self.path.last().copied()
+    }
+
+    /// Advances the sub-target past points the robot has reached or passed.
+    fn update_sub_target(&mut self, x: f64, y: f64) {
+        if !self.config.variant.uses_path() {
+            self.sub_target = self.path.len().saturating_sub(1);
+            return;
+        }
+        while self.sub_target + 1 < self.path.len() {
+            let (tx, ty) = self.path[self.sub_target];
+            let (nx, ny) = self.path[self.sub_target + 1];
+            let reached = (tx - x).hypot(ty - y) < self.config.sub_target_radius;
+            // passed: the robot is nearer the next point than the current one is
+            let passed = (nx - x).hypot(ny - y) < (nx - tx).hypot(ny - ty);
+            if reached || passed {
+                self.sub_target += 1;
+            } else {
+                break;
+            }
+        }
+    }
+
+    /// One cycle at time `now` [s] (any monotonic clock: it only feeds the progress checker).
+    pub fn step(&mut self, robot: RobotState, now: f64) -> Decision {
+        let c = self.config.clone();
+        let fixed = DwaWeights {
+            alpha: c.alpha as f32,
+            beta: c.beta as f32,
+            gamma: c.gamma as f32,
+            smooth: 0.0,
+        };
+        let stand = |state, weights, sub_target| Decision {
+            twist: Twist2D::ZERO,
+            weights,
+            state,
+            sub_target,
+            admissible: 0,
+            samples: 0,
+        };
+        let Some(goal) = self.goal() else {
+            return stand(PlannerState::Idle, fixed, 0);
+        };
+        if self.field.is_none() {
+            return stand(PlannerState::Idle, fixed, 0);
+        }
+        if (goal.0 - robot.x).hypot(goal.1 - robot.y) < c.goal_tolerance {
+            self.sub_target = self.path.len() - 1;
+            return stand(PlannerState::GoalReached, fixed, self.sub_target);
+        }
+        self.update_sub_target(robot.x, robot.y);
+        let target = self.path[self.sub_target];
+        let smooth_point = if c.variant == Variant::Smoothed {
+            self.path.get(self.sub_target + 1).copied()
+        } else {
+            None
+        };
+        // weights: fixed for classic, adapted to the current clearance otherwise
+        let dist_min = self.clearance(robot.x, robot.y);
+        let (alpha, beta, gamma) = match c.variant {
+            Variant::Classic => (c.alpha, c.beta, c.gamma),
+            _ => adaptive_weights(&c, dist_min),
+        };
+        let smooth_w = if smooth_point.is_some() {
+            c.smooth_weight
+        } else {
+            0.0
+        };
+        let weights = DwaWeights {
+            alpha: alpha as f32,
+            beta: beta as f32,
+            gamma: gamma as f32,
+            smooth: smooth_w as f32,
+        };
+
+        let (v_lo, v_hi, w_lo, w_hi) = dynamic_window(&c, robot.v, robot.w);
+        let steps = (c.predict_time / c.sim_step).round() as usize;
+        let nv = ((v_hi - v_lo) / c.v_resolution + 1e-9).floor() as usize + 1;
+        let nw = ((w_hi - w_lo) / c.w_resolution + 1e-9).floor() as usize + 1;
+        self.samples.clear();
+        let mut rolled = 0;
+        for iv in 0..=nv {
+            // the last sample is the window's edge itself, so the extremes are always tried
+            let v = if iv == nv {
+                v_hi
+            } else {
+                v_lo + iv as f64 * c.v_resolution
+            };
+            if iv == nv && (v - (v_lo + (nv - 1) as f64 * c.v_resolution)).abs() < 1e-9 {
+                continue;
+            }
+            for iw in 0..=nw {
+                let w = if iw == nw {
+                    w_hi
+                } else {
+                    w_lo + iw as f64 * c.w_resolution
+                };
+                if iw == nw && (w - (w_lo + (nw - 1) as f64 * c.w_resolution)).abs() < 1e-9 {
+                    continue;
+                }
+                rolled += 1;
+                if let Some(s) = self.rollout(&c, robot, v, w, steps, target, smooth_point) {
+                    self.samples.push(s);
+                }
+            }
+        }
+        let admissible = self.samples.len();
+        let blocked_now = admissible == 0;
+        let stuck = !blocked_now
+            && self
+                .progress
+                .stuck(robot.x, robot.y, now, c.progress_distance, c.progress_time);
+        if blocked_now {
+            // brake as hard as the limits allow
+            let t = c.control_period;
+            let v = if robot.v > 0.0 {
+                (robot.v - c.acc_v * t).max(0.0)
+            } else {
+                (robot.v + c.acc_v * t).min(0.0)
+            };
+            let w = if robot.w > 0.0 {
+                (robot.w - c.acc_w * t).max(0.0)
+            } else {
+                (robot.w + c.acc_w * t).min(0.0)
+            };
+            return Decision {
+                twist: Twist2D {
+                    v_x: v,
+                    v_y: 0.0,
+                    w,
+                },
+                weights,
+                state: PlannerState::Blocked,
+                sub_target: self.sub_target,
+                admissible: 0,
+                samples: rolled,
+            };
+        }
+        // eq. 5 / 6: each term normalised by its sum over the admissible samples
+        let (mut sh, mut sd, mut sv, mut ss) = (0.0, 0.0, 0.0, 0.0);
+        for s in &self.samples {
+            sh += s.head;
+            sd += s.dist;
+            sv += s.v.abs();
+            ss += s.smooth;
+        }
+        let norm = |x: f64, sum: f64| if sum > 0.0 { x / sum } else { 0.0 };
+        let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
+        for s in &self.samples {
+            let g = alpha * norm(s.head, sh)
+                + beta * norm(s.dist, sd)
+                + gamma * norm(s.v.abs(), sv)
+                + smooth_w * norm(s.smooth, ss);
+            if g > best.0 {
+                best = (g, s.v, s.w);
+            }
+        }
+        Decision {
+            twist: Twist2D {
+                v_x: best.1,
+                v_y: 0.0,
+                w: best.2,
+            },
+            weights,
+            state: if stuck {
+                PlannerState::Blocked
+            } else {
+                PlannerState::Tracking
+            },
+            sub_target: self.sub_target,
+            admissible,
+            samples: rolled,
+        }
+    }
+
+    /// Rolls (v, w) out for `steps` (eq. 4) and scores it; `None` when inadmissible.
+    #[allow(clippy::too_many_arguments)]
+    fn rollout(
+        &self,
+        c: &LocalPlannerConfig,
+        robot: RobotState,
+        v: f64,
+        w: f64,
+        steps: usize,
+        target: (f64, f64),
+        smooth_point: Option<(f64, f64)>,
+    ) -> Option<Sample> {
+        let (mut x, mut y, mut yaw) = (robot.x, robot.y, robot.yaw);
+        let mut min_clear = self.clearance(x, y);
+        for _ in 0..steps {
+            (x, y, yaw) = motion_step(x, y, yaw, v, 0.0, w, c.sim_step);
+            let d = self.clearance(x, y);
+            if d <= c.robot_radius {
+                return None;
+            }
+            min_clear = min_clear.min(d);
+        }
+        // the robot must be able to stop within the free space it has
+        let free = min_clear - c.robot_radius;
+        if v * v / (2.0 * c.acc_v) > free {
+            return None;
+        }
+        let end = (x, y, yaw);
+        Some(Sample {
+            v,
+            w,
+            head: heading_score(end, target),
+            dist: min_clear.min(c.dist_cap),
+            smooth: smooth_point.map_or(0.0, |p| heading_score(end, p)),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn window_is_limits_intersected_with_reachable() {
+        let c = LocalPlannerConfig::default();
+        let (v_lo, v_hi, w_lo, w_hi) = dynamic_window(&c, 0.5, 0.0);
+        assert!((v_lo - 0.48).abs() < 1e-12 && (v_hi - 0.52).abs() < 1e-12);
+        assert!(
+            (w_hi - 5f64.to_radians()).abs() < 1e-12 && (w_lo + 5f64.to_radians()).abs() < 1e-12
+        );
+        let (v_lo, v_hi, _, _) = dynamic_window(&c, 0.0, 0.0);
+        assert_eq!(v_lo, 0.0);
+        assert!((v_hi - 0.02).abs() < 1e-12);
+        let (_, v_hi, _, w_hi) = dynamic_window(&c, 1.0, c.max_w);
+        assert_eq!(v_hi, 1.0);
+        assert_eq!(w_hi, c.max_w);
+    }
+
+    #[test]
+    fn motion_model_straight_and_turning() {
+        let (x, y, yaw) = motion_step(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.5);
+        assert_eq!((x, y, yaw), (0.5, 0.0, 0.0));
+        let (x, y, _) = motion_step(0.0, 0.0, PI / 2.0, 1.0, 0.0, 0.0, 1.0);
+        assert!(x.abs() < 1e-12 && (y - 1.0).abs() < 1e-12);
+        // holonomic: v_y moves sideways
+        let (x, y, _) = motion_step(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0);
+        assert!(x.abs() < 1e-12 && (y - 1.0).abs() < 1e-12);
+        let (_, _, yaw) = motion_step(0.0, 0.0, 0.0, 0.0, 0.0, 0.3, 2.0);
+        assert!((yaw - 0.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn adaptive_rule_direction_and_continuity() {
+        let c = LocalPlannerConfig::default();
+        let (a_far, b_far, g_far) = adaptive_weights(&c, 3.0 * c.dist_safe);
+        assert!(a_far > c.alpha && g_far > c.gamma && b_far < c.beta);
+        let (a_near, b_near, g_near) = adaptive_weights(&c, 0.2 * c.dist_safe);
+        assert!(b_near > c.beta && g_near < c.gamma && a_near < c.alpha);
+        let at = adaptive_weights(&c, c.dist_safe);
+        assert_eq!(at, (c.alpha, c.beta, c.gamma));
+        let e = 1e-6;
+        let below = adaptive_weights(&c, c.dist_safe - e);
+        let above = adaptive_weights(&c, c.dist_safe + e);
+        assert!((below.0 - above.0).abs() < 1e-5 && (below.1 - above.1).abs() < 1e-5);
+    }
+
+    #[test]
+    fn heading_score_is_pi_minus_the_error() {
+        assert!((heading_score((0.0, 0.0, 0.0), (1.0, 0.0)) - PI).abs() < 1e-12);
+        assert!(heading_score((0.0, 0.0, 0.0), (-1.0, 0.0)).abs() < 1e-12);
+        assert!((heading_score((0.0, 0.0, 0.0), (0.0, 1.0)) - PI / 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn progress_checker_fires_after_the_time_without_the_distance() {
+        let mut p = ProgressChecker::default();
+        assert!(!p.stuck(0.0, 0.0, 0.0, 0.5, 10.0));
+        assert!(!p.stuck(0.1, 0.0, 5.0, 0.5, 10.0));
+        assert!(p.stuck(0.2, 0.0, 10.0, 0.5, 10.0));
+        assert!(!p.stuck(0.8, 0.0, 12.0, 0.5, 10.0));
+    }
+}

@@ -1,0 +1,357 @@
+//! What the local planner avoids: the static map through a distance field computed once per
+//! map, and the latest laser scan's points through a bucket grid rebuilt per scan. A clearance
+//! query looks at a handful of cells and buckets, never at every obstacle.
+
+use map_server::{GridInfo, OccupancyGrid};
+
+const NONE: u32 = u32::MAX;
+
+/// For every cell, the nearest obstacle cell (by centre distance): an exact Euclidean
+/// distance transform with feature (Felzenszwalb and Huttenlocher 2012), linear in cells.
+#[derive(Debug, Clone)]
+pub struct DistanceField {
+    info: GridInfo,
+    obstacle: Vec<bool>,
+    nearest: Vec<u32>,
+}
+
+impl DistanceField {
+    /// Builds the field; cells >= `occupied_threshold` or unknown (-1) are obstacles.
+    pub fn new(grid: &OccupancyGrid, occupied_threshold: i8) -> Self {
+        let info = grid.info;
+        let (w, h) = (info.width, info.height);
+        let obstacle: Vec<bool> = grid
+            .cells
+            .iter()
+            .map(|&c| c < 0 || c >= occupied_threshold)
+            .collect();
+        // Pass 1, per column: the nearest obstacle row (exact in 1D, two sweeps).
+        let mut near_row = vec![NONE; w * h];
+        for c in 0..w {
+            let mut last = NONE;
+            for r in 0..h {
+                if obstacle[r * w + c] {
+                    last = r as u32;
+                }
+                near_row[r * w + c] = last;
+            }
+            let mut next = NONE;
+            for r in (0..h).rev() {
+                if obstacle[r * w + c] {
+                    next = r as u32;
+                }
+                let here = near_row[r * w + c];
+                let better = match (here, next) {
+                    (NONE, n) => n,
+                    (p, NONE) => p,
+                    (p, n) => {
+                        if (r as i64 - p as i64).abs() <= (n as i64 - r as i64).abs() {
+                            p
+                        } else {
+                            n
+                        }
+                    }
+                };
+                near_row[r * w + c] = better;
+            }
+        }
+        // Pass 2, per row: lower envelope of parabolas f(q) + (x - q)^2 over columns q.
+        let mut nearest = vec![NONE; w * h];
+        let mut v = vec![0usize; w];
+        let mut z = vec![0f64; w + 1];
+        let mut f = vec![0f64; w];
+        for r in 0..h {
+            let mut sites = 0usize;
+            for q in 0..w {
+                let nr = near_row[r * w + q];
+                f[q] = if nr == NONE {
+                    f64::INFINITY
+                } else {
+                    ((nr as f64) - r as f64).powi(2)
+                };
+            }
+            // build the envelope of the finite parabolas
+            for q in 0..w {
+                if f[q].is_infinite() {
+                    continue;
+                }
+                loop {
+                    if sites == 0 {
+                        v[0] = q;
+                        z[0] = f64::NEG_INFINITY;
+                        z[1] = f64::INFINITY;
+                        sites = 1;
+                        break;
+                    }
+                    let p = v[sites - 1];
+                    let s = ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64))
+                        / (2.0 * (q as f64 - p as f64));
+                    if s <= z[sites - 1] {
+                        sites -= 1;
+                        continue;
+                    }
+                    v[sites] = q;
+                    z[sites] = s;
+                    z[sites + 1] = f64::INFINITY;
+                    sites += 1;
+                    break;
+                }
+            }
+            if sites == 0 {
+                continue;
+            }
+            let mut k = 0;
+            for x in 0..w {
+                while z[k + 1] < x as f64 {
+                    k += 1;
+                }
+                let q = v[k];
+                nearest[r * w + x] = (near_row[r * w + q] as usize * w + q) as u32;
+            }
+        }
+        DistanceField {
+            info,
+            obstacle,
+            nearest,
+        }
+    }
+
+    /// The grid's geometry.
+    pub fn info(&self) -> &GridInfo {
+        &self.info
+    }
+
+    /// Distance from map-frame point (x, y) to the nearest obstacle cell's square [m]; 0 inside
+    /// an obstacle or outside the map (unknown). Exact up to the feature transform's choice:
+    /// the nearest obstacles of the point's cell and its 8 neighbours are all measured.
+    pub fn clearance(&self, x: f64, y: f64) -> f64 {
+        let info = &self.info;
+        let (gx, gy) = info.world_to_grid(x, y);
+        let (px, py) = (gx / info.resolution, gy / info.resolution);
+        let (c, r) = (px.floor() as i64, py.floor() as i64);
+        let (w, h) = (info.width as i64, info.height as i64);
+        if c < 0 || r < 0 || c >= w || r >= h {
+            return 0.0;
+        }
+        if self.obstacle[(r * w + c) as usize] {
+            return 0.0;
+        }
+        let mut best = f64::INFINITY;
+        for dr in -1..=1 {
+            for dc in -1..=1 {
+                let (cc, rr) = (c + dc, r + dr);
+                if cc < 0 || rr < 0 || cc >= w || rr >= h {
+                    continue;
+                }
+                let n = self.nearest[(rr * w + cc) as usize];
+                if n == NONE {
+                    continue;
+                }
+                let (oc, or) = ((n as i64 % w) as f64, (n as i64 / w) as f64);
+                let dx = (oc - px).max(0.0).max(px - (oc + 1.0));
+                let dy = (or - py).max(0.0).max(py - (or + 1.0));
+                best = best.min(dx.hypot(dy));
+            }
+        }
+        // The map's edge counts as unknown beyond it.
+        let edge = px.min(py).min(w as f64 - px).min(h as f64 - py);
+        best.min(edge) * info.resolution
+    }
+}
+
+/// The latest scan's points in the map frame, bucketed around the robot.
+#[derive(Debug, Clone, Default)]
+pub struct ScanObstacles {
+    origin: (f64, f64),
+    bucket: f64,
+    side: usize,
+    /// CSR layout: points of bucket b are `points[start[b]..start[b + 1]]`.
+    start: Vec<u32>,
+    points: Vec<(f64, f64)>,
+    scratch: Vec<(usize, (f64, f64))>,
+}
+
+impl ScanObstacles {
+    /// Replaces the points: beams from `pose` (x, y, yaw), beam i at `angle_min + i * inc`,
+    /// valid readings in [range_min, range_max). Points beyond `reach` of the robot are dropped
+    /// (no trajectory gets near them). No allocation once the buffers have grown.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        pose: (f64, f64, f64),
+        angle_min: f64,
+        angle_increment: f64,
+        ranges: &[f32],
+        range_min: f64,
+        range_max: f64,
+        reach: f64,
+        bucket: f64,
+    ) {
+        self.bucket = bucket;
+        self.side = ((2.0 * reach / bucket).ceil() as usize).max(1);
+        self.origin = (pose.0 - reach, pose.1 - reach);
+        self.scratch.clear();
+        for (i, &r) in ranges.iter().enumerate() {
+            let r = r as f64;
+            if !(r.is_finite() && r >= range_min && r < range_max && r <= reach * 1.5) {
+                continue;
+            }
+            let a = pose.2 + angle_min + i as f64 * angle_increment;
+            let p = (pose.0 + r * a.cos(), pose.1 + r * a.sin());
+            if let Some(b) = self.bucket_of(p) {
+                self.scratch.push((b, p));
+            }
+        }
+        let n = self.side * self.side;
+        self.start.clear();
+        self.start.resize(n + 1, 0);
+        for &(b, _) in &self.scratch {
+            self.start[b + 1] += 1;
+        }
+        for b in 0..n {
+            self.start[b + 1] += self.start[b];
+        }
+        self.points.clear();
+        self.points.resize(self.scratch.len(), (0.0, 0.0));
+        // fill using a running cursor per bucket (reuse `start` shifted by one)
+        let mut cursor: u32;
+        for &(b, p) in &self.scratch {
+            cursor = self.start[b];
+            self.points[cursor as usize] = p;
+            self.start[b] += 1;
+        }
+        // `start[b]` now holds the end of bucket b; shift back
+        for b in (1..=n).rev() {
+            self.start[b] = self.start[b - 1];
+        }
+        self.start[0] = 0;
+    }
+
+    fn bucket_of(&self, p: (f64, f64)) -> Option<usize> {
+        let bx = ((p.0 - self.origin.0) / self.bucket).floor();
+        let by = ((p.1 - self.origin.1) / self.bucket).floor();
+        if bx < 0.0 || by < 0.0 || bx >= self.side as f64 || by >= self.side as f64 {
+            return None;
+        }
+        Some(by as usize * self.side + bx as usize)
+    }
+
+    /// Number of points kept.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// True when no point was kept.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Distance from (x, y) to the nearest scan point, or `cap` when none is closer.
+    pub fn clearance(&self, x: f64, y: f64, cap: f64) -> f64 {
+        if self.points.is_empty() {
+            return cap;
+        }
+        let k = (cap / self.bucket).ceil() as i64;
+        let bx = ((x - self.origin.0) / self.bucket).floor() as i64;
+        let by = ((y - self.origin.1) / self.bucket).floor() as i64;
+        let side = self.side as i64;
+        let mut best2 = cap * cap;
+        for yy in (by - k).max(0)..=(by + k).min(side - 1) {
+            for xx in (bx - k).max(0)..=(bx + k).min(side - 1) {
+                let b = (yy * side + xx) as usize;
+                for &(px, py) in &self.points[self.start[b] as usize..self.start[b + 1] as usize] {
+                    let d2 = (px - x) * (px - x) + (py - y) * (py - y);
+                    if d2 < best2 {
+                        best2 = d2;
+                    }
+                }
+            }
+        }
+        best2.sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared_types::messages::Pose2D;
+
+    fn grid(w: usize, h: usize, occupied: &[(usize, usize)]) -> OccupancyGrid {
+        let mut cells = vec![0i8; w * h];
+        for &(c, r) in occupied {
+            cells[r * w + c] = 100;
+        }
+        OccupancyGrid {
+            info: GridInfo {
+                width: w,
+                height: h,
+                resolution: 0.5,
+                origin: Pose2D::default(),
+            },
+            cells,
+        }
+    }
+
+    /// Brute force: distance to every obstacle square and to the map edge.
+    fn brute(g: &OccupancyGrid, x: f64, y: f64) -> f64 {
+        let res = g.info.resolution;
+        let mut best = x
+            .min(y)
+            .min(g.info.width as f64 * res - x)
+            .min(g.info.height as f64 * res - y);
+        for r in 0..g.info.height {
+            for c in 0..g.info.width {
+                if g.get(c, r) == 100 {
+                    let (x0, y0) = (c as f64 * res, r as f64 * res);
+                    let dx = (x0 - x).max(0.0).max(x - (x0 + res));
+                    let dy = (y0 - y).max(0.0).max(y - (y0 + res));
+                    best = best.min(dx.hypot(dy));
+                }
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn distance_field_matches_brute_force() {
+        let occupied: Vec<(usize, usize)> =
+            (0..40).map(|i| ((i * 7) % 23, (i * 11) % 17)).collect();
+        let g = grid(23, 17, &occupied);
+        let field = DistanceField::new(&g, 65);
+        let mut worst: f64 = 0.0;
+        for i in 0..2000 {
+            let x = 0.3 + (i as f64 * 0.618_034) % 11.0;
+            let y = 0.3 + (i as f64 * 0.414_214) % 8.0;
+            let a = field.clearance(x, y);
+            let b = brute(&g, x, y);
+            worst = worst.max((a - b).abs());
+            assert!(
+                a >= b - 1e-9,
+                "field never underestimates less than brute force"
+            );
+        }
+        // the feature transform's nearest-by-centre can miss by a small amount near corners
+        assert!(worst < 0.05, "worst error {worst}");
+    }
+
+    #[test]
+    fn scan_points_in_buckets() {
+        let mut s = ScanObstacles::default();
+        // four beams: +x at 1 m, +y at 2 m, -x nothing, -y at 0.5 m
+        let ranges = [1.0, 2.0, f32::INFINITY, 0.5];
+        s.update(
+            (0.0, 0.0, 0.0),
+            0.0,
+            std::f64::consts::FRAC_PI_2,
+            &ranges,
+            0.05,
+            30.0,
+            4.0,
+            0.5,
+        );
+        assert_eq!(s.len(), 3);
+        assert!((s.clearance(0.0, 0.0, 3.0) - 0.5).abs() < 1e-9);
+        assert!((s.clearance(1.0, 0.5, 3.0) - 0.5).abs() < 1e-9);
+        assert_eq!(s.clearance(-3.0, 3.0, 1.0), 1.0);
+    }
+}

@@ -1,0 +1,175 @@
+//! Closed-loop runs on the paper map: the planner's commands integrated with its own motion
+//! model (eq. 4), global paths from the global-planner library.
+
+use global_planner::{GlobalPlannerConfig, Planner, Point};
+use local_planner::{LocalPlanner, LocalPlannerConfig, RobotState, Variant};
+use map_server::OccupancyGrid;
+use shared_types::messages::PlannerState;
+
+const DT: f64 = 0.1;
+
+struct Run {
+    reached: bool,
+    blocked: bool,
+    collided: bool,
+    driven_m: f64,
+    turning_deg: f64,
+    min_clearance: f64,
+    min_gap_to_mover: f64,
+    time_s: f64,
+}
+
+/// A circle moving from `start` with `velocity` (not on the map: seen only by the scan).
+#[derive(Clone, Copy)]
+struct Mover {
+    start: (f64, f64),
+    velocity: (f64, f64),
+    radius: f64,
+}
+
+impl Mover {
+    fn at(&self, t: f64) -> (f64, f64) {
+        (
+            self.start.0 + self.velocity.0 * t,
+            self.start.1 + self.velocity.1 * t,
+        )
+    }
+}
+
+/// 360 beams from the robot; only the movers and the extra obstacles are hit (the planner
+/// knows the static map from its distance field).
+fn scan(robot: &RobotState, circles: &[((f64, f64), f64)]) -> Vec<f32> {
+    (0..360)
+        .map(|i| {
+            let a = robot.yaw + (i as f64).to_radians();
+            let (dx, dy) = (a.cos(), a.sin());
+            let mut best = f64::INFINITY;
+            for &((cx, cy), r) in circles {
+                let (ox, oy) = (robot.x - cx, robot.y - cy);
+                let b = ox * dx + oy * dy;
+                let disc = b * b - (ox * ox + oy * oy - r * r);
+                if disc >= 0.0 {
+                    let t = -b - disc.sqrt();
+                    if t > 0.0 {
+                        best = best.min(t);
+                    }
+                }
+            }
+            best as f32
+        })
+        .collect()
+}
+
+fn run(variant: Variant, movers: &[Mover], blocks: &[((f64, f64), f64)], max_time: f64) -> Run {
+    let grid: OccupancyGrid = map_server::load("paper").unwrap();
+    let plan = Planner::new(
+        &grid,
+        GlobalPlannerConfig {
+            inflation_radius_m: 0.2,
+            ..GlobalPlannerConfig::default()
+        },
+    )
+    .unwrap()
+    .plan(Point::new(3.0, 3.0), Point::new(28.0, 20.0))
+    .unwrap();
+    let config = LocalPlannerConfig {
+        variant,
+        ..LocalPlannerConfig::default()
+    };
+    let mut lp = LocalPlanner::new(config).unwrap();
+    lp.set_map(&grid);
+    let path: Vec<(f64, f64)> = plan.path.iter().map(|p| (p.x, p.y)).collect();
+    lp.set_path(&path);
+    let field = local_planner::obstacles::DistanceField::new(&grid, 65);
+    let mut robot = RobotState {
+        x: 3.0,
+        y: 3.0,
+        yaw: 0.0,
+        ..RobotState::default()
+    };
+    let mut r = Run {
+        reached: false,
+        blocked: false,
+        collided: false,
+        driven_m: 0.0,
+        turning_deg: 0.0,
+        min_clearance: f64::INFINITY,
+        min_gap_to_mover: f64::INFINITY,
+        time_s: 0.0,
+    };
+    let mut t = 0.0;
+    while t < max_time {
+        let mut circles: Vec<((f64, f64), f64)> =
+            movers.iter().map(|m| (m.at(t), m.radius)).collect();
+        circles.extend_from_slice(blocks);
+        let ranges = scan(&robot, &circles);
+        lp.set_scan(
+            (robot.x, robot.y, robot.yaw),
+            0.0,
+            1f64.to_radians(),
+            &ranges,
+            0.05,
+            30.0,
+        );
+        let d = lp.step(robot, t);
+        match d.state {
+            PlannerState::GoalReached => {
+                r.reached = true;
+                break;
+            }
+            PlannerState::Blocked => r.blocked = true,
+            _ => {}
+        }
+        let (x, y, yaw) = local_planner::dwa::motion_step(
+            robot.x,
+            robot.y,
+            robot.yaw,
+            d.twist.v_x,
+            0.0,
+            d.twist.w,
+            DT,
+        );
+        r.driven_m += (x - robot.x).hypot(y - robot.y);
+        r.turning_deg += (d.twist.w * DT).abs().to_degrees();
+        robot = RobotState {
+            x,
+            y,
+            yaw,
+            v: d.twist.v_x,
+            vy: 0.0,
+            w: d.twist.w,
+        };
+        t += DT;
+        let mut clearance = field.clearance(x, y);
+        for &((cx, cy), rad) in &circles {
+            clearance = clearance.min((x - cx).hypot(y - cy) - rad);
+        }
+        for m in movers {
+            let (cx, cy) = m.at(t);
+            r.min_gap_to_mover = r
+                .min_gap_to_mover
+                .min((x - cx).hypot(y - cy) - m.radius - 0.2);
+        }
+        r.min_clearance = r.min_clearance.min(clearance);
+        if clearance < 0.2 {
+            r.collided = true;
+            break;
+        }
+    }
+    r.time_s = t;
+    r
+}
+
+#[test]
+fn fusion_and_smoothed_reach_the_goal_and_smoothed_turns_less() {
+    let fusion = run(Variant::Fusion, &[], &[], 200.0);
+    let smoothed = run(Variant::Smoothed, &[], &[], 200.0);
+    eprintln!(
+        "fusion: reached {} in {:.1} s, {:.2} m, {:.0} deg, clearance {:.2}; smoothed: reached {} in {:.1} s, {:.2} m, {:.0} deg, clearance {:.2}",
+        fusion.reached, fusion.time_s, fusion.driven_m, fusion.turning_deg, fusion.min_clearance,
+        smoothed.reached, smoothed.time_s, smoothed.driven_m, smoothed.turning_deg, smoothed.min_clearance
+    );
+    assert!(fusion.reached && !fusion.collided);
+    assert!(smoothed.reached && !smoothed.collided);
+    assert!(smoothed.turning_deg < fusion.turning_deg);
+}
