@@ -142,8 +142,20 @@ impl FixedTopic for StatusTopic {
     type Payload = Status;
 }
 
+/// `truth`: a simulated base's ground truth, for the launcher's report.
+#[derive(Debug)]
+pub struct TruthTopic;
+impl Topic for TruthTopic {
+    const NAME: &'static str = "truth";
+    const HISTORY: usize = 0;
+    const BUFFER: usize = 4;
+}
+impl FixedTopic for TruthTopic {
+    type Payload = SimTruth;
+}
+
 /// The names of all topics, for `topic list` and `topic echo`.
-pub const ALL: [&str; 7] = [
+pub const ALL: [&str; 8] = [
     MapTopic::NAME,
     GoalTopic::NAME,
     OdomTopic::NAME,
@@ -151,6 +163,7 @@ pub const ALL: [&str; 7] = [
     PlanTopic::NAME,
     CmdVelTopic::NAME,
     StatusTopic::NAME,
+    TruthTopic::NAME,
 ];
 
 /// The prefix shared by every service of the stack.

@@ -192,6 +192,23 @@ impl Validate for Status {
     }
 }
 
+impl Validate for SimTruth {
+    fn validate(&self) -> Result<(), InvalidMessage> {
+        pose(["pose.x", "pose.y", "pose.yaw"], &self.pose)?;
+        twist(["twist.v_x", "twist.v_y", "twist.w"], &self.twist)?;
+        if self.obstacle_count as usize > TRUTH_OBSTACLES {
+            return Err(InvalidMessage::OutOfRange {
+                field: "obstacle_count",
+                value: self.obstacle_count as f64,
+                min: 0.0,
+                max: TRUTH_OBSTACLES as f64,
+            });
+        }
+        finite("driven_m", self.driven_m)?;
+        Ok(())
+    }
+}
+
 /// Checks a grid header against its cells: sizes, geometry, and every cell's value.
 pub fn validate_grid(header: &GridHeader, cells: &[i8]) -> Result<(), InvalidMessage> {
     let count = header.width as usize * header.height as usize;

@@ -1,1 +1,234 @@
-pub fn x() {}
+//! The simulated base of zeronav, pure (no IPC, no clock).
+//!
+//! - [`world`]: the static map plus a scenario's static and moving obstacles.
+//! - [`laser`]: exact ray casting against cells and shapes.
+//! - [`base`]: unicycle kinematics with acceleration limits and emergency braking.
+//! - [`Sim`]: one tick at a time: apply the command, move the obstacles, detect collisions,
+//!   keep the ground truth (trajectory, clearance, closest approach to moving obstacles).
+//!
+//! Design decision: the simulation is stepped by its caller with a fixed tick, so the same
+//! code runs in real time (the process's clock) and in lockstep (as fast as the loop allows,
+//! deterministic), and in tests with no clock at all.
+#![deny(missing_docs)]
+
+pub mod base;
+pub mod laser;
+pub mod world;
+
+pub use base::{Base, BaseConfig};
+pub use laser::LaserConfig;
+pub use world::{ObstacleSpec, Shape, ShapeKind, World};
+
+use serde::{Deserialize, Serialize};
+use shared_types::messages::{Pose2D, Twist2D};
+
+/// A scenario file: extra obstacles the planner's map does not have.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    /// Static and moving obstacles.
+    pub obstacles: Vec<ObstacleSpec>,
+}
+
+impl Scenario {
+    /// Parses a scenario's TOML; errors name the field.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let s: Scenario = toml::from_str(text).map_err(|e| e.to_string())?;
+        for (i, o) in s.obstacles.iter().enumerate() {
+            o.validate().map_err(|e| format!("obstacles[{i}]: {e}"))?;
+        }
+        Ok(s)
+    }
+}
+
+/// A collision: when and where.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Collision {
+    /// Simulated time [s].
+    pub t: f64,
+    /// The robot's pose.
+    pub pose: Pose2D,
+}
+
+/// The simulation: world, base, laser and ground truth.
+#[derive(Debug, Clone)]
+pub struct Sim {
+    /// The world.
+    pub world: World,
+    /// The base's state.
+    pub base: Base,
+    /// Base parameters.
+    pub config: BaseConfig,
+    /// Laser parameters.
+    pub laser: LaserConfig,
+    noise: laser::Noise,
+    /// Simulated time [s].
+    pub t: f64,
+    /// The driven trajectory, one pose per tick (the start included).
+    pub trajectory: Vec<(f64, Pose2D, f64)>,
+    /// Collisions (the robot stops at the first).
+    pub collisions: Vec<Collision>,
+    /// Distance driven [m].
+    pub driven_m: f64,
+    /// Integral of |w| dt [rad].
+    pub turning_rad: f64,
+    /// Smallest surface distance to anything so far [m].
+    pub min_clearance: f64,
+    /// Smallest surface-to-surface distance to each moving obstacle [m].
+    pub closest_approach: Vec<f64>,
+}
+
+impl Sim {
+    /// A simulation starting at `start`.
+    pub fn new(world: World, start: Pose2D, config: BaseConfig, laser: LaserConfig) -> Self {
+        let n = world.obstacles.len();
+        let noise = laser::Noise::new(laser.seed);
+        let mut sim = Sim {
+            world,
+            base: Base {
+                pose: start,
+                twist: Twist2D::ZERO,
+            },
+            config,
+            laser,
+            noise,
+            t: 0.0,
+            trajectory: vec![(0.0, start, 0.0)],
+            collisions: Vec::new(),
+            driven_m: 0.0,
+            turning_rad: 0.0,
+            min_clearance: f64::INFINITY,
+            closest_approach: vec![f64::INFINITY; n],
+        };
+        sim.update_truth();
+        sim
+    }
+
+    /// Surface distance from the robot to the nearest thing (grid or obstacle) [m]; negative
+    /// when overlapping.
+    pub fn clearance(&self) -> f64 {
+        let p = self.base.pose;
+        let reach = 5.0;
+        let mut d = self.world.grid_clearance(p.x, p.y, reach);
+        for o in &self.world.obstacles {
+            d = d.min(self.world.obstacle_distance(o, self.t, p.x, p.y));
+        }
+        d - self.config.robot_radius
+    }
+
+    fn update_truth(&mut self) {
+        let c = self.clearance();
+        self.min_clearance = self.min_clearance.min(c);
+        let p = self.base.pose;
+        for (i, o) in self.world.obstacles.iter().enumerate() {
+            if o.moves() {
+                let gap =
+                    self.world.obstacle_distance(o, self.t, p.x, p.y) - self.config.robot_radius;
+                self.closest_approach[i] = self.closest_approach[i].min(gap);
+            }
+        }
+        if c < 0.0 && self.collisions.is_empty() {
+            self.collisions.push(Collision { t: self.t, pose: p });
+        }
+    }
+
+    /// One tick of `dt`: the base follows `cmd` (`None`: stale, brake), obstacles move, the
+    /// truth is updated. After a collision the robot stays where it is.
+    pub fn step(&mut self, cmd: Option<Twist2D>, dt: f64) {
+        let before = self.base.pose;
+        if self.collisions.is_empty() {
+            self.base.step(&self.config, cmd, dt);
+        } else {
+            self.base.twist = Twist2D::ZERO;
+        }
+        self.t += dt;
+        let after = self.base.pose;
+        self.driven_m += (after.x - before.x).hypot(after.y - before.y);
+        self.turning_rad += (self.base.twist.w * dt).abs();
+        self.trajectory.push((self.t, after, self.base.twist.v_x));
+        self.update_truth();
+        if !self.collisions.is_empty() {
+            self.base.twist = Twist2D::ZERO;
+        }
+    }
+
+    /// The current scan into `out`.
+    pub fn scan(&mut self, out: &mut Vec<f32>) {
+        let p = self.base.pose;
+        laser::scan(
+            &self.world,
+            &self.laser,
+            &mut self.noise,
+            self.t,
+            (p.x, p.y, p.yaw),
+            out,
+        );
+    }
+
+    /// Smallest closest approach over the moving obstacles (+inf without any).
+    pub fn min_obstacle_gap(&self) -> f64 {
+        self.closest_approach
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn driving_into_a_wall_is_a_collision_and_the_robot_stops() {
+        let world = World {
+            grid: map_server::load("paper").unwrap(),
+            obstacles: vec![],
+        };
+        // heading -y from (3, 2): the wall row y = 0 has its surface at y = 0.5
+        let mut sim = Sim::new(
+            world,
+            Pose2D::new(3.0, 2.0, -std::f64::consts::FRAC_PI_2),
+            BaseConfig::default(),
+            LaserConfig::default(),
+        );
+        sim.base.twist.v_x = 1.0;
+        for _ in 0..50 {
+            sim.step(
+                Some(Twist2D {
+                    v_x: 1.0,
+                    v_y: 0.0,
+                    w: 0.0,
+                }),
+                0.1,
+            );
+        }
+        assert_eq!(sim.collisions.len(), 1);
+        let c = sim.collisions[0];
+        assert!(c.pose.y < 0.7 + 1e-9 && c.pose.y > 0.5, "{c:?}");
+        let stopped = sim.base.pose;
+        sim.step(
+            Some(Twist2D {
+                v_x: 1.0,
+                v_y: 0.0,
+                w: 0.0,
+            }),
+            0.1,
+        );
+        assert_eq!(sim.base.pose, stopped);
+    }
+
+    #[test]
+    fn scenario_parses_and_names_bad_fields() {
+        let s = Scenario::parse("[[obstacles]]\nshape = \"circle\"\nradius = 0.3\nstart = [20.0, 18.0]\nvelocity = [-0.5, 0.0]\n").unwrap();
+        assert!(s.obstacles[0].moves());
+        let e =
+            Scenario::parse("[[obstacles]]\nshape = \"circle\"\nradius = -1\nstart = [0.0, 0.0]\n")
+                .unwrap_err();
+        assert!(e.contains("obstacles[0]") && e.contains("radius"), "{e}");
+        let e = Scenario::parse(
+            "[[obstacles]]\nshape = \"circle\"\nradius = 1\nstart = [0.0, 0.0]\nspeeed = 1\n",
+        )
+        .unwrap_err();
+        assert!(e.contains("speeed"), "{e}");
+    }
+}

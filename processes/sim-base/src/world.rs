@@ -1,0 +1,209 @@
+//! The simulated world: the static map plus a scenario's extra obstacles, static ones the
+//! planner's map does not show and moving ones (circles or axis-aligned boxes with a start and
+//! a velocity, or waypoints at a speed).
+
+use map_server::OccupancyGrid;
+use serde::{Deserialize, Serialize};
+
+/// An obstacle's shape kind, as a scenario names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShapeKind {
+    /// A disc (`radius`).
+    Circle,
+    /// An axis-aligned box (`size`).
+    Box,
+}
+
+/// An obstacle's geometry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    /// A disc of `radius` [m].
+    Circle {
+        /// Radius [m].
+        radius: f64,
+    },
+    /// An axis-aligned box of `size` = [width, height] [m].
+    Box {
+        /// Full width and height [m].
+        size: [f64; 2],
+    },
+}
+
+/// An obstacle of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSpec {
+    /// `circle` (with `radius`) or `box` (with `size`).
+    pub shape: ShapeKind,
+    /// Circle radius [m].
+    #[serde(default)]
+    pub radius: f64,
+    /// Box width and height [m].
+    #[serde(default)]
+    pub size: [f64; 2],
+    /// Centre at time 0 [m].
+    pub start: [f64; 2],
+    /// Constant velocity [m/s]; absent with no waypoints: the obstacle is static.
+    #[serde(default)]
+    pub velocity: Option<[f64; 2]>,
+    /// Points visited in turn after `start`, at `speed`; it stops at the last.
+    #[serde(default)]
+    pub waypoints: Vec<[f64; 2]>,
+    /// Speed along the waypoints [m/s].
+    #[serde(default)]
+    pub speed: f64,
+    /// Seconds before it starts moving. Default 0.
+    #[serde(default)]
+    pub delay: f64,
+}
+
+impl ObstacleSpec {
+    /// A static or moving circle.
+    pub fn circle(radius: f64, start: [f64; 2], velocity: Option<[f64; 2]>) -> Self {
+        ObstacleSpec {
+            shape: ShapeKind::Circle,
+            radius,
+            size: [0.0, 0.0],
+            start,
+            velocity,
+            waypoints: Vec::new(),
+            speed: 0.0,
+            delay: 0.0,
+        }
+    }
+
+    /// Its geometry.
+    pub fn geometry(&self) -> Shape {
+        match self.shape {
+            ShapeKind::Circle => Shape::Circle {
+                radius: self.radius,
+            },
+            ShapeKind::Box => Shape::Box { size: self.size },
+        }
+    }
+
+    /// True when it ever moves.
+    pub fn moves(&self) -> bool {
+        self.velocity.is_some_and(|v| v != [0.0, 0.0])
+            || (!self.waypoints.is_empty() && self.speed > 0.0)
+    }
+
+    /// Checks the numbers; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let finite = |v: f64| v.is_finite();
+        match self.geometry() {
+            Shape::Circle { radius } if !(finite(radius) && radius > 0.0) => {
+                return Err(format!("radius must be > 0, got {radius}"))
+            }
+            Shape::Box { size } if !size.iter().all(|&s| finite(s) && s > 0.0) => {
+                return Err(format!("size must be two numbers > 0, got {size:?}"))
+            }
+            _ => {}
+        }
+        if !self.start.iter().all(|&v| finite(v)) {
+            return Err(format!("start must be finite, got {:?}", self.start));
+        }
+        if let Some(v) = self.velocity {
+            if !v.iter().all(|&x| finite(x)) {
+                return Err(format!("velocity must be finite, got {v:?}"));
+            }
+        }
+        if !(finite(self.speed) && self.speed >= 0.0) || !(finite(self.delay) && self.delay >= 0.0)
+        {
+            return Err(format!(
+                "speed and delay must be >= 0, got {} and {}",
+                self.speed, self.delay
+            ));
+        }
+        if !self.waypoints.is_empty() && self.speed <= 0.0 {
+            return Err("waypoints need a speed > 0".into());
+        }
+        Ok(())
+    }
+
+    /// Centre at simulated time `t` [s].
+    pub fn position(&self, t: f64) -> (f64, f64) {
+        let t = (t - self.delay).max(0.0);
+        let (x0, y0) = (self.start[0], self.start[1]);
+        if let Some([vx, vy]) = self.velocity {
+            return (x0 + vx * t, y0 + vy * t);
+        }
+        if self.waypoints.is_empty() || self.speed <= 0.0 {
+            return (x0, y0);
+        }
+        let mut travel = self.speed * t;
+        let mut from = (x0, y0);
+        for w in &self.waypoints {
+            let to = (w[0], w[1]);
+            let len = (to.0 - from.0).hypot(to.1 - from.1);
+            if travel <= len {
+                let f = if len > 0.0 { travel / len } else { 0.0 };
+                return (from.0 + (to.0 - from.0) * f, from.1 + (to.1 - from.1) * f);
+            }
+            travel -= len;
+            from = to;
+        }
+        from
+    }
+}
+
+/// The world: map plus obstacles.
+#[derive(Debug, Clone)]
+pub struct World {
+    /// The static map (the planner's map is the same file).
+    pub grid: OccupancyGrid,
+    /// The scenario's obstacles.
+    pub obstacles: Vec<ObstacleSpec>,
+}
+
+impl World {
+    /// Cells with this occupancy or more (and unknown cells) are solid.
+    pub const OCCUPIED: i8 = 65;
+
+    /// True when cell (col, row) is solid; outside the map is solid.
+    pub fn solid(&self, col: i64, row: i64) -> bool {
+        let info = &self.grid.info;
+        if col < 0 || row < 0 || col >= info.width as i64 || row >= info.height as i64 {
+            return true;
+        }
+        let c = self.grid.cells[row as usize * info.width + col as usize];
+        c < 0 || c >= Self::OCCUPIED
+    }
+
+    /// Distance from point (x, y) to the nearest solid cell's square within `reach` [m]
+    /// (`reach` when none is nearer); 0 inside one.
+    pub fn grid_clearance(&self, x: f64, y: f64, reach: f64) -> f64 {
+        let info = &self.grid.info;
+        let res = info.resolution;
+        let (gx, gy) = info.world_to_grid(x, y);
+        let (px, py) = (gx / res, gy / res);
+        let k = (reach / res).ceil() as i64 + 1;
+        let (c0, r0) = (px.floor() as i64, py.floor() as i64);
+        let mut best = reach / res;
+        for r in r0 - k..=r0 + k {
+            for c in c0 - k..=c0 + k {
+                if !self.solid(c, r) {
+                    continue;
+                }
+                let dx = (c as f64 - px).max(0.0).max(px - (c as f64 + 1.0));
+                let dy = (r as f64 - py).max(0.0).max(py - (r as f64 + 1.0));
+                best = best.min(dx.hypot(dy));
+            }
+        }
+        best * res
+    }
+
+    /// Distance from (x, y) to obstacle `o`'s surface at time `t` (0 inside).
+    pub fn obstacle_distance(&self, o: &ObstacleSpec, t: f64, x: f64, y: f64) -> f64 {
+        let (cx, cy) = o.position(t);
+        match o.geometry() {
+            Shape::Circle { radius } => ((x - cx).hypot(y - cy) - radius).max(0.0),
+            Shape::Box { size } => {
+                let dx = ((x - cx).abs() - size[0] / 2.0).max(0.0);
+                let dy = ((y - cy).abs() - size[1] / 2.0).max(0.0);
+                dx.hypot(dy)
+            }
+        }
+    }
+}
