@@ -110,6 +110,38 @@ pub fn status(s: &Status) -> Value {
     })
 }
 
+fn latency(l: &LatencySummary) -> Value {
+    json!({"count": l.count, "p50": l.p50 / 1000, "p90": l.p90 / 1000, "p99": l.p99 / 1000, "p999": l.p999 / 1000, "max": l.max / 1000})
+}
+
+/// A simulated base's ground truth (latencies in microseconds).
+pub fn truth(t: &SimTruth) -> Value {
+    let obstacles: Vec<Value> = t.obstacles[..(t.obstacle_count as usize).min(TRUTH_OBSTACLES)]
+        .iter()
+        .map(|p| json!([p.x, p.y]))
+        .collect();
+    let finite = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
+    json!({
+        "seq": t.seq,
+        "sim_time_s": t.sim_time_ns as f64 * 1e-9,
+        "x": t.pose.x, "y": t.pose.y, "yaw": t.pose.yaw,
+        "v": t.twist.v_x, "w": t.twist.w,
+        "driven_m": t.driven_m,
+        "turning_deg": t.turning_rad.to_degrees(),
+        "min_clearance_m": finite(t.min_clearance_m),
+        "min_obstacle_gap_m": finite(t.min_obstacle_gap_m),
+        "collisions": t.collisions,
+        "rejected_commands": t.rejected_commands,
+        "missed_deadlines": t.missed_deadlines,
+        "stale_command_ticks": t.stale_command_ticks,
+        "latency_us": latency(&t.latency),
+        "odom_delivery_us": latency(&t.odom_delivery),
+        "compute_us": latency(&t.compute),
+        "cmd_delivery_us": latency(&t.cmd_delivery),
+        "obstacles": obstacles,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

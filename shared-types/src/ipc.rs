@@ -160,9 +160,19 @@ impl Node {
         &self.namespace
     }
 
-    /// True once SIGINT or SIGTERM was received.
+    /// True once SIGINT or SIGTERM was received, and from then on (iceoryx2's own query
+    /// forgets the signal once read; this one remembers it).
     pub fn termination_requested() -> bool {
-        iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
+        static REQUESTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+        use std::sync::atomic::Ordering::Relaxed;
+        if REQUESTED.load(Relaxed) {
+            return true;
+        }
+        if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+            REQUESTED.store(true, Relaxed);
+            return true;
+        }
+        false
     }
 
     fn service_name(&self, topic: &str) -> Result<(String, ServiceName), IpcError> {

@@ -1,0 +1,150 @@
+//! `local-planner`: the stack's local planner process. On each odometry message it runs one
+//! DWA cycle and answers with cmd_vel.
+
+use anyhow::Context;
+use clap::Parser;
+use local_planner::{LocalPlanner, LocalPlannerConfig, RobotState};
+use map_server::OccupancyGrid;
+use shared_types::cli::RejectionReport;
+use shared_types::clock::monotonic_ns;
+use shared_types::ipc::{wait_any, Node};
+use shared_types::messages::*;
+use shared_types::topics::*;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// The local planner: adaptive DWA fused with the global plan.
+///
+/// Subscribes to map, plan, odom and scan on zeronav/<namespace>/...; on each odom runs one
+/// cycle and publishes cmd_vel carrying the odom seq and stamp it answers. Publishes zero
+/// velocity when the goal is reached, without a plan, and when odom or scan are stale.
+#[derive(Parser, Debug)]
+#[command(name = "local-planner", version)]
+struct Args {
+    /// Namespace of the topics.
+    #[arg(long, default_value = "default")]
+    namespace: String,
+    /// TOML file with the planner's parameters (the `[local_planner]` table of a launch file).
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+/// How often a persisting `blocked` is announced again (the global planner replans on it).
+const BLOCKED_REPEAT: Duration = Duration::from_secs(2);
+
+fn main() {
+    shared_types::cli::init_logging();
+    let args = Args::parse();
+    shared_types::cli::exit("local-planner", run(args));
+}
+
+fn load_config(path: &std::path::Path) -> anyhow::Result<LocalPlannerConfig> {
+    let text = std::fs::read_to_string(path).with_context(|| path.display().to_string())?;
+    let config: LocalPlannerConfig = toml::from_str(&text).with_context(|| path.display().to_string())?;
+    config.validate().map_err(anyhow::Error::msg).with_context(|| path.display().to_string())?;
+    Ok(config)
+}
+
+fn run(args: Args) -> anyhow::Result<i32> {
+    let config = match &args.config {
+        Some(p) => load_config(p)?,
+        None => LocalPlannerConfig::default(),
+    };
+    let stale_ns = (config.stale_timeout * 1e9) as u64;
+    let mut planner = LocalPlanner::new(config).map_err(anyhow::Error::msg)?;
+    let node = Node::new(&args.namespace, "local-planner").context("starting local-planner")?;
+    let map_sub = node.slice_subscriber::<MapTopic>()?;
+    let plan_sub = node.slice_subscriber::<PlanTopic>()?;
+    let scan_sub = node.slice_subscriber::<ScanTopic>()?;
+    let odom_sub = node.subscriber::<OdomTopic>()?;
+    let cmd_pub = node.publisher::<CmdVelTopic>()?;
+    let status_pub = node.publisher::<StatusTopic>()?;
+    let mut rejections = RejectionReport::new(ProcessKind::LocalPlanner);
+    status_pub.send(Status::new(ProcessKind::LocalPlanner, StatusEvent::Ready, "waiting for map, plan and odom"))?;
+    tracing::info!("ready on zeronav/{}", args.namespace);
+
+    let mut map_id = None;
+    let mut scan_stamp: Option<u64> = None;
+    let mut last_state = PlannerState::Idle;
+    let mut last_blocked_report: Option<Instant> = None;
+    let mut plan_goal_seq = None;
+    while !Node::termination_requested() {
+        wait_any(&[&odom_sub, &scan_sub, &plan_sub, &map_sub], Duration::from_millis(200))?;
+        if let Some(m) = map_sub.latest()? {
+            let h = m.user_header();
+            if map_id != Some(h.map_id) {
+                planner.set_map(&OccupancyGrid::from_wire(h, m.payload()));
+                map_id = Some(h.map_id);
+                tracing::info!("map {:016x}: distance field ready", h.map_id);
+            }
+        }
+        if let Some(p) = plan_sub.latest()? {
+            let h = p.user_header();
+            if h.status == PlanStatus::Valid as u32 {
+                let points: Vec<(f64, f64)> = p.payload().iter().map(|q| (q.x, q.y)).collect();
+                planner.set_path(&points);
+                tracing::info!("plan {}: {} points, {:.2} m", h.seq, points.len(), h.length_m);
+            } else {
+                planner.set_path(&[]);
+                tracing::warn!("plan {} has no path ({}): standing still", h.seq, PlanStatus::from_wire(h.status).map_or("?", |s| s.name()));
+            }
+            plan_goal_seq = Some(h.goal_seq);
+            last_state = PlannerState::Idle;
+        }
+        if let Some(s) = scan_sub.latest()? {
+            let h = *s.user_header();
+            planner.set_scan(
+                (h.pose.x, h.pose.y, h.pose.yaw),
+                h.angle_min as f64,
+                h.angle_increment as f64,
+                s.payload(),
+                h.range_min as f64,
+                h.range_max as f64,
+            );
+            scan_stamp = Some(h.stamp_ns);
+        }
+        rejections.update("map", map_sub.rejected(), map_sub.take_rejection(), &status_pub);
+        rejections.update("plan", plan_sub.rejected(), plan_sub.take_rejection(), &status_pub);
+        rejections.update("scan", scan_sub.rejected(), scan_sub.take_rejection(), &status_pub);
+        rejections.update("odom", odom_sub.rejected(), odom_sub.take_rejection(), &status_pub);
+        let Some(odom) = odom_sub.latest()? else { continue };
+        let received = monotonic_ns();
+        let o = *odom;
+        drop(odom);
+        let stale = received.saturating_sub(o.stamp_ns) > stale_ns
+            || scan_stamp.is_none_or(|s| o.stamp_ns.saturating_sub(s) > stale_ns);
+        let robot = RobotState { x: o.pose.x, y: o.pose.y, yaw: o.pose.yaw, v: o.twist.v_x, vy: o.twist.v_y, w: o.twist.w };
+        let decision = planner.step(robot, o.sim_time_ns as f64 * 1e-9);
+        let (twist, state) = if stale { (Twist2D::ZERO, PlannerState::Stale) } else { (decision.twist, decision.state) };
+        cmd_pub.send(CmdVel {
+            twist,
+            odom_seq: o.seq,
+            odom_stamp_ns: o.stamp_ns,
+            receive_stamp_ns: received,
+            send_stamp_ns: monotonic_ns(),
+            weights: decision.weights,
+            state: state as u32,
+            sub_target: decision.sub_target as u32,
+        })?;
+        // announce state changes the rest of the stack acts on
+        match state {
+            PlannerState::GoalReached if last_state != PlannerState::GoalReached => {
+                tracing::info!("goal reached (plan for goal {:?})", plan_goal_seq);
+                status_pub.send(Status::new(ProcessKind::LocalPlanner, StatusEvent::GoalReached, ""))?;
+            }
+            PlannerState::Blocked => {
+                let due = last_state != PlannerState::Blocked
+                    || last_blocked_report.is_none_or(|t| t.elapsed() >= BLOCKED_REPEAT);
+                if due {
+                    tracing::warn!("blocked at ({:.2}, {:.2}): asking for a new plan", o.pose.x, o.pose.y);
+                    status_pub.send(Status::new(ProcessKind::LocalPlanner, StatusEvent::Blocked, "no admissible velocity or no progress"))?;
+                    last_blocked_report = Some(Instant::now());
+                }
+            }
+            _ => {}
+        }
+        last_state = state;
+    }
+    let _ = status_pub.send(Status::new(ProcessKind::LocalPlanner, StatusEvent::Stopping, "signal"));
+    Ok(0)
+}
