@@ -5,3 +5,6 @@
 #![deny(missing_docs)]
 
 pub mod json;
+pub mod launch_file;
+pub mod run;
+pub mod svg;

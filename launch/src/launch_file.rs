@@ -1,0 +1,295 @@
+//! Launch files: which processes to start, on which map, with which scenario, clock, limits
+//! and component parameters. Unknown keys are errors naming the key and the file.
+
+use global_planner::GlobalPlannerConfig;
+use local_planner::LocalPlannerConfig;
+use serde::{Deserialize, Serialize};
+use sim_base::{BaseConfig, LaserConfig, ObstacleSpec};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The control loop's clock.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Clock {
+    /// Ticks on the wall clock (optionally time-scaled).
+    Realtime,
+    /// The base steps as soon as the command answering the tick arrives.
+    Lockstep,
+}
+
+impl Clock {
+    /// The name sim-base's `--clock` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Clock::Realtime => "realtime",
+            Clock::Lockstep => "lockstep",
+        }
+    }
+}
+
+/// One process of the stack.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProcessSpec {
+    /// The program: a name looked up beside the `launch` binary first, then on PATH, or a path.
+    pub command: String,
+    /// Extra arguments, after the ones the launcher passes (`--namespace NS` always).
+    #[serde(default)]
+    pub args: Vec<String>,
+    /// Restart it when it dies. Default true.
+    #[serde(default = "yes")]
+    pub respawn: bool,
+    /// For the base: it is sim-base (gets --world, --start, --scenario, --clock, ...). Default:
+    /// true when the command is `sim-base`.
+    #[serde(default)]
+    pub simulated: Option<bool>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// Start, goal and extra obstacles.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// Start pose [x, y, yaw] [m, m, rad].
+    pub start: [f64; 3],
+    /// Goal [x, y] [m].
+    pub goal: [f64; 2],
+    /// Obstacles the planner's map does not show (static or moving).
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+}
+
+/// The robot's body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobotSpec {
+    /// Footprint radius [m]; sets the planner's inflation, the DWA's radius and the base's
+    /// footprint. Default 0.2.
+    pub radius: f64,
+}
+
+impl Default for RobotSpec {
+    fn default() -> Self {
+        Self { radius: 0.2 }
+    }
+}
+
+/// A launch file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaunchFile {
+    /// A name for reports.
+    #[serde(default)]
+    pub name: String,
+    /// The map: ROS YAML (relative to the launch file), MovingAI .map, or `paper`.
+    pub map: String,
+    /// Clock. Default realtime.
+    #[serde(default = "realtime")]
+    pub clock: Clock,
+    /// Realtime only: how many times faster than the wall clock. Default 1.
+    #[serde(default = "one")]
+    pub time_scale: f64,
+    /// Control-loop rate [Hz]. Default 10 (the paper's 0.1 s).
+    #[serde(default = "ten")]
+    pub rate: f64,
+    /// The run ends as a timeout after this much simulated time [s]. Default 300.
+    #[serde(default = "three_hundred")]
+    pub time_limit_s: f64,
+    /// Namespace; a fresh unique one when empty. Default empty.
+    #[serde(default)]
+    pub namespace: String,
+    /// Start, goal, obstacles.
+    pub scenario: ScenarioSpec,
+    /// The robot.
+    #[serde(default)]
+    pub robot: RobotSpec,
+    /// The processes: keys `map-server`, `global-planner`, `local-planner`, `base`; those not
+    /// given run the stack's own binaries.
+    #[serde(default)]
+    pub processes: BTreeMap<String, ProcessSpec>,
+    /// Global planner parameters.
+    #[serde(default)]
+    pub global_planner: GlobalPlannerConfig,
+    /// Local planner parameters.
+    #[serde(default)]
+    pub local_planner: LocalPlannerConfig,
+    /// Simulated base parameters.
+    #[serde(default)]
+    pub base: BaseConfig,
+    /// Simulated laser parameters.
+    #[serde(default)]
+    pub laser: LaserConfig,
+}
+
+fn realtime() -> Clock {
+    Clock::Realtime
+}
+fn one() -> f64 {
+    1.0
+}
+fn ten() -> f64 {
+    10.0
+}
+fn three_hundred() -> f64 {
+    300.0
+}
+
+/// The four roles, in start order.
+pub const ROLES: [&str; 4] = ["map-server", "global-planner", "local-planner", "base"];
+
+/// The default process table: the stack's own binaries, respawned when they die.
+pub fn default_processes() -> BTreeMap<String, ProcessSpec> {
+    let command = |c: &str| ProcessSpec {
+        command: c.to_string(),
+        args: Vec::new(),
+        respawn: true,
+        simulated: None,
+    };
+    BTreeMap::from([
+        ("map-server".to_string(), command("map-server")),
+        ("global-planner".to_string(), command("global-planner")),
+        ("local-planner".to_string(), command("local-planner")),
+        ("base".to_string(), command("sim-base")),
+    ])
+}
+
+impl ProcessSpec {
+    /// True when this is the simulated base.
+    pub fn is_simulated(&self) -> bool {
+        self.simulated.unwrap_or_else(|| {
+            Path::new(&self.command).file_name().is_some_and(|n| n == "sim-base")
+        })
+    }
+}
+
+impl LaunchFile {
+    /// Parses a launch file's text; `path` names it in errors and anchors relative map paths.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, String> {
+        let mut f: LaunchFile = toml::from_str(text).map_err(|e| format!("{}: {e}", path.display()))?;
+        // a relative map file is relative to the launch file
+        if map_server::builtin(&f.map).is_none() && Path::new(&f.map).is_relative() {
+            let beside = path.parent().unwrap_or(Path::new("")).join(&f.map);
+            if beside.exists() {
+                f.map = beside.to_string_lossy().into_owned();
+            }
+        }
+        let given = std::mem::take(&mut f.processes);
+        f.processes = default_processes();
+        f.processes.extend(given);
+        f.apply_robot();
+        f.validate().map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(f)
+    }
+
+    /// Reads and parses a launch file.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        Self::parse(&text, path)
+    }
+
+    /// The robot's radius is the one source of the inflation, the DWA radius and the footprint.
+    pub fn apply_robot(&mut self) {
+        self.global_planner.inflation_radius_m = self.robot.radius;
+        self.local_planner.robot_radius = self.robot.radius;
+        self.base.robot_radius = self.robot.radius;
+    }
+
+    /// Checks the values; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        for (field, v) in [("time_scale", self.time_scale), ("rate", self.rate), ("time_limit_s", self.time_limit_s)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{field} must be > 0, got {v}"));
+            }
+        }
+        if !(self.robot.radius.is_finite() && self.robot.radius >= 0.0) {
+            return Err(format!("robot.radius must be >= 0, got {}", self.robot.radius));
+        }
+        for role in self.processes.keys() {
+            if !ROLES.contains(&role.as_str()) {
+                return Err(format!("processes.{role}: unknown process (the roles are {})", ROLES.join(", ")));
+            }
+        }
+        for role in ROLES {
+            if !self.processes.contains_key(role) {
+                return Err(format!("processes.{role} is missing"));
+            }
+        }
+        if !self.namespace.is_empty() {
+            shared_types::topics::check_namespace(&self.namespace).map_err(|e| e.to_string())?;
+        }
+        self.global_planner.validate().map_err(|e| format!("global_planner: {e}"))?;
+        self.local_planner.validate().map_err(|e| format!("local_planner: {e}"))?;
+        for (i, o) in self.scenario.obstacles.iter().enumerate() {
+            o.validate().map_err(|e| format!("scenario.obstacles[{i}]: {e}"))?;
+        }
+        if !self.scenario.start.iter().chain(&self.scenario.goal).all(|v| v.is_finite()) {
+            return Err("scenario.start and scenario.goal must be finite".into());
+        }
+        Ok(())
+    }
+
+    /// Writes each component's configuration file into `dir`, returning their paths
+    /// (global planner, local planner, base + laser, scenario).
+    pub fn write_component_configs(&self, dir: &Path) -> std::io::Result<[PathBuf; 4]> {
+        std::fs::create_dir_all(dir)?;
+        let write = |name: &str, text: String| -> std::io::Result<PathBuf> {
+            let p = dir.join(name);
+            std::fs::write(&p, text)?;
+            Ok(p)
+        };
+        #[derive(Serialize)]
+        struct BaseFile<'a> {
+            base: &'a BaseConfig,
+            laser: &'a LaserConfig,
+        }
+        #[derive(Serialize)]
+        struct ScenarioFile<'a> {
+            obstacles: &'a [ObstacleSpec],
+        }
+        Ok([
+            write("global_planner.toml", toml::to_string(&self.global_planner).unwrap_or_default())?,
+            write("local_planner.toml", toml::to_string(&self.local_planner).unwrap_or_default())?,
+            write("base.toml", toml::to_string(&BaseFile { base: &self.base, laser: &self.laser }).unwrap_or_default())?,
+            write("scenario.toml", toml::to_string(&ScenarioFile { obstacles: &self.scenario.obstacles }).unwrap_or_default())?,
+        ])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = "map = \"paper\"\n[scenario]\nstart = [3.0, 3.0, 0.0]\ngoal = [28.0, 20.0]\n";
+
+    #[test]
+    fn minimal_file_gets_the_defaults() {
+        let f = LaunchFile::parse(MINIMAL, Path::new("m.toml")).unwrap();
+        assert_eq!(f.clock, Clock::Realtime);
+        assert_eq!(f.rate, 10.0);
+        assert_eq!(f.processes.len(), 4);
+        assert!(f.processes["base"].is_simulated());
+        assert_eq!(f.global_planner.inflation_radius_m, 0.2);
+    }
+
+    #[test]
+    fn unknown_keys_name_the_key_and_the_file() {
+        let e = LaunchFile::parse(&format!("{MINIMAL}colour = 3\n"), Path::new("bad.toml")).unwrap_err();
+        assert!(e.contains("bad.toml") && e.contains("colour"), "{e}");
+        let e = LaunchFile::parse(&format!("{MINIMAL}[local_planner]\nalpah = 0.3\n"), Path::new("bad.toml")).unwrap_err();
+        assert!(e.contains("alpah"), "{e}");
+        let e = LaunchFile::parse(&format!("{MINIMAL}[processes.planner]\ncommand = \"x\"\n"), Path::new("bad.toml")).unwrap_err();
+        assert!(e.contains("processes.planner"), "{e}");
+    }
+
+    #[test]
+    fn shipped_launch_files_parse() {
+        for name in ["paper.toml", "paper-dynamic.toml"] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(name);
+            LaunchFile::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+}

@@ -1,0 +1,99 @@
+//! `launch`: runs the zeronav stack from a launch file.
+
+use anyhow::{bail, Context};
+use clap::{Parser, Subcommand};
+use launch::launch_file::Clock;
+use launch::run::{self, Outcome, Overrides};
+use std::path::PathBuf;
+
+/// The zeronav launcher: starts map-server, global-planner, local-planner and a base,
+/// supervises them, measures the control loop, and reports and draws every run.
+#[derive(Parser, Debug)]
+#[command(name = "launch", version)]
+struct Args {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Run a launch file to its end; writes DIR/report.json and DIR/run.svg.
+    /// Exit 0 when the goal was reached, 3 when not, 1 on a configuration error.
+    Run {
+        /// The launch file (TOML), e.g. launch/paper.toml.
+        file: PathBuf,
+        /// Override the clock.
+        #[arg(long, value_enum)]
+        clock: Option<Clock>,
+        /// Override the realtime time scale.
+        #[arg(long)]
+        time_scale: Option<f64>,
+        /// Override the map.
+        #[arg(long)]
+        map: Option<String>,
+        /// Override the start X,Y,YAW [m, m, rad].
+        #[arg(long, allow_hyphen_values = true)]
+        start: Option<String>,
+        /// Override the goal X,Y [m].
+        #[arg(long, allow_hyphen_values = true)]
+        goal: Option<String>,
+        /// Namespace of the run (a fresh unique one by default).
+        #[arg(long)]
+        namespace: Option<String>,
+        /// Where the report, picture, configs and logs go.
+        #[arg(long, default_value = "out/run")]
+        out: PathBuf,
+        /// Override the time limit [simulated s].
+        #[arg(long)]
+        timeout: Option<f64>,
+        /// Kill PROCESS with SIGKILL at SECONDS of simulated time (repeatable), e.g.
+        /// local-planner@12.
+        #[arg(long = "kill")]
+        kills: Vec<String>,
+        /// No live progress line.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+fn main() {
+    shared_types::cli::init_logging();
+    let args = Args::parse();
+    shared_types::cli::exit("launch", run(args));
+}
+
+fn numbers(text: &str, what: &str, n: &[usize]) -> anyhow::Result<Vec<f64>> {
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|s| s.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("{what} must be comma-separated numbers, got {text:?}"))?;
+    if !n.contains(&v.len()) || v.iter().any(|x| !x.is_finite()) {
+        bail!("{what} takes {n:?} finite numbers, got {text:?}");
+    }
+    Ok(v)
+}
+
+fn run(args: Args) -> anyhow::Result<i32> {
+    match args.command {
+        Cmd::Run { file, clock, time_scale, map, start, goal, namespace, out, timeout, kills, quiet } => {
+            let mut o = Overrides { clock, time_scale, map, namespace, timeout, quiet, ..Overrides::default() };
+            if let Some(s) = start {
+                let v = numbers(&s, "--start", &[2, 3])?;
+                o.start = Some([v[0], v[1], v.get(2).copied().unwrap_or(0.0)]);
+            }
+            if let Some(g) = goal {
+                let v = numbers(&g, "--goal", &[2])?;
+                o.goal = Some([v[0], v[1]]);
+            }
+            for k in kills {
+                let Some((p, s)) = k.split_once('@') else { bail!("--kill takes PROCESS@SECONDS, got {k:?}") };
+                let s: f64 = s.parse().ok().filter(|v: &f64| v.is_finite() && *v >= 0.0).with_context(|| format!("--kill {k}: SECONDS must be a number >= 0"))?;
+                o.kills.push((p.to_string(), s));
+            }
+            let result = run::run(&file, &o, &out)?;
+            print!("{}", run::summary(&result.report, &result.svg));
+            Ok(if result.outcome == Outcome::Reached { 0 } else { 3 })
+        }
+    }
+}
