@@ -161,7 +161,9 @@ impl ProcessSpec {
     /// True when this is the simulated base.
     pub fn is_simulated(&self) -> bool {
         self.simulated.unwrap_or_else(|| {
-            Path::new(&self.command).file_name().is_some_and(|n| n == "sim-base")
+            Path::new(&self.command)
+                .file_name()
+                .is_some_and(|n| n == "sim-base")
         })
     }
 }
@@ -169,7 +171,8 @@ impl ProcessSpec {
 impl LaunchFile {
     /// Parses a launch file's text; `path` names it in errors and anchors relative map paths.
     pub fn parse(text: &str, path: &Path) -> Result<Self, String> {
-        let mut f: LaunchFile = toml::from_str(text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut f: LaunchFile =
+            toml::from_str(text).map_err(|e| format!("{}: {e}", path.display()))?;
         // a relative map file is relative to the launch file
         if map_server::builtin(&f.map).is_none() && Path::new(&f.map).is_relative() {
             let beside = path.parent().unwrap_or(Path::new("")).join(&f.map);
@@ -181,13 +184,15 @@ impl LaunchFile {
         f.processes = default_processes();
         f.processes.extend(given);
         f.apply_robot();
-        f.validate().map_err(|e| format!("{}: {e}", path.display()))?;
+        f.validate()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(f)
     }
 
     /// Reads and parses a launch file.
     pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
         Self::parse(&text, path)
     }
 
@@ -200,17 +205,27 @@ impl LaunchFile {
 
     /// Checks the values; the error names the field.
     pub fn validate(&self) -> Result<(), String> {
-        for (field, v) in [("time_scale", self.time_scale), ("rate", self.rate), ("time_limit_s", self.time_limit_s)] {
+        for (field, v) in [
+            ("time_scale", self.time_scale),
+            ("rate", self.rate),
+            ("time_limit_s", self.time_limit_s),
+        ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{field} must be > 0, got {v}"));
             }
         }
         if !(self.robot.radius.is_finite() && self.robot.radius >= 0.0) {
-            return Err(format!("robot.radius must be >= 0, got {}", self.robot.radius));
+            return Err(format!(
+                "robot.radius must be >= 0, got {}",
+                self.robot.radius
+            ));
         }
         for role in self.processes.keys() {
             if !ROLES.contains(&role.as_str()) {
-                return Err(format!("processes.{role}: unknown process (the roles are {})", ROLES.join(", ")));
+                return Err(format!(
+                    "processes.{role}: unknown process (the roles are {})",
+                    ROLES.join(", ")
+                ));
             }
         }
         for role in ROLES {
@@ -221,12 +236,23 @@ impl LaunchFile {
         if !self.namespace.is_empty() {
             shared_types::topics::check_namespace(&self.namespace).map_err(|e| e.to_string())?;
         }
-        self.global_planner.validate().map_err(|e| format!("global_planner: {e}"))?;
-        self.local_planner.validate().map_err(|e| format!("local_planner: {e}"))?;
+        self.global_planner
+            .validate()
+            .map_err(|e| format!("global_planner: {e}"))?;
+        self.local_planner
+            .validate()
+            .map_err(|e| format!("local_planner: {e}"))?;
         for (i, o) in self.scenario.obstacles.iter().enumerate() {
-            o.validate().map_err(|e| format!("scenario.obstacles[{i}]: {e}"))?;
+            o.validate()
+                .map_err(|e| format!("scenario.obstacles[{i}]: {e}"))?;
         }
-        if !self.scenario.start.iter().chain(&self.scenario.goal).all(|v| v.is_finite()) {
+        if !self
+            .scenario
+            .start
+            .iter()
+            .chain(&self.scenario.goal)
+            .all(|v| v.is_finite())
+        {
             return Err("scenario.start and scenario.goal must be finite".into());
         }
         Ok(())
@@ -251,10 +277,29 @@ impl LaunchFile {
             obstacles: &'a [ObstacleSpec],
         }
         Ok([
-            write("global_planner.toml", toml::to_string(&self.global_planner).unwrap_or_default())?,
-            write("local_planner.toml", toml::to_string(&self.local_planner).unwrap_or_default())?,
-            write("base.toml", toml::to_string(&BaseFile { base: &self.base, laser: &self.laser }).unwrap_or_default())?,
-            write("scenario.toml", toml::to_string(&ScenarioFile { obstacles: &self.scenario.obstacles }).unwrap_or_default())?,
+            write(
+                "global_planner.toml",
+                toml::to_string(&self.global_planner).unwrap_or_default(),
+            )?,
+            write(
+                "local_planner.toml",
+                toml::to_string(&self.local_planner).unwrap_or_default(),
+            )?,
+            write(
+                "base.toml",
+                toml::to_string(&BaseFile {
+                    base: &self.base,
+                    laser: &self.laser,
+                })
+                .unwrap_or_default(),
+            )?,
+            write(
+                "scenario.toml",
+                toml::to_string(&ScenarioFile {
+                    obstacles: &self.scenario.obstacles,
+                })
+                .unwrap_or_default(),
+            )?,
         ])
     }
 }
@@ -263,7 +308,8 @@ impl LaunchFile {
 mod tests {
     use super::*;
 
-    const MINIMAL: &str = "map = \"paper\"\n[scenario]\nstart = [3.0, 3.0, 0.0]\ngoal = [28.0, 20.0]\n";
+    const MINIMAL: &str =
+        "map = \"paper\"\n[scenario]\nstart = [3.0, 3.0, 0.0]\ngoal = [28.0, 20.0]\n";
 
     #[test]
     fn minimal_file_gets_the_defaults() {
@@ -277,11 +323,20 @@ mod tests {
 
     #[test]
     fn unknown_keys_name_the_key_and_the_file() {
-        let e = LaunchFile::parse(&format!("{MINIMAL}colour = 3\n"), Path::new("bad.toml")).unwrap_err();
+        let e = LaunchFile::parse(&format!("{MINIMAL}colour = 3\n"), Path::new("bad.toml"))
+            .unwrap_err();
         assert!(e.contains("bad.toml") && e.contains("colour"), "{e}");
-        let e = LaunchFile::parse(&format!("{MINIMAL}[local_planner]\nalpah = 0.3\n"), Path::new("bad.toml")).unwrap_err();
+        let e = LaunchFile::parse(
+            &format!("{MINIMAL}[local_planner]\nalpah = 0.3\n"),
+            Path::new("bad.toml"),
+        )
+        .unwrap_err();
         assert!(e.contains("alpah"), "{e}");
-        let e = LaunchFile::parse(&format!("{MINIMAL}[processes.planner]\ncommand = \"x\"\n"), Path::new("bad.toml")).unwrap_err();
+        let e = LaunchFile::parse(
+            &format!("{MINIMAL}[processes.planner]\ncommand = \"x\"\n"),
+            Path::new("bad.toml"),
+        )
+        .unwrap_err();
         assert!(e.contains("processes.planner"), "{e}");
     }
 

@@ -76,8 +76,28 @@ fn numbers(text: &str, what: &str, n: &[usize]) -> anyhow::Result<Vec<f64>> {
 
 fn run(args: Args) -> anyhow::Result<i32> {
     match args.command {
-        Cmd::Run { file, clock, time_scale, map, start, goal, namespace, out, timeout, kills, quiet } => {
-            let mut o = Overrides { clock, time_scale, map, namespace, timeout, quiet, ..Overrides::default() };
+        Cmd::Run {
+            file,
+            clock,
+            time_scale,
+            map,
+            start,
+            goal,
+            namespace,
+            out,
+            timeout,
+            kills,
+            quiet,
+        } => {
+            let mut o = Overrides {
+                clock,
+                time_scale,
+                map,
+                namespace,
+                timeout,
+                quiet,
+                ..Overrides::default()
+            };
             if let Some(s) = start {
                 let v = numbers(&s, "--start", &[2, 3])?;
                 o.start = Some([v[0], v[1], v.get(2).copied().unwrap_or(0.0)]);
@@ -87,13 +107,23 @@ fn run(args: Args) -> anyhow::Result<i32> {
                 o.goal = Some([v[0], v[1]]);
             }
             for k in kills {
-                let Some((p, s)) = k.split_once('@') else { bail!("--kill takes PROCESS@SECONDS, got {k:?}") };
-                let s: f64 = s.parse().ok().filter(|v: &f64| v.is_finite() && *v >= 0.0).with_context(|| format!("--kill {k}: SECONDS must be a number >= 0"))?;
+                let Some((p, s)) = k.split_once('@') else {
+                    bail!("--kill takes PROCESS@SECONDS, got {k:?}")
+                };
+                let s: f64 = s
+                    .parse()
+                    .ok()
+                    .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+                    .with_context(|| format!("--kill {k}: SECONDS must be a number >= 0"))?;
                 o.kills.push((p.to_string(), s));
             }
             let result = run::run(&file, &o, &out)?;
             print!("{}", run::summary(&result.report, &result.svg));
-            Ok(if result.outcome == Outcome::Reached { 0 } else { 3 })
+            Ok(if result.outcome == Outcome::Reached {
+                0
+            } else {
+                3
+            })
         }
     }
 }

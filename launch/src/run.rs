@@ -90,7 +90,10 @@ pub fn resolve(command: &str) -> PathBuf {
     if command.contains('/') {
         return PathBuf::from(command);
     }
-    if let Some(dir) = std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf)) {
+    if let Some(dir) = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent().map(Path::to_path_buf))
+    {
         let beside = dir.join(command);
         if beside.exists() {
             return beside;
@@ -131,7 +134,9 @@ impl Managed {
 
     /// Stops the child: SIGTERM, then SIGKILL after `grace`; always reaped.
     fn stop(&mut self, grace: Duration) {
-        let Some(mut child) = self.child.take() else { return };
+        let Some(mut child) = self.child.take() else {
+            return;
+        };
         if let Ok(None) = child.try_wait() {
             // SAFETY: as above.
             unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
@@ -196,10 +201,15 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
     if let Some(ns) = &overrides.namespace {
         lf.namespace = ns.clone();
     }
-    lf.validate().map_err(anyhow::Error::msg).with_context(|| file.display().to_string())?;
+    lf.validate()
+        .map_err(anyhow::Error::msg)
+        .with_context(|| file.display().to_string())?;
     for (p, _) in &overrides.kills {
         if !ROLES.contains(&p.as_str()) {
-            bail!("--kill {p}: unknown process (the roles are {})", ROLES.join(", "));
+            bail!(
+                "--kill {p}: unknown process (the roles are {})",
+                ROLES.join(", ")
+            );
         }
     }
     let namespace = if lf.namespace.is_empty() {
@@ -269,7 +279,18 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
         .collect();
 
     let wall_start = Instant::now();
-    let result = supervise(&lf, &namespace, &mut procs, &overrides.kills, overrides.quiet, &status_sub, &truth_sub, &odom_sub, &plan_sub, &goal_pub);
+    let result = supervise(
+        &lf,
+        &namespace,
+        &mut procs,
+        &overrides.kills,
+        overrides.quiet,
+        &status_sub,
+        &truth_sub,
+        &odom_sub,
+        &plan_sub,
+        &goal_pub,
+    );
     for p in procs.iter_mut().rev() {
         p.stop(Duration::from_secs(3));
     }
@@ -278,13 +299,25 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
 
     // report
     let t = sup.truth;
-    let raw_path: Vec<(f64, f64)> = reference.as_ref().map(|p| p.raw.iter().map(|q| (q.x, q.y)).collect()).unwrap_or_default();
+    let raw_path: Vec<(f64, f64)> = reference
+        .as_ref()
+        .map(|p| p.raw.iter().map(|q| (q.x, q.y)).collect())
+        .unwrap_or_default();
     let opt_path: Vec<(f64, f64)> = match &sup.plan {
         Some(p) => p.clone(),
-        None => reference.as_ref().map(|p| p.path.iter().map(|q| (q.x, q.y)).collect()).unwrap_or_default(),
+        None => reference
+            .as_ref()
+            .map(|p| p.path.iter().map(|q| (q.x, q.y)).collect())
+            .unwrap_or_default(),
     };
-    let global_len: f64 = opt_path.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1)).sum();
-    let processes: BTreeMap<&str, Value> = procs.iter().map(|p| (p.role, json!({"exits": p.exits, "restarts": p.restarts}))).collect();
+    let global_len: f64 = opt_path
+        .windows(2)
+        .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+        .sum();
+    let processes: BTreeMap<&str, Value> = procs
+        .iter()
+        .map(|p| (p.role, json!({"exits": p.exits, "restarts": p.restarts})))
+        .collect();
     let finite = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
     let has_truth = t.is_some();
     let t = t.unwrap_or_default();
@@ -316,10 +349,23 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
         "faults": sup.faults,
         "min_obstacle_gap_m": if lf.scenario.obstacles.iter().any(|o| o.moves()) { finite(t.min_obstacle_gap_m) } else { Value::Null },
     });
-    std::fs::write(out.join("report.json"), serde_json::to_string_pretty(&report)? + "\n")?;
-    let max_speed = sup.trajectory.iter().map(|p| p.2).fold(lf.local_planner.max_v.min(1e9), f64::max);
+    std::fs::write(
+        out.join("report.json"),
+        serde_json::to_string_pretty(&report)? + "\n",
+    )?;
+    let max_speed = sup
+        .trajectory
+        .iter()
+        .map(|p| p.2)
+        .fold(lf.local_planner.max_v.min(1e9), f64::max);
     let picture = svg::Picture {
-        title: format!("{} — {} after {:.1} s, driven {:.2} m", if lf.name.is_empty() { "run" } else { &lf.name }, sup.outcome.name(), t.sim_time_ns as f64 * 1e-9, t.driven_m),
+        title: format!(
+            "{} — {} after {:.1} s, driven {:.2} m",
+            if lf.name.is_empty() { "run" } else { &lf.name },
+            sup.outcome.name(),
+            t.sim_time_ns as f64 * 1e-9,
+            t.driven_m
+        ),
         raw_path: &raw_path,
         path: &opt_path,
         trajectory: &sup.trajectory,
@@ -330,7 +376,11 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
     };
     let svg_path = out.join("run.svg");
     std::fs::write(&svg_path, svg::render(&grid, &picture))?;
-    Ok(RunResult { outcome: sup.outcome, report, svg: svg_path })
+    Ok(RunResult {
+        outcome: sup.outcome,
+        report,
+        svg: svg_path,
+    })
 }
 
 struct Supervised {
@@ -376,14 +426,23 @@ fn supervise(
                 return Ok(sup);
             }
             if Instant::now() > deadline {
-                bail!("{role} did not report ready within {} s (see {})", READY_TIMEOUT.as_secs(), procs[i].log.display());
+                bail!(
+                    "{role} did not report ready within {} s (see {})",
+                    READY_TIMEOUT.as_secs(),
+                    procs[i].log.display()
+                );
             }
             if let Some(Ok(Some(status))) = procs[i].child.as_mut().map(Child::try_wait) {
-                bail!("{role} exited with {status} before it was ready (see {})", procs[i].log.display());
+                bail!(
+                    "{role} exited with {status} before it was ready (see {})",
+                    procs[i].log.display()
+                );
             }
             wait_any(&[status_sub, odom_sub], Duration::from_millis(50))?;
             while let Some(s) = status_sub.receive()? {
-                if s.event == StatusEvent::Ready as u32 && process_kind_role(s.process) == Some(role) {
+                if s.event == StatusEvent::Ready as u32
+                    && process_kind_role(s.process) == Some(role)
+                {
                     ready = true;
                 }
             }
@@ -406,9 +465,24 @@ fn supervise(
     let mut last_progress = Instant::now();
     let mut progress_anchor = (lf.scenario.start[0], lf.scenario.start[1], 0.0);
     let mut pending_kills: Vec<(String, f64)> = kills.to_vec();
-    let wall_limit = Duration::from_secs_f64(lf.time_limit_s / if lf.clock == Clock::Realtime { lf.time_scale } else { 50.0 } * 3.0 + 60.0);
+    let wall_limit = Duration::from_secs_f64(
+        lf.time_limit_s
+            / if lf.clock == Clock::Realtime {
+                lf.time_scale
+            } else {
+                50.0
+            }
+            * 3.0
+            + 60.0,
+    );
     let wall_start = Instant::now();
-    let n_moving = lf.scenario.obstacles.iter().filter(|o| o.moves()).count().min(TRUTH_OBSTACLES);
+    let n_moving = lf
+        .scenario
+        .obstacles
+        .iter()
+        .filter(|o| o.moves())
+        .count()
+        .min(TRUTH_OBSTACLES);
     sup.obstacle_tracks = vec![Vec::new(); n_moving];
     let goal_xy = (lf.scenario.goal[0], lf.scenario.goal[1]);
     let mut last_pose_for_restart: Option<Pose2D> = None;
@@ -417,7 +491,10 @@ fn supervise(
             sup.outcome = Outcome::Aborted;
             break;
         }
-        wait_any(&[status_sub, truth_sub, plan_sub, &joins], Duration::from_millis(50))?;
+        wait_any(
+            &[status_sub, truth_sub, plan_sub, &joins],
+            Duration::from_millis(50),
+        )?;
         goal_pub.serve_late_joiners()?;
         let mut reached = false;
         let mut no_path = false;
@@ -440,13 +517,20 @@ fn supervise(
             let t = *t;
             let sim_s = t.sim_time_ns as f64 * 1e-9;
             sup.trajectory.push((t.pose.x, t.pose.y, t.twist.v_x.abs()));
-            for (track, o) in sup.obstacle_tracks.iter_mut().zip(&t.obstacles[..t.obstacle_count as usize]) {
+            for (track, o) in sup
+                .obstacle_tracks
+                .iter_mut()
+                .zip(&t.obstacles[..t.obstacle_count as usize])
+            {
                 track.push((o.x, o.y));
             }
             last_pose_for_restart = Some(t.pose);
             // faults: when did the robot stop after a kill?
             for f in sup.faults.iter_mut() {
-                if f["robot_stopped_after_s"].is_null() && f["_waiting_stop"] == true && t.twist.v_x.abs() < 1e-9 {
+                if f["robot_stopped_after_s"].is_null()
+                    && f["_waiting_stop"] == true
+                    && t.twist.v_x.abs() < 1e-9
+                {
                     let at = f["at_s"].as_f64().unwrap_or(0.0);
                     f["robot_stopped_after_s"] = json!(sim_s - at);
                     f["_waiting_stop"] = json!(false);
@@ -471,8 +555,12 @@ fn supervise(
         });
         // children that died
         for p in procs.iter_mut() {
-            let Some(child) = p.child.as_mut() else { continue };
-            let Ok(Some(status)) = child.try_wait() else { continue };
+            let Some(child) = p.child.as_mut() else {
+                continue;
+            };
+            let Ok(Some(status)) = child.try_wait() else {
+                continue;
+            };
             p.child = None;
             p.exits += 1;
             eprintln!("\nlaunch: {} exited with {status}", p.role);
@@ -484,7 +572,10 @@ fn supervise(
             if p.spec.respawn {
                 if p.role == "base" && p.spec.is_simulated() {
                     // resume where the robot is, not at the scenario's start
-                    if let (Some(pose), Some(i)) = (last_pose_for_restart, p.args.iter().position(|a| a == "--start")) {
+                    if let (Some(pose), Some(i)) = (
+                        last_pose_for_restart,
+                        p.args.iter().position(|a| a == "--start"),
+                    ) {
                         p.args[i + 1] = format!("{},{},{}", pose.x, pose.y, pose.yaw);
                     }
                 }
@@ -524,7 +615,8 @@ fn supervise(
             sup.outcome = Outcome::Timeout;
             break;
         }
-        if last_progress.elapsed() >= Duration::from_millis(if tty { 250 } else { 5000 }) && !quiet {
+        if last_progress.elapsed() >= Duration::from_millis(if tty { 250 } else { 5000 }) && !quiet
+        {
             last_progress = Instant::now();
             if let Some(t) = sup.truth {
                 let d = (goal_xy.0 - t.pose.x).hypot(goal_xy.1 - t.pose.y);

@@ -28,7 +28,11 @@ pub struct Picture<'a> {
 
 /// Blue (slow) through green to red (fast).
 fn speed_colour(v: f64, max: f64) -> String {
-    let f = if max > 0.0 { (v / max).clamp(0.0, 1.0) } else { 0.0 };
+    let f = if max > 0.0 {
+        (v / max).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let hue = 240.0 * (1.0 - f);
     format!("hsl({hue:.0},90%,45%)")
 }
@@ -36,16 +40,30 @@ fn speed_colour(v: f64, max: f64) -> String {
 /// Renders the picture of `grid` (axis-aligned maps; a rotated origin is drawn unrotated).
 pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
     let info = &grid.info;
-    let (w_m, h_m) = (info.width as f64 * info.resolution, info.height as f64 * info.resolution);
+    let (w_m, h_m) = (
+        info.width as f64 * info.resolution,
+        info.height as f64 * info.resolution,
+    );
     let scale = 900.0 / w_m.max(h_m); // px per metre
     let (margin, legend_h) = (20.0, 90.0);
-    let (width, height) = (w_m * scale + 2.0 * margin, h_m * scale + 2.0 * margin + legend_h);
+    let (width, height) = (
+        w_m * scale + 2.0 * margin,
+        h_m * scale + 2.0 * margin + legend_h,
+    );
     let px = |x: f64| margin + (x - info.origin.x) * scale;
     let py = |y: f64| margin + (h_m - (y - info.origin.y)) * scale;
     let mut s = String::new();
-    let _ = writeln!(s, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.1} {height:.1}" font-family="sans-serif" font-size="13">"#);
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" shape-rendering="geometricPrecision" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.1} {height:.1}" font-family="sans-serif" font-size="13">"#
+    );
     let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(s, r##"<rect x="{margin}" y="{margin}" width="{:.1}" height="{:.1}" fill="#fafafa" stroke="#999"/>"##, w_m * scale, h_m * scale);
+    let _ = writeln!(
+        s,
+        r##"<rect x="{margin}" y="{margin}" width="{:.1}" height="{:.1}" fill="#fafafa" stroke="#999"/>"##,
+        w_m * scale,
+        h_m * scale
+    );
     // cells: runs of equal value per row, so big maps stay small files
     let cell = info.resolution * scale;
     for row in 0..info.height {
@@ -64,7 +82,11 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
             if let Some(fill) = fill {
                 let x = margin + col as f64 * cell;
                 let y = margin + (info.height - 1 - row) as f64 * cell;
-                let _ = writeln!(s, r#"<rect x="{x:.2}" y="{y:.2}" width="{:.2}" height="{cell:.2}" fill="{fill}"/>"#, (end - col) as f64 * cell + 0.3);
+                let _ = writeln!(
+                    s,
+                    r#"<rect x="{x:.2}" y="{y:.2}" width="{:.2}" height="{cell:.2}" fill="{fill}" shape-rendering="crispEdges"/>"#,
+                    (end - col) as f64 * cell + 0.3
+                );
             }
             col = end;
         }
@@ -73,18 +95,43 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
         if pts.len() < 2 {
             return;
         }
-        let d: Vec<String> = pts.iter().map(|&(x, y)| format!("{:.2},{:.2}", px(x), py(y))).collect();
-        let _ = writeln!(s, r#"<polyline points="{}" fill="none" {style}/>"#, d.join(" "));
+        let d: Vec<String> = pts
+            .iter()
+            .map(|&(x, y)| format!("{:.2},{:.2}", px(x), py(y)))
+            .collect();
+        let _ = writeln!(
+            s,
+            r#"<polyline points="{}" fill="none" {style}/>"#,
+            d.join(" ")
+        );
     };
-    polyline(&mut s, pic.raw_path, r##"stroke="#888" stroke-width="2" stroke-dasharray="6 4""##);
+    polyline(
+        &mut s,
+        pic.raw_path,
+        r##"stroke="#888" stroke-width="2" stroke-dasharray="6 4""##,
+    );
     polyline(&mut s, pic.path, r##"stroke="#1f5fd6" stroke-width="2.5""##);
     for &(x, y) in pic.path {
-        let _ = writeln!(s, r##"<circle cx="{:.2}" cy="{:.2}" r="3.5" fill="#1f5fd6"/>"##, px(x), py(y));
+        let _ = writeln!(
+            s,
+            r##"<circle cx="{:.2}" cy="{:.2}" r="3.5" fill="#1f5fd6"/>"##,
+            px(x),
+            py(y)
+        );
     }
     for track in pic.obstacle_tracks {
-        polyline(&mut s, track, r##"stroke="#e07b00" stroke-width="2" stroke-dasharray="2 3""##);
+        polyline(
+            &mut s,
+            track,
+            r##"stroke="#e07b00" stroke-width="2" stroke-dasharray="2 3""##,
+        );
         if let Some(&(x, y)) = track.last() {
-            let _ = writeln!(s, r##"<circle cx="{:.2}" cy="{:.2}" r="6" fill="#e07b00"/>"##, px(x), py(y));
+            let _ = writeln!(
+                s,
+                r##"<circle cx="{:.2}" cy="{:.2}" r="6" fill="#e07b00"/>"##,
+                px(x),
+                py(y)
+            );
         }
     }
     for seg in pic.trajectory.windows(2) {
@@ -92,42 +139,97 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
         let _ = writeln!(
             s,
             r#"<line x1="{:.2}" y1="{:.2}" x2="{:.2}" y2="{:.2}" stroke="{}" stroke-width="3" stroke-linecap="round"/>"#,
-            px(a.0), py(a.1), px(b.0), py(b.1), speed_colour(b.2, pic.max_speed)
+            px(a.0),
+            py(a.1),
+            px(b.0),
+            py(b.1),
+            speed_colour(b.2, pic.max_speed)
         );
     }
-    let _ = writeln!(s, r##"<circle cx="{:.2}" cy="{:.2}" r="7" fill="#1a9e3a" stroke="white" stroke-width="2"/>"##, px(pic.start.0), py(pic.start.1));
+    let _ = writeln!(
+        s,
+        r##"<circle cx="{:.2}" cy="{:.2}" r="7" fill="#1a9e3a" stroke="white" stroke-width="2"/>"##,
+        px(pic.start.0),
+        py(pic.start.1)
+    );
     let (gx, gy) = (px(pic.goal.0), py(pic.goal.1));
-    let _ = writeln!(s, r##"<path d="M{:.1},{:.1} l12,12 m0,-12 l-12,12" stroke="#d11" stroke-width="3"/>"##, gx - 6.0, gy - 6.0);
+    let _ = writeln!(
+        s,
+        r##"<path d="M{:.1},{:.1} l12,12 m0,-12 l-12,12" stroke="#d11" stroke-width="3"/>"##,
+        gx - 6.0,
+        gy - 6.0
+    );
     // scale bar: a round number of metres near a fifth of the width
     let target = w_m / 5.0;
-    let bar = [0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0].into_iter().rfind(|&b| b <= target).unwrap_or(target);
+    let bar = [0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0]
+        .into_iter()
+        .rfind(|&b| b <= target)
+        .unwrap_or(target);
     let by = height - legend_h + 25.0;
-    let _ = writeln!(s, r##"<rect x="{margin}" y="{by:.1}" width="{:.1}" height="6" fill="#222"/><text x="{margin}" y="{:.1}">{bar} m</text>"##, bar * scale, by + 22.0);
+    let _ = writeln!(
+        s,
+        r##"<rect x="{margin}" y="{by:.1}" width="{:.1}" height="6" fill="#222"/><text x="{margin}" y="{:.1}">{bar} m</text>"##,
+        bar * scale,
+        by + 22.0
+    );
     // legend
     let lx = margin + bar * scale + 40.0;
     let entries = [
-        (r##"stroke="#888" stroke-dasharray="6 4""##, "global path (search)"),
+        (
+            r##"stroke="#888" stroke-dasharray="6 4""##,
+            "global path (search)",
+        ),
         (r##"stroke="#1f5fd6""##, "global path (optimised)"),
-        (r##"stroke="#e07b00" stroke-dasharray="2 3""##, "moving obstacle"),
+        (
+            r##"stroke="#e07b00" stroke-dasharray="2 3""##,
+            "moving obstacle",
+        ),
     ];
     for (i, (style, label)) in entries.iter().enumerate() {
         let y = by + i as f64 * 18.0;
-        let _ = writeln!(s, r#"<line x1="{lx:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke-width="3" {style}/><text x="{:.1}" y="{:.1}">{label}</text>"#, lx + 30.0, lx + 38.0, y + 4.0);
+        let _ = writeln!(
+            s,
+            r#"<line x1="{lx:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke-width="3" {style}/><text x="{:.1}" y="{:.1}">{label}</text>"#,
+            lx + 30.0,
+            lx + 38.0,
+            y + 4.0
+        );
     }
     let cx = lx + 230.0;
     for i in 0..=10 {
         let v = pic.max_speed * i as f64 / 10.0;
-        let _ = writeln!(s, r#"<rect x="{:.1}" y="{by:.1}" width="12" height="10" fill="{}"/>"#, cx + i as f64 * 12.0, speed_colour(v, pic.max_speed));
+        let _ = writeln!(
+            s,
+            r#"<rect x="{:.1}" y="{by:.1}" width="12" height="10" fill="{}"/>"#,
+            cx + i as f64 * 12.0,
+            speed_colour(v, pic.max_speed)
+        );
     }
-    let _ = writeln!(s, r#"<text x="{cx:.1}" y="{:.1}">driven, by speed: 0 .. {:.2} m/s</text>"#, by + 26.0, pic.max_speed);
-    let _ = writeln!(s, r#"<text x="{cx:.1}" y="{:.1}">start ● green, goal ✕ red</text>"#, by + 44.0);
-    let _ = writeln!(s, r#"<text x="{margin}" y="{:.1}" font-size="14">{}</text>"#, height - 8.0, xml_escape(&pic.title));
+    let _ = writeln!(
+        s,
+        r#"<text x="{cx:.1}" y="{:.1}">driven, by speed: 0 .. {:.2} m/s</text>"#,
+        by + 26.0,
+        pic.max_speed
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="{cx:.1}" y="{:.1}">start ● green, goal ✕ red</text>"#,
+        by + 44.0
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="{margin}" y="{:.1}" font-size="14">{}</text>"#,
+        height - 8.0,
+        xml_escape(&pic.title)
+    );
     s.push_str("</svg>\n");
     s
 }
 
 fn xml_escape(t: &str) -> String {
-    t.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    t.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 #[cfg(test)]
@@ -139,7 +241,16 @@ mod tests {
         let grid = map_server::load("paper").unwrap();
         let path = [(3.0, 3.0), (28.0, 20.0)];
         let traj = [(3.0, 3.0, 0.0), (4.0, 3.5, 0.5), (5.0, 4.0, 1.0)];
-        let pic = Picture { title: "t <1>".into(), raw_path: &path, path: &path, trajectory: &traj, start: (3.0, 3.0), goal: (28.0, 20.0), max_speed: 1.0, ..Picture::default() };
+        let pic = Picture {
+            title: "t <1>".into(),
+            raw_path: &path,
+            path: &path,
+            trajectory: &traj,
+            start: (3.0, 3.0),
+            goal: (28.0, 20.0),
+            max_speed: 1.0,
+            ..Picture::default()
+        };
         let svg = render(&grid, &pic);
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
         assert!(svg.contains("t &lt;1&gt;"));

@@ -201,7 +201,10 @@ fn for_each_message(
             node.subscriber::<CmdVelTopic>()?,
             |s: &shared_types::ipc::Sample<CmdVelTopic>| json::cmd_vel(s)
         ),
-        "truth" => pump!(node.subscriber::<TruthTopic>()?, |s: &shared_types::ipc::Sample<TruthTopic>| json::truth(s)),
+        "truth" => pump!(
+            node.subscriber::<TruthTopic>()?,
+            |s: &shared_types::ipc::Sample<TruthTopic>| json::truth(s)
+        ),
         "status" => pump!(
             node.subscriber::<StatusTopic>()?,
             |s: &shared_types::ipc::Sample<StatusTopic>| json::status(s)

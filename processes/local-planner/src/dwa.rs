@@ -4,7 +4,7 @@
 //! A cycle: the dynamic window V = V1 ∩ V2 from the limits and what the accelerations reach
 //! in one control period; every sampled (v, w) is rolled out with the motion model (eq. 4);
 //! a rollout is admissible when it never comes within the robot radius of an obstacle and the
-//! robot can still stop in the clearance it has; admissible rollouts are scored with eq. 5
+//! robot, braking at acc_v, can still stop within the clearance it keeps along the rollout; admissible rollouts are scored with eq. 5
 //! (eq. 6 for the smoothed variant), each term normalised by its sum over the admissible set.
 
 use crate::config::{LocalPlannerConfig, Variant};
@@ -179,7 +179,10 @@ impl LocalPlanner {
 
     /// Sets the static map (builds its distance field).
     pub fn set_map(&mut self, grid: &map_server::OccupancyGrid) {
-        self.field = Some(DistanceField::new(grid, 65));
+        let mut field = DistanceField::new(grid, 65);
+        // exact wherever admissibility is decided: within the radius plus a cell
+        field.set_exact_within(self.config.robot_radius + grid.info.resolution);
+        self.field = Some(field);
     }
 
     /// True once a map was set.
@@ -440,7 +443,8 @@ impl LocalPlanner {
             }
             min_clear = min_clear.min(d);
         }
-        // the robot must be able to stop within the free space it has
+        // The robot must be able to stop in the free space it has (PAPER-NOTES): braking at
+        // acc_v from v takes v^2 / (2 acc_v) of the clearance beyond the robot's radius.
         let free = min_clear - c.robot_radius;
         if v * v / (2.0 * c.acc_v) > free {
             return None;

@@ -40,8 +40,12 @@ fn main() {
 
 fn load_config(path: &std::path::Path) -> anyhow::Result<LocalPlannerConfig> {
     let text = std::fs::read_to_string(path).with_context(|| path.display().to_string())?;
-    let config: LocalPlannerConfig = toml::from_str(&text).with_context(|| path.display().to_string())?;
-    config.validate().map_err(anyhow::Error::msg).with_context(|| path.display().to_string())?;
+    let config: LocalPlannerConfig =
+        toml::from_str(&text).with_context(|| path.display().to_string())?;
+    config
+        .validate()
+        .map_err(anyhow::Error::msg)
+        .with_context(|| path.display().to_string())?;
     Ok(config)
 }
 
@@ -60,7 +64,11 @@ fn run(args: Args) -> anyhow::Result<i32> {
     let cmd_pub = node.publisher::<CmdVelTopic>()?;
     let status_pub = node.publisher::<StatusTopic>()?;
     let mut rejections = RejectionReport::new(ProcessKind::LocalPlanner);
-    status_pub.send(Status::new(ProcessKind::LocalPlanner, StatusEvent::Ready, "waiting for map, plan and odom"))?;
+    status_pub.send(Status::new(
+        ProcessKind::LocalPlanner,
+        StatusEvent::Ready,
+        "waiting for map, plan and odom",
+    ))?;
     tracing::info!("ready on zeronav/{}", args.namespace);
 
     let mut map_id = None;
@@ -69,7 +77,10 @@ fn run(args: Args) -> anyhow::Result<i32> {
     let mut last_blocked_report: Option<Instant> = None;
     let mut plan_goal_seq = None;
     while !Node::termination_requested() {
-        wait_any(&[&odom_sub, &scan_sub, &plan_sub, &map_sub], Duration::from_millis(200))?;
+        wait_any(
+            &[&odom_sub, &scan_sub, &plan_sub, &map_sub],
+            Duration::from_millis(200),
+        )?;
         if let Some(m) = map_sub.latest()? {
             let h = m.user_header();
             if map_id != Some(h.map_id) {
@@ -83,10 +94,19 @@ fn run(args: Args) -> anyhow::Result<i32> {
             if h.status == PlanStatus::Valid as u32 {
                 let points: Vec<(f64, f64)> = p.payload().iter().map(|q| (q.x, q.y)).collect();
                 planner.set_path(&points);
-                tracing::info!("plan {}: {} points, {:.2} m", h.seq, points.len(), h.length_m);
+                tracing::info!(
+                    "plan {}: {} points, {:.2} m",
+                    h.seq,
+                    points.len(),
+                    h.length_m
+                );
             } else {
                 planner.set_path(&[]);
-                tracing::warn!("plan {} has no path ({}): standing still", h.seq, PlanStatus::from_wire(h.status).map_or("?", |s| s.name()));
+                tracing::warn!(
+                    "plan {} has no path ({}): standing still",
+                    h.seq,
+                    PlanStatus::from_wire(h.status).map_or("?", |s| s.name())
+                );
             }
             plan_goal_seq = Some(h.goal_seq);
             last_state = PlannerState::Idle;
@@ -103,19 +123,52 @@ fn run(args: Args) -> anyhow::Result<i32> {
             );
             scan_stamp = Some(h.stamp_ns);
         }
-        rejections.update("map", map_sub.rejected(), map_sub.take_rejection(), &status_pub);
-        rejections.update("plan", plan_sub.rejected(), plan_sub.take_rejection(), &status_pub);
-        rejections.update("scan", scan_sub.rejected(), scan_sub.take_rejection(), &status_pub);
-        rejections.update("odom", odom_sub.rejected(), odom_sub.take_rejection(), &status_pub);
-        let Some(odom) = odom_sub.latest()? else { continue };
+        rejections.update(
+            "map",
+            map_sub.rejected(),
+            map_sub.take_rejection(),
+            &status_pub,
+        );
+        rejections.update(
+            "plan",
+            plan_sub.rejected(),
+            plan_sub.take_rejection(),
+            &status_pub,
+        );
+        rejections.update(
+            "scan",
+            scan_sub.rejected(),
+            scan_sub.take_rejection(),
+            &status_pub,
+        );
+        rejections.update(
+            "odom",
+            odom_sub.rejected(),
+            odom_sub.take_rejection(),
+            &status_pub,
+        );
+        let Some(odom) = odom_sub.latest()? else {
+            continue;
+        };
         let received = monotonic_ns();
         let o = *odom;
         drop(odom);
         let stale = received.saturating_sub(o.stamp_ns) > stale_ns
             || scan_stamp.is_none_or(|s| o.stamp_ns.saturating_sub(s) > stale_ns);
-        let robot = RobotState { x: o.pose.x, y: o.pose.y, yaw: o.pose.yaw, v: o.twist.v_x, vy: o.twist.v_y, w: o.twist.w };
+        let robot = RobotState {
+            x: o.pose.x,
+            y: o.pose.y,
+            yaw: o.pose.yaw,
+            v: o.twist.v_x,
+            vy: o.twist.v_y,
+            w: o.twist.w,
+        };
         let decision = planner.step(robot, o.sim_time_ns as f64 * 1e-9);
-        let (twist, state) = if stale { (Twist2D::ZERO, PlannerState::Stale) } else { (decision.twist, decision.state) };
+        let (twist, state) = if stale {
+            (Twist2D::ZERO, PlannerState::Stale)
+        } else {
+            (decision.twist, decision.state)
+        };
         cmd_pub.send(CmdVel {
             twist,
             odom_seq: o.seq,
@@ -130,14 +183,26 @@ fn run(args: Args) -> anyhow::Result<i32> {
         match state {
             PlannerState::GoalReached if last_state != PlannerState::GoalReached => {
                 tracing::info!("goal reached (plan for goal {:?})", plan_goal_seq);
-                status_pub.send(Status::new(ProcessKind::LocalPlanner, StatusEvent::GoalReached, ""))?;
+                status_pub.send(Status::new(
+                    ProcessKind::LocalPlanner,
+                    StatusEvent::GoalReached,
+                    "",
+                ))?;
             }
             PlannerState::Blocked => {
                 let due = last_state != PlannerState::Blocked
                     || last_blocked_report.is_none_or(|t| t.elapsed() >= BLOCKED_REPEAT);
                 if due {
-                    tracing::warn!("blocked at ({:.2}, {:.2}): asking for a new plan", o.pose.x, o.pose.y);
-                    status_pub.send(Status::new(ProcessKind::LocalPlanner, StatusEvent::Blocked, "no admissible velocity or no progress"))?;
+                    tracing::warn!(
+                        "blocked at ({:.2}, {:.2}): asking for a new plan",
+                        o.pose.x,
+                        o.pose.y
+                    );
+                    status_pub.send(Status::new(
+                        ProcessKind::LocalPlanner,
+                        StatusEvent::Blocked,
+                        "no admissible velocity or no progress",
+                    ))?;
                     last_blocked_report = Some(Instant::now());
                 }
             }
@@ -145,6 +210,10 @@ fn run(args: Args) -> anyhow::Result<i32> {
         }
         last_state = state;
     }
-    let _ = status_pub.send(Status::new(ProcessKind::LocalPlanner, StatusEvent::Stopping, "signal"));
+    let _ = status_pub.send(Status::new(
+        ProcessKind::LocalPlanner,
+        StatusEvent::Stopping,
+        "signal",
+    ));
     Ok(0)
 }

@@ -11,6 +11,7 @@ const NONE: u32 = u32::MAX;
 #[derive(Debug, Clone)]
 pub struct DistanceField {
     info: GridInfo,
+    exact_within: f64,
     obstacle: Vec<bool>,
     nearest: Vec<u32>,
 }
@@ -111,6 +112,7 @@ impl DistanceField {
         }
         DistanceField {
             info,
+            exact_within: 1.0,
             obstacle,
             nearest,
         }
@@ -155,7 +157,30 @@ impl DistanceField {
         }
         // The map's edge counts as unknown beyond it.
         let edge = px.min(py).min(w as f64 - px).min(h as f64 - py);
-        best.min(edge) * info.resolution
+        best = best.min(edge);
+        // Near obstacles, where admissibility is decided, make it exact: the nearest square's
+        // centre lies within best + sqrt(2)/2 cells, so every obstacle cell in that window is
+        // measured. Farther away the feature transform's answer (an upper bound within a
+        // fraction of a cell) is all the score needs.
+        if best * info.resolution <= self.exact_within {
+            let k = (best + std::f64::consts::FRAC_1_SQRT_2).ceil() as i64;
+            for rr in (r - k).max(0)..=(r + k).min(h - 1) {
+                for cc in (c - k).max(0)..=(c + k).min(w - 1) {
+                    if !self.obstacle[(rr * w + cc) as usize] {
+                        continue;
+                    }
+                    let dx = (cc as f64 - px).max(0.0).max(px - (cc as f64 + 1.0));
+                    let dy = (rr as f64 - py).max(0.0).max(py - (rr as f64 + 1.0));
+                    best = best.min(dx.hypot(dy));
+                }
+            }
+        }
+        best * info.resolution
+    }
+
+    /// Clearances up to this are computed exactly [m] (default: 1 m).
+    pub fn set_exact_within(&mut self, metres: f64) {
+        self.exact_within = metres;
     }
 }
 
@@ -330,8 +355,19 @@ mod tests {
                 "field never underestimates less than brute force"
             );
         }
-        // the feature transform's nearest-by-centre can miss by a small amount near corners
+        // exact within 1 m; beyond, the feature transform may be a fraction of a cell high
         assert!(worst < 0.05, "worst error {worst}");
+        for i in 0..2000 {
+            let x = 0.3 + (i as f64 * 0.618_034) % 11.0;
+            let y = 0.3 + (i as f64 * 0.414_214) % 8.0;
+            let b = brute(&g, x, y);
+            if b <= 1.0 {
+                assert!(
+                    (field.clearance(x, y) - b).abs() < 1e-9,
+                    "not exact near obstacles"
+                );
+            }
+        }
     }
 
     #[test]

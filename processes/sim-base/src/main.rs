@@ -128,15 +128,28 @@ fn run(args: Args) -> anyhow::Result<i32> {
     let scenario = match &args.scenario {
         Some(p) => {
             let text = std::fs::read_to_string(p).with_context(|| p.display().to_string())?;
-            Scenario::parse(&text).map_err(anyhow::Error::msg).with_context(|| p.display().to_string())?
+            Scenario::parse(&text)
+                .map_err(anyhow::Error::msg)
+                .with_context(|| p.display().to_string())?
         }
         None => Scenario::default(),
     };
-    let world = World { grid, obstacles: scenario.obstacles };
-    let limits = TwistLimits { max_v_x: base.max_v, max_v_y: 0.0, max_w: base.max_w };
+    let world = World {
+        grid,
+        obstacles: scenario.obstacles,
+    };
+    let limits = TwistLimits {
+        max_v_x: base.max_v,
+        max_v_y: 0.0,
+        max_w: base.max_w,
+    };
     let mut sim = Sim::new(world, start, base, file.laser);
     if sim.clearance() < 0.0 {
-        bail!("start ({}, {}) puts the robot inside an obstacle", start.x, start.y);
+        bail!(
+            "start ({}, {}) puts the robot inside an obstacle",
+            start.x,
+            start.y
+        );
     }
 
     let node = Node::new(&args.namespace, "sim-base").context("starting sim-base")?;
@@ -147,12 +160,26 @@ fn run(args: Args) -> anyhow::Result<i32> {
     let status_pub = node.publisher::<StatusTopic>()?;
     let cmd_sub = node.subscriber::<CmdVelTopic>()?;
     let mut rejections = RejectionReport::new(ProcessKind::Base);
-    status_pub.send(Status::new(ProcessKind::Base, StatusEvent::Ready, &format!("{:?} at {} Hz", args.clock, args.rate)))?;
-    tracing::info!("ready: {:?} clock at {} Hz (x{}), start ({}, {}, {})", args.clock, args.rate, args.time_scale, start.x, start.y, start.yaw);
+    status_pub.send(Status::new(
+        ProcessKind::Base,
+        StatusEvent::Ready,
+        &format!("{:?} at {} Hz", args.clock, args.rate),
+    ))?;
+    tracing::info!(
+        "ready: {:?} clock at {} Hz (x{}), start ({}, {}, {})",
+        args.clock,
+        args.rate,
+        args.time_scale,
+        start.x,
+        start.y,
+        start.yaw
+    );
 
     let dt = 1.0 / args.rate;
     let period = Duration::from_secs_f64(dt / args.time_scale);
-    let mut hist = [(); 4].map(|_| Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("histogram bounds"));
+    let mut hist = [(); 4].map(|_| {
+        Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("histogram bounds")
+    });
     let mut last_cmd: Option<(Twist2D, f64)> = None;
     let mut ranges = Vec::with_capacity(beams);
     let mut missed = 0u32;
@@ -207,7 +234,9 @@ fn run(args: Args) -> anyhow::Result<i32> {
             if answered && args.clock == Clock::Lockstep {
                 break;
             }
-            let Some(first) = cmd_sub.wait(remaining)? else { continue };
+            let Some(first) = cmd_sub.wait(remaining)? else {
+                continue;
+            };
             let received = monotonic_ns();
             let mut handle = |c: &CmdVel| {
                 if let Err(why) = limits.check(&c.twist) {
@@ -221,7 +250,8 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     let total = received.saturating_sub(odom_stamp).max(1);
                     let _ = hist[0].record(total);
                     let _ = hist[1].record(c.receive_stamp_ns.saturating_sub(odom_stamp).max(1));
-                    let _ = hist[2].record(c.send_stamp_ns.saturating_sub(c.receive_stamp_ns).max(1));
+                    let _ =
+                        hist[2].record(c.send_stamp_ns.saturating_sub(c.receive_stamp_ns).max(1));
                     let _ = hist[3].record(received.saturating_sub(c.send_stamp_ns).max(1));
                 }
             };
@@ -231,7 +261,12 @@ fn run(args: Args) -> anyhow::Result<i32> {
                 handle(&c);
             }
         }
-        rejections.update("cmd_vel", cmd_sub.rejected(), cmd_sub.take_rejection(), &status_pub);
+        rejections.update(
+            "cmd_vel",
+            cmd_sub.rejected(),
+            cmd_sub.take_rejection(),
+            &status_pub,
+        );
         if args.clock == Clock::Realtime && !answered {
             missed += 1;
         }
@@ -239,8 +274,12 @@ fn run(args: Args) -> anyhow::Result<i32> {
             // far behind (the machine stalled): do not try to catch up in a burst
             next_tick = Instant::now();
         }
-        let fresh = last_cmd.filter(|(_, at)| sim.t - at <= sim.config.cmd_timeout + 1e-9).map(|(t, _)| t);
-        if fresh.is_none() && (sim.base.twist.v_x != 0.0 || sim.base.twist.w != 0.0 || last_cmd.is_some()) {
+        let fresh = last_cmd
+            .filter(|(_, at)| sim.t - at <= sim.config.cmd_timeout + 1e-9)
+            .map(|(t, _)| t);
+        if fresh.is_none()
+            && (sim.base.twist.v_x != 0.0 || sim.base.twist.w != 0.0 || last_cmd.is_some())
+        {
             stale_ticks += 1;
         }
         sim.step(fresh, dt);
@@ -280,7 +319,11 @@ fn run(args: Args) -> anyhow::Result<i32> {
         }
         truth_pub.send(truth)?;
     }
-    let _ = status_pub.send(Status::new(ProcessKind::Base, StatusEvent::Stopping, "signal"));
+    let _ = status_pub.send(Status::new(
+        ProcessKind::Base,
+        StatusEvent::Stopping,
+        "signal",
+    ));
     tracing::info!("stopped after {tick} ticks ({:.1} s simulated)", sim.t);
     Ok(0)
 }
