@@ -4,3 +4,5 @@
 mod maps;
 // The map topic across processes: a 1000 x 1000 grid, late joiners, clean shutdown.
 mod map_topic;
+// `launch run`: the paper scenario, latency, signals, parallel runs, bad files, a killed process.
+mod launcher;

@@ -1,0 +1,175 @@
+//! `launch run` end to end: real processes, real shared memory.
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use zeronav::{bin, live_services, namespace, root, run};
+
+const T: Duration = Duration::from_secs(240);
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("zeronav-launch-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn launch_file(name: &str) -> String {
+    root().join("launch").join(name).to_string_lossy().into_owned()
+}
+
+fn report(dir: &std::path::Path) -> Value {
+    let text = std::fs::read_to_string(dir.join("report.json")).expect("report.json");
+    serde_json::from_str(&text).expect("report.json is JSON")
+}
+
+/// No process of the run is left, and no service of its namespace.
+fn assert_clean(ns: &str) {
+    let ps = std::process::Command::new("ps").args(["-eo", "args"]).output().unwrap();
+    let ps = String::from_utf8_lossy(&ps.stdout);
+    let left: Vec<&str> = ps.lines().filter(|l| l.contains(&format!("--namespace {ns}")) && !l.contains("ps -eo")).collect();
+    assert!(left.is_empty(), "processes left behind: {left:?}");
+    assert_eq!(live_services(ns), Vec::<String>::new(), "services left behind");
+}
+
+#[test]
+fn paper_scenario_reaches_the_goal_in_lockstep() {
+    let (ns, out) = (namespace("paper-lockstep"), out_dir("paper-lockstep"));
+    let (code, stdout, stderr) = run(
+        "launch",
+        &["run", &launch_file("paper.toml"), "--clock", "lockstep", "--namespace", &ns, "--out", out.to_str().unwrap(), "--quiet"],
+        T,
+    );
+    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
+    let r = report(&out);
+    assert_eq!(r["outcome"], "reached");
+    assert_eq!(r["reached_goal"], true);
+    assert_eq!(r["collisions"], 0);
+    assert!(r["min_clearance_m"].as_f64().unwrap() > 0.0);
+    let driven = r["driven_length_m"].as_f64().unwrap();
+    let global = r["global_path_length_m"].as_f64().unwrap();
+    assert!(driven >= global * 0.95 && driven < global * 1.5, "driven {driven} vs path {global}");
+    for key in ["total_turning_deg", "sim_time_s", "wall_time_s", "ticks", "rejected_messages", "latency_us", "latency_breakdown_us", "processes", "faults"] {
+        assert!(r.get(key).is_some(), "report lacks {key}");
+    }
+    let svg = std::fs::read_to_string(out.join("run.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("global path (optimised)"));
+    assert!(stdout.contains("outcome           reached"), "{stdout}");
+    assert_clean(&ns);
+}
+
+#[test]
+fn realtime_run_reports_a_complete_latency_histogram() {
+    let (ns, out) = (namespace("paper-realtime"), out_dir("paper-realtime"));
+    let (code, stdout, stderr) = run(
+        "launch",
+        &["run", &launch_file("paper.toml"), "--time-scale", "10", "--namespace", &ns, "--out", out.to_str().unwrap(), "--quiet"],
+        T,
+    );
+    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
+    let r = report(&out);
+    let l = &r["latency_us"];
+    let count = l["count"].as_u64().unwrap();
+    let ticks = r["ticks"].as_u64().unwrap();
+    // every tick answered, give or take the ones whose answer was late
+    assert!(count + r["missed_deadlines"].as_u64().unwrap() + 1 >= ticks, "{l} for {ticks} ticks");
+    let (p50, p90, p99, p999, max) = (l["p50"].as_f64().unwrap(), l["p90"].as_f64().unwrap(), l["p99"].as_f64().unwrap(), l["p999"].as_f64().unwrap(), l["max"].as_f64().unwrap());
+    assert!(p50 > 0.0 && p50 <= p90 && p90 <= p99 && p99 <= p999 && p999 <= max, "{l}");
+    let b = &r["latency_breakdown_us"];
+    for part in ["odom_delivery", "compute", "cmd_delivery"] {
+        assert!(b[part]["p50"].as_f64().unwrap() <= b[part]["p99"].as_f64().unwrap(), "{b}");
+    }
+    assert_eq!(r["clock"], "realtime");
+    assert_clean(&ns);
+}
+
+#[test]
+fn sigint_stops_everything_and_leaves_nothing_behind() {
+    let (ns, out) = (namespace("sigint"), out_dir("sigint"));
+    let mut child = std::process::Command::new(bin("launch"))
+        .args(["run", &launch_file("paper.toml"), "--time-scale", "1", "--namespace", &ns, "--out", out.to_str().unwrap(), "--quiet"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // wait until the run is under way (its truth topic exists), then interrupt it
+    let start = Instant::now();
+    while !live_services(&ns).iter().any(|s| s.ends_with("/truth")) {
+        assert!(start.elapsed() < Duration::from_secs(60), "the run never started");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    zeronav::signal(child.id(), 2);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(Instant::now() < deadline, "launch did not stop on SIGINT");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(status.code(), Some(3), "not reached: exit 3");
+    assert_eq!(report(&out)["outcome"], "aborted");
+    assert_clean(&ns);
+}
+
+#[test]
+fn two_launches_in_parallel_do_not_interfere() {
+    let runs: Vec<_> = (0..2)
+        .map(|i| {
+            let ns = namespace(&format!("parallel-{i}"));
+            let out = out_dir(&format!("parallel-{i}"));
+            let goal = if i == 0 { "28,20" } else { "20,5" };
+            let file = launch_file("paper.toml");
+            let (ns2, out2) = (ns.clone(), out.clone());
+            let h = std::thread::spawn(move || {
+                run("launch", &["run", &file, "--clock", "lockstep", "--goal", goal, "--namespace", &ns2, "--out", out2.to_str().unwrap(), "--quiet"], T)
+            });
+            (ns, out, h)
+        })
+        .collect();
+    let mut ends = Vec::new();
+    for (ns, out, h) in runs {
+        let (code, stdout, stderr) = h.join().unwrap();
+        assert_eq!(code, 0, "{ns}: {stdout} {stderr}");
+        let r = report(&out);
+        assert_eq!(r["namespace"], ns.as_str());
+        ends.push(r["global_path_length_m"].as_f64().unwrap());
+        assert_clean(&ns);
+    }
+    // each planned for its own goal
+    assert!((ends[0] - ends[1]).abs() > 1.0, "{ends:?}");
+}
+
+#[test]
+fn a_bad_launch_file_gets_a_clear_error() {
+    let dir = out_dir("bad-file");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("bad.toml");
+    std::fs::write(&file, "map = \"paper\"\nspeed = 3\n[scenario]\nstart = [3.0, 3.0, 0.0]\ngoal = [28.0, 20.0]\n").unwrap();
+    let (code, _, stderr) = run("launch", &["run", file.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()], T);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("bad.toml") && stderr.contains("speed"), "{stderr}");
+    assert!(!stderr.contains("panicked"));
+    let (code, _, stderr) = run("launch", &["run", "/nonexistent/launch.toml"], T);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("/nonexistent/launch.toml"), "{stderr}");
+}
+
+#[test]
+fn a_killed_local_planner_is_restarted_and_the_robot_still_arrives() {
+    let (ns, out) = (namespace("kill-lp"), out_dir("kill-lp"));
+    let (code, stdout, stderr) = run(
+        "launch",
+        &["run", &launch_file("paper.toml"), "--clock", "lockstep", "--namespace", &ns, "--out", out.to_str().unwrap(), "--quiet", "--kill", "local-planner@20"],
+        T,
+    );
+    assert_eq!(code, 0, "{stdout} {stderr}");
+    let r = report(&out);
+    assert_eq!(r["processes"]["local-planner"]["restarts"], 1);
+    let f = &r["faults"][0];
+    assert_eq!(f["process"], "local-planner");
+    assert_eq!(f["restarted"], true);
+    assert_eq!(f["recovered"], true);
+    assert_eq!(r["collisions"], 0);
+    assert_clean(&ns);
+}
