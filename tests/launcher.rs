@@ -14,7 +14,11 @@ fn out_dir(name: &str) -> PathBuf {
 }
 
 fn launch_file(name: &str) -> String {
-    root().join("launch").join(name).to_string_lossy().into_owned()
+    root()
+        .join("launch")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
 }
 
 fn report(dir: &std::path::Path) -> Value {
@@ -24,11 +28,21 @@ fn report(dir: &std::path::Path) -> Value {
 
 /// No process of the run is left, and no service of its namespace.
 fn assert_clean(ns: &str) {
-    let ps = std::process::Command::new("ps").args(["-eo", "args"]).output().unwrap();
+    let ps = std::process::Command::new("ps")
+        .args(["-eo", "args"])
+        .output()
+        .unwrap();
     let ps = String::from_utf8_lossy(&ps.stdout);
-    let left: Vec<&str> = ps.lines().filter(|l| l.contains(&format!("--namespace {ns}")) && !l.contains("ps -eo")).collect();
+    let left: Vec<&str> = ps
+        .lines()
+        .filter(|l| l.contains(&format!("--namespace {ns}")) && !l.contains("ps -eo"))
+        .collect();
     assert!(left.is_empty(), "processes left behind: {left:?}");
-    assert_eq!(live_services(ns), Vec::<String>::new(), "services left behind");
+    assert_eq!(
+        live_services(ns),
+        Vec::<String>::new(),
+        "services left behind"
+    );
 }
 
 #[test]
@@ -36,7 +50,17 @@ fn paper_scenario_reaches_the_goal_in_lockstep() {
     let (ns, out) = (namespace("paper-lockstep"), out_dir("paper-lockstep"));
     let (code, stdout, stderr) = run(
         "launch",
-        &["run", &launch_file("paper.toml"), "--clock", "lockstep", "--namespace", &ns, "--out", out.to_str().unwrap(), "--quiet"],
+        &[
+            "run",
+            &launch_file("paper.toml"),
+            "--clock",
+            "lockstep",
+            "--namespace",
+            &ns,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
         T,
     );
     assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
@@ -47,8 +71,21 @@ fn paper_scenario_reaches_the_goal_in_lockstep() {
     assert!(r["min_clearance_m"].as_f64().unwrap() > 0.0);
     let driven = r["driven_length_m"].as_f64().unwrap();
     let global = r["global_path_length_m"].as_f64().unwrap();
-    assert!(driven >= global * 0.95 && driven < global * 1.5, "driven {driven} vs path {global}");
-    for key in ["total_turning_deg", "sim_time_s", "wall_time_s", "ticks", "rejected_messages", "latency_us", "latency_breakdown_us", "processes", "faults"] {
+    assert!(
+        driven >= global * 0.95 && driven < global * 1.5,
+        "driven {driven} vs path {global}"
+    );
+    for key in [
+        "total_turning_deg",
+        "sim_time_s",
+        "wall_time_s",
+        "ticks",
+        "rejected_messages",
+        "latency_us",
+        "latency_breakdown_us",
+        "processes",
+        "faults",
+    ] {
         assert!(r.get(key).is_some(), "report lacks {key}");
     }
     let svg = std::fs::read_to_string(out.join("run.svg")).unwrap();
@@ -62,7 +99,17 @@ fn realtime_run_reports_a_complete_latency_histogram() {
     let (ns, out) = (namespace("paper-realtime"), out_dir("paper-realtime"));
     let (code, stdout, stderr) = run(
         "launch",
-        &["run", &launch_file("paper.toml"), "--time-scale", "10", "--namespace", &ns, "--out", out.to_str().unwrap(), "--quiet"],
+        &[
+            "run",
+            &launch_file("paper.toml"),
+            "--time-scale",
+            "10",
+            "--namespace",
+            &ns,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
         T,
     );
     assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
@@ -71,12 +118,27 @@ fn realtime_run_reports_a_complete_latency_histogram() {
     let count = l["count"].as_u64().unwrap();
     let ticks = r["ticks"].as_u64().unwrap();
     // every tick answered, give or take the ones whose answer was late
-    assert!(count + r["missed_deadlines"].as_u64().unwrap() + 1 >= ticks, "{l} for {ticks} ticks");
-    let (p50, p90, p99, p999, max) = (l["p50"].as_f64().unwrap(), l["p90"].as_f64().unwrap(), l["p99"].as_f64().unwrap(), l["p999"].as_f64().unwrap(), l["max"].as_f64().unwrap());
-    assert!(p50 > 0.0 && p50 <= p90 && p90 <= p99 && p99 <= p999 && p999 <= max, "{l}");
+    assert!(
+        count + r["missed_deadlines"].as_u64().unwrap() + 1 >= ticks,
+        "{l} for {ticks} ticks"
+    );
+    let (p50, p90, p99, p999, max) = (
+        l["p50"].as_f64().unwrap(),
+        l["p90"].as_f64().unwrap(),
+        l["p99"].as_f64().unwrap(),
+        l["p999"].as_f64().unwrap(),
+        l["max"].as_f64().unwrap(),
+    );
+    assert!(
+        p50 > 0.0 && p50 <= p90 && p90 <= p99 && p99 <= p999 && p999 <= max,
+        "{l}"
+    );
     let b = &r["latency_breakdown_us"];
     for part in ["odom_delivery", "compute", "cmd_delivery"] {
-        assert!(b[part]["p50"].as_f64().unwrap() <= b[part]["p99"].as_f64().unwrap(), "{b}");
+        assert!(
+            b[part]["p50"].as_f64().unwrap() <= b[part]["p99"].as_f64().unwrap(),
+            "{b}"
+        );
     }
     assert_eq!(r["clock"], "realtime");
     assert_clean(&ns);
@@ -86,7 +148,17 @@ fn realtime_run_reports_a_complete_latency_histogram() {
 fn sigint_stops_everything_and_leaves_nothing_behind() {
     let (ns, out) = (namespace("sigint"), out_dir("sigint"));
     let mut child = std::process::Command::new(bin("launch"))
-        .args(["run", &launch_file("paper.toml"), "--time-scale", "1", "--namespace", &ns, "--out", out.to_str().unwrap(), "--quiet"])
+        .args([
+            "run",
+            &launch_file("paper.toml"),
+            "--time-scale",
+            "1",
+            "--namespace",
+            &ns,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -94,7 +166,10 @@ fn sigint_stops_everything_and_leaves_nothing_behind() {
     // wait until the run is under way (its truth topic exists), then interrupt it
     let start = Instant::now();
     while !live_services(&ns).iter().any(|s| s.ends_with("/truth")) {
-        assert!(start.elapsed() < Duration::from_secs(60), "the run never started");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the run never started"
+        );
         std::thread::sleep(Duration::from_millis(100));
     }
     std::thread::sleep(Duration::from_millis(500));
@@ -122,7 +197,23 @@ fn two_launches_in_parallel_do_not_interfere() {
             let file = launch_file("paper.toml");
             let (ns2, out2) = (ns.clone(), out.clone());
             let h = std::thread::spawn(move || {
-                run("launch", &["run", &file, "--clock", "lockstep", "--goal", goal, "--namespace", &ns2, "--out", out2.to_str().unwrap(), "--quiet"], T)
+                run(
+                    "launch",
+                    &[
+                        "run",
+                        &file,
+                        "--clock",
+                        "lockstep",
+                        "--goal",
+                        goal,
+                        "--namespace",
+                        &ns2,
+                        "--out",
+                        out2.to_str().unwrap(),
+                        "--quiet",
+                    ],
+                    T,
+                )
             });
             (ns, out, h)
         })
@@ -145,10 +236,26 @@ fn a_bad_launch_file_gets_a_clear_error() {
     let dir = out_dir("bad-file");
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("bad.toml");
-    std::fs::write(&file, "map = \"paper\"\nspeed = 3\n[scenario]\nstart = [3.0, 3.0, 0.0]\ngoal = [28.0, 20.0]\n").unwrap();
-    let (code, _, stderr) = run("launch", &["run", file.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()], T);
+    std::fs::write(
+        &file,
+        "map = \"paper\"\nspeed = 3\n[scenario]\nstart = [3.0, 3.0, 0.0]\ngoal = [28.0, 20.0]\n",
+    )
+    .unwrap();
+    let (code, _, stderr) = run(
+        "launch",
+        &[
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            dir.join("out").to_str().unwrap(),
+        ],
+        T,
+    );
     assert_eq!(code, 1, "{stderr}");
-    assert!(stderr.contains("bad.toml") && stderr.contains("speed"), "{stderr}");
+    assert!(
+        stderr.contains("bad.toml") && stderr.contains("speed"),
+        "{stderr}"
+    );
     assert!(!stderr.contains("panicked"));
     let (code, _, stderr) = run("launch", &["run", "/nonexistent/launch.toml"], T);
     assert_eq!(code, 1);
@@ -160,7 +267,19 @@ fn a_killed_local_planner_is_restarted_and_the_robot_still_arrives() {
     let (ns, out) = (namespace("kill-lp"), out_dir("kill-lp"));
     let (code, stdout, stderr) = run(
         "launch",
-        &["run", &launch_file("paper.toml"), "--clock", "lockstep", "--namespace", &ns, "--out", out.to_str().unwrap(), "--quiet", "--kill", "local-planner@20"],
+        &[
+            "run",
+            &launch_file("paper.toml"),
+            "--clock",
+            "lockstep",
+            "--namespace",
+            &ns,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--kill",
+            "local-planner@20",
+        ],
         T,
     );
     assert_eq!(code, 0, "{stdout} {stderr}");

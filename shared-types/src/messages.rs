@@ -559,6 +559,26 @@ mod tests {
     }
 
     #[test]
+    fn offsets_are_what_the_contract_documents() {
+        use core::mem::offset_of;
+        assert_eq!(offset_of!(Odometry, sim_time_ns), 16);
+        assert_eq!(offset_of!(Odometry, pose), 24);
+        assert_eq!(offset_of!(Odometry, twist), 48);
+        assert_eq!(offset_of!(ScanHeader, pose), 16);
+        assert_eq!(offset_of!(ScanHeader, angle_min), 40);
+        assert_eq!(offset_of!(ScanHeader, range_max), 52);
+        assert_eq!(offset_of!(ScanHeader, count), 56);
+        assert_eq!(offset_of!(CmdVel, odom_seq), 24);
+        assert_eq!(offset_of!(CmdVel, send_stamp_ns), 48);
+        assert_eq!(offset_of!(CmdVel, weights), 56);
+        assert_eq!(offset_of!(CmdVel, state), 72);
+        assert_eq!(offset_of!(CmdVel, sub_target), 76);
+        assert_eq!(offset_of!(Status, value), 16);
+        assert_eq!(offset_of!(Status, process), 28);
+        assert_eq!(offset_of!(Status, text), 40);
+    }
+
+    #[test]
     fn status_text_round_trips_and_truncates_on_char_boundary() {
         let s = Status::new(ProcessKind::MapServer, StatusEvent::Ready, "serving paper");
         assert_eq!(s.text(), "serving paper");
