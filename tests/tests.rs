@@ -6,3 +6,5 @@ mod maps;
 mod map_topic;
 // `launch run`: the paper scenario, latency, signals, parallel runs, bad files, a killed process.
 mod launcher;
+// sim-base as a process: rate, laser ranges, refused commands, lockstep determinism.
+mod sim_base;

@@ -70,6 +70,8 @@ impl Outcome {
 
 /// The simulated time without 0.5 m of progress after which a run is `stuck` [s].
 const STUCK_AFTER_S: f64 = 60.0;
+/// After the goal is reached, how long the base may take to come to rest [simulated s].
+const REST_WAIT_S: f64 = 10.0;
 /// How long each process has to report ready.
 const READY_TIMEOUT: Duration = Duration::from_secs(20);
 
@@ -486,6 +488,7 @@ fn supervise(
     sup.obstacle_tracks = vec![Vec::new(); n_moving];
     let goal_xy = (lf.scenario.goal[0], lf.scenario.goal[1]);
     let mut last_pose_for_restart: Option<Pose2D> = None;
+    let mut reached_at: Option<f64> = None;
     loop {
         if Node::termination_requested() {
             sup.outcome = Outcome::Aborted;
@@ -591,7 +594,16 @@ fn supervise(
         }
         if reached {
             sup.outcome = Outcome::Reached;
-            break;
+            reached_at.get_or_insert(sim_now);
+        }
+        // once reached, let the base come to rest so the report's final state (driven length,
+        // pose) does not depend on when the launcher happened to look
+        if let Some(at) = reached_at {
+            let resting = sup.truth.is_none_or(|t| t.twist.v_x.abs() < 1e-9 && t.twist.w.abs() < 1e-9);
+            if resting || sim_now - at > REST_WAIT_S {
+                break;
+            }
+            continue;
         }
         if let Some(t) = sup.truth {
             if t.collisions > 0 {

@@ -212,7 +212,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
         odom_pub.send(Odometry {
             seq: tick,
             stamp_ns: odom_stamp,
-            sim_time_ns: (sim.t * 1e9) as u64,
+            sim_time_ns: (tick as f64 * dt * 1e9).round() as u64,
             pose,
             twist: sim.base.twist,
         })?;
@@ -287,7 +287,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
 
         let mut truth = SimTruth {
             seq: tick,
-            sim_time_ns: (sim.t * 1e9) as u64,
+            sim_time_ns: (tick as f64 * dt * 1e9).round() as u64,
             pose: sim.base.pose,
             twist: sim.base.twist,
             driven_m: sim.driven_m,

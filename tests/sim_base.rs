@@ -1,0 +1,81 @@
+//! sim-base as a process: what it publishes, at what rate, and what it refuses.
+
+use shared_types::ipc::Node;
+use shared_types::topics::{OdomTopic, ScanTopic, TruthTopic};
+use std::time::{Duration, Instant};
+use zeronav::{namespace, run, Proc};
+
+#[test]
+fn odom_and_scan_arrive_at_the_configured_rate_with_the_expected_ranges() {
+    let ns = namespace("sim-rate");
+    let node = Node::new(&ns, "test-sim-rate").unwrap();
+    let odom = node.subscriber::<OdomTopic>().unwrap();
+    let scan = node.slice_subscriber::<ScanTopic>().unwrap();
+    let _sim = Proc::start("sim-base", &["--namespace", &ns, "--world", "paper", "--start", "3,3,0", "--rate", "20"]);
+    let first = odom.wait(Duration::from_secs(30)).unwrap().expect("odometry within 30 s");
+    let mut last = (first.seq, first.sim_time_ns);
+    drop(first);
+    let mut seen = 1;
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(2) {
+        while let Some(o) = odom.receive().unwrap() {
+            assert_eq!(o.seq, last.0 + 1, "consecutive ticks");
+            assert_eq!(o.sim_time_ns - last.1, 50_000_000, "20 Hz: 50 ms of simulated time per tick");
+            assert_eq!((o.pose.x, o.pose.y), (3.0, 3.0), "no command: the robot stands");
+            last = (o.seq, o.sim_time_ns);
+            seen += 1;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // at least half the nominal 40 in 2 s, whatever the load of the machine
+    assert!(seen >= 20, "only {seen} odometry messages in 2 s at 20 Hz");
+    let s = scan.wait(Duration::from_secs(5)).unwrap().expect("a scan");
+    let h = *s.user_header();
+    let r = s.payload();
+    assert_eq!((h.count as usize, r.len()), (360, 360));
+    // issue 5: beams at 0, 90, 180 and 270 deg from (3, 3) on `paper`: 5.5, 11.5, 2.5, 2.5 m
+    for (beam, expected) in [(0, 5.5), (90, 11.5), (180, 2.5), (270, 2.5)] {
+        assert!((r[beam] as f64 - expected).abs() < 1e-4, "beam {beam}: {}", r[beam]);
+    }
+}
+
+#[test]
+fn bad_commands_are_refused_counted_and_never_applied() {
+    let ns = namespace("sim-bad-cmd");
+    let node = Node::new(&ns, "test-sim-bad").unwrap();
+    let truth = node.subscriber::<TruthTopic>().unwrap();
+    let _sim = Proc::start("sim-base", &["--namespace", &ns, "--world", "paper", "--start", "3,3,0", "--rate", "20"]);
+    truth.wait(Duration::from_secs(30)).unwrap().expect("truth within 30 s");
+    for bad in ["nan,0,0", "inf,0,0", "0,0,-inf", "5,0,0", "0.5,0,3", "0.5,0.2,0"] {
+        let (code, _, err) = run("topic", &["pub", "cmd_vel", "--namespace", &ns, "--count", "3", "--rate", "50", "--", bad], Duration::from_secs(30));
+        assert_eq!(code, 0, "{err}");
+    }
+    // let the base take them in
+    std::thread::sleep(Duration::from_millis(500));
+    let mut t = None;
+    while let Some(s) = truth.receive().unwrap() {
+        t = Some(*s);
+    }
+    let t = t.or_else(|| truth.wait(Duration::from_secs(5)).unwrap().map(|s| *s)).expect("truth");
+    assert_eq!(t.rejected_commands, 18, "6 kinds x 3 messages refused");
+    assert_eq!((t.pose.x, t.pose.y, t.twist.v_x), (3.0, 3.0, 0.0), "nothing was applied");
+}
+
+#[test]
+fn lockstep_runs_are_deterministic() {
+    let mut results = Vec::new();
+    for i in 0..2 {
+        let ns = namespace(&format!("determinism-{i}"));
+        let out = std::env::temp_dir().join(format!("zeronav-determinism-{i}-{}", std::process::id()));
+        let file = zeronav::root().join("launch/paper.toml");
+        let (code, stdout, stderr) = run(
+            "launch",
+            &["run", file.to_str().unwrap(), "--clock", "lockstep", "--namespace", &ns, "--out", out.to_str().unwrap(), "--quiet"],
+            Duration::from_secs(240),
+        );
+        assert_eq!(code, 0, "{stdout} {stderr}");
+        let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+        results.push((r["driven_length_m"].as_f64().unwrap(), r["total_turning_deg"].as_f64().unwrap(), r["min_clearance_m"].as_f64().unwrap()));
+    }
+    assert_eq!(results[0], results[1], "two lockstep runs drove differently");
+}
