@@ -11,8 +11,23 @@ fn odom_and_scan_arrive_at_the_configured_rate_with_the_expected_ranges() {
     let node = Node::new(&ns, "test-sim-rate").unwrap();
     let odom = node.subscriber::<OdomTopic>().unwrap();
     let scan = node.slice_subscriber::<ScanTopic>().unwrap();
-    let _sim = Proc::start("sim-base", &["--namespace", &ns, "--world", "paper", "--start", "3,3,0", "--rate", "20"]);
-    let first = odom.wait(Duration::from_secs(30)).unwrap().expect("odometry within 30 s");
+    let _sim = Proc::start(
+        "sim-base",
+        &[
+            "--namespace",
+            &ns,
+            "--world",
+            "paper",
+            "--start",
+            "3,3,0",
+            "--rate",
+            "20",
+        ],
+    );
+    let first = odom
+        .wait(Duration::from_secs(30))
+        .unwrap()
+        .expect("odometry within 30 s");
     let mut last = (first.seq, first.sim_time_ns);
     drop(first);
     let mut seen = 1;
@@ -20,8 +35,16 @@ fn odom_and_scan_arrive_at_the_configured_rate_with_the_expected_ranges() {
     while start.elapsed() < Duration::from_secs(2) {
         while let Some(o) = odom.receive().unwrap() {
             assert_eq!(o.seq, last.0 + 1, "consecutive ticks");
-            assert_eq!(o.sim_time_ns - last.1, 50_000_000, "20 Hz: 50 ms of simulated time per tick");
-            assert_eq!((o.pose.x, o.pose.y), (3.0, 3.0), "no command: the robot stands");
+            assert_eq!(
+                o.sim_time_ns - last.1,
+                50_000_000,
+                "20 Hz: 50 ms of simulated time per tick"
+            );
+            assert_eq!(
+                (o.pose.x, o.pose.y),
+                (3.0, 3.0),
+                "no command: the robot stands"
+            );
             last = (o.seq, o.sim_time_ns);
             seen += 1;
         }
@@ -35,7 +58,11 @@ fn odom_and_scan_arrive_at_the_configured_rate_with_the_expected_ranges() {
     assert_eq!((h.count as usize, r.len()), (360, 360));
     // issue 5: beams at 0, 90, 180 and 270 deg from (3, 3) on `paper`: 5.5, 11.5, 2.5, 2.5 m
     for (beam, expected) in [(0, 5.5), (90, 11.5), (180, 2.5), (270, 2.5)] {
-        assert!((r[beam] as f64 - expected).abs() < 1e-4, "beam {beam}: {}", r[beam]);
+        assert!(
+            (r[beam] as f64 - expected).abs() < 1e-4,
+            "beam {beam}: {}",
+            r[beam]
+        );
     }
 }
 
@@ -44,10 +71,47 @@ fn bad_commands_are_refused_counted_and_never_applied() {
     let ns = namespace("sim-bad-cmd");
     let node = Node::new(&ns, "test-sim-bad").unwrap();
     let truth = node.subscriber::<TruthTopic>().unwrap();
-    let _sim = Proc::start("sim-base", &["--namespace", &ns, "--world", "paper", "--start", "3,3,0", "--rate", "20"]);
-    truth.wait(Duration::from_secs(30)).unwrap().expect("truth within 30 s");
-    for bad in ["nan,0,0", "inf,0,0", "0,0,-inf", "5,0,0", "0.5,0,3", "0.5,0.2,0"] {
-        let (code, _, err) = run("topic", &["pub", "cmd_vel", "--namespace", &ns, "--count", "3", "--rate", "50", "--", bad], Duration::from_secs(30));
+    let _sim = Proc::start(
+        "sim-base",
+        &[
+            "--namespace",
+            &ns,
+            "--world",
+            "paper",
+            "--start",
+            "3,3,0",
+            "--rate",
+            "20",
+        ],
+    );
+    truth
+        .wait(Duration::from_secs(30))
+        .unwrap()
+        .expect("truth within 30 s");
+    for bad in [
+        "nan,0,0",
+        "inf,0,0",
+        "0,0,-inf",
+        "5,0,0",
+        "0.5,0,3",
+        "0.5,0.2,0",
+    ] {
+        let (code, _, err) = run(
+            "topic",
+            &[
+                "pub",
+                "cmd_vel",
+                "--namespace",
+                &ns,
+                "--count",
+                "3",
+                "--rate",
+                "50",
+                "--",
+                bad,
+            ],
+            Duration::from_secs(30),
+        );
         assert_eq!(code, 0, "{err}");
     }
     // let the base take them in
@@ -56,9 +120,15 @@ fn bad_commands_are_refused_counted_and_never_applied() {
     while let Some(s) = truth.receive().unwrap() {
         t = Some(*s);
     }
-    let t = t.or_else(|| truth.wait(Duration::from_secs(5)).unwrap().map(|s| *s)).expect("truth");
+    let t = t
+        .or_else(|| truth.wait(Duration::from_secs(5)).unwrap().map(|s| *s))
+        .expect("truth");
     assert_eq!(t.rejected_commands, 18, "6 kinds x 3 messages refused");
-    assert_eq!((t.pose.x, t.pose.y, t.twist.v_x), (3.0, 3.0, 0.0), "nothing was applied");
+    assert_eq!(
+        (t.pose.x, t.pose.y, t.twist.v_x),
+        (3.0, 3.0, 0.0),
+        "nothing was applied"
+    );
 }
 
 #[test]
@@ -66,16 +136,36 @@ fn lockstep_runs_are_deterministic() {
     let mut results = Vec::new();
     for i in 0..2 {
         let ns = namespace(&format!("determinism-{i}"));
-        let out = std::env::temp_dir().join(format!("zeronav-determinism-{i}-{}", std::process::id()));
+        let out =
+            std::env::temp_dir().join(format!("zeronav-determinism-{i}-{}", std::process::id()));
         let file = zeronav::root().join("launch/paper.toml");
         let (code, stdout, stderr) = run(
             "launch",
-            &["run", file.to_str().unwrap(), "--clock", "lockstep", "--namespace", &ns, "--out", out.to_str().unwrap(), "--quiet"],
+            &[
+                "run",
+                file.to_str().unwrap(),
+                "--clock",
+                "lockstep",
+                "--namespace",
+                &ns,
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+            ],
             Duration::from_secs(240),
         );
         assert_eq!(code, 0, "{stdout} {stderr}");
-        let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-        results.push((r["driven_length_m"].as_f64().unwrap(), r["total_turning_deg"].as_f64().unwrap(), r["min_clearance_m"].as_f64().unwrap()));
+        let r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap())
+                .unwrap();
+        results.push((
+            r["driven_length_m"].as_f64().unwrap(),
+            r["total_turning_deg"].as_f64().unwrap(),
+            r["min_clearance_m"].as_f64().unwrap(),
+        ));
     }
-    assert_eq!(results[0], results[1], "two lockstep runs drove differently");
+    assert_eq!(
+        results[0], results[1],
+        "two lockstep runs drove differently"
+    );
 }

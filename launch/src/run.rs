@@ -599,7 +599,9 @@ fn supervise(
         // once reached, let the base come to rest so the report's final state (driven length,
         // pose) does not depend on when the launcher happened to look
         if let Some(at) = reached_at {
-            let resting = sup.truth.is_none_or(|t| t.twist.v_x.abs() < 1e-9 && t.twist.w.abs() < 1e-9);
+            let resting = sup
+                .truth
+                .is_none_or(|t| t.twist.v_x.abs() < 1e-9 && t.twist.w.abs() < 1e-9);
             if resting || sim_now - at > REST_WAIT_S {
                 break;
             }

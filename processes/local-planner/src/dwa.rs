@@ -433,10 +433,17 @@ impl LocalPlanner {
         target: (f64, f64),
         smooth_point: Option<(f64, f64)>,
     ) -> Option<Sample> {
+        // eq. 4 stepped with a rotating heading vector: one sin/cos per rollout, not per step
         let (mut x, mut y, mut yaw) = (robot.x, robot.y, robot.yaw);
+        let (mut sin, mut cos) = yaw.sin_cos();
+        let (dsin, dcos) = (w * c.sim_step).sin_cos();
+        let step = v * c.sim_step;
         let mut min_clear = self.clearance(x, y);
         for _ in 0..steps {
-            (x, y, yaw) = motion_step(x, y, yaw, v, 0.0, w, c.sim_step);
+            x += step * cos;
+            y += step * sin;
+            (sin, cos) = (sin * dcos + cos * dsin, cos * dcos - sin * dsin);
+            yaw += w * c.sim_step;
             let d = self.clearance(x, y);
             if d <= c.robot_radius {
                 return None;

@@ -6,6 +6,13 @@ use map_server::{GridInfo, OccupancyGrid};
 
 const NONE: u32 = u32::MAX;
 
+/// floor() as an integer without a libm call (the hot path of every clearance query).
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    t - (v < t as f64) as i64
+}
+
 /// For every cell, the nearest obstacle cell (by centre distance): an exact Euclidean
 /// distance transform with feature (Felzenszwalb and Huttenlocher 2012), linear in cells.
 #[derive(Debug, Clone)]
@@ -129,8 +136,9 @@ impl DistanceField {
     pub fn clearance(&self, x: f64, y: f64) -> f64 {
         let info = &self.info;
         let (gx, gy) = info.world_to_grid(x, y);
-        let (px, py) = (gx / info.resolution, gy / info.resolution);
-        let (c, r) = (px.floor() as i64, py.floor() as i64);
+        let inv = 1.0 / info.resolution;
+        let (px, py) = (gx * inv, gy * inv);
+        let (c, r) = (floor_i64(px), floor_i64(py));
         let (w, h) = (info.width as i64, info.height as i64);
         if c < 0 || r < 0 || c >= w || r >= h {
             return 0.0;
@@ -138,7 +146,13 @@ impl DistanceField {
         if self.obstacle[(r * w + c) as usize] {
             return 0.0;
         }
-        let mut best = f64::INFINITY;
+        // squared distance from (px, py) to the square of cell (cc, rr), in cells
+        let square2 = |cc: i64, rr: i64| {
+            let dx = (cc as f64 - px).max(0.0).max(px - (cc as f64 + 1.0));
+            let dy = (rr as f64 - py).max(0.0).max(py - (rr as f64 + 1.0));
+            dx * dx + dy * dy
+        };
+        let mut best2 = f64::INFINITY;
         for dr in -1..=1 {
             for dc in -1..=1 {
                 let (cc, rr) = (c + dc, r + dr);
@@ -146,34 +160,29 @@ impl DistanceField {
                     continue;
                 }
                 let n = self.nearest[(rr * w + cc) as usize];
-                if n == NONE {
-                    continue;
+                if n != NONE {
+                    best2 = best2.min(square2(n as i64 % w, n as i64 / w));
                 }
-                let (oc, or) = ((n as i64 % w) as f64, (n as i64 / w) as f64);
-                let dx = (oc - px).max(0.0).max(px - (oc + 1.0));
-                let dy = (or - py).max(0.0).max(py - (or + 1.0));
-                best = best.min(dx.hypot(dy));
             }
         }
         // The map's edge counts as unknown beyond it.
         let edge = px.min(py).min(w as f64 - px).min(h as f64 - py);
-        best = best.min(edge);
+        let mut best = best2.sqrt().min(edge);
         // Near obstacles, where admissibility is decided, make it exact: the nearest square's
         // centre lies within best + sqrt(2)/2 cells, so every obstacle cell in that window is
         // measured. Farther away the feature transform's answer (an upper bound within a
         // fraction of a cell) is all the score needs.
         if best * info.resolution <= self.exact_within {
             let k = (best + std::f64::consts::FRAC_1_SQRT_2).ceil() as i64;
+            let mut exact2 = best * best;
             for rr in (r - k).max(0)..=(r + k).min(h - 1) {
                 for cc in (c - k).max(0)..=(c + k).min(w - 1) {
-                    if !self.obstacle[(rr * w + cc) as usize] {
-                        continue;
+                    if self.obstacle[(rr * w + cc) as usize] {
+                        exact2 = exact2.min(square2(cc, rr));
                     }
-                    let dx = (cc as f64 - px).max(0.0).max(px - (cc as f64 + 1.0));
-                    let dy = (rr as f64 - py).max(0.0).max(py - (rr as f64 + 1.0));
-                    best = best.min(dx.hypot(dy));
                 }
             }
+            best = exact2.sqrt();
         }
         best * info.resolution
     }
@@ -273,12 +282,13 @@ impl ScanObstacles {
 
     /// Distance from (x, y) to the nearest scan point, or `cap` when none is closer.
     pub fn clearance(&self, x: f64, y: f64, cap: f64) -> f64 {
-        if self.points.is_empty() {
-            return cap;
+        if self.points.is_empty() || cap <= 0.0 {
+            return cap.max(0.0);
         }
-        let k = (cap / self.bucket).ceil() as i64;
-        let bx = ((x - self.origin.0) / self.bucket).floor() as i64;
-        let by = ((y - self.origin.1) / self.bucket).floor() as i64;
+        let inv = 1.0 / self.bucket;
+        let k = (cap * inv).ceil() as i64;
+        let bx = floor_i64((x - self.origin.0) * inv);
+        let by = floor_i64((y - self.origin.1) * inv);
         let side = self.side as i64;
         let mut best2 = cap * cap;
         for yy in (by - k).max(0)..=(by + k).min(side - 1) {

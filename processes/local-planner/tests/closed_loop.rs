@@ -173,3 +173,17 @@ fn fusion_and_smoothed_reach_the_goal_and_smoothed_turns_less() {
     assert!(smoothed.reached && !smoothed.collided);
     assert!(smoothed.turning_deg < fusion.turning_deg);
 }
+
+#[test]
+fn a_corridor_blocked_by_an_unknown_obstacle_leads_to_blocked() {
+    // the 3-cell passage through the wall at x = 13..15 (y = 10..12) is plugged by a disc the
+    // map does not show; the planner only sees it in the scan
+    let plug = ((14.0, 11.0), 1.6);
+    let r = run(Variant::Smoothed, &[], &[plug], 120.0);
+    eprintln!(
+        "blocked corridor: blocked {} collided {} reached {} after {:.1} s",
+        r.blocked, r.collided, r.reached, r.time_s
+    );
+    assert!(r.blocked, "never reported blocked");
+    assert!(!r.collided && !r.reached);
+}

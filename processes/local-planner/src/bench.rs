@@ -1,0 +1,104 @@
+//! The DWA workloads `local-planner bench` and the criterion benchmarks time: the paper's
+//! Table IV sampling, Nav2 DWB's default size, and an MPPI-sized batch, each on the paper map's
+//! start area with a 360-beam scan synthesised from the map.
+
+use crate::config::LocalPlannerConfig;
+use crate::dwa::{LocalPlanner, RobotState};
+use crate::obstacles::DistanceField;
+use map_server::OccupancyGrid;
+
+/// A workload size.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Size {
+    /// Table IV: 0.02 m/s and 2 deg/s over the dynamic window, 2.0 s at 0.1 s.
+    Paper,
+    /// Nav2 DWB's default: 20 x 20 velocity samples over 1.7 s (0.1 s steps).
+    Dwb,
+    /// MPPI-sized: 2000 trajectories (40 x 50) of 56 steps of 0.05 s.
+    Mppi,
+}
+
+impl Size {
+    /// All three, in order.
+    pub const ALL: [Size; 3] = [Size::Paper, Size::Dwb, Size::Mppi];
+
+    /// The name in the bench's JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Size::Paper => "paper",
+            Size::Dwb => "dwb",
+            Size::Mppi => "mppi",
+        }
+    }
+
+    /// The configuration that produces this size.
+    pub fn config(self) -> LocalPlannerConfig {
+        let base = LocalPlannerConfig::default();
+        // a window as wide as the limits, sampled n_v x n_w times
+        let wide = |n_v: usize, n_w: usize, predict: f64, step: f64| LocalPlannerConfig {
+            control_period: 10.0, // the window then spans the whole velocity range
+            v_resolution: (base.max_v - base.min_v) / (n_v - 1) as f64,
+            w_resolution: 2.0 * base.max_w / (n_w - 1) as f64,
+            predict_time: predict,
+            sim_step: step,
+            ..base.clone()
+        };
+        match self {
+            Size::Paper => base,
+            Size::Dwb => wide(20, 20, 1.7, 0.1),
+            Size::Mppi => wide(40, 50, 56.0 * 0.05, 0.05),
+        }
+    }
+}
+
+/// 360 beams from `pose`, marched through the distance field (sphere tracing: each step is the
+/// clearance, so it never passes through an obstacle).
+pub fn synthesise_scan(
+    field: &DistanceField,
+    pose: (f64, f64, f64),
+    beams: usize,
+    range_max: f64,
+) -> Vec<f32> {
+    (0..beams)
+        .map(|i| {
+            let a = pose.2 + i as f64 * std::f64::consts::TAU / beams as f64;
+            let (dx, dy) = (a.cos(), a.sin());
+            let mut t = 0.0;
+            while t < range_max {
+                let d = field.clearance(pose.0 + t * dx, pose.1 + t * dy);
+                if d < 1e-3 {
+                    return t as f32;
+                }
+                t += d;
+            }
+            f32::INFINITY
+        })
+        .collect()
+}
+
+/// A planner set up for `size` on `grid` (the paper map: start area, path toward the first
+/// sub-target), and the robot state it is timed at.
+pub fn setup(grid: &OccupancyGrid, size: Size) -> (LocalPlanner, RobotState) {
+    let mut planner = LocalPlanner::new(size.config()).expect("bench configurations are valid");
+    planner.set_map(grid);
+    planner.set_path(&[(3.0, 3.0), (9.0, 6.0), (12.0, 10.0), (16.0, 12.0)]);
+    let robot = RobotState {
+        x: 3.5,
+        y: 3.25,
+        yaw: 0.46,
+        v: 0.5,
+        vy: 0.0,
+        w: 0.0,
+    };
+    let field = DistanceField::new(grid, 65);
+    let ranges = synthesise_scan(&field, (robot.x, robot.y, robot.yaw), 360, 30.0);
+    planner.set_scan(
+        (robot.x, robot.y, robot.yaw),
+        0.0,
+        1f64.to_radians(),
+        &ranges,
+        0.05,
+        30.0,
+    );
+    (planner, robot)
+}
