@@ -292,3 +292,52 @@ fn a_killed_local_planner_is_restarted_and_the_robot_still_arrives() {
     assert_eq!(r["collisions"], 0);
     assert_clean(&ns);
 }
+
+#[test]
+fn the_paper_experiment_writes_its_tables_and_results() {
+    let out = out_dir("experiment");
+    let (code, stdout, stderr) = run(
+        "launch",
+        &[
+            "experiment",
+            "paper",
+            "--out",
+            out.to_str().unwrap(),
+            "--launch-dir",
+            root().join("launch").to_str().unwrap(),
+        ],
+        T,
+    );
+    assert_eq!(code, 0, "{stdout} {stderr}");
+    for table in ["Table I", "Table II", "Fig. 8", "Table V", "Fig. 10"] {
+        assert!(stdout.contains(table), "missing {table}: {stdout}");
+    }
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    for (k, sub) in [
+        ("table1", ["traditional", "improved"]),
+        ("table2", ["before", "after"]),
+        ("fig8", ["classic", "adaptive"]),
+        ("table5", ["fusion", "smoothed"]),
+    ] {
+        for s in sub {
+            assert!(r[k][s].is_object(), "results.json lacks {k}.{s}");
+        }
+    }
+    assert!(r["fig10"]["outcome"].is_string());
+    // Table I and II are computed by the real global-planner: their direction must hold
+    assert!(
+        r["table1"]["improved"]["turning_points"].as_u64()
+            < r["table1"]["traditional"]["turning_points"].as_u64()
+    );
+    assert!(r["table2"]["after"]["points"].as_u64() < r["table2"]["before"]["points"].as_u64());
+    for svg in [
+        "fig8-classic.svg",
+        "fig8-adaptive.svg",
+        "table5-fusion.svg",
+        "table5-smoothed.svg",
+        "fig10-dynamic.svg",
+    ] {
+        assert!(out.join(svg).exists(), "{svg}");
+    }
+}

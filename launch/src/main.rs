@@ -54,6 +54,18 @@ enum Cmd {
         #[arg(long)]
         quiet: bool,
     },
+    /// Reproduce the paper's results through the real processes (lockstep) and print them
+    /// beside the paper's numbers: Tables I, II, V, Fig. 8 and Fig. 10.
+    Experiment {
+        /// Which experiment (only `paper`).
+        which: String,
+        /// Where results.json and the SVGs go.
+        #[arg(long, default_value = "out/experiment")]
+        out: PathBuf,
+        /// The folder with paper.toml and paper-dynamic.toml.
+        #[arg(long, default_value = "launch")]
+        launch_dir: PathBuf,
+    },
 }
 
 fn main() {
@@ -76,6 +88,17 @@ fn numbers(text: &str, what: &str, n: &[usize]) -> anyhow::Result<Vec<f64>> {
 
 fn run(args: Args) -> anyhow::Result<i32> {
     match args.command {
+        Cmd::Experiment {
+            which,
+            out,
+            launch_dir,
+        } => {
+            if which != "paper" {
+                bail!("unknown experiment {which:?}; the experiments are: paper");
+            }
+            print!("{}", launch::experiment::paper(&launch_dir, &out)?);
+            Ok(0)
+        }
         Cmd::Run {
             file,
             clock,

@@ -418,9 +418,9 @@ fn supervise(
         faults: Vec::new(),
     };
     // start in order, each one ready before the next
-    for i in 0..procs.len() {
-        procs[i].spawn()?;
-        let role = procs[i].role;
+    for p in procs.iter_mut() {
+        p.spawn()?;
+        let role = p.role;
         let deadline = Instant::now() + READY_TIMEOUT;
         let mut ready = false;
         while !ready {

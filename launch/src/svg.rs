@@ -84,8 +84,10 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
                 let y = margin + (info.height - 1 - row) as f64 * cell;
                 let _ = writeln!(
                     s,
-                    r#"<rect x="{x:.2}" y="{y:.2}" width="{:.2}" height="{cell:.2}" fill="{fill}" shape-rendering="crispEdges"/>"#,
-                    (end - col) as f64 * cell + 0.3
+                    r#"<rect x="{x:.2}" y="{y:.2}" width="{:.2}" height="{:.2}" fill="{fill}" shape-rendering="crispEdges"/>"#,
+                    // a hair of overlap so neighbouring rows show no seam
+                    (end - col) as f64 * cell + 0.3,
+                    cell + 0.3
                 );
             }
             col = end;

@@ -123,10 +123,7 @@ mod tests {
             p = arc(p, 1.0, 0.5, 0.1);
         }
         let t = 10.0;
-        let (x, y) = (
-            2.0 * (0.5 * t as f64).sin(),
-            2.0 - 2.0 * (0.5 * t as f64).cos(),
-        );
+        let (x, y) = (2.0 * (0.5 * t).sin(), 2.0 - 2.0 * (0.5 * t).cos());
         assert!(
             (p.x - x).abs() < 1e-9 && (p.y - y).abs() < 1e-9,
             "{p:?} vs ({x}, {y})"

@@ -109,8 +109,7 @@ impl ObstacleSpec {
                 return Err(format!("velocity must be finite, got {v:?}"));
             }
         }
-        if !(finite(self.speed) && self.speed >= 0.0) || !(finite(self.delay) && self.delay >= 0.0)
-        {
+        if !(finite(self.speed) && self.speed >= 0.0 && finite(self.delay) && self.delay >= 0.0) {
             return Err(format!(
                 "speed and delay must be >= 0, got {} and {}",
                 self.speed, self.delay
@@ -168,7 +167,7 @@ impl World {
             return true;
         }
         let c = self.grid.cells[row as usize * info.width + col as usize];
-        c < 0 || c >= Self::OCCUPIED
+        !(0..Self::OCCUPIED).contains(&c)
     }
 
     /// Distance from point (x, y) to the nearest solid cell's square within `reach` [m]
