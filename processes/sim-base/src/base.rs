@@ -122,7 +122,7 @@ mod tests {
         for _ in 0..100 {
             p = arc(p, 1.0, 0.5, 0.1);
         }
-        let t = 10.0;
+        let t: f64 = 10.0;
         let (x, y) = (2.0 * (0.5 * t).sin(), 2.0 - 2.0 * (0.5 * t).cos());
         assert!(
             (p.x - x).abs() < 1e-9 && (p.y - y).abs() < 1e-9,
