@@ -431,13 +431,13 @@ fn supervise(
                 bail!(
                     "{role} did not report ready within {} s (see {})",
                     READY_TIMEOUT.as_secs(),
-                    procs[i].log.display()
+                    p.log.display()
                 );
             }
-            if let Some(Ok(Some(status))) = procs[i].child.as_mut().map(Child::try_wait) {
+            if let Some(Ok(Some(status))) = p.child.as_mut().map(Child::try_wait) {
                 bail!(
                     "{role} exited with {status} before it was ready (see {})",
-                    procs[i].log.display()
+                    p.log.display()
                 );
             }
             wait_any(&[status_sub, odom_sub], Duration::from_millis(50))?;
