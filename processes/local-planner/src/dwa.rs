@@ -362,17 +362,29 @@ impl LocalPlanner {
             // Brake as hard as the limits allow; the yaw rate stays free within the window,
             // so steer the braking arc to where it keeps the most clearance.
             let t = c.control_period;
-            let v = if robot.v > 0.0 { (robot.v - c.acc_v * t).max(0.0) } else { (robot.v + c.acc_v * t).min(0.0) };
+            let v = if robot.v > 0.0 {
+                (robot.v - c.acc_v * t).max(0.0)
+            } else {
+                (robot.v + c.acc_v * t).min(0.0)
+            };
             let mut best: (f64, f64) = (f64::NEG_INFINITY, 0.0);
             for iw in 0..=nw {
-                let w = if iw == nw { w_hi } else { w_lo + iw as f64 * c.w_resolution };
+                let w = if iw == nw {
+                    w_hi
+                } else {
+                    w_lo + iw as f64 * c.w_resolution
+                };
                 let clear = self.braking_clearance(&c, robot, v, w, steps);
                 if clear > best.0 + 1e-9 || (clear > best.0 - 1e-9 && w.abs() < best.1.abs()) {
                     best = (clear, w);
                 }
             }
             return Decision {
-                twist: Twist2D { v_x: v, v_y: 0.0, w: best.1 },
+                twist: Twist2D {
+                    v_x: v,
+                    v_y: 0.0,
+                    w: best.1,
+                },
                 weights,
                 state: PlannerState::Blocked,
                 sub_target: self.sub_target,
@@ -418,7 +430,14 @@ impl LocalPlanner {
     }
 
     /// The smallest clearance along the arc of (v, w) over `steps` (no admissibility test).
-    fn braking_clearance(&self, c: &LocalPlannerConfig, robot: RobotState, v: f64, w: f64, steps: usize) -> f64 {
+    fn braking_clearance(
+        &self,
+        c: &LocalPlannerConfig,
+        robot: RobotState,
+        v: f64,
+        w: f64,
+        steps: usize,
+    ) -> f64 {
         let (mut x, mut y, mut yaw) = (robot.x, robot.y, robot.yaw);
         let mut min_clear = self.clearance(x, y);
         for _ in 0..steps {

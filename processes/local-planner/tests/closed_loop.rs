@@ -187,4 +187,3 @@ fn a_corridor_blocked_by_an_unknown_obstacle_leads_to_blocked() {
     assert!(r.blocked, "never reported blocked");
     assert!(!r.collided && !r.reached);
 }
-

@@ -37,7 +37,7 @@ proptest! {
         let y = yaml();
         let _ = ros::grid_from_image_bytes(&y, &bytes);
         let _ = ros::grid_from_image_bytes(&y, &mutate(PGM, at, &junk));
-        let mut png_like = b"\\x89PNG\\r\\n\\x1a\\n".to_vec();
+        let mut png_like = b"\x89PNG\r\n\x1a\n".to_vec();
         png_like.extend_from_slice(&bytes);
         let _ = ros::grid_from_image_bytes(&y, &png_like);
     }
