@@ -263,34 +263,45 @@ fn a_bad_launch_file_gets_a_clear_error() {
 }
 
 #[test]
-fn a_killed_local_planner_is_restarted_and_the_robot_still_arrives() {
-    let (ns, out) = (namespace("kill-lp"), out_dir("kill-lp"));
-    let (code, stdout, stderr) = run(
-        "launch",
-        &[
-            "run",
-            &launch_file("paper.toml"),
-            "--clock",
-            "lockstep",
-            "--namespace",
-            &ns,
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-            "--kill",
-            "local-planner@20",
-        ],
-        T,
-    );
-    assert_eq!(code, 0, "{stdout} {stderr}");
-    let r = report(&out);
-    assert_eq!(r["processes"]["local-planner"]["restarts"], 1);
-    let f = &r["faults"][0];
-    assert_eq!(f["process"], "local-planner");
-    assert_eq!(f["restarted"], true);
-    assert_eq!(f["recovered"], true);
-    assert_eq!(r["collisions"], 0);
-    assert_clean(&ns);
+fn each_killed_process_is_restarted_and_the_robot_still_arrives() {
+    for role in ["local-planner", "global-planner", "map-server", "base"] {
+        let (ns, out) = (
+            namespace(&format!("kill-{role}")),
+            out_dir(&format!("kill-{role}")),
+        );
+        let kill = format!("{role}@20");
+        let (code, stdout, stderr) = run(
+            "launch",
+            &[
+                "run",
+                &launch_file("paper.toml"),
+                "--clock",
+                "lockstep",
+                "--namespace",
+                &ns,
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+                "--kill",
+                &kill,
+            ],
+            T,
+        );
+        assert_eq!(code, 0, "{role}: {stdout} {stderr}");
+        let r = report(&out);
+        assert_eq!(r["processes"][role]["restarts"], 1, "{role}");
+        let f = &r["faults"][0];
+        assert_eq!(f["process"], role);
+        assert_eq!(f["restarted"], true);
+        assert_eq!(f["recovered"], true);
+        assert!(f["detected_after_s"].as_f64().unwrap() >= 0.0);
+        assert_eq!(r["collisions"], 0, "{role}");
+        // the run's totals span both instances of a restarted base: nothing is driven twice
+        // or lost (a run without faults drives about 36 m)
+        let driven = r["driven_length_m"].as_f64().unwrap();
+        assert!(driven > 33.0 && driven < 45.0, "{role}: driven {driven}");
+        assert_clean(&ns);
+    }
 }
 
 #[test]

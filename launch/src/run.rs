@@ -70,6 +70,9 @@ impl Outcome {
 
 /// The simulated time without 0.5 m of progress after which a run is `stuck` [s].
 const STUCK_AFTER_S: f64 = 60.0;
+/// A stop of the robot counts as caused by a fault only this soon after it [simulated s]
+/// (command timeout 0.5 s + a tick + emergency braking from full speed 0.5 s, with margin).
+const STOP_WINDOW_S: f64 = 3.0;
 /// After the goal is reached, how long the base may take to come to rest [simulated s].
 const REST_WAIT_S: f64 = 10.0;
 /// How long each process has to report ready.
@@ -489,6 +492,7 @@ fn supervise(
     let goal_xy = (lf.scenario.goal[0], lf.scenario.goal[1]);
     let mut last_pose_for_restart: Option<Pose2D> = None;
     let mut reached_at: Option<f64> = None;
+    let mut base_offset = SimTruth::default();
     loop {
         if Node::termination_requested() {
             sup.outcome = Outcome::Aborted;
@@ -517,7 +521,26 @@ fn supervise(
             }
         }
         while let Some(t) = truth_sub.receive()? {
-            let t = *t;
+            let mut t = *t;
+            // A restarted base counts from zero again: carry the earlier instance's totals.
+            if let Some(prev) = sup.truth {
+                if t.seq + base_offset.seq < prev.seq {
+                    base_offset = prev;
+                }
+            }
+            if base_offset.seq > 0 {
+                let o = &base_offset;
+                t.seq += o.seq;
+                t.sim_time_ns += o.sim_time_ns;
+                t.driven_m += o.driven_m;
+                t.turning_rad += o.turning_rad;
+                t.collisions += o.collisions;
+                t.rejected_commands += o.rejected_commands;
+                t.missed_deadlines += o.missed_deadlines;
+                t.stale_command_ticks += o.stale_command_ticks;
+                t.min_clearance_m = t.min_clearance_m.min(o.min_clearance_m);
+                t.min_obstacle_gap_m = t.min_obstacle_gap_m.min(o.min_obstacle_gap_m);
+            }
             let sim_s = t.sim_time_ns as f64 * 1e-9;
             sup.trajectory.push((t.pose.x, t.pose.y, t.twist.v_x.abs()));
             for (track, o) in sup
@@ -528,13 +551,16 @@ fn supervise(
                 track.push((o.x, o.y));
             }
             last_pose_for_restart = Some(t.pose);
-            // faults: when did the robot stop after a kill?
+            // faults: did the robot have to stop after a kill? (only a stop soon after it
+            // counts; the stop at the goal is not one)
             for f in sup.faults.iter_mut() {
-                if f["robot_stopped_after_s"].is_null()
-                    && f["_waiting_stop"] == true
-                    && t.twist.v_x.abs() < 1e-9
-                {
-                    let at = f["at_s"].as_f64().unwrap_or(0.0);
+                if f["_waiting_stop"] != true {
+                    continue;
+                }
+                let at = f["at_s"].as_f64().unwrap_or(0.0);
+                if sim_s - at > STOP_WINDOW_S {
+                    f["_waiting_stop"] = json!(false);
+                } else if t.twist.v_x.abs() < 1e-9 {
                     f["robot_stopped_after_s"] = json!(sim_s - at);
                     f["_waiting_stop"] = json!(false);
                 }
