@@ -99,6 +99,10 @@ pub struct LaunchFile {
     /// The run ends as a timeout after this much simulated time [s]. Default 300.
     #[serde(default = "three_hundred")]
     pub time_limit_s: f64,
+    /// How the base waits for commands and the local planner for odometry: block, spin or
+    /// adaptive. Default block.
+    #[serde(default)]
+    pub wait: shared_types::ipc::WaitStrategy,
     /// Namespace; a fresh unique one when empty. Default empty.
     #[serde(default)]
     pub namespace: String,

@@ -242,6 +242,10 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
     let goal_pub = node.publisher::<GoalTopic>()?;
 
     let path = |p: &Path| p.to_string_lossy().into_owned();
+    let wait = serde_json::to_value(lf.wait)?
+        .as_str()
+        .unwrap_or("block")
+        .to_string();
     let mut procs: Vec<Managed> = ROLES
         .iter()
         .map(|&role| {
@@ -250,7 +254,12 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
             match role {
                 "map-server" => args.extend(["--map".into(), lf.map.clone()]),
                 "global-planner" => args.extend(["--config".into(), path(&gp_cfg)]),
-                "local-planner" => args.extend(["--config".into(), path(&lp_cfg)]),
+                "local-planner" => args.extend([
+                    "--config".into(),
+                    path(&lp_cfg),
+                    "--wait".into(),
+                    wait.clone(),
+                ]),
                 _ if spec.is_simulated() => args.extend([
                     "--world".into(),
                     lf.map.clone(),
@@ -266,6 +275,8 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
                     lf.clock.name().into(),
                     "--time-scale".into(),
                     lf.time_scale.to_string(),
+                    "--wait".into(),
+                    wait.clone(),
                 ]),
                 _ => {}
             }

@@ -572,14 +572,51 @@ macro_rules! subscriber_common {
             self.wakeup.last_rejection.borrow_mut().take()
         }
 
+        /// The next valid message in arrival order, without waiting; invalid ones are counted
+        /// and skipped. When none is left it consumes the pending notifications (and looks
+        /// once more, for a message that came meanwhile), so a caller that receives until
+        /// `None` leaves nothing to wake it spuriously.
+        pub fn receive(&self) -> Result<Option<<Self as Receive>::Item>, IpcError> {
+            if let Some(sample) = self.receive_raw()? {
+                return Ok(Some(sample));
+            }
+            self.wakeup.drain()?;
+            self.receive_raw()
+        }
+
         /// The newest valid message, dropping older ones; `None` when nothing new arrived.
         pub fn latest(&self) -> Result<Option<<Self as Receive>::Item>, IpcError> {
-            self.wakeup.drain()?;
             let mut newest = None;
             while let Some(sample) = self.receive()? {
                 newest = Some(sample);
             }
             Ok(newest)
+        }
+
+        /// Waits for the newest valid message with `waiter`'s strategy until `deadline`;
+        /// `sent` is when the request this answers was sent (None for periodic messages).
+        pub fn wait_with(
+            &self,
+            waiter: &mut Waiter,
+            sent: Option<Instant>,
+            deadline: Instant,
+        ) -> Result<Option<<Self as Receive>::Item>, IpcError> {
+            let fd = self.wakeup.fd();
+            waiter.wait(fd, sent, deadline, |drain| {
+                if drain {
+                    self.latest()
+                } else {
+                    // spinning: no syscall per probe; notifications are drained on success
+                    let mut newest = None;
+                    while let Some(sample) = self.receive_raw()? {
+                        newest = Some(sample);
+                    }
+                    if newest.is_some() {
+                        self.wakeup.drain()?;
+                    }
+                    Ok(newest)
+                }
+            })
         }
 
         /// Sleeps until a valid message arrives (returns the newest) or `timeout` passes
@@ -596,6 +633,183 @@ macro_rules! subscriber_common {
             }
         }
     };
+}
+
+/// How a subscriber waits for its next message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WaitStrategy {
+    /// Sleep until notified (an iceoryx2 event: a Unix datagram wakes the process). The
+    /// default until `Adaptive` beats it in `launch bench latency`.
+    #[default]
+    Block,
+    /// Poll without sleeping: lowest latency, a whole core. For experiments only.
+    Spin,
+    /// Learn when the message is due (the period of periodic messages, or the delay of an
+    /// answer after its request), sleep until shortly before, poll for a bounded window,
+    /// then fall back to sleeping.
+    Adaptive,
+}
+
+impl std::str::FromStr for WaitStrategy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "block" => Ok(Self::Block),
+            "spin" => Ok(Self::Spin),
+            "adaptive" => Ok(Self::Adaptive),
+            _ => Err(format!(
+                "wait strategy must be block, spin or adaptive, got {s:?}"
+            )),
+        }
+    }
+}
+
+/// The state of one waiting strategy: what it has learned about when messages arrive.
+///
+/// Adaptive waiting keeps two estimates, each an exponentially weighted mean with its mean
+/// absolute deviation: the delay of an answer after its request, and the period of periodic
+/// messages. It sleeps (no CPU) until `expected - guard`, polls until
+/// `expected + spin_window`, and then sleeps on the notification as `Block` does, so a late
+/// or missing message costs at most the window of polling. The window is a few deviations
+/// wide and bounded by [`Waiter::MAX_SPIN`].
+#[derive(Debug, Clone)]
+pub struct Waiter {
+    strategy: WaitStrategy,
+    delay: Estimate,
+    period: Estimate,
+    last_arrival: Option<Instant>,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Estimate {
+    mean: f64,
+    deviation: f64,
+    samples: u32,
+}
+
+impl Estimate {
+    /// Samples before an estimate is trusted.
+    const WARMUP: u32 = 8;
+    /// Weight of a new sample.
+    const GAIN: f64 = 0.1;
+
+    fn add(&mut self, x: f64) {
+        if self.samples == 0 {
+            self.mean = x;
+            self.deviation = 0.0;
+        } else {
+            let err = x - self.mean;
+            self.mean += Self::GAIN * err;
+            self.deviation += Self::GAIN * (err.abs() - self.deviation);
+        }
+        self.samples = self.samples.saturating_add(1);
+    }
+
+    fn ready(&self) -> bool {
+        self.samples >= Self::WARMUP
+    }
+}
+
+impl Waiter {
+    /// The longest adaptive polling window per message.
+    pub const MAX_SPIN: Duration = Duration::from_micros(500);
+    /// The earliest adaptive waking before a message is due.
+    pub const MIN_GUARD: Duration = Duration::from_micros(30);
+
+    /// A waiter with `strategy` and nothing learned yet.
+    pub fn new(strategy: WaitStrategy) -> Self {
+        Waiter {
+            strategy,
+            delay: Estimate::default(),
+            period: Estimate::default(),
+            last_arrival: None,
+        }
+    }
+
+    /// The strategy.
+    pub fn strategy(&self) -> WaitStrategy {
+        self.strategy
+    }
+
+    /// When the next message is expected, and how long to poll around it.
+    fn expected(&self, sent: Option<Instant>) -> Option<(Instant, Duration, Duration)> {
+        let (base, est) = match sent {
+            Some(sent) if self.delay.ready() => (sent, self.delay),
+            None if self.period.ready() => (self.last_arrival?, self.period),
+            _ => return None,
+        };
+        let mean = Duration::from_secs_f64(est.mean.max(0.0));
+        let spread = Duration::from_secs_f64((4.0 * est.deviation).max(0.0));
+        let guard = (spread + Self::MIN_GUARD).min(mean);
+        let window = (spread * 2 + Self::MIN_GUARD * 2).min(Self::MAX_SPIN);
+        Some((base + mean - guard, guard, window))
+    }
+
+    fn learn(&mut self, sent: Option<Instant>, now: Instant) {
+        if let Some(sent) = sent {
+            self.delay.add((now - sent).as_secs_f64());
+        } else if let Some(last) = self.last_arrival {
+            self.period.add((now - last).as_secs_f64());
+        }
+        self.last_arrival = Some(now);
+    }
+
+    /// Waits on descriptor `fd` until `try_take` yields or `deadline` passes. `try_take(true)`
+    /// may make syscalls (drain notifications); `try_take(false)` must not (it is polled).
+    pub fn wait<T>(
+        &mut self,
+        fd: RawFd,
+        sent: Option<Instant>,
+        deadline: Instant,
+        mut try_take: impl FnMut(bool) -> Result<Option<T>, IpcError>,
+    ) -> Result<Option<T>, IpcError> {
+        let done = |this: &mut Self, v: T| {
+            this.learn(sent, Instant::now());
+            Ok(Some(v))
+        };
+        if let Some(v) = try_take(true)? {
+            return done(self, v);
+        }
+        let spin_until = match self.strategy {
+            WaitStrategy::Block => None,
+            WaitStrategy::Spin => Some(deadline),
+            WaitStrategy::Adaptive => match self.expected(sent) {
+                None => None,
+                Some((wake, guard, window)) => {
+                    // sleep until shortly before the message is due (woken early if it comes)
+                    let now = Instant::now();
+                    if wake > now && !wait_fds(&[fd], wake.min(deadline) - now)?.eq(&0) {
+                        if let Some(v) = try_take(true)? {
+                            return done(self, v);
+                        }
+                    }
+                    Some((wake + guard + window).min(deadline))
+                }
+            },
+        };
+        if let Some(until) = spin_until {
+            while Instant::now() < until {
+                if let Some(v) = try_take(false)? {
+                    return done(self, v);
+                }
+                if Node::termination_requested() {
+                    return Ok(None);
+                }
+                std::hint::spin_loop();
+            }
+        }
+        loop {
+            if let Some(v) = try_take(true)? {
+                return done(self, v);
+            }
+            let now = Instant::now();
+            if now >= deadline || Node::termination_requested() {
+                return Ok(None);
+            }
+            wait_fds(&[fd], deadline - now)?;
+        }
+    }
 }
 
 /// What a subscriber yields.
@@ -616,9 +830,9 @@ impl<T: FixedTopic> Receive for Subscriber<T> {
 }
 
 impl<T: FixedTopic> Subscriber<T> {
-    /// The next valid message in arrival order, without waiting; invalid ones are counted and
-    /// skipped.
-    pub fn receive(&self) -> Result<Option<Sample<T>>, IpcError> {
+    /// The next valid message in arrival order, without waiting and without touching the
+    /// notifications; invalid ones are counted and skipped.
+    fn receive_raw(&self) -> Result<Option<Sample<T>>, IpcError> {
         loop {
             let Some(sample) = self
                 .port
@@ -655,9 +869,9 @@ impl<T: SliceTopic> Receive for SliceSubscriber<T> {
 }
 
 impl<T: SliceTopic> SliceSubscriber<T> {
-    /// The next valid message in arrival order, without waiting; invalid ones are counted and
-    /// skipped.
-    pub fn receive(&self) -> Result<Option<SliceSample<T>>, IpcError> {
+    /// The next valid message in arrival order, without waiting and without touching the
+    /// notifications; invalid ones are counted and skipped.
+    fn receive_raw(&self) -> Result<Option<SliceSample<T>>, IpcError> {
         loop {
             let Some(sample) = self
                 .port

@@ -7,7 +7,7 @@ use local_planner::{LocalPlanner, LocalPlannerConfig, RobotState};
 use map_server::OccupancyGrid;
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
-use shared_types::ipc::{wait_any, Node};
+use shared_types::ipc::{Node, WaitStrategy, Waiter};
 use shared_types::messages::*;
 use shared_types::topics::*;
 use std::path::PathBuf;
@@ -29,6 +29,10 @@ struct Args {
     /// TOML file with the planner's parameters (the `[local_planner]` table of a launch file).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// How to wait for odometry: block (sleep until notified), spin (poll; experiments
+    /// only) or adaptive (sleep until shortly before the next tick, then poll briefly).
+    #[arg(long, default_value = "block")]
+    wait: WaitStrategy,
 }
 
 #[derive(clap::Subcommand, Debug)]
@@ -44,6 +48,9 @@ enum Cmd {
         json: bool,
     },
 }
+
+/// Without odometry, how often the loop still looks at map and plan.
+const IDLE_WAKE: Duration = Duration::from_millis(200);
 
 /// How often a persisting `blocked` is announced again (the global planner replans on it).
 const BLOCKED_REPEAT: Duration = Duration::from_secs(2);
@@ -146,11 +153,12 @@ fn run(args: Args) -> anyhow::Result<i32> {
     let mut last_state = PlannerState::Idle;
     let mut last_blocked_report: Option<Instant> = None;
     let mut plan_goal_seq = None;
+    let mut waiter = Waiter::new(args.wait);
     while !Node::termination_requested() {
-        wait_any(
-            &[&odom_sub, &scan_sub, &plan_sub, &map_sub],
-            Duration::from_millis(200),
-        )?;
+        // The loop is paced by odometry; map, plan and scan are taken as they are when it
+        // arrives (the base publishes the scan just before the odometry of the same tick).
+        let odom_sample = odom_sub.wait_with(&mut waiter, None, Instant::now() + IDLE_WAKE)?;
+        let received = monotonic_ns();
         if let Some(m) = map_sub.latest()? {
             let h = m.user_header();
             if map_id != Some(h.map_id) {
@@ -217,10 +225,9 @@ fn run(args: Args) -> anyhow::Result<i32> {
             odom_sub.take_rejection(),
             &status_pub,
         );
-        let Some(odom) = odom_sub.latest()? else {
+        let Some(odom) = odom_sample else {
             continue;
         };
-        let received = monotonic_ns();
         let o = *odom;
         drop(odom);
         let stale = received.saturating_sub(o.stamp_ns) > stale_ns

@@ -6,7 +6,7 @@ use clap::{Parser, ValueEnum};
 use hdrhistogram::Histogram;
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
-use shared_types::ipc::Node;
+use shared_types::ipc::{Node, WaitStrategy, Waiter};
 use shared_types::messages::*;
 use shared_types::topics::*;
 use shared_types::TwistLimits;
@@ -60,6 +60,10 @@ struct Args {
     /// TOML with `[base]` (BaseConfig) and `[laser]` (LaserConfig) tables.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// How to wait for the command after sending odometry: block, spin (experiments only) or
+    /// adaptive (poll briefly around when the answer is due, having learned the delay).
+    #[arg(long, default_value = "block")]
+    wait: WaitStrategy,
     /// Stop after this many ticks (0: run until signalled).
     #[arg(long, default_value_t = 0)]
     max_ticks: u64,
@@ -187,6 +191,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
     let mut rejected_commands = 0u32;
     let mut next_tick = Instant::now();
     let mut tick: u64 = 0;
+    let mut waiter = Waiter::new(args.wait);
     while !Node::termination_requested() && (args.max_ticks == 0 || tick < args.max_ticks) {
         // scan first: the planner wakes on odometry and then uses the newest scan
         sim.scan(&mut ranges);
@@ -217,6 +222,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
             twist: sim.base.twist,
         })?;
 
+        let odom_sent = Instant::now();
         // wait for the answer
         let deadline = match args.clock {
             Clock::Realtime => {
@@ -234,7 +240,12 @@ fn run(args: Args) -> anyhow::Result<i32> {
             if answered && args.clock == Clock::Lockstep {
                 break;
             }
-            let Some(first) = cmd_sub.wait(remaining)? else {
+            let next = if answered {
+                cmd_sub.wait(remaining)?
+            } else {
+                cmd_sub.wait_with(&mut waiter, Some(odom_sent), deadline)?
+            };
+            let Some(first) = next else {
                 continue;
             };
             let received = monotonic_ns();
