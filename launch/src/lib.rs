@@ -4,6 +4,7 @@
 //!   prints and the launcher's reports reuse.
 #![deny(missing_docs)]
 
+pub mod bench;
 pub mod experiment;
 pub mod json;
 pub mod launch_file;

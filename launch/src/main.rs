@@ -54,6 +54,38 @@ enum Cmd {
         #[arg(long)]
         quiet: bool,
     },
+    /// Benchmarks: `launch bench latency` measures the control loop's round trip through each
+    /// waiting strategy, a Unix socket, a 1M-cell grid, and the real stack, side by side.
+    Bench {
+        /// Which benchmark (only `latency`).
+        which: String,
+        /// Round trips per case.
+        #[arg(long, default_value_t = 2000)]
+        ticks: u64,
+        /// Rate of the exchange [Hz].
+        #[arg(long, default_value_t = 200.0)]
+        rate: f64,
+        /// One JSON line.
+        #[arg(long)]
+        json: bool,
+        /// The folder with paper.toml.
+        #[arg(long, default_value = "launch")]
+        launch_dir: PathBuf,
+    },
+    /// (internal) the planner-like side of `bench latency`.
+    #[command(hide = true)]
+    BenchPeer {
+        #[arg(long)]
+        namespace: Option<String>,
+        #[arg(long, default_value = "block")]
+        strategy: shared_types::ipc::WaitStrategy,
+        #[arg(long, default_value_t = 0)]
+        ticks: u64,
+        #[arg(long)]
+        uds: Option<PathBuf>,
+        #[arg(long)]
+        grid: bool,
+    },
     /// Reproduce the paper's results through the real processes (lockstep) and print them
     /// beside the paper's numbers: Tables I, II, V, Fig. 8 and Fig. 10.
     Experiment {
@@ -88,6 +120,26 @@ fn numbers(text: &str, what: &str, n: &[usize]) -> anyhow::Result<Vec<f64>> {
 
 fn run(args: Args) -> anyhow::Result<i32> {
     match args.command {
+        Cmd::Bench { which, ticks, rate, json, launch_dir } => {
+            if which != "latency" {
+                bail!("unknown benchmark {which:?}; the benchmarks are: latency");
+            }
+            let v = launch::bench::latency(&launch_dir, ticks, rate)?;
+            if json {
+                println!("{v}");
+            } else {
+                print!("{}", launch::bench::table(&v));
+            }
+            Ok(0)
+        }
+        Cmd::BenchPeer { namespace, strategy, ticks, uds, grid } => {
+            match (uds, namespace) {
+                (Some(path), _) => launch::bench::peer_uds(&path, grid)?,
+                (None, Some(ns)) => launch::bench::peer_ipc(&ns, strategy, ticks, grid)?,
+                (None, None) => bail!("bench-peer needs --uds or --namespace"),
+            }
+            Ok(0)
+        }
         Cmd::Experiment {
             which,
             out,

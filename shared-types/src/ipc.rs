@@ -925,10 +925,13 @@ fn wait_fds(fds: &[RawFd], timeout: Duration) -> Result<u64, IpcError> {
         p.fd = fd;
         p.events = libc::POLLIN;
     }
-    // Round up so a short timeout never becomes a busy loop of zero-millisecond polls.
-    let ms = timeout.as_nanos().div_ceil(1_000_000).min(i32::MAX as u128) as i32;
-    // SAFETY: `polls` holds `fds.len()` initialised entries.
-    let n = unsafe { libc::poll(polls.as_mut_ptr(), fds.len() as libc::nfds_t, ms) };
+    // ppoll takes nanoseconds: an adaptive waiter can sleep until just before a message.
+    let ts = libc::timespec {
+        tv_sec: timeout.as_secs().min(i32::MAX as u64) as libc::time_t,
+        tv_nsec: timeout.subsec_nanos() as libc::c_long,
+    };
+    // SAFETY: `polls` holds `fds.len()` initialised entries; no signal mask is changed.
+    let n = unsafe { libc::ppoll(polls.as_mut_ptr(), fds.len() as libc::nfds_t, &ts, std::ptr::null()) };
     if n < 0 {
         let err = std::io::Error::last_os_error();
         if err.kind() == std::io::ErrorKind::Interrupted {

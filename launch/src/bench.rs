@@ -1,0 +1,389 @@
+//! `launch bench latency`: the control loop's round trip measured side by side in one run.
+//!
+//! - `transport`: a base-like process (this one) sends odometry-sized messages at the rate and
+//!   waits for a cmd_vel-sized answer from a planner-like process that computes nothing:
+//!   through the IPC layer with each waiting strategy, and over a blocking Unix domain socket
+//!   with serde (JSON) serialisation, what a user would otherwise write.
+//! - `grid_1m`: delivery of a 1,000,000-cell grid, answered by a small acknowledgement.
+//! - `stack`: the real four processes on the paper map at the rate.
+//!
+//! CPU is the user + system time of both processes over the run, as a percent of one core.
+
+use crate::run::{self, Overrides};
+use anyhow::{bail, Context};
+use hdrhistogram::Histogram;
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
+use shared_types::clock::monotonic_ns;
+use shared_types::ipc::{Node, WaitStrategy, Waiter};
+use shared_types::messages::*;
+use shared_types::topics::*;
+use std::io::{Read, Write};
+use std::os::unix::net::{UnixListener, UnixStream};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Odometry as a user would serialise it for a socket.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+struct OdomWire {
+    seq: u64,
+    stamp_ns: u64,
+    x: f64,
+    y: f64,
+    yaw: f64,
+    v: f64,
+    w: f64,
+}
+
+/// A command as a user would serialise it for a socket.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+struct CmdWire {
+    odom_seq: u64,
+    odom_stamp_ns: u64,
+    v: f64,
+    w: f64,
+}
+
+fn cpu_seconds_self() -> f64 {
+    // SAFETY: getrusage fills the struct.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+    let t = |tv: libc::timeval| tv.tv_sec as f64 + tv.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
+/// Waits for `child` and returns its CPU time [s].
+fn reap_cpu(child: Child) -> f64 {
+    let pid = child.id() as i32;
+    let mut status = 0;
+    // SAFETY: wait4 on our own child fills the rusage.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::wait4(pid, &mut status, 0, &mut u) };
+    std::mem::forget(child); // reaped above
+    let t = |tv: libc::timeval| tv.tv_sec as f64 + tv.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
+fn histogram() -> Histogram<u64> {
+    Histogram::new_with_bounds(1, 10_000_000_000, 3).expect("histogram bounds")
+}
+
+fn stats(h: &Histogram<u64>) -> Value {
+    let q = |p: f64| h.value_at_quantile(p) as f64 / 1e3;
+    json!({"p50": q(0.5), "p90": q(0.9), "p99": q(0.99), "p999": q(0.999), "max": h.max() as f64 / 1e3, "count": h.len()})
+}
+
+fn peer(args: &[&str]) -> anyhow::Result<Child> {
+    let exe = std::env::current_exe()?;
+    Command::new(exe)
+        .arg("bench-peer")
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .context("starting the bench peer")
+}
+
+/// The planner-like side over the IPC layer: answers every odometry message at once.
+pub fn peer_ipc(namespace: &str, strategy: WaitStrategy, ticks: u64, grid_mode: bool) -> anyhow::Result<()> {
+    let node = Node::new(namespace, "bench-planner")?;
+    let odom = node.subscriber::<OdomTopic>()?;
+    let cmd = node.publisher::<CmdVelTopic>()?;
+    let status = node.publisher::<StatusTopic>()?;
+    let grid = node.slice_subscriber::<BenchGridTopic>()?;
+    status.send(Status::new(ProcessKind::LocalPlanner, StatusEvent::Ready, "bench"))?;
+    let mut waiter = Waiter::new(strategy);
+    let mut answered = 0;
+    let mut last = Instant::now();
+    while answered < ticks && last.elapsed() < Duration::from_secs(3) && !Node::termination_requested() {
+        if grid_mode {
+            let Some(g) = grid.wait(Duration::from_millis(20))? else { continue };
+            // grid case: acknowledge with the header's seq
+            let h = *g.user_header();
+            cmd.send(CmdVel { odom_seq: h.seq, odom_stamp_ns: h.stamp_ns, ..CmdVel::default() })?;
+            answered += 1;
+            last = Instant::now();
+            continue;
+        }
+        let Some(o) = odom.wait_with(&mut waiter, None, Instant::now() + Duration::from_millis(20))? else {
+            continue;
+        };
+        let now = monotonic_ns();
+        cmd.send(CmdVel {
+            odom_seq: o.seq,
+            odom_stamp_ns: o.stamp_ns,
+            receive_stamp_ns: now,
+            send_stamp_ns: now,
+            state: PlannerState::Tracking as u32,
+            ..CmdVel::default()
+        })?;
+        answered += 1;
+        last = Instant::now();
+    }
+    Ok(())
+}
+
+/// The planner-like side over a Unix socket.
+pub fn peer_uds(path: &Path, grid: bool) -> anyhow::Result<()> {
+    let listener = UnixListener::bind(path).with_context(|| path.display().to_string())?;
+    let (mut stream, _) = listener.accept()?;
+    let mut len = [0u8; 4];
+    let mut buf = Vec::new();
+    while stream.read_exact(&mut len).is_ok() {
+        let n = u32::from_le_bytes(len) as usize;
+        buf.resize(n, 0);
+        stream.read_exact(&mut buf)?;
+        let reply = if grid {
+            // acknowledge with the first 8 bytes (the seq)
+            buf[..8].to_vec()
+        } else {
+            let o: OdomWire = serde_json::from_slice(&buf)?;
+            serde_json::to_vec(&CmdWire { odom_seq: o.seq, odom_stamp_ns: o.stamp_ns, v: 0.0, w: 0.0 })?
+        };
+        stream.write_all(&(reply.len() as u32).to_le_bytes())?;
+        stream.write_all(&reply)?;
+    }
+    let _ = std::fs::remove_file(path);
+    Ok(())
+}
+
+fn ipc_transport(strategy: WaitStrategy, ticks: u64, rate: f64) -> anyhow::Result<Value> {
+    let ns = format!("bench-{}-{}", std::process::id(), monotonic_ns() % 1_000_000);
+    let node = Node::new(&ns, "bench-base")?;
+    let odom = node.publisher::<OdomTopic>()?;
+    let cmd = node.subscriber::<CmdVelTopic>()?;
+    let status = node.subscriber::<StatusTopic>()?;
+    let name = serde_json::to_value(strategy)?.as_str().unwrap_or("?").to_string();
+    let child = peer(&["--namespace", &ns, "--strategy", &name, "--ticks", &ticks.to_string()])?;
+    if status.wait(Duration::from_secs(20))?.is_none() {
+        bail!("the bench peer did not start");
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    let mut h = histogram();
+    let mut waiter = Waiter::new(strategy);
+    let period = Duration::from_secs_f64(1.0 / rate);
+    let (cpu0, t0) = (cpu_seconds_self(), Instant::now());
+    let mut next = Instant::now();
+    for seq in 0..ticks {
+        next += period;
+        let stamp = monotonic_ns();
+        let sent = Instant::now();
+        odom.send(Odometry { seq, stamp_ns: stamp, ..Odometry::default() })?;
+        loop {
+            match cmd.wait_with(&mut waiter, Some(sent), sent + Duration::from_secs(1))? {
+                Some(c) if c.odom_seq == seq => {
+                    let _ = h.record((monotonic_ns() - stamp).max(1));
+                    break;
+                }
+                Some(_) => continue,
+                None => bail!("no answer to tick {seq} within 1 s"),
+            }
+        }
+        let now = Instant::now();
+        if next > now {
+            std::thread::sleep(next - now);
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let cpu = cpu_seconds_self() - cpu0 + reap_cpu(child);
+    let mut v = stats(&h);
+    v["cpu_percent"] = json!(cpu / wall * 100.0);
+    Ok(v)
+}
+
+fn uds_path() -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("zeronav-bench-{}-{}.sock", std::process::id(), monotonic_ns() % 1_000_000))
+}
+
+fn connect(path: &Path) -> anyhow::Result<UnixStream> {
+    let start = Instant::now();
+    loop {
+        match UnixStream::connect(path) {
+            Ok(s) => return Ok(s),
+            Err(_) if start.elapsed() < Duration::from_secs(10) => std::thread::sleep(Duration::from_millis(10)),
+            Err(e) => return Err(e).with_context(|| path.display().to_string()),
+        }
+    }
+}
+
+fn uds_exchange(stream: &mut UnixStream, payload: &[u8], reply: &mut Vec<u8>) -> anyhow::Result<()> {
+    stream.write_all(&(payload.len() as u32).to_le_bytes())?;
+    stream.write_all(payload)?;
+    let mut len = [0u8; 4];
+    stream.read_exact(&mut len)?;
+    reply.resize(u32::from_le_bytes(len) as usize, 0);
+    stream.read_exact(reply)?;
+    Ok(())
+}
+
+fn uds_transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
+    let path = uds_path();
+    let child = peer(&["--uds", path.to_str().unwrap_or_default()])?;
+    let mut stream = connect(&path)?;
+    let mut h = histogram();
+    let period = Duration::from_secs_f64(1.0 / rate);
+    let (cpu0, t0) = (cpu_seconds_self(), Instant::now());
+    let mut next = Instant::now();
+    let mut reply = Vec::new();
+    for seq in 0..ticks {
+        next += period;
+        let stamp = monotonic_ns();
+        let msg = serde_json::to_vec(&OdomWire { seq, stamp_ns: stamp, x: 3.0, y: 3.0, yaw: 0.0, v: 0.5, w: 0.0 })?;
+        uds_exchange(&mut stream, &msg, &mut reply)?;
+        let c: CmdWire = serde_json::from_slice(&reply)?;
+        if c.odom_seq != seq {
+            bail!("uds answer out of order");
+        }
+        let _ = h.record((monotonic_ns() - stamp).max(1));
+        let now = Instant::now();
+        if next > now {
+            std::thread::sleep(next - now);
+        }
+    }
+    drop(stream);
+    let wall = t0.elapsed().as_secs_f64();
+    let cpu = cpu_seconds_self() - cpu0 + reap_cpu(child);
+    let mut v = stats(&h);
+    v["cpu_percent"] = json!(cpu / wall * 100.0);
+    Ok(v)
+}
+
+const GRID_CELLS: usize = 1_000_000;
+
+/// The grid of the delivery case: the map's header and cells, with only the header checked,
+/// so what is timed is delivery (a map subscriber also checks every cell: ~0.3 ms for 1M).
+struct BenchGridTopic;
+impl Topic for BenchGridTopic {
+    const NAME: &'static str = "bench_grid";
+    const HISTORY: usize = 0;
+    const BUFFER: usize = 2;
+}
+impl SliceTopic for BenchGridTopic {
+    type Header = GridHeader;
+    type Element = i8;
+    fn validate(h: &GridHeader, cells: &[i8]) -> Result<(), shared_types::InvalidMessage> {
+        if h.width as usize * h.height as usize == cells.len() {
+            Ok(())
+        } else {
+            Err(shared_types::InvalidMessage::LengthMismatch { field: "width * height", header: h.width as usize * h.height as usize, slice: cells.len() })
+        }
+    }
+}
+
+fn grid_ipc(count: u64) -> anyhow::Result<Value> {
+    let ns = format!("bench-grid-{}-{}", std::process::id(), monotonic_ns() % 1_000_000);
+    let node = Node::new(&ns, "bench-grid")?;
+    let map = node.slice_publisher::<BenchGridTopic>(GRID_CELLS)?;
+    let ack = node.subscriber::<CmdVelTopic>()?;
+    let status = node.subscriber::<StatusTopic>()?;
+    let child = peer(&["--namespace", &ns, "--strategy", "block", "--ticks", &count.to_string(), "--grid"])?;
+    if status.wait(Duration::from_secs(20))?.is_none() {
+        bail!("the bench peer did not start");
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    let mut h = histogram();
+    for seq in 1..=count {
+        let stamp = monotonic_ns();
+        // the cells live in shared memory already (a planner or SLAM node writes them in
+        // place): only the header is written per message, nothing is copied
+        map.send_with(GRID_CELLS, |hdr, _cells| {
+            *hdr = GridHeader { seq, stamp_ns: stamp, width: 1000, height: 1000, resolution: 0.05, ..GridHeader::default() }
+        })?;
+        loop {
+            match ack.wait(Duration::from_secs(2))? {
+                Some(a) if a.odom_seq == seq => break,
+                Some(_) => continue,
+                None => bail!("no acknowledgement for grid {seq}"),
+            }
+        }
+        let _ = h.record((monotonic_ns() - stamp).max(1));
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let _ = reap_cpu(child);
+    Ok(json!({"p50": h.value_at_quantile(0.5) as f64 / 1e3, "p99": h.value_at_quantile(0.99) as f64 / 1e3}))
+}
+
+fn grid_uds(count: u64) -> anyhow::Result<Value> {
+    let path = uds_path();
+    let child = peer(&["--uds", path.to_str().unwrap_or_default(), "--grid"])?;
+    let mut stream = connect(&path)?;
+    let mut h = histogram();
+    let mut payload = vec![0u8; GRID_CELLS];
+    let mut reply = Vec::new();
+    for seq in 1..=count {
+        let stamp = monotonic_ns();
+        payload[..8].copy_from_slice(&seq.to_le_bytes());
+        uds_exchange(&mut stream, &payload, &mut reply)?;
+        let _ = h.record((monotonic_ns() - stamp).max(1));
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    drop(stream);
+    let _ = reap_cpu(child);
+    Ok(json!({"p50": h.value_at_quantile(0.5) as f64 / 1e3, "p99": h.value_at_quantile(0.99) as f64 / 1e3}))
+}
+
+fn stack(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
+    let out = std::env::temp_dir().join(format!("zeronav-bench-stack-{}", std::process::id()));
+    let o = Overrides {
+        clock: Some(crate::launch_file::Clock::Realtime),
+        time_scale: Some(1.0),
+        timeout: Some(ticks as f64 / rate),
+        quiet: true,
+        ..Overrides::default()
+    };
+    let mut lf = crate::launch_file::LaunchFile::load(&launch_dir.join("paper.toml")).map_err(anyhow::Error::msg)?;
+    lf.rate = rate;
+    std::fs::create_dir_all(&out)?;
+    let file = out.join("launch.toml");
+    std::fs::write(&file, toml::to_string(&lf)?)?;
+    let r = run::run(&file, &o, &out)?.report;
+    let l = &r["latency_us"];
+    Ok(json!({
+        "p50": l["p50"], "p99": l["p99"], "p999": l["p999"], "max": l["max"], "count": l["count"],
+        "breakdown": r["latency_breakdown_us"],
+    }))
+}
+
+/// Runs every case and returns the one JSON object `--json` prints.
+pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
+    if ticks == 0 || !(rate.is_finite() && rate > 0.0) {
+        bail!("--ticks must be > 0 and --rate > 0");
+    }
+    let mut transport = serde_json::Map::new();
+    for s in [WaitStrategy::Adaptive, WaitStrategy::Block, WaitStrategy::Spin] {
+        let name = serde_json::to_value(s)?.as_str().unwrap_or("?").to_string();
+        transport.insert(name, ipc_transport(s, ticks, rate)?);
+    }
+    transport.insert("uds".into(), uds_transport(ticks, rate)?);
+    let grid_count = (ticks / 10).clamp(20, 500);
+    Ok(json!({
+        "ticks": ticks,
+        "rate_hz": rate,
+        "transport": transport,
+        "grid_1m": {"iceoryx2": grid_ipc(grid_count)?, "uds": grid_uds(grid_count)?},
+        "stack": stack(launch_dir, ticks, rate)?,
+    }))
+}
+
+/// The human-readable table.
+pub fn table(v: &Value) -> String {
+    let f = |x: &Value| x.as_f64().map_or("-".into(), |x| format!("{x:.1}"));
+    let mut s = format!("control-loop latency, {} ticks at {} Hz (round trip, us)\n", v["ticks"], v["rate_hz"]);
+    s += &format!("{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n", "transport", "p50", "p90", "p99", "p99.9", "max", "cpu %");
+    for k in ["adaptive", "block", "spin", "uds"] {
+        let t = &v["transport"][k];
+        s += &format!("{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n", k, f(&t["p50"]), f(&t["p90"]), f(&t["p99"]), f(&t["p999"]), f(&t["max"]), f(&t["cpu_percent"]));
+    }
+    let g = &v["grid_1m"];
+    s += &format!("\n1,000,000-cell grid    iceoryx2 p50 {} p99 {}    uds p50 {} p99 {}\n", f(&g["iceoryx2"]["p50"]), f(&g["iceoryx2"]["p99"]), f(&g["uds"]["p50"]), f(&g["uds"]["p99"]));
+    let st = &v["stack"];
+    let b = &st["breakdown"];
+    s += &format!(
+        "\nstack (4 processes, paper map, DWA)  p50 {} p99 {} p99.9 {} max {}\n  odom delivery p50 {} p99 {} | compute p50 {} p99 {} | cmd delivery p50 {} p99 {}\n",
+        f(&st["p50"]), f(&st["p99"]), f(&st["p999"]), f(&st["max"]),
+        f(&b["odom_delivery"]["p50"]), f(&b["odom_delivery"]["p99"]), f(&b["compute"]["p50"]), f(&b["compute"]["p99"]), f(&b["cmd_delivery"]["p50"]), f(&b["cmd_delivery"]["p99"])
+    );
+    s
+}
