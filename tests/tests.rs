@@ -8,3 +8,5 @@ mod map_topic;
 mod launcher;
 // sim-base as a process: rate, laser ranges, refused commands, lockstep determinism.
 mod sim_base;
+// Waiting strategies: every message is delivered whatever the timing.
+mod waiting;

@@ -87,27 +87,50 @@ fn peer(args: &[&str]) -> anyhow::Result<Child> {
 }
 
 /// The planner-like side over the IPC layer: answers every odometry message at once.
-pub fn peer_ipc(namespace: &str, strategy: WaitStrategy, ticks: u64, grid_mode: bool) -> anyhow::Result<()> {
+pub fn peer_ipc(
+    namespace: &str,
+    strategy: WaitStrategy,
+    ticks: u64,
+    grid_mode: bool,
+) -> anyhow::Result<()> {
     let node = Node::new(namespace, "bench-planner")?;
     let odom = node.subscriber::<OdomTopic>()?;
     let cmd = node.publisher::<CmdVelTopic>()?;
     let status = node.publisher::<StatusTopic>()?;
     let grid = node.slice_subscriber::<BenchGridTopic>()?;
-    status.send(Status::new(ProcessKind::LocalPlanner, StatusEvent::Ready, "bench"))?;
+    status.send(Status::new(
+        ProcessKind::LocalPlanner,
+        StatusEvent::Ready,
+        "bench",
+    ))?;
     let mut waiter = Waiter::new(strategy);
     let mut answered = 0;
     let mut last = Instant::now();
-    while answered < ticks && last.elapsed() < Duration::from_secs(3) && !Node::termination_requested() {
+    while answered < ticks
+        && last.elapsed() < Duration::from_secs(3)
+        && !Node::termination_requested()
+    {
         if grid_mode {
-            let Some(g) = grid.wait(Duration::from_millis(20))? else { continue };
+            let Some(g) = grid.wait(Duration::from_millis(20))? else {
+                continue;
+            };
             // grid case: acknowledge with the header's seq
             let h = *g.user_header();
-            cmd.send(CmdVel { odom_seq: h.seq, odom_stamp_ns: h.stamp_ns, ..CmdVel::default() })?;
+            cmd.send(CmdVel {
+                odom_seq: h.seq,
+                odom_stamp_ns: h.stamp_ns,
+                ..CmdVel::default()
+            })?;
             answered += 1;
             last = Instant::now();
             continue;
         }
-        let Some(o) = odom.wait_with(&mut waiter, None, Instant::now() + Duration::from_millis(20))? else {
+        let Some(o) = odom.wait_with(
+            &mut waiter,
+            None,
+            Instant::now() + Duration::from_millis(20),
+        )?
+        else {
             continue;
         };
         let now = monotonic_ns();
@@ -140,7 +163,12 @@ pub fn peer_uds(path: &Path, grid: bool) -> anyhow::Result<()> {
             buf[..8].to_vec()
         } else {
             let o: OdomWire = serde_json::from_slice(&buf)?;
-            serde_json::to_vec(&CmdWire { odom_seq: o.seq, odom_stamp_ns: o.stamp_ns, v: 0.0, w: 0.0 })?
+            serde_json::to_vec(&CmdWire {
+                odom_seq: o.seq,
+                odom_stamp_ns: o.stamp_ns,
+                v: 0.0,
+                w: 0.0,
+            })?
         };
         stream.write_all(&(reply.len() as u32).to_le_bytes())?;
         stream.write_all(&reply)?;
@@ -150,13 +178,27 @@ pub fn peer_uds(path: &Path, grid: bool) -> anyhow::Result<()> {
 }
 
 fn ipc_transport(strategy: WaitStrategy, ticks: u64, rate: f64) -> anyhow::Result<Value> {
-    let ns = format!("bench-{}-{}", std::process::id(), monotonic_ns() % 1_000_000);
+    let ns = format!(
+        "bench-{}-{}",
+        std::process::id(),
+        monotonic_ns() % 1_000_000
+    );
     let node = Node::new(&ns, "bench-base")?;
     let odom = node.publisher::<OdomTopic>()?;
     let cmd = node.subscriber::<CmdVelTopic>()?;
     let status = node.subscriber::<StatusTopic>()?;
-    let name = serde_json::to_value(strategy)?.as_str().unwrap_or("?").to_string();
-    let child = peer(&["--namespace", &ns, "--strategy", &name, "--ticks", &ticks.to_string()])?;
+    let name = serde_json::to_value(strategy)?
+        .as_str()
+        .unwrap_or("?")
+        .to_string();
+    let child = peer(&[
+        "--namespace",
+        &ns,
+        "--strategy",
+        &name,
+        "--ticks",
+        &ticks.to_string(),
+    ])?;
     if status.wait(Duration::from_secs(20))?.is_none() {
         bail!("the bench peer did not start");
     }
@@ -170,7 +212,11 @@ fn ipc_transport(strategy: WaitStrategy, ticks: u64, rate: f64) -> anyhow::Resul
         next += period;
         let stamp = monotonic_ns();
         let sent = Instant::now();
-        odom.send(Odometry { seq, stamp_ns: stamp, ..Odometry::default() })?;
+        odom.send(Odometry {
+            seq,
+            stamp_ns: stamp,
+            ..Odometry::default()
+        })?;
         loop {
             match cmd.wait_with(&mut waiter, Some(sent), sent + Duration::from_secs(1))? {
                 Some(c) if c.odom_seq == seq => {
@@ -181,10 +227,7 @@ fn ipc_transport(strategy: WaitStrategy, ticks: u64, rate: f64) -> anyhow::Resul
                 None => bail!("no answer to tick {seq} within 1 s"),
             }
         }
-        let now = Instant::now();
-        if next > now {
-            std::thread::sleep(next - now);
-        }
+        shared_types::ipc::sleep_until(next);
     }
     let wall = t0.elapsed().as_secs_f64();
     let cpu = cpu_seconds_self() - cpu0 + reap_cpu(child);
@@ -194,7 +237,11 @@ fn ipc_transport(strategy: WaitStrategy, ticks: u64, rate: f64) -> anyhow::Resul
 }
 
 fn uds_path() -> std::path::PathBuf {
-    std::env::temp_dir().join(format!("zeronav-bench-{}-{}.sock", std::process::id(), monotonic_ns() % 1_000_000))
+    std::env::temp_dir().join(format!(
+        "zeronav-bench-{}-{}.sock",
+        std::process::id(),
+        monotonic_ns() % 1_000_000
+    ))
 }
 
 fn connect(path: &Path) -> anyhow::Result<UnixStream> {
@@ -202,13 +249,19 @@ fn connect(path: &Path) -> anyhow::Result<UnixStream> {
     loop {
         match UnixStream::connect(path) {
             Ok(s) => return Ok(s),
-            Err(_) if start.elapsed() < Duration::from_secs(10) => std::thread::sleep(Duration::from_millis(10)),
+            Err(_) if start.elapsed() < Duration::from_secs(10) => {
+                std::thread::sleep(Duration::from_millis(10))
+            }
             Err(e) => return Err(e).with_context(|| path.display().to_string()),
         }
     }
 }
 
-fn uds_exchange(stream: &mut UnixStream, payload: &[u8], reply: &mut Vec<u8>) -> anyhow::Result<()> {
+fn uds_exchange(
+    stream: &mut UnixStream,
+    payload: &[u8],
+    reply: &mut Vec<u8>,
+) -> anyhow::Result<()> {
     stream.write_all(&(payload.len() as u32).to_le_bytes())?;
     stream.write_all(payload)?;
     let mut len = [0u8; 4];
@@ -230,17 +283,22 @@ fn uds_transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
     for seq in 0..ticks {
         next += period;
         let stamp = monotonic_ns();
-        let msg = serde_json::to_vec(&OdomWire { seq, stamp_ns: stamp, x: 3.0, y: 3.0, yaw: 0.0, v: 0.5, w: 0.0 })?;
+        let msg = serde_json::to_vec(&OdomWire {
+            seq,
+            stamp_ns: stamp,
+            x: 3.0,
+            y: 3.0,
+            yaw: 0.0,
+            v: 0.5,
+            w: 0.0,
+        })?;
         uds_exchange(&mut stream, &msg, &mut reply)?;
         let c: CmdWire = serde_json::from_slice(&reply)?;
         if c.odom_seq != seq {
             bail!("uds answer out of order");
         }
         let _ = h.record((monotonic_ns() - stamp).max(1));
-        let now = Instant::now();
-        if next > now {
-            std::thread::sleep(next - now);
-        }
+        shared_types::ipc::sleep_until(next);
     }
     drop(stream);
     let wall = t0.elapsed().as_secs_f64();
@@ -267,18 +325,34 @@ impl SliceTopic for BenchGridTopic {
         if h.width as usize * h.height as usize == cells.len() {
             Ok(())
         } else {
-            Err(shared_types::InvalidMessage::LengthMismatch { field: "width * height", header: h.width as usize * h.height as usize, slice: cells.len() })
+            Err(shared_types::InvalidMessage::LengthMismatch {
+                field: "width * height",
+                header: h.width as usize * h.height as usize,
+                slice: cells.len(),
+            })
         }
     }
 }
 
 fn grid_ipc(count: u64) -> anyhow::Result<Value> {
-    let ns = format!("bench-grid-{}-{}", std::process::id(), monotonic_ns() % 1_000_000);
+    let ns = format!(
+        "bench-grid-{}-{}",
+        std::process::id(),
+        monotonic_ns() % 1_000_000
+    );
     let node = Node::new(&ns, "bench-grid")?;
     let map = node.slice_publisher::<BenchGridTopic>(GRID_CELLS)?;
     let ack = node.subscriber::<CmdVelTopic>()?;
     let status = node.subscriber::<StatusTopic>()?;
-    let child = peer(&["--namespace", &ns, "--strategy", "block", "--ticks", &count.to_string(), "--grid"])?;
+    let child = peer(&[
+        "--namespace",
+        &ns,
+        "--strategy",
+        "block",
+        "--ticks",
+        &count.to_string(),
+        "--grid",
+    ])?;
     if status.wait(Duration::from_secs(20))?.is_none() {
         bail!("the bench peer did not start");
     }
@@ -289,7 +363,14 @@ fn grid_ipc(count: u64) -> anyhow::Result<Value> {
         // the cells live in shared memory already (a planner or SLAM node writes them in
         // place): only the header is written per message, nothing is copied
         map.send_with(GRID_CELLS, |hdr, _cells| {
-            *hdr = GridHeader { seq, stamp_ns: stamp, width: 1000, height: 1000, resolution: 0.05, ..GridHeader::default() }
+            *hdr = GridHeader {
+                seq,
+                stamp_ns: stamp,
+                width: 1000,
+                height: 1000,
+                resolution: 0.05,
+                ..GridHeader::default()
+            }
         })?;
         loop {
             match ack.wait(Duration::from_secs(2))? {
@@ -302,7 +383,9 @@ fn grid_ipc(count: u64) -> anyhow::Result<Value> {
         std::thread::sleep(Duration::from_millis(2));
     }
     let _ = reap_cpu(child);
-    Ok(json!({"p50": h.value_at_quantile(0.5) as f64 / 1e3, "p99": h.value_at_quantile(0.99) as f64 / 1e3}))
+    Ok(
+        json!({"p50": h.value_at_quantile(0.5) as f64 / 1e3, "p99": h.value_at_quantile(0.99) as f64 / 1e3}),
+    )
 }
 
 fn grid_uds(count: u64) -> anyhow::Result<Value> {
@@ -321,7 +404,9 @@ fn grid_uds(count: u64) -> anyhow::Result<Value> {
     }
     drop(stream);
     let _ = reap_cpu(child);
-    Ok(json!({"p50": h.value_at_quantile(0.5) as f64 / 1e3, "p99": h.value_at_quantile(0.99) as f64 / 1e3}))
+    Ok(
+        json!({"p50": h.value_at_quantile(0.5) as f64 / 1e3, "p99": h.value_at_quantile(0.99) as f64 / 1e3}),
+    )
 }
 
 fn stack(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
@@ -333,7 +418,8 @@ fn stack(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
         quiet: true,
         ..Overrides::default()
     };
-    let mut lf = crate::launch_file::LaunchFile::load(&launch_dir.join("paper.toml")).map_err(anyhow::Error::msg)?;
+    let mut lf = crate::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))
+        .map_err(anyhow::Error::msg)?;
     lf.rate = rate;
     std::fs::create_dir_all(&out)?;
     let file = out.join("launch.toml");
@@ -352,7 +438,11 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
         bail!("--ticks must be > 0 and --rate > 0");
     }
     let mut transport = serde_json::Map::new();
-    for s in [WaitStrategy::Adaptive, WaitStrategy::Block, WaitStrategy::Spin] {
+    for s in [
+        WaitStrategy::Adaptive,
+        WaitStrategy::Block,
+        WaitStrategy::Spin,
+    ] {
         let name = serde_json::to_value(s)?.as_str().unwrap_or("?").to_string();
         transport.insert(name, ipc_transport(s, ticks, rate)?);
     }
@@ -370,14 +460,35 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
 /// The human-readable table.
 pub fn table(v: &Value) -> String {
     let f = |x: &Value| x.as_f64().map_or("-".into(), |x| format!("{x:.1}"));
-    let mut s = format!("control-loop latency, {} ticks at {} Hz (round trip, us)\n", v["ticks"], v["rate_hz"]);
-    s += &format!("{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n", "transport", "p50", "p90", "p99", "p99.9", "max", "cpu %");
+    let mut s = format!(
+        "control-loop latency, {} ticks at {} Hz (round trip, us)\n",
+        v["ticks"], v["rate_hz"]
+    );
+    s += &format!(
+        "{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n",
+        "transport", "p50", "p90", "p99", "p99.9", "max", "cpu %"
+    );
     for k in ["adaptive", "block", "spin", "uds"] {
         let t = &v["transport"][k];
-        s += &format!("{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n", k, f(&t["p50"]), f(&t["p90"]), f(&t["p99"]), f(&t["p999"]), f(&t["max"]), f(&t["cpu_percent"]));
+        s += &format!(
+            "{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n",
+            k,
+            f(&t["p50"]),
+            f(&t["p90"]),
+            f(&t["p99"]),
+            f(&t["p999"]),
+            f(&t["max"]),
+            f(&t["cpu_percent"])
+        );
     }
     let g = &v["grid_1m"];
-    s += &format!("\n1,000,000-cell grid    iceoryx2 p50 {} p99 {}    uds p50 {} p99 {}\n", f(&g["iceoryx2"]["p50"]), f(&g["iceoryx2"]["p99"]), f(&g["uds"]["p50"]), f(&g["uds"]["p99"]));
+    s += &format!(
+        "\n1,000,000-cell grid    iceoryx2 p50 {} p99 {}    uds p50 {} p99 {}\n",
+        f(&g["iceoryx2"]["p50"]),
+        f(&g["iceoryx2"]["p99"]),
+        f(&g["uds"]["p50"]),
+        f(&g["uds"]["p99"])
+    );
     let st = &v["stack"];
     let b = &st["breakdown"];
     s += &format!(

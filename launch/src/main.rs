@@ -120,7 +120,13 @@ fn numbers(text: &str, what: &str, n: &[usize]) -> anyhow::Result<Vec<f64>> {
 
 fn run(args: Args) -> anyhow::Result<i32> {
     match args.command {
-        Cmd::Bench { which, ticks, rate, json, launch_dir } => {
+        Cmd::Bench {
+            which,
+            ticks,
+            rate,
+            json,
+            launch_dir,
+        } => {
             if which != "latency" {
                 bail!("unknown benchmark {which:?}; the benchmarks are: latency");
             }
@@ -132,7 +138,13 @@ fn run(args: Args) -> anyhow::Result<i32> {
             }
             Ok(0)
         }
-        Cmd::BenchPeer { namespace, strategy, ticks, uds, grid } => {
+        Cmd::BenchPeer {
+            namespace,
+            strategy,
+            ticks,
+            uds,
+            grid,
+        } => {
             match (uds, namespace) {
                 (Some(path), _) => launch::bench::peer_uds(&path, grid)?,
                 (None, Some(ns)) => launch::bench::peer_ipc(&ns, strategy, ticks, grid)?,

@@ -148,6 +148,10 @@ impl Node {
             .create::<Svc>()
             .map_err(|e| create_err("node", &full, e))?;
         let _ = Self::termination_requested(); // installs the handler now
+                                               // Sleeps end when asked, not up to 50 us later (Linux's default timer slack): the
+                                               // adaptive waiter sleeps until just before a message is due.
+                                               // SAFETY: prctl with PR_SET_TIMERSLACK takes a plain integer.
+        unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) };
         node.try_cleanup_dead_nodes();
         Ok(Self {
             node,
@@ -712,8 +716,9 @@ impl Estimate {
 }
 
 impl Waiter {
-    /// The longest adaptive polling window per message.
-    pub const MAX_SPIN: Duration = Duration::from_micros(500);
+    /// The longest adaptive polling per message: before it is due (guard) and after (window)
+    /// each at most this. At 200 Hz two waiters polling this long use about 4% of a core.
+    pub const MAX_SPIN: Duration = Duration::from_micros(50);
     /// The earliest adaptive waking before a message is due.
     pub const MIN_GUARD: Duration = Duration::from_micros(30);
 
@@ -741,7 +746,7 @@ impl Waiter {
         };
         let mean = Duration::from_secs_f64(est.mean.max(0.0));
         let spread = Duration::from_secs_f64((4.0 * est.deviation).max(0.0));
-        let guard = (spread + Self::MIN_GUARD).min(mean);
+        let guard = (spread + Self::MIN_GUARD).min(mean).min(Self::MAX_SPIN);
         let window = (spread * 2 + Self::MIN_GUARD * 2).min(Self::MAX_SPIN);
         Some((base + mean - guard, guard, window))
     }
@@ -777,11 +782,23 @@ impl Waiter {
             WaitStrategy::Adaptive => match self.expected(sent) {
                 None => None,
                 Some((wake, guard, window)) => {
-                    // sleep until shortly before the message is due (woken early if it comes)
-                    let now = Instant::now();
-                    if wake > now && !wait_fds(&[fd], wake.min(deadline) - now)?.eq(&0) {
-                        if let Some(v) = try_take(true)? {
-                            return done(self, v);
+                    // Sleep until shortly before the message is due, woken early if it comes.
+                    // A notification can trail the sample it announces (the sample was taken
+                    // by polling before it arrived): such a stale wake-up is consumed and the
+                    // sleep goes on, rather than turning into a long poll.
+                    let wake = wake.min(deadline);
+                    loop {
+                        let now = Instant::now();
+                        if now >= wake {
+                            break;
+                        }
+                        if wait_fds(&[fd], wake - now)? != 0 {
+                            if let Some(v) = try_take(true)? {
+                                return done(self, v);
+                            }
+                        }
+                        if Node::termination_requested() {
+                            return Ok(None);
                         }
                     }
                     Some((wake + guard + window).min(deadline))
@@ -931,7 +948,14 @@ fn wait_fds(fds: &[RawFd], timeout: Duration) -> Result<u64, IpcError> {
         tv_nsec: timeout.subsec_nanos() as libc::c_long,
     };
     // SAFETY: `polls` holds `fds.len()` initialised entries; no signal mask is changed.
-    let n = unsafe { libc::ppoll(polls.as_mut_ptr(), fds.len() as libc::nfds_t, &ts, std::ptr::null()) };
+    let n = unsafe {
+        libc::ppoll(
+            polls.as_mut_ptr(),
+            fds.len() as libc::nfds_t,
+            &ts,
+            std::ptr::null(),
+        )
+    };
     if n < 0 {
         let err = std::io::Error::last_os_error();
         if err.kind() == std::io::ErrorKind::Interrupted {
@@ -946,6 +970,29 @@ fn wait_fds(fds: &[RawFd], timeout: Duration) -> Result<u64, IpcError> {
         }
     }
     Ok(mask)
+}
+
+/// Sleeps until `deadline` on the monotonic clock (an absolute deadline: periodic loops do
+/// not drift by the time their work took).
+pub fn sleep_until(deadline: Instant) {
+    let now = Instant::now();
+    if deadline <= now {
+        return;
+    }
+    let target = crate::clock::monotonic_ns() + (deadline - now).as_nanos() as u64;
+    let ts = libc::timespec {
+        tv_sec: (target / 1_000_000_000) as libc::time_t,
+        tv_nsec: (target % 1_000_000_000) as libc::c_long,
+    };
+    // SAFETY: a valid timespec; EINTR just ends the sleep early.
+    unsafe {
+        libc::clock_nanosleep(
+            libc::CLOCK_MONOTONIC,
+            libc::TIMER_ABSTIME,
+            &ts,
+            std::ptr::null_mut(),
+        )
+    };
 }
 
 /// One live service of the stack, as `topic list` shows it.
