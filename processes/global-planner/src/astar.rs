@@ -52,30 +52,14 @@ fn cells_touched(dc: i32, dr: i32) -> Vec<(i32, i32)> {
 
 /// Whether the closed segment (x0, y0)-(x1, y1) meets the closed unit square centred at (cx, cy).
 fn segment_touches_square(x0: f64, y0: f64, x1: f64, y1: f64, cx: f64, cy: f64) -> bool {
-    // Liang-Barsky clipping against [cx-0.5, cx+0.5] x [cy-0.5, cy+0.5], closed bounds.
-    let (dx, dy) = (x1 - x0, y1 - y0);
-    let mut t0 = 0.0f64;
-    let mut t1 = 1.0f64;
-    for (p, q) in [
-        (-dx, x0 - (cx - 0.5)),
-        (dx, (cx + 0.5) - x0),
-        (-dy, y0 - (cy - 0.5)),
-        (dy, (cy + 0.5) - y0),
-    ] {
-        if p == 0.0 {
-            if q < 0.0 {
-                return false;
-            }
-        } else {
-            let t = q / p;
-            if p < 0.0 {
-                t0 = t0.max(t);
-            } else {
-                t1 = t1.min(t);
-            }
-        }
-    }
-    t0 <= t1 + 1e-12
+    // a hair of tolerance: a segment through a corner point touches that cell
+    const EPS: f64 = 1e-12;
+    crate::optimize::segment_meets_box(
+        (x0, y0),
+        (x1, y1),
+        (cx - 0.5 - EPS, cy - 0.5 - EPS),
+        (cx + 0.5 + EPS, cy + 0.5 + EPS),
+    )
 }
 
 fn moves(algorithm: Algorithm) -> Vec<Move> {

@@ -172,28 +172,7 @@ fn safety_cost(info: &GridInfo, obstacle: &[bool], window_m: f64, stride: usize)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use shared_types::messages::Pose2D;
-
-    fn grid(rows: &[&str]) -> OccupancyGrid {
-        // rows[0] is the top row, as drawn
-        let h = rows.len();
-        let w = rows[0].len();
-        let mut cells = vec![0i8; w * h];
-        for (i, r) in rows.iter().enumerate() {
-            for (c, ch) in r.bytes().enumerate() {
-                cells[(h - 1 - i) * w + c] = if ch == b'#' { 100 } else { 0 };
-            }
-        }
-        OccupancyGrid {
-            info: GridInfo {
-                width: w,
-                height: h,
-                resolution: 1.0,
-                origin: Pose2D::default(),
-            },
-            cells,
-        }
-    }
+    use crate::tests::grid;
 
     #[test]
     fn safety_counts_neighbours_and_the_outside() {

@@ -149,7 +149,8 @@ pub fn segment_square_distance(p0: (f64, f64), p1: (f64, f64), c: f64, r: f64) -
     .fold(f64::INFINITY, f64::min)
 }
 
-fn segment_meets_box(p0: (f64, f64), p1: (f64, f64), lo: (f64, f64), hi: (f64, f64)) -> bool {
+/// Whether the closed segment p0-p1 meets the closed box [lo, hi] (Liang-Barsky clipping).
+pub fn segment_meets_box(p0: (f64, f64), p1: (f64, f64), lo: (f64, f64), hi: (f64, f64)) -> bool {
     let (dx, dy) = (p1.0 - p0.0, p1.1 - p0.1);
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for (p, q) in [
