@@ -297,9 +297,13 @@ fn each_killed_process_is_restarted_and_the_robot_still_arrives() {
         assert!(f["detected_after_s"].as_f64().unwrap() >= 0.0);
         assert_eq!(r["collisions"], 0, "{role}");
         // the run's totals span both instances of a restarted base: nothing is driven twice
-        // or lost (a run without faults drives about 36 m)
+        // or lost (a reset at the kill, 20 s in, would lose about a third of the path)
         let driven = r["driven_length_m"].as_f64().unwrap();
-        assert!(driven > 33.0 && driven < 45.0, "{role}: driven {driven}");
+        let path = r["global_path_length_m"].as_f64().unwrap();
+        assert!(
+            driven > 0.9 * path && driven < 1.5 * path,
+            "{role}: driven {driven} for a {path} m path"
+        );
         assert_clean(&ns);
     }
 }

@@ -526,8 +526,10 @@ fn supervise(
                 _ => {}
             }
         }
+        // the report's global path is the first plan, from the start (replans after a fault
+        // or a blockage start wherever the robot is)
         if let Some(p) = plan_sub.latest()? {
-            if p.user_header().status == PlanStatus::Valid as u32 {
+            if p.user_header().status == PlanStatus::Valid as u32 && sup.plan.is_none() {
                 sup.plan = Some(p.payload().iter().map(|q| (q.x, q.y)).collect());
             }
         }

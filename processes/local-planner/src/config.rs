@@ -68,6 +68,9 @@ pub struct LocalPlannerConfig {
     pub adaptive_gain: f64,
     /// Robot radius: trajectories never come closer to an obstacle [m]. Default 0.2.
     pub robot_radius: f64,
+    /// Trajectories keep at least this much more than the robot radius from obstacles, so
+    /// the body does not skim walls [m]. Default 0.1.
+    pub safety_margin: f64,
     /// A sub-target counts as reached within this distance [m]. Default 0.6.
     pub sub_target_radius: f64,
     /// The goal counts as reached within this distance [m]. Default 0.25.
@@ -103,6 +106,7 @@ impl Default for LocalPlannerConfig {
             dist_safe: 1.0,
             adaptive_gain: 0.5,
             robot_radius: 0.2,
+            safety_margin: 0.1,
             sub_target_radius: 0.6,
             goal_tolerance: 0.25,
             progress_distance: 0.5,
@@ -145,6 +149,7 @@ impl LocalPlannerConfig {
             ("gamma", self.gamma),
             ("smooth_weight", self.smooth_weight),
             ("robot_radius", self.robot_radius),
+            ("safety_margin", self.safety_margin),
             ("progress_distance", self.progress_distance),
         ];
         for (field, v) in non_negative {

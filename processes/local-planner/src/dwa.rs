@@ -471,14 +471,14 @@ impl LocalPlanner {
             (sin, cos) = (sin * dcos + cos * dsin, cos * dcos - sin * dsin);
             yaw += w * c.sim_step;
             let d = self.clearance(x, y);
-            if d <= c.robot_radius {
+            if d <= c.robot_radius + c.safety_margin {
                 return None;
             }
             min_clear = min_clear.min(d);
         }
         // The robot must be able to stop in the free space it has (PAPER-NOTES): braking at
         // acc_v from v takes v^2 / (2 acc_v) of the clearance beyond the robot's radius.
-        let free = min_clear - c.robot_radius;
+        let free = min_clear - c.robot_radius - c.safety_margin;
         if v * v / (2.0 * c.acc_v) > free {
             return None;
         }
