@@ -356,3 +356,105 @@ fn the_paper_experiment_writes_its_tables_and_results() {
         assert!(out.join(svg).exists(), "{svg}");
     }
 }
+
+#[test]
+fn a_goal_inside_an_obstacle_is_refused_counted_and_never_driven_to() {
+    let (ns, out) = (namespace("bad-goal"), out_dir("bad-goal"));
+    // (14, 5) is inside the wall at x = 13..15
+    let (code, stdout, stderr) = run(
+        "launch",
+        &[
+            "run",
+            &launch_file("paper.toml"),
+            "--clock",
+            "lockstep",
+            "--goal",
+            "14,5",
+            "--namespace",
+            &ns,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+        T,
+    );
+    assert_eq!(code, 3, "{stdout} {stderr}");
+    let r = report(&out);
+    assert_eq!(r["outcome"], "stuck");
+    assert!(r["rejected_messages"].as_u64().unwrap() >= 1, "{r}");
+    assert!(
+        r["driven_length_m"].as_f64().unwrap() < 0.05,
+        "the robot must not drive toward a refused goal"
+    );
+    assert_clean(&ns);
+}
+
+#[test]
+fn after_kill_9_of_the_launcher_and_its_children_a_new_launch_in_the_same_namespace_works() {
+    let (ns, out) = (namespace("kill-9"), out_dir("kill-9"));
+    let mut child = std::process::Command::new(bin("launch"))
+        .args([
+            "run",
+            &launch_file("paper.toml"),
+            "--time-scale",
+            "1",
+            "--namespace",
+            &ns,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !live_services(&ns).iter().any(|s| s.ends_with("/truth")) {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the run never started"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    // SIGKILL the launcher and every process of the run: nothing gets to clean up
+    zeronav::signal(child.id(), 9);
+    let _ = child.wait();
+    let ps = std::process::Command::new("ps")
+        .args(["-eo", "pid,args"])
+        .output()
+        .unwrap();
+    for line in String::from_utf8_lossy(&ps.stdout).lines() {
+        if line.contains(&format!("--namespace {ns}")) {
+            if let Some(pid) = line
+                .split_whitespace()
+                .next()
+                .and_then(|p| p.parse::<u32>().ok())
+            {
+                zeronav::signal(pid, 9);
+            }
+        }
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let out2 = out_dir("kill-9-again");
+    let (code, stdout, stderr) = run(
+        "launch",
+        &[
+            "run",
+            &launch_file("paper.toml"),
+            "--clock",
+            "lockstep",
+            "--namespace",
+            &ns,
+            "--out",
+            out2.to_str().unwrap(),
+            "--quiet",
+        ],
+        T,
+    );
+    assert_eq!(
+        code, 0,
+        "a relaunch after kill -9 failed: {stdout} {stderr}"
+    );
+    assert_eq!(report(&out2)["outcome"], "reached");
+    assert_clean(&ns);
+}

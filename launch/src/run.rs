@@ -329,7 +329,7 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
     let global_len: f64 = opt_path
         .windows(2)
         .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
-        .sum();
+        .fold(0.0, |a, b| a + b); // (an empty sum would print as -0)
     let processes: BTreeMap<&str, Value> = procs
         .iter()
         .map(|p| (p.role, json!({"exits": p.exits, "restarts": p.restarts})))
