@@ -345,6 +345,19 @@ mod tests {
     }
 
     #[test]
+    fn paper_toml_copies_the_defaults() {
+        // paper.toml spells out the paper's parameters; they must be the code's defaults
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("paper.toml");
+        let f = LaunchFile::load(&path).unwrap();
+        let mut defaults = LaunchFile::parse(MINIMAL, Path::new("m.toml")).unwrap();
+        defaults.apply_robot();
+        assert_eq!(f.local_planner, defaults.local_planner);
+        assert_eq!(f.global_planner, defaults.global_planner);
+        assert_eq!(f.base, defaults.base);
+        assert_eq!(f.robot, defaults.robot);
+    }
+
+    #[test]
     fn shipped_launch_files_parse() {
         for name in ["paper.toml", "paper-dynamic.toml"] {
             let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(name);
