@@ -99,6 +99,7 @@ pub fn setup(grid: &OccupancyGrid, size: Size) -> (LocalPlanner, RobotState) {
         &ranges,
         0.05,
         30.0,
+        0.0,
     );
     (planner, robot)
 }

@@ -12,6 +12,16 @@ use crate::obstacles::{DistanceField, ScanObstacles};
 use shared_types::messages::{DwaWeights, PlannerState, Twist2D};
 use std::f64::consts::PI;
 
+/// A point in the map frame [m].
+type Point = (f64, f64);
+
+/// Scan points farther than this from every mapped obstacle are not on the map [m].
+pub const UNMAPPED_CLEARANCE: f64 = 0.1;
+/// Faster apparent motion of the unmapped points is a jump, not a velocity [m/s].
+pub const MAX_OBSTACLE_SPEED: f64 = 2.0;
+/// Weight of a new velocity sample in the unmapped points' estimate.
+const UNMAPPED_VELOCITY_GAIN: f64 = 0.3;
+
 /// The robot's state as the planner sees it: pose in the map frame and body velocity.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RobotState {
@@ -150,6 +160,12 @@ pub struct LocalPlanner {
     config: LocalPlannerConfig,
     field: Option<DistanceField>,
     scan: ScanObstacles,
+    /// Scan points the map does not explain (something not on the map), which may move.
+    unmapped: ScanObstacles,
+    /// Their estimated common velocity [m/s] and the last centroid and time it came from.
+    unmapped_velocity: (f64, f64),
+    unmapped_track: Option<((f64, f64), f64)>,
+    split: (Vec<Point>, Vec<Point>),
     path: Vec<(f64, f64)>,
     sub_target: usize,
     progress: ProgressChecker,
@@ -165,6 +181,10 @@ impl LocalPlanner {
             config,
             field: None,
             scan: ScanObstacles::default(),
+            unmapped: ScanObstacles::default(),
+            unmapped_velocity: (0.0, 0.0),
+            unmapped_track: None,
+            split: (Vec::new(), Vec::new()),
             path: Vec::new(),
             sub_target: 0,
             progress: ProgressChecker::default(),
@@ -209,7 +229,15 @@ impl LocalPlanner {
         &self.path
     }
 
-    /// Replaces the scan obstacles (beams from `pose`, see [`ScanObstacles::update`]).
+    /// Replaces the scan obstacles (beams from `pose`, see [`ScanObstacles::update`]) taken
+    /// at time `stamp_s` [s, the clock of [`LocalPlanner::step`]].
+    ///
+    /// Points the map explains (within [`UNMAPPED_CLEARANCE`] of a mapped obstacle) are kept
+    /// as they are. The others belong to something not on the map; their centroid is tracked
+    /// from scan to scan, and rollouts see them moved by the estimated velocity times the
+    /// look-ahead time, so an obstacle coming at the robot is avoided where it will be, not
+    /// where it was. (One velocity for all unmapped points: enough for one moving obstacle.)
+    #[allow(clippy::too_many_arguments)]
     pub fn set_scan(
         &mut self,
         pose: (f64, f64, f64),
@@ -218,6 +246,7 @@ impl LocalPlanner {
         ranges: &[f32],
         range_min: f64,
         range_max: f64,
+        stamp_s: f64,
     ) {
         let c = &self.config;
         let reach = c.max_v * c.predict_time + c.dist_cap + c.robot_radius;
@@ -232,17 +261,79 @@ impl LocalPlanner {
             reach,
             bucket,
         );
+        let (mut mapped, mut unmapped) = std::mem::take(&mut self.split);
+        mapped.clear();
+        unmapped.clear();
+        for &p in self.scan.points() {
+            let explained = self
+                .field
+                .as_ref()
+                .is_some_and(|f| f.clearance(p.0, p.1) <= UNMAPPED_CLEARANCE);
+            if explained || self.field.is_none() {
+                mapped.push(p);
+            } else {
+                unmapped.push(p);
+            }
+        }
+        self.scan
+            .set_points((pose.0, pose.1), &mapped, reach, bucket);
+        let centroid = (!unmapped.is_empty()).then(|| {
+            let n = unmapped.len() as f64;
+            (
+                unmapped.iter().map(|p| p.0).sum::<f64>() / n,
+                unmapped.iter().map(|p| p.1).sum::<f64>() / n,
+            )
+        });
+        match (centroid, self.unmapped_track) {
+            (Some(now), Some((before, t0))) if stamp_s > t0 => {
+                let dt = stamp_s - t0;
+                let v = ((now.0 - before.0) / dt, (now.1 - before.1) / dt);
+                // a jump (a different object, or one coming into view) is not a velocity
+                let plausible = v.0.hypot(v.1) <= MAX_OBSTACLE_SPEED;
+                let k = UNMAPPED_VELOCITY_GAIN;
+                self.unmapped_velocity = if plausible {
+                    (
+                        self.unmapped_velocity.0 + k * (v.0 - self.unmapped_velocity.0),
+                        self.unmapped_velocity.1 + k * (v.1 - self.unmapped_velocity.1),
+                    )
+                } else {
+                    (0.0, 0.0)
+                };
+                self.unmapped_track = Some((now, stamp_s));
+            }
+            (Some(now), _) => self.unmapped_track = Some((now, stamp_s)),
+            (None, _) => {
+                self.unmapped_track = None;
+                self.unmapped_velocity = (0.0, 0.0);
+            }
+        }
+        self.unmapped
+            .set_points((pose.0, pose.1), &unmapped, reach, bucket);
+        self.split = (mapped, unmapped);
+    }
+
+    /// The estimated velocity of what the scan sees that is not on the map [m/s].
+    pub fn unmapped_velocity(&self) -> (f64, f64) {
+        self.unmapped_velocity
     }
 
     /// Clearance of a point: the nearer of the static map and the scan, capped at `dist_cap`.
+    /// The scan is only searched within the static clearance: nothing farther can be nearer.
     pub fn clearance(&self, x: f64, y: f64) -> f64 {
+        self.clearance_at(x, y, 0.0)
+    }
+
+    /// Clearance of a point `tau` seconds ahead: unmapped obstacles moved by their velocity.
+    pub fn clearance_at(&self, x: f64, y: f64, tau: f64) -> f64 {
         let cap = self.config.dist_cap;
         let static_ = self
             .field
             .as_ref()
             .map_or(cap, |f| f.clearance(x, y))
             .min(cap);
-        static_.min(self.scan.clearance(x, y, cap))
+        let scan = self.scan.clearance(x, y, static_);
+        let (vx, vy) = self.unmapped_velocity;
+        self.unmapped.clearance(x - vx * tau, y - vy * tau, scan)
     }
 
     fn goal(&self) -> Option<(f64, f64)> {
@@ -367,18 +458,38 @@ impl LocalPlanner {
             } else {
                 (robot.v + c.acc_v * t).min(0.0)
             };
-            let mut best: (f64, f64) = (f64::NEG_INFINITY, 0.0);
-            for iw in 0..=nw {
-                let w = if iw == nw {
-                    w_hi
-                } else {
-                    w_lo + iw as f64 * c.w_resolution
-                };
-                let clear = self.braking_clearance(&c, robot, v, w, steps);
-                if clear > best.0 + 1e-9 || (clear > best.0 - 1e-9 && w.abs() < best.1.abs()) {
-                    best = (clear, w);
+            let mut best: (f64, f64, f64) = (f64::NEG_INFINITY, v, 0.0);
+            // an obstacle that is coming at the robot is not escaped by stopping: when the
+            // predicted clearance of the braking arcs is below the radius, every reachable
+            // velocity is a candidate, and the one that keeps the most clearance wins
+            let escape = self.unmapped_velocity.0.hypot(self.unmapped_velocity.1) > 0.05;
+            let speeds: Vec<f64> = if escape {
+                (0..=nv)
+                    .map(|iv| {
+                        if iv == nv {
+                            v_hi
+                        } else {
+                            v_lo + iv as f64 * c.v_resolution
+                        }
+                    })
+                    .collect()
+            } else {
+                vec![v]
+            };
+            for &vv in &speeds {
+                for iw in 0..=nw {
+                    let w = if iw == nw {
+                        w_hi
+                    } else {
+                        w_lo + iw as f64 * c.w_resolution
+                    };
+                    let clear = self.braking_clearance(&c, robot, vv, w, steps);
+                    if clear > best.0 + 1e-9 || (clear > best.0 - 1e-9 && vv < best.1) {
+                        best = (clear, vv, w);
+                    }
                 }
             }
+            let (v, best) = (best.1, (best.0, best.2));
             return Decision {
                 twist: Twist2D {
                     v_x: v,
@@ -440,9 +551,9 @@ impl LocalPlanner {
     ) -> f64 {
         let (mut x, mut y, mut yaw) = (robot.x, robot.y, robot.yaw);
         let mut min_clear = self.clearance(x, y);
-        for _ in 0..steps {
+        for k in 0..steps {
             (x, y, yaw) = motion_step(x, y, yaw, v, 0.0, w, c.sim_step);
-            min_clear = min_clear.min(self.clearance(x, y));
+            min_clear = min_clear.min(self.clearance_at(x, y, (k + 1) as f64 * c.sim_step));
         }
         min_clear
     }
@@ -465,12 +576,12 @@ impl LocalPlanner {
         let (dsin, dcos) = (w * c.sim_step).sin_cos();
         let step = v * c.sim_step;
         let mut min_clear = self.clearance(x, y);
-        for _ in 0..steps {
+        for k in 0..steps {
             x += step * cos;
             y += step * sin;
             (sin, cos) = (sin * dcos + cos * dsin, cos * dcos - sin * dsin);
             yaw += w * c.sim_step;
-            let d = self.clearance(x, y);
+            let d = self.clearance_at(x, y, (k + 1) as f64 * c.sim_step);
             if d <= c.robot_radius + c.safety_margin {
                 return None;
             }

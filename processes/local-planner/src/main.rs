@@ -154,6 +154,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
     let mut last_blocked_report: Option<Instant> = None;
     let mut plan_goal_seq = None;
     let mut waiter = Waiter::new(args.wait);
+    let mut last_sim_s = 0.0;
     while !Node::termination_requested() {
         // The loop is paced by odometry; map, plan and scan are taken as they are when it
         // arrives (the base publishes the scan just before the odometry of the same tick).
@@ -198,6 +199,11 @@ fn run(args: Args) -> anyhow::Result<i32> {
                 s.payload(),
                 h.range_min as f64,
                 h.range_max as f64,
+                // the scan of a tick is taken with its odometry: the base's clock, which the
+                // obstacle velocity estimate needs (the wall clock runs faster when time-scaled)
+                odom_sample
+                    .as_ref()
+                    .map_or(last_sim_s, |o| o.sim_time_ns as f64 * 1e-9),
             );
             scan_stamp = Some(h.stamp_ns);
         }
@@ -230,6 +236,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
         };
         let o = *odom;
         drop(odom);
+        last_sim_s = o.sim_time_ns as f64 * 1e-9;
         let stale = received.saturating_sub(o.stamp_ns) > stale_ns
             || scan_stamp.is_none_or(|s| o.stamp_ns.saturating_sub(s) > stale_ns);
         let robot = RobotState {

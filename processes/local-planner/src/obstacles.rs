@@ -203,6 +203,7 @@ pub struct ScanObstacles {
     start: Vec<u32>,
     points: Vec<(f64, f64)>,
     scratch: Vec<(usize, (f64, f64))>,
+    incoming: Vec<(f64, f64)>,
 }
 
 impl ScanObstacles {
@@ -221,17 +222,34 @@ impl ScanObstacles {
         reach: f64,
         bucket: f64,
     ) {
-        self.bucket = bucket;
-        self.side = ((2.0 * reach / bucket).ceil() as usize).max(1);
-        self.origin = (pose.0 - reach, pose.1 - reach);
-        self.scratch.clear();
+        let mut points = std::mem::take(&mut self.incoming);
+        points.clear();
         for (i, &r) in ranges.iter().enumerate() {
             let r = r as f64;
             if !(r.is_finite() && r >= range_min && r < range_max && r <= reach * 1.5) {
                 continue;
             }
             let a = pose.2 + angle_min + i as f64 * angle_increment;
-            let p = (pose.0 + r * a.cos(), pose.1 + r * a.sin());
+            points.push((pose.0 + r * a.cos(), pose.1 + r * a.sin()));
+        }
+        self.set_points((pose.0, pose.1), &points, reach, bucket);
+        self.incoming = points;
+    }
+
+    /// Replaces the points with `points` (map frame), bucketed around `centre`; points beyond
+    /// `reach` are dropped.
+    pub fn set_points(
+        &mut self,
+        centre: (f64, f64),
+        points: &[(f64, f64)],
+        reach: f64,
+        bucket: f64,
+    ) {
+        self.bucket = bucket;
+        self.side = ((2.0 * reach / bucket).ceil() as usize).max(1);
+        self.origin = (centre.0 - reach, centre.1 - reach);
+        self.scratch.clear();
+        for &p in points {
             if let Some(b) = self.bucket_of(p) {
                 self.scratch.push((b, p));
             }
@@ -268,6 +286,11 @@ impl ScanObstacles {
             return None;
         }
         Some(by as usize * self.side + bx as usize)
+    }
+
+    /// The points kept, in bucket order.
+    pub fn points(&self) -> &[(f64, f64)] {
+        &self.points
     }
 
     /// Number of points kept.

@@ -110,6 +110,7 @@ fn run(variant: Variant, movers: &[Mover], blocks: &[((f64, f64), f64)], max_tim
             &ranges,
             0.05,
             30.0,
+            t,
         );
         let d = lp.step(robot, t);
         match d.state {
@@ -186,4 +187,25 @@ fn a_corridor_blocked_by_an_unknown_obstacle_leads_to_blocked() {
     );
     assert!(r.blocked, "never reported blocked");
     assert!(!r.collided && !r.reached);
+}
+
+#[test]
+fn an_obstacle_coming_from_the_front_is_avoided_and_the_robot_returns_to_its_path() {
+    // A 0.3 m disc drives at 0.3 m/s against the first path segment (3, 3) -> (9, 6), its
+    // track 0.3 m beside the path: a robot that held its path would be hit (0.3 m < 0.2 m
+    // body + 0.3 m disc). Seen only in the scan; its velocity is estimated from scan to scan.
+    let (dir, normal) = ((-0.894, -0.447), (0.447, -0.894));
+    let mover = Mover {
+        start: (12.0 + 0.3 * normal.0, 7.5 + 0.3 * normal.1),
+        velocity: (0.3 * dir.0, 0.3 * dir.1),
+        radius: 0.3,
+    };
+    let r = run(Variant::Smoothed, &[mover], &[], 200.0);
+    eprintln!(
+        "moving obstacle: reached {} in {:.1} s, {:.2} m, closest surface gap {:.2} m, collided {}",
+        r.reached, r.time_s, r.driven_m, r.min_gap_to_mover, r.collided
+    );
+    assert!(!r.collided, "collided");
+    assert!(r.min_gap_to_mover > 0.0);
+    assert!(r.reached, "did not get back to its path and to the goal");
 }
