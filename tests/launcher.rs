@@ -144,17 +144,17 @@ fn realtime_run_reports_a_complete_latency_histogram() {
     assert_clean(&ns);
 }
 
-#[test]
-fn sigint_stops_everything_and_leaves_nothing_behind() {
-    let (ns, out) = (namespace("sigint"), out_dir("sigint"));
-    let mut child = std::process::Command::new(bin("launch"))
+/// Starts `paper.toml` in realtime (x1) in the background and returns once the run is under
+/// way (its truth topic exists).
+fn start_realtime_run(ns: &str, out: &std::path::Path) -> std::process::Child {
+    let child = std::process::Command::new(bin("launch"))
         .args([
             "run",
             &launch_file("paper.toml"),
             "--time-scale",
             "1",
             "--namespace",
-            &ns,
+            ns,
             "--out",
             out.to_str().unwrap(),
             "--quiet",
@@ -163,15 +163,21 @@ fn sigint_stops_everything_and_leaves_nothing_behind() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    // wait until the run is under way (its truth topic exists), then interrupt it
     let start = Instant::now();
-    while !live_services(&ns).iter().any(|s| s.ends_with("/truth")) {
+    while !live_services(ns).iter().any(|s| s.ends_with("/truth")) {
         assert!(
             start.elapsed() < Duration::from_secs(60),
             "the run never started"
         );
         std::thread::sleep(Duration::from_millis(100));
     }
+    child
+}
+
+#[test]
+fn sigint_stops_everything_and_leaves_nothing_behind() {
+    let (ns, out) = (namespace("sigint"), out_dir("sigint"));
+    let mut child = start_realtime_run(&ns, &out);
     std::thread::sleep(Duration::from_millis(500));
     zeronav::signal(child.id(), 2);
     let deadline = Instant::now() + Duration::from_secs(30);
@@ -392,30 +398,7 @@ fn a_goal_inside_an_obstacle_is_refused_counted_and_never_driven_to() {
 #[test]
 fn after_kill_9_of_the_launcher_and_its_children_a_new_launch_in_the_same_namespace_works() {
     let (ns, out) = (namespace("kill-9"), out_dir("kill-9"));
-    let mut child = std::process::Command::new(bin("launch"))
-        .args([
-            "run",
-            &launch_file("paper.toml"),
-            "--time-scale",
-            "1",
-            "--namespace",
-            &ns,
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while !live_services(&ns).iter().any(|s| s.ends_with("/truth")) {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "the run never started"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    let mut child = start_realtime_run(&ns, &out);
     // SIGKILL the launcher and every process of the run: nothing gets to clean up
     zeronav::signal(child.id(), 9);
     let _ = child.wait();

@@ -104,6 +104,15 @@ pub fn adaptive_weights(c: &LocalPlannerConfig, dist_min: f64) -> (f64, f64, f64
     (c.alpha * (1.0 + s), c.beta * (1.0 - s), c.gamma * (1.0 + s))
 }
 
+/// The samples of one axis of the dynamic window: `lo`, `lo + res`, ..., and the window's
+/// edge `hi` itself (unless the grid already ends there), so the extremes are always tried.
+pub fn window_samples(lo: f64, hi: f64, res: f64) -> impl Iterator<Item = f64> {
+    let n = ((hi - lo) / res + 1e-9).floor() as usize + 1;
+    let last = lo + (n - 1) as f64 * res;
+    let edge = (hi - last > 1e-9).then_some(hi);
+    (0..n).map(move |i| lo + i as f64 * res).chain(edge)
+}
+
 /// The heading term: pi minus the angle between the heading at `end` and the direction from
 /// `end` to `target` (eq. 5's head, and eq. 6's head_smooth toward the smooth point).
 #[inline]
@@ -414,29 +423,10 @@ impl LocalPlanner {
 
         let (v_lo, v_hi, w_lo, w_hi) = dynamic_window(&c, robot.v, robot.w);
         let steps = (c.predict_time / c.sim_step).round() as usize;
-        let nv = ((v_hi - v_lo) / c.v_resolution + 1e-9).floor() as usize + 1;
-        let nw = ((w_hi - w_lo) / c.w_resolution + 1e-9).floor() as usize + 1;
         self.samples.clear();
         let mut rolled = 0;
-        for iv in 0..=nv {
-            // the last sample is the window's edge itself, so the extremes are always tried
-            let v = if iv == nv {
-                v_hi
-            } else {
-                v_lo + iv as f64 * c.v_resolution
-            };
-            if iv == nv && (v - (v_lo + (nv - 1) as f64 * c.v_resolution)).abs() < 1e-9 {
-                continue;
-            }
-            for iw in 0..=nw {
-                let w = if iw == nw {
-                    w_hi
-                } else {
-                    w_lo + iw as f64 * c.w_resolution
-                };
-                if iw == nw && (w - (w_lo + (nw - 1) as f64 * c.w_resolution)).abs() < 1e-9 {
-                    continue;
-                }
+        for v in window_samples(v_lo, v_hi, c.v_resolution) {
+            for w in window_samples(w_lo, w_hi, c.w_resolution) {
                 rolled += 1;
                 if let Some(s) = self.rollout(&c, robot, v, w, steps, target, smooth_point) {
                     self.samples.push(s);
@@ -458,31 +448,14 @@ impl LocalPlanner {
             } else {
                 (robot.v + c.acc_v * t).min(0.0)
             };
-            let mut best: (f64, f64, f64) = (f64::NEG_INFINITY, v, 0.0);
-            // an obstacle that is coming at the robot is not escaped by stopping: when the
-            // predicted clearance of the braking arcs is below the radius, every reachable
-            // velocity is a candidate, and the one that keeps the most clearance wins
+            // An obstacle that is coming at the robot is not escaped by stopping: while
+            // something unmapped moves, every reachable speed is a candidate too, and the
+            // arc that keeps the most clearance wins (the slower one on a tie).
             let escape = self.unmapped_velocity.0.hypot(self.unmapped_velocity.1) > 0.05;
-            let speeds: Vec<f64> = if escape {
-                (0..=nv)
-                    .map(|iv| {
-                        if iv == nv {
-                            v_hi
-                        } else {
-                            v_lo + iv as f64 * c.v_resolution
-                        }
-                    })
-                    .collect()
-            } else {
-                vec![v]
-            };
-            for &vv in &speeds {
-                for iw in 0..=nw {
-                    let w = if iw == nw {
-                        w_hi
-                    } else {
-                        w_lo + iw as f64 * c.w_resolution
-                    };
+            let (s_lo, s_hi) = if escape { (v_lo, v_hi) } else { (v, v) };
+            let mut best: (f64, f64, f64) = (f64::NEG_INFINITY, v, 0.0);
+            for vv in window_samples(s_lo, s_hi, c.v_resolution) {
+                for w in window_samples(w_lo, w_hi, c.w_resolution) {
                     let clear = self.braking_clearance(&c, robot, vv, w, steps);
                     if clear > best.0 + 1e-9 || (clear > best.0 - 1e-9 && vv < best.1) {
                         best = (clear, vv, w);
@@ -622,6 +595,20 @@ mod tests {
         let (_, v_hi, _, w_hi) = dynamic_window(&c, 1.0, c.max_w);
         assert_eq!(v_hi, 1.0);
         assert_eq!(w_hi, c.max_w);
+    }
+
+    #[test]
+    fn window_samples_include_both_edges_once() {
+        let v: Vec<f64> = window_samples(0.48, 0.52, 0.02).collect();
+        assert_eq!(v.len(), 3);
+        assert!((v[2] - 0.52).abs() < 1e-12);
+        let w: Vec<f64> = window_samples(-0.1, 0.1, 0.03).collect();
+        assert_eq!(w.len(), 8, "7 on the grid plus the edge: {w:?}");
+        assert_eq!(*w.last().unwrap(), 0.1);
+        assert_eq!(
+            window_samples(0.3, 0.3, 0.02).collect::<Vec<_>>(),
+            vec![0.3]
+        );
     }
 
     #[test]
