@@ -95,6 +95,43 @@ fn paper_scenario_reaches_the_goal_in_lockstep() {
 }
 
 #[test]
+fn fig10_an_obstacle_driving_at_the_robot_is_avoided_and_the_goal_reached() {
+    // paper-dynamic.toml: a disc drives down the path at the robot; the local planner sees it
+    // only through sim-base's laser
+    let (ns, out) = (namespace("paper-dynamic"), out_dir("paper-dynamic"));
+    let (code, stdout, stderr) = run(
+        "launch",
+        &[
+            "run",
+            &launch_file("paper-dynamic.toml"),
+            "--clock",
+            "lockstep",
+            "--namespace",
+            &ns,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+        T,
+    );
+    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
+    let r = report(&out);
+    assert_eq!(r["outcome"], "reached");
+    assert_eq!(r["collisions"], 0);
+    let gap = r["min_obstacle_gap_m"]
+        .as_f64()
+        .expect("min_obstacle_gap_m");
+    assert!(gap > 0.0, "touched the moving obstacle: gap {gap}");
+    assert!(r["min_clearance_m"].as_f64().unwrap() > 0.0);
+    let svg = std::fs::read_to_string(out.join("run.svg")).unwrap();
+    assert!(
+        svg.contains("moving obstacle"),
+        "the obstacle's track is not drawn"
+    );
+    assert_clean(&ns);
+}
+
+#[test]
 fn realtime_run_reports_a_complete_latency_histogram() {
     let (ns, out) = (namespace("paper-realtime"), out_dir("paper-realtime"));
     let (code, stdout, stderr) = run(
@@ -345,7 +382,8 @@ fn the_paper_experiment_writes_its_tables_and_results() {
             assert!(r[k][s].is_object(), "results.json lacks {k}.{s}");
         }
     }
-    assert!(r["fig10"]["outcome"].is_string());
+    assert_eq!(r["fig10"]["outcome"], "reached", "Fig. 10: {}", r["fig10"]);
+    assert_eq!(r["fig10"]["collisions"], 0);
     // Table I and II are computed by the real global-planner: their direction must hold
     assert!(
         r["table1"]["improved"]["turning_points"].as_u64()

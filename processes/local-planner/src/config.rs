@@ -71,6 +71,11 @@ pub struct LocalPlannerConfig {
     /// Trajectories keep at least this much more than the robot radius from obstacles, so
     /// the body does not skim walls [m]. Default 0.1.
     pub safety_margin: f64,
+    /// Moving obstacles: each rollout's end state is carried on, straight at its speed, for
+    /// this long against the obstacle's estimated velocity, and the closest approach counts in
+    /// the clearance term. A rollout only sees `predict_time` ahead, too short to turn aside in
+    /// time from something coming head-on; 0 turns the extension off [s]. Default 4.0.
+    pub obstacle_horizon: f64,
     /// A sub-target counts as reached within this distance [m]. Default 0.6.
     pub sub_target_radius: f64,
     /// The goal counts as reached within this distance [m]. Default 0.25.
@@ -107,6 +112,7 @@ impl Default for LocalPlannerConfig {
             adaptive_gain: 0.5,
             robot_radius: 0.2,
             safety_margin: 0.1,
+            obstacle_horizon: 4.0,
             sub_target_radius: 0.6,
             goal_tolerance: 0.25,
             progress_distance: 0.5,
@@ -150,6 +156,7 @@ impl LocalPlannerConfig {
             ("smooth_weight", self.smooth_weight),
             ("robot_radius", self.robot_radius),
             ("safety_margin", self.safety_margin),
+            ("obstacle_horizon", self.obstacle_horizon),
             ("progress_distance", self.progress_distance),
         ];
         for (field, v) in non_negative {

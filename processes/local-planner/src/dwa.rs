@@ -21,6 +21,8 @@ pub const UNMAPPED_CLEARANCE: f64 = 0.1;
 pub const MAX_OBSTACLE_SPEED: f64 = 2.0;
 /// Weight of a new velocity sample in the unmapped points' estimate.
 const UNMAPPED_VELOCITY_GAIN: f64 = 0.3;
+/// Unmapped points slower than this are taken as standing still [m/s].
+const MOVING_SPEED: f64 = 0.05;
 
 /// The robot's state as the planner sees it: pose in the map frame and body velocity.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -259,6 +261,9 @@ impl LocalPlanner {
     ) {
         let c = &self.config;
         let reach = c.max_v * c.predict_time + c.dist_cap + c.robot_radius;
+        // what may move matters from farther away: as far as the robot and an obstacle can
+        // close within the obstacle horizon
+        let unmapped_reach = reach + (c.max_v + MAX_OBSTACLE_SPEED) * c.obstacle_horizon;
         let bucket = (c.dist_cap / 2.0).max(0.25);
         self.scan.update(
             pose,
@@ -267,7 +272,7 @@ impl LocalPlanner {
             ranges,
             range_min,
             range_max,
-            reach,
+            unmapped_reach,
             bucket,
         );
         let (mut mapped, mut unmapped) = std::mem::take(&mut self.split);
@@ -317,7 +322,7 @@ impl LocalPlanner {
             }
         }
         self.unmapped
-            .set_points((pose.0, pose.1), &unmapped, reach, bucket);
+            .set_points((pose.0, pose.1), &unmapped, unmapped_reach, bucket);
         self.split = (mapped, unmapped);
     }
 
@@ -451,7 +456,7 @@ impl LocalPlanner {
             // An obstacle that is coming at the robot is not escaped by stopping: while
             // something unmapped moves, every reachable speed is a candidate too, and the
             // arc that keeps the most clearance wins (the slower one on a tie).
-            let escape = self.unmapped_velocity.0.hypot(self.unmapped_velocity.1) > 0.05;
+            let escape = self.unmapped_velocity.0.hypot(self.unmapped_velocity.1) > MOVING_SPEED;
             let (s_lo, s_hi) = if escape { (v_lo, v_hi) } else { (v, v) };
             let mut best: (f64, f64, f64) = (f64::NEG_INFINITY, v, 0.0);
             for vv in window_samples(s_lo, s_hi, c.v_resolution) {
@@ -531,6 +536,44 @@ impl LocalPlanner {
         min_clear
     }
 
+    /// The clearance a rollout must stay above: the robot radius plus the safety margin, or,
+    /// when the robot already is inside the margin (pushed there by something that moved), just
+    /// below where it is, so that rollouts that do not go deeper stay admissible and the robot
+    /// can back out instead of freezing. Never the radius itself: that is a collision.
+    fn clearance_floor(&self, c: &LocalPlannerConfig, start_clearance: f64) -> f64 {
+        const SLACK: f64 = 1e-6;
+        (c.robot_radius + c.safety_margin)
+            .min(start_clearance - SLACK)
+            .max(c.robot_radius)
+    }
+
+    /// The closest the robot comes to a moving unmapped point after a rollout that ends at
+    /// `end` at time `t_end` with speed `v`, when both go on straight for the obstacle horizon
+    /// (the robot along its final heading, the points at their estimated velocity); `cap` when
+    /// nothing moves or nothing comes closer. A velocity-obstacle test beyond the rollout.
+    fn closest_approach(&self, end: (f64, f64, f64), v: f64, t_end: f64, cap: f64) -> f64 {
+        let horizon = self.config.obstacle_horizon;
+        let (ox, oy) = self.unmapped_velocity;
+        if horizon <= 0.0 || ox.hypot(oy) <= MOVING_SPEED {
+            return cap;
+        }
+        // relative velocity of the points seen from the robot
+        let (qx, qy) = (ox - v * end.2.cos(), oy - v * end.2.sin());
+        let q2 = qx * qx + qy * qy;
+        let mut best2 = cap * cap;
+        for &(px, py) in self.unmapped.points() {
+            let (dx, dy) = (px + ox * t_end - end.0, py + oy * t_end - end.1);
+            let t = if q2 > 0.0 {
+                (-(dx * qx + dy * qy) / q2).clamp(0.0, horizon)
+            } else {
+                0.0
+            };
+            let (mx, my) = (dx + qx * t, dy + qy * t);
+            best2 = best2.min(mx * mx + my * my);
+        }
+        best2.sqrt()
+    }
+
     /// Rolls (v, w) out for `steps` (eq. 4) and scores it; `None` when inadmissible.
     #[allow(clippy::too_many_arguments)]
     fn rollout(
@@ -549,29 +592,37 @@ impl LocalPlanner {
         let (dsin, dcos) = (w * c.sim_step).sin_cos();
         let step = v * c.sim_step;
         let mut min_clear = self.clearance(x, y);
+        let floor = self.clearance_floor(c, min_clear);
         for k in 0..steps {
             x += step * cos;
             y += step * sin;
             (sin, cos) = (sin * dcos + cos * dsin, cos * dcos - sin * dsin);
             yaw += w * c.sim_step;
             let d = self.clearance_at(x, y, (k + 1) as f64 * c.sim_step);
-            if d <= c.robot_radius + c.safety_margin {
+            if d <= floor {
                 return None;
             }
             min_clear = min_clear.min(d);
         }
         // The robot must be able to stop in the free space it has (PAPER-NOTES): braking at
-        // acc_v from v takes v^2 / (2 acc_v) of the clearance beyond the robot's radius.
-        let free = min_clear - c.robot_radius - c.safety_margin;
+        // acc_v from v takes v^2 / (2 acc_v) of the clearance beyond the robot's radius and
+        // margin (beyond the radius alone when it already is inside the margin).
+        let free = min_clear
+            - if floor < c.robot_radius + c.safety_margin {
+                c.robot_radius
+            } else {
+                floor
+            };
         if v * v / (2.0 * c.acc_v) > free {
             return None;
         }
         let end = (x, y, yaw);
+        let ahead = self.closest_approach(end, v, steps as f64 * c.sim_step, min_clear);
         Some(Sample {
             v,
             w,
             head: heading_score(end, target),
-            dist: min_clear.min(c.dist_cap),
+            dist: min_clear.min(ahead).min(c.dist_cap),
             smooth: smooth_point.map_or(0.0, |p| heading_score(end, p)),
         })
     }
@@ -644,6 +695,117 @@ mod tests {
         assert!((heading_score((0.0, 0.0, 0.0), (1.0, 0.0)) - PI).abs() < 1e-12);
         assert!(heading_score((0.0, 0.0, 0.0), (-1.0, 0.0)).abs() < 1e-12);
         assert!((heading_score((0.0, 0.0, 0.0), (0.0, 1.0)) - PI / 2.0).abs() < 1e-12);
+    }
+
+    /// A planner on an empty 20 m x 10 m room (0.1 m cells, walls around) with a straight
+    /// path along y = 5 from x = 2 to x = 18.
+    fn planner_in_a_room() -> LocalPlanner {
+        let (w, h) = (200, 100);
+        let mut cells = vec![map_server::grid::FREE; w * h];
+        for r in 0..h {
+            for c in 0..w {
+                if r == 0 || c == 0 || r == h - 1 || c == w - 1 {
+                    cells[r * w + c] = map_server::grid::OCCUPIED;
+                }
+            }
+        }
+        let grid = map_server::OccupancyGrid {
+            info: map_server::grid::GridInfo {
+                width: w,
+                height: h,
+                resolution: 0.1,
+                origin: Default::default(),
+            },
+            cells,
+        };
+        let mut lp = LocalPlanner::new(LocalPlannerConfig::default()).unwrap();
+        lp.set_map(&grid);
+        lp.set_path(&[(2.0, 5.0), (18.0, 5.0)]);
+        lp
+    }
+
+    /// Beams (1 deg apart, from angle 0 in the robot frame) that hit only a disc.
+    fn scan_of_disc(robot: (f64, f64, f64), centre: (f64, f64), radius: f64) -> Vec<f32> {
+        (0..360)
+            .map(|i| {
+                let a = robot.2 + (i as f64).to_radians();
+                let (ox, oy) = (robot.0 - centre.0, robot.1 - centre.1);
+                let b = ox * a.cos() + oy * a.sin();
+                let disc = b * b - (ox * ox + oy * oy - radius * radius);
+                let t = -b - disc.max(0.0).sqrt();
+                if disc >= 0.0 && t > 0.0 {
+                    t as f32
+                } else {
+                    f32::INFINITY
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_head_on_obstacle_beyond_the_rollouts_is_seen_and_makes_the_robot_turn_aside() {
+        // The disc is 6 m ahead on the path, coming at 0.5 m/s: no 2 s rollout reaches it,
+        // but going on straight meets it, so the planner must already steer off the path.
+        let mut lp = planner_in_a_room();
+        let robot = RobotState {
+            x: 4.0,
+            y: 5.0,
+            v: 0.8,
+            ..RobotState::default()
+        };
+        let pose = (robot.x, robot.y, robot.yaw);
+        for k in 0..10 {
+            let t = k as f64 * 0.1;
+            let centre = (10.0 - 0.5 * t, 5.0);
+            let ranges = scan_of_disc(pose, centre, 0.3);
+            lp.set_scan(pose, 0.0, 1f64.to_radians(), &ranges, 0.05, 30.0, t);
+        }
+        let (vx, vy) = lp.unmapped_velocity();
+        assert!(
+            (vx + 0.5).abs() < 0.1 && vy.abs() < 0.05,
+            "velocity {vx}, {vy}"
+        );
+        let straight = lp.closest_approach((5.6, 5.0, 0.0), 0.8, 2.0, 2.0);
+        let aside = lp.closest_approach((5.6, 5.3, 0.3), 0.8, 2.0, 2.0);
+        assert!(
+            straight < 0.1,
+            "straight on meets the disc's front: {straight}"
+        );
+        assert!(aside > straight + 0.5, "turned away misses it: {aside}");
+        let aware = lp.step(robot, 1.0);
+        assert_eq!(aware.state, PlannerState::Tracking);
+        // without the obstacle horizon the same planner holds its heading along the path (as
+        // near as the window's samples allow); with it, it turns harder
+        let mut blind = planner_in_a_room();
+        blind.config.obstacle_horizon = 0.0;
+        for k in 0..10 {
+            let t = k as f64 * 0.1;
+            let ranges = scan_of_disc(pose, (10.0 - 0.5 * t, 5.0), 0.3);
+            blind.set_scan(pose, 0.0, 1f64.to_radians(), &ranges, 0.05, 30.0, t);
+        }
+        let held = blind.step(robot, 1.0);
+        eprintln!("aware {:?}, blind {:?}", aware.twist, held.twist);
+        assert!(held.twist.w.abs() <= lp.config.w_resolution);
+        assert!(
+            aware.twist.w.abs() > 2.0 * lp.config.w_resolution,
+            "kept straight at the disc: {:?}",
+            aware.twist
+        );
+    }
+
+    #[test]
+    fn a_robot_pushed_inside_the_safety_margin_can_still_move_away() {
+        // 0.25 m from the bottom wall's face: inside radius + margin (0.3 m), outside the radius
+        let mut lp = planner_in_a_room();
+        let robot = RobotState {
+            x: 6.0,
+            y: 0.1 + 0.25,
+            yaw: 0.0,
+            ..RobotState::default()
+        };
+        let d = lp.step(robot, 0.0);
+        assert_eq!(d.state, PlannerState::Tracking, "{d:?}");
+        assert!(d.twist.v_x > 0.0, "frozen at the wall: {d:?}");
     }
 
     #[test]

@@ -209,3 +209,23 @@ fn an_obstacle_coming_from_the_front_is_avoided_and_the_robot_returns_to_its_pat
     assert!(r.min_gap_to_mover > 0.0);
     assert!(r.reached, "did not get back to its path and to the goal");
 }
+
+#[test]
+fn an_obstacle_driving_head_on_along_the_path_is_avoided() {
+    // Fig. 10: a 0.3 m disc drives at 0.4 m/s straight down the first path segment,
+    // (3, 3) -> (9, 6), at the robot. Holding the path means a collision; stopping does too.
+    let dir = (-0.894, -0.447);
+    let mover = Mover {
+        start: (13.0, 8.0),
+        velocity: (0.4 * dir.0, 0.4 * dir.1),
+        radius: 0.3,
+    };
+    let r = run(Variant::Smoothed, &[mover], &[], 200.0);
+    eprintln!(
+        "head-on obstacle: reached {} in {:.1} s, {:.2} m, closest surface gap {:.2} m, collided {}",
+        r.reached, r.time_s, r.driven_m, r.min_gap_to_mover, r.collided
+    );
+    assert!(!r.collided, "collided");
+    assert!(r.min_gap_to_mover > 0.0);
+    assert!(r.reached, "did not get back to its path and to the goal");
+}
