@@ -1,49 +1,13 @@
 //! `launch run` end to end: real processes, real shared memory.
 
 use serde_json::Value;
-use std::path::PathBuf;
+
 use std::time::{Duration, Instant};
-use zeronav::{bin, live_services, namespace, root, run};
+use zeronav::{
+    assert_clean, bin, launch_file, live_services, namespace, out_dir, report, root, run,
+};
 
 const T: Duration = Duration::from_secs(240);
-
-fn out_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("zeronav-launch-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn launch_file(name: &str) -> String {
-    root()
-        .join("launch")
-        .join(name)
-        .to_string_lossy()
-        .into_owned()
-}
-
-fn report(dir: &std::path::Path) -> Value {
-    let text = std::fs::read_to_string(dir.join("report.json")).expect("report.json");
-    serde_json::from_str(&text).expect("report.json is JSON")
-}
-
-/// No process of the run is left, and no service of its namespace.
-fn assert_clean(ns: &str) {
-    let ps = std::process::Command::new("ps")
-        .args(["-eo", "args"])
-        .output()
-        .unwrap();
-    let ps = String::from_utf8_lossy(&ps.stdout);
-    let left: Vec<&str> = ps
-        .lines()
-        .filter(|l| l.contains(&format!("--namespace {ns}")) && !l.contains("ps -eo"))
-        .collect();
-    assert!(left.is_empty(), "processes left behind: {left:?}");
-    assert_eq!(
-        live_services(ns),
-        Vec::<String>::new(),
-        "services left behind"
-    );
-}
 
 #[test]
 fn paper_scenario_reaches_the_goal_in_lockstep() {

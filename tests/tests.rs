@@ -6,6 +6,8 @@ mod maps;
 mod map_topic;
 // `launch run`: the paper scenario, latency, signals, parallel runs, bad files, a killed process.
 mod launcher;
+// Realtime faults: a dead planner stops the robot in time; a saturated CPU.
+mod reliability;
 // sim-base as a process: rate, laser ranges, refused commands, lockstep determinism.
 mod sim_base;
 // Waiting strategies: every message is delivered whatever the timing.

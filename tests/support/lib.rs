@@ -181,3 +181,44 @@ pub fn live_services(namespace: &str) -> Vec<String> {
     assert_eq!(code, 0, "topic list failed: {err}");
     out.lines().map(str::to_string).collect()
 }
+
+/// A fresh output directory for one launcher run.
+pub fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("zeronav-launch-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// The path of a shipped launch file (`launch/NAME`).
+pub fn launch_file(name: &str) -> String {
+    root()
+        .join("launch")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// The `report.json` a run wrote into `dir`.
+pub fn report(dir: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("report.json")).expect("report.json");
+    serde_json::from_str(&text).expect("report.json is JSON")
+}
+
+/// No process of the run is left, and no service of its namespace.
+pub fn assert_clean(ns: &str) {
+    let ps = std::process::Command::new("ps")
+        .args(["-eo", "args"])
+        .output()
+        .unwrap();
+    let ps = String::from_utf8_lossy(&ps.stdout);
+    let left: Vec<&str> = ps
+        .lines()
+        .filter(|l| l.contains(&format!("--namespace {ns}")) && !l.contains("ps -eo"))
+        .collect();
+    assert!(left.is_empty(), "processes left behind: {left:?}");
+    assert_eq!(
+        live_services(ns),
+        Vec::<String>::new(),
+        "services left behind"
+    );
+}
