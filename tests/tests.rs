@@ -4,6 +4,8 @@
 mod maps;
 // The map topic across processes: a 1000 x 1000 grid, late joiners, clean shutdown.
 mod map_topic;
+// The global-planner process: plans, replans when blocked and on a map change, "no path".
+mod global_planner;
 // `launch run`: the paper scenario, latency, signals, parallel runs, bad files, a killed process.
 mod launcher;
 // Realtime faults: a dead planner stops the robot in time; a saturated CPU.

@@ -91,6 +91,9 @@ const MAX_THROUGH: usize = 5;
 #[derive(Debug, Clone, Copy)]
 struct IndexedMove {
     offset: isize,
+    /// The offset as (column, row), so a neighbour's coordinates need no division.
+    dc: f64,
+    dr: f64,
     length_m: f64,
     through_len: usize,
     through: [isize; MAX_THROUGH],
@@ -254,6 +257,8 @@ impl Search {
                 }
                 IndexedMove {
                     offset: m.dr as isize * stride + m.dc as isize,
+                    dc: m.dc as f64,
+                    dr: m.dr as f64,
                     length_m: m.length * res,
                     through_len: m.through.len(),
                     through,
@@ -335,11 +340,10 @@ impl Search {
         let stride = self.stride;
         let (gc, gr) = ((goal % stride) as f64, (goal / stride) as f64);
         let hw = weights.heuristic * res;
-        // eq. 2, scaled by b
-        let h = |i: usize| -> f64 {
-            let (c, r) = ((i % stride) as f64, (i / stride) as f64);
-            hw * ((gc - c) * (gc - c) + (gr - r) * (gr - r)).sqrt()
-        };
+        // eq. 2, scaled by b, of the cell at (column, row)
+        let h_at =
+            |c: f64, r: f64| -> f64 { hw * ((gc - c) * (gc - c) + (gr - r) * (gr - r)).sqrt() };
+        let h = |i: usize| -> f64 { h_at((i % stride) as f64, (i / stride) as f64) };
         let safety = &costmap.safety[..];
         let state = &mut self.state[..];
         let cost = &mut self.cost[..];
@@ -365,6 +369,8 @@ impl Search {
                 return Err(SearchFailure::IterationLimit);
             }
             let here = cost[i];
+            // one division per expansion; the neighbours' coordinates are offsets from these
+            let (ci, ri) = ((i % stride) as f64, (i / stride) as f64);
             'moves: for (k, m) in self.moves.iter().enumerate() {
                 let j = (i as isize + m.offset) as usize;
                 let sj = state[j];
@@ -386,7 +392,7 @@ impl Search {
                 if sj & !MOVE_MASK != seen || new_cost < cost[j] {
                     state[j] = seen | k as u32;
                     cost[j] = new_cost;
-                    let f = new_cost + h(j);
+                    let f = new_cost + h_at(ci + m.dc, ri + m.dr);
                     self.open.push(f, open_key(f, new_cost, j));
                 }
             }

@@ -23,6 +23,8 @@ struct State {
     goal: Option<Goal>,
     pose: Option<Pose2D>,
     pending: bool,
+    /// The local planner reported `blocked` (its reason): replan once that is due.
+    blocked: Option<String>,
     plan_seq: u64,
     last_replan: Option<Instant>,
 }
@@ -50,6 +52,7 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         goal: None,
         pose: None,
         pending: false,
+        blocked: None,
         plan_seq: 0,
         last_replan: None,
     };
@@ -87,17 +90,25 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
             s.pose = Some(odom.pose);
         }
         while let Some(st) = status_sub.receive()? {
-            let blocked = st.process == ProcessKind::LocalPlanner as u32
-                && st.event == StatusEvent::Blocked as u32;
-            let due = s
-                .last_replan
-                .is_none_or(|t| t.elapsed() >= REPLAN_MIN_PERIOD);
-            if blocked && s.goal.is_some() && due {
+            if st.process == ProcessKind::LocalPlanner as u32
+                && st.event == StatusEvent::Blocked as u32
+                && s.goal.is_some()
+            {
+                s.blocked = Some(st.text());
+            }
+        }
+        // a replan asked for too soon after the last plan waits for its turn (the loop wakes
+        // at least every POLL), it is not dropped
+        let due = s
+            .last_replan
+            .is_none_or(|t| t.elapsed() >= REPLAN_MIN_PERIOD);
+        if due {
+            if let Some(why) = s.blocked.take() {
                 tracing::info!("local planner blocked: replanning from the current pose");
                 status_pub.send(Status::new(
                     ProcessKind::GlobalPlanner,
                     StatusEvent::Replanning,
-                    &st.text(),
+                    &why,
                 ))?;
                 s.pending = true;
             }
