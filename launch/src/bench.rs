@@ -74,8 +74,7 @@ fn stats(h: &Histogram<u64>) -> Value {
     json!({"p50": q(0.5), "p90": q(0.9), "p99": q(0.99), "p999": q(0.999), "max": h.max() as f64 / 1e3, "count": h.len()})
 }
 
-fn peer(args: &[&str]) -> anyhow::Result<Child> {
-    let exe = std::env::current_exe()?;
+fn peer(exe: &Path, args: &[&str]) -> anyhow::Result<Child> {
     Command::new(exe)
         .arg("bench-peer")
         .args(args)
@@ -83,7 +82,172 @@ fn peer(args: &[&str]) -> anyhow::Result<Child> {
         .stdout(Stdio::null())
         .stderr(Stdio::inherit())
         .spawn()
-        .context("starting the bench peer")
+        .with_context(|| format!("starting the bench peer {}", exe.display()))
+}
+
+/// This executable: `launch` is its own bench peer.
+fn this_exe() -> anyhow::Result<std::path::PathBuf> {
+    std::env::current_exe().context("finding the launch executable")
+}
+
+/// The base-like side of one transport case, connected to its planner-like peer process.
+/// `launch bench latency` drives it at a rate; the criterion benchmark `transport` drives the
+/// same code, so the two measure one thing.
+pub trait Exchange {
+    /// Sends one odometry-sized message and waits for the command that answers it; returns
+    /// the round trip [ns].
+    fn round_trip(&mut self) -> anyhow::Result<u64>;
+    /// Stops the peer and returns its CPU time [s].
+    fn finish(self) -> f64;
+}
+
+/// The exchange through the IPC layer with one waiting strategy on both sides.
+pub struct IpcExchange {
+    _node: Node,
+    odom: shared_types::ipc::Publisher<OdomTopic>,
+    cmd: shared_types::ipc::Subscriber<CmdVelTopic>,
+    waiter: Waiter,
+    peer: Child,
+    seq: u64,
+}
+
+impl IpcExchange {
+    /// Starts `peer_exe bench-peer` with `strategy` for up to `ticks` answers and waits until
+    /// it is ready.
+    pub fn start(peer_exe: &Path, strategy: WaitStrategy, ticks: u64) -> anyhow::Result<Self> {
+        let ns = format!(
+            "bench-{}-{}",
+            std::process::id(),
+            monotonic_ns() % 1_000_000
+        );
+        let node = Node::new(&ns, "bench-base")?;
+        let odom = node.publisher::<OdomTopic>()?;
+        let cmd = node.subscriber::<CmdVelTopic>()?;
+        let status = node.subscriber::<StatusTopic>()?;
+        let name = serde_json::to_value(strategy)?
+            .as_str()
+            .unwrap_or("?")
+            .to_string();
+        let peer = peer(
+            peer_exe,
+            &[
+                "--namespace",
+                &ns,
+                "--strategy",
+                &name,
+                "--ticks",
+                &ticks.to_string(),
+            ],
+        )?;
+        if status.wait(Duration::from_secs(20))?.is_none() {
+            bail!("the bench peer did not start");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+        Ok(IpcExchange {
+            _node: node,
+            odom,
+            cmd,
+            waiter: Waiter::new(strategy),
+            peer,
+            seq: 0,
+        })
+    }
+}
+
+impl Exchange for IpcExchange {
+    fn round_trip(&mut self) -> anyhow::Result<u64> {
+        self.seq += 1;
+        let seq = self.seq;
+        let stamp = monotonic_ns();
+        let sent = Instant::now();
+        self.odom.send(Odometry {
+            seq,
+            stamp_ns: stamp,
+            ..Odometry::default()
+        })?;
+        loop {
+            let answer =
+                self.cmd
+                    .wait_with(&mut self.waiter, Some(sent), sent + Duration::from_secs(1))?;
+            match answer {
+                Some(c) if c.odom_seq == seq => return Ok((monotonic_ns() - stamp).max(1)),
+                Some(_) => continue,
+                None => bail!("no answer to tick {seq} within 1 s"),
+            }
+        }
+    }
+
+    fn finish(self) -> f64 {
+        reap_cpu(self.peer)
+    }
+}
+
+/// The same exchange over a blocking Unix domain socket with serde (JSON) messages.
+pub struct UdsExchange {
+    stream: UnixStream,
+    reply: Vec<u8>,
+    peer: Child,
+    seq: u64,
+}
+
+impl UdsExchange {
+    /// Starts `peer_exe bench-peer --uds` and connects to it.
+    pub fn start(peer_exe: &Path) -> anyhow::Result<Self> {
+        let path = uds_path();
+        let peer = peer(peer_exe, &["--uds", path.to_str().unwrap_or_default()])?;
+        let stream = connect(&path)?;
+        Ok(UdsExchange {
+            stream,
+            reply: Vec::new(),
+            peer,
+            seq: 0,
+        })
+    }
+}
+
+impl Exchange for UdsExchange {
+    fn round_trip(&mut self) -> anyhow::Result<u64> {
+        self.seq += 1;
+        let stamp = monotonic_ns();
+        let msg = serde_json::to_vec(&OdomWire {
+            seq: self.seq,
+            stamp_ns: stamp,
+            x: 3.0,
+            y: 3.0,
+            yaw: 0.0,
+            v: 0.5,
+            w: 0.0,
+        })?;
+        uds_exchange(&mut self.stream, &msg, &mut self.reply)?;
+        let c: CmdWire = serde_json::from_slice(&self.reply)?;
+        if c.odom_seq != self.seq {
+            bail!("uds answer out of order");
+        }
+        Ok((monotonic_ns() - stamp).max(1))
+    }
+
+    fn finish(self) -> f64 {
+        drop(self.stream);
+        reap_cpu(self.peer)
+    }
+}
+
+/// `ticks` round trips at `rate`: the latency percentiles and the CPU of both sides.
+fn periodic(mut ex: impl Exchange, ticks: u64, rate: f64) -> anyhow::Result<Value> {
+    let mut h = histogram();
+    let period = Duration::from_secs_f64(1.0 / rate);
+    let (cpu0, t0) = (cpu_seconds_self(), Instant::now());
+    let mut next = Instant::now();
+    for _ in 0..ticks {
+        next += period;
+        let _ = h.record(ex.round_trip()?);
+        shared_types::ipc::sleep_until(next);
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let cpu = cpu_seconds_self() - cpu0 + ex.finish();
+    let mut v = stats(&h);
+    v["cpu_percent"] = json!(cpu / wall * 100.0);
+    Ok(v)
 }
 
 /// The planner-like side over the IPC layer: answers every odometry message at once.
@@ -177,65 +341,6 @@ pub fn peer_uds(path: &Path, grid: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn ipc_transport(strategy: WaitStrategy, ticks: u64, rate: f64) -> anyhow::Result<Value> {
-    let ns = format!(
-        "bench-{}-{}",
-        std::process::id(),
-        monotonic_ns() % 1_000_000
-    );
-    let node = Node::new(&ns, "bench-base")?;
-    let odom = node.publisher::<OdomTopic>()?;
-    let cmd = node.subscriber::<CmdVelTopic>()?;
-    let status = node.subscriber::<StatusTopic>()?;
-    let name = serde_json::to_value(strategy)?
-        .as_str()
-        .unwrap_or("?")
-        .to_string();
-    let child = peer(&[
-        "--namespace",
-        &ns,
-        "--strategy",
-        &name,
-        "--ticks",
-        &ticks.to_string(),
-    ])?;
-    if status.wait(Duration::from_secs(20))?.is_none() {
-        bail!("the bench peer did not start");
-    }
-    std::thread::sleep(Duration::from_millis(100));
-    let mut h = histogram();
-    let mut waiter = Waiter::new(strategy);
-    let period = Duration::from_secs_f64(1.0 / rate);
-    let (cpu0, t0) = (cpu_seconds_self(), Instant::now());
-    let mut next = Instant::now();
-    for seq in 0..ticks {
-        next += period;
-        let stamp = monotonic_ns();
-        let sent = Instant::now();
-        odom.send(Odometry {
-            seq,
-            stamp_ns: stamp,
-            ..Odometry::default()
-        })?;
-        loop {
-            match cmd.wait_with(&mut waiter, Some(sent), sent + Duration::from_secs(1))? {
-                Some(c) if c.odom_seq == seq => {
-                    let _ = h.record((monotonic_ns() - stamp).max(1));
-                    break;
-                }
-                Some(_) => continue,
-                None => bail!("no answer to tick {seq} within 1 s"),
-            }
-        }
-        shared_types::ipc::sleep_until(next);
-    }
-    let wall = t0.elapsed().as_secs_f64();
-    let cpu = cpu_seconds_self() - cpu0 + reap_cpu(child);
-    let mut v = stats(&h);
-    v["cpu_percent"] = json!(cpu / wall * 100.0);
-    Ok(v)
-}
-
 fn uds_path() -> std::path::PathBuf {
     std::env::temp_dir().join(format!(
         "zeronav-bench-{}-{}.sock",
@@ -269,43 +374,6 @@ fn uds_exchange(
     reply.resize(u32::from_le_bytes(len) as usize, 0);
     stream.read_exact(reply)?;
     Ok(())
-}
-
-fn uds_transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
-    let path = uds_path();
-    let child = peer(&["--uds", path.to_str().unwrap_or_default()])?;
-    let mut stream = connect(&path)?;
-    let mut h = histogram();
-    let period = Duration::from_secs_f64(1.0 / rate);
-    let (cpu0, t0) = (cpu_seconds_self(), Instant::now());
-    let mut next = Instant::now();
-    let mut reply = Vec::new();
-    for seq in 0..ticks {
-        next += period;
-        let stamp = monotonic_ns();
-        let msg = serde_json::to_vec(&OdomWire {
-            seq,
-            stamp_ns: stamp,
-            x: 3.0,
-            y: 3.0,
-            yaw: 0.0,
-            v: 0.5,
-            w: 0.0,
-        })?;
-        uds_exchange(&mut stream, &msg, &mut reply)?;
-        let c: CmdWire = serde_json::from_slice(&reply)?;
-        if c.odom_seq != seq {
-            bail!("uds answer out of order");
-        }
-        let _ = h.record((monotonic_ns() - stamp).max(1));
-        shared_types::ipc::sleep_until(next);
-    }
-    drop(stream);
-    let wall = t0.elapsed().as_secs_f64();
-    let cpu = cpu_seconds_self() - cpu0 + reap_cpu(child);
-    let mut v = stats(&h);
-    v["cpu_percent"] = json!(cpu / wall * 100.0);
-    Ok(v)
 }
 
 const GRID_CELLS: usize = 1_000_000;
@@ -344,15 +412,18 @@ fn grid_ipc(count: u64) -> anyhow::Result<Value> {
     let map = node.slice_publisher::<BenchGridTopic>(GRID_CELLS)?;
     let ack = node.subscriber::<CmdVelTopic>()?;
     let status = node.subscriber::<StatusTopic>()?;
-    let child = peer(&[
-        "--namespace",
-        &ns,
-        "--strategy",
-        "block",
-        "--ticks",
-        &count.to_string(),
-        "--grid",
-    ])?;
+    let child = peer(
+        &this_exe()?,
+        &[
+            "--namespace",
+            &ns,
+            "--strategy",
+            "block",
+            "--ticks",
+            &count.to_string(),
+            "--grid",
+        ],
+    )?;
     if status.wait(Duration::from_secs(20))?.is_none() {
         bail!("the bench peer did not start");
     }
@@ -390,7 +461,10 @@ fn grid_ipc(count: u64) -> anyhow::Result<Value> {
 
 fn grid_uds(count: u64) -> anyhow::Result<Value> {
     let path = uds_path();
-    let child = peer(&["--uds", path.to_str().unwrap_or_default(), "--grid"])?;
+    let child = peer(
+        &this_exe()?,
+        &["--uds", path.to_str().unwrap_or_default(), "--grid"],
+    )?;
     let mut stream = connect(&path)?;
     let mut h = histogram();
     let mut payload = vec![0u8; GRID_CELLS];
@@ -444,9 +518,11 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
         WaitStrategy::Spin,
     ] {
         let name = serde_json::to_value(s)?.as_str().unwrap_or("?").to_string();
-        transport.insert(name, ipc_transport(s, ticks, rate)?);
+        let ex = IpcExchange::start(&this_exe()?, s, ticks)?;
+        transport.insert(name, periodic(ex, ticks, rate)?);
     }
-    transport.insert("uds".into(), uds_transport(ticks, rate)?);
+    let ex = UdsExchange::start(&this_exe()?)?;
+    transport.insert("uds".into(), periodic(ex, ticks, rate)?);
     let grid_count = (ticks / 10).clamp(20, 500);
     Ok(json!({
         "ticks": ticks,
