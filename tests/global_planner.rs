@@ -103,9 +103,11 @@ fn the_process_plans_replans_when_blocked_and_when_the_map_changes_and_reports_n
         ],
     );
     let _planner = Proc::start("global-planner", &["--namespace", &ns]);
+    // the robot's time advances 2 s per message: replans are rate-limited in it
     let odom = |x: f64, y: f64, seq: u64| Odometry {
         seq,
         stamp_ns: shared_types::clock::monotonic_ns(),
+        sim_time_ns: seq * 2_000_000_000,
         pose: Pose2D::new(x, y, 0.0),
         ..Odometry::default()
     };

@@ -201,8 +201,12 @@ impl LaunchFile {
     }
 
     /// The robot's radius is the one source of the inflation, the DWA radius and the footprint.
+    /// The global planner inflates by the radius plus the local planner's safety margin: a path
+    /// closer to an obstacle than that is one the local planner cannot follow (its rollouts
+    /// keep the margin), and the robot would stall beside it.
     pub fn apply_robot(&mut self) {
-        self.global_planner.inflation_radius_m = self.robot.radius;
+        self.global_planner.inflation_radius_m =
+            self.robot.radius + self.local_planner.safety_margin;
         self.local_planner.robot_radius = self.robot.radius;
         self.base.robot_radius = self.robot.radius;
     }
@@ -322,7 +326,8 @@ mod tests {
         assert_eq!(f.rate, 10.0);
         assert_eq!(f.processes.len(), 4);
         assert!(f.processes["base"].is_simulated());
-        assert_eq!(f.global_planner.inflation_radius_m, 0.2);
+        // robot radius 0.2 plus the local planner's margin 0.1
+        assert!((f.global_planner.inflation_radius_m - 0.3).abs() < 1e-12);
     }
 
     #[test]

@@ -31,18 +31,26 @@ struct Move {
     through: Vec<(i32, i32)>,
 }
 
-/// The cells (other than the endpoints) that the segment between the centres of (0, 0) and
-/// (dc, dr) touches, corners included. Cells are unit squares centred on integer points; a
-/// cell is touched when the closed segment meets the closed square.
-fn cells_touched(dc: i32, dr: i32) -> Vec<(i32, i32)> {
+/// The cells (other than the endpoints) whose squares lie within `clearance` cells of the
+/// segment between the centres of (0, 0) and (dc, dr): with 0, the cells it touches, corners
+/// included. Cells are unit squares centred on integer points.
+fn cells_within(dc: i32, dr: i32, clearance: f64) -> Vec<(i32, i32)> {
+    // a hair of tolerance: a segment through a corner point touches that cell
+    const EPS: f64 = 1e-12;
+    let pad = clearance.ceil() as i32;
     let mut out = Vec::new();
-    let (x1, y1) = (dc as f64, dr as f64);
-    for c in dc.min(0)..=dc.max(0) {
-        for r in dr.min(0)..=dr.max(0) {
+    for c in dc.min(0) - pad..=dc.max(0) + pad {
+        for r in dr.min(0) - pad..=dr.max(0) + pad {
             if (c, r) == (0, 0) || (c, r) == (dc, dr) {
                 continue;
             }
-            if segment_touches_square(0.0, 0.0, x1, y1, c as f64, r as f64) {
+            let d = crate::optimize::segment_square_distance(
+                (0.0, 0.0),
+                (dc as f64, dr as f64),
+                c as f64 - 0.5,
+                r as f64 - 0.5,
+            );
+            if d <= clearance + EPS {
                 out.push((c, r));
             }
         }
@@ -50,19 +58,9 @@ fn cells_touched(dc: i32, dr: i32) -> Vec<(i32, i32)> {
     out
 }
 
-/// Whether the closed segment (x0, y0)-(x1, y1) meets the closed unit square centred at (cx, cy).
-fn segment_touches_square(x0: f64, y0: f64, x1: f64, y1: f64, cx: f64, cy: f64) -> bool {
-    // a hair of tolerance: a segment through a corner point touches that cell
-    const EPS: f64 = 1e-12;
-    crate::optimize::segment_meets_box(
-        (x0, y0),
-        (x1, y1),
-        (cx - 0.5 - EPS, cy - 0.5 - EPS),
-        (cx + 0.5 + EPS, cy + 0.5 + EPS),
-    )
-}
-
-fn moves(algorithm: Algorithm) -> Vec<Move> {
+/// The moves of `algorithm`; the long ones (the improved search's outer ring) keep
+/// `long_clearance` cells from every blocked cell's square, see [`Search::new`].
+fn moves(algorithm: Algorithm, long_clearance: f64) -> Vec<Move> {
     let reach = match algorithm {
         Algorithm::Traditional => 1,
         Algorithm::Improved => 2,
@@ -73,19 +71,21 @@ fn moves(algorithm: Algorithm) -> Vec<Move> {
             if (dc, dr) == (0, 0) {
                 continue;
             }
+            let long = i32::abs(dc).max(i32::abs(dr)) == 2;
             out.push(Move {
                 dc,
                 dr,
                 length: ((dc * dc + dr * dr) as f64).sqrt(),
-                through: cells_touched(dc, dr),
+                through: cells_within(dc, dr, if long { long_clearance } else { 0.0 }),
             });
         }
     }
     out
 }
 
-/// Most cells a move's segment passes besides its endpoints (the long diagonal: 5).
-const MAX_THROUGH: usize = 5;
+/// Most cells a move must find free besides its target (the long diagonal kept half a cell
+/// diagonal away from blocked squares: 17).
+const MAX_THROUGH: usize = 24;
 
 /// A move resolved to padded-index offsets for one costmap stride.
 #[derive(Debug, Clone, Copy)]
@@ -244,13 +244,22 @@ pub struct Search {
 }
 
 impl Search {
-    /// An engine for `algorithm` on `costmap` (its blocked cells are copied in).
-    pub fn new(algorithm: Algorithm, costmap: &Costmap) -> Self {
+    /// An engine for `algorithm` on `costmap` (its blocked cells are copied in), for a robot
+    /// kept `inflation_m` from obstacles.
+    ///
+    /// A step between two cells whose centres are free of the inflation keeps that clearance
+    /// only to within half a cell diagonal, and a long step (2, 1) passes a corner that no
+    /// 8-connected step comes near: on a coarse grid it may skim an obstacle closer than the
+    /// robot's radius. So a long step also needs the cells within min(inflation, half a cell
+    /// diagonal) of its segment free (with no inflation: the cells it touches, PAPER-NOTES).
+    pub fn new(algorithm: Algorithm, costmap: &Costmap, inflation_m: f64) -> Self {
         let stride = costmap.stride as isize;
         let res = costmap.info.resolution;
-        let moves: Vec<IndexedMove> = moves(algorithm)
+        let long_clearance = (inflation_m / res).clamp(0.0, std::f64::consts::FRAC_1_SQRT_2);
+        let moves: Vec<IndexedMove> = moves(algorithm, long_clearance)
             .into_iter()
             .map(|m| {
+                assert!(m.through.len() <= MAX_THROUGH, "move {m:?}");
                 let mut through = [0isize; MAX_THROUGH];
                 for (t, &(c, r)) in through.iter_mut().zip(&m.through) {
                     *t = r as isize * stride + c as isize;
@@ -420,23 +429,38 @@ mod tests {
     #[test]
     fn segment_rule_matches_paper_notes() {
         // (0,0) -> (2,1) crosses (1,0) and (1,1)
-        assert_eq!(cells_touched(2, 1), vec![(1, 0), (1, 1)]);
-        assert_eq!(cells_touched(2, 0), vec![(1, 0)]);
+        assert_eq!(cells_within(2, 1, 0.0), vec![(1, 0), (1, 1)]);
+        assert_eq!(cells_within(2, 0, 0.0), vec![(1, 0)]);
         // the long diagonal touches the corner cells too, as a short diagonal does
-        let mut d = cells_touched(2, 2);
+        let mut d = cells_within(2, 2, 0.0);
         d.sort();
         assert_eq!(d, vec![(0, 1), (1, 0), (1, 1), (1, 2), (2, 1)]);
         // no corner cutting for the 8-neighbour diagonal
-        let mut d = cells_touched(1, 1);
+        let mut d = cells_within(1, 1, 0.0);
         d.sort();
         assert_eq!(d, vec![(0, 1), (1, 0)]);
-        assert!(cells_touched(1, 0).is_empty());
+        assert!(cells_within(1, 0, 0.0).is_empty());
+    }
+
+    #[test]
+    fn with_inflation_a_long_step_keeps_clear_of_the_corner_it_passes() {
+        // (0,0) -> (2,1) passes cell (0,1)'s corner (0.5, 0.5) at 0.22 cells: a robot kept
+        // 0.3 cells from obstacles may not take it past an obstacle there
+        let d = crate::optimize::segment_square_distance((0.0, 0.0), (2.0, 1.0), -0.5, 0.5);
+        assert!((d - 0.5 / 5f64.sqrt()).abs() < 1e-12);
+        assert!(!cells_within(2, 1, 0.2).contains(&(0, 1)));
+        assert!(cells_within(2, 1, 0.3).contains(&(0, 1)));
+        // the 8-connected moves are left as they are, whatever the clearance
+        let m = moves(Algorithm::Improved, 0.7);
+        let straight = m.iter().find(|m| (m.dc, m.dr) == (1, 0)).unwrap();
+        assert!(straight.through.is_empty());
+        assert!(m.iter().all(|m| m.through.len() <= MAX_THROUGH));
     }
 
     #[test]
     fn move_sets() {
-        assert_eq!(moves(Algorithm::Traditional).len(), 8);
-        let m = moves(Algorithm::Improved);
+        assert_eq!(moves(Algorithm::Traditional, 0.0).len(), 8);
+        let m = moves(Algorithm::Improved, 0.0);
         assert_eq!(m.len(), 24);
         let mut lengths: Vec<f64> = m.iter().map(|m| m.length).collect();
         lengths.sort_by(f64::total_cmp);

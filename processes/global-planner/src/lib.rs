@@ -130,7 +130,7 @@ impl Planner {
     pub fn new(grid: &OccupancyGrid, config: GlobalPlannerConfig) -> Result<Self, PlanError> {
         config.validate().map_err(PlanError::InvalidConfig)?;
         let costmap = Costmap::new(grid, &config);
-        let search = Search::new(config.algorithm, &costmap);
+        let search = Search::new(config.algorithm, &costmap, config.inflation_radius_m);
         Ok(Planner {
             config,
             costmap,

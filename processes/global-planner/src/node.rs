@@ -13,8 +13,9 @@ use std::time::{Duration, Instant};
 /// How far the planner looks for a free cell when the robot's own cell is blocked (e.g. it
 /// stands within the inflation radius of a wall) [m].
 const START_SEARCH_RADIUS_M: f64 = 1.0;
-/// Replans asked for by a blocked local planner are at most this frequent.
-const REPLAN_MIN_PERIOD: Duration = Duration::from_secs(1);
+/// Replans asked for by a blocked local planner are at most this frequent, in the robot's time
+/// (the odometry's): a lockstep run is faster than the wall clock.
+const REPLAN_MIN_PERIOD_NS: u64 = 1_000_000_000;
 /// The longest the process sleeps without checking for a termination request.
 const POLL: Duration = Duration::from_millis(500);
 
@@ -22,11 +23,14 @@ struct State {
     planner: Option<(u64, Planner)>,
     goal: Option<Goal>,
     pose: Option<Pose2D>,
+    /// The robot's time of the latest odometry [ns].
+    robot_time_ns: u64,
     pending: bool,
     /// The local planner reported `blocked` (its reason): replan once that is due.
     blocked: Option<String>,
     plan_seq: u64,
-    last_replan: Option<Instant>,
+    /// The robot's time of the last plan [ns].
+    last_replan: Option<u64>,
 }
 
 /// Runs until SIGINT/SIGTERM.
@@ -51,6 +55,7 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         planner: None,
         goal: None,
         pose: None,
+        robot_time_ns: 0,
         pending: false,
         blocked: None,
         plan_seq: 0,
@@ -88,6 +93,7 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         }
         if let Some(odom) = odom_sub.latest()? {
             s.pose = Some(odom.pose);
+            s.robot_time_ns = odom.sim_time_ns;
         }
         while let Some(st) = status_sub.receive()? {
             if st.process == ProcessKind::LocalPlanner as u32
@@ -99,9 +105,10 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         }
         // a replan asked for too soon after the last plan waits for its turn (the loop wakes
         // at least every POLL), it is not dropped
+        // (a restarted base starts its time again: that is due too)
         let due = s
             .last_replan
-            .is_none_or(|t| t.elapsed() >= REPLAN_MIN_PERIOD);
+            .is_none_or(|t| s.robot_time_ns < t || s.robot_time_ns - t >= REPLAN_MIN_PERIOD_NS);
         if due {
             if let Some(why) = s.blocked.take() {
                 tracing::info!("local planner blocked: replanning from the current pose");
@@ -133,7 +140,7 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         );
         if s.pending && s.planner.is_some() && s.pose.is_some() {
             s.pending = false;
-            s.last_replan = Some(Instant::now());
+            s.last_replan = Some(s.robot_time_ns);
             plan_and_publish(&mut s, &plan_pub, &status_pub, &mut rejections)?;
         }
     }

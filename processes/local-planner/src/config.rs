@@ -76,6 +76,12 @@ pub struct LocalPlannerConfig {
     /// the clearance term. A rollout only sees `predict_time` ahead, too short to turn aside in
     /// time from something coming head-on; 0 turns the extension off [s]. Default 4.0.
     pub obstacle_horizon: f64,
+    /// Cell size of the per-cycle memo of clearances along rollouts: a rollout's point takes
+    /// the clearance of its memo cell's centre less half the cell's diagonal (clearance changes
+    /// by at most the distance moved), so it is never overestimated. Points within three cells
+    /// of the robot are computed exactly: a slow robot beside a wall decides on those, and the
+    /// memo's pessimism would stop it. 0 turns the memo off [m]. Default 0.02.
+    pub clearance_memo_cell: f64,
     /// A sub-target counts as reached within this distance [m]. Default 0.6.
     pub sub_target_radius: f64,
     /// The goal counts as reached within this distance [m]. Default 0.25.
@@ -113,6 +119,7 @@ impl Default for LocalPlannerConfig {
             robot_radius: 0.2,
             safety_margin: 0.1,
             obstacle_horizon: 4.0,
+            clearance_memo_cell: 0.02,
             sub_target_radius: 0.6,
             goal_tolerance: 0.25,
             progress_distance: 0.5,
@@ -157,6 +164,7 @@ impl LocalPlannerConfig {
             ("robot_radius", self.robot_radius),
             ("safety_margin", self.safety_margin),
             ("obstacle_horizon", self.obstacle_horizon),
+            ("clearance_memo_cell", self.clearance_memo_cell),
             ("progress_distance", self.progress_distance),
         ];
         for (field, v) in non_negative {

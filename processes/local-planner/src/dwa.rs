@@ -21,6 +21,9 @@ pub const UNMAPPED_CLEARANCE: f64 = 0.1;
 pub const MAX_OBSTACLE_SPEED: f64 = 2.0;
 /// Weight of a new velocity sample in the unmapped points' estimate.
 const UNMAPPED_VELOCITY_GAIN: f64 = 0.3;
+/// Rollout points within this many memo cells of the robot get exact clearances (see
+/// `LocalPlannerConfig::clearance_memo_cell`).
+const MEMO_EXACT_CELLS: f64 = 3.0;
 /// Unmapped points slower than this are taken as standing still [m/s].
 const MOVING_SPEED: f64 = 0.05;
 
@@ -165,6 +168,63 @@ impl ProgressChecker {
     }
 }
 
+/// A memo of the static clearance (map and mapped scan points: what does not move) on a fine
+/// grid around the robot, valid for one cycle. Rollouts of one cycle fan out from one pose and
+/// cross the same ground again and again (thousands of rollouts at MPPI sizes), so most points
+/// are answered by a lookup.
+#[derive(Debug, Clone, Default)]
+struct ClearanceMemo {
+    /// The robot's position this cycle: points near it are not memoised.
+    robot: (f64, f64),
+    /// The exact static clearance at the robot's position, once computed.
+    at_robot: Option<f64>,
+    origin: (f64, f64),
+    cell: f64,
+    inv_cell: f64,
+    side: usize,
+    generation: u32,
+    /// Generation in which each cell was filled.
+    stamp: Vec<u32>,
+    value: Vec<f32>,
+}
+
+impl ClearanceMemo {
+    /// Starts a cycle: a window of `2 * reach` around `centre` with cells of `cell` [m].
+    fn begin(&mut self, centre: (f64, f64), reach: f64, cell: f64) {
+        self.cell = cell;
+        self.inv_cell = 1.0 / cell;
+        self.side = ((2.0 * reach * self.inv_cell).ceil() as usize).max(1);
+        self.robot = centre;
+        self.at_robot = None;
+        self.origin = (centre.0 - reach, centre.1 - reach);
+        let n = self.side * self.side;
+        if self.stamp.len() < n {
+            self.stamp.resize(n, 0);
+            self.value.resize(n, 0.0);
+        }
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.stamp.fill(0);
+            self.generation = 1;
+        }
+    }
+
+    /// The memo cell of (x, y) and its centre, when inside the window.
+    #[inline]
+    fn cell_of(&self, x: f64, y: f64) -> Option<(usize, (f64, f64))> {
+        let cx = ((x - self.origin.0) * self.inv_cell).floor();
+        let cy = ((y - self.origin.1) * self.inv_cell).floor();
+        if cx < 0.0 || cy < 0.0 || cx >= self.side as f64 || cy >= self.side as f64 {
+            return None;
+        }
+        let centre = (
+            self.origin.0 + (cx + 0.5) * self.cell,
+            self.origin.1 + (cy + 0.5) * self.cell,
+        );
+        Some((cy as usize * self.side + cx as usize, centre))
+    }
+}
+
 /// The local planner: DWA over a distance field and the latest scan, tracking sub-targets.
 #[derive(Debug, Clone)]
 pub struct LocalPlanner {
@@ -181,6 +241,7 @@ pub struct LocalPlanner {
     sub_target: usize,
     progress: ProgressChecker,
     samples: Vec<Sample>,
+    memo: std::cell::RefCell<ClearanceMemo>,
 }
 
 impl LocalPlanner {
@@ -200,6 +261,7 @@ impl LocalPlanner {
             sub_target: 0,
             progress: ProgressChecker::default(),
             samples: Vec::with_capacity(n),
+            memo: Default::default(),
         })
     }
 
@@ -339,15 +401,59 @@ impl LocalPlanner {
 
     /// Clearance of a point `tau` seconds ahead: unmapped obstacles moved by their velocity.
     pub fn clearance_at(&self, x: f64, y: f64, tau: f64) -> f64 {
+        self.moving_clearance(x, y, tau, self.static_clearance(x, y))
+    }
+
+    /// The nearer of the map and the mapped scan points, capped at `dist_cap`.
+    fn static_clearance(&self, x: f64, y: f64) -> f64 {
         let cap = self.config.dist_cap;
-        let static_ = self
+        let map = self
             .field
             .as_ref()
             .map_or(cap, |f| f.clearance(x, y))
             .min(cap);
-        let scan = self.scan.clearance(x, y, static_);
+        self.scan.clearance(x, y, map)
+    }
+
+    /// `nearer` or the unmapped points, moved by their velocity for `tau`, when nearer.
+    fn moving_clearance(&self, x: f64, y: f64, tau: f64, nearer: f64) -> f64 {
         let (vx, vy) = self.unmapped_velocity;
-        self.unmapped.clearance(x - vx * tau, y - vy * tau, scan)
+        self.unmapped.clearance(x - vx * tau, y - vy * tau, nearer)
+    }
+
+    /// [`Self::clearance_at`] for rollouts: the static part through this cycle's memo (a lower
+    /// bound within half a memo cell's diagonal), the moving part exact.
+    fn rollout_clearance(&self, x: f64, y: f64, tau: f64) -> f64 {
+        let memo_cell = self.config.clearance_memo_cell;
+        if memo_cell <= 0.0 {
+            return self.clearance_at(x, y, tau);
+        }
+        let mut memo = self.memo.borrow_mut();
+        let near = MEMO_EXACT_CELLS * memo_cell;
+        let (rx, ry) = memo.robot;
+        let d2 = (x - rx) * (x - rx) + (y - ry) * (y - ry);
+        if d2 < near * near {
+            // every rollout starts at the robot (and one that stands still stays there)
+            let static_ = if d2 == 0.0 {
+                *memo
+                    .at_robot
+                    .get_or_insert_with(|| self.static_clearance(x, y))
+            } else {
+                self.static_clearance(x, y)
+            };
+            return self.moving_clearance(x, y, tau, static_);
+        }
+        let static_ = match memo.cell_of(x, y) {
+            Some((i, centre)) => {
+                if memo.stamp[i] != memo.generation {
+                    memo.stamp[i] = memo.generation;
+                    memo.value[i] = self.static_clearance(centre.0, centre.1) as f32;
+                }
+                (memo.value[i] as f64 - memo_cell * std::f64::consts::FRAC_1_SQRT_2).max(0.0)
+            }
+            None => self.static_clearance(x, y),
+        };
+        self.moving_clearance(x, y, tau, static_)
     }
 
     fn goal(&self) -> Option<(f64, f64)> {
@@ -428,6 +534,13 @@ impl LocalPlanner {
 
         let (v_lo, v_hi, w_lo, w_hi) = dynamic_window(&c, robot.v, robot.w);
         let steps = (c.predict_time / c.sim_step).round() as usize;
+        if c.clearance_memo_cell > 0.0 {
+            // as far as a rollout reaches, plus a cell
+            let reach = c.max_v.max(c.max_vy) * c.predict_time + c.clearance_memo_cell;
+            self.memo
+                .get_mut()
+                .begin((robot.x, robot.y), reach, c.clearance_memo_cell);
+        }
         self.samples.clear();
         let mut rolled = 0;
         for v in window_samples(v_lo, v_hi, c.v_resolution) {
@@ -528,10 +641,10 @@ impl LocalPlanner {
         steps: usize,
     ) -> f64 {
         let (mut x, mut y, mut yaw) = (robot.x, robot.y, robot.yaw);
-        let mut min_clear = self.clearance(x, y);
+        let mut min_clear = self.rollout_clearance(x, y, 0.0);
         for k in 0..steps {
             (x, y, yaw) = motion_step(x, y, yaw, v, 0.0, w, c.sim_step);
-            min_clear = min_clear.min(self.clearance_at(x, y, (k + 1) as f64 * c.sim_step));
+            min_clear = min_clear.min(self.rollout_clearance(x, y, (k + 1) as f64 * c.sim_step));
         }
         min_clear
     }
@@ -591,14 +704,14 @@ impl LocalPlanner {
         let (mut sin, mut cos) = yaw.sin_cos();
         let (dsin, dcos) = (w * c.sim_step).sin_cos();
         let step = v * c.sim_step;
-        let mut min_clear = self.clearance(x, y);
+        let mut min_clear = self.rollout_clearance(x, y, 0.0);
         let floor = self.clearance_floor(c, min_clear);
         for k in 0..steps {
             x += step * cos;
             y += step * sin;
             (sin, cos) = (sin * dcos + cos * dsin, cos * dcos - sin * dsin);
             yaw += w * c.sim_step;
-            let d = self.clearance_at(x, y, (k + 1) as f64 * c.sim_step);
+            let d = self.rollout_clearance(x, y, (k + 1) as f64 * c.sim_step);
             if d <= floor {
                 return None;
             }
@@ -806,6 +919,34 @@ mod tests {
         let d = lp.step(robot, 0.0);
         assert_eq!(d.state, PlannerState::Tracking, "{d:?}");
         assert!(d.twist.v_x > 0.0, "frozen at the wall: {d:?}");
+    }
+
+    #[test]
+    fn the_clearance_memo_never_overestimates_and_is_within_a_cell_diagonal() {
+        let mut lp = planner_in_a_room();
+        let pose = (1.2, 1.0, 0.3);
+        // a disc the map does not have, seen by the scan, near the robot
+        let ranges = scan_of_disc(pose, (2.0, 1.6), 0.3);
+        lp.set_scan(pose, 0.0, 1f64.to_radians(), &ranges, 0.05, 30.0, 0.0);
+        let cell = lp.config.clearance_memo_cell;
+        lp.memo.get_mut().begin((pose.0, pose.1), 2.5, cell);
+        let mut seed = 12345u64;
+        let mut uniform = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..20_000 {
+            let (x, y) = (0.1 + 3.5 * uniform(), 0.1 + 3.0 * uniform());
+            let exact = lp.clearance_at(x, y, 0.0);
+            let memo = lp.rollout_clearance(x, y, 0.0);
+            assert!(memo <= exact + 1e-6, "over at ({x}, {y}): {memo} > {exact}");
+            assert!(
+                memo >= exact - cell * std::f64::consts::SQRT_2 - 1e-6,
+                "too low at ({x}, {y}): {memo} vs {exact}"
+            );
+        }
     }
 
     #[test]
