@@ -4,7 +4,8 @@ use serde_json::Value;
 
 use std::time::{Duration, Instant};
 use zeronav::{
-    assert_clean, bin, launch_file, live_services, namespace, out_dir, report, root, run,
+    assert_clean, bin, launch_file, launch_run, live_services, namespace, out_dir, report, root,
+    run,
 };
 
 const T: Duration = Duration::from_secs(240);
@@ -12,20 +13,11 @@ const T: Duration = Duration::from_secs(240);
 #[test]
 fn paper_scenario_reaches_the_goal_in_lockstep() {
     let (ns, out) = (namespace("paper-lockstep"), out_dir("paper-lockstep"));
-    let (code, stdout, stderr) = run(
-        "launch",
-        &[
-            "run",
-            &launch_file("paper.toml"),
-            "--clock",
-            "lockstep",
-            "--namespace",
-            &ns,
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ],
-        T,
+    let (code, stdout, stderr) = launch_run(
+        &launch_file("paper.toml"),
+        &ns,
+        &out,
+        &["--clock", "lockstep"],
     );
     assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
     let r = report(&out);
@@ -63,20 +55,11 @@ fn fig10_an_obstacle_driving_at_the_robot_is_avoided_and_the_goal_reached() {
     // paper-dynamic.toml: a disc drives down the path at the robot; the local planner sees it
     // only through sim-base's laser
     let (ns, out) = (namespace("paper-dynamic"), out_dir("paper-dynamic"));
-    let (code, stdout, stderr) = run(
-        "launch",
-        &[
-            "run",
-            &launch_file("paper-dynamic.toml"),
-            "--clock",
-            "lockstep",
-            "--namespace",
-            &ns,
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ],
-        T,
+    let (code, stdout, stderr) = launch_run(
+        &launch_file("paper-dynamic.toml"),
+        &ns,
+        &out,
+        &["--clock", "lockstep"],
     );
     assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
     let r = report(&out);
@@ -98,20 +81,11 @@ fn fig10_an_obstacle_driving_at_the_robot_is_avoided_and_the_goal_reached() {
 #[test]
 fn realtime_run_reports_a_complete_latency_histogram() {
     let (ns, out) = (namespace("paper-realtime"), out_dir("paper-realtime"));
-    let (code, stdout, stderr) = run(
-        "launch",
-        &[
-            "run",
-            &launch_file("paper.toml"),
-            "--time-scale",
-            "10",
-            "--namespace",
-            &ns,
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ],
-        T,
+    let (code, stdout, stderr) = launch_run(
+        &launch_file("paper.toml"),
+        &ns,
+        &out,
+        &["--time-scale", "10"],
     );
     assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
     let r = report(&out);
@@ -277,22 +251,11 @@ fn each_killed_process_is_restarted_and_the_robot_still_arrives() {
             out_dir(&format!("kill-{role}")),
         );
         let kill = format!("{role}@20");
-        let (code, stdout, stderr) = run(
-            "launch",
-            &[
-                "run",
-                &launch_file("paper.toml"),
-                "--clock",
-                "lockstep",
-                "--namespace",
-                &ns,
-                "--out",
-                out.to_str().unwrap(),
-                "--quiet",
-                "--kill",
-                &kill,
-            ],
-            T,
+        let (code, stdout, stderr) = launch_run(
+            &launch_file("paper.toml"),
+            &ns,
+            &out,
+            &["--clock", "lockstep", "--kill", &kill],
         );
         assert_eq!(code, 0, "{role}: {stdout} {stderr}");
         let r = report(&out);
@@ -369,22 +332,11 @@ fn the_paper_experiment_writes_its_tables_and_results() {
 fn a_goal_inside_an_obstacle_is_refused_counted_and_never_driven_to() {
     let (ns, out) = (namespace("bad-goal"), out_dir("bad-goal"));
     // (14, 5) is inside the wall at x = 13..15
-    let (code, stdout, stderr) = run(
-        "launch",
-        &[
-            "run",
-            &launch_file("paper.toml"),
-            "--clock",
-            "lockstep",
-            "--goal",
-            "14,5",
-            "--namespace",
-            &ns,
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ],
-        T,
+    let (code, stdout, stderr) = launch_run(
+        &launch_file("paper.toml"),
+        &ns,
+        &out,
+        &["--clock", "lockstep", "--goal", "14,5"],
     );
     assert_eq!(code, 3, "{stdout} {stderr}");
     let r = report(&out);
@@ -421,20 +373,11 @@ fn after_kill_9_of_the_launcher_and_its_children_a_new_launch_in_the_same_namesp
     }
     std::thread::sleep(Duration::from_millis(300));
     let out2 = out_dir("kill-9-again");
-    let (code, stdout, stderr) = run(
-        "launch",
-        &[
-            "run",
-            &launch_file("paper.toml"),
-            "--clock",
-            "lockstep",
-            "--namespace",
-            &ns,
-            "--out",
-            out2.to_str().unwrap(),
-            "--quiet",
-        ],
-        T,
+    let (code, stdout, stderr) = launch_run(
+        &launch_file("paper.toml"),
+        &ns,
+        &out2,
+        &["--clock", "lockstep"],
     );
     assert_eq!(
         code, 0,

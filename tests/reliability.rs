@@ -3,10 +3,7 @@
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
-use zeronav::{assert_clean, launch_file, namespace, out_dir, report, run};
-
-const T: Duration = Duration::from_secs(240);
+use zeronav::{assert_clean, launch_file, launch_run, namespace, out_dir, report};
 
 /// The base's command timeout, the control period and its emergency braking from full speed
 /// (1.0 m/s at 2.0 m/s^2), as `paper.toml` sets them [s].
@@ -25,17 +22,7 @@ fn paper_with(name: &str, edit: impl Fn(String) -> String) -> String {
 }
 
 fn launch(file: &str, ns: &str, out: &std::path::Path, extra: &[&str]) -> (i32, String) {
-    let mut args = vec![
-        "run",
-        file,
-        "--namespace",
-        ns,
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ];
-    args.extend_from_slice(extra);
-    let (code, stdout, stderr) = run("launch", &args, T);
+    let (code, stdout, stderr) = launch_run(file, ns, out, extra);
     (code, format!("stdout {stdout}\nstderr {stderr}"))
 }
 

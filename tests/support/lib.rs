@@ -222,3 +222,12 @@ pub fn assert_clean(ns: &str) {
         "services left behind"
     );
 }
+
+/// `launch run FILE --namespace NS --out DIR --quiet EXTRA...` to completion (with a watchdog):
+/// (exit code, stdout, stderr).
+pub fn launch_run(file: &str, ns: &str, out: &Path, extra: &[&str]) -> (i32, String, String) {
+    let out = out.to_string_lossy();
+    let mut args = vec!["run", file, "--namespace", ns, "--out", &out, "--quiet"];
+    args.extend_from_slice(extra);
+    run("launch", &args, Duration::from_secs(240))
+}
