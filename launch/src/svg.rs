@@ -121,21 +121,6 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
             py(y)
         );
     }
-    for track in pic.obstacle_tracks {
-        polyline(
-            &mut s,
-            track,
-            r##"stroke="#e07b00" stroke-width="2" stroke-dasharray="2 3""##,
-        );
-        if let Some(&(x, y)) = track.last() {
-            let _ = writeln!(
-                s,
-                r##"<circle cx="{:.2}" cy="{:.2}" r="6" fill="#e07b00"/>"##,
-                px(x),
-                py(y)
-            );
-        }
-    }
     for seg in pic.trajectory.windows(2) {
         let (a, b) = (seg[0], seg[1]);
         let _ = writeln!(
@@ -147,6 +132,22 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
             py(b.1),
             speed_colour(b.2, pic.max_speed)
         );
+    }
+    // obstacle tracks over the robot's: an obstacle driving down the path shares its ground
+    for track in pic.obstacle_tracks {
+        polyline(
+            &mut s,
+            track,
+            r##"stroke="#e07b00" stroke-width="3.5" stroke-dasharray="5 4""##,
+        );
+        if let Some(&(x, y)) = track.last() {
+            let _ = writeln!(
+                s,
+                r##"<circle cx="{:.2}" cy="{:.2}" r="6" fill="#e07b00"/>"##,
+                px(x),
+                py(y)
+            );
+        }
     }
     let _ = writeln!(
         s,
@@ -183,7 +184,7 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
         ),
         (r##"stroke="#1f5fd6""##, "global path (optimised)"),
         (
-            r##"stroke="#e07b00" stroke-dasharray="2 3""##,
+            r##"stroke="#e07b00" stroke-dasharray="5 4""##,
             "moving obstacle",
         ),
     ];
