@@ -9,6 +9,7 @@
 
 use crate::config::{LocalPlannerConfig, Variant};
 use crate::obstacles::{DistanceField, ScanObstacles};
+use crate::tracks::{Track, Tracker, MAX_OBSTACLE_SPEED};
 use shared_types::messages::{DwaWeights, PlannerState, Twist2D};
 use std::f64::consts::PI;
 
@@ -17,15 +18,9 @@ type Point = (f64, f64);
 
 /// Scan points farther than this from every mapped obstacle are not on the map [m].
 pub const UNMAPPED_CLEARANCE: f64 = 0.1;
-/// Faster apparent motion of the unmapped points is a jump, not a velocity [m/s].
-pub const MAX_OBSTACLE_SPEED: f64 = 2.0;
-/// Weight of a new velocity sample in the unmapped points' estimate.
-const UNMAPPED_VELOCITY_GAIN: f64 = 0.3;
 /// Rollout points within this many memo cells of the robot get exact clearances (see
 /// `LocalPlannerConfig::clearance_memo_cell`).
 const MEMO_EXACT_CELLS: f64 = 3.0;
-/// Unmapped points slower than this are taken as standing still [m/s].
-const MOVING_SPEED: f64 = 0.05;
 
 /// The robot's state as the planner sees it: pose in the map frame and body velocity.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -231,11 +226,9 @@ pub struct LocalPlanner {
     config: LocalPlannerConfig,
     field: Option<DistanceField>,
     scan: ScanObstacles,
-    /// Scan points the map does not explain (something not on the map), which may move.
-    unmapped: ScanObstacles,
-    /// Their estimated common velocity [m/s] and the last centroid and time it came from.
-    unmapped_velocity: (f64, f64),
-    unmapped_track: Option<((f64, f64), f64)>,
+    /// Scan points the map does not explain (something not on the map), as tracked objects
+    /// that may move.
+    tracker: Tracker,
     split: (Vec<Point>, Vec<Point>),
     path: Vec<(f64, f64)>,
     sub_target: usize,
@@ -253,9 +246,7 @@ impl LocalPlanner {
             config,
             field: None,
             scan: ScanObstacles::default(),
-            unmapped: ScanObstacles::default(),
-            unmapped_velocity: (0.0, 0.0),
-            unmapped_track: None,
+            tracker: Tracker::default(),
             split: (Vec::new(), Vec::new()),
             path: Vec::new(),
             sub_target: 0,
@@ -353,44 +344,13 @@ impl LocalPlanner {
         }
         self.scan
             .set_points((pose.0, pose.1), &mapped, reach, bucket);
-        let centroid = (!unmapped.is_empty()).then(|| {
-            let n = unmapped.len() as f64;
-            (
-                unmapped.iter().map(|p| p.0).sum::<f64>() / n,
-                unmapped.iter().map(|p| p.1).sum::<f64>() / n,
-            )
-        });
-        match (centroid, self.unmapped_track) {
-            (Some(now), Some((before, t0))) if stamp_s > t0 => {
-                let dt = stamp_s - t0;
-                let v = ((now.0 - before.0) / dt, (now.1 - before.1) / dt);
-                // a jump (a different object, or one coming into view) is not a velocity
-                let plausible = v.0.hypot(v.1) <= MAX_OBSTACLE_SPEED;
-                let k = UNMAPPED_VELOCITY_GAIN;
-                self.unmapped_velocity = if plausible {
-                    (
-                        self.unmapped_velocity.0 + k * (v.0 - self.unmapped_velocity.0),
-                        self.unmapped_velocity.1 + k * (v.1 - self.unmapped_velocity.1),
-                    )
-                } else {
-                    (0.0, 0.0)
-                };
-                self.unmapped_track = Some((now, stamp_s));
-            }
-            (Some(now), _) => self.unmapped_track = Some((now, stamp_s)),
-            (None, _) => {
-                self.unmapped_track = None;
-                self.unmapped_velocity = (0.0, 0.0);
-            }
-        }
-        self.unmapped
-            .set_points((pose.0, pose.1), &unmapped, unmapped_reach, bucket);
+        self.tracker.update((pose.0, pose.1), &unmapped, stamp_s);
         self.split = (mapped, unmapped);
     }
 
-    /// The estimated velocity of what the scan sees that is not on the map [m/s].
-    pub fn unmapped_velocity(&self) -> (f64, f64) {
-        self.unmapped_velocity
+    /// What the scan sees that is not on the map, as tracked objects.
+    pub fn tracks(&self) -> &[Track] {
+        self.tracker.tracks()
     }
 
     /// Clearance of a point: the nearer of the static map and the scan, capped at `dist_cap`.
@@ -415,10 +375,9 @@ impl LocalPlanner {
         self.scan.clearance(x, y, map)
     }
 
-    /// `nearer` or the unmapped points, moved by their velocity for `tau`, when nearer.
+    /// `nearer` or the tracked objects, each moved by its velocity for `tau`, when nearer.
     fn moving_clearance(&self, x: f64, y: f64, tau: f64, nearer: f64) -> f64 {
-        let (vx, vy) = self.unmapped_velocity;
-        self.unmapped.clearance(x - vx * tau, y - vy * tau, nearer)
+        self.tracker.clearance(x, y, tau, nearer)
     }
 
     /// [`Self::clearance_at`] for rollouts: the static part through this cycle's memo (a lower
@@ -569,7 +528,7 @@ impl LocalPlanner {
             // An obstacle that is coming at the robot is not escaped by stopping: while
             // something unmapped moves, every reachable speed is a candidate too, and the
             // arc that keeps the most clearance wins (the slower one on a tie).
-            let escape = self.unmapped_velocity.0.hypot(self.unmapped_velocity.1) > MOVING_SPEED;
+            let escape = self.tracker.any_moving();
             let (s_lo, s_hi) = if escape { (v_lo, v_hi) } else { (v, v) };
             let mut best: (f64, f64, f64) = (f64::NEG_INFINITY, v, 0.0);
             for vv in window_samples(s_lo, s_hi, c.v_resolution) {
@@ -666,25 +625,10 @@ impl LocalPlanner {
     /// nothing moves or nothing comes closer. A velocity-obstacle test beyond the rollout.
     fn closest_approach(&self, end: (f64, f64, f64), v: f64, t_end: f64, cap: f64) -> f64 {
         let horizon = self.config.obstacle_horizon;
-        let (ox, oy) = self.unmapped_velocity;
-        if horizon <= 0.0 || ox.hypot(oy) <= MOVING_SPEED {
+        if horizon <= 0.0 {
             return cap;
         }
-        // relative velocity of the points seen from the robot
-        let (qx, qy) = (ox - v * end.2.cos(), oy - v * end.2.sin());
-        let q2 = qx * qx + qy * qy;
-        let mut best2 = cap * cap;
-        for &(px, py) in self.unmapped.points() {
-            let (dx, dy) = (px + ox * t_end - end.0, py + oy * t_end - end.1);
-            let t = if q2 > 0.0 {
-                (-(dx * qx + dy * qy) / q2).clamp(0.0, horizon)
-            } else {
-                0.0
-            };
-            let (mx, my) = (dx + qx * t, dy + qy * t);
-            best2 = best2.min(mx * mx + my * my);
-        }
-        best2.sqrt()
+        self.tracker.closest_approach(end, v, t_end, horizon, cap)
     }
 
     /// Rolls (v, w) out for `steps` (eq. 4) and scores it; `None` when inadmissible.
@@ -873,7 +817,8 @@ mod tests {
             let ranges = scan_of_disc(pose, centre, 0.3);
             lp.set_scan(pose, 0.0, 1f64.to_radians(), &ranges, 0.05, 30.0, t);
         }
-        let (vx, vy) = lp.unmapped_velocity();
+        assert_eq!(lp.tracks().len(), 1, "{:?}", lp.tracks());
+        let (vx, vy) = lp.tracks()[0].velocity;
         assert!(
             (vx + 0.5).abs() < 0.1 && vy.abs() < 0.05,
             "velocity {vx}, {vy}"

@@ -3,6 +3,8 @@
 //!
 //! - [`config`]: [`LocalPlannerConfig`] with the defaults of Tables III and IV.
 //! - [`obstacles`]: the static map's distance field and the scan's bucketed points.
+//! - [`tracks`]: scan points the map does not explain, cut into objects and tracked from scan
+//!   to scan, each with its own velocity.
 //! - [`dwa`]: the window, the motion model (eq. 4), the evaluation (eq. 5, 6), the adaptive
 //!   weights (Sec. III.A), sub-target tracking (Sec. IV) and the progress checker.
 //!
@@ -26,6 +28,7 @@ pub mod bench;
 pub mod config;
 pub mod dwa;
 pub mod obstacles;
+pub mod tracks;
 
 pub use config::{LocalPlannerConfig, Variant};
 pub use dwa::{Decision, LocalPlanner, RobotState};

@@ -229,3 +229,24 @@ fn an_obstacle_driving_head_on_along_the_path_is_avoided() {
     assert!(r.min_gap_to_mover > 0.0);
     assert!(r.reached, "did not get back to its path and to the goal");
 }
+
+#[test]
+fn a_head_on_obstacle_is_avoided_beside_a_parked_one_each_tracked_on_its_own() {
+    // The head-on disc of the test above, and a parked disc (not on the map) 1 m to the right
+    // of the path ahead. One velocity for everything unmapped would average the two.
+    let dir = (-0.894, -0.447);
+    let mover = Mover {
+        start: (13.0, 8.0),
+        velocity: (0.4 * dir.0, 0.4 * dir.1),
+        radius: 0.3,
+    };
+    let parked = ((7.02, 3.9), 0.3);
+    let r = run(Variant::Smoothed, &[mover], &[parked], 200.0);
+    eprintln!(
+        "head-on beside a parked obstacle: reached {} in {:.1} s, {:.2} m, gap {:.2} m, clearance {:.2} m, collided {}",
+        r.reached, r.time_s, r.driven_m, r.min_gap_to_mover, r.min_clearance, r.collided
+    );
+    assert!(!r.collided, "collided");
+    assert!(r.min_gap_to_mover > 0.0);
+    assert!(r.reached, "did not get back to its path and to the goal");
+}

@@ -1,0 +1,265 @@
+//! What the scan sees that the map does not explain, cut into objects and tracked from scan to
+//! scan, each with its own velocity: two people walking different ways, or a parked cart beside
+//! a moving one, are not averaged into one motion.
+//!
+//! Segmentation: the points sorted by bearing from the robot (beam order) split wherever two
+//! neighbours lie more than [`CLUSTER_GAP`] apart. Association: each object goes to the track
+//! whose predicted centroid is nearest, within what [`MAX_OBSTACLE_SPEED`] allows since the
+//! last scan; its velocity is an exponentially weighted mean of the centroid's motion.
+
+/// A point in the map frame [m].
+pub type Point = (f64, f64);
+
+/// Scan points farther apart than this belong to different objects [m].
+pub const CLUSTER_GAP: f64 = 0.3;
+/// Faster apparent motion is a jump (another object, or one coming into view), not a
+/// velocity [m/s].
+pub const MAX_OBSTACLE_SPEED: f64 = 2.0;
+/// Weight of a new velocity sample in a track's estimate.
+const VELOCITY_GAIN: f64 = 0.3;
+/// Objects slower than this are taken as standing still [m/s].
+pub const MOVING_SPEED: f64 = 0.05;
+
+/// One object: its points in the latest scan and its estimated motion.
+#[derive(Debug, Clone, Default)]
+pub struct Track {
+    /// Mean of its points [m].
+    pub centroid: Point,
+    /// Estimated velocity [m/s] (zero until it was seen twice).
+    pub velocity: (f64, f64),
+    /// Distance from the centroid to its farthest point [m].
+    pub radius: f64,
+    /// Its points in the latest scan (map frame).
+    pub points: Vec<Point>,
+    stamp: f64,
+}
+
+impl Track {
+    /// True when it moves faster than [`MOVING_SPEED`].
+    pub fn moves(&self) -> bool {
+        self.velocity.0.hypot(self.velocity.1) > MOVING_SPEED
+    }
+}
+
+/// The tracks of the latest scan, with buffers reused from scan to scan.
+#[derive(Debug, Clone, Default)]
+pub struct Tracker {
+    tracks: Vec<Track>,
+    previous: Vec<Track>,
+    order: Vec<(f64, Point)>,
+}
+
+impl Tracker {
+    /// The tracks of the latest scan.
+    pub fn tracks(&self) -> &[Track] {
+        &self.tracks
+    }
+
+    /// True when any track moves.
+    pub fn any_moving(&self) -> bool {
+        self.tracks.iter().any(Track::moves)
+    }
+
+    /// Replaces the tracks with the objects among `points` (seen from `robot` at `stamp_s`),
+    /// each carrying on the velocity of the previous track it continues.
+    pub fn update(&mut self, robot: Point, points: &[Point], stamp_s: f64) {
+        std::mem::swap(&mut self.tracks, &mut self.previous);
+        let mut spare: Vec<Track> = std::mem::take(&mut self.tracks);
+        // beam order
+        self.order.clear();
+        self.order.extend(
+            points
+                .iter()
+                .map(|&p| ((p.1 - robot.1).atan2(p.0 - robot.0), p)),
+        );
+        self.order.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut current: Option<Track> = None;
+        let mut last: Option<Point> = None;
+        for &(_, p) in &self.order {
+            let split = last.is_none_or(|q| (p.0 - q.0).hypot(p.1 - q.1) > CLUSTER_GAP);
+            if split {
+                if let Some(t) = current.take() {
+                    self.tracks.push(t);
+                }
+                let mut t = spare.pop().unwrap_or_default();
+                t.points.clear();
+                current = Some(t);
+            }
+            current.as_mut().expect("a track is open").points.push(p);
+            last = Some(p);
+        }
+        if let Some(t) = current.take() {
+            self.tracks.push(t);
+        }
+        // the first and last objects meet across the bearing's wrap-around
+        if self.tracks.len() > 1 {
+            let (first, last) = (
+                self.tracks[0].points[0],
+                *self.tracks.last().unwrap().points.last().unwrap(),
+            );
+            if (first.0 - last.0).hypot(first.1 - last.1) <= CLUSTER_GAP {
+                let tail = self.tracks.pop().unwrap();
+                self.tracks[0].points.extend_from_slice(&tail.points);
+            }
+        }
+        for t in &mut self.tracks {
+            let n = t.points.len() as f64;
+            t.centroid = (
+                t.points.iter().map(|p| p.0).sum::<f64>() / n,
+                t.points.iter().map(|p| p.1).sum::<f64>() / n,
+            );
+            let c = t.centroid;
+            t.radius = t
+                .points
+                .iter()
+                .map(|p| (p.0 - c.0).hypot(p.1 - c.1))
+                .fold(0.0, f64::max);
+            t.stamp = stamp_s;
+            t.velocity = (0.0, 0.0);
+            // continue the nearest previous track that could have come here
+            let mut best: Option<(f64, &Track)> = None;
+            for prev in &self.previous {
+                let dt = stamp_s - prev.stamp;
+                if dt <= 0.0 {
+                    continue;
+                }
+                let predicted = (
+                    prev.centroid.0 + prev.velocity.0 * dt,
+                    prev.centroid.1 + prev.velocity.1 * dt,
+                );
+                let d = (c.0 - predicted.0).hypot(c.1 - predicted.1);
+                if d <= MAX_OBSTACLE_SPEED * dt + CLUSTER_GAP && best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, prev));
+                }
+            }
+            if let Some((_, prev)) = best {
+                let dt = stamp_s - prev.stamp;
+                let v = ((c.0 - prev.centroid.0) / dt, (c.1 - prev.centroid.1) / dt);
+                if v.0.hypot(v.1) <= MAX_OBSTACLE_SPEED {
+                    t.velocity = (
+                        prev.velocity.0 + VELOCITY_GAIN * (v.0 - prev.velocity.0),
+                        prev.velocity.1 + VELOCITY_GAIN * (v.1 - prev.velocity.1),
+                    );
+                }
+            }
+        }
+        spare.append(&mut self.previous);
+        self.previous = spare;
+    }
+
+    /// The distance from (x, y) to the nearest tracked point, each track moved by its velocity
+    /// for `tau` [s]; `cap` when none is nearer.
+    pub fn clearance(&self, x: f64, y: f64, tau: f64, cap: f64) -> f64 {
+        let mut best = cap;
+        for t in &self.tracks {
+            let (dx, dy) = (t.velocity.0 * tau, t.velocity.1 * tau);
+            let (qx, qy) = (x - dx, y - dy);
+            // the whole object is farther than the best so far
+            if (qx - t.centroid.0).hypot(qy - t.centroid.1) - t.radius >= best {
+                continue;
+            }
+            let mut best2 = best * best;
+            for &(px, py) in &t.points {
+                best2 = best2.min((px - qx) * (px - qx) + (py - qy) * (py - qy));
+            }
+            best = best2.sqrt();
+        }
+        best
+    }
+
+    /// The closest the robot comes to a moving track after a rollout that ends at `end` (x, y,
+    /// heading) at time `t_end` with speed `v`, when both go on straight for `horizon` [s];
+    /// `cap` when nothing moves or nothing comes nearer.
+    pub fn closest_approach(
+        &self,
+        end: (f64, f64, f64),
+        v: f64,
+        t_end: f64,
+        horizon: f64,
+        cap: f64,
+    ) -> f64 {
+        let mut best2 = cap * cap;
+        for t in self.tracks.iter().filter(|t| t.moves()) {
+            let (ox, oy) = t.velocity;
+            // the track's points relative to the robot, and their relative velocity
+            let (qx, qy) = (ox - v * end.2.cos(), oy - v * end.2.sin());
+            let q2 = qx * qx + qy * qy;
+            for &(px, py) in &t.points {
+                let (dx, dy) = (px + ox * t_end - end.0, py + oy * t_end - end.1);
+                let s = if q2 > 0.0 {
+                    (-(dx * qx + dy * qy) / q2).clamp(0.0, horizon)
+                } else {
+                    0.0
+                };
+                let (mx, my) = (dx + qx * s, dy + qy * s);
+                best2 = best2.min(mx * mx + my * my);
+            }
+        }
+        best2.sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points on a circle's near half, as a scan from `robot` sees it.
+    fn disc(centre: Point, radius: f64, robot: Point) -> Vec<Point> {
+        let facing = (robot.1 - centre.1).atan2(robot.0 - centre.0);
+        (0..15)
+            .map(|i| {
+                let a = facing + (i as f64 - 7.0) * 0.2;
+                (centre.0 + radius * a.cos(), centre.1 + radius * a.sin())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn two_objects_moving_apart_get_their_own_velocities() {
+        let mut tr = Tracker::default();
+        let robot = (0.0, 0.0);
+        for k in 0..12 {
+            let t = k as f64 * 0.1;
+            let mut pts = disc((4.0, 1.5 + 0.5 * t), 0.3, robot);
+            pts.extend(disc((4.0 - 0.4 * t, -1.5), 0.3, robot));
+            pts.extend(disc((-3.0, 0.0), 0.5, robot)); // a parked cart
+            tr.update(robot, &pts, t);
+        }
+        assert_eq!(tr.tracks().len(), 3, "{:?}", tr.tracks());
+        let v_of = |y_sign: f64| {
+            tr.tracks()
+                .iter()
+                .find(|t| t.centroid.0 > 0.0 && t.centroid.1 * y_sign > 0.5)
+                .unwrap()
+                .velocity
+        };
+        let (up, left) = (v_of(1.0), v_of(-1.0));
+        assert!((up.0).abs() < 0.05 && (up.1 - 0.5).abs() < 0.1, "{up:?}");
+        assert!(
+            (left.0 + 0.4).abs() < 0.1 && left.1.abs() < 0.05,
+            "{left:?}"
+        );
+        let cart = tr.tracks().iter().find(|t| t.centroid.0 < 0.0).unwrap();
+        assert!(!cart.moves(), "{:?}", cart.velocity);
+        // a rollout's clearance sees each object moved by its own velocity: where the upward
+        // one's top point will be in 1 s, it is there then, and about half a metre away now
+        let upward = tr.tracks().iter().find(|t| t.centroid.1 > 0.5).unwrap();
+        let p = *upward
+            .points
+            .iter()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap();
+        let (x, y) = (p.0 + upward.velocity.0, p.1 + upward.velocity.1);
+        assert!(tr.clearance(x, y, 1.0, 5.0) < 1e-9);
+        let now = tr.clearance(x, y, 0.0, 5.0);
+        assert!(now > 0.4, "{now}");
+    }
+
+    #[test]
+    fn a_jump_is_not_a_velocity() {
+        let mut tr = Tracker::default();
+        tr.update((0.0, 0.0), &disc((3.0, 0.0), 0.3, (0.0, 0.0)), 0.0);
+        tr.update((0.0, 0.0), &disc((3.0, 2.0), 0.3, (0.0, 0.0)), 0.1);
+        assert!(!tr.any_moving(), "{:?}", tr.tracks());
+    }
+}
