@@ -79,6 +79,28 @@ fn fig10_an_obstacle_driving_at_the_robot_is_avoided_and_the_goal_reached() {
 }
 
 #[test]
+fn a_crowd_of_obstacles_not_on_the_map_is_avoided_each_tracked_on_its_own() {
+    // crowd.toml: the Fig. 10 obstacle, a parked box beside the path and one pacing across
+    // the robot's way beyond the passage, all seen only by the laser
+    let (ns, out) = (namespace("crowd"), out_dir("crowd"));
+    let (code, stdout, stderr) = launch_run(
+        &launch_file("crowd.toml"),
+        &ns,
+        &out,
+        &["--clock", "lockstep"],
+    );
+    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
+    let r = report(&out);
+    assert_eq!(r["outcome"], "reached");
+    assert_eq!(r["collisions"], 0);
+    let gap = r["min_obstacle_gap_m"]
+        .as_f64()
+        .expect("min_obstacle_gap_m");
+    assert!(gap > 0.0, "touched a moving obstacle: gap {gap}");
+    assert_clean(&ns);
+}
+
+#[test]
 fn realtime_run_reports_a_complete_latency_histogram() {
     let (ns, out) = (namespace("paper-realtime"), out_dir("paper-realtime"));
     let (code, stdout, stderr) = launch_run(

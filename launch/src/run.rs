@@ -386,6 +386,7 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
         path: &opt_path,
         trajectory: &sup.trajectory,
         obstacle_tracks: &sup.obstacle_tracks,
+        scenario_obstacles: &lf.scenario.obstacles,
         start: (start[0], start[1]),
         goal: (goal[0], goal[1]),
         max_speed,

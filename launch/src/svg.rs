@@ -18,6 +18,8 @@ pub struct Picture<'a> {
     pub trajectory: &'a [(f64, f64, f64)],
     /// Tracks of moving obstacles.
     pub obstacle_tracks: &'a [Vec<(f64, f64)>],
+    /// The scenario's obstacles (the static ones are drawn where they stand).
+    pub scenario_obstacles: &'a [sim_base::world::ObstacleSpec],
     /// Start and goal.
     pub start: (f64, f64),
     /// Goal.
@@ -45,7 +47,7 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
         info.height as f64 * info.resolution,
     );
     let scale = 900.0 / w_m.max(h_m); // px per metre
-    let (margin, legend_h) = (20.0, 90.0);
+    let (margin, legend_h) = (20.0, 110.0);
     let (width, height) = (
         w_m * scale + 2.0 * margin,
         h_m * scale + 2.0 * margin + legend_h,
@@ -133,6 +135,27 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
             speed_colour(b.2, pic.max_speed)
         );
     }
+    // the scenario's static obstacles (not on the map: the planners see them only by laser)
+    for o in pic.scenario_obstacles.iter().filter(|o| !o.moves()) {
+        let style = r##"fill="#e07b00" fill-opacity="0.35" stroke="#e07b00" stroke-width="2""##;
+        let _ = match o.shape {
+            sim_base::world::ShapeKind::Circle => writeln!(
+                s,
+                r#"<circle cx="{:.2}" cy="{:.2}" r="{:.2}" {style}/>"#,
+                px(o.start[0]),
+                py(o.start[1]),
+                o.radius * scale
+            ),
+            sim_base::world::ShapeKind::Box => writeln!(
+                s,
+                r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" {style}/>"#,
+                px(o.start[0] - o.size[0] / 2.0),
+                py(o.start[1] + o.size[1] / 2.0),
+                o.size[0] * scale,
+                o.size[1] * scale
+            ),
+        };
+    }
     // obstacle tracks over the robot's: an obstacle driving down the path shares its ground
     for track in pic.obstacle_tracks {
         polyline(
@@ -179,20 +202,27 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
     let lx = margin + bar * scale + 40.0;
     let entries = [
         (
-            r##"stroke="#888" stroke-dasharray="6 4""##,
+            r##"stroke="#888" stroke-width="3" stroke-dasharray="6 4""##,
             "global path (search)",
         ),
-        (r##"stroke="#1f5fd6""##, "global path (optimised)"),
         (
-            r##"stroke="#e07b00" stroke-dasharray="5 4""##,
+            r##"stroke="#1f5fd6" stroke-width="3""##,
+            "global path (optimised)",
+        ),
+        (
+            r##"stroke="#e07b00" stroke-width="3" stroke-dasharray="5 4""##,
             "moving obstacle",
+        ),
+        (
+            r##"stroke="#e07b00" stroke-opacity="0.45" stroke-width="8""##,
+            "obstacle not on the map",
         ),
     ];
     for (i, (style, label)) in entries.iter().enumerate() {
         let y = by + i as f64 * 18.0;
         let _ = writeln!(
             s,
-            r#"<line x1="{lx:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke-width="3" {style}/><text x="{:.1}" y="{:.1}">{label}</text>"#,
+            r#"<line x1="{lx:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" {style}/><text x="{:.1}" y="{:.1}">{label}</text>"#,
             lx + 30.0,
             lx + 38.0,
             y + 4.0
@@ -249,6 +279,7 @@ mod tests {
             raw_path: &path,
             path: &path,
             trajectory: &traj,
+            scenario_obstacles: &[sim_base::world::ObstacleSpec::circle(0.3, [7.0, 4.0], None)],
             start: (3.0, 3.0),
             goal: (28.0, 20.0),
             max_speed: 1.0,
@@ -256,6 +287,10 @@ mod tests {
         };
         let svg = render(&grid, &pic);
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        assert!(
+            svg.contains("fill-opacity=\"0.35\""),
+            "the static obstacle is not drawn"
+        );
         assert!(svg.contains("t &lt;1&gt;"));
         assert!(svg.matches("<line").count() >= 2);
     }
