@@ -50,54 +50,41 @@ fn paper_scenario_reaches_the_goal_in_lockstep() {
     assert_clean(&ns);
 }
 
-#[test]
-fn fig10_an_obstacle_driving_at_the_robot_is_avoided_and_the_goal_reached() {
-    // paper-dynamic.toml: a disc drives down the path at the robot; the local planner sees it
-    // only through sim-base's laser
-    let (ns, out) = (namespace("paper-dynamic"), out_dir("paper-dynamic"));
-    let (code, stdout, stderr) = launch_run(
-        &launch_file("paper-dynamic.toml"),
-        &ns,
-        &out,
-        &["--clock", "lockstep"],
-    );
-    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
+/// Runs a launch file with moving obstacles in lockstep: the goal is reached, nothing is hit,
+/// and the moving obstacles' tracks are drawn.
+fn assert_moving_obstacles_avoided(file: &str) {
+    let (ns, out) = (namespace(file), out_dir(file));
+    let (code, stdout, stderr) =
+        launch_run(&launch_file(file), &ns, &out, &["--clock", "lockstep"]);
+    assert_eq!(code, 0, "{file}: stdout {stdout}\nstderr {stderr}");
     let r = report(&out);
-    assert_eq!(r["outcome"], "reached");
-    assert_eq!(r["collisions"], 0);
+    assert_eq!(r["outcome"], "reached", "{file}");
+    assert_eq!(r["collisions"], 0, "{file}");
     let gap = r["min_obstacle_gap_m"]
         .as_f64()
         .expect("min_obstacle_gap_m");
-    assert!(gap > 0.0, "touched the moving obstacle: gap {gap}");
+    assert!(gap > 0.0, "{file}: touched a moving obstacle: gap {gap}");
     assert!(r["min_clearance_m"].as_f64().unwrap() > 0.0);
     let svg = std::fs::read_to_string(out.join("run.svg")).unwrap();
     assert!(
         svg.contains("moving obstacle"),
-        "the obstacle's track is not drawn"
+        "{file}: no obstacle track drawn"
     );
     assert_clean(&ns);
 }
 
 #[test]
+fn fig10_an_obstacle_driving_at_the_robot_is_avoided_and_the_goal_reached() {
+    // a disc drives down the path at the robot; the local planner sees it only through
+    // sim-base's laser
+    assert_moving_obstacles_avoided("paper-dynamic.toml");
+}
+
+#[test]
 fn a_crowd_of_obstacles_not_on_the_map_is_avoided_each_tracked_on_its_own() {
-    // crowd.toml: the Fig. 10 obstacle, a parked box beside the path and one pacing across
-    // the robot's way beyond the passage, all seen only by the laser
-    let (ns, out) = (namespace("crowd"), out_dir("crowd"));
-    let (code, stdout, stderr) = launch_run(
-        &launch_file("crowd.toml"),
-        &ns,
-        &out,
-        &["--clock", "lockstep"],
-    );
-    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
-    let r = report(&out);
-    assert_eq!(r["outcome"], "reached");
-    assert_eq!(r["collisions"], 0);
-    let gap = r["min_obstacle_gap_m"]
-        .as_f64()
-        .expect("min_obstacle_gap_m");
-    assert!(gap > 0.0, "touched a moving obstacle: gap {gap}");
-    assert_clean(&ns);
+    // the Fig. 10 obstacle, a parked box beside the path and one pacing across the robot's
+    // way beyond the passage, all seen only by the laser
+    assert_moving_obstacles_avoided("crowd.toml");
 }
 
 #[test]
