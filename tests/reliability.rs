@@ -6,7 +6,7 @@ use std::sync::Arc;
 use zeronav::{assert_clean, launch_file, launch_run, namespace, out_dir, report};
 
 /// The base's command timeout, the control period and its emergency braking from full speed
-/// (1.0 m/s at 2.0 m/s^2), as `paper.toml` sets them [s].
+/// (1.0 m/s at 2.0 m/s^2), as `paper.toml` sets them \[s\].
 const CMD_TIMEOUT_S: f64 = 0.5;
 const TICK_S: f64 = 0.1;
 const BRAKING_S: f64 = 0.5;

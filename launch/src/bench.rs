@@ -53,7 +53,7 @@ fn cpu_seconds_self() -> f64 {
     t(u.ru_utime) + t(u.ru_stime)
 }
 
-/// Waits for `child` and returns its CPU time [s].
+/// Waits for `child` and returns its CPU time \[s\].
 fn reap_cpu(child: Child) -> f64 {
     let pid = child.id() as i32;
     let mut status = 0;
@@ -95,9 +95,9 @@ fn this_exe() -> anyhow::Result<std::path::PathBuf> {
 /// same code, so the two measure one thing.
 pub trait Exchange {
     /// Sends one odometry-sized message and waits for the command that answers it; returns
-    /// the round trip [ns].
+    /// the round trip \[ns\].
     fn round_trip(&mut self) -> anyhow::Result<u64>;
-    /// Stops the peer and returns its CPU time [s].
+    /// Stops the peer and returns its CPU time \[s\].
     fn finish(self) -> f64;
 }
 

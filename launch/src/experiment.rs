@@ -17,7 +17,7 @@ mod paper {
     /// Table II: (points, turning points, length m).
     pub const TABLE2_BEFORE: (f64, f64, f64) = (17.0, 9.0, 32.7);
     pub const TABLE2_AFTER: (f64, f64, f64) = (6.0, 4.0, 32.0);
-    /// Table V: driven length [m].
+    /// Table V: driven length \[m\].
     pub const TABLE5_FUSION: f64 = 32.68;
     pub const TABLE5_SMOOTHED: f64 = 31.89;
 }

@@ -56,7 +56,7 @@ fn yes() -> bool {
 pub struct ScenarioSpec {
     /// Start pose [x, y, yaw] [m, m, rad].
     pub start: [f64; 3],
-    /// Goal [x, y] [m].
+    /// Goal [x, y] \[m\].
     pub goal: [f64; 2],
     /// Obstacles the planner's map does not show (static or moving).
     #[serde(default)]
@@ -67,8 +67,8 @@ pub struct ScenarioSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotSpec {
-    /// Footprint radius [m]; sets the planner's inflation, the DWA's radius and the base's
-    /// footprint. Default 0.2.
+    /// Footprint radius \[m\]; sets the DWA's radius, the base's footprint and, with the DWA's
+    /// safety margin, the global planner's inflation. Default 0.2.
     pub radius: f64,
 }
 
@@ -93,10 +93,10 @@ pub struct LaunchFile {
     /// Realtime only: how many times faster than the wall clock. Default 1.
     #[serde(default = "one")]
     pub time_scale: f64,
-    /// Control-loop rate [Hz]. Default 10 (the paper's 0.1 s).
+    /// Control-loop rate \[Hz\]. Default 10 (the paper's 0.1 s).
     #[serde(default = "ten")]
     pub rate: f64,
-    /// The run ends as a timeout after this much simulated time [s]. Default 300.
+    /// The run ends as a timeout after this much simulated time \[s\]. Default 300.
     #[serde(default = "three_hundred")]
     pub time_limit_s: f64,
     /// How the base waits for commands and the local planner for odometry: block, spin or

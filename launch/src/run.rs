@@ -68,7 +68,7 @@ impl Outcome {
     }
 }
 
-/// The simulated time without 0.5 m of progress after which a run is `stuck` [s].
+/// The simulated time without 0.5 m of progress after which a run is `stuck` \[s\].
 const STUCK_AFTER_S: f64 = 60.0;
 /// A stop of the robot counts as caused by a fault only this soon after it [simulated s]
 /// (command timeout 0.5 s + a tick + emergency braking from full speed 0.5 s, with margin).

@@ -13,16 +13,16 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// A pose on the plane: position [m] and heading [rad], in the map frame.
+/// A pose on the plane: position \[m\] and heading \[rad\], in the map frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 #[type_name("zeronav::Pose2D")]
 pub struct Pose2D {
-    /// x [m].
+    /// x \[m\].
     pub x: f64,
-    /// y [m].
+    /// y \[m\].
     pub y: f64,
-    /// Heading [rad], counter-clockwise from +x.
+    /// Heading \[rad\], counter-clockwise from +x.
     pub yaw: f64,
 }
 
@@ -119,7 +119,7 @@ pub struct Odometry {
 
 /// Header of the `scan` topic; the ranges follow as an `[f32]` slice of `count` values.
 ///
-/// As ROS `sensor_msgs/LaserScan`: beam i points at `angle_min + i * angle_increment` [rad] in
+/// As ROS `sensor_msgs/LaserScan`: beam i points at `angle_min + i * angle_increment` \[rad\] in
 /// the laser frame (the robot's body frame, laser at the robot centre); a beam that hits
 /// nothing within `range_max` reads `+inf`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -132,13 +132,13 @@ pub struct ScanHeader {
     pub stamp_ns: u64,
     /// The robot's pose when the scan was taken, in the map frame.
     pub pose: Pose2D,
-    /// Angle of the first beam [rad].
+    /// Angle of the first beam \[rad\].
     pub angle_min: f32,
-    /// Angle between beams [rad].
+    /// Angle between beams \[rad\].
     pub angle_increment: f32,
-    /// Readings below this are invalid [m].
+    /// Readings below this are invalid \[m\].
     pub range_min: f32,
-    /// Readings above this are invalid; +inf means "nothing hit" [m].
+    /// Readings above this are invalid; +inf means "nothing hit" \[m\].
     pub range_max: f32,
     /// Number of beams, equal to the slice length.
     pub count: u32,
@@ -194,9 +194,9 @@ pub struct PlanHeader {
     pub stamp_ns: u64,
     /// The `seq` of the goal this plan answers.
     pub goal_seq: u64,
-    /// Length of the path [m] (sum of its segments).
+    /// Length of the path \[m\] (sum of its segments).
     pub length_m: f64,
-    /// Length of the search's path before point optimisation [m].
+    /// Length of the search's path before point optimisation \[m\].
     pub raw_length_m: f64,
     /// A [`PlanStatus`] as `u32`.
     pub status: u32,
@@ -344,7 +344,7 @@ pub enum StatusEvent {
     Error = 2,
     /// A received message was refused; `code` is the topic's index, `text` the reason.
     Rejected = 3,
-    /// global-planner: a plan was published (`value` = length [m]).
+    /// global-planner: a plan was published (`value` = length \[m\]).
     Planned = 4,
     /// global-planner: no path to the goal (`text` says why).
     NoPath = 5,
@@ -462,7 +462,7 @@ impl Status {
 /// Most moving obstacles whose positions [`SimTruth`] carries.
 pub const TRUTH_OBSTACLES: usize = 8;
 
-/// Percentiles of one latency distribution [ns].
+/// Percentiles of one latency distribution \[ns\].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
 #[type_name("zeronav::LatencySummary")]
@@ -489,19 +489,19 @@ pub struct LatencySummary {
 pub struct SimTruth {
     /// Tick number (the odometry's seq).
     pub seq: u64,
-    /// Simulated time [ns].
+    /// Simulated time \[ns\].
     pub sim_time_ns: u64,
     /// True pose.
     pub pose: Pose2D,
     /// True velocity.
     pub twist: Twist2D,
-    /// Distance driven so far [m].
+    /// Distance driven so far \[m\].
     pub driven_m: f64,
-    /// Integral of |w| dt so far [rad].
+    /// Integral of |w| dt so far \[rad\].
     pub turning_rad: f64,
-    /// Smallest surface-to-surface distance to any obstacle so far [m].
+    /// Smallest surface-to-surface distance to any obstacle so far \[m\].
     pub min_clearance_m: f64,
-    /// Smallest surface-to-surface distance to a moving obstacle so far [m] (+inf: none).
+    /// Smallest surface-to-surface distance to a moving obstacle so far \[m\] (+inf: none).
     pub min_obstacle_gap_m: f64,
     /// Where the first collision happened (valid when `collisions` > 0).
     pub collision_pose: Pose2D,

@@ -12,7 +12,7 @@ pub mod limits {
     pub const MAX_GRID_CELLS: usize = 1 << 28;
     /// Largest grid resolution [m/cell].
     pub const MAX_RESOLUTION: f64 = 1000.0;
-    /// Largest coordinate accepted anywhere [m]: a kilometre-scale map is plenty for a mobile
+    /// Largest coordinate accepted anywhere \[m\]: a kilometre-scale map is plenty for a mobile
     /// robot, and it keeps arithmetic on positions far from overflow.
     pub const MAX_COORDINATE: f64 = 1.0e6;
     /// Most beams in one scan.

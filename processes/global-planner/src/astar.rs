@@ -4,7 +4,7 @@
 //! Both run on one engine: flat arrays indexed by padded cell, a bucketed open list with
 //! lazy deletion, generation stamps instead of clearing arrays between searches, and no hashing.
 //! Parents are not stored: a cell's state word records the move that reached it.
-//! A step's cost is `(a + c * s(target)) * length` [m]; the priority adds `b * h(n)`, with
+//! A step's cost is `(a + c * s(target)) * length` \[m\]; the priority adds `b * h(n)`, with
 //! h the Euclidean distance to the goal (eq. 2). PAPER-NOTES: s is weighted by the step length
 //! and normalised by the window size so the cost does not depend on the grid's resolution; on
 //! the paper's 1 m grid a unit step costs the paper's count / 8.

@@ -41,16 +41,16 @@ pub struct GlobalPlannerConfig {
     /// uses it. Default 0.5: on the paper map this keeps the path in the middle of the 3-cell
     /// passage (Fig. 5) while lengthening it by under 2 %.
     pub safety_weight: f64,
-    /// Radius of the window in which s(n) counts occupied cells [m]. Default 1.0 (the 8
+    /// Radius of the window in which s(n) counts occupied cells \[m\]. Default 1.0 (the 8
     /// neighbours on the paper's 1 m grid).
     pub safety_window_m: f64,
     /// Run the path-point optimisation (Sec. II.E). Default true.
     pub optimize: bool,
-    /// Line-of-sight shortcuts keep more than this clearance from obstacle cell squares [m].
+    /// Line-of-sight shortcuts keep more than this clearance from obstacle cell squares \[m\].
     /// Default 0.5 (half a cell of the paper's grid).
     pub safety_threshold_m: f64,
     /// Cells whose centre is closer than this to an occupied cell's square are not traversable
-    /// [m]; the process sets it to the robot radius. Default 0.
+    /// \[m\]; the process sets it to the robot radius. Default 0.
     pub inflation_radius_m: f64,
     /// Treat unknown cells (-1) as occupied. Default true.
     pub unknown_is_occupied: bool,

@@ -84,7 +84,7 @@ impl Costmap {
     }
 }
 
-/// Blocks every cell whose centre is closer than `radius` [m] to an obstacle cell's square.
+/// Blocks every cell whose centre is closer than `radius` \[m\] to an obstacle cell's square.
 fn inflate(info: &GridInfo, obstacle: &[bool], radius: f64, stride: usize, blocked: &mut [bool]) {
     if radius <= 0.0 {
         return;

@@ -44,33 +44,33 @@ pub enum PlanError {
     /// The start lies outside the map.
     #[error("start ({x}, {y}) is outside the map")]
     StartOutsideMap {
-        /// x [m].
+        /// x \[m\].
         x: f64,
-        /// y [m].
+        /// y \[m\].
         y: f64,
     },
     /// The goal lies outside the map.
     #[error("goal ({x}, {y}) is outside the map")]
     GoalOutsideMap {
-        /// x [m].
+        /// x \[m\].
         x: f64,
-        /// y [m].
+        /// y \[m\].
         y: f64,
     },
     /// The start cell is an obstacle or within the inflation radius of one.
     #[error("start ({x}, {y}) is in an obstacle (or within the inflation radius of one)")]
     StartOccupied {
-        /// x [m].
+        /// x \[m\].
         x: f64,
-        /// y [m].
+        /// y \[m\].
         y: f64,
     },
     /// The goal cell is an obstacle or within the inflation radius of one.
     #[error("goal ({x}, {y}) is in an obstacle (or within the inflation radius of one)")]
     GoalOccupied {
-        /// x [m].
+        /// x \[m\].
         x: f64,
-        /// y [m].
+        /// y \[m\].
         y: f64,
     },
     /// No path connects start and goal.
@@ -156,7 +156,7 @@ impl Planner {
             .is_some_and(|(c, r)| !self.costmap.blocked[self.costmap.index(c, r)])
     }
 
-    /// The centre of the traversable cell nearest to `p` within `max_m` [m], if any.
+    /// The centre of the traversable cell nearest to `p` within `max_m` \[m\], if any.
     pub fn nearest_free(&self, p: Point, max_m: f64) -> Option<Point> {
         let info = self.costmap.info;
         let (gx, gy) = info.world_to_grid(p.x, p.y);

@@ -11,7 +11,7 @@ use shared_types::topics::*;
 use std::time::{Duration, Instant};
 
 /// How far the planner looks for a free cell when the robot's own cell is blocked (e.g. it
-/// stands within the inflation radius of a wall) [m].
+/// stands within the inflation radius of a wall) \[m\].
 const START_SEARCH_RADIUS_M: f64 = 1.0;
 /// Replans asked for by a blocked local planner are at most this frequent, in the robot's time
 /// (the odometry's): a lockstep run is faster than the wall clock.
@@ -23,13 +23,13 @@ struct State {
     planner: Option<(u64, Planner)>,
     goal: Option<Goal>,
     pose: Option<Pose2D>,
-    /// The robot's time of the latest odometry [ns].
+    /// The robot's time of the latest odometry \[ns\].
     robot_time_ns: u64,
     pending: bool,
     /// The local planner reported `blocked` (its reason): replan once that is due.
     blocked: Option<String>,
     plan_seq: u64,
-    /// The robot's time of the last plan [ns].
+    /// The robot's time of the last plan \[ns\].
     last_replan: Option<u64>,
 }
 

@@ -1,11 +1,11 @@
 //! Paths in the map frame and their metrics (Tables I and II of the paper).
 
-/// A point in the map frame [m].
+/// A point in the map frame \[m\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Point {
-    /// x [m].
+    /// x \[m\].
     pub x: f64,
-    /// y [m].
+    /// y \[m\].
     pub y: f64,
 }
 
@@ -15,7 +15,7 @@ impl Point {
         Self { x, y }
     }
 
-    /// Euclidean distance to `other` [m].
+    /// Euclidean distance to `other` \[m\].
     pub fn distance(&self, other: &Point) -> f64 {
         (self.x - other.x).hypot(self.y - other.y)
     }
@@ -28,13 +28,13 @@ pub struct PathMetrics {
     pub points: usize,
     /// Interior points where the heading changes.
     pub turning_points: usize,
-    /// Sum of the absolute heading changes at the interior points [deg].
+    /// Sum of the absolute heading changes at the interior points \[deg\].
     pub turning_angle_deg: f64,
-    /// Sum of the segment lengths [m].
+    /// Sum of the segment lengths \[m\].
     pub length_m: f64,
 }
 
-/// Heading changes below this are straight on [rad] (rounding of collinear cell centres).
+/// Heading changes below this are straight on \[rad\] (rounding of collinear cell centres).
 const STRAIGHT: f64 = 1e-9;
 
 /// The metrics of a path.

@@ -42,7 +42,7 @@ fn optimisation_reduces_points_table_2() {
     assert_eq!(p.path.last(), p.raw.last());
 }
 
-/// Distance from a point to the nearest obstacle cell square of the paper map [m].
+/// Distance from a point to the nearest obstacle cell square of the paper map \[m\].
 fn clearance(grid: &map_server::OccupancyGrid, x: f64, y: f64) -> f64 {
     let mut best = f64::INFINITY;
     for r in 0..grid.info.height {

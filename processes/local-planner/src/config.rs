@@ -46,11 +46,11 @@ pub struct LocalPlannerConfig {
     pub v_resolution: f64,
     /// Angular speed resolution [rad/s]. Table IV: 2 deg/s.
     pub w_resolution: f64,
-    /// Forward simulation time [s]. Table IV: 2.0.
+    /// Forward simulation time \[s\]. Table IV: 2.0.
     pub predict_time: f64,
-    /// Simulation step [s]. Table IV: 0.1.
+    /// Simulation step \[s\]. Table IV: 0.1.
     pub sim_step: f64,
-    /// The control period the dynamic window spans [s] (the paper's dt). Default 0.1.
+    /// The control period the dynamic window spans \[s\] (the paper's dt). Default 0.1.
     pub control_period: f64,
     /// alpha, heading weight. Table IV: 0.4.
     pub alpha: f64,
@@ -60,37 +60,37 @@ pub struct LocalPlannerConfig {
     pub gamma: f64,
     /// Weight of eq. 6's head_smooth (the paper leaves it implicit). Default 0.2.
     pub smooth_weight: f64,
-    /// The clearance term saturates here: farther obstacles do not matter [m]. Default 2.0.
+    /// The clearance term saturates here: farther obstacles do not matter \[m\]. Default 2.0.
     pub dist_cap: f64,
-    /// dist_safe of the adaptive rule [m]. Default 1.0.
+    /// dist_safe of the adaptive rule \[m\]. Default 1.0.
     pub dist_safe: f64,
     /// How strongly the adaptive rule moves the weights (0: not at all, < 1). Default 0.5.
     pub adaptive_gain: f64,
-    /// Robot radius: trajectories never come closer to an obstacle [m]. Default 0.2.
+    /// Robot radius: trajectories never come closer to an obstacle \[m\]. Default 0.2.
     pub robot_radius: f64,
     /// Trajectories keep at least this much more than the robot radius from obstacles, so
-    /// the body does not skim walls [m]. Default 0.1.
+    /// the body does not skim walls \[m\]. Default 0.1.
     pub safety_margin: f64,
     /// Moving obstacles: each rollout's end state is carried on, straight at its speed, for
     /// this long against the obstacle's estimated velocity, and the closest approach counts in
     /// the clearance term. A rollout only sees `predict_time` ahead, too short to turn aside in
-    /// time from something coming head-on; 0 turns the extension off [s]. Default 4.0.
+    /// time from something coming head-on; 0 turns the extension off \[s\]. Default 4.0.
     pub obstacle_horizon: f64,
     /// Cell size of the per-cycle memo of clearances along rollouts: a rollout's point takes
     /// the clearance of its memo cell's centre less half the cell's diagonal (clearance changes
     /// by at most the distance moved), so it is never overestimated. Points within three cells
     /// of the robot are computed exactly: a slow robot beside a wall decides on those, and the
-    /// memo's pessimism would stop it. 0 turns the memo off [m]. Default 0.02.
+    /// memo's pessimism would stop it. 0 turns the memo off \[m\]. Default 0.02.
     pub clearance_memo_cell: f64,
-    /// A sub-target counts as reached within this distance [m]. Default 0.6.
+    /// A sub-target counts as reached within this distance \[m\]. Default 0.6.
     pub sub_target_radius: f64,
-    /// The goal counts as reached within this distance [m]. Default 0.25.
+    /// The goal counts as reached within this distance \[m\]. Default 0.25.
     pub goal_tolerance: f64,
-    /// Progress checker: the robot must move this far ... [m]. Default 0.5 (Nav2).
+    /// Progress checker: the robot must move this far ... \[m\]. Default 0.5 (Nav2).
     pub progress_distance: f64,
-    /// ... within this time, or the planner reports `blocked` [s]. Default 10 (Nav2).
+    /// ... within this time, or the planner reports `blocked` \[s\]. Default 10 (Nav2).
     pub progress_time: f64,
-    /// Odometry or scan older than this means stop [s]. Default 0.5.
+    /// Odometry or scan older than this means stop \[s\]. Default 0.5.
     pub stale_timeout: f64,
 }
 

@@ -13,10 +13,10 @@ use crate::tracks::{Track, Tracker, MAX_OBSTACLE_SPEED};
 use shared_types::messages::{DwaWeights, PlannerState, Twist2D};
 use std::f64::consts::PI;
 
-/// A point in the map frame [m].
+/// A point in the map frame \[m\].
 type Point = (f64, f64);
 
-/// Scan points farther than this from every mapped obstacle are not on the map [m].
+/// Scan points farther than this from every mapped obstacle are not on the map \[m\].
 pub const UNMAPPED_CLEARANCE: f64 = 0.1;
 /// Rollout points within this many memo cells of the robot get exact clearances (see
 /// `LocalPlannerConfig::clearance_memo_cell`).
@@ -25,11 +25,11 @@ const MEMO_EXACT_CELLS: f64 = 3.0;
 /// The robot's state as the planner sees it: pose in the map frame and body velocity.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RobotState {
-    /// x [m].
+    /// x \[m\].
     pub x: f64,
-    /// y [m].
+    /// y \[m\].
     pub y: f64,
-    /// Heading [rad].
+    /// Heading \[rad\].
     pub yaw: f64,
     /// Forward speed [m/s].
     pub v: f64,
@@ -184,7 +184,7 @@ struct ClearanceMemo {
 }
 
 impl ClearanceMemo {
-    /// Starts a cycle: a window of `2 * reach` around `centre` with cells of `cell` [m].
+    /// Starts a cycle: a window of `2 * reach` around `centre` with cells of `cell` \[m\].
     fn begin(&mut self, centre: (f64, f64), reach: f64, cell: f64) {
         self.cell = cell;
         self.inv_cell = 1.0 / cell;
@@ -439,7 +439,7 @@ impl LocalPlanner {
         }
     }
 
-    /// One cycle at time `now` [s] (any monotonic clock: it only feeds the progress checker).
+    /// One cycle at time `now` \[s\] (any monotonic clock: it only feeds the progress checker).
     pub fn step(&mut self, robot: RobotState, now: f64) -> Decision {
         let c = self.config.clone();
         let fixed = DwaWeights {

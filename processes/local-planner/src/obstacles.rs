@@ -130,7 +130,7 @@ impl DistanceField {
         &self.info
     }
 
-    /// Distance from map-frame point (x, y) to the nearest obstacle cell's square [m]; 0 inside
+    /// Distance from map-frame point (x, y) to the nearest obstacle cell's square \[m\]; 0 inside
     /// an obstacle or outside the map (unknown). Exact up to the feature transform's choice:
     /// the nearest obstacles of the point's cell and its 8 neighbours are all measured.
     pub fn clearance(&self, x: f64, y: f64) -> f64 {
@@ -187,7 +187,7 @@ impl DistanceField {
         best * info.resolution
     }
 
-    /// Clearances up to this are computed exactly [m] (default: 1 m).
+    /// Clearances up to this are computed exactly \[m\] (default: 1 m).
     pub fn set_exact_within(&mut self, metres: f64) {
         self.exact_within = metres;
     }

@@ -7,10 +7,10 @@
 //! whose predicted centroid is nearest, within what [`MAX_OBSTACLE_SPEED`] allows since the
 //! last scan; its velocity is an exponentially weighted mean of the centroid's motion.
 
-/// A point in the map frame [m].
+/// A point in the map frame \[m\].
 pub type Point = (f64, f64);
 
-/// Scan points farther apart than this belong to different objects [m].
+/// Scan points farther apart than this belong to different objects \[m\].
 pub const CLUSTER_GAP: f64 = 0.3;
 /// Faster apparent motion is a jump (another object, or one coming into view), not a
 /// velocity [m/s].
@@ -23,11 +23,11 @@ pub const MOVING_SPEED: f64 = 0.05;
 /// One object: its points in the latest scan and its estimated motion.
 #[derive(Debug, Clone, Default)]
 pub struct Track {
-    /// Mean of its points [m].
+    /// Mean of its points \[m\].
     pub centroid: Point,
     /// Estimated velocity [m/s] (zero until it was seen twice).
     pub velocity: (f64, f64),
-    /// Distance from the centroid to its farthest point [m].
+    /// Distance from the centroid to its farthest point \[m\].
     pub radius: f64,
     /// Its points in the latest scan (map frame).
     pub points: Vec<Point>,
@@ -148,7 +148,7 @@ impl Tracker {
     }
 
     /// The distance from (x, y) to the nearest tracked point, each track moved by its velocity
-    /// for `tau` [s]; `cap` when none is nearer.
+    /// for `tau` \[s\]; `cap` when none is nearer.
     pub fn clearance(&self, x: f64, y: f64, tau: f64, cap: f64) -> f64 {
         let mut best = cap;
         for t in &self.tracks {
@@ -168,7 +168,7 @@ impl Tracker {
     }
 
     /// The closest the robot comes to a moving track after a rollout that ends at `end` (x, y,
-    /// heading) at time `t_end` with speed `v`, when both go on straight for `horizon` [s];
+    /// heading) at time `t_end` with speed `v`, when both go on straight for `horizon` \[s\];
     /// `cap` when nothing moves or nothing comes nearer.
     pub fn closest_approach(
         &self,

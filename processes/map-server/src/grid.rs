@@ -39,7 +39,7 @@ impl GridInfo {
         row * self.width + col
     }
 
-    /// The centre of cell (column, row) in the map frame [m].
+    /// The centre of cell (column, row) in the map frame \[m\].
     pub fn cell_center(&self, col: usize, row: usize) -> (f64, f64) {
         self.grid_to_world(
             (col as f64 + 0.5) * self.resolution,

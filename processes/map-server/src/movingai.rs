@@ -155,7 +155,7 @@ pub struct ScenProblem {
     pub goal_x: usize,
     /// Goal row.
     pub goal_y: usize,
-    /// The optimal 8-connected length (sqrt 2 diagonals, no corner cutting) [cells].
+    /// The optimal 8-connected length (sqrt 2 diagonals, no corner cutting) \[cells\].
     pub optimal_length: f64,
 }
 

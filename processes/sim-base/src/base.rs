@@ -21,10 +21,10 @@ pub struct BaseConfig {
     /// Braking when the command is stale [m/s^2]. Default 2.0 (the paper's 0.2 is the
     /// planner's comfortable limit, not the base's braking).
     pub emergency_decel: f64,
-    /// Commands older than this are ignored and the base brakes [s]. Default 0.5 (ROS's
+    /// Commands older than this are ignored and the base brakes \[s\]. Default 0.5 (ROS's
     /// diff_drive_controller).
     pub cmd_timeout: f64,
-    /// Footprint radius [m]. Default 0.2.
+    /// Footprint radius \[m\]. Default 0.2.
     pub robot_radius: f64,
 }
 

@@ -11,13 +11,13 @@ use serde::{Deserialize, Serialize};
 pub struct LaserConfig {
     /// Beams over the full circle. Default 360.
     pub beams: usize,
-    /// Angle of the first beam in the robot frame [rad]. Default 0.
+    /// Angle of the first beam in the robot frame \[rad\]. Default 0.
     pub angle_min: f64,
-    /// Shortest valid reading [m]. Default 0.05.
+    /// Shortest valid reading \[m\]. Default 0.05.
     pub range_min: f64,
-    /// Longest reading [m]; beyond it, +inf. Default 30.
+    /// Longest reading \[m\]; beyond it, +inf. Default 30.
     pub range_max: f64,
-    /// Standard deviation of Gaussian range noise [m]; 0 turns it off. Default 0.
+    /// Standard deviation of Gaussian range noise \[m\]; 0 turns it off. Default 0.
     pub noise_std: f64,
     /// Seed of the noise. Default 1.
     pub seed: u64,
@@ -37,14 +37,14 @@ impl Default for LaserConfig {
 }
 
 impl LaserConfig {
-    /// Angle between beams [rad].
+    /// Angle between beams \[rad\].
     pub fn angle_increment(&self) -> f64 {
         std::f64::consts::TAU / self.beams as f64
     }
 }
 
 /// Distance along the ray from (x, y) in direction `angle` to the first solid cell of the
-/// grid, or `None` within `max` [m].
+/// grid, or `None` within `max` \[m\].
 pub fn cast_grid(world: &World, x: f64, y: f64, angle: f64, max: f64) -> Option<f64> {
     let info = &world.grid.info;
     let res = info.resolution;

@@ -44,7 +44,7 @@ impl Scenario {
 /// A collision: when and where.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Collision {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub t: f64,
     /// The robot's pose.
     pub pose: Pose2D,
@@ -62,19 +62,19 @@ pub struct Sim {
     /// Laser parameters.
     pub laser: LaserConfig,
     noise: laser::Noise,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub t: f64,
     /// The driven trajectory, one pose per tick (the start included).
     pub trajectory: Vec<(f64, Pose2D, f64)>,
     /// Collisions (the robot stops at the first).
     pub collisions: Vec<Collision>,
-    /// Distance driven [m].
+    /// Distance driven \[m\].
     pub driven_m: f64,
-    /// Integral of |w| dt [rad].
+    /// Integral of |w| dt \[rad\].
     pub turning_rad: f64,
-    /// Smallest surface distance to anything so far [m].
+    /// Smallest surface distance to anything so far \[m\].
     pub min_clearance: f64,
-    /// Smallest surface-to-surface distance to each moving obstacle [m].
+    /// Smallest surface-to-surface distance to each moving obstacle \[m\].
     pub closest_approach: Vec<f64>,
 }
 
@@ -104,7 +104,7 @@ impl Sim {
         sim
     }
 
-    /// Surface distance from the robot to the nearest thing (grid or obstacle) [m]; negative
+    /// Surface distance from the robot to the nearest thing (grid or obstacle) \[m\]; negative
     /// when overlapping.
     pub fn clearance(&self) -> f64 {
         let p = self.base.pose;

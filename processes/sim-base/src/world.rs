@@ -18,14 +18,14 @@ pub enum ShapeKind {
 /// An obstacle's geometry.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Shape {
-    /// A disc of `radius` [m].
+    /// A disc of `radius` \[m\].
     Circle {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
     },
-    /// An axis-aligned box of `size` = [width, height] [m].
+    /// An axis-aligned box of `size` = [width, height] \[m\].
     Box {
-        /// Full width and height [m].
+        /// Full width and height \[m\].
         size: [f64; 2],
     },
 }
@@ -36,13 +36,13 @@ pub enum Shape {
 pub struct ObstacleSpec {
     /// `circle` (with `radius`) or `box` (with `size`).
     pub shape: ShapeKind,
-    /// Circle radius [m].
+    /// Circle radius \[m\].
     #[serde(default)]
     pub radius: f64,
-    /// Box width and height [m].
+    /// Box width and height \[m\].
     #[serde(default)]
     pub size: [f64; 2],
-    /// Centre at time 0 [m].
+    /// Centre at time 0 \[m\].
     pub start: [f64; 2],
     /// Constant velocity [m/s]; absent with no waypoints: the obstacle is static.
     #[serde(default)]
@@ -121,7 +121,7 @@ impl ObstacleSpec {
         Ok(())
     }
 
-    /// Centre at simulated time `t` [s].
+    /// Centre at simulated time `t` \[s\].
     pub fn position(&self, t: f64) -> (f64, f64) {
         let t = (t - self.delay).max(0.0);
         let (x0, y0) = (self.start[0], self.start[1]);
@@ -170,7 +170,7 @@ impl World {
         !(0..Self::OCCUPIED).contains(&c)
     }
 
-    /// Distance from point (x, y) to the nearest solid cell's square within `reach` [m]
+    /// Distance from point (x, y) to the nearest solid cell's square within `reach` \[m\]
     /// (`reach` when none is nearer); 0 inside one.
     pub fn grid_clearance(&self, x: f64, y: f64, reach: f64) -> f64 {
         let info = &self.grid.info;
