@@ -14,7 +14,9 @@
 //! 5 x 5 block (16 moves of length 2, sqrt 5, 2 sqrt 2); each is taken only when every cell the
 //! straight segment between the two centres touches (corners included) is free. That rule
 //! implies the paper's unlocking rule ("1" unlocks "1^1", "2" unlocks "2^1..2^3") and keeps the
-//! improved path never longer than the traditional one when c = 0.
+//! improved path never longer than the traditional one when c = 0. With an inflation radius,
+//! a long step also keeps it (up to half a cell diagonal) from obstacle squares: see
+//! [`Search::new`].
 
 use crate::config::Algorithm;
 use crate::costmap::Costmap;
