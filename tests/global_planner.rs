@@ -194,21 +194,18 @@ fn the_process_plans_replans_when_blocked_and_when_the_map_changes_and_reports_n
     let (h4, poses) = next_plan(&plans, h3.seq);
     assert_eq!(PlanStatus::from_wire(h4.status), Some(PlanStatus::NoPath));
     assert!(poses.is_empty() && h4.count == 0, "a bogus plan: {poses:?}");
+    // every status in arrival order (`wait` would keep only the newest of a burst)
+    let is_no_path = |s: &Status| {
+        s.process == ProcessKind::GlobalPlanner as u32 && s.event == StatusEvent::NoPath as u32
+    };
     let deadline = Instant::now() + T;
     loop {
-        let st = statuses.wait(Duration::from_millis(200)).unwrap();
-        if st.is_some_and(|s| {
-            s.process == ProcessKind::GlobalPlanner as u32 && s.event == StatusEvent::NoPath as u32
-        }) {
-            break;
-        }
         while let Some(s) = statuses.receive().unwrap() {
-            if s.process == ProcessKind::GlobalPlanner as u32
-                && s.event == StatusEvent::NoPath as u32
-            {
+            if is_no_path(&s) {
                 return;
             }
         }
         assert!(Instant::now() < deadline, "no NoPath status");
+        std::thread::sleep(Duration::from_millis(50));
     }
 }

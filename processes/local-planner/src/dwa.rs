@@ -297,10 +297,10 @@ impl LocalPlanner {
     /// at time `stamp_s` [s, the clock of [`LocalPlanner::step`]].
     ///
     /// Points the map explains (within [`UNMAPPED_CLEARANCE`] of a mapped obstacle) are kept
-    /// as they are. The others belong to something not on the map; their centroid is tracked
-    /// from scan to scan, and rollouts see them moved by the estimated velocity times the
-    /// look-ahead time, so an obstacle coming at the robot is avoided where it will be, not
-    /// where it was. (One velocity for all unmapped points: enough for one moving obstacle.)
+    /// as they are. The others belong to something not on the map: they are cut into objects
+    /// tracked from scan to scan ([`Tracker`]), and rollouts see each moved by its estimated
+    /// velocity times the look-ahead time, so an obstacle coming at the robot is avoided where
+    /// it will be, not where it was.
     #[allow(clippy::too_many_arguments)]
     pub fn set_scan(
         &mut self,

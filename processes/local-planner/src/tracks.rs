@@ -46,6 +46,8 @@ impl Track {
 pub struct Tracker {
     tracks: Vec<Track>,
     previous: Vec<Track>,
+    /// Tracks of older scans, kept for their point buffers: no allocation once warm.
+    spare: Vec<Track>,
     order: Vec<(f64, Point)>,
 }
 
@@ -63,8 +65,9 @@ impl Tracker {
     /// Replaces the tracks with the objects among `points` (seen from `robot` at `stamp_s`),
     /// each carrying on the velocity of the previous track it continues.
     pub fn update(&mut self, robot: Point, points: &[Point], stamp_s: f64) {
+        // last scan's tracks become the previous ones; the ones before go to the spares
         std::mem::swap(&mut self.tracks, &mut self.previous);
-        let mut spare: Vec<Track> = std::mem::take(&mut self.tracks);
+        self.spare.append(&mut self.tracks);
         // beam order
         self.order.clear();
         self.order.extend(
@@ -81,7 +84,7 @@ impl Tracker {
                 if let Some(t) = current.take() {
                     self.tracks.push(t);
                 }
-                let mut t = spare.pop().unwrap_or_default();
+                let mut t = self.spare.pop().unwrap_or_default();
                 t.points.clear();
                 current = Some(t);
             }
@@ -100,6 +103,7 @@ impl Tracker {
             if (first.0 - last.0).hypot(first.1 - last.1) <= CLUSTER_GAP {
                 let tail = self.tracks.pop().unwrap();
                 self.tracks[0].points.extend_from_slice(&tail.points);
+                self.spare.push(tail);
             }
         }
         for t in &mut self.tracks {
@@ -143,8 +147,6 @@ impl Tracker {
                 }
             }
         }
-        spare.append(&mut self.previous);
-        self.previous = spare;
     }
 
     /// The distance from (x, y) to the nearest tracked point, each track moved by its velocity
