@@ -3,7 +3,9 @@
 //!
 //! Both run on one engine: flat arrays indexed by padded cell, a bucketed open list with
 //! lazy deletion, generation stamps instead of clearing arrays between searches, and no hashing.
-//! Parents are not stored: a cell's state word records the move that reached it.
+//! Parents are not stored: a cell's state word records the move that reached it. An entry that
+//! could only go stale (its cell is reached more cheaply through an open neighbour) is never
+//! pushed: on open ground that was a third of all pushes.
 //! A step's cost is `(a + c * s(target)) * length` \[m\]; the priority adds `b * h(n)`, with
 //! h the Euclidean distance to the goal (eq. 2). PAPER-NOTES: s is weighted by the step length
 //! and normalised by the window size so the cost does not depend on the grid's resolution; on
@@ -60,13 +62,18 @@ fn cells_within(dc: i32, dr: i32, clearance: f64) -> Vec<(i32, i32)> {
     out
 }
 
+/// How far (in cells, per axis) a move of `algorithm` reaches.
+fn reach(algorithm: Algorithm) -> i32 {
+    match algorithm {
+        Algorithm::Traditional => 1,
+        Algorithm::Improved => 2,
+    }
+}
+
 /// The moves of `algorithm`; the long ones (the improved search's outer ring) keep
 /// `long_clearance` cells from every blocked cell's square, see [`Search::new`].
 fn moves(algorithm: Algorithm, long_clearance: f64) -> Vec<Move> {
-    let reach = match algorithm {
-        Algorithm::Traditional => 1,
-        Algorithm::Improved => 2,
-    };
+    let reach = reach(algorithm);
     let mut out = Vec::new();
     for dr in -reach..=reach {
         for dc in -reach..=reach {
@@ -99,6 +106,10 @@ struct IndexedMove {
     length_m: f64,
     through_len: usize,
     through: [isize; MAX_THROUGH],
+    /// Cells (offsets from the source) one orthogonal step from the target, other than the
+    /// source: see [`dominated`].
+    via_len: usize,
+    via: [isize; 4],
 }
 
 /// An open-list entry packed into one integer for a fast heap: the max-heap pops the
@@ -199,6 +210,33 @@ const BLOCKED: u32 = u32::MAX;
 const MOVE_BITS: u32 = 5;
 const MOVE_MASK: u32 = (1 << MOVE_BITS) - 1;
 
+/// True when the target of move `m` from cell `i`, reached at `new_cost`, is already reached
+/// more cheaply through a cell seen by this search that is one orthogonal step (costing
+/// `unit_step`) from the target.
+///
+/// Such an entry could only go stale: with a consistent heuristic that cell pops first and
+/// relaxes the target below `new_cost`, before this entry could pop. Not pushing it leaves the
+/// search's result and its expansions unchanged and saves a push and a stale pop. It is the
+/// common case on open ground: a diagonal neighbour that an open orthogonal neighbour reaches
+/// for less.
+#[inline]
+fn dominated(
+    m: &IndexedMove,
+    i: usize,
+    new_cost: f64,
+    unit_step: f64,
+    state: &[u32],
+    cost: &[f64],
+    seen: u32,
+) -> bool {
+    m.via[..m.via_len].iter().any(|&v| {
+        let c = (i as isize + v) as usize;
+        let sc = state[c];
+        // seen or closed by this search (blocked cells are never either)
+        sc != BLOCKED && sc & !MOVE_MASK >= seen && cost[c] + unit_step < new_cost
+    })
+}
+
 /// Weights of eq. 3 for one search.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Weights {
@@ -241,6 +279,9 @@ pub struct Search {
     state: Vec<u32>,
     cost: Vec<f64>,
     open: OpenList,
+    /// Skip entries that could only go stale (see [`dominated`]); off only to test that
+    /// skipping them changes nothing.
+    prune_dominated: bool,
     /// Nodes taken off the open list by the last search.
     pub expansions: u64,
 }
@@ -266,7 +307,18 @@ impl Search {
                 for (t, &(c, r)) in through.iter_mut().zip(&m.through) {
                     *t = r as isize * stride + c as isize;
                 }
+                let mut via = [0isize; 4];
+                let mut via_len = 0;
+                for (ec, er) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                    let (vc, vr) = (m.dc - ec, m.dr - er);
+                    if (vc, vr) != (0, 0) && vc.abs().max(vr.abs()) <= reach(algorithm) {
+                        via[via_len] = vr as isize * stride + vc as isize;
+                        via_len += 1;
+                    }
+                }
                 IndexedMove {
+                    via_len,
+                    via,
                     offset: m.dr as isize * stride + m.dc as isize,
                     dc: m.dc as f64,
                     dr: m.dr as f64,
@@ -289,6 +341,7 @@ impl Search {
             state,
             cost: vec![0.0; costmap.blocked.len()],
             open: OpenList::new(),
+            prune_dominated: true,
             expansions: 0,
         }
     }
@@ -360,6 +413,9 @@ impl Search {
         let cost = &mut self.cost[..];
         state[start] = seen;
         cost[start] = 0.0;
+        // dominated entries are skipped only where the heuristic is consistent (b <= a), which
+        // is what makes them stale
+        let prune = self.prune_dominated && weights.heuristic <= weights.length;
         let longest = self.moves.iter().map(|m| m.length_m).fold(0.0, f64::max);
         let span = (weights.length + weights.safety + weights.heuristic) * longest;
         self.open.reset(span, h(start));
@@ -400,7 +456,10 @@ impl Search {
                     weights.length * m.length_m
                 };
                 let new_cost = here + step;
-                if sj & !MOVE_MASK != seen || new_cost < cost[j] {
+                if (sj & !MOVE_MASK != seen || new_cost < cost[j])
+                    && !(prune
+                        && dominated(m, i, new_cost, step / m.length_m * res, state, cost, seen))
+                {
                     state[j] = seen | k as u32;
                     cost[j] = new_cost;
                     let f = new_cost + h_at(ci + m.dc, ri + m.dr);
@@ -457,6 +516,65 @@ mod tests {
         let straight = m.iter().find(|m| (m.dc, m.dr) == (1, 0)).unwrap();
         assert!(straight.through.is_empty());
         assert!(m.iter().all(|m| m.through.len() <= MAX_THROUGH));
+    }
+
+    #[test]
+    fn skipping_dominated_entries_changes_no_result() {
+        // a deterministic scatter of obstacles, 30 % of the cells
+        let (w, h) = (60, 40);
+        let mut seed = 12345u64;
+        let rows: Vec<String> = (0..h)
+            .map(|_| {
+                (0..w)
+                    .map(|_| {
+                        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+                        if (seed >> 33) % 10 < 3 {
+                            '#'
+                        } else {
+                            '.'
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
+        let grid = crate::tests::grid(&rows);
+        for (algorithm, safety, inflation) in [
+            (Algorithm::Traditional, 0.0, 0.0),
+            (Algorithm::Improved, 0.0, 0.0),
+            (Algorithm::Improved, 2.0, 0.0),
+            (Algorithm::Improved, 2.0, 0.3),
+        ] {
+            let config = crate::GlobalPlannerConfig {
+                inflation_radius_m: inflation,
+                ..crate::GlobalPlannerConfig::default()
+            };
+            let cm = Costmap::new(&grid, &config);
+            let mut pruned = Search::new(algorithm, &cm, inflation);
+            let mut full = Search::new(algorithm, &cm, inflation);
+            full.prune_dominated = false;
+            let free: Vec<usize> = (0..cm.blocked.len()).filter(|&i| !cm.blocked[i]).collect();
+            let weights = Weights {
+                length: 1.0,
+                heuristic: 1.0,
+                safety,
+            };
+            let mut found = 0;
+            for n in 0..150 {
+                let (start, goal) = (
+                    free[(n * 37) % free.len()],
+                    free[(n * 101 + 7) % free.len()],
+                );
+                let a = pruned.run(&cm, start, goal, weights, u64::MAX);
+                let b = full.run(&cm, start, goal, weights, u64::MAX);
+                assert_eq!(a, b, "{algorithm:?} c = {safety} from {start} to {goal}");
+                found += a.is_ok() as usize;
+            }
+            assert!(
+                found > 50,
+                "{algorithm:?}: only {found} of 150 problems solvable"
+            );
+        }
     }
 
     #[test]
