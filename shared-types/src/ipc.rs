@@ -30,7 +30,6 @@
 //! # }
 //! ```
 
-use crate::sleepers::Sleepers;
 use crate::topics::{self, FixedTopic, SliceTopic, Topic};
 use crate::validate::{InvalidMessage, Validate};
 use core::cell::{Cell, RefCell};
@@ -220,7 +219,6 @@ impl Node {
         Ok(Announcer {
             notifier,
             joins,
-            sleepers: Sleepers::open(name),
             service: name.to_string(),
         })
     }
@@ -235,8 +233,6 @@ impl Node {
             listener,
             rejected: Cell::new(0),
             last_rejection: RefCell::new(None),
-            sleepers: Sleepers::open(name),
-            polled_outside: Cell::new(false),
             service: name.to_string(),
         })
     }
@@ -381,21 +377,8 @@ type PortFactoryEvent = iceoryx2::service::port_factory::event::PortFactory<Svc>
 /// Something a process can sleep on: it has a file descriptor that becomes readable when there
 /// is something to do.
 pub trait Wakeable {
-    /// The descriptor to poll in your own event loop. For a subscriber, publishers notify it
-    /// on every message from the first call on (whoever polls it cannot be counted among the
-    /// sleepers, see [`wait_any`]).
+    /// The descriptor to poll.
     fn wake_fd(&self) -> RawFd;
-
-    /// [`wait_any`]'s side of a sleep: counts the source in among the sleepers and says
-    /// whether something is pending already; returns the descriptor to poll.
-    #[doc(hidden)]
-    fn begin_sleep(&self) -> Result<(RawFd, bool), IpcError> {
-        Ok((self.wake_fd(), false))
-    }
-
-    /// Counts the source out after [`Wakeable::begin_sleep`].
-    #[doc(hidden)]
-    fn end_sleep(&self) {}
 }
 
 /// The sending half shared by both publisher kinds: the data notification, and for history
@@ -404,19 +387,11 @@ pub trait Wakeable {
 struct Announcer {
     notifier: Notifier<Svc>,
     joins: Option<Listener<Svc>>,
-    /// Whether any subscriber sleeps: a notification to subscribers that all poll is skipped.
-    sleepers: Option<Sleepers>,
     service: String,
 }
 
 impl Announcer {
-    /// Wakes sleeping subscribers; call after the sample is sent.
     fn notify(&self) -> Result<(), IpcError> {
-        if let Some(sleepers) = &self.sleepers {
-            if !sleepers.anyone_asleep() {
-                return Ok(());
-            }
-        }
         self.notifier.notify().map_err(|e| IpcError::Send {
             service: self.service.clone(),
             detail: format!("{e:?}"),
@@ -540,35 +515,12 @@ struct Wakeup {
     listener: Listener<Svc>,
     rejected: Cell<u64>,
     last_rejection: RefCell<Option<InvalidMessage>>,
-    /// Where this subscriber counts itself in while it sleeps (see [`Sleepers`]).
-    sleepers: Option<Sleepers>,
-    /// Its descriptor was handed out ([`Wakeable::wake_fd`]): whoever polls it is not
-    /// counted, so it stays counted in for good and publishers always notify it.
-    polled_outside: Cell<bool>,
     service: String,
 }
 
-impl Drop for Wakeup {
-    fn drop(&mut self) {
-        if let (true, Some(s)) = (self.polled_outside.get(), &self.sleepers) {
-            s.leave();
-        }
-    }
-}
-
-/// Counts a subscriber out of the sleepers when dropped.
-struct Asleep<'a>(&'a Wakeup);
-
-impl Drop for Asleep<'_> {
-    fn drop(&mut self) {
-        self.0.count_out();
-    }
-}
-
 impl Wakeup {
-    /// Consumes pending notifications, so a receive loop that ends empty leaves nothing to
-    /// wake it spuriously. (A sample that arrives after the loop is not missed: a sleep counts
-    /// in and looks for samples once more first, see [`Sleepers`].)
+    /// Consumes pending notifications. Called before receiving, so a sample that arrives after
+    /// the receive loop leaves a fresh notification behind and is never missed.
     fn drain(&self) -> Result<(), IpcError> {
         self.listener
             .try_wait(|_| {})
@@ -592,42 +544,14 @@ impl Wakeup {
         }
     }
 
-    /// Sleeps until notified or `timeout` passes; true when woken (or when `pending` says
-    /// a sample is there already, after counting in: see [`Sleepers`]).
-    fn sleep(
-        &self,
-        timeout: Duration,
-        pending: impl FnOnce() -> Result<bool, IpcError>,
-    ) -> Result<bool, IpcError> {
-        self.count_in();
-        let _asleep = Asleep(self);
-        if pending()? {
-            return Ok(true);
+    /// Sleeps until the descriptor is readable or `deadline` passes.
+    fn sleep_until(&self, deadline: Instant) -> Result<bool, IpcError> {
+        let now = Instant::now();
+        if now >= deadline {
+            return Ok(false);
         }
-        Ok(wait_fds(&[self.fd()], timeout)? != 0)
-    }
-
-    /// Counts this subscriber in among the sleepers: call before the last look for samples.
-    fn count_in(&self) {
-        if let Some(s) = &self.sleepers {
-            s.enter();
-        }
-    }
-
-    fn count_out(&self) {
-        if let Some(s) = &self.sleepers {
-            s.leave();
-        }
-    }
-
-    /// The descriptor for someone else to poll: from now on publishers always notify.
-    fn fd_for_outside(&self) -> RawFd {
-        if !self.polled_outside.replace(true) {
-            if let Some(s) = &self.sleepers {
-                s.enter();
-            }
-        }
-        self.fd()
+        let ready = wait_fds(&[self.fd()], deadline - now)?;
+        Ok(ready != 0)
     }
 }
 
@@ -681,8 +605,8 @@ macro_rules! subscriber_common {
             sent: Option<Instant>,
             deadline: Instant,
         ) -> Result<Option<<Self as Receive>::Item>, IpcError> {
-            let sleep = |timeout| self.sleep(timeout);
-            waiter.wait(sleep, sent, deadline, |drain| {
+            let fd = self.wakeup.fd();
+            waiter.wait(fd, sent, deadline, |drain| {
                 if drain {
                     self.latest()
                 } else {
@@ -707,23 +631,10 @@ macro_rules! subscriber_common {
                 if let Some(sample) = self.latest()? {
                     return Ok(Some(sample));
                 }
-                let now = Instant::now();
-                if Node::termination_requested()
-                    || now >= deadline
-                    || !self.sleep(deadline - now)?
-                {
+                if Node::termination_requested() || !self.wakeup.sleep_until(deadline)? {
                     return Ok(None);
                 }
             }
-        }
-
-        /// Sleeps until notified or `timeout` passes, counted among the sleepers.
-        fn sleep(&self, timeout: Duration) -> Result<bool, IpcError> {
-            self.wakeup.sleep(timeout, || {
-                self.port
-                    .has_samples()
-                    .map_err(|e| self.wakeup.receive_err(e))
-            })
         }
     };
 }
@@ -849,12 +760,11 @@ impl Waiter {
         self.last_arrival = Some(now);
     }
 
-    /// Waits, sleeping with `sleep` (true when woken), until `try_take` yields or `deadline`
-    /// passes. `try_take(true)` may make syscalls (drain notifications); `try_take(false)`
-    /// must not (it is polled).
-    fn wait<T>(
+    /// Waits on descriptor `fd` until `try_take` yields or `deadline` passes. `try_take(true)`
+    /// may make syscalls (drain notifications); `try_take(false)` must not (it is polled).
+    pub fn wait<T>(
         &mut self,
-        mut sleep: impl FnMut(Duration) -> Result<bool, IpcError>,
+        fd: RawFd,
         sent: Option<Instant>,
         deadline: Instant,
         mut try_take: impl FnMut(bool) -> Result<Option<T>, IpcError>,
@@ -882,7 +792,7 @@ impl Waiter {
                         if now >= wake {
                             break;
                         }
-                        if sleep(wake - now)? {
+                        if wait_fds(&[fd], wake - now)? != 0 {
                             if let Some(v) = try_take(true)? {
                                 return done(self, v);
                             }
@@ -914,7 +824,7 @@ impl Waiter {
             if now >= deadline || Node::termination_requested() {
                 return Ok(None);
             }
-            sleep(deadline - now)?;
+            wait_fds(&[fd], deadline - now)?;
         }
     }
 }
@@ -959,23 +869,8 @@ impl<T: FixedTopic> Subscriber<T> {
 }
 
 impl<T: FixedTopic> Wakeable for Subscriber<T> {
-    /// From the first call on, publishers notify this subscriber on every message: whoever
-    /// polls the descriptor is not counted among the sleepers.
     fn wake_fd(&self) -> RawFd {
-        self.wakeup.fd_for_outside()
-    }
-
-    fn begin_sleep(&self) -> Result<(RawFd, bool), IpcError> {
-        self.wakeup.count_in();
-        let pending = self
-            .port
-            .has_samples()
-            .map_err(|e| self.wakeup.receive_err(e))?;
-        Ok((self.wakeup.fd(), pending))
-    }
-
-    fn end_sleep(&self) {
-        self.wakeup.count_out();
+        self.wakeup.fd()
     }
 }
 
@@ -1013,23 +908,8 @@ impl<T: SliceTopic> SliceSubscriber<T> {
 }
 
 impl<T: SliceTopic> Wakeable for SliceSubscriber<T> {
-    /// From the first call on, publishers notify this subscriber on every message: whoever
-    /// polls the descriptor is not counted among the sleepers.
     fn wake_fd(&self) -> RawFd {
-        self.wakeup.fd_for_outside()
-    }
-
-    fn begin_sleep(&self) -> Result<(RawFd, bool), IpcError> {
-        self.wakeup.count_in();
-        let pending = self
-            .port
-            .has_samples()
-            .map_err(|e| self.wakeup.receive_err(e))?;
-        Ok((self.wakeup.fd(), pending))
-    }
-
-    fn end_sleep(&self) {
-        self.wakeup.count_out();
+        self.wakeup.fd()
     }
 }
 
@@ -1046,28 +926,8 @@ impl Wakeable for Fd {
 /// Sleeps until one of `sources` has something to do or `timeout` passes; returns a bit mask
 /// of the ready sources (bit i for `sources[i]`, at most 64), 0 on timeout or when a signal
 /// interrupted the sleep (check [`Node::termination_requested`]).
-///
-/// Subscribers are counted among their topic's sleepers meanwhile, so their publishers notify
-/// them; a message already pending ends the wait at once.
 pub fn wait_any(sources: &[&dyn Wakeable], timeout: Duration) -> Result<u64, IpcError> {
-    /// Counts the sources begun so far out again, however the wait ends.
-    struct Sleeping<'a>(&'a [&'a dyn Wakeable], usize);
-    impl Drop for Sleeping<'_> {
-        fn drop(&mut self) {
-            self.0[..self.1].iter().for_each(|s| s.end_sleep());
-        }
-    }
-    let mut sleeping = Sleeping(sources, 0);
-    let (mut fds, mut pending) = (Vec::with_capacity(sources.len()), 0u64);
-    for (i, s) in sources.iter().enumerate() {
-        let (fd, ready) = s.begin_sleep()?;
-        sleeping.1 += 1;
-        fds.push(fd);
-        pending |= (ready as u64) << i;
-    }
-    if pending != 0 {
-        return Ok(pending);
-    }
+    let fds: Vec<RawFd> = sources.iter().map(|s| s.wake_fd()).collect();
     wait_fds(&fds, timeout)
 }
 
