@@ -22,17 +22,21 @@ fn every_message_wakes_a_sleeping_subscriber() {
         let start = Instant::now();
         while seen < count && start.elapsed() < Duration::from_secs(60) {
             // take turns with the three ways of waiting
+            let asked = Instant::now();
+            let deadline = asked + Duration::from_secs(2);
             let got = match seen % 3 {
                 0 => odom.wait(Duration::from_secs(2)).unwrap(),
-                1 => odom
-                    .wait_with(&mut waiter, None, Instant::now() + Duration::from_secs(2))
-                    .unwrap(),
-                _ => match odom.latest().unwrap() {
-                    Some(o) => Some(o),
-                    None => {
-                        wait_any(&[&odom], Duration::from_secs(2)).unwrap();
-                        odom.latest().unwrap()
+                1 => odom.wait_with(&mut waiter, None, deadline).unwrap(),
+                _ => loop {
+                    // a wake-up can trail a sample already taken: look again until due
+                    if let Some(o) = odom.latest().unwrap() {
+                        break Some(o);
                     }
+                    let now = Instant::now();
+                    if now >= deadline {
+                        break None;
+                    }
+                    wait_any(&[&odom], deadline - now).unwrap();
                 },
             };
             match got {
@@ -41,7 +45,9 @@ fn every_message_wakes_a_sleeping_subscriber() {
                     worst_ns = worst_ns.max(latency);
                     seen = o.seq + 1;
                 }
-                None => timeouts += 1,
+                // a wait that ran to its deadline while messages kept coming
+                None if asked.elapsed() >= Duration::from_secs(1) => timeouts += 1,
+                None => {}
             }
         }
         (seen, Duration::from_nanos(worst_ns), timeouts)
