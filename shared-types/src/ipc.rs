@@ -11,6 +11,13 @@
 //! subscriber announces itself on `<topic>/joins` and the publisher, woken there, calls
 //! `update_connections()` and notifies ([`Publisher::serve_late_joiners`]).
 //!
+//! Every send notifies, even when every subscriber is polling and the notification is wasted
+//! (8-18 us on the sending side, measured). Skipping it for subscribers that are awake was
+//! measured (spin round trip 30 -> 22 us) and not kept: a base written against raw iceoryx2,
+//! as `shared-types/README.md` allows, sleeps on the listener without telling anyone, and
+//! would never be woken. A safe version would compare iceoryx2's subscriber count with the
+//! subscribers that registered as awake or asleep.
+//!
 //! Every received sample is validated ([`crate::validate`]); a bad one is counted and skipped,
 //! never returned.
 //!

@@ -463,16 +463,16 @@ impl Search {
                         continue 'moves;
                     }
                 }
-                // eq. 3 without the heuristic: a * g + c * s, accumulated along the path
-                let step = if SAFETY {
-                    (weights.length + weights.safety * safety[j] as f64) * m.length_m
+                // eq. 3 without the heuristic: a * g + c * s, accumulated along the path; the
+                // weight per metre into cell j
+                let weight = if SAFETY {
+                    weights.length + weights.safety * safety[j] as f64
                 } else {
-                    weights.length * m.length_m
+                    weights.length
                 };
-                let new_cost = here + step;
+                let new_cost = here + weight * m.length_m;
                 if (sj & !MOVE_MASK != seen || new_cost < cost[j])
-                    && !(prune
-                        && dominated(m, i, new_cost, step / m.length_m * res, state, cost, seen))
+                    && !(prune && dominated(m, i, new_cost, weight * res, state, cost, seen))
                 {
                     state[j] = seen | k as u32;
                     cost[j] = new_cost;

@@ -201,13 +201,7 @@ fn an_obstacle_coming_from_the_front_is_avoided_and_the_robot_returns_to_its_pat
         radius: 0.3,
     };
     let r = run(Variant::Smoothed, &[mover], &[], 200.0);
-    eprintln!(
-        "moving obstacle: reached {} in {:.1} s, {:.2} m, closest surface gap {:.2} m, collided {}",
-        r.reached, r.time_s, r.driven_m, r.min_gap_to_mover, r.collided
-    );
-    assert!(!r.collided, "collided");
-    assert!(r.min_gap_to_mover > 0.0);
-    assert!(r.reached, "did not get back to its path and to the goal");
+    assert_avoided("moving obstacle", &r);
 }
 
 #[test]
@@ -221,13 +215,7 @@ fn an_obstacle_driving_head_on_along_the_path_is_avoided() {
         radius: 0.3,
     };
     let r = run(Variant::Smoothed, &[mover], &[], 200.0);
-    eprintln!(
-        "head-on obstacle: reached {} in {:.1} s, {:.2} m, closest surface gap {:.2} m, collided {}",
-        r.reached, r.time_s, r.driven_m, r.min_gap_to_mover, r.collided
-    );
-    assert!(!r.collided, "collided");
-    assert!(r.min_gap_to_mover > 0.0);
-    assert!(r.reached, "did not get back to its path and to the goal");
+    assert_avoided("head-on obstacle", &r);
 }
 
 #[test]
@@ -242,8 +230,13 @@ fn a_head_on_obstacle_is_avoided_beside_a_parked_one_each_tracked_on_its_own() {
     };
     let parked = ((7.02, 3.9), 0.3);
     let r = run(Variant::Smoothed, &[mover], &[parked], 200.0);
+    assert_avoided("head-on beside a parked obstacle", &r);
+}
+
+/// Reports a run with a moving obstacle and asserts it was avoided and the goal reached.
+fn assert_avoided(what: &str, r: &Run) {
     eprintln!(
-        "head-on beside a parked obstacle: reached {} in {:.1} s, {:.2} m, gap {:.2} m, clearance {:.2} m, collided {}",
+        "{what}: reached {} in {:.1} s, {:.2} m, closest surface gap {:.2} m, clearance {:.2} m, collided {}",
         r.reached, r.time_s, r.driven_m, r.min_gap_to_mover, r.min_clearance, r.collided
     );
     assert!(!r.collided, "collided");
