@@ -684,11 +684,17 @@ impl std::str::FromStr for WaitStrategy {
 /// `expected + spin_window`, and then sleeps on the notification as `Block` does, so a late
 /// or missing message costs at most the window of polling. The window is a few deviations
 /// wide and bounded by [`Waiter::MAX_SPIN`].
+///
+/// A third estimate is how late this process's own timed sleeps end: on a VM a 5 ms sleep
+/// ends 50-165 us late, so without it the waiter woke after the message had come and was
+/// woken by the notification, as `Block` is, 80 % of the time (measured). The sleep is cut
+/// short by that lateness (mean + 2 deviations, at most [`Waiter::MAX_LEAD`]).
 #[derive(Debug, Clone)]
 pub struct Waiter {
     strategy: WaitStrategy,
     delay: Estimate,
     period: Estimate,
+    oversleep: Estimate,
     last_arrival: Option<Instant>,
 }
 
@@ -728,6 +734,8 @@ impl Waiter {
     pub const MAX_SPIN: Duration = Duration::from_micros(50);
     /// The earliest adaptive waking before a message is due.
     pub const MIN_GUARD: Duration = Duration::from_micros(30);
+    /// The most an adaptive sleep is cut short to make up for the timer waking it late.
+    pub const MAX_LEAD: Duration = Duration::from_micros(250);
 
     /// A waiter with `strategy` and nothing learned yet.
     pub fn new(strategy: WaitStrategy) -> Self {
@@ -735,6 +743,7 @@ impl Waiter {
             strategy,
             delay: Estimate::default(),
             period: Estimate::default(),
+            oversleep: Estimate::default(),
             last_arrival: None,
         }
     }
@@ -756,6 +765,15 @@ impl Waiter {
         let guard = (spread + Self::MIN_GUARD).min(mean).min(Self::MAX_SPIN);
         let window = (spread * 2 + Self::MIN_GUARD * 2).min(Self::MAX_SPIN);
         Some((base + mean - guard, guard, window))
+    }
+
+    /// How much earlier than the polling should start a timed sleep must end.
+    fn timer_lead(&self) -> Duration {
+        if !self.oversleep.ready() {
+            return Duration::ZERO;
+        }
+        let lead = self.oversleep.mean + 2.0 * self.oversleep.deviation;
+        Duration::from_secs_f64(lead.max(0.0)).min(Self::MAX_LEAD)
     }
 
     fn learn(&mut self, sent: Option<Instant>, now: Instant) {
@@ -794,15 +812,17 @@ impl Waiter {
                     // by polling before it arrived): such a stale wake-up is consumed and the
                     // sleep goes on, rather than turning into a long poll.
                     let wake = wake.min(deadline);
+                    let sleep_until = wake - self.timer_lead();
                     loop {
                         let now = Instant::now();
-                        if now >= wake {
+                        if now >= sleep_until {
                             break;
                         }
-                        if wait_fds(&[fd], wake - now)? != 0 {
-                            if let Some(v) = try_take(true)? {
-                                return done(self, v);
-                            }
+                        if wait_fds(&[fd], sleep_until - now)? == 0 {
+                            let late = Instant::now().saturating_duration_since(sleep_until);
+                            self.oversleep.add(late.as_secs_f64());
+                        } else if let Some(v) = try_take(true)? {
+                            return done(self, v);
                         }
                         if Node::termination_requested() {
                             return Ok(None);
@@ -820,7 +840,12 @@ impl Waiter {
                 if Node::termination_requested() {
                     return Ok(None);
                 }
-                std::hint::spin_loop();
+                // Yield rather than spin: a process this one woke is often queued on this
+                // CPU (Unix-socket wake-ups are "sync", made for a waker about to sleep), and
+                // a spinning waker kept it from running: adaptive's p50 was 100 us against
+                // block's 56 us when the base polled for its answer (measured).
+                // SAFETY: sched_yield has no arguments and cannot fail.
+                unsafe { libc::sched_yield() };
             }
         }
         loop {
