@@ -11,12 +11,10 @@
 //! subscriber announces itself on `<topic>/joins` and the publisher, woken there, calls
 //! `update_connections()` and notifies ([`Publisher::serve_late_joiners`]).
 //!
-//! Every send notifies, even when every subscriber is polling and the notification is wasted
-//! (8-18 us on the sending side, measured). Skipping it for subscribers that are awake was
-//! measured (spin round trip 30 -> 22 us) and not kept: a base written against raw iceoryx2,
-//! as `shared-types/README.md` allows, sleeps on the listener without telling anyone, and
-//! would never be woken. A safe version would compare iceoryx2's subscriber count with the
-//! subscribers that registered as awake or asleep.
+//! A send notifies unless every subscriber of the topic is one of this layer's and is polling
+//! right now (the notification costs the sender 8-18 us, measured): see [`crate::pollers`]
+//! for why a base written against raw iceoryx2, as `shared-types/README.md` allows, is still
+//! always notified.
 //!
 //! Every received sample is validated ([`crate::validate`]); a bad one is counted and skipped,
 //! never returned.
@@ -37,6 +35,8 @@
 //! # }
 //! ```
 
+use crate::clock::monotonic_ns;
+use crate::pollers::{Pollers, LEASE_NS};
 use crate::topics::{self, FixedTopic, SliceTopic, Topic};
 use crate::validate::{InvalidMessage, Validate};
 use core::cell::{Cell, RefCell};
@@ -226,6 +226,7 @@ impl Node {
         Ok(Announcer {
             notifier,
             joins,
+            pollers: Pollers::open(name),
             service: name.to_string(),
         })
     }
@@ -236,7 +237,12 @@ impl Node {
             .listener_builder()
             .create()
             .map_err(|e| create_err("listener", name, e))?;
+        let poll_slot = Pollers::open(name).and_then(|pollers| {
+            let slot = pollers.claim()?;
+            Some(PollSlot { pollers, slot })
+        });
         Ok(Wakeup {
+            poll_slot,
             listener,
             rejected: Cell::new(0),
             last_rejection: RefCell::new(None),
@@ -286,6 +292,7 @@ impl Node {
         Ok(Publisher {
             announcer: self.announcer::<T>(&name)?,
             port,
+            factory,
         })
     }
 
@@ -347,6 +354,7 @@ impl Node {
         Ok(SlicePublisher {
             announcer: self.announcer::<T>(&name)?,
             port,
+            factory,
         })
     }
 
@@ -394,10 +402,23 @@ pub trait Wakeable {
 struct Announcer {
     notifier: Notifier<Svc>,
     joins: Option<Listener<Svc>>,
+    /// Which subscribers are polling; `None` (no shared memory): always notify.
+    pollers: Option<Pollers>,
     service: String,
 }
 
 impl Announcer {
+    /// Announces a sent sample to the service's `subscribers` (iceoryx2's count), unless all
+    /// of them are polling.
+    fn announce(&self, subscribers: usize) -> Result<(), IpcError> {
+        if let Some(p) = &self.pollers {
+            if p.all_polling(subscribers, monotonic_ns()) {
+                return Ok(());
+            }
+        }
+        self.notify()
+    }
+
     fn notify(&self) -> Result<(), IpcError> {
         self.notifier.notify().map_err(|e| IpcError::Send {
             service: self.service.clone(),
@@ -436,6 +457,7 @@ impl Announcer {
 pub struct Publisher<T: FixedTopic> {
     port: iceoryx2::port::publisher::Publisher<Svc, T::Payload, ()>,
     announcer: Announcer,
+    factory: iceoryx2::service::port_factory::publish_subscribe::PortFactory<Svc, T::Payload, ()>,
 }
 
 impl<T: FixedTopic> Publisher<T> {
@@ -447,7 +469,8 @@ impl<T: FixedTopic> Publisher<T> {
         };
         let sample = self.port.loan_uninit().map_err(|e| err(&e))?;
         sample.write_payload(value).send().map_err(|e| err(&e))?;
-        self.announcer.notify()
+        self.announcer
+            .announce(self.factory.dynamic_config().number_of_subscribers())
     }
 
     /// For history topics: if subscribers joined since the last call, hands them the latest
@@ -468,6 +491,11 @@ impl<T: FixedTopic> Publisher<T> {
 pub struct SlicePublisher<T: SliceTopic> {
     port: iceoryx2::port::publisher::Publisher<Svc, [T::Element], T::Header>,
     announcer: Announcer,
+    factory: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        Svc,
+        [T::Element],
+        T::Header,
+    >,
 }
 
 impl<T: SliceTopic> SlicePublisher<T> {
@@ -491,7 +519,8 @@ impl<T: SliceTopic> SlicePublisher<T> {
         // beyond stale bytes of a previous sample.
         let sample = unsafe { sample.assume_init() };
         sample.send().map_err(|e| err(&e))?;
-        self.announcer.notify()
+        self.announcer
+            .announce(self.factory.dynamic_config().number_of_subscribers())
     }
 
     /// Sends a header and a copy of `elements` (one copy, straight into shared memory).
@@ -519,10 +548,45 @@ impl<T: SliceTopic> SlicePublisher<T> {
 /// of refused messages.
 #[derive(Debug)]
 struct Wakeup {
+    /// This subscriber's slot among the service's pollers (`None`: always notified).
+    poll_slot: Option<PollSlot>,
     listener: Listener<Svc>,
     rejected: Cell<u64>,
     last_rejection: RefCell<Option<InvalidMessage>>,
     service: String,
+}
+
+/// A claimed slot in a service's [`Pollers`], given back on drop.
+#[derive(Debug)]
+struct PollSlot {
+    pollers: Pollers,
+    slot: usize,
+}
+
+impl Drop for PollSlot {
+    fn drop(&mut self) {
+        self.pollers.release(self.slot);
+    }
+}
+
+/// Holds a subscriber's polling lease while alive; dropping it ends the lease (with the fence
+/// after which the caller must look for samples once more before sleeping).
+struct PollLease<'a>(Option<&'a PollSlot>);
+
+impl PollLease<'_> {
+    fn renew(&self, now_ns: u64) {
+        if let Some(s) = self.0 {
+            s.pollers.renew(s.slot, now_ns + LEASE_NS);
+        }
+    }
+}
+
+impl Drop for PollLease<'_> {
+    fn drop(&mut self) {
+        if let Some(s) = self.0 {
+            s.pollers.end(s.slot);
+        }
+    }
 }
 
 impl Wakeup {
@@ -613,7 +677,8 @@ macro_rules! subscriber_common {
             deadline: Instant,
         ) -> Result<Option<<Self as Receive>::Item>, IpcError> {
             let fd = self.wakeup.fd();
-            waiter.wait(fd, sent, deadline, |drain| {
+            let slot = self.wakeup.poll_slot.as_ref();
+            waiter.wait(fd, slot, sent, deadline, |drain| {
                 if drain {
                     self.latest()
                 } else {
@@ -787,9 +852,10 @@ impl Waiter {
 
     /// Waits on descriptor `fd` until `try_take` yields or `deadline` passes. `try_take(true)`
     /// may make syscalls (drain notifications); `try_take(false)` must not (it is polled).
-    pub fn wait<T>(
+    fn wait<T>(
         &mut self,
         fd: RawFd,
+        poll_slot: Option<&PollSlot>,
         sent: Option<Instant>,
         deadline: Instant,
         mut try_take: impl FnMut(bool) -> Result<Option<T>, IpcError>,
@@ -833,8 +899,13 @@ impl Waiter {
             },
         };
         if let Some(until) = spin_until {
+            // while polling, publishers may skip notifying this subscriber; the lease ends
+            // (and the loop below looks once more) before any sleep
+            let lease = PollLease(poll_slot);
             while Instant::now() < until {
+                lease.renew(monotonic_ns());
                 if let Some(v) = try_take(false)? {
+                    drop(lease);
                     return done(self, v);
                 }
                 if Node::termination_requested() {
@@ -1062,4 +1133,126 @@ pub fn list_services(namespace: Option<&str>) -> Result<Vec<ServiceEntry>, IpcEr
     })?;
     out.sort_by(|a, b| a.name.cmp(&b.name).then(a.pattern.cmp(b.pattern)));
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::messages::Odometry;
+    use crate::topics::OdomTopic;
+    use std::sync::mpsc;
+
+    fn namespace(tag: &str) -> String {
+        format!("ipc-test-{tag}-{}", std::process::id())
+    }
+
+    /// Whether `publisher` would skip its notification now.
+    fn would_skip(publisher: &Publisher<OdomTopic>) -> bool {
+        let subscribers = publisher.factory.dynamic_config().number_of_subscribers();
+        publisher
+            .announcer
+            .pollers
+            .as_ref()
+            .expect("shared memory")
+            .all_polling(subscribers, monotonic_ns())
+    }
+
+    /// A subscriber in its own thread: polls with `Spin` until `poll` passes with no message
+    /// (or, with `until_told`, until told to stop), reports, then lives on until told to go.
+    fn polling_subscriber(
+        ns: String,
+        poll: Duration,
+        until_told: bool,
+    ) -> (
+        mpsc::Receiver<&'static str>,
+        mpsc::Sender<()>,
+        std::thread::JoinHandle<()>,
+    ) {
+        let (report, reports) = mpsc::channel();
+        let (go, gone) = mpsc::channel();
+        let thread = std::thread::spawn(move || {
+            let node = Node::new(&ns, "sub").unwrap();
+            let odom = node.subscriber::<OdomTopic>().unwrap();
+            report.send("subscribed").unwrap();
+            let mut waiter = Waiter::new(WaitStrategy::Spin);
+            loop {
+                let got = odom
+                    .wait_with(&mut waiter, None, Instant::now() + poll)
+                    .unwrap();
+                if !until_told && got.is_none() {
+                    break;
+                }
+                if until_told && gone.try_recv().is_ok() {
+                    return;
+                }
+            }
+            report.send("stopped polling").unwrap();
+            let _ = gone.recv();
+        });
+        (reports, go, thread)
+    }
+
+    #[test]
+    fn a_subscriber_holds_its_polling_lease_only_while_it_polls() {
+        let ns = namespace("lease");
+        let node = Node::new(&ns, "pub").unwrap();
+        let odom = node.publisher::<OdomTopic>().unwrap();
+        let (reports, go, thread) = polling_subscriber(ns, Duration::from_millis(600), false);
+        assert_eq!(reports.recv().unwrap(), "subscribed");
+        std::thread::sleep(Duration::from_millis(200));
+        assert!(would_skip(&odom), "the subscriber is polling");
+        assert_eq!(reports.recv().unwrap(), "stopped polling");
+        assert!(
+            !would_skip(&odom),
+            "it stopped polling: it must be notified"
+        );
+        go.send(()).unwrap();
+        thread.join().unwrap();
+    }
+
+    #[test]
+    fn a_raw_iceoryx2_subscriber_is_notified_while_ours_polls() {
+        let ns = namespace("raw");
+        let node = Node::new(&ns, "pub").unwrap();
+        let odom = node.publisher::<OdomTopic>().unwrap();
+        let (reports, go, thread) = polling_subscriber(ns.clone(), Duration::from_millis(50), true);
+        assert_eq!(reports.recv().unwrap(), "subscribed");
+        // a base written against iceoryx2 alone, as shared-types/README.md allows
+        let raw = NodeBuilder::new().create::<Svc>().unwrap();
+        let name = ServiceName::new(&topics::service_name(&ns, OdomTopic::NAME)).unwrap();
+        let data = raw
+            .service_builder(&name)
+            .publish_subscribe::<Odometry>()
+            .open()
+            .unwrap();
+        let subscriber = data.subscriber_builder().create().unwrap();
+        let listener = raw
+            .service_builder(&name)
+            .event()
+            .open()
+            .unwrap()
+            .listener_builder()
+            .create()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(100));
+        for seq in 1..=20u64 {
+            odom.send(Odometry {
+                seq,
+                ..Odometry::default()
+            })
+            .unwrap();
+            let asked = Instant::now();
+            let mut woken = false;
+            listener
+                .timed_wait(|_| woken = true, Duration::from_secs(2))
+                .unwrap();
+            assert!(woken, "message {seq}: the raw subscriber was not notified");
+            assert!(asked.elapsed() < Duration::from_secs(1));
+            let sample = subscriber.receive().unwrap().expect("the sample");
+            assert_eq!(sample.seq, seq);
+        }
+        drop(reports);
+        go.send(()).unwrap();
+        thread.join().unwrap();
+    }
 }

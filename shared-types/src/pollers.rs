@@ -1,0 +1,293 @@
+//! Which subscribers of one service are polling right now, in shared memory, so a publisher
+//! whose every subscriber is polling skips the notification.
+//!
+//! Why: the notification is a Unix datagram, and on this kind of VM sending it costs the
+//! publisher 8-18 us at the median (measured in `launch bench latency`, base side): most of a
+//! control-loop round trip when the other side is polling anyway.
+//!
+//! Why it is safe for subscribers that know nothing of it: a subscriber of this layer claims a
+//! slot before its iceoryx2 port exists, and a publisher skips the notification only when
+//! iceoryx2's count of the service's subscribers equals the number of claimed slots and every
+//! claimed slot holds a lease that has not run out. A base written against raw iceoryx2
+//! claims no slot, so the counts differ and it is always notified. A slot's lease is held only
+//! inside the bounded polling loop of [`crate::ipc::Waiter`]; every other way of waiting
+//! (blocking, [`crate::ipc::wait_any`], being busy) leaves it at zero, which means "notify me".
+//!
+//! The hand-over from polling to sleeping is the one of a futex: the subscriber clears its
+//! lease, then looks for samples once more, and only then sleeps; a publisher sends, then
+//! reads the leases. A sequentially consistent fence between the write and the read on each
+//! side means at least one sees the other: the subscriber finds the sample, or the publisher
+//! finds the lease cleared and notifies.
+//!
+//! A process that dies holding a slot leaves a lease that runs out within [`LEASE_NS`] and a
+//! slot that keeps `all_polling` false (publishers then notify as before) until a new
+//! subscriber reclaims it. The file lives in `/dev/shm`, named after the service; opening and
+//! the last close (which removes it) hold an exclusive `flock`, and an opener checks that the
+//! file it locked is still linked, so two processes never share two different files. When the
+//! file cannot be made, subscribers claim nothing and publishers always notify.
+
+use std::fs::{File, OpenOptions};
+use std::os::fd::AsRawFd;
+use std::path::PathBuf;
+use std::sync::atomic::{fence, AtomicU32, AtomicU64, Ordering};
+
+/// Where the registries live: one file per service.
+const DIR: &str = "/dev/shm";
+/// Slots per service: iceoryx2's subscriber limit of the stack's services.
+const SLOTS: usize = crate::topics::MAX_SUBSCRIBERS;
+/// How long a lease lasts unless renewed \[ns\]: a poller stopped longer (preempted, stopped,
+/// dead) is notified again.
+pub(crate) const LEASE_NS: u64 = 1_000_000;
+const MAP_LEN: usize = 4096;
+
+/// One subscriber's slot: its process, and until when it is polling (monotonic ns; 0: not).
+#[repr(C)]
+struct Slot {
+    pid: AtomicU32,
+    _pad: u32,
+    lease_until_ns: AtomicU64,
+}
+
+/// The mapped page: how many ports use the file, then the slots.
+#[repr(C)]
+struct Page {
+    users: AtomicU32,
+    _pad: [u32; 15],
+    slots: [Slot; SLOTS],
+}
+
+const _: () = assert!(std::mem::size_of::<Page>() <= MAP_LEN);
+
+/// The shared registry of one service's polling subscribers.
+#[derive(Debug)]
+pub(crate) struct Pollers {
+    file: File,
+    path: PathBuf,
+    page: *const Page,
+}
+
+// SAFETY: the mapping is only accessed through atomics and lives as long as the value.
+unsafe impl Send for Pollers {}
+unsafe impl Sync for Pollers {}
+
+/// Holds an exclusive flock on `file` while alive.
+struct Locked<'a>(&'a File);
+
+impl<'a> Locked<'a> {
+    fn new(file: &'a File) -> std::io::Result<Self> {
+        // SAFETY: flock on an open descriptor.
+        if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) } != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+        Ok(Locked(file))
+    }
+}
+
+impl Drop for Locked<'_> {
+    fn drop(&mut self) {
+        // SAFETY: unlocking our own lock.
+        unsafe { libc::flock(self.0.as_raw_fd(), libc::LOCK_UN) };
+    }
+}
+
+fn alive(pid: u32) -> bool {
+    // SAFETY: signal 0 only checks that the process exists.
+    let r = unsafe { libc::kill(pid as libc::pid_t, 0) };
+    r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+}
+
+impl Pollers {
+    /// Opens (or creates) the registry of `service` and counts this port as a user. `None`
+    /// when shared memory is not available: publishers then always notify.
+    pub(crate) fn open(service: &str) -> Option<Self> {
+        let name: String = service
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+            .collect();
+        let path = PathBuf::from(DIR).join(format!("zeronav-pollers-{name}"));
+        // an opener can race the last close's unlink: retry on a file that was removed
+        for _ in 0..8 {
+            let file = OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(&path)
+                .ok()?;
+            let lock = Locked::new(&file).ok()?;
+            // SAFETY: fstat fills the struct.
+            let mut st: libc::stat = unsafe { std::mem::zeroed() };
+            if unsafe { libc::fstat(file.as_raw_fd(), &mut st) } != 0 {
+                return None;
+            }
+            if st.st_nlink == 0 {
+                drop(lock);
+                continue;
+            }
+            if (st.st_size as usize) < MAP_LEN {
+                file.set_len(MAP_LEN as u64).ok()?;
+            }
+            // SAFETY: a shared mapping of a file of at least MAP_LEN bytes; new bytes are 0,
+            // which is a valid Page (atomics only).
+            let map = unsafe {
+                libc::mmap(
+                    std::ptr::null_mut(),
+                    MAP_LEN,
+                    libc::PROT_READ | libc::PROT_WRITE,
+                    libc::MAP_SHARED,
+                    file.as_raw_fd(),
+                    0,
+                )
+            };
+            if map == libc::MAP_FAILED {
+                return None;
+            }
+            let p = Pollers {
+                page: map.cast(),
+                path: path.clone(),
+                file: file.try_clone().ok()?,
+            };
+            p.page().users.fetch_add(1, Ordering::SeqCst);
+            drop(lock);
+            return Some(p);
+        }
+        None
+    }
+
+    fn page(&self) -> &Page {
+        // SAFETY: the mapping holds a Page and lives as long as self.
+        unsafe { &*self.page }
+    }
+
+    /// Subscriber: claims a free slot (or one left by a dead process) for this process.
+    /// `None` when all are held: the subscriber is then never skipped.
+    pub(crate) fn claim(&self) -> Option<usize> {
+        let me = std::process::id();
+        let slots = &self.page().slots;
+        let free = |k: usize, pid: u32| {
+            slots[k]
+                .pid
+                .compare_exchange(pid, me, Ordering::SeqCst, Ordering::SeqCst)
+                .is_ok()
+        };
+        let k = (0..SLOTS).find(|&k| free(k, 0)).or_else(|| {
+            (0..SLOTS).find(|&k| {
+                let pid = slots[k].pid.load(Ordering::SeqCst);
+                pid != 0 && !alive(pid) && free(k, pid)
+            })
+        })?;
+        slots[k].lease_until_ns.store(0, Ordering::SeqCst);
+        Some(k)
+    }
+
+    /// Subscriber: gives the slot back (after its port is gone).
+    pub(crate) fn release(&self, k: usize) {
+        let slot = &self.page().slots[k];
+        slot.lease_until_ns.store(0, Ordering::SeqCst);
+        slot.pid.store(0, Ordering::SeqCst);
+    }
+
+    /// Subscriber, while polling: publishers may skip notifying it until `until_ns`.
+    pub(crate) fn renew(&self, k: usize, until_ns: u64) {
+        self.page().slots[k]
+            .lease_until_ns
+            .store(until_ns, Ordering::Relaxed);
+    }
+
+    /// Subscriber, done polling: notify it again. Look for samples once more after this and
+    /// before sleeping.
+    pub(crate) fn end(&self, k: usize) {
+        self.page().slots[k]
+            .lease_until_ns
+            .store(0, Ordering::SeqCst);
+        fence(Ordering::SeqCst);
+    }
+
+    /// Publisher, after sending: true when all `subscribers` (iceoryx2's count) hold a slot
+    /// here and are polling at `now_ns`, so nobody needs the notification.
+    pub(crate) fn all_polling(&self, subscribers: usize, now_ns: u64) -> bool {
+        fence(Ordering::SeqCst);
+        let mut claimed = 0;
+        for slot in &self.page().slots {
+            if slot.pid.load(Ordering::SeqCst) != 0 {
+                if slot.lease_until_ns.load(Ordering::SeqCst) <= now_ns {
+                    return false;
+                }
+                claimed += 1;
+            }
+        }
+        claimed == subscribers
+    }
+}
+
+impl Drop for Pollers {
+    fn drop(&mut self) {
+        if let Ok(_lock) = Locked::new(&self.file) {
+            if self.page().users.fetch_sub(1, Ordering::SeqCst) == 1 {
+                let _ = std::fs::remove_file(&self.path);
+            }
+        }
+        // SAFETY: unmapping our own mapping once.
+        unsafe { libc::munmap(self.page as *mut libc::c_void, MAP_LEN) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn service(tag: &str) -> String {
+        format!("zeronav-test/pollers/{tag}/{}", std::process::id())
+    }
+
+    #[test]
+    fn a_publisher_skips_only_when_every_subscriber_is_ours_and_polling() {
+        let s = service("skip");
+        let publisher = Pollers::open(&s).expect("shared memory");
+        let subscriber = Pollers::open(&s).expect("shared memory");
+        let a = subscriber.claim().expect("a slot");
+        let b = subscriber.claim().expect("a slot");
+        assert_ne!(a, b);
+        let now = 1_000_000_000;
+        // both claimed, neither polling
+        assert!(!publisher.all_polling(2, now));
+        subscriber.renew(a, now + LEASE_NS);
+        assert!(!publisher.all_polling(2, now), "b is not polling");
+        subscriber.renew(b, now + LEASE_NS);
+        assert!(publisher.all_polling(2, now));
+        // a third subscriber that claimed nothing (raw iceoryx2) must be notified
+        assert!(!publisher.all_polling(3, now));
+        // a lease runs out
+        assert!(!publisher.all_polling(2, now + LEASE_NS));
+        subscriber.end(a);
+        assert!(!publisher.all_polling(2, now));
+        subscriber.release(a);
+        subscriber.release(b);
+        assert!(
+            publisher.all_polling(0, now),
+            "no subscriber: nobody to wake"
+        );
+    }
+
+    #[test]
+    fn a_dead_process_slot_is_reclaimed_and_the_file_goes_with_the_last_user() {
+        let s = service("dead");
+        let p = Pollers::open(&s).expect("shared memory");
+        // fill every slot with a process that does not exist (pid beyond pid_max)
+        let ghost = 0x3fff_fff0;
+        assert!(!alive(ghost));
+        for slot in &p.page().slots {
+            slot.pid.store(ghost, Ordering::SeqCst);
+        }
+        assert!(!p.all_polling(SLOTS, 0), "dead slots hold no lease");
+        let k = p.claim().expect("a dead slot is reclaimed");
+        assert_eq!(
+            p.page().slots[k].pid.load(Ordering::SeqCst),
+            std::process::id()
+        );
+        let path = p.path.clone();
+        assert!(path.exists());
+        drop(p);
+        assert!(!path.exists(), "removed with the last user");
+    }
+}
