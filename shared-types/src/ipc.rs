@@ -160,6 +160,7 @@ impl Node {
                                                // SAFETY: prctl with PR_SET_TIMERSLACK takes a plain integer.
         unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) };
         node.try_cleanup_dead_nodes();
+        crate::pollers::sweep();
         Ok(Self {
             node,
             namespace: namespace.to_string(),

@@ -21,10 +21,13 @@
 //!
 //! A process that dies holding a slot leaves a lease that runs out within [`LEASE_NS`] and a
 //! slot that keeps `all_polling` false (publishers then notify as before) until a new
-//! subscriber reclaims it. The file lives in `/dev/shm`, named after the service; opening and
-//! the last close (which removes it) hold an exclusive `flock`, and an opener checks that the
-//! file it locked is still linked, so two processes never share two different files. When the
-//! file cannot be made, subscribers claim nothing and publishers always notify.
+//! subscriber reclaims it. The file lives in `/dev/shm`, named after the service, and lists
+//! the processes using it; opening and closing hold an exclusive `flock`, the last live user
+//! removes it, and an opener checks that the file it locked is still linked. A file whose
+//! users all died is removed by the next [`sweep`] (every node's start). Losing or splitting a
+//! file can only make publishers notify: a subscriber missing from a publisher's file makes the
+//! counts differ. When the file cannot be made, subscribers claim nothing and publishers
+//! always notify.
 
 use std::fs::{File, OpenOptions};
 use std::os::fd::AsRawFd;
@@ -48,11 +51,13 @@ struct Slot {
     lease_until_ns: AtomicU64,
 }
 
-/// The mapped page: how many ports use the file, then the slots.
+/// Most ports (publishers and subscribers) using one file.
+const USERS: usize = 2 * (crate::topics::MAX_SUBSCRIBERS + crate::topics::MAX_PUBLISHERS);
+
+/// The mapped page: the process of each port using the file (0: free), then the slots.
 #[repr(C)]
 struct Page {
-    users: AtomicU32,
-    _pad: [u32; 15],
+    users: [AtomicU32; USERS],
     slots: [Slot; SLOTS],
 }
 
@@ -96,15 +101,90 @@ fn alive(pid: u32) -> bool {
     r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
 }
 
+const FILE_PREFIX: &str = "zeronav-pollers-";
+
+/// Removes the registries whose users all died (killed before they could close them).
+pub(crate) fn sweep() {
+    let Ok(dir) = std::fs::read_dir(DIR) else {
+        return;
+    };
+    for entry in dir.flatten() {
+        if !entry.file_name().to_string_lossy().starts_with(FILE_PREFIX) {
+            continue;
+        }
+        let path = entry.path();
+        let Ok(file) = OpenOptions::new().read(true).write(true).open(&path) else {
+            continue;
+        };
+        let Ok(_lock) = Locked::new(&file) else {
+            continue;
+        };
+        let Some(p) = file
+            .try_clone()
+            .ok()
+            .and_then(|f| Pollers::map(f, path.clone()))
+        else {
+            continue;
+        };
+        if !p.page().users.iter().any(|u| {
+            let pid = u.load(Ordering::SeqCst);
+            pid != 0 && alive(pid)
+        }) {
+            let _ = std::fs::remove_file(&path);
+        }
+        p.unmap();
+    }
+}
+
 impl Pollers {
-    /// Opens (or creates) the registry of `service` and counts this port as a user. `None`
-    /// when shared memory is not available: publishers then always notify.
+    /// Maps an open registry file (at least `MAP_LEN` long).
+    fn map(file: File, path: PathBuf) -> Option<Self> {
+        // SAFETY: fstat fills the struct.
+        let mut st: libc::stat = unsafe { std::mem::zeroed() };
+        if unsafe { libc::fstat(file.as_raw_fd(), &mut st) } != 0 || st.st_nlink == 0 {
+            return None;
+        }
+        if (st.st_size as usize) < MAP_LEN {
+            file.set_len(MAP_LEN as u64).ok()?;
+        }
+        // SAFETY: a shared mapping of a file of at least MAP_LEN bytes; new bytes are 0,
+        // which is a valid Page (atomics only).
+        let map = unsafe {
+            libc::mmap(
+                std::ptr::null_mut(),
+                MAP_LEN,
+                libc::PROT_READ | libc::PROT_WRITE,
+                libc::MAP_SHARED,
+                file.as_raw_fd(),
+                0,
+            )
+        };
+        if map == libc::MAP_FAILED {
+            return None;
+        }
+        Some(Pollers {
+            page: map.cast(),
+            path,
+            file,
+        })
+    }
+
+    /// Unmaps without unregistering (for [`sweep`], which never registered).
+    fn unmap(self) {
+        // SAFETY: unmapping our own mapping once; Drop is skipped.
+        unsafe { libc::munmap(self.page as *mut libc::c_void, MAP_LEN) };
+        std::mem::forget(self);
+    }
+
+    /// Opens (or creates) the registry of `service` and registers this port as a user.
+    /// `None` when shared memory is not available: publishers then always notify.
     pub(crate) fn open(service: &str) -> Option<Self> {
         let name: String = service
             .chars()
             .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
             .collect();
-        let path = PathBuf::from(DIR).join(format!("zeronav-pollers-{name}"));
+        let path = PathBuf::from(DIR).join(format!("{FILE_PREFIX}{name}"));
+        let me = std::process::id();
         // an opener can race the last close's unlink: retry on a file that was removed
         for _ in 0..8 {
             let file = OpenOptions::new()
@@ -115,39 +195,21 @@ impl Pollers {
                 .open(&path)
                 .ok()?;
             let lock = Locked::new(&file).ok()?;
-            // SAFETY: fstat fills the struct.
-            let mut st: libc::stat = unsafe { std::mem::zeroed() };
-            if unsafe { libc::fstat(file.as_raw_fd(), &mut st) } != 0 {
-                return None;
-            }
-            if st.st_nlink == 0 {
+            let Some(p) = Pollers::map(file.try_clone().ok()?, path.clone()) else {
                 drop(lock);
                 continue;
-            }
-            if (st.st_size as usize) < MAP_LEN {
-                file.set_len(MAP_LEN as u64).ok()?;
-            }
-            // SAFETY: a shared mapping of a file of at least MAP_LEN bytes; new bytes are 0,
-            // which is a valid Page (atomics only).
-            let map = unsafe {
-                libc::mmap(
-                    std::ptr::null_mut(),
-                    MAP_LEN,
-                    libc::PROT_READ | libc::PROT_WRITE,
-                    libc::MAP_SHARED,
-                    file.as_raw_fd(),
-                    0,
-                )
             };
-            if map == libc::MAP_FAILED {
+            // a free entry, or one of a dead process
+            let users = &p.page().users;
+            let entry = users.iter().find(|u| {
+                let pid = u.load(Ordering::SeqCst);
+                pid == 0 || !alive(pid)
+            });
+            let Some(entry) = entry else {
+                p.unmap();
                 return None;
-            }
-            let p = Pollers {
-                page: map.cast(),
-                path: path.clone(),
-                file: file.try_clone().ok()?,
             };
-            p.page().users.fetch_add(1, Ordering::SeqCst);
+            entry.store(me, Ordering::SeqCst);
             drop(lock);
             return Some(p);
         }
@@ -223,7 +285,16 @@ impl Pollers {
 impl Drop for Pollers {
     fn drop(&mut self) {
         if let Ok(_lock) = Locked::new(&self.file) {
-            if self.page().users.fetch_sub(1, Ordering::SeqCst) == 1 {
+            let me = std::process::id();
+            let users = &self.page().users;
+            if let Some(entry) = users.iter().find(|u| u.load(Ordering::SeqCst) == me) {
+                entry.store(0, Ordering::SeqCst);
+            }
+            let live = users.iter().any(|u| {
+                let pid = u.load(Ordering::SeqCst);
+                pid != 0 && alive(pid)
+            });
+            if !live {
                 let _ = std::fs::remove_file(&self.path);
             }
         }
@@ -289,5 +360,28 @@ mod tests {
         assert!(path.exists());
         drop(p);
         assert!(!path.exists(), "removed with the last user");
+    }
+
+    #[test]
+    fn a_registry_whose_users_died_is_swept() {
+        let s = service("sweep");
+        let p = Pollers::open(&s).expect("shared memory");
+        let path = p.path.clone();
+        // as if this process had been killed: its entry stays, the process is gone
+        for u in &p.page().users {
+            if u.load(Ordering::SeqCst) == std::process::id() {
+                u.store(0x3fff_fff0, Ordering::SeqCst);
+            }
+        }
+        p.unmap();
+        assert!(path.exists());
+        sweep();
+        assert!(!path.exists(), "swept");
+        // a live user's registry stays
+        let q = Pollers::open(&s).expect("shared memory");
+        sweep();
+        assert!(q.path.exists());
+        drop(q);
+        assert!(!path.exists());
     }
 }
