@@ -100,7 +100,7 @@ pub struct LaunchFile {
     #[serde(default = "three_hundred")]
     pub time_limit_s: f64,
     /// How the base waits for commands and the local planner for odometry: block, spin or
-    /// adaptive. Default block.
+    /// adaptive. Default adaptive.
     #[serde(default)]
     pub wait: shared_types::ipc::WaitStrategy,
     /// Namespace; a fresh unique one when empty. Default empty.

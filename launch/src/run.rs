@@ -244,7 +244,7 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
     let path = |p: &Path| p.to_string_lossy().into_owned();
     let wait = serde_json::to_value(lf.wait)?
         .as_str()
-        .unwrap_or("block")
+        .unwrap_or("adaptive")
         .to_string();
     let mut procs: Vec<Managed> = ROLES
         .iter()

@@ -716,15 +716,16 @@ macro_rules! subscriber_common {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum WaitStrategy {
-    /// Sleep until notified (an iceoryx2 event: a Unix datagram wakes the process). The
-    /// default until `Adaptive` beats it in `launch bench latency`.
-    #[default]
+    /// Sleep until notified (an iceoryx2 event: a Unix datagram wakes the process).
     Block,
     /// Poll without sleeping: lowest latency, a whole core. For experiments only.
     Spin,
     /// Learn when the message is due (the period of periodic messages, or the delay of an
     /// answer after its request), sleep until shortly before, poll for a bounded window,
-    /// then fall back to sleeping.
+    /// then fall back to sleeping. The default: in `launch bench latency` its p50 is
+    /// 0.5-0.8x `Block`'s (and no notification is sent while the other side polls), at about
+    /// 1.5 percentage points more CPU at 200 Hz and a p99 up to 1.5x `Block`'s.
+    #[default]
     Adaptive,
 }
 

@@ -31,7 +31,7 @@ struct Args {
     config: Option<PathBuf>,
     /// How to wait for odometry: block (sleep until notified), spin (poll; experiments
     /// only) or adaptive (sleep until shortly before the next tick, then poll briefly).
-    #[arg(long, default_value = "block")]
+    #[arg(long, default_value = "adaptive")]
     wait: WaitStrategy,
 }
 

@@ -62,7 +62,7 @@ struct Args {
     config: Option<PathBuf>,
     /// How to wait for the command after sending odometry: block, spin (experiments only) or
     /// adaptive (poll briefly around when the answer is due, having learned the delay).
-    #[arg(long, default_value = "block")]
+    #[arg(long, default_value = "adaptive")]
     wait: WaitStrategy,
     /// Stop after this many ticks (0: run until signalled).
     #[arg(long, default_value_t = 0)]
