@@ -724,7 +724,7 @@ pub enum WaitStrategy {
     /// answer after its request), sleep until shortly before, poll for a bounded window,
     /// then fall back to sleeping. The default: in `launch bench latency` its p50 is
     /// 0.5-0.8x `Block`'s (and no notification is sent while the other side polls), at about
-    /// 1.5 percentage points more CPU at 200 Hz and a p99 up to 1.5x `Block`'s.
+    /// 1 percentage point more CPU at 200 Hz and a p99 up to 1.4x `Block`'s.
     #[default]
     Adaptive,
 }
