@@ -63,6 +63,16 @@ struct Page {
 
 const _: () = assert!(std::mem::size_of::<Page>() <= MAP_LEN);
 
+impl Page {
+    /// Whether a process still alive uses the file (else it can go).
+    fn has_live_user(&self) -> bool {
+        self.users.iter().any(|u| {
+            let pid = u.load(Ordering::SeqCst);
+            pid != 0 && alive(pid)
+        })
+    }
+}
+
 /// The shared registry of one service's polling subscribers.
 #[derive(Debug)]
 pub(crate) struct Pollers {
@@ -126,10 +136,7 @@ pub(crate) fn sweep() {
         else {
             continue;
         };
-        if !p.page().users.iter().any(|u| {
-            let pid = u.load(Ordering::SeqCst);
-            pid != 0 && alive(pid)
-        }) {
+        if !p.page().has_live_user() {
             let _ = std::fs::remove_file(&path);
         }
         p.unmap();
@@ -290,11 +297,7 @@ impl Drop for Pollers {
             if let Some(entry) = users.iter().find(|u| u.load(Ordering::SeqCst) == me) {
                 entry.store(0, Ordering::SeqCst);
             }
-            let live = users.iter().any(|u| {
-                let pid = u.load(Ordering::SeqCst);
-                pid != 0 && alive(pid)
-            });
-            if !live {
+            if !self.page().has_live_user() {
                 let _ = std::fs::remove_file(&self.path);
             }
         }

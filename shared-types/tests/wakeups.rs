@@ -1,7 +1,7 @@
 //! No notification is lost: a subscriber that takes turns polling and sleeping, in each of the
 //! three ways to wait, must be woken for every message, never left asleep until its timeout.
-//! (This guards any scheme that saves notifications; one was measured and not kept, see the
-//! module docs of `shared_types::ipc`.)
+//! This guards the notifications publishers skip while every subscriber polls
+//! (`shared-types/src/pollers.rs`): the adaptive waits below hold a polling lease.
 
 use shared_types::ipc::{wait_any, Node, WaitStrategy, Waiter};
 use shared_types::messages::Odometry;
