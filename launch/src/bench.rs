@@ -158,6 +158,8 @@ impl Exchange for IpcExchange {
     fn round_trip(&mut self) -> anyhow::Result<u64> {
         self.seq += 1;
         let seq = self.seq;
+        // the odometry is stamped after the send path is warm, as the base does
+        self.odom.prepare()?;
         let stamp = monotonic_ns();
         let sent = Instant::now();
         self.odom.send(Odometry {
@@ -289,10 +291,13 @@ pub fn peer_ipc(
             last = Instant::now();
             continue;
         }
-        let Some(o) = odom.wait_with(
+        let Some(o) = odom.wait_preparing(
             &mut waiter,
             None,
             Instant::now() + Duration::from_millis(20),
+            || {
+                let _ = cmd.prepare();
+            },
         )?
         else {
             continue;

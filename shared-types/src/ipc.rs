@@ -412,12 +412,17 @@ impl Announcer {
     /// Announces a sent sample to the service's `subscribers` (iceoryx2's count), unless all
     /// of them are polling.
     fn announce(&self, subscribers: usize) -> Result<(), IpcError> {
-        if let Some(p) = &self.pollers {
-            if p.all_polling(subscribers, monotonic_ns()) {
-                return Ok(());
-            }
+        if self.would_skip(subscribers) {
+            return Ok(());
         }
         self.notify()
+    }
+
+    /// Whether [`Announcer::announce`] would skip the notification now (a read only).
+    fn would_skip(&self, subscribers: usize) -> bool {
+        self.pollers
+            .as_ref()
+            .is_some_and(|p| p.all_polling(subscribers, monotonic_ns()))
     }
 
     fn notify(&self) -> Result<(), IpcError> {
@@ -472,6 +477,25 @@ impl<T: FixedTopic> Publisher<T> {
         sample.write_payload(value).send().map_err(|e| err(&e))?;
         self.announcer
             .announce(self.factory.dynamic_config().number_of_subscribers())
+    }
+
+    /// Walks the send path without sending: loans a sample and gives it back, and reads what
+    /// the next [`Publisher::send`] will read to decide whether to notify.
+    ///
+    /// After a few milliseconds asleep a process's caches and TLB are cold (on a VM the host
+    /// runs other work on the core), and the first send costs 10-15 us instead of 0.3 us
+    /// (measured here). Calling this shortly before a send that must be fast moves that cost
+    /// off the critical path: the base before it stamps its odometry, the local planner while
+    /// it polls for odometry (see [`Subscriber::wait_preparing`]).
+    pub fn prepare(&self) -> Result<(), IpcError> {
+        let sample = self.port.loan_uninit().map_err(|e| IpcError::Send {
+            service: self.announcer.service.clone(),
+            detail: format!("{e:?}"),
+        })?;
+        drop(sample);
+        self.announcer
+            .would_skip(self.factory.dynamic_config().number_of_subscribers());
+        Ok(())
     }
 
     /// For history topics: if subscribers joined since the last call, hands them the latest
@@ -677,19 +701,30 @@ macro_rules! subscriber_common {
             sent: Option<Instant>,
             deadline: Instant,
         ) -> Result<Option<<Self as Receive>::Item>, IpcError> {
+            self.wait_preparing(waiter, sent, deadline, || ())
+        }
+
+        /// As [`Self::wait_with`], and runs `prepare` once when polling begins: time spent
+        /// waiting anyway, in which to warm what must be fast once the message is in, such
+        /// as the answer's [`Publisher::prepare`]. Not run when the waiter only sleeps.
+        pub fn wait_preparing(
+            &self,
+            waiter: &mut Waiter,
+            sent: Option<Instant>,
+            deadline: Instant,
+            prepare: impl FnOnce(),
+        ) -> Result<Option<<Self as Receive>::Item>, IpcError> {
             let fd = self.wakeup.fd();
             let slot = self.wakeup.poll_slot.as_ref();
-            waiter.wait(fd, slot, sent, deadline, |drain| {
+            waiter.wait(fd, slot, sent, deadline, prepare, |drain| {
                 if drain {
                     self.latest()
                 } else {
-                    // spinning: no syscall per probe; notifications are drained on success
+                    // polling: no syscall on the way to the message; a notification left
+                    // behind is drained by the next wait before it sleeps
                     let mut newest = None;
                     while let Some(sample) = self.receive_raw()? {
                         newest = Some(sample);
-                    }
-                    if newest.is_some() {
-                        self.wakeup.drain()?;
                     }
                     Ok(newest)
                 }
@@ -860,13 +895,17 @@ impl Waiter {
         poll_slot: Option<&PollSlot>,
         sent: Option<Instant>,
         deadline: Instant,
+        prepare: impl FnOnce(),
         mut try_take: impl FnMut(bool) -> Result<Option<T>, IpcError>,
     ) -> Result<Option<T>, IpcError> {
         let done = |this: &mut Self, v: T| {
             this.learn(sent, Instant::now());
             Ok(Some(v))
         };
-        if let Some(v) = try_take(true)? {
+        // No syscall before the first look: this is on the critical path when an answer is
+        // awaited right after its request. A stale notification is drained before any sleep
+        // (it ends the adaptive pre-sleep at once, which then looks again and drains).
+        if let Some(v) = try_take(false)? {
             return done(self, v);
         }
         let spin_until = match self.strategy {
@@ -904,6 +943,7 @@ impl Waiter {
             // while polling, publishers may skip notifying this subscriber; the lease ends
             // (and the loop below looks once more) before any sleep
             let lease = PollLease(poll_slot);
+            prepare();
             while Instant::now() < until {
                 lease.renew(monotonic_ns());
                 if let Some(v) = try_take(false)? {

@@ -158,7 +158,11 @@ fn run(args: Args) -> anyhow::Result<i32> {
     while !Node::termination_requested() {
         // The loop is paced by odometry; map, plan and scan are taken as they are when it
         // arrives (the base publishes the scan just before the odometry of the same tick).
-        let odom_sample = odom_sub.wait_with(&mut waiter, None, Instant::now() + IDLE_WAKE)?;
+        // the command's send path is warmed while polling for the odometry it answers
+        let odom_sample =
+            odom_sub.wait_preparing(&mut waiter, None, Instant::now() + IDLE_WAKE, || {
+                let _ = cmd_pub.prepare();
+            })?;
         let received = monotonic_ns();
         if let Some(m) = map_sub.latest()? {
             let h = m.user_header();

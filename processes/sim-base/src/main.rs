@@ -213,6 +213,8 @@ fn run(args: Args) -> anyhow::Result<i32> {
                 o.write(r);
             }
         })?;
+        // warm the send path first, so the loop's latency counts from the measurement on
+        odom_pub.prepare()?;
         let odom_stamp = monotonic_ns();
         odom_pub.send(Odometry {
             seq: tick,
