@@ -4,7 +4,10 @@
 //!   waits for a cmd_vel-sized answer from a planner-like process that computes nothing:
 //!   through the IPC layer with each waiting strategy, and over a blocking Unix domain socket
 //!   with serde (JSON) serialisation, what a user would otherwise write.
-//! - `grid_1m`: delivery of a 1,000,000-cell grid, answered by a small acknowledgement.
+//! - `grid_1m`: a 1,000,000-cell grid every 2 ms, through the IPC layer with its default
+//!   waiting strategy on both sides and over the blocking Unix socket. `p50`/`p99` are its
+//!   delivery (from the sender's stamp until the receiver holds the grid, one way, as the
+//!   stack's "odom delivery"); `round_trip` adds the small acknowledgement that answers it.
 //! - `stack`: the real four processes on the paper map at the rate.
 //!
 //! CPU is the user + system time of both processes over the run, as a percent of one core.
@@ -101,6 +104,14 @@ pub trait Exchange {
     fn finish(self) -> f64;
 }
 
+/// A strategy as the command line spells it.
+fn strategy_name(strategy: WaitStrategy) -> anyhow::Result<String> {
+    Ok(serde_json::to_value(strategy)?
+        .as_str()
+        .unwrap_or("?")
+        .to_string())
+}
+
 /// The exchange through the IPC layer with one waiting strategy on both sides.
 pub struct IpcExchange {
     _node: Node,
@@ -124,10 +135,7 @@ impl IpcExchange {
         let odom = node.publisher::<OdomTopic>()?;
         let cmd = node.subscriber::<CmdVelTopic>()?;
         let status = node.subscriber::<StatusTopic>()?;
-        let name = serde_json::to_value(strategy)?
-            .as_str()
-            .unwrap_or("?")
-            .to_string();
+        let name = strategy_name(strategy)?;
         let peer = peer(
             peer_exe,
             &[
@@ -277,14 +285,24 @@ pub fn peer_ipc(
         && !Node::termination_requested()
     {
         if grid_mode {
-            let Some(g) = grid.wait(Duration::from_millis(20))? else {
+            let Some(g) = grid.wait_preparing(
+                &mut waiter,
+                None,
+                Instant::now() + Duration::from_millis(20),
+                || {
+                    let _ = cmd.prepare();
+                },
+            )?
+            else {
                 continue;
             };
-            // grid case: acknowledge with the header's seq
+            // grid case: acknowledge with the header's seq and when the grid was in hand
+            let received = monotonic_ns();
             let h = *g.user_header();
             cmd.send(CmdVel {
                 odom_seq: h.seq,
                 odom_stamp_ns: h.stamp_ns,
+                receive_stamp_ns: received,
                 ..CmdVel::default()
             })?;
             answered += 1;
@@ -328,8 +346,10 @@ pub fn peer_uds(path: &Path, grid: bool) -> anyhow::Result<()> {
         buf.resize(n, 0);
         stream.read_exact(&mut buf)?;
         let reply = if grid {
-            // acknowledge with the first 8 bytes (the seq)
-            buf[..8].to_vec()
+            // acknowledge with the first 8 bytes (the seq) and when the grid was in hand
+            let mut ack = buf[..8].to_vec();
+            ack.extend_from_slice(&monotonic_ns().to_le_bytes());
+            ack
         } else {
             let o: OdomWire = serde_json::from_slice(&buf)?;
             serde_json::to_vec(&CmdWire {
@@ -423,7 +443,7 @@ fn grid_ipc(count: u64) -> anyhow::Result<Value> {
             "--namespace",
             &ns,
             "--strategy",
-            "block",
+            &strategy_name(WaitStrategy::default())?,
             "--ticks",
             &count.to_string(),
             "--grid",
@@ -433,9 +453,12 @@ fn grid_ipc(count: u64) -> anyhow::Result<Value> {
         bail!("the bench peer did not start");
     }
     std::thread::sleep(Duration::from_millis(100));
-    let mut h = histogram();
+    let (mut delivery, mut round_trip) = (histogram(), histogram());
+    let mut waiter = Waiter::new(WaitStrategy::default());
     for seq in 1..=count {
+        map.prepare(GRID_CELLS)?;
         let stamp = monotonic_ns();
+        let sent = Instant::now();
         // the cells live in shared memory already (a planner or SLAM node writes them in
         // place): only the header is written per message, nothing is copied
         map.send_with(GRID_CELLS, |hdr, _cells| {
@@ -448,20 +471,29 @@ fn grid_ipc(count: u64) -> anyhow::Result<Value> {
                 ..GridHeader::default()
             }
         })?;
-        loop {
-            match ack.wait(Duration::from_secs(2))? {
-                Some(a) if a.odom_seq == seq => break,
+        let received = loop {
+            match ack.wait_with(&mut waiter, Some(sent), sent + Duration::from_secs(2))? {
+                Some(a) if a.odom_seq == seq => break a.receive_stamp_ns,
                 Some(_) => continue,
                 None => bail!("no acknowledgement for grid {seq}"),
             }
-        }
-        let _ = h.record((monotonic_ns() - stamp).max(1));
+        };
+        let _ = round_trip.record((monotonic_ns() - stamp).max(1));
+        let _ = delivery.record(received.saturating_sub(stamp).max(1));
         std::thread::sleep(Duration::from_millis(2));
     }
     let _ = reap_cpu(child);
-    Ok(
-        json!({"p50": h.value_at_quantile(0.5) as f64 / 1e3, "p99": h.value_at_quantile(0.99) as f64 / 1e3}),
-    )
+    Ok(grid_stats(&delivery, &round_trip))
+}
+
+/// `{p50, p99}` of the delivery, and the same of the round trip.
+fn grid_stats(delivery: &Histogram<u64>, round_trip: &Histogram<u64>) -> Value {
+    let us = |h: &Histogram<u64>, q: f64| h.value_at_quantile(q) as f64 / 1e3;
+    json!({
+        "p50": us(delivery, 0.5),
+        "p99": us(delivery, 0.99),
+        "round_trip": {"p50": us(round_trip, 0.5), "p99": us(round_trip, 0.99)},
+    })
 }
 
 fn grid_uds(count: u64) -> anyhow::Result<Value> {
@@ -471,21 +503,27 @@ fn grid_uds(count: u64) -> anyhow::Result<Value> {
         &["--uds", path.to_str().unwrap_or_default(), "--grid"],
     )?;
     let mut stream = connect(&path)?;
-    let mut h = histogram();
+    let (mut delivery, mut round_trip) = (histogram(), histogram());
     let mut payload = vec![0u8; GRID_CELLS];
     let mut reply = Vec::new();
     for seq in 1..=count {
         let stamp = monotonic_ns();
         payload[..8].copy_from_slice(&seq.to_le_bytes());
         uds_exchange(&mut stream, &payload, &mut reply)?;
-        let _ = h.record((monotonic_ns() - stamp).max(1));
+        let _ = round_trip.record((monotonic_ns() - stamp).max(1));
+        let ack: [u8; 16] = reply[..]
+            .try_into()
+            .context("the uds acknowledgement is not seq + stamp")?;
+        if ack[..8] != seq.to_le_bytes() {
+            bail!("uds acknowledgement out of order");
+        }
+        let received = u64::from_le_bytes(ack[8..].try_into().expect("8 bytes"));
+        let _ = delivery.record(received.saturating_sub(stamp).max(1));
         std::thread::sleep(Duration::from_millis(2));
     }
     drop(stream);
     let _ = reap_cpu(child);
-    Ok(
-        json!({"p50": h.value_at_quantile(0.5) as f64 / 1e3, "p99": h.value_at_quantile(0.99) as f64 / 1e3}),
-    )
+    Ok(grid_stats(&delivery, &round_trip))
 }
 
 fn stack(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
@@ -522,7 +560,7 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
         WaitStrategy::Block,
         WaitStrategy::Spin,
     ] {
-        let name = serde_json::to_value(s)?.as_str().unwrap_or("?").to_string();
+        let name = strategy_name(s)?;
         let ex = IpcExchange::start(&this_exe()?, s, ticks)?;
         transport.insert(name, periodic(ex, ticks, rate)?);
     }
@@ -563,13 +601,21 @@ pub fn table(v: &Value) -> String {
         );
     }
     let g = &v["grid_1m"];
-    s += &format!(
-        "\n1,000,000-cell grid    iceoryx2 p50 {} p99 {}    uds p50 {} p99 {}\n",
-        f(&g["iceoryx2"]["p50"]),
-        f(&g["iceoryx2"]["p99"]),
-        f(&g["uds"]["p50"]),
-        f(&g["uds"]["p99"])
-    );
+    for (what, key) in [("delivery", None), ("round trip", Some("round_trip"))] {
+        let at = |t: &str, q: &str| match key {
+            None => f(&g[t][q]),
+            Some(k) => f(&g[t][k][q]),
+        };
+        s += &format!(
+            "{}1,000,000-cell grid {:<11} iceoryx2 p50 {} p99 {}    uds p50 {} p99 {}\n",
+            if key.is_none() { "\n" } else { "" },
+            what,
+            at("iceoryx2", "p50"),
+            at("iceoryx2", "p99"),
+            at("uds", "p50"),
+            at("uds", "p99")
+        );
+    }
     let st = &v["stack"];
     let b = &st["breakdown"];
     s += &format!(

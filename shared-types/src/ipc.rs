@@ -548,6 +548,21 @@ impl<T: SliceTopic> SlicePublisher<T> {
             .announce(self.factory.dynamic_config().number_of_subscribers())
     }
 
+    /// As [`Publisher::prepare`], for a message of `len` elements.
+    pub fn prepare(&self, len: usize) -> Result<(), IpcError> {
+        let sample = self
+            .port
+            .loan_slice_uninit(len)
+            .map_err(|e| IpcError::Send {
+                service: self.announcer.service.clone(),
+                detail: format!("{e:?}"),
+            })?;
+        drop(sample);
+        self.announcer
+            .would_skip(self.factory.dynamic_config().number_of_subscribers());
+        Ok(())
+    }
+
     /// Sends a header and a copy of `elements` (one copy, straight into shared memory).
     pub fn send_slice(&self, header: T::Header, elements: &[T::Element]) -> Result<(), IpcError> {
         self.send_with(elements.len(), |h, out| {
@@ -1190,13 +1205,52 @@ mod tests {
 
     /// Whether `publisher` would skip its notification now.
     fn would_skip(publisher: &Publisher<OdomTopic>) -> bool {
+        assert!(publisher.announcer.pollers.is_some(), "shared memory");
         let subscribers = publisher.factory.dynamic_config().number_of_subscribers();
-        publisher
-            .announcer
-            .pollers
-            .as_ref()
-            .expect("shared memory")
-            .all_polling(subscribers, monotonic_ns())
+        publisher.announcer.would_skip(subscribers)
+    }
+
+    #[test]
+    fn prepare_sends_nothing_and_gives_every_sample_back() {
+        let ns = namespace("prepare");
+        let node = Node::new(&ns, "both").unwrap();
+        let odom = node.publisher::<OdomTopic>().unwrap();
+        let sub = node.subscriber::<OdomTopic>().unwrap();
+        // far more than the samples a publisher may hold: a kept loan would exhaust them
+        for _ in 0..1000 {
+            odom.prepare().unwrap();
+        }
+        assert!(sub.receive().unwrap().is_none(), "prepare delivered something");
+        odom.send(Odometry {
+            seq: 7,
+            ..Odometry::default()
+        })
+        .unwrap();
+        assert_eq!(sub.receive().unwrap().expect("the message").seq, 7);
+        assert!(sub.receive().unwrap().is_none());
+    }
+
+    #[test]
+    fn wait_preparing_prepares_once_when_it_polls_and_never_when_it_only_sleeps() {
+        let ns = namespace("prepare-wait");
+        let node = Node::new(&ns, "sub").unwrap();
+        let _odom = node.publisher::<OdomTopic>().unwrap();
+        let sub = node.subscriber::<OdomTopic>().unwrap();
+        // an adaptive waiter that has learned nothing sleeps as block does
+        for (strategy, runs) in [
+            (WaitStrategy::Spin, 1),
+            (WaitStrategy::Block, 0),
+            (WaitStrategy::Adaptive, 0),
+        ] {
+            let mut waiter = Waiter::new(strategy);
+            let mut prepared = 0;
+            let deadline = Instant::now() + Duration::from_millis(20);
+            let got = sub
+                .wait_preparing(&mut waiter, None, deadline, || prepared += 1)
+                .unwrap();
+            assert!(got.is_none());
+            assert_eq!(prepared, runs, "{strategy:?}");
+        }
     }
 
     /// A subscriber in its own thread: polls with `Spin` until `poll` passes with no message
