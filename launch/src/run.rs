@@ -469,6 +469,9 @@ fn supervise(
             }
         }
     }
+    // Odometry only told when the base was ready: from here on the launcher must not cost
+    // every control tick a notification.
+    odom_sub.never_notify();
     let goal = Goal {
         seq: 1,
         stamp_ns: monotonic_ns(),

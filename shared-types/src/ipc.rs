@@ -699,6 +699,20 @@ macro_rules! subscriber_common {
             self.receive_raw()
         }
 
+        /// Tells zeronav's publishers never to notify this subscriber: it takes the newest
+        /// message when it wants one ([`Self::latest`]) and does not sleep on this topic.
+        ///
+        /// A notification is a syscall on the sender's critical path, and wakes the process:
+        /// the global planner, which only needs the robot's pose when it plans, was woken by
+        /// every odometry message at 200 Hz. Waiting on this subscriber afterwards ends the
+        /// arrangement (it is notified again). Without the shared-memory registry it has no
+        /// effect.
+        pub fn never_notify(&self) {
+            if let Some(s) = &self.wakeup.poll_slot {
+                s.pollers.renew(s.slot, u64::MAX);
+            }
+        }
+
         /// The newest valid message, dropping older ones; `None` when nothing new arrived.
         pub fn latest(&self) -> Result<Option<<Self as Receive>::Item>, IpcError> {
             let mut newest = None;
@@ -1220,7 +1234,10 @@ mod tests {
         for _ in 0..1000 {
             odom.prepare().unwrap();
         }
-        assert!(sub.receive().unwrap().is_none(), "prepare delivered something");
+        assert!(
+            sub.receive().unwrap().is_none(),
+            "prepare delivered something"
+        );
         odom.send(Odometry {
             seq: 7,
             ..Odometry::default()

@@ -18,6 +18,9 @@ const START_SEARCH_RADIUS_M: f64 = 1.0;
 const REPLAN_MIN_PERIOD_NS: u64 = 1_000_000_000;
 /// The longest the process sleeps without checking for a termination request.
 const POLL: Duration = Duration::from_millis(500);
+/// How often it looks at the odometry while a plan waits for the robot's first pose or a
+/// replan for its turn (the odometry does not wake it: see `run`).
+const POSE_POLL: Duration = Duration::from_millis(20);
 
 struct State {
     planner: Option<(u64, Planner)>,
@@ -40,6 +43,9 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
     let map_sub = node.slice_subscriber::<MapTopic>()?;
     let goal_sub = node.subscriber::<GoalTopic>()?;
     let odom_sub = node.subscriber::<OdomTopic>()?;
+    // The pose is sampled when a plan is made; being woken by every odometry message (200 Hz
+    // in the latency benchmark) cost the control loop a notification and a context switch.
+    odom_sub.never_notify();
     let status_sub = node.subscriber::<StatusTopic>()?;
     let plan_pub = node.slice_publisher::<PlanTopic>(1024)?;
     let status_pub = node.publisher::<StatusTopic>()?;
@@ -62,7 +68,12 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         last_replan: None,
     };
     while !Node::termination_requested() {
-        wait_any(&[&map_sub, &goal_sub, &odom_sub, &status_sub, &joins], POLL)?;
+        let timeout = if (s.pending && s.pose.is_none()) || s.blocked.is_some() {
+            POSE_POLL
+        } else {
+            POLL
+        };
+        wait_any(&[&map_sub, &goal_sub, &status_sub, &joins], timeout)?;
         plan_pub.serve_late_joiners()?;
         if let Some(map) = map_sub.latest()? {
             let h = map.user_header();

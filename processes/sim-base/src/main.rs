@@ -192,9 +192,13 @@ fn run(args: Args) -> anyhow::Result<i32> {
     let mut next_tick = Instant::now();
     let mut tick: u64 = 0;
     let mut waiter = Waiter::new(args.wait);
+    // A tick's scan is taken right after the step that reaches its state, so at the tick only
+    // publishing is left and the odometry goes out on time: a planner waiting adaptively
+    // expects it then, and before, it came a variable 100-300 us of stepping and ray casting
+    // after the tick (measured).
+    sim.scan(&mut ranges);
     while !Node::termination_requested() && (args.max_ticks == 0 || tick < args.max_ticks) {
         // scan first: the planner wakes on odometry and then uses the newest scan
-        sim.scan(&mut ranges);
         let pose = sim.base.pose;
         let laser = &sim.laser;
         scan_pub.send_with(ranges.len(), |h, out| {
@@ -233,20 +237,10 @@ fn run(args: Args) -> anyhow::Result<i32> {
             }
             Clock::Lockstep => Instant::now() + Duration::from_secs_f64(args.lockstep_timeout),
         };
+        // wait for the answer (a later command, answering nothing, is taken next tick)
         let mut answered = false;
-        loop {
-            let remaining = deadline.saturating_duration_since(Instant::now());
-            if remaining.is_zero() || Node::termination_requested() {
-                break;
-            }
-            if answered && args.clock == Clock::Lockstep {
-                break;
-            }
-            let next = if answered {
-                cmd_sub.wait(remaining)?
-            } else {
-                cmd_sub.wait_with(&mut waiter, Some(odom_sent), deadline)?
-            };
+        while !answered && Instant::now() < deadline && !Node::termination_requested() {
+            let next = cmd_sub.wait_with(&mut waiter, Some(odom_sent), deadline)?;
             let Some(first) = next else {
                 continue;
             };
@@ -331,6 +325,10 @@ fn run(args: Args) -> anyhow::Result<i32> {
             *slot = Pose2D::new(x, y, 0.0);
         }
         truth_pub.send(truth)?;
+        sim.scan(&mut ranges);
+        if args.clock == Clock::Realtime {
+            shared_types::ipc::sleep_until(next_tick);
+        }
     }
     let _ = status_pub.send(Status::new(
         ProcessKind::Base,
