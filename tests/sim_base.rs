@@ -1,7 +1,10 @@
 //! sim-base as a process: what it publishes, at what rate, and what it refuses.
 
 use shared_types::ipc::Node;
-use shared_types::topics::{OdomTopic, ScanTopic, TruthTopic};
+use shared_types::messages::{CmdVel, Twist2D};
+use shared_types::topics::{CmdVelTopic, OdomTopic, ScanTopic, TruthTopic};
+use sim_base::{BaseConfig, LaserConfig, Sim, World};
+use std::collections::HashMap;
 use std::time::{Duration, Instant};
 use zeronav::{namespace, run, Proc};
 
@@ -64,6 +67,91 @@ fn odom_and_scan_arrive_at_the_configured_rate_with_the_expected_ranges() {
             r[beam]
         );
     }
+}
+
+#[test]
+fn each_tick_scan_is_taken_where_that_tick_odometry_puts_the_robot() {
+    // the base senses a tick's scan right after the step that reaches it, and publishes both
+    // at the tick: they must still describe one state
+    let ns = namespace("sim-scan-pose");
+    let node = Node::new(&ns, "test-sim-scan-pose").unwrap();
+    let odom = node.subscriber::<OdomTopic>().unwrap();
+    let scan = node.slice_subscriber::<ScanTopic>().unwrap();
+    let cmd = node.publisher::<CmdVelTopic>().unwrap();
+    let _sim = Proc::start(
+        "sim-base",
+        &[
+            "--namespace",
+            &ns,
+            "--world",
+            "paper",
+            "--start",
+            "3,3,0",
+            "--rate",
+            "20",
+            "--clock",
+            "lockstep",
+        ],
+    );
+    let world = World {
+        grid: map_server::load("paper").unwrap(),
+        obstacles: Vec::new(),
+    };
+    let laser = LaserConfig::default();
+    let mut scans = HashMap::new();
+    let mut checked = 0;
+    let mut last = None;
+    let start = Instant::now();
+    while checked < 30 && start.elapsed() < Duration::from_secs(60) {
+        let Some(o) = odom.wait(Duration::from_millis(200)).unwrap() else {
+            continue;
+        };
+        let o = *o;
+        while let Some(s) = scan.receive().unwrap() {
+            scans.insert(
+                s.user_header().seq,
+                (s.user_header().pose, s.payload().to_vec()),
+            );
+        }
+        let (p, ranges) = scans
+            .get(&o.seq)
+            .unwrap_or_else(|| panic!("tick {}: no scan before its odometry", o.seq));
+        assert_eq!(
+            (p.x, p.y, p.yaw),
+            (o.pose.x, o.pose.y, o.pose.yaw),
+            "tick {}",
+            o.seq
+        );
+        // the ranges too: what the laser sees from the odometry's pose
+        let mut sensed = Sim::new(world.clone(), o.pose, BaseConfig::default(), laser.clone());
+        let mut expected = Vec::new();
+        sensed.scan(&mut expected);
+        let differs = ranges.iter().zip(&expected).position(|(a, b)| a != b);
+        assert!(
+            ranges.len() == expected.len() && differs.is_none(),
+            "tick {}: beam {differs:?} is not what the laser sees from the odometry's pose",
+            o.seq
+        );
+        cmd.send(CmdVel {
+            twist: Twist2D {
+                v_x: 0.3,
+                v_y: 0.0,
+                w: 0.2,
+            },
+            odom_seq: o.seq,
+            odom_stamp_ns: o.stamp_ns,
+            ..CmdVel::default()
+        })
+        .unwrap();
+        last = Some(o.pose);
+        checked += 1;
+    }
+    assert!(checked >= 30, "only {checked} ticks answered");
+    let last = last.expect("odometry");
+    assert!(
+        (last.x - 3.0).hypot(last.y - 3.0) > 0.1 && last.yaw > 0.1,
+        "the robot moved and turned: {last:?}"
+    );
 }
 
 #[test]

@@ -1248,6 +1248,40 @@ mod tests {
     }
 
     #[test]
+    fn a_subscriber_that_never_wants_notifications_is_skipped_and_still_samples() {
+        let ns = namespace("never");
+        let node = Node::new(&ns, "both").unwrap();
+        let odom = node.publisher::<OdomTopic>().unwrap();
+        let sampler = node.subscriber::<OdomTopic>().unwrap();
+        assert!(!would_skip(&odom), "a sleeping subscriber is notified");
+        sampler.never_notify();
+        assert!(would_skip(&odom), "nobody wants the notification");
+        odom.send(Odometry {
+            seq: 3,
+            ..Odometry::default()
+        })
+        .unwrap();
+        assert_eq!(sampler.latest().unwrap().expect("the message").seq, 3);
+        {
+            let other = node.subscriber::<OdomTopic>().unwrap();
+            assert!(
+                !would_skip(&odom),
+                "a second, sleeping subscriber is notified"
+            );
+            drop(other);
+        }
+        assert!(would_skip(&odom));
+        // waiting on it ends the arrangement
+        let mut waiter = Waiter::new(WaitStrategy::Spin);
+        let deadline = Instant::now() + Duration::from_millis(5);
+        assert!(sampler
+            .wait_with(&mut waiter, None, deadline)
+            .unwrap()
+            .is_none());
+        assert!(!would_skip(&odom), "it waited: it must be notified again");
+    }
+
+    #[test]
     fn wait_preparing_prepares_once_when_it_polls_and_never_when_it_only_sleeps() {
         let ns = namespace("prepare-wait");
         let node = Node::new(&ns, "sub").unwrap();
