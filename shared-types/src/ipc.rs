@@ -244,6 +244,7 @@ impl Node {
         });
         Ok(Wakeup {
             poll_slot,
+            sampling: Cell::new(false),
             listener,
             rejected: Cell::new(0),
             last_rejection: RefCell::new(None),
@@ -590,6 +591,8 @@ impl<T: SliceTopic> SlicePublisher<T> {
 struct Wakeup {
     /// This subscriber's slot among the service's pollers (`None`: always notified).
     poll_slot: Option<PollSlot>,
+    /// Set by `never_notify`: publishers skip it, and receiving does not drain its listener.
+    sampling: Cell<bool>,
     listener: Listener<Svc>,
     rejected: Cell<u64>,
     last_rejection: RefCell<Option<InvalidMessage>>,
@@ -639,8 +642,20 @@ impl Wakeup {
         Ok(())
     }
 
+    /// The descriptor to sleep on. Sleeping needs notifications: it ends `never_notify`.
     fn fd(&self) -> RawFd {
+        self.stop_sampling();
         unsafe { self.listener.file_descriptor().native_handle() }
+    }
+
+    /// Ends `never_notify` (with the fence after which the caller must look once more before
+    /// sleeping, as after polling).
+    fn stop_sampling(&self) {
+        if self.sampling.replace(false) {
+            if let Some(s) = &self.poll_slot {
+                s.pollers.end(s.slot);
+            }
+        }
     }
 
     fn reject(&self, why: InvalidMessage) {
@@ -695,6 +710,11 @@ macro_rules! subscriber_common {
             if let Some(sample) = self.receive_raw()? {
                 return Ok(Some(sample));
             }
+            if self.wakeup.sampling.get() {
+                // nothing sleeps on it: a notification left behind costs nothing (iceoryx2
+                // sends one datagram until it is consumed), and draining is a syscall
+                return Ok(None);
+            }
             self.wakeup.drain()?;
             self.receive_raw()
         }
@@ -704,11 +724,12 @@ macro_rules! subscriber_common {
         ///
         /// A notification is a syscall on the sender's critical path, and wakes the process:
         /// the global planner, which only needs the robot's pose when it plans, was woken by
-        /// every odometry message at 200 Hz. Waiting on this subscriber afterwards ends the
-        /// arrangement (it is notified again). Without the shared-memory registry it has no
-        /// effect.
+        /// every odometry message at 200 Hz. Receiving then makes no syscall either. Waiting
+        /// on this subscriber afterwards (any `wait`, or [`wait_any`]) ends the arrangement:
+        /// it is notified again. Without the shared-memory registry it has no effect.
         pub fn never_notify(&self) {
             if let Some(s) = &self.wakeup.poll_slot {
+                self.wakeup.sampling.set(true);
                 s.pollers.renew(s.slot, u64::MAX);
             }
         }
@@ -743,6 +764,7 @@ macro_rules! subscriber_common {
             deadline: Instant,
             prepare: impl FnOnce(),
         ) -> Result<Option<<Self as Receive>::Item>, IpcError> {
+            // `fd` ends `never_notify` before the first look
             let fd = self.wakeup.fd();
             let slot = self.wakeup.poll_slot.as_ref();
             waiter.wait(fd, slot, sent, deadline, prepare, |drain| {
@@ -764,6 +786,8 @@ macro_rules! subscriber_common {
         /// (returns `None`, also on SIGINT/SIGTERM).
         pub fn wait(&self, timeout: Duration) -> Result<Option<<Self as Receive>::Item>, IpcError> {
             let deadline = Instant::now() + timeout;
+            // before the first look: see `stop_sampling`
+            self.wakeup.stop_sampling();
             loop {
                 if let Some(sample) = self.latest()? {
                     return Ok(Some(sample));
@@ -1271,14 +1295,26 @@ mod tests {
             drop(other);
         }
         assert!(would_skip(&odom));
-        // waiting on it ends the arrangement
-        let mut waiter = Waiter::new(WaitStrategy::Spin);
-        let deadline = Instant::now() + Duration::from_millis(5);
-        assert!(sampler
-            .wait_with(&mut waiter, None, deadline)
-            .unwrap()
-            .is_none());
-        assert!(!would_skip(&odom), "it waited: it must be notified again");
+        // waiting on it, any way, ends the arrangement
+        let block = |s: &Subscriber<OdomTopic>| {
+            assert!(s.wait(Duration::from_millis(5)).unwrap().is_none());
+        };
+        let spin = |s: &Subscriber<OdomTopic>| {
+            let mut waiter = Waiter::new(WaitStrategy::Spin);
+            let deadline = Instant::now() + Duration::from_millis(5);
+            assert!(s.wait_with(&mut waiter, None, deadline).unwrap().is_none());
+        };
+        let any = |s: &Subscriber<OdomTopic>| {
+            wait_any(&[s], Duration::from_millis(5)).unwrap();
+        };
+        type Wait<'a> = &'a dyn Fn(&Subscriber<OdomTopic>);
+        let ways: [(&str, Wait); 3] = [("wait", &block), ("wait_with", &spin), ("wait_any", &any)];
+        for (how, wait) in ways {
+            sampler.never_notify();
+            assert!(would_skip(&odom));
+            wait(&sampler);
+            assert!(!would_skip(&odom), "after {how} it must be notified again");
+        }
     }
 
     #[test]

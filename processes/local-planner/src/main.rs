@@ -138,6 +138,11 @@ fn run(args: Args) -> anyhow::Result<i32> {
     let plan_sub = node.slice_subscriber::<PlanTopic>()?;
     let scan_sub = node.slice_subscriber::<ScanTopic>()?;
     let odom_sub = node.subscriber::<OdomTopic>()?;
+    // map, plan and scan are taken as they are when the odometry comes, never waited for: their
+    // publishers need not notify (the scan's notification was a syscall in the base's tick)
+    map_sub.never_notify();
+    plan_sub.never_notify();
+    scan_sub.never_notify();
     let cmd_pub = node.publisher::<CmdVelTopic>()?;
     let status_pub = node.publisher::<StatusTopic>()?;
     let mut rejections = RejectionReport::new(ProcessKind::LocalPlanner);
