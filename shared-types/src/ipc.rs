@@ -810,9 +810,10 @@ pub enum WaitStrategy {
     Spin,
     /// Learn when the message is due (the period of periodic messages, or the delay of an
     /// answer after its request), sleep until shortly before, poll for a bounded window,
-    /// then fall back to sleeping. The default: in `launch bench latency` its p50 is
-    /// 0.5-0.8x `Block`'s (and no notification is sent while the other side polls), at about
-    /// 1 percentage point more CPU at 200 Hz and a p99 up to 1.4x `Block`'s.
+    /// then fall back to sleeping. The default: in `launch bench latency` its p50 is about
+    /// 0.3x `Block`'s and 0.4x a Unix socket's (no notification is sent while the other side
+    /// polls), at about 1 percentage point more CPU than `Block` at 200 Hz; its p99 is
+    /// about `Block`'s.
     #[default]
     Adaptive,
 }
