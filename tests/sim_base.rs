@@ -8,25 +8,29 @@ use std::collections::HashMap;
 use std::time::{Duration, Instant};
 use zeronav::{namespace, run, Proc};
 
+/// sim-base on `paper`, standing at (3, 3) facing +x, at 20 Hz, with `extra` arguments.
+fn sim_base_at_3_3(ns: &str, extra: &[&str]) -> Proc {
+    let mut args = vec![
+        "--namespace",
+        ns,
+        "--world",
+        "paper",
+        "--start",
+        "3,3,0",
+        "--rate",
+        "20",
+    ];
+    args.extend_from_slice(extra);
+    Proc::start("sim-base", &args)
+}
+
 #[test]
 fn odom_and_scan_arrive_at_the_configured_rate_with_the_expected_ranges() {
     let ns = namespace("sim-rate");
     let node = Node::new(&ns, "test-sim-rate").unwrap();
     let odom = node.subscriber::<OdomTopic>().unwrap();
     let scan = node.slice_subscriber::<ScanTopic>().unwrap();
-    let _sim = Proc::start(
-        "sim-base",
-        &[
-            "--namespace",
-            &ns,
-            "--world",
-            "paper",
-            "--start",
-            "3,3,0",
-            "--rate",
-            "20",
-        ],
-    );
+    let _sim = sim_base_at_3_3(&ns, &[]);
     let first = odom
         .wait(Duration::from_secs(30))
         .unwrap()
@@ -78,21 +82,7 @@ fn each_tick_scan_is_taken_where_that_tick_odometry_puts_the_robot() {
     let odom = node.subscriber::<OdomTopic>().unwrap();
     let scan = node.slice_subscriber::<ScanTopic>().unwrap();
     let cmd = node.publisher::<CmdVelTopic>().unwrap();
-    let _sim = Proc::start(
-        "sim-base",
-        &[
-            "--namespace",
-            &ns,
-            "--world",
-            "paper",
-            "--start",
-            "3,3,0",
-            "--rate",
-            "20",
-            "--clock",
-            "lockstep",
-        ],
-    );
+    let _sim = sim_base_at_3_3(&ns, &["--clock", "lockstep"]);
     let world = World {
         grid: map_server::load("paper").unwrap(),
         obstacles: Vec::new(),
@@ -159,19 +149,7 @@ fn bad_commands_are_refused_counted_and_never_applied() {
     let ns = namespace("sim-bad-cmd");
     let node = Node::new(&ns, "test-sim-bad").unwrap();
     let truth = node.subscriber::<TruthTopic>().unwrap();
-    let _sim = Proc::start(
-        "sim-base",
-        &[
-            "--namespace",
-            &ns,
-            "--world",
-            "paper",
-            "--start",
-            "3,3,0",
-            "--rate",
-            "20",
-        ],
-    );
+    let _sim = sim_base_at_3_3(&ns, &[]);
     truth
         .wait(Duration::from_secs(30))
         .unwrap()

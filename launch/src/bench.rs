@@ -280,20 +280,17 @@ pub fn peer_ipc(
     let mut waiter = Waiter::new(strategy);
     let mut answered = 0;
     let mut last = Instant::now();
+    // the answer's send path is warmed while polling for what it answers
+    let prepare_answer = || {
+        let _ = cmd.prepare();
+    };
     while answered < ticks
         && last.elapsed() < Duration::from_secs(3)
         && !Node::termination_requested()
     {
+        let deadline = Instant::now() + Duration::from_millis(20);
         if grid_mode {
-            let Some(g) = grid.wait_preparing(
-                &mut waiter,
-                None,
-                Instant::now() + Duration::from_millis(20),
-                || {
-                    let _ = cmd.prepare();
-                },
-            )?
-            else {
+            let Some(g) = grid.wait_preparing(&mut waiter, None, deadline, prepare_answer)? else {
                 continue;
             };
             // grid case: acknowledge with the header's seq and when the grid was in hand
@@ -309,15 +306,7 @@ pub fn peer_ipc(
             last = Instant::now();
             continue;
         }
-        let Some(o) = odom.wait_preparing(
-            &mut waiter,
-            None,
-            Instant::now() + Duration::from_millis(20),
-            || {
-                let _ = cmd.prepare();
-            },
-        )?
-        else {
+        let Some(o) = odom.wait_preparing(&mut waiter, None, deadline, prepare_answer)? else {
             continue;
         };
         let now = monotonic_ns();

@@ -419,6 +419,14 @@ impl Announcer {
         self.notify()
     }
 
+    /// A failed loan or send on this service.
+    fn send_error(&self, e: &dyn core::fmt::Debug) -> IpcError {
+        IpcError::Send {
+            service: self.service.clone(),
+            detail: format!("{e:?}"),
+        }
+    }
+
     /// Whether [`Announcer::announce`] would skip the notification now (a read only).
     fn would_skip(&self, subscribers: usize) -> bool {
         self.pollers
@@ -470,12 +478,14 @@ pub struct Publisher<T: FixedTopic> {
 impl<T: FixedTopic> Publisher<T> {
     /// Sends one message (written straight into shared memory) and wakes the subscribers.
     pub fn send(&self, value: T::Payload) -> Result<(), IpcError> {
-        let err = |e: &dyn core::fmt::Debug| IpcError::Send {
-            service: self.announcer.service.clone(),
-            detail: format!("{e:?}"),
-        };
-        let sample = self.port.loan_uninit().map_err(|e| err(&e))?;
-        sample.write_payload(value).send().map_err(|e| err(&e))?;
+        let sample = self
+            .port
+            .loan_uninit()
+            .map_err(|e| self.announcer.send_error(&e))?;
+        sample
+            .write_payload(value)
+            .send()
+            .map_err(|e| self.announcer.send_error(&e))?;
         self.announcer
             .announce(self.factory.dynamic_config().number_of_subscribers())
     }
@@ -489,10 +499,10 @@ impl<T: FixedTopic> Publisher<T> {
     /// off the critical path: the base before it stamps its odometry, the local planner while
     /// it polls for odometry (see [`Subscriber::wait_preparing`]).
     pub fn prepare(&self) -> Result<(), IpcError> {
-        let sample = self.port.loan_uninit().map_err(|e| IpcError::Send {
-            service: self.announcer.service.clone(),
-            detail: format!("{e:?}"),
-        })?;
+        let sample = self
+            .port
+            .loan_uninit()
+            .map_err(|e| self.announcer.send_error(&e))?;
         drop(sample);
         self.announcer
             .would_skip(self.factory.dynamic_config().number_of_subscribers());
@@ -532,11 +542,10 @@ impl<T: SliceTopic> SlicePublisher<T> {
         len: usize,
         fill: impl FnOnce(&mut T::Header, &mut [MaybeUninit<T::Element>]),
     ) -> Result<(), IpcError> {
-        let err = |e: &dyn core::fmt::Debug| IpcError::Send {
-            service: self.announcer.service.clone(),
-            detail: format!("{e:?}"),
-        };
-        let mut sample = self.port.loan_slice_uninit(len).map_err(|e| err(&e))?;
+        let mut sample = self
+            .port
+            .loan_slice_uninit(len)
+            .map_err(|e| self.announcer.send_error(&e))?;
         let mut header = T::Header::default();
         fill(&mut header, sample.payload_mut());
         *sample.user_header_mut() = header;
@@ -544,7 +553,7 @@ impl<T: SliceTopic> SlicePublisher<T> {
         // data (ZeroCopySend + Copy), so even a careless `fill` exposes no invalid value
         // beyond stale bytes of a previous sample.
         let sample = unsafe { sample.assume_init() };
-        sample.send().map_err(|e| err(&e))?;
+        sample.send().map_err(|e| self.announcer.send_error(&e))?;
         self.announcer
             .announce(self.factory.dynamic_config().number_of_subscribers())
     }
@@ -554,10 +563,7 @@ impl<T: SliceTopic> SlicePublisher<T> {
         let sample = self
             .port
             .loan_slice_uninit(len)
-            .map_err(|e| IpcError::Send {
-                service: self.announcer.service.clone(),
-                detail: format!("{e:?}"),
-            })?;
+            .map_err(|e| self.announcer.send_error(&e))?;
         drop(sample);
         self.announcer
             .would_skip(self.factory.dynamic_config().number_of_subscribers());
