@@ -193,9 +193,9 @@ fn run(args: Args) -> anyhow::Result<i32> {
     let mut tick: u64 = 0;
     let mut waiter = Waiter::new(args.wait);
     // A tick's scan is taken right after the step that reaches its state, so at the tick only
-    // publishing is left and the odometry goes out on time: a planner waiting adaptively
-    // expects it then, and before, it came a variable 100-300 us of stepping and ray casting
-    // after the tick (measured).
+    // publishing is left and the odometry goes out on time, when a planner waiting adaptively
+    // expects it (before, the step, the truth message and the ray casting came between the
+    // tick and the odometry, for a varying time).
     sim.scan(&mut ranges);
     while !Node::termination_requested() && (args.max_ticks == 0 || tick < args.max_ticks) {
         // scan first: the planner wakes on odometry and then uses the newest scan
