@@ -12,7 +12,7 @@
 //! `update_connections()` and notifies ([`Publisher::serve_late_joiners`]).
 //!
 //! A send notifies unless every subscriber of the topic is one of this layer's and is polling
-//! right now (the notification costs the sender 8-18 us, measured): see [`crate::pollers`]
+//! right now (the notification costs the sender 8-18 us, measured): see `pollers.rs`
 //! for why a base written against raw iceoryx2, as `shared-types/README.md` allows, is still
 //! always notified.
 //!

@@ -1,7 +1,7 @@
 //! Validation of every received message: nothing that came through shared memory is trusted.
 //!
 //! A message is checked for finite numbers, enum values in range, header sizes matching slice
-//! lengths, and the [`limits`](self::limits) below. Limits that depend on a robot (speed,
+//! lengths, and the [`limits`] below. Limits that depend on a robot (speed,
 //! acceleration) are checked by the receiver that knows them ([`TwistLimits`]).
 
 use crate::messages::*;
