@@ -104,14 +104,6 @@ pub trait Exchange {
     fn finish(self) -> f64;
 }
 
-/// A strategy as the command line spells it.
-fn strategy_name(strategy: WaitStrategy) -> anyhow::Result<String> {
-    Ok(serde_json::to_value(strategy)?
-        .as_str()
-        .unwrap_or("?")
-        .to_string())
-}
-
 /// The exchange through the IPC layer with one waiting strategy on both sides.
 pub struct IpcExchange {
     _node: Node,
@@ -135,14 +127,14 @@ impl IpcExchange {
         let odom = node.publisher::<OdomTopic>()?;
         let cmd = node.subscriber::<CmdVelTopic>()?;
         let status = node.subscriber::<StatusTopic>()?;
-        let name = strategy_name(strategy)?;
+        let name = strategy.name();
         let peer = peer(
             peer_exe,
             &[
                 "--namespace",
                 &ns,
                 "--strategy",
-                &name,
+                name,
                 "--ticks",
                 &ticks.to_string(),
             ],
@@ -432,7 +424,7 @@ fn grid_ipc(count: u64) -> anyhow::Result<Value> {
             "--namespace",
             &ns,
             "--strategy",
-            &strategy_name(WaitStrategy::default())?,
+            WaitStrategy::default().name(),
             "--ticks",
             &count.to_string(),
             "--grid",
@@ -549,9 +541,8 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
         WaitStrategy::Block,
         WaitStrategy::Spin,
     ] {
-        let name = strategy_name(s)?;
         let ex = IpcExchange::start(&this_exe()?, s, ticks)?;
-        transport.insert(name, periodic(ex, ticks, rate)?);
+        transport.insert(s.name().into(), periodic(ex, ticks, rate)?);
     }
     let ex = UdsExchange::start(&this_exe()?)?;
     transport.insert("uds".into(), periodic(ex, ticks, rate)?);

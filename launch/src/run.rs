@@ -242,10 +242,7 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
     let goal_pub = node.publisher::<GoalTopic>()?;
 
     let path = |p: &Path| p.to_string_lossy().into_owned();
-    let wait = serde_json::to_value(lf.wait)?
-        .as_str()
-        .unwrap_or("adaptive")
-        .to_string();
+    let wait = lf.wait.name().to_string();
     let mut procs: Vec<Managed> = ROLES
         .iter()
         .map(|&role| {

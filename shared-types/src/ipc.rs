@@ -435,10 +435,7 @@ impl Announcer {
     }
 
     fn notify(&self) -> Result<(), IpcError> {
-        self.notifier.notify().map_err(|e| IpcError::Send {
-            service: self.service.clone(),
-            detail: format!("{e:?}"),
-        })?;
+        self.notifier.notify().map_err(|e| self.send_error(&e))?;
         Ok(())
     }
 
@@ -824,17 +821,27 @@ pub enum WaitStrategy {
     Adaptive,
 }
 
+impl WaitStrategy {
+    /// Every strategy, in the order the benchmark reports them.
+    const ALL: [WaitStrategy; 3] = [Self::Adaptive, Self::Block, Self::Spin];
+
+    /// The strategy as the command line and the launch file spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Block => "block",
+            Self::Spin => "spin",
+            Self::Adaptive => "adaptive",
+        }
+    }
+}
+
 impl std::str::FromStr for WaitStrategy {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "block" => Ok(Self::Block),
-            "spin" => Ok(Self::Spin),
-            "adaptive" => Ok(Self::Adaptive),
-            _ => Err(format!(
-                "wait strategy must be block, spin or adaptive, got {s:?}"
-            )),
-        }
+        Self::ALL
+            .into_iter()
+            .find(|w| w.name() == s)
+            .ok_or_else(|| format!("wait strategy must be block, spin or adaptive, got {s:?}"))
     }
 }
 
@@ -1253,6 +1260,20 @@ mod tests {
         assert!(publisher.announcer.pollers.is_some(), "shared memory");
         let subscribers = publisher.factory.dynamic_config().number_of_subscribers();
         publisher.announcer.would_skip(subscribers)
+    }
+
+    #[test]
+    fn a_wait_strategy_is_spelt_one_way_on_the_command_line_and_in_launch_files() {
+        for w in WaitStrategy::ALL {
+            assert_eq!(w.name().parse::<WaitStrategy>(), Ok(w));
+            assert_eq!(
+                serde_json::to_value(w).unwrap(),
+                w.name(),
+                "serde spells it too"
+            );
+        }
+        let err = "fast".parse::<WaitStrategy>().unwrap_err();
+        assert!(err.contains("\"fast\""), "{err}");
     }
 
     #[test]
