@@ -4,7 +4,7 @@
 //!   waits for a cmd_vel-sized answer from a planner-like process that computes nothing:
 //!   through the IPC layer with each waiting strategy, and over a blocking Unix domain socket
 //!   with serde (JSON) serialisation, what a user would otherwise write.
-//! - `grid_1m`: a 1,000,000-cell grid every 2 ms, through the IPC layer with its default
+//! - `grid_1m`: a 1,000,000-cell grid every 2 ms (on a fixed schedule), through the IPC layer with its default
 //!   waiting strategy on both sides and over the blocking Unix socket. `p50`/`p99` are its
 //!   delivery (from the sender's stamp until the receiver holds the grid, one way, as the
 //!   stack's "odom delivery"); `round_trip` adds the small acknowledgement that answers it.
@@ -408,6 +408,10 @@ impl SliceTopic for BenchGridTopic {
     }
 }
 
+/// How often the delivery case sends a grid: on a fixed schedule, as a map or costmap
+/// publisher does, so a receiver can learn when the next one is due.
+const GRID_PERIOD: Duration = Duration::from_millis(2);
+
 fn grid_ipc(count: u64) -> anyhow::Result<Value> {
     let ns = format!(
         "bench-grid-{}-{}",
@@ -436,6 +440,7 @@ fn grid_ipc(count: u64) -> anyhow::Result<Value> {
     std::thread::sleep(Duration::from_millis(100));
     let (mut delivery, mut round_trip) = (histogram(), histogram());
     let mut waiter = Waiter::new(WaitStrategy::default());
+    let mut next = Instant::now();
     for seq in 1..=count {
         map.prepare(GRID_CELLS)?;
         let stamp = monotonic_ns();
@@ -461,7 +466,8 @@ fn grid_ipc(count: u64) -> anyhow::Result<Value> {
         };
         let _ = round_trip.record((monotonic_ns() - stamp).max(1));
         let _ = delivery.record(received.saturating_sub(stamp).max(1));
-        std::thread::sleep(Duration::from_millis(2));
+        next += GRID_PERIOD;
+        shared_types::ipc::sleep_until(next);
     }
     let _ = reap_cpu(child);
     Ok(grid_stats(&delivery, &round_trip))
@@ -487,6 +493,7 @@ fn grid_uds(count: u64) -> anyhow::Result<Value> {
     let (mut delivery, mut round_trip) = (histogram(), histogram());
     let mut payload = vec![0u8; GRID_CELLS];
     let mut reply = Vec::new();
+    let mut next = Instant::now();
     for seq in 1..=count {
         let stamp = monotonic_ns();
         payload[..8].copy_from_slice(&seq.to_le_bytes());
@@ -500,7 +507,8 @@ fn grid_uds(count: u64) -> anyhow::Result<Value> {
         }
         let received = u64::from_le_bytes(ack[8..].try_into().expect("8 bytes"));
         let _ = delivery.record(received.saturating_sub(stamp).max(1));
-        std::thread::sleep(Duration::from_millis(2));
+        next += GRID_PERIOD;
+        shared_types::ipc::sleep_until(next);
     }
     drop(stream);
     let _ = reap_cpu(child);

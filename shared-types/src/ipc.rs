@@ -850,9 +850,10 @@ impl std::str::FromStr for WaitStrategy {
 /// Adaptive waiting keeps two estimates, each an exponentially weighted mean with its mean
 /// absolute deviation: the delay of an answer after its request, and the period of periodic
 /// messages. It sleeps (no CPU) until `expected - guard`, polls until
-/// `expected + spin_window`, and then sleeps on the notification as `Block` does, so a late
-/// or missing message costs at most the window of polling. The window is a few deviations
-/// wide and bounded by [`Waiter::MAX_SPIN`].
+/// `expected + window`, and then sleeps on the notification as `Block` does, so a late
+/// or missing message costs at most the window of polling. Guard and window are a few
+/// deviations wide, the guard bounded by [`Waiter::MAX_GUARD`] (periodic messages) or
+/// [`Waiter::MAX_ANSWER_GUARD`] (answers), the window by [`Waiter::MAX_WINDOW`].
 ///
 /// A third estimate is how late this process's own timed sleeps end: on a VM a 5 ms sleep
 /// ends 50-165 us late, so without it the waiter woke after the message had come and was
@@ -898,9 +899,19 @@ impl Estimate {
 }
 
 impl Waiter {
-    /// The longest adaptive polling per message: before it is due (guard) and after (window)
-    /// each at most this. At 200 Hz two waiters polling this long use about 4% of a core.
-    pub const MAX_SPIN: Duration = Duration::from_micros(50);
+    /// The longest adaptive polling before a periodic message is due: paid on every tick.
+    /// At 200 Hz two waiters polling this long use about 2% of a core.
+    pub const MAX_GUARD: Duration = Duration::from_micros(50);
+    /// The longest adaptive polling before an answer is due, counted from its request: the
+    /// requester polls through most of the other side's compute. In the stack (a DWA tick of
+    /// ~110 us) the loop's p50 fell from 144-159 us to 113-125 us against polling at most
+    /// `MAX_GUARD` of it (measured side by side), for about 2% of a core at 200 Hz.
+    pub const MAX_ANSWER_GUARD: Duration = Duration::from_micros(400);
+    /// The longest adaptive polling after a message is due. It is spent only when the message
+    /// is late, so a long one costs little CPU, and it saves a late message the second
+    /// wake-up: with 50 us the transport p99 was 127-138 us, with 500 us 73-108 us, at the
+    /// same CPU (measured side by side).
+    pub const MAX_WINDOW: Duration = Duration::from_micros(500);
     /// The earliest adaptive waking before a message is due.
     pub const MIN_GUARD: Duration = Duration::from_micros(30);
     /// The most an adaptive sleep is cut short to make up for the timer waking it late.
@@ -924,15 +935,15 @@ impl Waiter {
 
     /// When the next message is expected, and how long to poll around it.
     fn expected(&self, sent: Option<Instant>) -> Option<(Instant, Duration, Duration)> {
-        let (base, est) = match sent {
-            Some(sent) if self.delay.ready() => (sent, self.delay),
-            None if self.period.ready() => (self.last_arrival?, self.period),
+        let (base, est, max_guard) = match sent {
+            Some(sent) if self.delay.ready() => (sent, self.delay, Self::MAX_ANSWER_GUARD),
+            None if self.period.ready() => (self.last_arrival?, self.period, Self::MAX_GUARD),
             _ => return None,
         };
         let mean = Duration::from_secs_f64(est.mean.max(0.0));
         let spread = Duration::from_secs_f64((4.0 * est.deviation).max(0.0));
-        let guard = (spread + Self::MIN_GUARD).min(mean).min(Self::MAX_SPIN);
-        let window = (spread * 2 + Self::MIN_GUARD * 2).min(Self::MAX_SPIN);
+        let guard = (spread + Self::MIN_GUARD).min(mean).min(max_guard);
+        let window = (spread * 4 + Self::MIN_GUARD * 2).min(Self::MAX_WINDOW);
         Some((base + mean - guard, guard, window))
     }
 
@@ -1342,6 +1353,36 @@ mod tests {
             assert!(would_skip(&odom));
             wait(&sampler);
             assert!(!would_skip(&odom), "after {how} it must be notified again");
+        }
+    }
+
+    #[test]
+    fn an_answer_is_polled_for_longer_before_it_is_due_than_a_periodic_message() {
+        // both vary by +-20 us: a spread wider than a periodic message's guard allows
+        let jitter = |k: u64| Duration::from_micros(40 * (k % 2));
+        let t0 = Instant::now();
+        let mut answers = Waiter::new(WaitStrategy::Adaptive);
+        let mut ticks = Waiter::new(WaitStrategy::Adaptive);
+        for k in 0..50 {
+            let request = t0 + Duration::from_millis(5 * k);
+            answers.learn(
+                Some(request),
+                request + Duration::from_micros(130) + jitter(k),
+            );
+            ticks.learn(None, request + jitter(k));
+        }
+        let request = t0 + Duration::from_secs(1);
+        let (_, answer_guard, answer_window) = answers.expected(Some(request)).unwrap();
+        let (_, tick_guard, tick_window) = ticks.expected(None).unwrap();
+        assert_eq!(tick_guard, Waiter::MAX_GUARD);
+        assert!(answer_guard > Waiter::MAX_GUARD, "{answer_guard:?}");
+        assert!(
+            answer_guard <= Duration::from_micros(150),
+            "{answer_guard:?}"
+        );
+        // after it is due, a late message of either kind is polled for well past the guard
+        for window in [answer_window, tick_window] {
+            assert!(window > 2 * Waiter::MAX_GUARD && window <= Waiter::MAX_WINDOW);
         }
     }
 
