@@ -3,14 +3,15 @@
 //! - `transport`: a base-like process (this one) sends odometry-sized messages at the rate and
 //!   waits for a cmd_vel-sized answer from a planner-like process that computes nothing:
 //!   through the IPC layer with each waiting strategy, and over a blocking Unix domain socket
-//!   with serde (JSON) serialisation, what a user would otherwise write.
-//! - `grid_1m`: a 1,000,000-cell grid every 2 ms (on a fixed schedule), through the IPC layer with its default
-//!   waiting strategy on both sides and over the blocking Unix socket. `p50`/`p99` are its
+//!   with serde (JSON) serialisation, what a user would otherwise write. The four cases run
+//!   in interleaved rounds, each with a fresh peer whose first ticks are not counted.
+//! - `grid_1m`: a 1,000,000-cell grid every 2 ms (on a fixed schedule), through the IPC layer
+//!   with its default waiting strategy on both sides and over the blocking Unix socket. `p50`/`p99` are its
 //!   delivery (from the sender's stamp until the receiver holds the grid, one way, as the
 //!   stack's "odom delivery"); `round_trip` adds the small acknowledgement that answers it.
 //! - `stack`: the real four processes on the paper map at the rate.
 //!
-//! CPU is the user + system time of both processes over the run, as a percent of one core.
+//! CPU is the run time of both processes over the counted ticks, as a percent of one core.
 
 use crate::run::{self, Overrides};
 use anyhow::{bail, Context};
@@ -46,14 +47,6 @@ struct CmdWire {
     odom_stamp_ns: u64,
     v: f64,
     w: f64,
-}
-
-fn cpu_seconds_self() -> f64 {
-    // SAFETY: getrusage fills the struct.
-    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
-    let t = |tv: libc::timeval| tv.tv_sec as f64 + tv.tv_usec as f64 * 1e-6;
-    t(u.ru_utime) + t(u.ru_stime)
 }
 
 /// Waits for `child` and returns its CPU time \[s\].
@@ -100,6 +93,8 @@ pub trait Exchange {
     /// Sends one odometry-sized message and waits for the command that answers it; returns
     /// the round trip \[ns\].
     fn round_trip(&mut self) -> anyhow::Result<u64>;
+    /// The peer process.
+    fn peer_pid(&self) -> u32;
     /// Stops the peer and returns its CPU time \[s\].
     fn finish(self) -> f64;
 }
@@ -179,6 +174,10 @@ impl Exchange for IpcExchange {
         }
     }
 
+    fn peer_pid(&self) -> u32 {
+        self.peer.id()
+    }
+
     fn finish(self) -> f64 {
         reap_cpu(self.peer)
     }
@@ -228,28 +227,114 @@ impl Exchange for UdsExchange {
         Ok((monotonic_ns() - stamp).max(1))
     }
 
+    fn peer_pid(&self) -> u32 {
+        self.peer.id()
+    }
+
     fn finish(self) -> f64 {
         drop(self.stream);
         reap_cpu(self.peer)
     }
 }
 
-/// `ticks` round trips at `rate`: the latency percentiles and the CPU of both sides.
-fn periodic(mut ex: impl Exchange, ticks: u64, rate: f64) -> anyhow::Result<Value> {
-    let mut h = histogram();
+/// The transport cases run in this many rounds, interleaved: this VM's load drifts over
+/// seconds, and so a slow stretch is shared by every case instead of landing on one.
+const ROUNDS: u64 = 4;
+/// Ticks at the start of each round that are not counted, for every transport: each round
+/// starts a fresh peer, whose adaptive waiter learns the period and the answer's delay anew.
+const WARMUP_TICKS: u64 = 20;
+
+/// One transport case summed over its rounds: the counted round trips, and the CPU time of
+/// both sides over the wall time that counted them.
+struct Tally {
+    round_trips: Histogram<u64>,
+    cpu_s: f64,
+    wall_s: f64,
+}
+
+impl Tally {
+    fn new() -> Self {
+        Tally {
+            round_trips: histogram(),
+            cpu_s: 0.0,
+            wall_s: 0.0,
+        }
+    }
+
+    /// `{p50, p90, p99, p999, max, count, cpu_percent}`.
+    fn stats(&self) -> Value {
+        let mut v = stats(&self.round_trips);
+        v["cpu_percent"] = json!(self.cpu_s / self.wall_s.max(1e-9) * 100.0);
+        v
+    }
+}
+
+/// CPU time \[s\] of every thread of process `pid` so far, to the nanosecond
+/// (`/proc/<pid>/task/*/schedstat`); 0 when it cannot be read.
+fn process_cpu_seconds(pid: u32) -> f64 {
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return 0.0;
+    };
+    let ns: u64 = tasks
+        .flatten()
+        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+        .sum();
+    ns as f64 * 1e-9
+}
+
+/// One round: `WARMUP_TICKS + ticks` round trips at `rate`, the last `ticks` counted into
+/// `tally` with the CPU of both processes over them.
+fn periodic(tally: &mut Tally, mut ex: impl Exchange, ticks: u64, rate: f64) -> anyhow::Result<()> {
     let period = Duration::from_secs_f64(1.0 / rate);
-    let (cpu0, t0) = (cpu_seconds_self(), Instant::now());
+    let both_cpu = |ex: &dyn Exchange| {
+        process_cpu_seconds(std::process::id()) + process_cpu_seconds(ex.peer_pid())
+    };
     let mut next = Instant::now();
-    for _ in 0..ticks {
+    let mut counted_from = (Instant::now(), both_cpu(&ex));
+    for t in 0..WARMUP_TICKS + ticks {
+        if t == WARMUP_TICKS {
+            counted_from = (Instant::now(), both_cpu(&ex));
+        }
         next += period;
-        let _ = h.record(ex.round_trip()?);
+        let round_trip = ex.round_trip()?;
+        if t >= WARMUP_TICKS {
+            let _ = tally.round_trips.record(round_trip);
+        }
         shared_types::ipc::sleep_until(next);
     }
-    let wall = t0.elapsed().as_secs_f64();
-    let cpu = cpu_seconds_self() - cpu0 + ex.finish();
-    let mut v = stats(&h);
-    v["cpu_percent"] = json!(cpu / wall * 100.0);
-    Ok(v)
+    tally.wall_s += counted_from.0.elapsed().as_secs_f64();
+    tally.cpu_s += both_cpu(&ex) - counted_from.1;
+    let _ = ex.finish();
+    Ok(())
+}
+
+/// The transport cases, `ticks` counted round trips each, in [`ROUNDS`] interleaved rounds.
+fn transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
+    const STRATEGIES: [WaitStrategy; 3] = [
+        WaitStrategy::Adaptive,
+        WaitStrategy::Block,
+        WaitStrategy::Spin,
+    ];
+    let mut ipc: Vec<Tally> = STRATEGIES.iter().map(|_| Tally::new()).collect();
+    let mut uds = Tally::new();
+    for round in 0..ROUNDS {
+        let n = ticks / ROUNDS + u64::from(round < ticks % ROUNDS);
+        if n == 0 {
+            continue;
+        }
+        for (s, tally) in STRATEGIES.iter().zip(&mut ipc) {
+            let ex = IpcExchange::start(&this_exe()?, *s, WARMUP_TICKS + n)?;
+            periodic(tally, ex, n, rate)?;
+        }
+        periodic(&mut uds, UdsExchange::start(&this_exe()?)?, n, rate)?;
+    }
+    let mut out = serde_json::Map::new();
+    for (s, tally) in STRATEGIES.iter().zip(&ipc) {
+        out.insert(s.name().into(), tally.stats());
+    }
+    out.insert("uds".into(), uds.stats());
+    Ok(Value::Object(out))
 }
 
 /// The planner-like side over the IPC layer: answers every odometry message at once.
@@ -543,22 +628,13 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
     if ticks == 0 || !(rate.is_finite() && rate > 0.0) {
         bail!("--ticks must be > 0 and --rate > 0");
     }
-    let mut transport = serde_json::Map::new();
-    for s in [
-        WaitStrategy::Adaptive,
-        WaitStrategy::Block,
-        WaitStrategy::Spin,
-    ] {
-        let ex = IpcExchange::start(&this_exe()?, s, ticks)?;
-        transport.insert(s.name().into(), periodic(ex, ticks, rate)?);
-    }
-    let ex = UdsExchange::start(&this_exe()?)?;
-    transport.insert("uds".into(), periodic(ex, ticks, rate)?);
     let grid_count = (ticks / 10).clamp(20, 500);
     Ok(json!({
         "ticks": ticks,
         "rate_hz": rate,
-        "transport": transport,
+        "transport": transport(ticks, rate)?,
+        "rounds": ROUNDS,
+        "warmup_ticks": WARMUP_TICKS,
         "grid_1m": {"iceoryx2": grid_ipc(grid_count)?, "uds": grid_uds(grid_count)?},
         "stack": stack(launch_dir, ticks, rate)?,
     }))
@@ -568,8 +644,8 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
 pub fn table(v: &Value) -> String {
     let f = |x: &Value| x.as_f64().map_or("-".into(), |x| format!("{x:.1}"));
     let mut s = format!(
-        "control-loop latency, {} ticks at {} Hz (round trip, us)\n",
-        v["ticks"], v["rate_hz"]
+        "control-loop latency, {} ticks at {} Hz in {} interleaved rounds (round trip, us)\n",
+        v["ticks"], v["rate_hz"], v["rounds"]
     );
     s += &format!(
         "{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n",

@@ -59,7 +59,8 @@ enum Cmd {
     Bench {
         /// Which benchmark (only `latency`).
         which: String,
-        /// Round trips per case.
+        /// Round trips counted per case (the transport cases run in 4 interleaved rounds, each
+        /// after 20 uncounted warm-up ticks).
         #[arg(long, default_value_t = 2000)]
         ticks: u64,
         /// Rate of the exchange [Hz].
