@@ -815,8 +815,8 @@ pub enum WaitStrategy {
     /// answer after its request), sleep until shortly before, poll for a bounded window,
     /// then fall back to sleeping. The default: in `launch bench latency` its p50 is about
     /// 0.3x `Block`'s and 0.4x a Unix socket's (no notification is sent while the other side
-    /// polls), at 1-2 percentage points more CPU than `Block` at 200 Hz; its p99 is below
-    /// `Block`'s and about the socket's.
+    /// polls), at 1-2 percentage points more CPU than `Block` at 200 Hz; its p99 is about the
+    /// socket's, and its p99.9 worse than `Block`'s (0.1-0.3 % of ticks take milliseconds).
     #[default]
     Adaptive,
 }
