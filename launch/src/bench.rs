@@ -6,9 +6,10 @@
 //!   with serde (JSON) serialisation, what a user would otherwise write. The four cases run
 //!   in interleaved rounds, each with a fresh peer whose first ticks are not counted.
 //! - `grid_1m`: a 1,000,000-cell grid every 2 ms (on a fixed schedule), through the IPC layer
-//!   with its default waiting strategy on both sides and over the blocking Unix socket. `p50`/`p99` are its
-//!   delivery (from the sender's stamp until the receiver holds the grid, one way, as the
-//!   stack's "odom delivery"); `round_trip` adds the small acknowledgement that answers it.
+//!   with its default waiting strategy on both sides and over the blocking Unix socket.
+//!   `p50`/`p99` are its delivery (from the sender's stamp until the receiver holds the grid,
+//!   one way, as the stack's "odom delivery"); `round_trip` adds the small acknowledgement
+//!   that answers it.
 //! - `stack`: the real four processes on the paper map at the rate.
 //!
 //! CPU is the run time of both processes over the counted ticks, as a percent of one core.
@@ -49,16 +50,9 @@ struct CmdWire {
     w: f64,
 }
 
-/// Waits for `child` and returns its CPU time \[s\].
-fn reap_cpu(child: Child) -> f64 {
-    let pid = child.id() as i32;
-    let mut status = 0;
-    // SAFETY: wait4 on our own child fills the rusage.
-    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-    unsafe { libc::wait4(pid, &mut status, 0, &mut u) };
-    std::mem::forget(child); // reaped above
-    let t = |tv: libc::timeval| tv.tv_sec as f64 + tv.tv_usec as f64 * 1e-6;
-    t(u.ru_utime) + t(u.ru_stime)
+/// Waits for `child` to exit (its CPU is measured while it runs: [`process_cpu_seconds`]).
+fn reap(mut child: Child) {
+    let _ = child.wait();
 }
 
 fn histogram() -> Histogram<u64> {
@@ -95,8 +89,8 @@ pub trait Exchange {
     fn round_trip(&mut self) -> anyhow::Result<u64>;
     /// The peer process.
     fn peer_pid(&self) -> u32;
-    /// Stops the peer and returns its CPU time \[s\].
-    fn finish(self) -> f64;
+    /// Stops the peer and waits for it to exit.
+    fn finish(self);
 }
 
 /// The exchange through the IPC layer with one waiting strategy on both sides.
@@ -178,8 +172,8 @@ impl Exchange for IpcExchange {
         self.peer.id()
     }
 
-    fn finish(self) -> f64 {
-        reap_cpu(self.peer)
+    fn finish(self) {
+        reap(self.peer)
     }
 }
 
@@ -231,9 +225,9 @@ impl Exchange for UdsExchange {
         self.peer.id()
     }
 
-    fn finish(self) -> f64 {
+    fn finish(self) {
         drop(self.stream);
-        reap_cpu(self.peer)
+        reap(self.peer)
     }
 }
 
@@ -291,21 +285,22 @@ fn periodic(tally: &mut Tally, mut ex: impl Exchange, ticks: u64, rate: f64) -> 
         process_cpu_seconds(std::process::id()) + process_cpu_seconds(ex.peer_pid())
     };
     let mut next = Instant::now();
-    let mut counted_from = (Instant::now(), both_cpu(&ex));
-    for t in 0..WARMUP_TICKS + ticks {
-        if t == WARMUP_TICKS {
-            counted_from = (Instant::now(), both_cpu(&ex));
-        }
+    let mut tick = |ex: &mut dyn Exchange| -> anyhow::Result<u64> {
         next += period;
         let round_trip = ex.round_trip()?;
-        if t >= WARMUP_TICKS {
-            let _ = tally.round_trips.record(round_trip);
-        }
         shared_types::ipc::sleep_until(next);
+        Ok(round_trip)
+    };
+    for _ in 0..WARMUP_TICKS {
+        tick(&mut ex)?;
     }
-    tally.wall_s += counted_from.0.elapsed().as_secs_f64();
-    tally.cpu_s += both_cpu(&ex) - counted_from.1;
-    let _ = ex.finish();
+    let (t0, cpu0) = (Instant::now(), both_cpu(&ex));
+    for _ in 0..ticks {
+        let _ = tally.round_trips.record(tick(&mut ex)?);
+    }
+    tally.wall_s += t0.elapsed().as_secs_f64();
+    tally.cpu_s += both_cpu(&ex) - cpu0;
+    ex.finish();
     Ok(())
 }
 
@@ -554,7 +549,7 @@ fn grid_ipc(count: u64) -> anyhow::Result<Value> {
         next += GRID_PERIOD;
         shared_types::ipc::sleep_until(next);
     }
-    let _ = reap_cpu(child);
+    reap(child);
     Ok(grid_stats(&delivery, &round_trip))
 }
 
@@ -596,7 +591,7 @@ fn grid_uds(count: u64) -> anyhow::Result<Value> {
         shared_types::ipc::sleep_until(next);
     }
     drop(stream);
-    let _ = reap_cpu(child);
+    reap(child);
     Ok(grid_stats(&delivery, &round_trip))
 }
 
