@@ -64,6 +64,15 @@ fn cells_within(dc: i32, dr: i32, clearance: f64) -> Vec<(i32, i32)> {
     out
 }
 
+/// How many cells [`dominated`] tests per move of a set of `moves` moves.
+fn vias(moves: usize) -> usize {
+    if moves == 8 {
+        VIAS_TRADITIONAL
+    } else {
+        VIAS_IMPROVED
+    }
+}
+
 /// How far (in cells, per axis) a move of `algorithm` reaches.
 fn reach(algorithm: Algorithm) -> i32 {
     match algorithm {
@@ -103,20 +112,15 @@ struct IndexedMove {
     dr: f64,
     length_m: f64,
     /// Cells (offsets from the source) one orthogonal step from the target, other than the
-    /// source: see [`dominated`].
-    via_len: usize,
-    via: [isize; 4],
+    /// source: see [`dominated`]. Two for every 8-connected move, two to four for the
+    /// improved search's; padded with repeats of the first to [`VIAS_IMPROVED`].
+    via: [isize; VIAS_IMPROVED],
 }
 
-/// An open-list entry packed into one integer for a fast heap: the max-heap pops the
-/// smallest f first and, among equal f, the larger cost so far (deeper nodes: fewer expansions
-/// on open ground). f is >= 0, so its IEEE bits order like the numbers.
-#[inline]
-fn open_key(f: f64, cost: f64, index: usize) -> u128 {
-    let f_part = (u64::MAX - f.to_bits()) as u128;
-    let cost_part = (cost as f32).to_bits() as u128;
-    (f_part << 64) | (cost_part << 32) | index as u128
-}
+/// How many cells [`dominated`] tests per move of the traditional and the improved move set.
+/// A fixed count per set keeps that test free of a loop (5 % of the improved search).
+const VIAS_TRADITIONAL: usize = 2;
+const VIAS_IMPROVED: usize = 4;
 
 /// The open list: a ring of f-buckets; only the current bucket is kept in order.
 ///
@@ -124,30 +128,39 @@ fn open_key(f: f64, cost: f64, index: usize) -> u128 {
 /// lies within `span` (the most one step can raise f: (a + c) * longest move + b * longest
 /// move) of the smallest one. So entries are dropped into buckets of width `span / BUCKETS`
 /// in O(1). The bucket being expanded is sorted once when it is reached, and entries pushed
-/// into it meanwhile go to a small heap; a pop takes the larger of the two ends. The order
-/// stays exact (keys are unique), and sorting a bucket once costs less than popping it
-/// through a heap (8-11 % of the search, measured side by side).
+/// into it meanwhile go to a small heap; a pop takes the larger of the two ends. Sorting a
+/// bucket once costs less than popping it through a heap (8-11 % of the search, measured side
+/// by side).
+///
+/// An entry is one `u64`: f's position inside its bucket in 32-bit fixed point (high half,
+/// inverted so the max-heap pops the smallest f), then the cell index. Inside a bucket that
+/// resolves f to `span / BUCKETS / 2^32` (2e-11 m for the traditional search on a 1 m grid), so
+/// the order is A*'s up to that: a found path may be longer than the shortest by that per
+/// step, far below the 1e-4 the MovingAI lengths are checked to. Against the 128-bit entry it replaced (f's own bits,
+/// then the cost for ties), traditional A* ran 3 % faster with the same expansions to 0.1 %.
 #[derive(Debug, Clone)]
 struct OpenList {
-    /// 1 / bucket width.
-    inv_width: f64,
+    /// f -> bucket number in the high 32 bits and position within it in the low 32.
+    scale: f64,
     current: u64,
-    ring: Vec<Vec<u128>>,
-    heap: BinaryHeap<u128>,
+    ring: Vec<Vec<u64>>,
+    heap: BinaryHeap<u64>,
     /// The current bucket as it was when reached, sorted: pops take its end.
-    sorted: Vec<u128>,
+    sorted: Vec<u64>,
     len: usize,
 }
 
-/// Buckets across one span of f.
-const BUCKETS: usize = 256;
+/// Buckets across one span of f. With 256, a search through corridors (den602d) crossed about
+/// one bucket per expansion, half of them empty; 32 was 13 % (den602d) and 9 % (Berlin)
+/// faster, measured side by side; 16 and 64 were as fast or slower.
+const BUCKETS: usize = 32;
 /// Ring size: a power of two above `BUCKETS + 1`, so a slot is a mask, not a division.
-const RING: usize = 512;
+const RING: usize = 64;
 
 impl OpenList {
     fn new() -> Self {
         OpenList {
-            inv_width: 1.0,
+            scale: 1.0,
             current: 0,
             ring: vec![Vec::new(); RING],
             heap: BinaryHeap::new(),
@@ -167,13 +180,17 @@ impl OpenList {
         self.len = 0;
         // widen a little: rounding can make a step raise f by an ulp more than the bound
         let width = (span * (1.0 + 1e-9)).max(f64::MIN_POSITIVE) / BUCKETS as f64;
-        self.inv_width = 1.0 / width;
-        self.current = (f0 * self.inv_width) as i64 as u64;
+        self.scale = (1u64 << 32) as f64 / width;
+        self.current = ((f0 * self.scale) as i64 as u64) >> 32;
     }
 
+    /// Adds cell `index` with priority `f`.
     #[inline]
-    fn push(&mut self, f: f64, key: u128) {
-        let b = (f * self.inv_width) as i64 as u64;
+    fn push(&mut self, f: f64, index: usize) {
+        // Rounding may put f an ulp below the bucket being expanded: it then sorts first.
+        let q = ((f * self.scale) as i64 as u64).max(self.current << 32);
+        let b = q >> 32;
+        let key = ((!(q as u32) as u64) << 32) | index as u64;
         if b <= self.current {
             self.heap.push(key);
         } else {
@@ -184,8 +201,9 @@ impl OpenList {
         self.len += 1;
     }
 
+    /// Takes the cell index with the smallest f.
     #[inline]
-    fn pop(&mut self) -> Option<u128> {
+    fn pop(&mut self) -> Option<usize> {
         loop {
             let from_sorted = match (self.sorted.last(), self.heap.peek()) {
                 (Some(a), Some(b)) => a > b,
@@ -205,11 +223,12 @@ impl OpenList {
                 }
             };
             self.len -= 1;
-            return if from_sorted {
+            let key = if from_sorted {
                 self.sorted.pop()
             } else {
                 self.heap.pop()
             };
+            return key.map(|k| k as u32 as usize);
         }
     }
 }
@@ -230,7 +249,7 @@ const MOVE_MASK: u32 = (1 << MOVE_BITS) - 1;
 /// common case on open ground: a diagonal neighbour that an open orthogonal neighbour reaches
 /// for less.
 #[inline]
-fn dominated(
+fn dominated<const VIAS: usize>(
     m: &IndexedMove,
     i: usize,
     new_cost: f64,
@@ -239,7 +258,7 @@ fn dominated(
     cost: &[f64],
     seen: u32,
 ) -> bool {
-    m.via[..m.via_len].iter().any(|&v| {
+    m.via[..VIAS].iter().any(|&v| {
         let c = (i as isize + v) as usize;
         let sc = at(state, c);
         // seen or closed by this search (blocked cells are never either)
@@ -342,7 +361,7 @@ impl Search {
         let indexed: Vec<IndexedMove> = moves
             .iter()
             .map(|m| {
-                let mut via = [0isize; 4];
+                let mut via = [0isize; VIAS_IMPROVED];
                 let mut via_len = 0;
                 for (ec, er) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
                     let (vc, vr) = (m.dc - ec, m.dr - er);
@@ -351,8 +370,12 @@ impl Search {
                         via_len += 1;
                     }
                 }
+                assert!(via_len >= 1 && via_len <= vias(moves.len()));
+                // a repeated test gives the same answer
+                for k in via_len..VIAS_IMPROVED {
+                    via[k] = via[0];
+                }
                 IndexedMove {
-                    via_len,
                     via,
                     offset: index_offset((m.dc, m.dr)),
                     dc: m.dc as f64,
@@ -435,10 +458,34 @@ impl Search {
         self.next_generation();
         self.expansions = 0;
         let found = match (weights.safety == 0.0, self.moves.len()) {
-            (true, 8) => self.expand::<false, 8>(costmap, start, goal, weights, max_expansions),
-            (false, 8) => self.expand::<true, 8>(costmap, start, goal, weights, max_expansions),
-            (true, _) => self.expand::<false, 24>(costmap, start, goal, weights, max_expansions),
-            (false, _) => self.expand::<true, 24>(costmap, start, goal, weights, max_expansions),
+            (true, 8) => self.expand::<false, 8, VIAS_TRADITIONAL>(
+                costmap,
+                start,
+                goal,
+                weights,
+                max_expansions,
+            ),
+            (false, 8) => self.expand::<true, 8, VIAS_TRADITIONAL>(
+                costmap,
+                start,
+                goal,
+                weights,
+                max_expansions,
+            ),
+            (true, _) => self.expand::<false, 24, VIAS_IMPROVED>(
+                costmap,
+                start,
+                goal,
+                weights,
+                max_expansions,
+            ),
+            (false, _) => self.expand::<true, 24, VIAS_IMPROVED>(
+                costmap,
+                start,
+                goal,
+                weights,
+                max_expansions,
+            ),
         };
         found.map(|()| SearchResult {
             cells: self.trace(costmap, start, goal),
@@ -447,7 +494,7 @@ impl Search {
     }
 
     /// The search loop; `SAFETY` compiles the safety term in or out.
-    fn expand<const SAFETY: bool, const MOVES: usize>(
+    fn expand<const SAFETY: bool, const MOVES: usize, const VIAS: usize>(
         &mut self,
         costmap: &Costmap,
         start: usize,
@@ -477,9 +524,8 @@ impl Search {
         let longest = self.moves.iter().map(|m| m.length_m).fold(0.0, f64::max);
         let span = (weights.length + weights.safety + weights.heuristic) * longest;
         self.open.reset(span, h(start));
-        self.open.push(h(start), open_key(h(start), 0.0, start));
-        while let Some(key) = self.open.pop() {
-            let i = (key as u32) as usize;
+        self.open.push(h(start), start);
+        while let Some(i) = self.open.pop() {
             if at(state, i) & !MOVE_MASK == closed {
                 // A stale duplicate: with a consistent heuristic the better entry of the same
                 // node always pops first and closes it.
@@ -515,12 +561,13 @@ impl Search {
                 };
                 let new_cost = here + weight * m.length_m;
                 if (sj & !MOVE_MASK != seen || new_cost < at(cost, j))
-                    && !(prune && dominated(m, i, new_cost, weight * res, state, cost, seen))
+                    && !(prune
+                        && dominated::<VIAS>(m, i, new_cost, weight * res, state, cost, seen))
                 {
                     set(state, j, seen | k as u32);
                     set(cost, j, new_cost);
                     let f = new_cost + h_at(ci + m.dc, ri + m.dr);
-                    self.open.push(f, open_key(f, new_cost, j));
+                    self.open.push(f, j);
                 }
             }
         }
@@ -631,6 +678,41 @@ mod tests {
                 "{algorithm:?}: only {found} of 150 problems solvable"
             );
         }
+    }
+
+    #[test]
+    fn the_open_list_pops_in_order_of_f_as_a_star_pushes() {
+        // A* pushes f at least the last popped and within one span of it; entries landing in
+        // the bucket being expanded and ties to a hair must still come out in order.
+        let span = 2.0 * std::f64::consts::SQRT_2;
+        let mut open = OpenList::new();
+        open.reset(span, 10.0);
+        // f is resolved to this within a bucket: A*'s order up to it
+        let resolution = span / BUCKETS as f64 / (1u64 << 32) as f64;
+        let mut f_of = vec![10.0];
+        open.push(10.0, 0);
+        let mut seed = 7u64;
+        let mut last = 0.0;
+        let mut popped = 0;
+        while let Some(i) = open.pop() {
+            let f = f_of[i];
+            assert!(f >= last - resolution, "popped f {f} after {last}");
+            last = f;
+            popped += 1;
+            for _ in 0..(if f_of.len() < 20_000 { 3 } else { 0 }) {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+                let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                // a third land within 1e-9 of f, in the current bucket
+                let g = if seed % 3 == 0 {
+                    f + u * 1e-9
+                } else {
+                    f + u * span
+                };
+                f_of.push(g);
+                open.push(g, f_of.len() - 1);
+            }
+        }
+        assert_eq!(popped, f_of.len());
     }
 
     #[test]
