@@ -703,7 +703,7 @@ mod tests {
                 seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
                 let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
                 // a third land within 1e-9 of f, in the current bucket
-                let g = if seed % 3 == 0 {
+                let g = if seed.is_multiple_of(3) {
                     f + u * 1e-9
                 } else {
                     f + u * span
