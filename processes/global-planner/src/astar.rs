@@ -202,34 +202,40 @@ impl OpenList {
     }
 
     /// Takes the cell index with the smallest f.
-    #[inline]
+    #[inline(always)]
     fn pop(&mut self) -> Option<usize> {
         loop {
-            let from_sorted = match (self.sorted.last(), self.heap.peek()) {
-                (Some(a), Some(b)) => a > b,
-                (Some(_), None) => true,
-                (None, Some(_)) => false,
-                (None, None) => {
-                    if self.len == 0 {
-                        return None;
+            let key = match self.heap.peek() {
+                // the common case: nothing was pushed into the bucket being expanded
+                None => self.sorted.pop(),
+                Some(top) => {
+                    if self.sorted.last().is_some_and(|last| last > top) {
+                        self.sorted.pop()
+                    } else {
+                        self.heap.pop()
                     }
-                    self.current += 1;
-                    let slot = self.current as usize & (RING - 1);
-                    let mut bucket = std::mem::take(&mut self.ring[slot]);
-                    bucket.sort_unstable();
-                    let old = std::mem::replace(&mut self.sorted, bucket);
-                    self.ring[slot] = old;
-                    continue;
                 }
             };
-            self.len -= 1;
-            let key = if from_sorted {
-                self.sorted.pop()
-            } else {
-                self.heap.pop()
-            };
-            return key.map(|k| k as u32 as usize);
+            if let Some(key) = key {
+                self.len -= 1;
+                return Some(key as u32 as usize);
+            }
+            if self.len == 0 {
+                return None;
+            }
+            self.next_bucket();
         }
+    }
+
+    /// Moves on to the next bucket of f: sorted once, it is popped from its end.
+    #[inline(never)]
+    fn next_bucket(&mut self) {
+        self.current += 1;
+        let slot = self.current as usize & (RING - 1);
+        let mut bucket = std::mem::take(&mut self.ring[slot]);
+        bucket.sort_unstable();
+        // the emptied vector keeps its capacity for the slot's next round
+        self.ring[slot] = std::mem::replace(&mut self.sorted, bucket);
     }
 }
 
