@@ -65,7 +65,7 @@ fn cells_within(dc: i32, dr: i32, clearance: f64) -> Vec<(i32, i32)> {
 }
 
 /// How many cells [`dominated`] tests per move of a set of `moves` moves.
-fn vias(moves: usize) -> usize {
+const fn vias(moves: usize) -> usize {
     if moves == 8 {
         VIAS_TRADITIONAL
     } else {
@@ -134,10 +134,11 @@ const VIAS_IMPROVED: usize = 4;
 ///
 /// An entry is one `u64`: f's position inside its bucket in 32-bit fixed point (high half,
 /// inverted so the max-heap pops the smallest f), then the cell index. Inside a bucket that
-/// resolves f to `span / BUCKETS / 2^32` (2e-11 m for the traditional search on a 1 m grid), so
-/// the order is A*'s up to that: a found path may be longer than the shortest by that per
-/// step, far below the 1e-4 the MovingAI lengths are checked to. Against the 128-bit entry it replaced (f's own bits,
-/// then the cost for ties), traditional A* ran 3 % faster with the same expansions to 0.1 %.
+/// resolves f to `span / BUCKETS / 2^32` (2e-11 m for the traditional search on a 1 m grid),
+/// so the order is A*'s up to that: a found path may be longer than the shortest by that per
+/// step, far below the 1e-4 the MovingAI lengths are checked to. Against the 128-bit entry
+/// it replaced (f's own bits, then the cost for ties), traditional A* ran 3 % faster with the
+/// same expansions to 0.1 %.
 #[derive(Debug, Clone)]
 struct OpenList {
     /// f -> bucket number in the high 32 bits and position within it in the low 32.
@@ -201,7 +202,9 @@ impl OpenList {
         self.len += 1;
     }
 
-    /// Takes the cell index with the smallest f.
+    /// Takes the cell index with the smallest f. Inlined into the search loop, with the rare
+    /// move to the next bucket (and its sort) kept out of it: as fast as or faster than
+    /// leaving both to the compiler, measured side by side.
     #[inline(always)]
     fn pop(&mut self) -> Option<usize> {
         loop {
@@ -464,34 +467,22 @@ impl Search {
         self.next_generation();
         self.expansions = 0;
         let found = match (weights.safety == 0.0, self.moves.len()) {
-            (true, 8) => self.expand::<false, 8, VIAS_TRADITIONAL>(
+            (true, 8) => {
+                self.expand::<false, 8, { vias(8) }>(costmap, start, goal, weights, max_expansions)
+            }
+            (false, 8) => {
+                self.expand::<true, 8, { vias(8) }>(costmap, start, goal, weights, max_expansions)
+            }
+            (true, _) => self.expand::<false, 24, { vias(24) }>(
                 costmap,
                 start,
                 goal,
                 weights,
                 max_expansions,
             ),
-            (false, 8) => self.expand::<true, 8, VIAS_TRADITIONAL>(
-                costmap,
-                start,
-                goal,
-                weights,
-                max_expansions,
-            ),
-            (true, _) => self.expand::<false, 24, VIAS_IMPROVED>(
-                costmap,
-                start,
-                goal,
-                weights,
-                max_expansions,
-            ),
-            (false, _) => self.expand::<true, 24, VIAS_IMPROVED>(
-                costmap,
-                start,
-                goal,
-                weights,
-                max_expansions,
-            ),
+            (false, _) => {
+                self.expand::<true, 24, { vias(24) }>(costmap, start, goal, weights, max_expansions)
+            }
         };
         found.map(|()| SearchResult {
             cells: self.trace(costmap, start, goal),
