@@ -148,7 +148,6 @@ struct OpenList {
     heap: BinaryHeap<u64>,
     /// The current bucket as it was when reached, sorted: pops take its end.
     sorted: Vec<u64>,
-    len: usize,
 }
 
 /// Buckets across one span of f. With 256, a search through corridors (den602d) crossed about
@@ -166,7 +165,6 @@ impl OpenList {
             ring: vec![Vec::new(); RING],
             heap: BinaryHeap::new(),
             sorted: Vec::new(),
-            len: 0,
         }
     }
 
@@ -178,7 +176,6 @@ impl OpenList {
         }
         self.heap.clear();
         self.sorted.clear();
-        self.len = 0;
         // widen a little: rounding can make a step raise f by an ulp more than the bound
         let width = (span * (1.0 + 1e-9)).max(f64::MIN_POSITIVE) / BUCKETS as f64;
         self.scale = (1u64 << 32) as f64 / width;
@@ -199,7 +196,6 @@ impl OpenList {
             let slot = b as usize & (RING - 1);
             self.ring[slot].push(key);
         }
-        self.len += 1;
     }
 
     /// Takes the cell index with the smallest f. Inlined into the search loop, with the rare
@@ -220,25 +216,33 @@ impl OpenList {
                 }
             };
             if let Some(key) = key {
-                self.len -= 1;
                 return Some(key as u32 as usize);
             }
-            if self.len == 0 {
+            if !self.next_bucket() {
                 return None;
             }
-            self.next_bucket();
         }
     }
 
-    /// Moves on to the next bucket of f: sorted once, it is popped from its end.
+    /// Moves on to the next bucket of f that holds entries: sorted once, it is popped from
+    /// its end. False when the list is empty: every entry lies within `BUCKETS + 1` buckets
+    /// of the current one, so a whole ring of empty buckets means there is none (no count of
+    /// entries to keep up on every push and pop).
     #[inline(never)]
-    fn next_bucket(&mut self) {
-        self.current += 1;
-        let slot = self.current as usize & (RING - 1);
-        let mut bucket = std::mem::take(&mut self.ring[slot]);
-        bucket.sort_unstable();
-        // the emptied vector keeps its capacity for the slot's next round
-        self.ring[slot] = std::mem::replace(&mut self.sorted, bucket);
+    fn next_bucket(&mut self) -> bool {
+        for _ in 0..RING {
+            self.current += 1;
+            let slot = self.current as usize & (RING - 1);
+            if self.ring[slot].is_empty() {
+                continue;
+            }
+            let mut bucket = std::mem::take(&mut self.ring[slot]);
+            bucket.sort_unstable();
+            // the emptied vector keeps its capacity for the slot's next round
+            self.ring[slot] = std::mem::replace(&mut self.sorted, bucket);
+            return true;
+        }
+        false
     }
 }
 
@@ -522,19 +526,24 @@ impl Search {
         let span = (weights.length + weights.safety + weights.heuristic) * longest;
         self.open.reset(span, h(start));
         self.open.push(h(start), start);
-        while let Some(i) = self.open.pop() {
+        // counted in a register, stored once the search ends
+        let mut expansions = 0;
+        let found = loop {
+            let Some(i) = self.open.pop() else {
+                break Err(SearchFailure::NoPath);
+            };
             if at(state, i) & !MOVE_MASK == closed {
                 // A stale duplicate: with a consistent heuristic the better entry of the same
                 // node always pops first and closes it.
                 continue;
             }
             set(state, i, closed | (at(state, i) & MOVE_MASK));
-            self.expansions += 1;
+            expansions += 1;
             if i == goal {
-                return Ok(());
+                break Ok(());
             }
-            if self.expansions >= max_expansions {
-                return Err(SearchFailure::IterationLimit);
+            if expansions >= max_expansions {
+                break Err(SearchFailure::IterationLimit);
             }
             let here = at(cost, i);
             // one division per expansion; the neighbours' coordinates are offsets from these
@@ -567,8 +576,9 @@ impl Search {
                     self.open.push(f, j);
                 }
             }
-        }
-        Err(SearchFailure::NoPath)
+        };
+        self.expansions = expansions;
+        found
     }
 
     fn trace(&self, costmap: &Costmap, start: usize, goal: usize) -> Vec<(usize, usize)> {
