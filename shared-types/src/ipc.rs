@@ -811,8 +811,8 @@ pub enum WaitStrategy {
     Block,
     /// Poll without sleeping: lowest latency, a whole core. For experiments only.
     Spin,
-    /// Learn when the message is due (the period of periodic messages, or the delay of an
-    /// answer after its request), sleep until shortly before, poll for a bounded window,
+    /// Learn when the message is due (the period and phase of periodic messages, or the
+    /// delay of an answer after its request), sleep until shortly before, poll for a bounded window,
     /// then fall back to sleeping. The default: in `launch bench latency` its p50 is about
     /// 0.3x `Block`'s and 0.4x a Unix socket's (no notification is sent while the other side
     /// polls), at 1-2 percentage points more CPU than `Block` at 200 Hz; its p99 is about the
@@ -848,8 +848,9 @@ impl std::str::FromStr for WaitStrategy {
 /// The state of one waiting strategy: what it has learned about when messages arrive.
 ///
 /// Adaptive waiting keeps two estimates, each an exponentially weighted mean with its mean
-/// absolute deviation: the delay of an answer after its request, and the period of periodic
-/// messages. It sleeps (no CPU) until `expected - guard`, polls until
+/// absolute deviation: the delay of an answer after its request, and how far periodic
+/// messages arrive from the ticks of a tracked period and phase ([`Ticks`]). It sleeps (no
+/// CPU) until `expected - guard`, polls until
 /// `expected + window`, and then sleeps on the notification as `Block` does, so a late
 /// or missing message costs at most the window of polling. Guard and window are a few
 /// deviations wide, the guard bounded by [`Waiter::MAX_GUARD`] (periodic messages) or
@@ -863,9 +864,115 @@ impl std::str::FromStr for WaitStrategy {
 pub struct Waiter {
     strategy: WaitStrategy,
     delay: Estimate,
-    period: Estimate,
+    ticks: Ticks,
     oversleep: Estimate,
+}
+
+/// The period and phase of a periodic message, tracked from its arrivals (an alpha-beta
+/// tracker), and how far arrivals fall from the tracked ticks.
+///
+/// Why the phase and not just the period: a periodic sender sleeps until each tick and its
+/// timer wakes it 50-280 us late on a VM. Predicting the next arrival as the last one plus
+/// the period carries the last tick's lateness over, so after every late tick the receiver
+/// woke after an on-time message had come. Tracked ticks sit at the sender's mean lateness,
+/// and the arrivals' deviation from them is that of one lateness, not of a difference of two.
+#[derive(Debug, Clone, Default)]
+struct Ticks {
+    /// The tracked tick the next arrival is expected at.
+    next: Option<Instant>,
+    /// Seconds.
+    period: f64,
+    /// Arrival minus tracked tick, seconds.
+    residual: Estimate,
+    /// Arrivals in a row too far from their ticks.
+    outliers: u32,
     last_arrival: Option<Instant>,
+}
+
+impl Ticks {
+    /// Weight of a residual in the phase.
+    const ALPHA: f64 = 0.1;
+    /// Weight of a residual in the period: critically damped for `ALPHA`
+    /// (beta = alpha^2 / (2 - alpha)).
+    const BETA: f64 = Self::ALPHA * Self::ALPHA / (2.0 - Self::ALPHA);
+    /// Until the residuals are learned, an arrival further than this share of the period from
+    /// its tick is an outlier.
+    const RESYNC: f64 = 0.25;
+    /// Once they are, an arrival is an outlier beyond a few deviations of them, but never
+    /// within this share of the period: the track lags a little while it settles, and a
+    /// tight bound made it start again and again.
+    const OUTLIER: f64 = 0.05;
+    /// Consecutive outliers that mean the period or the phase changed: tracking starts again.
+    const OUTLIERS: u32 = 3;
+
+    /// Learns from a message that arrived at `now`.
+    fn add(&mut self, now: Instant) {
+        let last = self.last_arrival.replace(now);
+        let Some(tick) = self.next else {
+            if let Some(last) = last {
+                self.start(now, (now - last).as_secs_f64());
+            }
+            return;
+        };
+        // A late or early arrival (a sender's timer waking it a millisecond late, a receiver
+        // that took it late) moves the track by a bounded step only: unbounded, one 1 ms
+        // outlier moved the period by 5 us, and the drift made the receiver wake late for
+        // the next 20 ticks.
+        let bound = if self.residual.ready() {
+            (4.0 * self.residual.deviation + Waiter::MIN_GUARD.as_secs_f64())
+                .max(Self::OUTLIER * self.period)
+        } else {
+            Self::RESYNC * self.period
+        };
+        let r = signed_secs(now, tick);
+        if r.abs() > bound {
+            self.outliers += 1;
+            if self.outliers >= Self::OUTLIERS {
+                let period = last.map_or(self.period, |l| (now - l).as_secs_f64());
+                *self = Ticks {
+                    last_arrival: Some(now),
+                    ..Ticks::default()
+                };
+                self.start(now, period);
+                return;
+            }
+        } else {
+            self.outliers = 0;
+        }
+        let r = r.clamp(-bound, bound);
+        self.residual.add(r);
+        self.period += Self::BETA * r;
+        self.next = Some(offset(tick, Self::ALPHA * r + self.period));
+    }
+
+    fn start(&mut self, now: Instant, period: f64) {
+        self.period = period;
+        self.next = (period > 0.0).then(|| offset(now, period));
+    }
+
+    /// The tracked tick of the next arrival, once enough arrivals fell near their ticks.
+    fn expected(&self) -> Option<Instant> {
+        self.next.filter(|_| self.residual.ready())
+    }
+}
+
+/// `a - b` in seconds, negative when `a` is earlier.
+fn signed_secs(a: Instant, b: Instant) -> f64 {
+    if a >= b {
+        (a - b).as_secs_f64()
+    } else {
+        -(b - a).as_secs_f64()
+    }
+}
+
+/// `t + secs`, for `secs` of either sign.
+fn offset(t: Instant, secs: f64) -> Instant {
+    let d = Duration::from_secs_f64(secs.abs());
+    if secs >= 0.0 {
+        t + d
+    } else {
+        t.checked_sub(d).unwrap_or(t)
+    }
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -922,9 +1029,8 @@ impl Waiter {
         Waiter {
             strategy,
             delay: Estimate::default(),
-            period: Estimate::default(),
+            ticks: Ticks::default(),
             oversleep: Estimate::default(),
-            last_arrival: None,
         }
     }
 
@@ -935,16 +1041,23 @@ impl Waiter {
 
     /// When the next message is expected, and how long to poll around it.
     fn expected(&self, sent: Option<Instant>) -> Option<(Instant, Duration, Duration)> {
-        let (base, est, max_guard) = match sent {
-            Some(sent) if self.delay.ready() => (sent, self.delay, Self::MAX_ANSWER_GUARD),
-            None if self.period.ready() => (self.last_arrival?, self.period, Self::MAX_GUARD),
+        // when it is due, how long until then at most, its spread, and the most to poll before
+        let (due, ahead, est, max_guard) = match sent {
+            Some(sent) if self.delay.ready() => {
+                let delay = Duration::from_secs_f64(self.delay.mean.max(0.0));
+                (sent + delay, delay, self.delay, Self::MAX_ANSWER_GUARD)
+            }
+            None => {
+                let due = self.ticks.expected()?;
+                let period = Duration::from_secs_f64(self.ticks.period.max(0.0));
+                (due, period, self.ticks.residual, Self::MAX_GUARD)
+            }
             _ => return None,
         };
-        let mean = Duration::from_secs_f64(est.mean.max(0.0));
         let spread = Duration::from_secs_f64((4.0 * est.deviation).max(0.0));
-        let guard = (spread + Self::MIN_GUARD).min(mean).min(max_guard);
+        let guard = (spread + Self::MIN_GUARD).min(ahead).min(max_guard);
         let window = (spread * 4 + Self::MIN_GUARD * 2).min(Self::MAX_WINDOW);
-        Some((base + mean - guard, guard, window))
+        Some((due - guard, guard, window))
     }
 
     /// How much earlier than the polling should start a timed sleep must end.
@@ -957,12 +1070,10 @@ impl Waiter {
     }
 
     fn learn(&mut self, sent: Option<Instant>, now: Instant) {
-        if let Some(sent) = sent {
-            self.delay.add((now - sent).as_secs_f64());
-        } else if let Some(last) = self.last_arrival {
-            self.period.add((now - last).as_secs_f64());
+        match sent {
+            Some(sent) => self.delay.add((now - sent).as_secs_f64()),
+            None => self.ticks.add(now),
         }
-        self.last_arrival = Some(now);
     }
 
     /// Waits on descriptor `fd` until `try_take` yields or `deadline` passes. `try_take(true)`
@@ -1384,6 +1495,47 @@ mod tests {
         for window in [answer_window, tick_window] {
             assert!(window > 2 * Waiter::MAX_GUARD && window <= Waiter::MAX_WINDOW);
         }
+    }
+
+    /// Arrival `k` of a sender ticking every 5 ms whose timer wakes it `late(k)` us late.
+    fn arrival(t0: Instant, k: u64, late: impl Fn(u64) -> u64) -> Instant {
+        t0 + Duration::from_millis(5 * k) + Duration::from_micros(late(k))
+    }
+
+    #[test]
+    fn after_a_late_tick_the_next_message_is_expected_on_time() {
+        // lateness 60-80 us, and every 10th tick 300 us: the sender's timer on a VM
+        let late = |k: u64| if k % 10 == 9 { 300 } else { 60 + 20 * (k % 2) };
+        let t0 = Instant::now();
+        let mut waiter = Waiter::new(WaitStrategy::Adaptive);
+        for k in 0..200 {
+            waiter.learn(None, arrival(t0, k, late));
+        }
+        // tick 199 was late; 200 comes 60 us late again: the polling must start before it,
+        // where the last arrival plus the period would have been 240 us after it
+        let (poll_from, guard, window) = waiter.expected(None).unwrap();
+        let on_time = arrival(t0, 200, late);
+        assert!(poll_from <= on_time, "{:?} after it", poll_from - on_time);
+        assert!(on_time - poll_from <= Waiter::MAX_GUARD + Duration::from_micros(60));
+        // and the late tick is still polled for when it comes
+        assert!(poll_from + guard + window >= arrival(t0, 200, |_| 300));
+    }
+
+    #[test]
+    fn a_changed_period_or_phase_is_learned_again() {
+        let t0 = Instant::now();
+        let mut waiter = Waiter::new(WaitStrategy::Adaptive);
+        for k in 0..50 {
+            waiter.learn(None, arrival(t0, k, |_| 70));
+        }
+        // the sender moves to 10 ms ticks, starting 2.3 ms off the old phase
+        let t1 = arrival(t0, 50, |_| 2370);
+        let at = |k: u64| t1 + Duration::from_millis(10 * k);
+        for k in 0..30 {
+            waiter.learn(None, at(k));
+        }
+        let (poll_from, _, _) = waiter.expected(None).unwrap();
+        assert!(poll_from <= at(30) && at(30) - poll_from <= Waiter::MAX_GUARD * 2);
     }
 
     #[test]
