@@ -52,8 +52,18 @@ enum Cmd {
 /// Without odometry, how often the loop still looks at map and plan.
 const IDLE_WAKE: Duration = Duration::from_millis(200);
 
-/// How often a persisting `blocked` is announced again (the global planner replans on it).
-const BLOCKED_REPEAT: Duration = Duration::from_secs(2);
+/// How often a persisting `blocked` is announced again (the global planner replans on it)
+/// \[s of the base's clock\]. Not wall time: in lockstep the simulation runs far faster than
+/// the wall clock, and a wall-clock repeat left a robot blocked for minutes of simulated time
+/// (the launcher then reported it stuck) when the first replan did not free it.
+const BLOCKED_REPEAT_S: f64 = 2.0;
+
+/// Whether a `blocked` decision at `now_s` (the base's clock) is announced: on entering the
+/// state, and again every [`BLOCKED_REPEAT_S`] while it persists.
+fn blocked_report_due(last_state: PlannerState, last_report_s: Option<f64>, now_s: f64) -> bool {
+    last_state != PlannerState::Blocked
+        || last_report_s.is_none_or(|t| now_s - t >= BLOCKED_REPEAT_S)
+}
 
 fn main() {
     shared_types::cli::init_logging();
@@ -156,7 +166,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
     let mut map_id = None;
     let mut scan_stamp: Option<u64> = None;
     let mut last_state = PlannerState::Idle;
-    let mut last_blocked_report: Option<Instant> = None;
+    let mut last_blocked_report_s: Option<f64> = None;
     let mut plan_goal_seq = None;
     let mut waiter = Waiter::new(args.wait);
     let mut last_sim_s = 0.0;
@@ -282,22 +292,20 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     "",
                 ))?;
             }
-            PlannerState::Blocked => {
-                let due = last_state != PlannerState::Blocked
-                    || last_blocked_report.is_none_or(|t| t.elapsed() >= BLOCKED_REPEAT);
-                if due {
-                    tracing::warn!(
-                        "blocked at ({:.2}, {:.2}): asking for a new plan",
-                        o.pose.x,
-                        o.pose.y
-                    );
-                    status_pub.send(Status::new(
-                        ProcessKind::LocalPlanner,
-                        StatusEvent::Blocked,
-                        "no admissible velocity or no progress",
-                    ))?;
-                    last_blocked_report = Some(Instant::now());
-                }
+            PlannerState::Blocked
+                if blocked_report_due(last_state, last_blocked_report_s, last_sim_s) =>
+            {
+                tracing::warn!(
+                    "blocked at ({:.2}, {:.2}): asking for a new plan",
+                    o.pose.x,
+                    o.pose.y
+                );
+                status_pub.send(Status::new(
+                    ProcessKind::LocalPlanner,
+                    StatusEvent::Blocked,
+                    "no admissible velocity or no progress",
+                ))?;
+                last_blocked_report_s = Some(last_sim_s);
             }
             _ => {}
         }
@@ -309,4 +317,20 @@ fn run(args: Args) -> anyhow::Result<i32> {
         "signal",
     ));
     Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_persisting_block_is_announced_again_by_the_base_s_clock() {
+        // entering the state is announced at once
+        assert!(blocked_report_due(PlannerState::Tracking, Some(10.0), 10.1));
+        // while it persists, again after BLOCKED_REPEAT_S of simulated time, however little
+        // wall time passed (lockstep runs thousands of ticks per wall second)
+        assert!(!blocked_report_due(PlannerState::Blocked, Some(10.0), 11.9));
+        assert!(blocked_report_due(PlannerState::Blocked, Some(10.0), 12.0));
+        assert!(blocked_report_due(PlannerState::Blocked, None, 0.0));
+    }
 }
