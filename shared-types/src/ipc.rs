@@ -154,10 +154,11 @@ impl Node {
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
             .create::<Svc>()
             .map_err(|e| create_err("node", &full, e))?;
-        let _ = Self::termination_requested(); // installs the handler now
-                                               // Sleeps end when asked, not up to 50 us later (Linux's default timer slack): the
-                                               // adaptive waiter sleeps until just before a message is due.
-                                               // SAFETY: prctl with PR_SET_TIMERSLACK takes a plain integer.
+        // installs the handler now
+        let _ = Self::termination_requested();
+        // Sleeps end when asked, not up to 50 us later (Linux's default timer slack): the
+        // adaptive waiter sleeps until just before a message is due.
+        // SAFETY: prctl with PR_SET_TIMERSLACK takes a plain integer.
         unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) };
         node.try_cleanup_dead_nodes();
         crate::pollers::sweep();
@@ -812,8 +813,8 @@ pub enum WaitStrategy {
     /// Poll without sleeping: lowest latency, a whole core. For experiments only.
     Spin,
     /// Learn when the message is due (the period and phase of periodic messages, or the
-    /// delay of an answer after its request), sleep until shortly before, poll for a bounded window,
-    /// then fall back to sleeping. The default: in `launch bench latency` its p50 is about
+    /// delay of an answer after its request), sleep until shortly before, poll for a bounded
+    /// window, then fall back to sleeping. The default: in `launch bench latency` its p50 is about
     /// 0.3x `Block`'s and 0.4x a Unix socket's (no notification is sent while the other side
     /// polls), at 1-2 percentage points more CPU than `Block` at 200 Hz; its p99 is about the
     /// socket's, and its p99.9 worse than `Block`'s (0.1-0.3 % of ticks take milliseconds).
