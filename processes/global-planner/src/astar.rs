@@ -526,24 +526,19 @@ impl Search {
         let span = (weights.length + weights.safety + weights.heuristic) * longest;
         self.open.reset(span, h(start));
         self.open.push(h(start), start);
-        // counted in a register, stored once the search ends
-        let mut expansions = 0;
-        let found = loop {
-            let Some(i) = self.open.pop() else {
-                break Err(SearchFailure::NoPath);
-            };
+        while let Some(i) = self.open.pop() {
             if at(state, i) & !MOVE_MASK == closed {
                 // A stale duplicate: with a consistent heuristic the better entry of the same
                 // node always pops first and closes it.
                 continue;
             }
             set(state, i, closed | (at(state, i) & MOVE_MASK));
-            expansions += 1;
+            self.expansions += 1;
             if i == goal {
-                break Ok(());
+                return Ok(());
             }
-            if expansions >= max_expansions {
-                break Err(SearchFailure::IterationLimit);
+            if self.expansions >= max_expansions {
+                return Err(SearchFailure::IterationLimit);
             }
             let here = at(cost, i);
             // one division per expansion; the neighbours' coordinates are offsets from these
@@ -576,9 +571,8 @@ impl Search {
                     self.open.push(f, j);
                 }
             }
-        };
-        self.expansions = expansions;
-        found
+        }
+        Err(SearchFailure::NoPath)
     }
 
     fn trace(&self, costmap: &Costmap, start: usize, goal: usize) -> Vec<(usize, usize)> {
