@@ -888,6 +888,8 @@ struct Ticks {
     /// Arrivals in a row too far from their ticks.
     outliers: u32,
     last_arrival: Option<Instant>,
+    /// Arrivals since tracking (re)started, the two it started from included.
+    arrivals: u32,
 }
 
 impl Ticks {
@@ -942,13 +944,31 @@ impl Ticks {
         }
         let r = r.clamp(-bound, bound);
         self.residual.add(r);
-        self.period += Self::BETA * r;
-        self.next = Some(offset(tick, Self::ALPHA * r + self.period));
+        self.arrivals = self.arrivals.saturating_add(1);
+        let (alpha, beta) = Self::gains(self.arrivals);
+        self.period += beta * r;
+        self.next = Some(offset(tick, alpha * r + self.period));
+    }
+
+    /// The gains for the `n`-th arrival of a track: those of a least-squares line through
+    /// all `n` until they fall to the steady `ALPHA` and `BETA` (about 40 arrivals).
+    ///
+    /// Why: a track starts from one interval, off by the difference of two latenesses
+    /// (up to 230 us on this VM). With the steady gains from the start, that error drifted the
+    /// track past its bounds before it was corrected, and with lateness alternating by 120 us
+    /// it started again and again and was never ready. A line through the arrivals so far is
+    /// the best estimate there is, and it is the alpha-beta tracker with these gains.
+    fn gains(n: u32) -> (f64, f64) {
+        let n = f64::from(n.max(2));
+        let alpha = 2.0 * (2.0 * n - 1.0) / (n * (n + 1.0));
+        let beta = 6.0 / (n * (n + 1.0));
+        (alpha.max(Self::ALPHA), beta.max(Self::BETA))
     }
 
     fn start(&mut self, now: Instant, period: f64) {
         self.period = period;
         self.next = (period > 0.0).then(|| offset(now, period));
+        self.arrivals = 2;
     }
 
     /// The tracked tick of the next arrival, once enough arrivals fell near their ticks.
@@ -1007,13 +1027,15 @@ impl Estimate {
 }
 
 impl Waiter {
-    /// The longest adaptive polling before a periodic message is due: paid on every tick.
-    /// At 200 Hz two waiters polling this long use about 2% of a core.
-    pub const MAX_GUARD: Duration = Duration::from_micros(50);
+    /// The longest adaptive polling before a periodic message is due: paid on every tick
+    /// whose sender's lateness varies this much. At 200 Hz a waiter polling this long uses 3%
+    /// of a core. Against 50 us, the transport's p99 fell from 69 to 60 us (medians of 12
+    /// alternating runs, p50 unchanged) for 3.6% of a core instead of 2.8% (both sides).
+    pub const MAX_GUARD: Duration = Duration::from_micros(150);
     /// The longest adaptive polling before an answer is due, counted from its request: the
     /// requester polls through most of the other side's compute. In the stack (a DWA tick of
     /// ~110 us) the loop's p50 fell from 144-159 us to 113-125 us against polling at most
-    /// `MAX_GUARD` of it (measured side by side), for about 2% of a core at 200 Hz.
+    /// 50 us of it (measured side by side), for about 2% of a core at 200 Hz.
     pub const MAX_ANSWER_GUARD: Duration = Duration::from_micros(400);
     /// The longest adaptive polling after a message is due. It is spent only when the message
     /// is late, so a long one costs little CPU, and it saves a late message the second
@@ -1470,8 +1492,8 @@ mod tests {
 
     #[test]
     fn an_answer_is_polled_for_longer_before_it_is_due_than_a_periodic_message() {
-        // both vary by +-20 us: a spread wider than a periodic message's guard allows
-        let jitter = |k: u64| Duration::from_micros(40 * (k % 2));
+        // both vary by +-60 us: a spread wider than a periodic message's guard allows
+        let jitter = |k: u64| Duration::from_micros(120 * (k % 2));
         let t0 = Instant::now();
         let mut answers = Waiter::new(WaitStrategy::Adaptive);
         let mut ticks = Waiter::new(WaitStrategy::Adaptive);
@@ -1489,7 +1511,7 @@ mod tests {
         assert_eq!(tick_guard, Waiter::MAX_GUARD);
         assert!(answer_guard > Waiter::MAX_GUARD, "{answer_guard:?}");
         assert!(
-            answer_guard <= Duration::from_micros(150),
+            answer_guard <= Duration::from_micros(300),
             "{answer_guard:?}"
         );
         // after it is due, a late message of either kind is polled for well past the guard
@@ -1517,9 +1539,27 @@ mod tests {
         let (poll_from, guard, window) = waiter.expected(None).unwrap();
         let on_time = arrival(t0, 200, late);
         assert!(poll_from <= on_time, "{:?} after it", poll_from - on_time);
-        assert!(on_time - poll_from <= Waiter::MAX_GUARD + Duration::from_micros(60));
+        assert!(on_time - poll_from <= guard + Duration::from_micros(60));
         // and the late tick is still polled for when it comes
         assert!(poll_from + guard + window >= arrival(t0, 200, |_| 300));
+    }
+
+    #[test]
+    fn a_track_settles_from_its_first_ticks_when_their_lateness_alternates() {
+        // lateness alternating 60 and 180 us: the first interval is 120 us off the period
+        let late = |k: u64| if k.is_multiple_of(2) { 60 } else { 180 };
+        let t0 = Instant::now();
+        let mut waiter = Waiter::new(WaitStrategy::Adaptive);
+        for k in 0..12 {
+            waiter.learn(None, arrival(t0, k, late));
+        }
+        // after a dozen ticks it is expected between its two latenesses, and polled for
+        let (poll_from, guard, _) = waiter.expected(None).expect("tracked after 12 ticks");
+        let due = poll_from + guard;
+        let slack = Duration::from_micros(10);
+        assert!(due + slack >= arrival(t0, 12, |_| 60), "{:?}", due);
+        assert!(due <= arrival(t0, 12, |_| 180) + slack);
+        assert!(poll_from <= arrival(t0, 12, late));
     }
 
     #[test]
