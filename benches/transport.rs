@@ -10,7 +10,7 @@
 
 use criterion::{criterion_group, Criterion};
 use launch::bench::{Exchange, IpcExchange, UdsExchange};
-use shared_types::ipc::{sleep_until, WaitStrategy};
+use shared_types::ipc::WaitStrategy;
 use std::time::{Duration, Instant};
 
 const PERIOD: Duration = Duration::from_millis(5);
@@ -24,7 +24,7 @@ fn paced(ex: &mut impl Exchange, iters: u64) -> Duration {
     for _ in 0..iters {
         next += PERIOD;
         total += Duration::from_nanos(ex.round_trip().expect("round trip"));
-        sleep_until(next);
+        ex.sleep_until(next);
     }
     total
 }

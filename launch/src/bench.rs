@@ -20,7 +20,7 @@ use hdrhistogram::Histogram;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 use shared_types::clock::monotonic_ns;
-use shared_types::ipc::{Node, WaitStrategy, Waiter};
+use shared_types::ipc::{Node, Ticker, WaitStrategy, Waiter};
 use shared_types::messages::*;
 use shared_types::topics::*;
 use std::io::{Read, Write};
@@ -87,6 +87,11 @@ pub trait Exchange {
     /// Sends one odometry-sized message and waits for the command that answers it; returns
     /// the round trip \[ns\].
     fn round_trip(&mut self) -> anyhow::Result<u64>;
+    /// Sleeps until the next tick as this kind of base would: the IPC layer's on a
+    /// [`Ticker`] (as sim-base does), the socket's with a plain timed sleep (as a loop written
+    /// against a socket would; with the ticker its p50 measured 15 % higher, 36 against 31 us,
+    /// four alternating runs).
+    fn sleep_until(&mut self, tick: Instant);
     /// The peer process.
     fn peer_pid(&self) -> u32;
     /// Stops the peer and waits for it to exit.
@@ -99,6 +104,7 @@ pub struct IpcExchange {
     odom: shared_types::ipc::Publisher<OdomTopic>,
     cmd: shared_types::ipc::Subscriber<CmdVelTopic>,
     waiter: Waiter,
+    ticker: Ticker,
     peer: Child,
     seq: u64,
 }
@@ -137,6 +143,7 @@ impl IpcExchange {
             odom,
             cmd,
             waiter: Waiter::new(strategy),
+            ticker: Ticker::new(),
             peer,
             seq: 0,
         })
@@ -166,6 +173,10 @@ impl Exchange for IpcExchange {
                 None => bail!("no answer to tick {seq} within 1 s"),
             }
         }
+    }
+
+    fn sleep_until(&mut self, tick: Instant) {
+        self.ticker.sleep_until(tick);
     }
 
     fn peer_pid(&self) -> u32 {
@@ -219,6 +230,10 @@ impl Exchange for UdsExchange {
             bail!("uds answer out of order");
         }
         Ok((monotonic_ns() - stamp).max(1))
+    }
+
+    fn sleep_until(&mut self, tick: Instant) {
+        shared_types::ipc::sleep_until(tick);
     }
 
     fn peer_pid(&self) -> u32 {
@@ -288,7 +303,7 @@ fn periodic(tally: &mut Tally, mut ex: impl Exchange, ticks: u64, rate: f64) -> 
     let mut tick = |ex: &mut dyn Exchange| -> anyhow::Result<u64> {
         next += period;
         let round_trip = ex.round_trip()?;
-        shared_types::ipc::sleep_until(next);
+        ex.sleep_until(next);
         Ok(round_trip)
     };
     for _ in 0..WARMUP_TICKS {

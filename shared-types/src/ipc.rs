@@ -860,13 +860,13 @@ impl std::str::FromStr for WaitStrategy {
 /// A third estimate is how late this process's own timed sleeps end: on a VM a 5 ms sleep
 /// ends 50-165 us late, so without it the waiter woke after the message had come and was
 /// woken by the notification, as `Block` is, 80 % of the time (measured). The sleep is cut
-/// short by that lateness (mean + 2 deviations, at most [`Waiter::MAX_LEAD`]).
+/// short by that lateness (mean + 2 deviations, at most 250 us: [`TimerLead`]).
 #[derive(Debug, Clone)]
 pub struct Waiter {
     strategy: WaitStrategy,
     delay: Estimate,
     ticks: Ticks,
-    oversleep: Estimate,
+    timer: TimerLead,
 }
 
 /// The period and phase of a periodic message, tracked from its arrivals (an alpha-beta
@@ -1044,8 +1044,6 @@ impl Waiter {
     pub const MAX_WINDOW: Duration = Duration::from_micros(500);
     /// The earliest adaptive waking before a message is due.
     pub const MIN_GUARD: Duration = Duration::from_micros(30);
-    /// The most an adaptive sleep is cut short to make up for the timer waking it late.
-    pub const MAX_LEAD: Duration = Duration::from_micros(250);
 
     /// A waiter with `strategy` and nothing learned yet.
     pub fn new(strategy: WaitStrategy) -> Self {
@@ -1053,7 +1051,7 @@ impl Waiter {
             strategy,
             delay: Estimate::default(),
             ticks: Ticks::default(),
-            oversleep: Estimate::default(),
+            timer: TimerLead::default(),
         }
     }
 
@@ -1081,15 +1079,6 @@ impl Waiter {
         let guard = (spread + Self::MIN_GUARD).min(ahead).min(max_guard);
         let window = (spread * 4 + Self::MIN_GUARD * 2).min(Self::MAX_WINDOW);
         Some((due - guard, guard, window))
-    }
-
-    /// How much earlier than the polling should start a timed sleep must end.
-    fn timer_lead(&self) -> Duration {
-        if !self.oversleep.ready() {
-            return Duration::ZERO;
-        }
-        let lead = self.oversleep.mean + 2.0 * self.oversleep.deviation;
-        Duration::from_secs_f64(lead.max(0.0)).min(Self::MAX_LEAD)
     }
 
     fn learn(&mut self, sent: Option<Instant>, now: Instant) {
@@ -1131,15 +1120,14 @@ impl Waiter {
                     // by polling before it arrived): such a stale wake-up is consumed and the
                     // sleep goes on, rather than turning into a long poll.
                     let wake = wake.min(deadline);
-                    let sleep_until = wake - self.timer_lead();
+                    let sleep_until = wake - self.timer.lead();
                     loop {
                         let now = Instant::now();
                         if now >= sleep_until {
                             break;
                         }
                         if wait_fds(&[fd], sleep_until - now)? == 0 {
-                            let late = Instant::now().saturating_duration_since(sleep_until);
-                            self.oversleep.add(late.as_secs_f64());
+                            self.timer.woke(sleep_until);
                         } else if let Some(v) = try_take(true)? {
                             return done(self, v);
                         }
@@ -1352,6 +1340,65 @@ pub fn sleep_until(deadline: Instant) {
     };
 }
 
+/// How late this process's timed sleeps end, learned from them: a sleep meant to end by a
+/// time is asked to end this much earlier.
+#[derive(Debug, Clone, Default)]
+struct TimerLead {
+    oversleep: Estimate,
+}
+
+impl TimerLead {
+    /// The most a sleep is cut short.
+    const MAX: Duration = Duration::from_micros(250);
+
+    /// How much earlier than it must end to ask a sleep to end.
+    fn lead(&self) -> Duration {
+        if !self.oversleep.ready() {
+            return Duration::ZERO;
+        }
+        let lead = self.oversleep.mean + 2.0 * self.oversleep.deviation;
+        Duration::from_secs_f64(lead.max(0.0)).min(Self::MAX)
+    }
+
+    /// Learns from a sleep asked to end at `asked` that has just ended on its timer.
+    fn woke(&mut self, asked: Instant) {
+        let late = Instant::now().saturating_duration_since(asked);
+        self.oversleep.add(late.as_secs_f64());
+    }
+}
+
+/// A periodic loop's sleeps, ending on its ticks rather than up to a timer's lateness after
+/// them (50-280 us on a VM).
+///
+/// It sleeps until shortly before each tick, by the lateness its timer has shown, and yields
+/// the CPU until the tick. A sender publishing on its ticks lets a receiver waiting adaptively
+/// expect each message closely: with the bench's base on a ticker, the adaptive transport's p99
+/// fell from 70 to 37 us at the same CPU of both sides (medians of four alternating runs).
+#[derive(Debug, Default)]
+pub struct Ticker {
+    timer: TimerLead,
+}
+
+impl Ticker {
+    /// A ticker with nothing learned yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sleeps until `tick`.
+    pub fn sleep_until(&mut self, tick: Instant) {
+        let wake = tick.checked_sub(self.timer.lead()).unwrap_or(tick);
+        if wake > Instant::now() {
+            sleep_until(wake);
+            self.timer.woke(wake);
+        }
+        while Instant::now() < tick {
+            // SAFETY: sched_yield has no arguments and cannot fail.
+            unsafe { libc::sched_yield() };
+        }
+    }
+}
+
 /// One live service of the stack, as `topic list` shows it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ServiceEntry {
@@ -1542,6 +1589,33 @@ mod tests {
         assert!(on_time - poll_from <= guard + Duration::from_micros(60));
         // and the late tick is still polled for when it comes
         assert!(poll_from + guard + window >= arrival(t0, 200, |_| 300));
+    }
+
+    #[test]
+    fn a_ticker_never_ends_a_sleep_before_its_tick() {
+        let mut ticker = Ticker::new();
+        let mut tick = Instant::now();
+        for _ in 0..30 {
+            tick += Duration::from_millis(2);
+            ticker.sleep_until(tick);
+            assert!(Instant::now() >= tick);
+        }
+        // by now it has learned to wake early and yields the rest of the way
+        assert!(ticker.timer.oversleep.ready());
+    }
+
+    #[test]
+    fn the_timer_lead_is_the_lateness_seen_and_bounded() {
+        let mut timer = TimerLead::default();
+        assert_eq!(timer.lead(), Duration::ZERO, "nothing learned: no lead");
+        for late_us in [100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0] {
+            timer.oversleep.add(late_us * 1e-6);
+        }
+        assert_eq!(timer.lead(), Duration::from_micros(100));
+        for _ in 0..50 {
+            timer.oversleep.add(5e-3);
+        }
+        assert_eq!(timer.lead(), TimerLead::MAX);
     }
 
     #[test]

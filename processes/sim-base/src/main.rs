@@ -192,6 +192,8 @@ fn run(args: Args) -> anyhow::Result<i32> {
     let mut next_tick = Instant::now();
     let mut tick: u64 = 0;
     let mut waiter = Waiter::new(args.wait);
+    // the tick's odometry goes out on the tick, not up to the timer's lateness after it
+    let mut ticker = shared_types::ipc::Ticker::new();
     // A tick's scan is taken right after the step that reaches its state, so at the tick only
     // publishing is left and the odometry goes out on time, when a planner waiting adaptively
     // expects it (before, the step, the truth message and the ray casting came between the
@@ -327,7 +329,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
         truth_pub.send(truth)?;
         sim.scan(&mut ranges);
         if args.clock == Clock::Realtime {
-            shared_types::ipc::sleep_until(next_tick);
+            ticker.sleep_until(next_tick);
         }
     }
     let _ = status_pub.send(Status::new(
