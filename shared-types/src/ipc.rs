@@ -850,7 +850,7 @@ impl std::str::FromStr for WaitStrategy {
 ///
 /// Adaptive waiting keeps two estimates, each an exponentially weighted mean with its mean
 /// absolute deviation: the delay of an answer after its request, and how far periodic
-/// messages arrive from the ticks of a tracked period and phase ([`Ticks`]). It sleeps (no
+/// messages arrive from the ticks of a tracked period and phase (`Ticks`). It sleeps (no
 /// CPU) until `expected - guard`, polls until
 /// `expected + window`, and then sleeps on the notification as `Block` does, so a late
 /// or missing message costs at most the window of polling. Guard and window are a few
@@ -860,7 +860,7 @@ impl std::str::FromStr for WaitStrategy {
 /// A third estimate is how late this process's own timed sleeps end: on a VM a 5 ms sleep
 /// ends 50-165 us late, so without it the waiter woke after the message had come and was
 /// woken by the notification, as `Block` is, 80 % of the time (measured). The sleep is cut
-/// short by that lateness (mean + 2 deviations, at most 250 us: [`TimerLead`]).
+/// short by that lateness (mean + 2 deviations, at most 250 us: `TimerLead`).
 #[derive(Debug, Clone)]
 pub struct Waiter {
     strategy: WaitStrategy,
@@ -1373,7 +1373,7 @@ impl TimerLead {
 /// It sleeps until shortly before each tick, by the lateness its timer has shown, and yields
 /// the CPU until the tick. A sender publishing on its ticks lets a receiver waiting adaptively
 /// expect each message closely: with the bench's base on a ticker, the adaptive transport's p99
-/// fell from 70 to 37 us at the same CPU of both sides (medians of four alternating runs).
+/// fell from 64 to 42 us at the same CPU of both sides (medians of seven alternating runs).
 #[derive(Debug, Default)]
 pub struct Ticker {
     timer: TimerLead,
@@ -1608,8 +1608,8 @@ mod tests {
     fn the_timer_lead_is_the_lateness_seen_and_bounded() {
         let mut timer = TimerLead::default();
         assert_eq!(timer.lead(), Duration::ZERO, "nothing learned: no lead");
-        for late_us in [100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0] {
-            timer.oversleep.add(late_us * 1e-6);
+        for _ in 0..Estimate::WARMUP {
+            timer.oversleep.add(100e-6);
         }
         assert_eq!(timer.lead(), Duration::from_micros(100));
         for _ in 0..50 {
