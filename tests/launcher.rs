@@ -90,14 +90,34 @@ fn a_crowd_of_obstacles_not_on_the_map_is_avoided_each_tracked_on_its_own() {
 #[test]
 fn realtime_run_reports_a_complete_latency_histogram() {
     let (ns, out) = (namespace("paper-realtime"), out_dir("paper-realtime"));
-    let (code, stdout, stderr) = launch_run(
-        &launch_file("paper.toml"),
-        &ns,
-        &out,
-        &["--time-scale", "10"],
-    );
+    // the base asks for CPU 0 and a real-time priority, which it gets where the kernel lets it
+    let paper = std::fs::read_to_string(launch_file("paper.toml")).unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    let file = out.join("paper-rt.toml");
+    std::fs::write(
+        &file,
+        paper.replace(
+            "[processes.base]\n",
+            "[processes.base]\ncpus = [0]\nrealtime_priority = 10\n",
+        ),
+    )
+    .unwrap();
+    let file = file.to_string_lossy();
+    let (code, stdout, stderr) = launch_run(&file, &ns, &out, &["--time-scale", "10"]);
     assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
     let r = report(&out);
+    let base = r["processes"]["base"]["scheduling"].as_str().unwrap();
+    if base != "SCHED_FIFO 10, CPUs 0" {
+        assert_eq!(base, "normal, CPUs 0");
+        assert!(
+            stderr.contains("base: SCHED_FIFO 10, CPUs 0 refused"),
+            "{stderr}"
+        );
+    }
+    assert_eq!(
+        r["processes"]["local-planner"]["scheduling"],
+        "normal, any CPU"
+    );
     let l = &r["latency_us"];
     let count = l["count"].as_u64().unwrap();
     let ticks = r["ticks"].as_u64().unwrap();

@@ -10,7 +10,10 @@
 //!   `p50`/`p99` are its delivery (from the sender's stamp until the receiver holds the grid,
 //!   one way, as the stack's "odom delivery"); `round_trip` adds the small acknowledgement
 //!   that answers it.
-//! - `stack`: the real four processes on the paper map at the rate.
+//! - `stack`: the real four processes on the paper map at the rate, scheduled as
+//!   `launch/paper.toml` leaves them (normally); `stack_rt`: the same with the base and the
+//!   local planner at SCHED_FIFO priority [`STACK_RT_PRIORITY`] on CPUs of their own (see
+//!   [`crate::sched`]), where the machine allows it. Each reports the scheduling it got.
 //!
 //! CPU is the run time of both processes over the counted ticks, as a percent of one core.
 
@@ -610,7 +613,13 @@ fn grid_uds(count: u64) -> anyhow::Result<Value> {
     Ok(grid_stats(&delivery, &round_trip))
 }
 
-fn stack(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
+/// The real-time priority of the control loop's two ends in `stack_rt`: above every ordinary
+/// process, below the kernel's own real-time threads.
+pub const STACK_RT_PRIORITY: u8 = 10;
+
+/// The stack on the paper map; with `realtime`, the base on CPU 0 and the local planner on
+/// CPU 1 (on a machine with two or more) at [`STACK_RT_PRIORITY`].
+fn stack(launch_dir: &Path, ticks: u64, rate: f64, realtime: bool) -> anyhow::Result<Value> {
     let out = std::env::temp_dir().join(format!("zeronav-bench-stack-{}", std::process::id()));
     let o = Overrides {
         clock: Some(crate::launch_file::Clock::Realtime),
@@ -622,6 +631,17 @@ fn stack(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
     let mut lf = crate::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))
         .map_err(anyhow::Error::msg)?;
     lf.rate = rate;
+    if realtime {
+        let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+        for (role, cpu) in [("base", 0), ("local-planner", 1)] {
+            let p = lf
+                .processes
+                .get_mut(role)
+                .expect("a launch file has every role");
+            p.realtime_priority = STACK_RT_PRIORITY;
+            p.cpus = if cpus >= 2 { vec![cpu] } else { Vec::new() };
+        }
+    }
     std::fs::create_dir_all(&out)?;
     let file = out.join("launch.toml");
     std::fs::write(&file, toml::to_string(&lf)?)?;
@@ -630,6 +650,10 @@ fn stack(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
     Ok(json!({
         "p50": l["p50"], "p99": l["p99"], "p999": l["p999"], "max": l["max"], "count": l["count"],
         "breakdown": r["latency_breakdown_us"],
+        "scheduling": {
+            "base": r["processes"]["base"]["scheduling"],
+            "local_planner": r["processes"]["local-planner"]["scheduling"],
+        },
     }))
 }
 
@@ -646,7 +670,8 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
         "rounds": ROUNDS,
         "warmup_ticks": WARMUP_TICKS,
         "grid_1m": {"iceoryx2": grid_ipc(grid_count)?, "uds": grid_uds(grid_count)?},
-        "stack": stack(launch_dir, ticks, rate)?,
+        "stack": stack(launch_dir, ticks, rate, false)?,
+        "stack_rt": stack(launch_dir, ticks, rate, true)?,
     }))
 }
 
@@ -690,12 +715,16 @@ pub fn table(v: &Value) -> String {
             at("uds", "p99")
         );
     }
-    let st = &v["stack"];
-    let b = &st["breakdown"];
-    s += &format!(
-        "\nstack (4 processes, paper map, DWA)  p50 {} p99 {} p99.9 {} max {}\n  odom delivery p50 {} p99 {} | compute p50 {} p99 {} | cmd delivery p50 {} p99 {}\n",
-        f(&st["p50"]), f(&st["p99"]), f(&st["p999"]), f(&st["max"]),
-        f(&b["odom_delivery"]["p50"]), f(&b["odom_delivery"]["p99"]), f(&b["compute"]["p50"]), f(&b["compute"]["p99"]), f(&b["cmd_delivery"]["p50"]), f(&b["cmd_delivery"]["p99"])
-    );
+    for (key, title) in [("stack", "stack"), ("stack_rt", "stack_rt")] {
+        let st = &v[key];
+        let b = &st["breakdown"];
+        let sched = &st["scheduling"];
+        s += &format!(
+            "\n{title} (4 processes, paper map, DWA)  p50 {} p99 {} p99.9 {} max {}\n  odom delivery p50 {} p99 {} | compute p50 {} p99 {} | cmd delivery p50 {} p99 {}\n  base {} | local planner {}\n",
+            f(&st["p50"]), f(&st["p99"]), f(&st["p999"]), f(&st["max"]),
+            f(&b["odom_delivery"]["p50"]), f(&b["odom_delivery"]["p99"]), f(&b["compute"]["p50"]), f(&b["compute"]["p99"]), f(&b["cmd_delivery"]["p50"]), f(&b["cmd_delivery"]["p99"]),
+            sched["base"].as_str().unwrap_or("-"), sched["local_planner"].as_str().unwrap_or("-"),
+        );
+    }
     s
 }

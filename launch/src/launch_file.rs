@@ -44,6 +44,19 @@ pub struct ProcessSpec {
     /// true when the command is `sim-base`.
     #[serde(default)]
     pub simulated: Option<bool>,
+    /// CPUs it may run on, e.g. `[1]`. Default: any. See [`crate::sched`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cpus: Vec<usize>,
+    /// SCHED_FIFO priority, 1-99, under the realtime clock; 0 (the default): the normal
+    /// scheduler. Needs CAP_SYS_NICE or an RLIMIT_RTPRIO (`ulimit -r`) this high; without, the
+    /// process runs normally and the launcher says so. Ignored under the lockstep clock,
+    /// whose loop never sleeps and would starve the machine.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub realtime_priority: u8,
+}
+
+fn is_zero(v: &u8) -> bool {
+    *v == 0
 }
 
 fn yes() -> bool {
@@ -152,6 +165,8 @@ pub fn default_processes() -> BTreeMap<String, ProcessSpec> {
         args: Vec::new(),
         respawn: true,
         simulated: None,
+        cpus: Vec::new(),
+        realtime_priority: 0,
     };
     BTreeMap::from([
         ("map-server".to_string(), command("map-server")),
@@ -162,6 +177,17 @@ pub fn default_processes() -> BTreeMap<String, ProcessSpec> {
 }
 
 impl ProcessSpec {
+    /// The scheduling it asks for under `clock`.
+    pub fn scheduling(&self, clock: Clock) -> crate::sched::Scheduling {
+        crate::sched::Scheduling {
+            cpus: self.cpus.clone(),
+            fifo_priority: match clock {
+                Clock::Realtime => self.realtime_priority,
+                Clock::Lockstep => 0,
+            },
+        }
+    }
+
     /// True when this is the simulated base.
     pub fn is_simulated(&self) -> bool {
         self.simulated.unwrap_or_else(|| {
@@ -239,6 +265,20 @@ impl LaunchFile {
         for role in ROLES {
             if !self.processes.contains_key(role) {
                 return Err(format!("processes.{role} is missing"));
+            }
+        }
+        for (role, p) in &self.processes {
+            if p.realtime_priority > 99 {
+                return Err(format!(
+                    "processes.{role}.realtime_priority must be 0-99, got {}",
+                    p.realtime_priority
+                ));
+            }
+            if let Some(cpu) = p.cpus.iter().find(|&&c| c >= libc::CPU_SETSIZE as usize) {
+                return Err(format!(
+                    "processes.{role}.cpus: {cpu} is beyond the {} CPUs Linux can name",
+                    libc::CPU_SETSIZE
+                ));
             }
         }
         if !self.namespace.is_empty() {
@@ -347,6 +387,36 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.contains("processes.planner"), "{e}");
+    }
+
+    #[test]
+    fn a_process_asks_for_cpus_and_a_real_time_priority_under_the_realtime_clock_only() {
+        let text = format!("{MINIMAL}[processes.base]\ncommand = \"sim-base\"\ncpus = [1]\nrealtime_priority = 20\n");
+        let f = LaunchFile::parse(&text, Path::new("rt.toml")).unwrap();
+        let base = &f.processes["base"];
+        assert_eq!(
+            base.scheduling(Clock::Realtime).to_string(),
+            "SCHED_FIFO 20, CPUs 1"
+        );
+        // a lockstep loop never sleeps: at a real-time priority it would starve the machine
+        assert_eq!(
+            base.scheduling(Clock::Lockstep).to_string(),
+            "normal, CPUs 1"
+        );
+        assert!(f.processes["local-planner"]
+            .scheduling(Clock::Realtime)
+            .is_default());
+        for (bad, field) in [
+            (
+                "realtime_priority = 100",
+                "processes.base.realtime_priority",
+            ),
+            ("cpus = [4096]", "processes.base.cpus"),
+        ] {
+            let text = format!("{MINIMAL}[processes.base]\ncommand = \"sim-base\"\n{bad}\n");
+            let e = LaunchFile::parse(&text, Path::new("rt.toml")).unwrap_err();
+            assert!(e.contains(field), "{e}");
+        }
     }
 
     #[test]

@@ -9,4 +9,5 @@ pub mod experiment;
 pub mod json;
 pub mod launch_file;
 pub mod run;
+pub mod sched;
 pub mod svg;

@@ -3,6 +3,7 @@
 //! the report and the picture.
 
 use crate::launch_file::{Clock, LaunchFile, ProcessSpec, ROLES};
+use crate::sched::Scheduling;
 use crate::svg;
 use anyhow::{bail, Context};
 use global_planner::{Planner, Point};
@@ -81,6 +82,9 @@ const READY_TIMEOUT: Duration = Duration::from_secs(20);
 struct Managed {
     role: &'static str,
     spec: ProcessSpec,
+    /// The scheduling the launch file asks for, and the one it runs with.
+    wanted: Scheduling,
+    scheduling: Scheduling,
     args: Vec<String>,
     child: Option<Child>,
     exits: u32,
@@ -108,6 +112,8 @@ pub fn resolve(command: &str) -> PathBuf {
 }
 
 impl Managed {
+    /// Starts the process with the scheduling it asks for; when the kernel refuses that, with
+    /// the same CPUs at the normal priority, then with neither, saying so.
     fn spawn(&mut self) -> anyhow::Result<()> {
         let log = std::fs::OpenOptions::new()
             .create(true)
@@ -115,15 +121,44 @@ impl Managed {
             .open(&self.log)
             .with_context(|| self.log.display().to_string())?;
         let program = resolve(&self.spec.command);
-        let child = Command::new(&program)
-            .args(&self.args)
-            .stdin(Stdio::null())
-            .stdout(log.try_clone()?)
-            .stderr(log)
-            .spawn()
-            .with_context(|| format!("starting {} ({})", self.role, program.display()))?;
-        self.child = Some(child);
-        Ok(())
+        let wanted = self.wanted.clone();
+        let mut refused = None;
+        for sched in [
+            wanted.clone(),
+            wanted.without_priority(),
+            Scheduling::default(),
+        ] {
+            if refused.is_some() && sched == self.scheduling {
+                continue; // the same attempt again
+            }
+            let mut command = Command::new(&program);
+            command
+                .args(&self.args)
+                .stdin(Stdio::null())
+                .stdout(log.try_clone()?)
+                .stderr(log.try_clone()?);
+            sched.apply_in_child(&mut command);
+            self.scheduling = sched.clone();
+            match command.spawn() {
+                Ok(child) => {
+                    if let Some(e) = refused {
+                        eprintln!(
+                            "launch: {}: {wanted} refused ({e}; a real-time priority needs \
+                             CAP_SYS_NICE or `ulimit -r`): running with {sched}",
+                            self.role
+                        );
+                    }
+                    self.child = Some(child);
+                    return Ok(());
+                }
+                Err(e) if !sched.is_default() => refused = refused.or(Some(e)),
+                Err(e) => {
+                    return Err(e)
+                        .with_context(|| format!("starting {} ({})", self.role, program.display()))
+                }
+            }
+        }
+        unreachable!("the last attempt uses the default scheduling")
     }
 
     fn pid(&self) -> Option<u32> {
@@ -280,6 +315,8 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
             args.extend(spec.args.iter().cloned());
             Managed {
                 role,
+                wanted: spec.scheduling(lf.clock),
+                scheduling: Scheduling::default(),
                 spec,
                 args,
                 child: None,
@@ -291,6 +328,15 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
         })
         .collect();
 
+    for p in &procs {
+        if p.spec.realtime_priority > 0 && lf.clock == Clock::Lockstep {
+            eprintln!(
+                "launch: {}: realtime_priority ignored: a lockstep loop never sleeps, and at a \
+                 real-time priority it would starve the machine",
+                p.role
+            );
+        }
+    }
     let wall_start = Instant::now();
     let result = supervise(
         &lf,
@@ -329,7 +375,13 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
         .fold(0.0, |a, b| a + b); // (an empty sum would print as -0)
     let processes: BTreeMap<&str, Value> = procs
         .iter()
-        .map(|p| (p.role, json!({"exits": p.exits, "restarts": p.restarts})))
+        .map(|p| {
+            let sched = p.scheduling.to_string();
+            (
+                p.role,
+                json!({"exits": p.exits, "restarts": p.restarts, "scheduling": sched}),
+            )
+        })
         .collect();
     let finite = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
     let has_truth = t.is_some();

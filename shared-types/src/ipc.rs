@@ -853,9 +853,10 @@ impl std::str::FromStr for WaitStrategy {
 /// messages arrive from the ticks of a tracked period and phase (`Ticks`). It sleeps (no
 /// CPU) until `expected - guard`, polls until
 /// `expected + window`, and then sleeps on the notification as `Block` does, so a late
-/// or missing message costs at most the window of polling. Guard and window are a few
-/// deviations wide, the guard bounded by [`Waiter::MAX_GUARD`] (periodic messages) or
-/// [`Waiter::MAX_ANSWER_GUARD`] (answers), the window by [`Waiter::MAX_WINDOW`].
+/// or missing message costs at most the window of polling. The guard is a few deviations
+/// wide, bounded by [`Waiter::MAX_GUARD`] (periodic messages) or [`Waiter::MAX_ANSWER_GUARD`]
+/// (answers). The window is [`Waiter::TICK_WINDOW`] for a periodic message, and for an
+/// answer a few deviations wide, at most [`Waiter::MAX_WINDOW`].
 ///
 /// A third estimate is how late this process's own timed sleeps end: on a VM a 5 ms sleep
 /// ends 50-165 us late, so without it the waiter woke after the message had come and was
@@ -1042,6 +1043,15 @@ impl Waiter {
     /// wake-up: with 50 us the transport p99 was 127-138 us, with 500 us 73-108 us, at the
     /// same CPU (measured side by side).
     pub const MAX_WINDOW: Duration = Duration::from_micros(500);
+    /// How long adaptive polling goes on after a periodic message is due (at most half its
+    /// period). On this VM about 1 % of the base's ticks go out 0.4-4 ms late (its vCPU or
+    /// timer held up by the host). With a window of a few deviations the planner had gone back
+    /// to sleep by then and paid a wake-up by notification, 50-100 us more than polling. The
+    /// window is spent only when the message is late, and only once when the sender stops
+    /// (its next tick is then expected in the past). Over five alternating runs the stack's
+    /// p99 beyond the DWA's compute p99 fell from a median 44 to 35 us; a window this long
+    /// for answers too gained nothing more, and cost the transport 0.2-0.6 % of a core.
+    pub const TICK_WINDOW: Duration = Duration::from_millis(2);
     /// The earliest adaptive waking before a message is due.
     pub const MIN_GUARD: Duration = Duration::from_micros(30);
 
@@ -1063,21 +1073,35 @@ impl Waiter {
     /// When the next message is expected, and how long to poll around it.
     fn expected(&self, sent: Option<Instant>) -> Option<(Instant, Duration, Duration)> {
         // when it is due, how long until then at most, its spread, and the most to poll before
-        let (due, ahead, est, max_guard) = match sent {
+        let (due, ahead, est, max_guard, tick_window) = match sent {
             Some(sent) if self.delay.ready() => {
                 let delay = Duration::from_secs_f64(self.delay.mean.max(0.0));
-                (sent + delay, delay, self.delay, Self::MAX_ANSWER_GUARD)
+                (
+                    sent + delay,
+                    delay,
+                    self.delay,
+                    Self::MAX_ANSWER_GUARD,
+                    None,
+                )
             }
             None => {
                 let due = self.ticks.expected()?;
                 let period = Duration::from_secs_f64(self.ticks.period.max(0.0));
-                (due, period, self.ticks.residual, Self::MAX_GUARD)
+                let window = Self::TICK_WINDOW.min(period / 2);
+                (
+                    due,
+                    period,
+                    self.ticks.residual,
+                    Self::MAX_GUARD,
+                    Some(window),
+                )
             }
             _ => return None,
         };
         let spread = Duration::from_secs_f64((4.0 * est.deviation).max(0.0));
         let guard = (spread + Self::MIN_GUARD).min(ahead).min(max_guard);
-        let window = (spread * 4 + Self::MIN_GUARD * 2).min(Self::MAX_WINDOW);
+        let window =
+            tick_window.unwrap_or_else(|| (spread * 4 + Self::MIN_GUARD * 2).min(Self::MAX_WINDOW));
         Some((due - guard, guard, window))
     }
 
@@ -1561,10 +1585,41 @@ mod tests {
             answer_guard <= Duration::from_micros(300),
             "{answer_guard:?}"
         );
-        // after it is due, a late message of either kind is polled for well past the guard
-        for window in [answer_window, tick_window] {
-            assert!(window > 2 * Waiter::MAX_GUARD && window <= Waiter::MAX_WINDOW);
+        // after it is due, a late message of either kind is polled for well past the guard;
+        // a late tick for up to half the period (its sender was held up)
+        assert!(answer_window > 2 * Waiter::MAX_GUARD && answer_window <= Waiter::MAX_WINDOW);
+        assert_eq!(
+            tick_window,
+            Waiter::TICK_WINDOW.min(Duration::from_micros(2500))
+        );
+    }
+
+    #[test]
+    fn a_periodic_sender_that_stopped_is_polled_for_once_at_most() {
+        let ns = namespace("stopped");
+        let node = Node::new(&ns, "n").unwrap();
+        let _odom_pub = node.publisher::<OdomTopic>().unwrap();
+        let odom_sub = node.subscriber::<OdomTopic>().unwrap();
+        let mut waiter = Waiter::new(WaitStrategy::Adaptive);
+        // 200 Hz ticks up to now; then the sender stops
+        let now = Instant::now();
+        for k in (1..=100u64).rev() {
+            waiter.learn(None, now - Duration::from_millis(5 * k));
         }
+        let (poll_from, guard, window) = waiter.expected(None).unwrap();
+        assert_eq!(window, Waiter::TICK_WINDOW);
+        // the first wait polls through its window and sleeps out the rest
+        let got = odom_sub
+            .wait_with(
+                &mut waiter,
+                None,
+                poll_from + guard + window + Duration::from_millis(5),
+            )
+            .unwrap();
+        assert!(got.is_none());
+        // later waits expect nothing they could poll for: the next tick lies in the past
+        let (poll_from, guard, window) = waiter.expected(None).unwrap();
+        assert!(poll_from + guard + window < Instant::now());
     }
 
     /// Arrival `k` of a sender ticking every 5 ms whose timer wakes it `late(k)` us late.

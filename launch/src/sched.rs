@@ -1,0 +1,169 @@
+//! How a process is scheduled: the CPUs it may run on and a real-time (SCHED_FIFO) priority.
+//!
+//! On a two-core machine the control loop's base and local planner share the CPUs with the
+//! other processes, the launcher and the kernel's own work. An ordinary process that polls
+//! with `sched_yield` hands its CPU to whatever else is runnable there, for up to a scheduler
+//! slice; then an odometry message waits 25-100 us to be seen. Given a FIFO priority, no
+//! ordinary task can take the CPU from the loop, and pinning the two ends to different CPUs
+//! keeps them from queueing behind each other. This is what ros2_control does for its
+//! control thread. Both are asked for in the launch file, per process.
+
+use std::os::unix::process::CommandExt;
+use std::process::Command;
+
+/// The scheduling a process is started with.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Scheduling {
+    /// CPUs it may run on; empty: any.
+    pub cpus: Vec<usize>,
+    /// SCHED_FIFO priority (1-99); 0: the normal scheduler.
+    pub fifo_priority: u8,
+}
+
+impl Scheduling {
+    /// The normal scheduler on any CPU.
+    pub fn is_default(&self) -> bool {
+        self.cpus.is_empty() && self.fifo_priority == 0
+    }
+
+    /// The same CPUs under the normal scheduler.
+    pub fn without_priority(&self) -> Scheduling {
+        Scheduling {
+            cpus: self.cpus.clone(),
+            fifo_priority: 0,
+        }
+    }
+
+    /// Makes `command`'s child apply this before it runs the program, so every thread the
+    /// program starts inherits it. What the program forks goes back to the normal scheduler
+    /// (SCHED_RESET_ON_FORK). If the kernel refuses (no CAP_SYS_NICE or RLIMIT_RTPRIO, a CPU
+    /// that does not exist), the spawn fails with its error.
+    pub fn apply_in_child(&self, command: &mut Command) {
+        if self.is_default() {
+            return;
+        }
+        // prepared here: the hook runs between fork and exec, where it must not allocate
+        let cpus = (!self.cpus.is_empty()).then(|| {
+            // SAFETY: cpu_set_t is plain bits; all-zero is the empty set.
+            let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+            for &cpu in &self.cpus {
+                // SAFETY: the launch file checks cpu < CPU_SETSIZE.
+                unsafe { libc::CPU_SET(cpu, &mut set) };
+            }
+            set
+        });
+        let priority = libc::sched_param {
+            sched_priority: self.fifo_priority as i32,
+        };
+        let fifo = self.fifo_priority > 0;
+        // SAFETY: the hook makes two syscalls on the calling (child) process and reads the
+        // errno; it allocates nothing and takes no lock.
+        unsafe {
+            command.pre_exec(move || {
+                if let Some(set) = &cpus {
+                    if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), set) != 0
+                    {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                }
+                let policy = libc::SCHED_FIFO | libc::SCHED_RESET_ON_FORK;
+                if fifo && libc::sched_setscheduler(0, policy, &priority) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                Ok(())
+            });
+        }
+    }
+}
+
+impl std::fmt::Display for Scheduling {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.fifo_priority > 0 {
+            write!(f, "SCHED_FIFO {}", self.fifo_priority)?;
+        } else {
+            write!(f, "normal")?;
+        }
+        if self.cpus.is_empty() {
+            write!(f, ", any CPU")
+        } else {
+            let cpus: Vec<String> = self.cpus.iter().map(usize::to_string).collect();
+            write!(f, ", CPUs {}", cpus.join(","))
+        }
+    }
+}
+
+/// The scheduling of the calling process, as the kernel reports it.
+#[cfg(test)]
+fn current() -> Scheduling {
+    // SAFETY: plain queries of the calling process into locals.
+    let (policy, cpus) = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set);
+        let cpus = (0..libc::CPU_SETSIZE as usize)
+            .filter(|&c| libc::CPU_ISSET(c, &set))
+            .collect::<Vec<_>>();
+        (libc::sched_getscheduler(0), cpus)
+    };
+    let mut param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: as above.
+    unsafe { libc::sched_getparam(0, &mut param) };
+    Scheduling {
+        cpus,
+        fifo_priority: if policy & !libc::SCHED_RESET_ON_FORK == libc::SCHED_FIFO {
+            param.sched_priority as u8
+        } else {
+            0
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_child_runs_on_the_cpu_it_is_given() {
+        let here = current();
+        let Some(&cpu) = here.cpus.last() else {
+            panic!("this process may run on no CPU: {here:?}");
+        };
+        let mut command = Command::new("sh");
+        command.args(["-c", "grep Cpus_allowed_list /proc/self/status"]);
+        Scheduling {
+            cpus: vec![cpu],
+            fifo_priority: 0,
+        }
+        .apply_in_child(&mut command);
+        let out = command.output().expect("sh runs");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(
+            text.split_whitespace().last(),
+            Some(cpu.to_string().as_str())
+        );
+    }
+
+    #[test]
+    fn a_refused_scheduling_fails_the_spawn_with_the_kernels_reason() {
+        // no machine has CPU 1023 (CPU_SETSIZE - 1): the kernel refuses the set
+        let mut command = Command::new("true");
+        Scheduling {
+            cpus: vec![1023],
+            fifo_priority: 0,
+        }
+        .apply_in_child(&mut command);
+        let err = command.status().expect_err("an affinity to no CPU");
+        assert_eq!(err.raw_os_error(), Some(libc::EINVAL), "{err}");
+    }
+
+    #[test]
+    fn scheduling_reads_as_a_robotics_engineer_writes_it() {
+        let s = Scheduling {
+            cpus: vec![0, 1],
+            fifo_priority: 10,
+        };
+        assert_eq!(s.to_string(), "SCHED_FIFO 10, CPUs 0,1");
+        assert_eq!(s.without_priority().to_string(), "normal, CPUs 0,1");
+        assert!(Scheduling::default().is_default());
+        assert_eq!(Scheduling::default().to_string(), "normal, any CPU");
+    }
+}
