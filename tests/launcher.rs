@@ -90,30 +90,21 @@ fn a_crowd_of_obstacles_not_on_the_map_is_avoided_each_tracked_on_its_own() {
 #[test]
 fn realtime_run_reports_a_complete_latency_histogram() {
     let (ns, out) = (namespace("paper-realtime"), out_dir("paper-realtime"));
-    // the base asks for CPU 0 and a real-time priority, which it gets where the kernel lets it
+    // the base asks for CPU 0 (a real-time priority is left to the unit tests: at FIFO, a
+    // poller that yields would keep the other tests' processes off that CPU)
     let paper = std::fs::read_to_string(launch_file("paper.toml")).unwrap();
     std::fs::create_dir_all(&out).unwrap();
-    let file = out.join("paper-rt.toml");
+    let file = out.join("paper-cpu0.toml");
     std::fs::write(
         &file,
-        paper.replace(
-            "[processes.base]\n",
-            "[processes.base]\ncpus = [0]\nrealtime_priority = 10\n",
-        ),
+        paper.replace("[processes.base]\n", "[processes.base]\ncpus = [0]\n"),
     )
     .unwrap();
     let file = file.to_string_lossy();
     let (code, stdout, stderr) = launch_run(&file, &ns, &out, &["--time-scale", "10"]);
     assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
     let r = report(&out);
-    let base = r["processes"]["base"]["scheduling"].as_str().unwrap();
-    if base != "SCHED_FIFO 10, CPUs 0" {
-        assert_eq!(base, "normal, CPUs 0");
-        assert!(
-            stderr.contains("base: SCHED_FIFO 10, CPUs 0 refused"),
-            "{stderr}"
-        );
-    }
+    assert_eq!(r["processes"]["base"]["scheduling"], "normal, CPUs 0");
     assert_eq!(
         r["processes"]["local-planner"]["scheduling"],
         "normal, any CPU"

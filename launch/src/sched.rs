@@ -142,6 +142,44 @@ mod tests {
         );
     }
 
+    /// (rt_priority, policy) of a /proc/PID/stat line: its fields 40 and 41.
+    fn rt_fields(stat: &str) -> (u32, u32) {
+        let after_comm = &stat[stat.rfind(')').expect("a stat line") + 1..];
+        let f: Vec<u32> = after_comm
+            .split_whitespace()
+            .skip(37)
+            .take(2)
+            .map(|v| v.parse().unwrap())
+            .collect();
+        (f[0], f[1])
+    }
+
+    #[test]
+    fn a_child_runs_at_the_fifo_priority_it_is_given_and_its_own_children_do_not() {
+        // the shell reads its own stat without forking; `cat` is forked and reset
+        let mut command = Command::new("sh");
+        command.args([
+            "-c",
+            "read l < /proc/$$/stat; echo \"$l\"; cat /proc/self/stat",
+        ]);
+        Scheduling {
+            cpus: Vec::new(),
+            fifo_priority: 3,
+        }
+        .apply_in_child(&mut command);
+        match command.output() {
+            Ok(out) => {
+                let text = String::from_utf8_lossy(&out.stdout);
+                let lines: Vec<&str> = text.lines().collect();
+                assert_eq!(lines.len(), 2, "{text}");
+                assert_eq!(rt_fields(lines[0]), (3, libc::SCHED_FIFO as u32), "{text}");
+                assert_eq!(rt_fields(lines[1]), (0, libc::SCHED_OTHER as u32), "{text}");
+            }
+            // without CAP_SYS_NICE or an RLIMIT_RTPRIO of 3 the kernel says why
+            Err(e) => assert_eq!(e.raw_os_error(), Some(libc::EPERM), "{e}"),
+        }
+    }
+
     #[test]
     fn a_refused_scheduling_fails_the_spawn_with_the_kernels_reason() {
         // no machine has CPU 1023 (CPU_SETSIZE - 1): the kernel refuses the set
