@@ -553,6 +553,24 @@ impl LocalPlanner {
                 samples: rolled,
             };
         }
+        if let Some(w) = self.turn_to_drive_off(&c, robot, steps, target) {
+            return Decision {
+                twist: Twist2D {
+                    v_x: 0.0,
+                    v_y: 0.0,
+                    w,
+                },
+                weights,
+                state: if stuck {
+                    PlannerState::Blocked
+                } else {
+                    PlannerState::Tracking
+                },
+                sub_target: self.sub_target,
+                admissible,
+                samples: rolled,
+            };
+        }
         // eq. 5 / 6: each term normalised by its sum over the admissible samples
         let (mut sh, mut sd, mut sv, mut ss) = (0.0, 0.0, 0.0, 0.0);
         for s in &self.samples {
@@ -588,6 +606,58 @@ impl LocalPlanner {
             admissible,
             samples: rolled,
         }
+    }
+
+    /// The turn in place to make when turning in place is all the robot may do (every
+    /// admissible sample has v = 0), or `None` when some sample drives.
+    ///
+    /// Eq. 5 alone then keeps it facing its sub-target and turns it a hair either way, tick
+    /// after tick: a robot left facing a corner it cannot drive past (pushed there by
+    /// something that moved) stayed there for good, and the global planner's replans gave it
+    /// the same path. Instead it turns, as fast as the window allows, toward the nearest
+    /// heading from which a slow straight drive is admissible (on a tie, the side of the
+    /// sub-target), until some sample drives again.
+    fn turn_to_drive_off(
+        &self,
+        c: &LocalPlannerConfig,
+        robot: RobotState,
+        steps: usize,
+        target: (f64, f64),
+    ) -> Option<f64> {
+        if self.samples.iter().any(|s| s.v != 0.0) {
+            return None;
+        }
+        // headings 1/32 of a turn apart, nearest first
+        const HEADINGS: usize = 32;
+        let step = std::f64::consts::TAU / HEADINGS as f64;
+        let bearing = (target.1 - robot.y).atan2(target.0 - robot.x);
+        let toward_target = if angle_diff(bearing, robot.yaw) >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        let drives_off = |yaw: f64| {
+            let probe = RobotState {
+                yaw,
+                v: 0.0,
+                vy: 0.0,
+                w: 0.0,
+                ..robot
+            };
+            self.rollout(c, probe, c.v_resolution, 0.0, steps, target, None)
+                .is_some()
+        };
+        let side = (1..=HEADINGS / 2).find_map(|k| {
+            [toward_target, -toward_target]
+                .into_iter()
+                .find(|&side| drives_off(robot.yaw + side * k as f64 * step))
+        })?;
+        // the fastest admissible turn that way (every sample here turns in place)
+        self.samples
+            .iter()
+            .map(|s| s.w)
+            .filter(|&w| w * side > 0.0)
+            .max_by(|a, b| (a * side).total_cmp(&(b * side)))
     }
 
     /// The smallest clearance along the arc of (v, w) over `steps` (no admissibility test).

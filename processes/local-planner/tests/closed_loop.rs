@@ -243,3 +243,67 @@ fn assert_avoided(what: &str, r: &Run) {
     assert!(r.min_gap_to_mover > 0.0);
     assert!(r.reached, "did not get back to its path and to the goal");
 }
+
+#[test]
+fn a_robot_left_facing_a_corner_it_cannot_drive_past_turns_away_and_goes_on() {
+    // Where a lockstep run of launch/crowd.toml stopped for good: an oncoming obstacle had
+    // pushed the robot to the corner (5.5, 6.5) of the block above it, facing east along its
+    // lower face. Every forward sample ran inside the margin; the turns in place left it
+    // facing its sub-target, so it turned a hair either way for minutes.
+    let grid: OccupancyGrid = map_server::load("paper").unwrap();
+    let start = (5.33, 6.25, -0.04);
+    let plan = Planner::new(
+        &grid,
+        GlobalPlannerConfig {
+            inflation_radius_m: 0.3,
+            ..GlobalPlannerConfig::default()
+        },
+    )
+    .unwrap()
+    .plan(Point::new(start.0, start.1), Point::new(28.0, 20.0))
+    .unwrap();
+    let mut lp = LocalPlanner::new(LocalPlannerConfig::default()).unwrap();
+    lp.set_map(&grid);
+    let path: Vec<(f64, f64)> = plan.path.iter().map(|p| (p.x, p.y)).collect();
+    lp.set_path(&path);
+    let field = local_planner::obstacles::DistanceField::new(&grid, 65);
+    let mut robot = RobotState {
+        x: start.0,
+        y: start.1,
+        yaw: start.2,
+        ..RobotState::default()
+    };
+    let mut t = 0.0;
+    while t < 60.0 {
+        let d = lp.step(robot, t);
+        if d.state == PlannerState::GoalReached {
+            break;
+        }
+        let (x, y, yaw) = local_planner::dwa::motion_step(
+            robot.x,
+            robot.y,
+            robot.yaw,
+            d.twist.v_x,
+            0.0,
+            d.twist.w,
+            DT,
+        );
+        robot = RobotState {
+            x,
+            y,
+            yaw,
+            v: d.twist.v_x,
+            vy: 0.0,
+            w: d.twist.w,
+        };
+        assert!(field.clearance(x, y) > 0.2, "collided at ({x:.2}, {y:.2})");
+        t += DT;
+    }
+    let moved = (robot.x - start.0).hypot(robot.y - start.1);
+    assert!(
+        moved > 3.0,
+        "after {t:.0} s the robot is {moved:.2} m from where it was left, at ({:.2}, {:.2})",
+        robot.x,
+        robot.y
+    );
+}
