@@ -553,48 +553,36 @@ impl LocalPlanner {
                 samples: rolled,
             };
         }
-        if let Some(w) = self.turn_to_drive_off(&c, robot, steps, target) {
-            return Decision {
-                twist: Twist2D {
-                    v_x: 0.0,
-                    v_y: 0.0,
-                    w,
-                },
-                weights,
-                state: if stuck {
-                    PlannerState::Blocked
-                } else {
-                    PlannerState::Tracking
-                },
-                sub_target: self.sub_target,
-                admissible,
-                samples: rolled,
-            };
-        }
-        // eq. 5 / 6: each term normalised by its sum over the admissible samples
-        let (mut sh, mut sd, mut sv, mut ss) = (0.0, 0.0, 0.0, 0.0);
-        for s in &self.samples {
-            sh += s.head;
-            sd += s.dist;
-            sv += s.v.abs();
-            ss += s.smooth;
-        }
-        let norm = |x: f64, sum: f64| if sum > 0.0 { x / sum } else { 0.0 };
-        let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
-        for s in &self.samples {
-            let g = alpha * norm(s.head, sh)
-                + beta * norm(s.dist, sd)
-                + gamma * norm(s.v.abs(), sv)
-                + smooth_w * norm(s.smooth, ss);
-            if g > best.0 {
-                best = (g, s.v, s.w);
+        let (v, w) = match self.turn_to_drive_off(&c, robot, steps, target) {
+            Some(w) => (0.0, w),
+            None => {
+                // eq. 5 / 6: each term normalised by its sum over the admissible samples
+                let (mut sh, mut sd, mut sv, mut ss) = (0.0, 0.0, 0.0, 0.0);
+                for s in &self.samples {
+                    sh += s.head;
+                    sd += s.dist;
+                    sv += s.v.abs();
+                    ss += s.smooth;
+                }
+                let norm = |x: f64, sum: f64| if sum > 0.0 { x / sum } else { 0.0 };
+                let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
+                for s in &self.samples {
+                    let g = alpha * norm(s.head, sh)
+                        + beta * norm(s.dist, sd)
+                        + gamma * norm(s.v.abs(), sv)
+                        + smooth_w * norm(s.smooth, ss);
+                    if g > best.0 {
+                        best = (g, s.v, s.w);
+                    }
+                }
+                (best.1, best.2)
             }
-        }
+        };
         Decision {
             twist: Twist2D {
-                v_x: best.1,
+                v_x: v,
                 v_y: 0.0,
-                w: best.2,
+                w,
             },
             weights,
             state: if stuck {
