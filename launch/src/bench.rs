@@ -715,12 +715,12 @@ pub fn table(v: &Value) -> String {
             at("uds", "p99")
         );
     }
-    for (key, title) in [("stack", "stack"), ("stack_rt", "stack_rt")] {
+    for key in ["stack", "stack_rt"] {
         let st = &v[key];
         let b = &st["breakdown"];
         let sched = &st["scheduling"];
         s += &format!(
-            "\n{title} (4 processes, paper map, DWA)  p50 {} p99 {} p99.9 {} max {}\n  odom delivery p50 {} p99 {} | compute p50 {} p99 {} | cmd delivery p50 {} p99 {}\n  base {} | local planner {}\n",
+            "\n{key} (4 processes, paper map, DWA)  p50 {} p99 {} p99.9 {} max {}\n  odom delivery p50 {} p99 {} | compute p50 {} p99 {} | cmd delivery p50 {} p99 {}\n  base {} | local planner {}\n",
             f(&st["p50"]), f(&st["p99"]), f(&st["p999"]), f(&st["max"]),
             f(&b["odom_delivery"]["p50"]), f(&b["odom_delivery"]["p99"]), f(&b["compute"]["p50"]), f(&b["compute"]["p99"]), f(&b["cmd_delivery"]["p50"]), f(&b["cmd_delivery"]["p99"]),
             sched["base"].as_str().unwrap_or("-"), sched["local_planner"].as_str().unwrap_or("-"),

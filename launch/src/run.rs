@@ -121,16 +121,15 @@ impl Managed {
             .open(&self.log)
             .with_context(|| self.log.display().to_string())?;
         let program = resolve(&self.spec.command);
-        let wanted = self.wanted.clone();
-        let mut refused = None;
-        for sched in [
-            wanted.clone(),
-            wanted.without_priority(),
-            Scheduling::default(),
-        ] {
-            if refused.is_some() && sched == self.scheduling {
-                continue; // the same attempt again
+        let wanted = &self.wanted;
+        let mut attempts = vec![wanted.clone()];
+        for fallback in [wanted.without_priority(), Scheduling::default()] {
+            if !attempts.contains(&fallback) {
+                attempts.push(fallback);
             }
+        }
+        let mut refused = None;
+        for sched in attempts {
             let mut command = Command::new(&program);
             command
                 .args(&self.args)
@@ -138,16 +137,20 @@ impl Managed {
                 .stdout(log.try_clone()?)
                 .stderr(log.try_clone()?);
             sched.apply_in_child(&mut command);
-            self.scheduling = sched.clone();
             match command.spawn() {
                 Ok(child) => {
                     if let Some(e) = refused {
+                        let hint = if wanted.fifo_priority > 0 {
+                            "; a real-time priority needs CAP_SYS_NICE or `ulimit -r`"
+                        } else {
+                            ""
+                        };
                         eprintln!(
-                            "launch: {}: {wanted} refused ({e}; a real-time priority needs \
-                             CAP_SYS_NICE or `ulimit -r`): running with {sched}",
+                            "launch: {}: {wanted} refused ({e}{hint}): running with {sched}",
                             self.role
                         );
                     }
+                    self.scheduling = sched;
                     self.child = Some(child);
                     return Ok(());
                 }

@@ -92,40 +92,26 @@ impl std::fmt::Display for Scheduling {
     }
 }
 
-/// The scheduling of the calling process, as the kernel reports it.
-#[cfg(test)]
-fn current() -> Scheduling {
-    // SAFETY: plain queries of the calling process into locals.
-    let (policy, cpus) = unsafe {
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set);
-        let cpus = (0..libc::CPU_SETSIZE as usize)
-            .filter(|&c| libc::CPU_ISSET(c, &set))
-            .collect::<Vec<_>>();
-        (libc::sched_getscheduler(0), cpus)
-    };
-    let mut param = libc::sched_param { sched_priority: 0 };
-    // SAFETY: as above.
-    unsafe { libc::sched_getparam(0, &mut param) };
-    Scheduling {
-        cpus,
-        fifo_priority: if policy & !libc::SCHED_RESET_ON_FORK == libc::SCHED_FIFO {
-            param.sched_priority as u8
-        } else {
-            0
-        },
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// The CPUs the calling process may run on.
+    fn allowed_cpus() -> Vec<usize> {
+        // SAFETY: a plain query of the calling process into a local set.
+        unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set);
+            (0..libc::CPU_SETSIZE as usize)
+                .filter(|&c| libc::CPU_ISSET(c, &set))
+                .collect()
+        }
+    }
+
     #[test]
     fn a_child_runs_on_the_cpu_it_is_given() {
-        let here = current();
-        let Some(&cpu) = here.cpus.last() else {
-            panic!("this process may run on no CPU: {here:?}");
+        let Some(&cpu) = allowed_cpus().last() else {
+            panic!("this process may run on no CPU");
         };
         let mut command = Command::new("sh");
         command.args(["-c", "grep Cpus_allowed_list /proc/self/status"]);

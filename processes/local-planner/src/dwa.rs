@@ -604,7 +604,9 @@ impl LocalPlanner {
     /// something that moved) stayed there for good, and the global planner's replans gave it
     /// the same path. Instead it turns, as fast as the window allows, toward the nearest
     /// heading from which a slow straight drive is admissible (on a tie, the side of the
-    /// sub-target), until some sample drives again.
+    /// sub-target), until some sample drives again. Not while something unmapped moves: then
+    /// the clearance term, which sees where it is going, picks the turn (turning away from
+    /// an oncoming obstacle's path this way let it hit the robot in a lockstep run).
     fn turn_to_drive_off(
         &self,
         c: &LocalPlannerConfig,
@@ -612,7 +614,7 @@ impl LocalPlanner {
         steps: usize,
         target: (f64, f64),
     ) -> Option<f64> {
-        if self.samples.iter().any(|s| s.v != 0.0) {
+        if self.tracker.any_moving() || self.samples.iter().any(|s| s.v != 0.0) {
             return None;
         }
         // headings 1/32 of a turn apart, nearest first

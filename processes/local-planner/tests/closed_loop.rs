@@ -17,6 +17,8 @@ struct Run {
     min_clearance: f64,
     min_gap_to_mover: f64,
     time_s: f64,
+    /// Where the robot was when the run ended.
+    end: (f64, f64),
 }
 
 /// A circle moving from `start` with `velocity` (not on the map: seen only by the scan).
@@ -60,17 +62,30 @@ fn scan(robot: &RobotState, circles: &[((f64, f64), f64)]) -> Vec<f32> {
         .collect()
 }
 
+/// The paper scenario from (3, 3), its path inflated by the robot's radius.
 fn run(variant: Variant, movers: &[Mover], blocks: &[((f64, f64), f64)], max_time: f64) -> Run {
+    run_from((3.0, 3.0, 0.0), 0.2, variant, movers, blocks, max_time)
+}
+
+/// A run to the paper's goal from `start` (x, y, yaw), on a path inflated by `inflation` [m].
+fn run_from(
+    start: (f64, f64, f64),
+    inflation: f64,
+    variant: Variant,
+    movers: &[Mover],
+    blocks: &[((f64, f64), f64)],
+    max_time: f64,
+) -> Run {
     let grid: OccupancyGrid = map_server::load("paper").unwrap();
     let plan = Planner::new(
         &grid,
         GlobalPlannerConfig {
-            inflation_radius_m: 0.2,
+            inflation_radius_m: inflation,
             ..GlobalPlannerConfig::default()
         },
     )
     .unwrap()
-    .plan(Point::new(3.0, 3.0), Point::new(28.0, 20.0))
+    .plan(Point::new(start.0, start.1), Point::new(28.0, 20.0))
     .unwrap();
     let config = LocalPlannerConfig {
         variant,
@@ -82,12 +97,13 @@ fn run(variant: Variant, movers: &[Mover], blocks: &[((f64, f64), f64)], max_tim
     lp.set_path(&path);
     let field = local_planner::obstacles::DistanceField::new(&grid, 65);
     let mut robot = RobotState {
-        x: 3.0,
-        y: 3.0,
-        yaw: 0.0,
+        x: start.0,
+        y: start.1,
+        yaw: start.2,
         ..RobotState::default()
     };
     let mut r = Run {
+        end: (start.0, start.1),
         reached: false,
         blocked: false,
         collided: false,
@@ -158,6 +174,7 @@ fn run(variant: Variant, movers: &[Mover], blocks: &[((f64, f64), f64)], max_tim
         }
     }
     r.time_s = t;
+    r.end = (robot.x, robot.y);
     r
 }
 
@@ -249,61 +266,17 @@ fn a_robot_left_facing_a_corner_it_cannot_drive_past_turns_away_and_goes_on() {
     // Where a lockstep run of launch/crowd.toml stopped for good: an oncoming obstacle had
     // pushed the robot to the corner (5.5, 6.5) of the block above it, facing east along its
     // lower face. Every forward sample ran inside the margin; the turns in place left it
-    // facing its sub-target, so it turned a hair either way for minutes.
-    let grid: OccupancyGrid = map_server::load("paper").unwrap();
+    // facing its sub-target, so it turned a hair either way for minutes. The path is inflated
+    // as the launcher does it (radius plus the DWA's margin).
     let start = (5.33, 6.25, -0.04);
-    let plan = Planner::new(
-        &grid,
-        GlobalPlannerConfig {
-            inflation_radius_m: 0.3,
-            ..GlobalPlannerConfig::default()
-        },
-    )
-    .unwrap()
-    .plan(Point::new(start.0, start.1), Point::new(28.0, 20.0))
-    .unwrap();
-    let mut lp = LocalPlanner::new(LocalPlannerConfig::default()).unwrap();
-    lp.set_map(&grid);
-    let path: Vec<(f64, f64)> = plan.path.iter().map(|p| (p.x, p.y)).collect();
-    lp.set_path(&path);
-    let field = local_planner::obstacles::DistanceField::new(&grid, 65);
-    let mut robot = RobotState {
-        x: start.0,
-        y: start.1,
-        yaw: start.2,
-        ..RobotState::default()
-    };
-    let mut t = 0.0;
-    while t < 60.0 {
-        let d = lp.step(robot, t);
-        if d.state == PlannerState::GoalReached {
-            break;
-        }
-        let (x, y, yaw) = local_planner::dwa::motion_step(
-            robot.x,
-            robot.y,
-            robot.yaw,
-            d.twist.v_x,
-            0.0,
-            d.twist.w,
-            DT,
-        );
-        robot = RobotState {
-            x,
-            y,
-            yaw,
-            v: d.twist.v_x,
-            vy: 0.0,
-            w: d.twist.w,
-        };
-        assert!(field.clearance(x, y) > 0.2, "collided at ({x:.2}, {y:.2})");
-        t += DT;
-    }
-    let moved = (robot.x - start.0).hypot(robot.y - start.1);
+    let r = run_from(start, 0.3, Variant::Smoothed, &[], &[], 60.0);
+    assert!(!r.collided);
+    let moved = (r.end.0 - start.0).hypot(r.end.1 - start.1);
     assert!(
-        moved > 3.0,
-        "after {t:.0} s the robot is {moved:.2} m from where it was left, at ({:.2}, {:.2})",
-        robot.x,
-        robot.y
+        r.reached || moved > 3.0,
+        "after {:.0} s the robot is {moved:.2} m from where it was left, at ({:.2}, {:.2})",
+        r.time_s,
+        r.end.0,
+        r.end.1
     );
 }
