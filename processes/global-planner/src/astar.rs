@@ -4,7 +4,8 @@
 //! Both run on one engine: flat arrays indexed by padded cell, a bucketed open list with
 //! lazy deletion, generation stamps instead of clearing arrays between searches, and no hashing.
 //! Which moves the static map allows from each cell is worked out once per map (a bit per
-//! move), so a neighbour costs one bit test and one load of its state word.
+//! move, kept beside the cell's state word), so a neighbour costs one bit test and one load of
+//! its state word.
 //! Parents are not stored: a cell's state word records the move that reached it. An entry that
 //! could only go stale (its cell is reached more cheaply through an open neighbour) is never
 //! pushed: on open ground that was a third of all pushes.
@@ -237,7 +238,7 @@ impl OpenList {
                 continue;
             }
             let mut bucket = std::mem::take(&mut self.ring[slot]);
-            bucket.sort_unstable();
+            sort_bucket(&mut bucket);
             // the emptied vector keeps its capacity for the slot's next round
             self.ring[slot] = std::mem::replace(&mut self.sorted, bucket);
             return true;
@@ -245,6 +246,80 @@ impl OpenList {
         false
     }
 }
+
+/// Sorts a bucket of open-list entries. Small buckets (a corridor search such as den602d's
+/// averages 8 entries) go through a sorting network: a fixed sequence of compare-exchanges
+/// with no data-dependent branch, where the insertion sort `sort_unstable` uses for them
+/// mispredicts about once per entry. Traditional A* on den602d ran 4-7 % faster, measured side
+/// by side; networks for up to 32 entries gained nothing more.
+fn sort_bucket(bucket: &mut Vec<u64>) {
+    match bucket.len() {
+        0..=1 => {}
+        2..=4 => padded_sort(bucket, sort_4),
+        5..=8 => padded_sort(bucket, sort_8),
+        9..=16 => padded_sort(bucket, sort_16),
+        _ => bucket.sort_unstable(),
+    }
+}
+
+/// Sorts `v` (at most `N` entries) with the network `sort` for `N` inputs: it is padded
+/// with `u64::MAX` (no entry: a cell index is below `u32::MAX`), which sorts last and is cut
+/// off again.
+#[inline(always)]
+fn padded_sort<const N: usize>(v: &mut Vec<u64>, sort: fn(&mut [u64; N])) {
+    let n = v.len();
+    debug_assert!(n <= N);
+    v.resize(N, u64::MAX);
+    sort((&mut v[..N]).try_into().expect("padded to N"));
+    v.truncate(n);
+}
+
+/// A sorting network as straight-line code: each pair (i, j), i < j, is a compare-exchange
+/// leaving x\[i\] <= x\[j\] (two conditional moves, no branch). Written out, not a loop over
+/// a table of pairs: the compiler did not unroll that, and it gained half as much.
+macro_rules! sorting_network {
+    ($name:ident, $n:literal, [$(($i:literal, $j:literal)),* $(,)?]) => {
+        #[inline(always)]
+        fn $name(x: &mut [u64; $n]) {
+            $(
+                let (a, b) = (x[$i], x[$j]);
+                x[$i] = a.min(b);
+                x[$j] = a.max(b);
+            )*
+        }
+    };
+}
+
+// Batcher's odd-even merge sort networks, a line per stage (checked on every 0/1 input in
+// the tests).
+#[rustfmt::skip]
+sorting_network!(sort_4, 4, [
+    (0, 1), (2, 3),
+    (0, 2), (1, 3),
+    (1, 2),
+]);
+#[rustfmt::skip]
+sorting_network!(sort_8, 8, [
+    (0, 1), (2, 3), (4, 5), (6, 7),
+    (0, 2), (1, 3), (4, 6), (5, 7),
+    (1, 2), (5, 6),
+    (0, 4), (1, 5), (2, 6), (3, 7),
+    (2, 4), (3, 5),
+    (1, 2), (3, 4), (5, 6),
+]);
+#[rustfmt::skip]
+sorting_network!(sort_16, 16, [
+    (0, 1), (2, 3), (4, 5), (6, 7), (8, 9), (10, 11), (12, 13), (14, 15),
+    (0, 2), (1, 3), (4, 6), (5, 7), (8, 10), (9, 11), (12, 14), (13, 15),
+    (1, 2), (5, 6), (9, 10), (13, 14),
+    (0, 4), (1, 5), (2, 6), (3, 7), (8, 12), (9, 13), (10, 14), (11, 15),
+    (2, 4), (3, 5), (10, 12), (11, 13),
+    (1, 2), (3, 4), (5, 6), (9, 10), (11, 12), (13, 14),
+    (0, 8), (1, 9), (2, 10), (3, 11), (4, 12), (5, 13), (6, 14), (7, 15),
+    (4, 8), (5, 9), (6, 10), (7, 11),
+    (2, 4), (3, 5), (6, 8), (7, 9), (10, 12), (11, 13),
+    (1, 2), (3, 4), (5, 6), (7, 8), (9, 10), (11, 12), (13, 14),
+]);
 
 /// Per-cell search state word: `BLOCKED`, or the search's stamp in the high bits and the move
 /// that reached the cell in the low 5 bits.
@@ -267,13 +342,13 @@ fn dominated<const VIAS: usize>(
     i: usize,
     new_cost: f64,
     unit_step: f64,
-    state: &[u32],
+    state: &[Cell],
     cost: &[f64],
     seen: u32,
 ) -> bool {
     m.via[..VIAS].iter().any(|&v| {
         let c = (i as isize + v) as usize;
-        let sc = at(state, c);
+        let sc = at(state, c).word;
         // seen or closed by this search (blocked cells are never either)
         sc != BLOCKED && sc & !MOVE_MASK >= seen && at(cost, c) + unit_step < new_cost
     })
@@ -283,7 +358,7 @@ fn dominated<const VIAS: usize>(
 ///
 /// Every index the loop reads or writes is a traversable cell, or one within two rows and two
 /// columns of one: it pops only the start (checked traversable by [`Search::run`]) and targets
-/// of moves the static map leaves open (`free_moves`), and the costmap's blocked border is two
+/// of moves the static map leaves open ([`Cell::free_moves`]), and the costmap's blocked border is two
 /// cells wide ([`crate::costmap::PAD`]). So every index is inside the padded arrays. Checked
 /// in debug builds; unchecked, the search ran 4 % (traditional) and 10 % (improved) faster,
 /// measured side by side.
@@ -300,6 +375,28 @@ fn set<T>(a: &mut [T], i: usize, v: T) {
     debug_assert!(i < a.len());
     // SAFETY: i < a.len(), see [`at`].
     unsafe { *a.get_unchecked_mut(i) = v }
+}
+
+/// A cell's search state and, beside it, the moves the static map leaves open from it: a
+/// cell is tested as a neighbour before it is expanded, so its open moves are then in cache
+/// (in their own array they were not: 3 % of traditional A* on den602d, 5 % of improved,
+/// measured side by side). The cost went in too, as a 16-byte cell: no faster.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(8))]
+struct Cell {
+    /// `BLOCKED`, or the search's stamp and the move that reached the cell.
+    word: u32,
+    /// Bit k set when move k is open from the cell on the static map: its target and every
+    /// cell its segment must find free are traversable. Blocked cells have none.
+    free_moves: u32,
+}
+
+/// Sets a cell's state word without the bounds check, under the invariant of [`at`].
+#[inline(always)]
+fn set_word(a: &mut [Cell], i: usize, word: u32) {
+    debug_assert!(i < a.len());
+    // SAFETY: i < a.len(), see [`at`].
+    unsafe { a.get_unchecked_mut(i).word = word }
 }
 
 /// Weights of eq. 3 for one search.
@@ -333,18 +430,16 @@ pub enum SearchFailure {
 
 /// The A* engine with memory reused between searches.
 ///
-/// The state of each cell is one `u32` (blocked, or when this search saw or closed it and by
-/// which move), so the hot test of a neighbour touches a 4-byte array that stays in cache; the
-/// cost array is touched only for cells that are relaxed.
+/// The state of each cell is one 8-byte [`Cell`] (blocked, or when this search saw or closed
+/// it and by which move; and the moves open from it), so the hot test of a neighbour touches
+/// an array that stays in cache; the cost array is touched only for cells that are relaxed.
 #[derive(Debug, Clone)]
 pub struct Search {
     moves: Vec<IndexedMove>,
-    /// Per padded cell, bit k set when move k is open from it on the static map: its target
-    /// and every cell its segment must find free are traversable. Blocked cells have none.
-    free_moves: Vec<u32>,
     stride: usize,
     generation: u32,
-    state: Vec<u32>,
+    /// Per padded cell.
+    state: Vec<Cell>,
     cost: Vec<f64>,
     open: OpenList,
     /// Skip entries that could only go stale (see [`dominated`]); off only to test that
@@ -401,7 +496,7 @@ impl Search {
         // instead of the target and the cells its segment touches. The 2-cell blocked border
         // keeps every offset of a traversable cell inside the array.
         let blocked = &costmap.blocked;
-        let free_moves = (0..blocked.len())
+        let free_moves: Vec<u32> = (0..blocked.len())
             .map(|i| {
                 if blocked[i] {
                     return 0;
@@ -416,11 +511,14 @@ impl Search {
             .collect();
         let state = blocked
             .iter()
-            .map(|&b| if b { BLOCKED } else { 0 })
+            .zip(free_moves)
+            .map(|(&b, free_moves)| Cell {
+                word: if b { BLOCKED } else { 0 },
+                free_moves,
+            })
             .collect();
         Search {
             moves: indexed,
-            free_moves,
             stride: costmap.stride,
             generation: 0,
             state,
@@ -437,8 +535,8 @@ impl Search {
         // below BLOCKED
         if (2 * self.generation + 1) >= (BLOCKED >> MOVE_BITS) {
             for s in &mut self.state {
-                if *s != BLOCKED {
-                    *s = 0;
+                if s.word != BLOCKED {
+                    s.word = 0;
                 }
             }
             self.generation = 1;
@@ -464,7 +562,7 @@ impl Search {
         // the search loop's unchecked indexing relies on it (see `at`)
         for cell in [start, goal] {
             assert!(
-                self.state.get(cell).is_some_and(|&s| s != BLOCKED),
+                self.state.get(cell).is_some_and(|s| s.word != BLOCKED),
                 "start and goal must be traversable cells of the costmap"
             );
         }
@@ -517,7 +615,7 @@ impl Search {
         let safety = &costmap.safety[..];
         let state = &mut self.state[..];
         let cost = &mut self.cost[..];
-        state[start] = seen;
+        state[start].word = seen;
         cost[start] = 0.0;
         // dominated entries are skipped only where the heuristic is consistent (b <= a), which
         // is what makes them stale
@@ -527,12 +625,12 @@ impl Search {
         self.open.reset(span, h(start));
         self.open.push(h(start), start);
         while let Some(i) = self.open.pop() {
-            if at(state, i) & !MOVE_MASK == closed {
+            if at(state, i).word & !MOVE_MASK == closed {
                 // A stale duplicate: with a consistent heuristic the better entry of the same
                 // node always pops first and closes it.
                 continue;
             }
-            set(state, i, closed | (at(state, i) & MOVE_MASK));
+            set_word(state, i, closed | (at(state, i).word & MOVE_MASK));
             self.expansions += 1;
             if i == goal {
                 return Ok(());
@@ -543,13 +641,13 @@ impl Search {
             let here = at(cost, i);
             // one division per expansion; the neighbours' coordinates are offsets from these
             let (ci, ri) = ((i % stride) as f64, (i / stride) as f64);
-            let open_moves = at(&self.free_moves, i);
+            let open_moves = at(state, i).free_moves;
             for (k, m) in moves.iter().enumerate() {
                 if open_moves & (1 << k) == 0 {
                     continue;
                 }
                 let j = (i as isize + m.offset) as usize;
-                let sj = at(state, j);
+                let sj = at(state, j).word;
                 if sj & !MOVE_MASK == closed {
                     continue;
                 }
@@ -565,7 +663,7 @@ impl Search {
                     && !(prune
                         && dominated::<VIAS>(m, i, new_cost, weight * res, state, cost, seen))
                 {
-                    set(state, j, seen | k as u32);
+                    set_word(state, j, seen | k as u32);
                     set(cost, j, new_cost);
                     let f = new_cost + h_at(ci + m.dc, ri + m.dr);
                     self.open.push(f, j);
@@ -579,7 +677,7 @@ impl Search {
         let mut cells = vec![costmap.cell(goal)];
         let mut i = goal;
         while i != start {
-            let m = &self.moves[(self.state[i] & MOVE_MASK) as usize];
+            let m = &self.moves[(self.state[i].word & MOVE_MASK) as usize];
             i = (i as isize - m.offset) as usize;
             cells.push(costmap.cell(i));
         }
@@ -714,6 +812,37 @@ mod tests {
             }
         }
         assert_eq!(popped, f_of.len());
+    }
+
+    #[test]
+    fn the_sorting_networks_sort_every_input() {
+        // 0-1 principle: a network that sorts every input of 0s and 1s sorts every input
+        fn all_binary<const N: usize>(sort: fn(&mut [u64; N])) {
+            for bits in 0u32..1 << N {
+                let mut x: [u64; N] = std::array::from_fn(|k| u64::from(bits >> k & 1));
+                sort(&mut x);
+                assert!(x.is_sorted(), "{N} inputs, {bits:b}: {x:?}");
+            }
+        }
+        all_binary(sort_4);
+        all_binary(sort_8);
+        all_binary(sort_16);
+        // and a bucket of any size comes out as `sort_unstable` leaves it, duplicates included
+        let mut seed = 99u64;
+        for n in 0..40 {
+            for _ in 0..50 {
+                let bucket: Vec<u64> = (0..n)
+                    .map(|_| {
+                        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+                        seed >> 60 << 40 | seed >> 58
+                    })
+                    .collect();
+                let (mut ours, mut std) = (bucket.clone(), bucket);
+                sort_bucket(&mut ours);
+                std.sort_unstable();
+                assert_eq!(ours, std);
+            }
+        }
     }
 
     #[test]
