@@ -624,6 +624,9 @@ impl Search {
         let span = (weights.length + weights.safety + weights.heuristic) * longest;
         self.open.reset(span, h(start));
         self.open.push(h(start), start);
+        // counted here, not in the field: the compiler cannot keep a field in a register
+        // across the open list's stores
+        let mut expansions = 0;
         while let Some(i) = self.open.pop() {
             if at(state, i).word & !MOVE_MASK == closed {
                 // A stale duplicate: with a consistent heuristic the better entry of the same
@@ -631,11 +634,13 @@ impl Search {
                 continue;
             }
             set_word(state, i, closed | (at(state, i).word & MOVE_MASK));
-            self.expansions += 1;
+            expansions += 1;
             if i == goal {
+                self.expansions = expansions;
                 return Ok(());
             }
-            if self.expansions >= max_expansions {
+            if expansions >= max_expansions {
+                self.expansions = expansions;
                 return Err(SearchFailure::IterationLimit);
             }
             let here = at(cost, i);
@@ -670,6 +675,7 @@ impl Search {
                 }
             }
         }
+        self.expansions = expansions;
         Err(SearchFailure::NoPath)
     }
 
