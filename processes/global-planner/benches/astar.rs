@@ -2,13 +2,15 @@
 //! 8-connected problems (no corner cutting, Euclidean heuristic), measured side by side.
 //!
 //! Problems: every 10th problem of the MovingAI scenario files of Berlin_0_512 and den602d.
-//! Run: `cargo bench -p global-planner --bench astar`.
+//! Run: `cargo bench -p global-planner --bench astar`. After each map's criterion group, the
+//! three are also run in turn for a few rounds and the issue's two ratios printed.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use global_planner::{GlobalPlannerConfig, Planner};
 use map_server::movingai::{load_map, load_scen, ScenProblem};
 use map_server::OccupancyGrid;
 use std::path::PathBuf;
+use std::time::Instant;
 
 fn data(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -114,7 +116,71 @@ fn bench(c: &mut Criterion) {
             })
         });
         group.finish();
+        if selected(&format!("astar_{name}")) {
+            side_by_side(name, &probs, &mut traditional, &mut improved, &grid);
+        }
     }
+}
+
+/// True unless the command line names benchmarks (criterion's filter) and none of them is in
+/// `group`.
+fn selected(group: &str) -> bool {
+    let filters: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    filters.is_empty() || filters.iter().any(|f| group.contains(f.as_str()))
+}
+
+/// The issue's two ratios, from rounds of the three searches taken in turn, so that a slow
+/// stretch of a shared machine falls on all three alike: medians of `ROUNDS` rounds.
+fn side_by_side(
+    name: &str,
+    probs: &[ScenProblem],
+    traditional: &mut Planner,
+    improved: &mut Planner,
+    grid: &OccupancyGrid,
+) {
+    const ROUNDS: usize = 5;
+    fn ms(run: impl FnOnce()) -> f64 {
+        let start = Instant::now();
+        run();
+        start.elapsed().as_secs_f64() * 1e3
+    }
+    let mut times: [Vec<f64>; 3] = Default::default();
+    for _ in 0..ROUNDS {
+        times[0].push(ms(|| {
+            for p in probs {
+                traditional
+                    .plan_cells((p.start_x, p.start_y), (p.goal_x, p.goal_y))
+                    .unwrap();
+            }
+        }));
+        times[1].push(ms(|| {
+            for p in probs {
+                improved
+                    .plan_cells((p.start_x, p.start_y), (p.goal_x, p.goal_y))
+                    .unwrap();
+            }
+        }));
+        times[2].push(ms(|| {
+            for p in probs {
+                pathfinding_length(grid, p).unwrap();
+            }
+        }));
+    }
+    let [traditional_ms, improved_ms, pathfinding_ms] = times.map(|mut t| {
+        t.sort_by(f64::total_cmp);
+        t[ROUNDS / 2]
+    });
+    println!(
+        "{name}, {ROUNDS} rounds in turn (median ms): traditional {traditional_ms:.1}, \
+         improved {improved_ms:.1}, pathfinding {pathfinding_ms:.1}: traditional is {:.2}x \
+         faster than pathfinding (goal: at least 5x), improved costs {:.2}x traditional \
+         (goal: at most 3x)",
+        pathfinding_ms / traditional_ms,
+        improved_ms / traditional_ms,
+    );
 }
 
 criterion_group!(benches, bench);
