@@ -249,9 +249,9 @@ impl OpenList {
 
 /// Sorts a bucket of open-list entries. Small buckets (a corridor search such as den602d's
 /// averages 8 entries) go through a sorting network: a fixed sequence of compare-exchanges
-/// with no data-dependent branch, where the insertion sort `sort_unstable` uses for them
-/// mispredicts about once per entry. Traditional A* on den602d ran 4-7 % faster, measured side
-/// by side; networks for up to 32 entries gained nothing more.
+/// with no data-dependent branch, where `sort_unstable`'s insertion sort for short slices
+/// branches on every comparison. Traditional A* on den602d ran 4-7 % faster, measured side by
+/// side; networks for up to 32 entries gained nothing more.
 fn sort_bucket(bucket: &mut Vec<u64>) {
     match bucket.len() {
         0..=1 => {}
@@ -358,10 +358,10 @@ fn dominated<const VIAS: usize>(
 ///
 /// Every index the loop reads or writes is a traversable cell, or one within two rows and two
 /// columns of one: it pops only the start (checked traversable by [`Search::run`]) and targets
-/// of moves the static map leaves open ([`Cell::free_moves`]), and the costmap's blocked border is two
-/// cells wide ([`crate::costmap::PAD`]). So every index is inside the padded arrays. Checked
-/// in debug builds; unchecked, the search ran 4 % (traditional) and 10 % (improved) faster,
-/// measured side by side.
+/// of moves the static map leaves open ([`Cell::free_moves`]), and the costmap's blocked
+/// border is two cells wide ([`crate::costmap::PAD`]). So every index is inside the padded
+/// arrays. Checked in debug builds; unchecked, the search ran 4 % (traditional) and 10 %
+/// (improved) faster, measured side by side.
 #[inline(always)]
 fn at<T: Copy>(a: &[T], i: usize) -> T {
     debug_assert!(i < a.len());
