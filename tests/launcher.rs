@@ -10,17 +10,30 @@ use zeronav::{
 
 const T: Duration = Duration::from_secs(240);
 
+/// A copy of launch/paper.toml in `out` with `line` added to the base's section.
+fn paper_with_base_line(out: &std::path::Path, line: &str) -> String {
+    let paper = std::fs::read_to_string(launch_file("paper.toml")).unwrap();
+    let section = "[processes.base]\n";
+    assert!(paper.contains(section), "paper.toml has no {section}");
+    std::fs::create_dir_all(out).unwrap();
+    let file = out.join("paper-base.toml");
+    std::fs::write(&file, paper.replace(section, &format!("{section}{line}\n"))).unwrap();
+    file.to_string_lossy().into_owned()
+}
+
 #[test]
 fn paper_scenario_reaches_the_goal_in_lockstep() {
     let (ns, out) = (namespace("paper-lockstep"), out_dir("paper-lockstep"));
-    let (code, stdout, stderr) = launch_run(
-        &launch_file("paper.toml"),
-        &ns,
-        &out,
-        &["--clock", "lockstep"],
-    );
+    // a lockstep loop never sleeps: a real-time priority asked for is ignored, and said so
+    let file = paper_with_base_line(&out, "realtime_priority = 10");
+    let (code, stdout, stderr) = launch_run(&file, &ns, &out, &["--clock", "lockstep"]);
     assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
+    assert!(
+        stderr.contains("base: realtime_priority ignored"),
+        "{stderr}"
+    );
     let r = report(&out);
+    assert_eq!(r["processes"]["base"]["scheduling"], "normal, any CPU");
     assert_eq!(r["outcome"], "reached");
     assert_eq!(r["reached_goal"], true);
     assert_eq!(r["collisions"], 0);
@@ -92,15 +105,7 @@ fn realtime_run_reports_a_complete_latency_histogram() {
     let (ns, out) = (namespace("paper-realtime"), out_dir("paper-realtime"));
     // the base asks for CPU 0 (a real-time priority is left to the unit tests: at FIFO, a
     // poller that yields would keep the other tests' processes off that CPU)
-    let paper = std::fs::read_to_string(launch_file("paper.toml")).unwrap();
-    std::fs::create_dir_all(&out).unwrap();
-    let file = out.join("paper-cpu0.toml");
-    std::fs::write(
-        &file,
-        paper.replace("[processes.base]\n", "[processes.base]\ncpus = [0]\n"),
-    )
-    .unwrap();
-    let file = file.to_string_lossy();
+    let file = paper_with_base_line(&out, "cpus = [0]");
     let (code, stdout, stderr) = launch_run(&file, &ns, &out, &["--time-scale", "10"]);
     assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
     let r = report(&out);

@@ -332,7 +332,8 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
         .collect();
 
     for p in &procs {
-        if p.spec.realtime_priority > 0 && lf.clock == Clock::Lockstep {
+        // `ProcessSpec::scheduling` drops the priority under the lockstep clock
+        if p.spec.realtime_priority != p.wanted.fifo_priority {
             eprintln!(
                 "launch: {}: realtime_priority ignored: a lockstep loop never sleeps, and at a \
                  real-time priority it would starve the machine",

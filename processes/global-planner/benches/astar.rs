@@ -123,7 +123,8 @@ fn bench(c: &mut Criterion) {
 }
 
 /// True unless the command line names benchmarks (criterion's filter) and none of them is in
-/// `group`.
+/// `group`. Every bare word counts as a filter, so an option's value written apart from it
+/// (`--sample-size 20`) skips the summaries; `--sample-size=20` does not.
 fn selected(group: &str) -> bool {
     let filters: Vec<String> = std::env::args()
         .skip(1)
