@@ -14,9 +14,14 @@
 //!   `launch/paper.toml` leaves them (normally); `stack_rt`: the same with the base and the
 //!   local planner at SCHED_FIFO priority [`STACK_RT_PRIORITY`] on CPUs of their own (see
 //!   [`crate::sched`]), where the machine allows it. Each reports the scheduling it got.
+//! - `host_stalls`: what the machine itself does to a thread on each CPU, just before `stack`
+//!   and just after `stack_rt` ([`crate::host`]): the time a spinning thread lost to stalls,
+//!   how many stalls of 20/50/100 us and more, and how late a thread sleeping to each tick of
+//!   the rate is woken. A loop's p99 can be no better than that.
 //!
 //! CPU is the run time of both processes over the counted ticks, as a percent of one core.
 
+use crate::host;
 use crate::run::{self, Overrides};
 use anyhow::{bail, Context};
 use hdrhistogram::Histogram;
@@ -657,21 +662,32 @@ fn stack(launch_dir: &Path, ticks: u64, rate: f64, realtime: bool) -> anyhow::Re
     }))
 }
 
+/// How long each of the machine's probes runs before the stack cases and after them
+/// ([`host::probe`]): long enough to see the rarer long stalls, short beside the run.
+const HOST_PROBE: Duration = Duration::from_secs(2);
+
 /// Runs every case and returns the one JSON object `--json` prints.
 pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
     if ticks == 0 || !(rate.is_finite() && rate > 0.0) {
         bail!("--ticks must be > 0 and --rate > 0");
     }
     let grid_count = (ticks / 10).clamp(20, 500);
+    let transport = transport(ticks, rate)?;
+    let grid_1m = json!({"iceoryx2": grid_ipc(grid_count)?, "uds": grid_uds(grid_count)?});
+    let host_before = host::probe(HOST_PROBE, Duration::from_secs_f64(1.0 / rate));
+    let stack_normal = stack(launch_dir, ticks, rate, false)?;
+    let stack_rt = stack(launch_dir, ticks, rate, true)?;
+    let host_after = host::probe(HOST_PROBE, Duration::from_secs_f64(1.0 / rate));
     Ok(json!({
         "ticks": ticks,
         "rate_hz": rate,
-        "transport": transport(ticks, rate)?,
+        "transport": transport,
         "rounds": ROUNDS,
         "warmup_ticks": WARMUP_TICKS,
-        "grid_1m": {"iceoryx2": grid_ipc(grid_count)?, "uds": grid_uds(grid_count)?},
-        "stack": stack(launch_dir, ticks, rate, false)?,
-        "stack_rt": stack(launch_dir, ticks, rate, true)?,
+        "grid_1m": grid_1m,
+        "stack": stack_normal,
+        "stack_rt": stack_rt,
+        "host_stalls": {"before_stack": host_before, "after_stack_rt": host_after},
     }))
 }
 
@@ -726,5 +742,20 @@ pub fn table(v: &Value) -> String {
             sched["base"].as_str().unwrap_or("-"), sched["local_planner"].as_str().unwrap_or("-"),
         );
     }
+    let h = &v["host_stalls"];
+    let (a, b) = (&h["before_stack"], &h["after_stack_rt"]);
+    let both = |q: &dyn Fn(&Value) -> &Value| format!("{} | {}", f(q(a)), f(q(b)));
+    s += &format!(
+        "\nhost, a thread on each of {} CPUs for {} s spinning, then sleeping to each tick (before stack | after stack_rt)\n  time lost {} %; per CPU-second: {} stalls >= 20 us, {} >= 50 us, {} >= 100 us; longest {} us\n  timer wakes late p50 {} p99 {} max {} us\n",
+        a["cpus"], a["seconds"],
+        both(&|x| &x["lost_percent"]),
+        both(&|x| &x["per_cpu_second"]["20"]),
+        both(&|x| &x["per_cpu_second"]["50"]),
+        both(&|x| &x["per_cpu_second"]["100"]),
+        both(&|x| &x["longest_us"]),
+        both(&|x| &x["wake_late_us"]["p50"]),
+        both(&|x| &x["wake_late_us"]["p99"]),
+        both(&|x| &x["wake_late_us"]["max"]),
+    );
     s
 }

@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod experiment;
+pub mod host;
 pub mod json;
 pub mod launch_file;
 pub mod run;

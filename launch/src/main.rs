@@ -57,7 +57,7 @@ enum Cmd {
     /// Benchmarks: `launch bench latency` measures the control loop's round trip through each
     /// waiting strategy, a Unix socket, a 1M-cell grid, and the real stack (scheduled normally,
     /// then with the base and the local planner at SCHED_FIFO 10 on CPUs 0 and 1), side by
-    /// side.
+    /// side; and, beside the stack, the machine's own stalls and timer lateness on each CPU.
     Bench {
         /// Which benchmark (only `latency`).
         which: String,
