@@ -12,5 +12,7 @@ mod launcher;
 mod reliability;
 // sim-base as a process: rate, laser ranges, refused commands, lockstep determinism.
 mod sim_base;
+// `launch bench latency` runs and reports every case.
+mod bench;
 // Waiting strategies: every message is delivered whatever the timing.
 mod waiting;

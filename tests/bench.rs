@@ -1,0 +1,94 @@
+//! `launch bench latency` runs from a clean checkout and reports every case it promises: a
+//! short run (few ticks), checked for shape and sense, not for speed (a shared machine's
+//! timings are benchmarked, never asserted).
+
+use serde_json::Value;
+use std::time::Duration;
+use zeronav::{root, run};
+
+/// `{p50, p99, max}`-style figures of `v`: present, finite, positive and in order.
+fn ordered(v: &Value, what: &str, keys: &[&str]) {
+    let mut last = 0.0;
+    for k in keys {
+        let x = v[k]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{what}.{k} missing in {v}"));
+        assert!(x.is_finite() && x > 0.0, "{what}.{k} = {x}");
+        assert!(
+            x >= last,
+            "{what}: {k} = {x} below the quantile before it ({last})"
+        );
+        last = x;
+    }
+}
+
+#[test]
+fn the_latency_benchmark_reports_every_case_and_the_machine() {
+    let launch_dir = root().join("launch");
+    let (code, out, err) = run(
+        "launch",
+        &[
+            "bench",
+            "latency",
+            "--ticks",
+            "60",
+            "--json",
+            "--launch-dir",
+            launch_dir.to_str().unwrap(),
+        ],
+        Duration::from_secs(240),
+    );
+    assert_eq!(code, 0, "bench latency failed: {err}");
+    let v: Value = serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert_eq!(v["ticks"], 60);
+    for case in ["adaptive", "block", "spin", "uds"] {
+        let t = &v["transport"][case];
+        ordered(t, case, &["p50", "p90", "p99", "p999", "max"]);
+        // every counted round trip, the ticks shared out over the rounds
+        assert_eq!(t["count"], 60, "{case}");
+        assert!(t["cpu_percent"].as_f64().unwrap() > 0.0, "{case}");
+    }
+    for side in ["iceoryx2", "uds"] {
+        ordered(&v["grid_1m"][side], side, &["p50", "p99"]);
+    }
+    for stack in ["stack", "stack_rt"] {
+        let s = &v[stack];
+        ordered(s, stack, &["p50", "p99", "p999", "max"]);
+        assert!(
+            s["count"].as_u64().unwrap() > 0,
+            "{stack}: no tick measured"
+        );
+        let b = &s["breakdown"];
+        for leg in ["odom_delivery", "compute", "cmd_delivery"] {
+            ordered(&b[leg], leg, &["p50", "p99"]);
+        }
+        assert!(s["scheduling"]["base"].is_string(), "{stack}: {s}");
+    }
+    for when in ["before_stack", "after_stack_rt"] {
+        let h = &v["host_stalls"][when];
+        let cpus = h["cpus"].as_u64().unwrap();
+        assert!(cpus >= 1, "{when}: {h}");
+        let lost = h["lost_percent"].as_f64().unwrap();
+        assert!((0.0..=100.0).contains(&lost), "{when}: {h}");
+        assert!(
+            h["per_cpu_second"]["20"].as_f64().unwrap()
+                >= h["per_cpu_second"]["100"].as_f64().unwrap()
+        );
+        // one wake-up per tick of the rate over the probe, on each CPU
+        let wakes = h["wake_late_us"]["count"].as_u64().unwrap();
+        let per_cpu = (h["seconds"].as_f64().unwrap() * v["rate_hz"].as_f64().unwrap()).round();
+        assert_eq!(wakes, per_cpu as u64 * cpus, "{when}: {h}");
+    }
+    // the human-readable table shows every case, the host line included
+    let table = launch::bench::table(&v);
+    for line in [
+        "adaptive",
+        "uds",
+        "1,000,000-cell grid delivery",
+        "stack_rt (4",
+        "host, a thread on each",
+        "timer wakes late",
+    ] {
+        assert!(table.contains(line), "{line:?} missing from\n{table}");
+    }
+}
