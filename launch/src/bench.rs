@@ -63,7 +63,8 @@ fn reap(mut child: Child) {
     let _ = child.wait();
 }
 
-fn histogram() -> Histogram<u64> {
+/// A histogram of nanoseconds from 1 ns to 10 s, to 3 significant digits.
+pub(crate) fn histogram() -> Histogram<u64> {
     Histogram::new_with_bounds(1, 10_000_000_000, 3).expect("histogram bounds")
 }
 

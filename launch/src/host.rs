@@ -97,7 +97,7 @@ fn spin(duration: Duration) -> Stalls {
 /// Sleeps to each tick of `period` for `duration` on the calling thread; how late each sleep
 /// ended \[ns\].
 fn wake_lateness(duration: Duration, period: Duration) -> Histogram<u64> {
-    let mut late = Histogram::new_with_bounds(1, 10_000_000_000, 3).expect("histogram bounds");
+    let mut late = crate::bench::histogram();
     // as the stack's processes do (shared_types::ipc::Node::new): no timer slack
     // SAFETY: prctl with PR_SET_TIMERSLACK takes a plain integer.
     unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) };
@@ -129,8 +129,7 @@ pub fn probe(duration: Duration, period: Duration) -> Value {
         })
         .collect();
     let mut stalls = Stalls::default();
-    let mut late =
-        Histogram::<u64>::new_with_bounds(1, 10_000_000_000, 3).expect("histogram bounds");
+    let mut late = crate::bench::histogram();
     for t in threads {
         if let Ok((s, l)) = t.join() {
             stalls.merge(&s);
