@@ -675,10 +675,11 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
     let grid_count = (ticks / 10).clamp(20, 500);
     let transport = transport(ticks, rate)?;
     let grid_1m = json!({"iceoryx2": grid_ipc(grid_count)?, "uds": grid_uds(grid_count)?});
-    let host_before = host::probe(HOST_PROBE, Duration::from_secs_f64(1.0 / rate));
+    let period = Duration::from_secs_f64(1.0 / rate);
+    let host_before = host::probe(HOST_PROBE, period);
     let stack_normal = stack(launch_dir, ticks, rate, false)?;
     let stack_rt = stack(launch_dir, ticks, rate, true)?;
-    let host_after = host::probe(HOST_PROBE, Duration::from_secs_f64(1.0 / rate));
+    let host_after = host::probe(HOST_PROBE, period);
     Ok(json!({
         "ticks": ticks,
         "rate_hz": rate,

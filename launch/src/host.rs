@@ -98,9 +98,8 @@ fn spin(duration: Duration) -> Stalls {
 /// ended \[ns\].
 fn wake_lateness(duration: Duration, period: Duration) -> Histogram<u64> {
     let mut late = crate::bench::histogram();
-    // as the stack's processes do (shared_types::ipc::Node::new): no timer slack
-    // SAFETY: prctl with PR_SET_TIMERSLACK takes a plain integer.
-    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) };
+    // as the stack's processes sleep (shared_types::ipc::Node::new)
+    shared_types::ipc::without_timer_slack();
     let start = Instant::now();
     let mut tick = start + period;
     while tick - start <= duration {

@@ -43,15 +43,8 @@ impl Scheduling {
             return;
         }
         // prepared here: the hook runs between fork and exec, where it must not allocate
-        let cpus = (!self.cpus.is_empty()).then(|| {
-            // SAFETY: cpu_set_t is plain bits; all-zero is the empty set.
-            let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
-            for &cpu in &self.cpus {
-                // SAFETY: the launch file checks cpu < CPU_SETSIZE.
-                unsafe { libc::CPU_SET(cpu, &mut set) };
-            }
-            set
-        });
+        // (the launch file checks every cpu < CPU_SETSIZE)
+        let cpus = (!self.cpus.is_empty()).then(|| cpu_set(&self.cpus));
         let priority = libc::sched_param {
             sched_priority: self.fifo_priority as i32,
         };
@@ -61,10 +54,7 @@ impl Scheduling {
         unsafe {
             command.pre_exec(move || {
                 if let Some(set) = &cpus {
-                    if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), set) != 0
-                    {
-                        return Err(std::io::Error::last_os_error());
-                    }
+                    set_affinity(set)?;
                 }
                 let policy = libc::SCHED_FIFO | libc::SCHED_RESET_ON_FORK;
                 if fifo && libc::sched_setscheduler(0, policy, &priority) != 0 {
@@ -111,13 +101,30 @@ pub fn pin_this_thread(cpu: usize) -> std::io::Result<()> {
     if cpu >= libc::CPU_SETSIZE as usize {
         return Err(std::io::Error::from(std::io::ErrorKind::InvalidInput));
     }
-    // SAFETY: cpu_set_t is plain bits, cpu < CPU_SETSIZE; the call affects this thread only.
-    unsafe {
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        libc::CPU_SET(cpu, &mut set);
-        if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
-            return Err(std::io::Error::last_os_error());
-        }
+    set_affinity(&cpu_set(&[cpu]))
+}
+
+/// The set of `cpus`, each below CPU_SETSIZE.
+fn cpu_set(cpus: &[usize]) -> libc::cpu_set_t {
+    // SAFETY: cpu_set_t is plain bits; all-zero is the empty set.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    for &cpu in cpus {
+        assert!(
+            cpu < libc::CPU_SETSIZE as usize,
+            "CPU {cpu} beyond CPU_SETSIZE"
+        );
+        // SAFETY: cpu < CPU_SETSIZE, checked above.
+        unsafe { libc::CPU_SET(cpu, &mut set) };
+    }
+    set
+}
+
+/// Keeps the calling thread (or the child, between fork and exec) on `set`. One syscall, no
+/// allocation.
+fn set_affinity(set: &libc::cpu_set_t) -> std::io::Result<()> {
+    // SAFETY: a valid set of the size given; the call affects the calling thread only.
+    if unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), set) } != 0 {
+        return Err(std::io::Error::last_os_error());
     }
     Ok(())
 }

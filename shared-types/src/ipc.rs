@@ -156,10 +156,8 @@ impl Node {
             .map_err(|e| create_err("node", &full, e))?;
         // installs the handler now
         let _ = Self::termination_requested();
-        // Sleeps end when asked, not up to 50 us later (Linux's default timer slack): the
-        // adaptive waiter sleeps until just before a message is due.
-        // SAFETY: prctl with PR_SET_TIMERSLACK takes a plain integer.
-        unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) };
+        // the adaptive waiter sleeps until just before a message is due
+        without_timer_slack();
         node.try_cleanup_dead_nodes();
         crate::pollers::sweep();
         Ok(Self {
@@ -1339,6 +1337,13 @@ fn wait_fds(fds: &[RawFd], timeout: Duration) -> Result<u64, IpcError> {
         }
     }
     Ok(mask)
+}
+
+/// Makes the calling thread's timed sleeps (and those of threads it starts later) end when
+/// asked, not up to 50 us later (Linux's default timer slack).
+pub fn without_timer_slack() {
+    // SAFETY: prctl with PR_SET_TIMERSLACK takes a plain integer.
+    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) };
 }
 
 /// Sleeps until `deadline` on the monotonic clock (an absolute deadline: periodic loops do
