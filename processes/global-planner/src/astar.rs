@@ -187,7 +187,7 @@ impl OpenList {
     #[inline]
     fn push(&mut self, f: f64, index: usize) {
         // Rounding may put f an ulp below the bucket being expanded: it then sorts first.
-        let q = ((f * self.scale) as i64 as u64).max(self.current << 32);
+        let q = (truncate(f * self.scale) as u64).max(self.current << 32);
         let b = q >> 32;
         let key = ((!(q as u32) as u64) << 32) | index as u64;
         if b <= self.current {
@@ -247,17 +247,37 @@ impl OpenList {
     }
 }
 
+/// `x as i64` without Rust's saturation (a NaN to 0, out of range to the nearest bound), which
+/// costs four instructions beside the conversion on x86-64: 1 % of traditional A*, measured side
+/// by side. The two agree while `x` fits an i64: for a key, f below 2^26 spans (67 million
+/// steps), which its 31-bit bucket number needs anyway.
+#[inline(always)]
+fn truncate(x: f64) -> i64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_cvttsd_si64, _mm_set_sd};
+        // SAFETY: SSE2 is part of the x86-64 baseline.
+        unsafe { _mm_cvttsd_si64(_mm_set_sd(x)) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        x as i64
+    }
+}
+
 /// Sorts a bucket of open-list entries. Small buckets (a corridor search such as den602d's
 /// averages 8 entries) go through a sorting network: a fixed sequence of compare-exchanges
 /// with no data-dependent branch, where `sort_unstable`'s insertion sort for short slices
 /// branches on every comparison. Traditional A* on den602d ran 4-7 % faster, measured side by
-/// side; networks for up to 32 entries gained nothing more.
+/// side; a network for 17-32 entries (a third of den602d's entries are in such buckets) gained
+/// 1 % more.
 fn sort_bucket(bucket: &mut Vec<u64>) {
     match bucket.len() {
         0..=1 => {}
         2..=4 => padded_sort(bucket, sort_4),
         5..=8 => padded_sort(bucket, sort_8),
         9..=16 => padded_sort(bucket, sort_16),
+        17..=32 => padded_sort(bucket, sort_32),
         _ => bucket.sort_unstable(),
     }
 }
@@ -319,6 +339,30 @@ sorting_network!(sort_16, 16, [
     (4, 8), (5, 9), (6, 10), (7, 11),
     (2, 4), (3, 5), (6, 8), (7, 9), (10, 12), (11, 13),
     (1, 2), (3, 4), (5, 6), (7, 8), (9, 10), (11, 12), (13, 14),
+]);
+
+/// Sorts 32 entries: each half by [`sort_16`], then Batcher's odd-even merge of the halves.
+#[inline(always)]
+fn sort_32(x: &mut [u64; 32]) {
+    let (low, high) = x.split_at_mut(16);
+    sort_16(low.try_into().expect("16 entries"));
+    sort_16(high.try_into().expect("16 entries"));
+    merge_16_16(x);
+}
+
+// Batcher's odd-even merge of two sorted runs of 16 (checked on every pair of sorted runs of
+// 0s and 1s in the tests: a network merges every pair of sorted runs if it merges those).
+#[rustfmt::skip]
+sorting_network!(merge_16_16, 32, [
+    (0, 16), (8, 24), (8, 16), (4, 20), (12, 28), (12, 20), (4, 8), (12, 16),
+    (20, 24), (2, 18), (10, 26), (10, 18), (6, 22), (14, 30), (14, 22), (6, 10),
+    (14, 18), (22, 26), (2, 4), (6, 8), (10, 12), (14, 16), (18, 20), (22, 24),
+    (26, 28), (1, 17), (9, 25), (9, 17), (5, 21), (13, 29), (13, 21), (5, 9),
+    (13, 17), (21, 25), (3, 19), (11, 27), (11, 19), (7, 23), (15, 31), (15, 23),
+    (7, 11), (15, 19), (23, 27), (3, 5), (7, 9), (11, 13), (15, 17), (19, 21),
+    (23, 25), (27, 29), (1, 2), (3, 4), (5, 6), (7, 8), (9, 10), (11, 12),
+    (13, 14), (15, 16), (17, 18), (19, 20), (21, 22), (23, 24), (25, 26), (27, 28),
+    (29, 30),
 ]);
 
 /// Per-cell search state word: `BLOCKED`, or the search's stamp in the high bits and the move
@@ -601,6 +645,7 @@ impl Search {
         weights: Weights,
         max_expansions: u64,
     ) -> Result<(), SearchFailure> {
+        const { assert!(MOVES == 8 || MOVES == 24) };
         let moves: &[IndexedMove; MOVES] = self.moves[..].try_into().expect("8 or 24 moves");
         let seen = (2 * self.generation) << MOVE_BITS;
         let closed = (2 * self.generation + 1) << MOVE_BITS;
@@ -647,32 +692,48 @@ impl Search {
             // one division per expansion; the neighbours' coordinates are offsets from these
             let (ci, ri) = ((i % stride) as f64, (i / stride) as f64);
             let open_moves = at(state, i).free_moves;
-            for (k, m) in moves.iter().enumerate() {
-                if open_moves & (1 << k) == 0 {
-                    continue;
-                }
-                let j = (i as isize + m.offset) as usize;
-                let sj = at(state, j).word;
-                if sj & !MOVE_MASK == closed {
-                    continue;
-                }
-                // eq. 3 without the heuristic: a * g + c * s, accumulated along the path; the
-                // weight per metre into cell j
-                let weight = if SAFETY {
-                    weights.length + weights.safety * at(safety, j) as f64
-                } else {
-                    weights.length
-                };
-                let new_cost = here + weight * m.length_m;
-                if (sj & !MOVE_MASK != seen || new_cost < at(cost, j))
-                    && !(prune
-                        && dominated::<VIAS>(m, i, new_cost, weight * res, state, cost, seen))
-                {
-                    set_word(state, j, seen | k as u32);
-                    set(cost, j, new_cost);
-                    let f = new_cost + h_at(ci + m.dc, ri + m.dr);
-                    self.open.push(f, j);
-                }
+            // The body is written out once per move (a loop over the moves was not unrolled),
+            // so each move's tests get their own branches, which the predictor learns per
+            // direction: traditional A* ran 4 % faster on den602d and 4 % on Berlin, improved
+            // 5 %, measured side by side.
+            macro_rules! relax {
+                ($($k:literal)*) => {$(
+                    'neighbour: {
+                        const K: usize = $k;
+                        if open_moves & (1 << K) == 0 {
+                            break 'neighbour;
+                        }
+                        let m = &moves[K];
+                        let j = (i as isize + m.offset) as usize;
+                        let sj = at(state, j).word;
+                        if sj & !MOVE_MASK == closed {
+                            break 'neighbour;
+                        }
+                        // eq. 3 without the heuristic: a * g + c * s, accumulated along the
+                        // path; the weight per metre into cell j
+                        let weight = if SAFETY {
+                            weights.length + weights.safety * at(safety, j) as f64
+                        } else {
+                            weights.length
+                        };
+                        let new_cost = here + weight * m.length_m;
+                        if (sj & !MOVE_MASK != seen || new_cost < at(cost, j))
+                            && !(prune
+                                && dominated::<VIAS>(
+                                    m, i, new_cost, weight * res, state, cost, seen,
+                                ))
+                        {
+                            set_word(state, j, seen | K as u32);
+                            set(cost, j, new_cost);
+                            let f = new_cost + h_at(ci + m.dc, ri + m.dr);
+                            self.open.push(f, j);
+                        }
+                    }
+                )*};
+            }
+            relax!(0 1 2 3 4 5 6 7);
+            if MOVES == 24 {
+                relax!(8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23);
             }
         }
         self.expansions = expansions;
@@ -833,6 +894,21 @@ mod tests {
         all_binary(sort_4);
         all_binary(sort_8);
         all_binary(sort_16);
+        // sort_32 is two sort_16 and a merge: that merges every pair of sorted 0/1 runs
+        for low_ones in 0..=16 {
+            for high_ones in 0..=16 {
+                let mut x: [u64; 32] = std::array::from_fn(|k| {
+                    let (ones, at) = if k < 16 {
+                        (low_ones, k)
+                    } else {
+                        (high_ones, k - 16)
+                    };
+                    u64::from(at >= 16 - ones)
+                });
+                merge_16_16(&mut x);
+                assert!(x.is_sorted(), "{low_ones} and {high_ones} ones: {x:?}");
+            }
+        }
         // and a bucket of any size comes out as `sort_unstable` leaves it, duplicates included
         let mut seed = 99u64;
         for n in 0..40 {
