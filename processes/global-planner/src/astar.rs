@@ -413,6 +413,19 @@ fn at<T: Copy>(a: &[T], i: usize) -> T {
     unsafe { *a.get_unchecked(i) }
 }
 
+/// Asks the CPU to bring the cache line of `a[i]` into L1; a hint, so any index will do.
+#[inline(always)]
+fn prefetch<T>(a: &[T], i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        // SAFETY: a prefetch never faults, whatever the address (SSE is x86-64 baseline).
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(a.as_ptr().wrapping_add(i) as *const i8) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (a, i);
+}
+
 /// `a[i] = v` without the bounds check, under the invariant of [`at`].
 #[inline(always)]
 fn set<T>(a: &mut [T], i: usize, v: T) {
@@ -649,6 +662,12 @@ impl Search {
         let moves: &[IndexedMove; MOVES] = self.moves[..].try_into().expect("8 or 24 moves");
         let seen = (2 * self.generation) << MOVE_BITS;
         let closed = (2 * self.generation + 1) << MOVE_BITS;
+        // how many rows a move spans either way
+        let reach = reach(if MOVES == 8 {
+            Algorithm::Traditional
+        } else {
+            Algorithm::Improved
+        }) as usize;
         let res = costmap.info.resolution;
         let stride = self.stride;
         let (gc, gr) = ((goal % stride) as f64, (goal / stride) as f64);
@@ -687,6 +706,17 @@ impl Search {
             if expansions >= max_expansions {
                 self.expansions = expansions;
                 return Err(SearchFailure::IterationLimit);
+            }
+            // The rows around the cell likely to pop next, so its neighbours' state and cost
+            // are in cache by then: traditional A* 2-4 % faster on den602d and 6 % on Berlin,
+            // improved 1 %, measured side by side.
+            if let Some(&next) = self.open.sorted.last() {
+                let next = next as u32 as usize;
+                for dr in [-1, 0, 1, -2, 2].into_iter().take(2 * reach + 1) {
+                    let row = (next as isize + dr * stride as isize) as usize;
+                    prefetch(state, row);
+                    prefetch(cost, row);
+                }
             }
             let here = at(cost, i);
             // one division per expansion; the neighbours' coordinates are offsets from these
