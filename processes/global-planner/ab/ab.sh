@@ -3,7 +3,8 @@
 # written on slowed whole runs by up to a third from minute to minute, so runs of two
 # binaries one after the other could not resolve a few percent. Here both versions take turns
 # on chunks of 8 problems; functions are aligned to 64 bytes so that where the linker puts
-# each copy does not matter (two identical copies: b/a 1.004). Repeat runs agree to 1-2 %.
+# each copy does not matter much (two identical copies: b/a 1.004-1.015). Repeat runs agree
+# to 1-2 %, so read a difference below 2 % as none; swap REV_A and REV_B to check one.
 #
 # usage: ab.sh REV_A REV_B MAP PLANNER [ROUNDS]
 #   REV_A, REV_B  git revisions of the repository, or "work" for the working tree

@@ -16,7 +16,11 @@ macro_rules! timed {
     ($v:ident, $search:expr, $costmap:expr, $problems:expr, $expansions:expr) => {{
         let start = Instant::now();
         for &(from, to) in $problems {
-            let weights = $v::Weights { length: 1.0, heuristic: 1.0, safety: 0.0 };
+            let weights = $v::Weights {
+                length: 1.0,
+                heuristic: 1.0,
+                safety: 0.0,
+            };
             if let Ok(found) = $search.run($costmap, from, to, weights, u64::MAX) {
                 $expansions += found.expansions;
             }
@@ -50,7 +54,12 @@ fn main() {
     let mut b = vb::Search::new(algorithm, &costmap, 0.0);
     let problems: Vec<(usize, usize)> = scen
         .iter()
-        .map(|p| (costmap.index(p.start_x, p.start_y), costmap.index(p.goal_x, p.goal_y)))
+        .map(|p| {
+            (
+                costmap.index(p.start_x, p.start_y),
+                costmap.index(p.goal_x, p.goal_y),
+            )
+        })
         .collect();
     let (mut expansions_a, mut expansions_b) = (0u64, 0u64);
     let mut ratios = Vec::new();
@@ -66,7 +75,12 @@ fn main() {
                 ta += timed!(va, a, &costmap, chunk, expansions_a);
             }
         }
-        println!("round {round}: a {:.1} ms, b {:.1} ms, b/a {:.4}", ta * 1e3, tb * 1e3, tb / ta);
+        println!(
+            "round {round}: a {:.1} ms, b {:.1} ms, b/a {:.4}",
+            ta * 1e3,
+            tb * 1e3,
+            tb / ta
+        );
         ratios.push(tb / ta);
     }
     ratios.sort_by(f64::total_cmp);

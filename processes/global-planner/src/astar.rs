@@ -180,14 +180,21 @@ impl OpenList {
         // widen a little: rounding can make a step raise f by an ulp more than the bound
         let width = (span * (1.0 + 1e-9)).max(f64::MIN_POSITIVE) / BUCKETS as f64;
         self.scale = (1u64 << 32) as f64 / width;
-        self.current = ((f0 * self.scale) as i64 as u64) >> 32;
+        self.current = self.position(f0) >> 32;
+    }
+
+    /// f in fixed point: the bucket number in the high 32 bits, the position within it in the
+    /// low 32.
+    #[inline(always)]
+    fn position(&self, f: f64) -> u64 {
+        truncate(f * self.scale) as u64
     }
 
     /// Adds cell `index` with priority `f`.
     #[inline]
     fn push(&mut self, f: f64, index: usize) {
         // Rounding may put f an ulp below the bucket being expanded: it then sorts first.
-        let q = (truncate(f * self.scale) as u64).max(self.current << 32);
+        let q = self.position(f).max(self.current << 32);
         let b = q >> 32;
         let key = ((!(q as u32) as u64) << 32) | index as u64;
         if b <= self.current {
@@ -248,9 +255,10 @@ impl OpenList {
 }
 
 /// `x as i64` without Rust's saturation (a NaN to 0, out of range to the nearest bound), which
-/// costs four instructions beside the conversion on x86-64: 1 % of traditional A*, measured side
-/// by side. The two agree while `x` fits an i64: for a key, f below 2^26 spans (67 million
-/// steps), which its 31-bit bucket number needs anyway.
+/// costs four instructions beside the conversion on x86-64. With the 17-32 network of
+/// [`sort_bucket`], traditional A* ran 2.6 % faster on den602d, measured side by side (each
+/// alone about 1 %, within the measurement's noise). The two agree while `x` fits an i64: for
+/// a key, f below 2^26 spans (67 million steps), which its 31-bit bucket number needs anyway.
 #[inline(always)]
 fn truncate(x: f64) -> i64 {
     #[cfg(target_arch = "x86_64")]
@@ -269,8 +277,8 @@ fn truncate(x: f64) -> i64 {
 /// averages 8 entries) go through a sorting network: a fixed sequence of compare-exchanges
 /// with no data-dependent branch, where `sort_unstable`'s insertion sort for short slices
 /// branches on every comparison. Traditional A* on den602d ran 4-7 % faster, measured side by
-/// side; a network for 17-32 entries (a third of den602d's entries are in such buckets) gained
-/// 1 % more.
+/// side. A third of den602d's entries are in buckets of 17-32, which get a network too: with
+/// [`truncate`], 2.6 % faster.
 fn sort_bucket(bucket: &mut Vec<u64>) {
     match bucket.len() {
         0..=1 => {}
