@@ -854,7 +854,10 @@ impl std::str::FromStr for WaitStrategy {
 /// or missing message costs at most the window of polling. The guard is a few deviations
 /// wide, bounded by [`Waiter::MAX_GUARD`] (periodic messages) or [`Waiter::MAX_ANSWER_GUARD`]
 /// (answers). The window is [`Waiter::TICK_WINDOW`] for a periodic message, and for an
-/// answer a few deviations wide, at most [`Waiter::MAX_WINDOW`].
+/// answer a few deviations wide, at most [`Waiter::MAX_WINDOW`]. Until an estimate is
+/// learned it polls the widest: an answer (after the first) from its request for
+/// [`Waiter::MAX_WINDOW`], a periodic message from [`Waiter::MAX_GUARD`] before the tick its
+/// first two arrivals predict.
 ///
 /// A third estimate is how late this process's own timed sleeps end: on a VM a 5 ms sleep
 /// ends 50-165 us late, so without it the waiter woke after the message had come and was
@@ -970,9 +973,10 @@ impl Ticks {
         self.arrivals = 2;
     }
 
-    /// The tracked tick of the next arrival, once enough arrivals fell near their ticks.
-    fn expected(&self) -> Option<Instant> {
-        self.next.filter(|_| self.residual.ready())
+    /// The tracked tick of the next arrival, once two arrivals gave a period, and whether
+    /// enough arrivals fell near their ticks for their spread to be known.
+    fn expected(&self) -> Option<(Instant, bool)> {
+        self.next.map(|next| (next, self.residual.ready()))
     }
 }
 
@@ -1082,10 +1086,23 @@ impl Waiter {
                     None,
                 )
             }
+            // Still learning the delay, once an answer showed the other side is there: poll
+            // from the request for the longest window. Sleeping instead, the first answers
+            // were woken by notification (60-170 us in the stack), and those few ticks made
+            // up half of its slowest 1 % (2,000 ticks).
+            Some(sent) if self.delay.samples > 0 => {
+                return Some((sent, Duration::ZERO, Self::MAX_WINDOW))
+            }
+            Some(_) => return None,
             None => {
-                let due = self.ticks.expected()?;
+                let (due, learned) = self.ticks.expected()?;
                 let period = Duration::from_secs_f64(self.ticks.period.max(0.0));
                 let window = Self::TICK_WINDOW.min(period / 2);
+                if !learned {
+                    // still learning the phase: the widest guard, as for a first answer
+                    let guard = Self::MAX_GUARD.min(period);
+                    return Some((due - guard, guard, window));
+                }
                 (
                     due,
                     period,
@@ -1094,7 +1111,6 @@ impl Waiter {
                     Some(window),
                 )
             }
-            _ => return None,
         };
         let spread = Duration::from_secs_f64((4.0 * est.deviation).max(0.0));
         let guard = (spread + Self::MIN_GUARD).min(ahead).min(max_guard);
@@ -1600,6 +1616,41 @@ mod tests {
     }
 
     #[test]
+    fn a_waiter_still_learning_polls_widest_for_first_answers_and_ticks() {
+        let t0 = Instant::now();
+        let mut waiter = Waiter::new(WaitStrategy::Adaptive);
+        // an answer: nothing to go on before the first (the other side may not be there)
+        assert!(waiter.expected(Some(t0)).is_none());
+        waiter.learn(Some(t0), t0 + Duration::from_micros(200));
+        // then from its request, for the longest window
+        let t1 = t0 + Duration::from_millis(5);
+        let (poll_from, guard, window) = waiter.expected(Some(t1)).unwrap();
+        assert_eq!(
+            (poll_from, guard, window),
+            (t1, Duration::ZERO, Waiter::MAX_WINDOW)
+        );
+        // a periodic message: nothing to go on before two arrivals give a period
+        assert!(waiter.expected(None).is_none());
+        waiter.learn(None, t0);
+        assert!(waiter.expected(None).is_none());
+        waiter.learn(None, t0 + Duration::from_millis(5));
+        // then the widest guard before the next tick, and the tick window after it
+        let (poll_from, guard, window) = waiter.expected(None).unwrap();
+        assert_eq!(guard, Waiter::MAX_GUARD);
+        assert_eq!(poll_from + guard, t0 + Duration::from_millis(10));
+        assert_eq!(window, Waiter::TICK_WINDOW);
+        // once learned, the guard narrows to the arrivals' spread (here none)
+        for k in 2..20 {
+            waiter.learn(None, t0 + Duration::from_millis(5 * k));
+        }
+        let (_, guard, _) = waiter.expected(None).unwrap();
+        assert!(
+            guard < Waiter::MIN_GUARD + Duration::from_micros(5),
+            "{guard:?}"
+        );
+    }
+
+    #[test]
     fn a_periodic_sender_that_stopped_is_polled_for_once_at_most() {
         let ns = namespace("stopped");
         let node = Node::new(&ns, "n").unwrap();
@@ -1719,7 +1770,7 @@ mod tests {
         let node = Node::new(&ns, "sub").unwrap();
         let _odom = node.publisher::<OdomTopic>().unwrap();
         let sub = node.subscriber::<OdomTopic>().unwrap();
-        // an adaptive waiter that has learned nothing sleeps as block does
+        // an adaptive waiter that has seen no periodic message yet sleeps as block does
         for (strategy, runs) in [
             (WaitStrategy::Spin, 1),
             (WaitStrategy::Block, 0),
@@ -1734,6 +1785,21 @@ mod tests {
             assert!(got.is_none());
             assert_eq!(prepared, runs, "{strategy:?}");
         }
+        // awaiting its second answer, an adaptive waiter polls (and prepares) from the request
+        let mut waiter = Waiter::new(WaitStrategy::Adaptive);
+        let mut prepared = 0;
+        let sent = Instant::now();
+        waiter.learn(Some(sent - Duration::from_millis(5)), sent);
+        let got = sub
+            .wait_preparing(
+                &mut waiter,
+                Some(sent),
+                sent + Duration::from_millis(2),
+                || prepared += 1,
+            )
+            .unwrap();
+        assert!(got.is_none());
+        assert_eq!(prepared, 1);
     }
 
     /// A subscriber in its own thread: polls with `Spin` until `poll` passes with no message
