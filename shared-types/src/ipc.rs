@@ -812,10 +812,11 @@ pub enum WaitStrategy {
     Spin,
     /// Learn when the message is due (the period and phase of periodic messages, or the
     /// delay of an answer after its request), sleep until shortly before, poll for a bounded
-    /// window, then fall back to sleeping. The default: in `launch bench latency` its p50 is about
-    /// 0.3x `Block`'s and 0.4x a Unix socket's (no notification is sent while the other side
-    /// polls), at 1-2 percentage points more CPU than `Block` at 200 Hz; its p99 is about the
-    /// socket's, and its p99.9 worse than `Block`'s (0.1-0.3 % of ticks take milliseconds).
+    /// window, then fall back to sleeping. The default: in `launch bench latency` (five runs,
+    /// 2026-12-17) its p50 was 0.22-0.26x `Block`'s and 0.26-0.33x a Unix socket's (no
+    /// notification is sent while the other side polls), its p99 0.27-0.59x the socket's, at
+    /// about `Block`'s CPU (2.8-3.8 % of a core, both sides, 200 Hz); its p99.9 is worse than
+    /// `Block`'s (0.1-0.3 % of ticks take milliseconds).
     #[default]
     Adaptive,
 }
