@@ -60,7 +60,7 @@ fn the_latency_benchmark_reports_every_case_and_the_machine() {
         );
         let b = &s["breakdown"];
         for leg in ["odom_delivery", "compute", "cmd_delivery"] {
-            ordered(&b[leg], leg, &["p50", "p99"]);
+            ordered(&b[leg], leg, &["p50", "p90", "p99", "p999", "max"]);
         }
         assert!(s["scheduling"]["base"].is_string(), "{stack}: {s}");
     }

@@ -135,10 +135,12 @@ fn realtime_run_reports_a_complete_latency_histogram() {
     );
     let b = &r["latency_breakdown_us"];
     for part in ["odom_delivery", "compute", "cmd_delivery"] {
+        let q = |k: &str| b[part][k].as_f64().unwrap();
         assert!(
-            b[part]["p50"].as_f64().unwrap() <= b[part]["p99"].as_f64().unwrap(),
+            q("p50") <= q("p90") && q("p90") <= q("p99") && q("p99") <= q("max"),
             "{b}"
         );
+        assert_eq!(b[part]["count"], l["count"], "{b}");
     }
     assert_eq!(r["clock"], "realtime");
     assert_clean(&ns);

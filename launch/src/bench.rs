@@ -738,9 +738,9 @@ pub fn table(v: &Value) -> String {
         let b = &st["breakdown"];
         let sched = &st["scheduling"];
         s += &format!(
-            "\n{key} (4 processes, paper map, DWA)  p50 {} p99 {} p99.9 {} max {}\n  odom delivery p50 {} p99 {} | compute p50 {} p99 {} | cmd delivery p50 {} p99 {}\n  base {} | local planner {}\n",
+            "\n{key} (4 processes, paper map, DWA)  p50 {} p99 {} p99.9 {} max {}\n  odom delivery p50 {} p90 {} p99 {} | compute p50 {} p99 {} | cmd delivery p50 {} p90 {} p99 {}\n  base {} | local planner {}\n",
             f(&st["p50"]), f(&st["p99"]), f(&st["p999"]), f(&st["max"]),
-            f(&b["odom_delivery"]["p50"]), f(&b["odom_delivery"]["p99"]), f(&b["compute"]["p50"]), f(&b["compute"]["p99"]), f(&b["cmd_delivery"]["p50"]), f(&b["cmd_delivery"]["p99"]),
+            f(&b["odom_delivery"]["p50"]), f(&b["odom_delivery"]["p90"]), f(&b["odom_delivery"]["p99"]), f(&b["compute"]["p50"]), f(&b["compute"]["p99"]), f(&b["cmd_delivery"]["p50"]), f(&b["cmd_delivery"]["p90"]), f(&b["cmd_delivery"]["p99"]),
             sched["base"].as_str().unwrap_or("-"), sched["local_planner"].as_str().unwrap_or("-"),
         );
     }

@@ -410,9 +410,9 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
         "missed_deadlines": t.missed_deadlines,
         "latency_us": us(&t.latency),
         "latency_breakdown_us": {
-            "odom_delivery": {"p50": t.odom_delivery.p50 as f64 / 1e3, "p99": t.odom_delivery.p99 as f64 / 1e3},
-            "compute": {"p50": t.compute.p50 as f64 / 1e3, "p99": t.compute.p99 as f64 / 1e3},
-            "cmd_delivery": {"p50": t.cmd_delivery.p50 as f64 / 1e3, "p99": t.cmd_delivery.p99 as f64 / 1e3},
+            "odom_delivery": us(&t.odom_delivery),
+            "compute": us(&t.compute),
+            "cmd_delivery": us(&t.cmd_delivery),
         },
         "processes": processes,
         "faults": sup.faults,

@@ -812,10 +812,10 @@ pub enum WaitStrategy {
     Spin,
     /// Learn when the message is due (the period and phase of periodic messages, or the
     /// delay of an answer after its request), sleep until shortly before, poll for a bounded
-    /// window, then fall back to sleeping. The default: in `launch bench latency` (five runs,
-    /// 2026-12-17) its p50 was 0.22-0.26x `Block`'s and 0.26-0.33x a Unix socket's (no
-    /// notification is sent while the other side polls), its p99 0.27-0.59x the socket's, at
-    /// about `Block`'s CPU (2.8-3.8 % of a core, both sides, 200 Hz); its p99.9 is worse than
+    /// window, then fall back to sleeping. The default: in `launch bench latency` (six runs,
+    /// 2026-12-17) its p50 was 0.20-0.26x `Block`'s and 0.25-0.33x a Unix socket's (no
+    /// notification is sent while the other side polls), its p99 0.27-0.63x the socket's, at
+    /// about `Block`'s CPU (2.8-4.7 % of a core, both sides, 200 Hz); its p99.9 is worse than
     /// `Block`'s (0.1-0.3 % of ticks take milliseconds).
     #[default]
     Adaptive,
