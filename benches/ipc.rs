@@ -10,7 +10,6 @@
 
 use criterion::{criterion_group, Criterion};
 use shared_types::ipc::{Node, ZeroCopySend};
-use shared_types::topics::{FixedTopic, SliceTopic, Topic};
 use shared_types::validate::{InvalidMessage, Validate};
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
@@ -29,34 +28,15 @@ impl Validate for Ping64 {
     }
 }
 
-macro_rules! fixed_topic {
-    ($t:ident, $name:literal) => {
-        struct $t;
-        impl Topic for $t {
-            const NAME: &'static str = $name;
-            const HISTORY: usize = 0;
-            const BUFFER: usize = 4;
-        }
-        impl FixedTopic for $t {
-            type Payload = Ping64;
-        }
-    };
+shared_types::fixed_topic! {
+    Ping: Ping64, name = "bench_ping", history = 0, buffer = 4
 }
-fixed_topic!(Ping, "bench_ping");
-fixed_topic!(Pong, "bench_pong");
-
-struct GridPing;
-impl Topic for GridPing {
-    const NAME: &'static str = "bench_grid";
-    const HISTORY: usize = 0;
-    const BUFFER: usize = 2;
+shared_types::fixed_topic! {
+    Pong: Ping64, name = "bench_pong", history = 0, buffer = 4
 }
-impl SliceTopic for GridPing {
-    type Header = Ping64;
-    type Element = i8;
-    fn validate(_: &Ping64, _: &[i8]) -> Result<(), InvalidMessage> {
-        Ok(())
-    }
+shared_types::slice_topic! {
+    GridPing: [i8] + Ping64, name = "bench_grid", history = 0, buffer = 2,
+    validate = |_: &Ping64, _: &[i8]| Ok(())
 }
 
 const GRID_CELLS: usize = 1_000_000;

@@ -488,27 +488,23 @@ fn uds_exchange(
 
 const GRID_CELLS: usize = 1_000_000;
 
-/// The grid of the delivery case: the map's header and cells, with only the header checked,
-/// so what is timed is delivery (a map subscriber also checks every cell: ~0.3 ms for 1M).
-struct BenchGridTopic;
-impl Topic for BenchGridTopic {
-    const NAME: &'static str = "bench_grid";
-    const HISTORY: usize = 0;
-    const BUFFER: usize = 2;
+shared_types::slice_topic! {
+    /// The grid of the delivery case: the map's header and cells, with only the header
+    /// checked, so what is timed is delivery (a map subscriber also checks every cell).
+    BenchGridTopic: [i8] + GridHeader, name = "bench_grid", history = 0, buffer = 2,
+    validate = check_grid_size
 }
-impl SliceTopic for BenchGridTopic {
-    type Header = GridHeader;
-    type Element = i8;
-    fn validate(h: &GridHeader, cells: &[i8]) -> Result<(), shared_types::InvalidMessage> {
-        if h.width as usize * h.height as usize == cells.len() {
-            Ok(())
-        } else {
-            Err(shared_types::InvalidMessage::LengthMismatch {
-                field: "width * height",
-                header: h.width as usize * h.height as usize,
-                slice: cells.len(),
-            })
-        }
+
+/// The delivery case's check: the header's size matches the cells.
+fn check_grid_size(h: &GridHeader, cells: &[i8]) -> Result<(), shared_types::InvalidMessage> {
+    if h.width as usize * h.height as usize == cells.len() {
+        Ok(())
+    } else {
+        Err(shared_types::InvalidMessage::LengthMismatch {
+            field: "width * height",
+            header: h.width as usize * h.height as usize,
+            slice: cells.len(),
+        })
     }
 }
 

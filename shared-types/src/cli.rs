@@ -1,5 +1,10 @@
-//! What every binary of the stack does the same way: logs to stderr, and errors turned into
-//! one line and an exit code.
+//! What every binary of the stack does the same way: logs to stderr, errors turned into one
+//! line and an exit code, and refused messages reported.
+
+use crate::ipc::{Publisher, Rejecting};
+use crate::messages::{ProcessKind, Status, StatusEvent};
+use crate::topics::StatusTopic;
+use std::time::{Duration, Instant};
 
 /// Logs to stderr through `tracing`, at `RUST_LOG` (default `info`), prefixed with nothing
 /// but the level so a launcher can pass lines through with the process's name in front.
@@ -34,21 +39,30 @@ pub fn exit(program: &str, result: anyhow::Result<i32>) -> ! {
 /// process's running total) so the launcher can count them.
 #[derive(Debug)]
 pub struct RejectionReport {
-    process: crate::messages::ProcessKind,
+    process: ProcessKind,
     total: u64,
-    seen: Vec<(&'static str, u64, Option<std::time::Instant>)>,
+    topics: Vec<TopicRejections>,
+}
+
+/// What a [`RejectionReport`] knows of one topic.
+#[derive(Debug)]
+struct TopicRejections {
+    topic: &'static str,
+    /// The subscriber's count when last looked at.
+    counted: u64,
+    last_logged: Option<Instant>,
 }
 
 impl RejectionReport {
     /// How often one topic's rejections may be logged.
-    pub const LOG_PERIOD: std::time::Duration = std::time::Duration::from_secs(5);
+    pub const LOG_PERIOD: Duration = Duration::from_secs(5);
 
     /// A report for `process`.
-    pub fn new(process: crate::messages::ProcessKind) -> Self {
+    pub fn new(process: ProcessKind) -> Self {
         Self {
             process,
             total: 0,
-            seen: Vec::new(),
+            topics: Vec::new(),
         }
     }
 
@@ -57,28 +71,25 @@ impl RejectionReport {
         self.total
     }
 
-    /// Takes note of `topic`'s subscriber count `rejected_so_far` and its last reason; logs
-    /// and announces what is new. Returns how many were new.
-    pub fn update(
+    /// Takes note of what `subscriber` (of `topic`) refused since the last look; logs and
+    /// announces what is new. Returns how many were new.
+    pub fn check(
         &mut self,
         topic: &'static str,
-        rejected_so_far: u64,
-        last: Option<crate::validate::InvalidMessage>,
-        status: &crate::ipc::Publisher<crate::topics::StatusTopic>,
+        subscriber: &dyn Rejecting,
+        status: &Publisher<StatusTopic>,
     ) -> u64 {
-        let entry = match self.seen.iter().position(|e| e.0 == topic) {
-            Some(i) => i,
-            None => {
-                self.seen.push((topic, 0, None));
-                self.seen.len() - 1
-            }
-        };
-        let new = rejected_so_far.saturating_sub(self.seen[entry].1);
+        let so_far = subscriber.rejected();
+        let entry = self.entry(topic);
+        let new = so_far.saturating_sub(entry.counted);
         if new == 0 {
             return 0;
         }
-        self.seen[entry].1 = rejected_so_far;
-        let reason = last.map(|e| e.to_string()).unwrap_or_default();
+        entry.counted = so_far;
+        let reason = subscriber
+            .take_rejection()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
         self.note(topic, new, &reason, status);
         new
     }
@@ -90,32 +101,39 @@ impl RejectionReport {
         topic: &'static str,
         count: u64,
         reason: &str,
-        status: &crate::ipc::Publisher<crate::topics::StatusTopic>,
+        status: &Publisher<StatusTopic>,
     ) {
         self.total += count;
-        let entry = match self.seen.iter().position(|e| e.0 == topic) {
-            Some(i) => i,
-            None => {
-                self.seen.push((topic, 0, None));
-                self.seen.len() - 1
-            }
-        };
-        let due = self.seen[entry]
-            .2
-            .is_none_or(|t| t.elapsed() >= Self::LOG_PERIOD);
-        if due {
-            tracing::warn!(
-                "refused a message on {topic}: {reason} ({} refused so far)",
-                self.total
-            );
-            self.seen[entry].2 = Some(std::time::Instant::now());
+        let total = self.total;
+        let entry = self.entry(topic);
+        if entry
+            .last_logged
+            .is_none_or(|t| t.elapsed() >= Self::LOG_PERIOD)
+        {
+            tracing::warn!("refused a message on {topic}: {reason} ({total} refused so far)");
+            entry.last_logged = Some(Instant::now());
         }
-        let mut s = crate::messages::Status::new(
+        let mut s = Status::new(
             self.process,
-            crate::messages::StatusEvent::Rejected,
+            StatusEvent::Rejected,
             &format!("{topic}: {reason}"),
         );
-        s.value = self.total as f64;
+        s.value = total as f64;
         let _ = status.send(s);
+    }
+
+    fn entry(&mut self, topic: &'static str) -> &mut TopicRejections {
+        let i = match self.topics.iter().position(|e| e.topic == topic) {
+            Some(i) => i,
+            None => {
+                self.topics.push(TopicRejections {
+                    topic,
+                    counted: 0,
+                    last_logged: None,
+                });
+                self.topics.len() - 1
+            }
+        };
+        &mut self.topics[i]
     }
 }

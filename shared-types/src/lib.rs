@@ -33,7 +33,6 @@ pub mod cli;
 pub mod clock;
 pub mod ipc;
 pub mod messages;
-mod pollers;
 pub mod topics;
 pub mod validate;
 

@@ -30,9 +30,82 @@ pub trait SliceTopic: Topic {
     /// The user header with the metadata (sizes, stamps).
     type Header: Debug + Copy + Default + ZeroCopySend + 'static;
     /// The slice's element type.
-    type Element: Debug + Copy + ZeroCopySend + 'static;
+    type Element: Debug + Copy + ZeroCopySend + AnyBitPattern + 'static;
     /// Checks that the header and the slice agree and hold sane values.
     fn validate(header: &Self::Header, elements: &[Self::Element]) -> Result<(), InvalidMessage>;
+}
+
+/// Element types of slice topics: plain data for which any bytes are a value, so a publisher
+/// may leave elements as an earlier sample wrote them ([`crate::ipc::SlicePublisher::send_with`]).
+///
+/// # Safety
+/// Every bit pattern of `size_of::<Self>()` bytes must be a valid value of the type: no padding
+/// bytes, and no `bool`, `char`, enum, reference or pointer inside.
+pub unsafe trait AnyBitPattern: Copy {}
+
+// SAFETY: integers and floats are valid for every bit pattern and have no padding.
+unsafe impl AnyBitPattern for i8 {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for u8 {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for f32 {}
+// SAFETY: three f64 fields in a #[repr(C)] struct of 24 bytes: no padding, every bit pattern
+// is a value (the layout test in `messages` checks the size).
+unsafe impl AnyBitPattern for Pose2D {}
+
+/// Declares a topic of one fixed-size payload: a unit struct with [`Topic`] and [`FixedTopic`].
+///
+/// ```
+/// shared_types::fixed_topic! {
+///     /// `ping`: a test payload.
+///     pub PingTopic: shared_types::Goal, name = "ping", history = 0, buffer = 4
+/// }
+/// # use shared_types::topics::Topic;
+/// assert_eq!(PingTopic::NAME, "ping");
+/// ```
+#[macro_export]
+macro_rules! fixed_topic {
+    ($(#[$meta:meta])* $vis:vis $topic:ident: $payload:ty, name = $name:literal,
+     history = $history:expr, buffer = $buffer:expr $(,)?) => {
+        $(#[$meta])*
+        #[derive(Debug)]
+        $vis struct $topic;
+        impl $crate::topics::Topic for $topic {
+            const NAME: &'static str = $name;
+            const HISTORY: usize = $history;
+            const BUFFER: usize = $buffer;
+        }
+        impl $crate::topics::FixedTopic for $topic {
+            type Payload = $payload;
+        }
+    };
+}
+
+/// Declares a topic of a header and a slice: a unit struct with [`Topic`] and [`SliceTopic`],
+/// checked by `validate` (a `fn(&Header, &[Element]) -> Result<(), InvalidMessage>`).
+#[macro_export]
+macro_rules! slice_topic {
+    ($(#[$meta:meta])* $vis:vis $topic:ident: [$element:ty] + $header:ty, name = $name:literal,
+     history = $history:expr, buffer = $buffer:expr, validate = $validate:expr $(,)?) => {
+        $(#[$meta])*
+        #[derive(Debug)]
+        $vis struct $topic;
+        impl $crate::topics::Topic for $topic {
+            const NAME: &'static str = $name;
+            const HISTORY: usize = $history;
+            const BUFFER: usize = $buffer;
+        }
+        impl $crate::topics::SliceTopic for $topic {
+            type Header = $header;
+            type Element = $element;
+            fn validate(
+                header: &$header,
+                elements: &[$element],
+            ) -> Result<(), $crate::validate::InvalidMessage> {
+                ($validate)(header, elements)
+            }
+        }
+    };
 }
 
 /// Most publishers of one topic: the regular one, a restarted one whose dead predecessor is not
@@ -45,113 +118,48 @@ pub const MAX_NODES: usize = 32;
 /// Most samples a subscriber may hold at once (a planner keeps the map sample while it uses it).
 pub const MAX_BORROWED: usize = 4;
 
-/// `map`: the occupancy grid, from map-server.
-#[derive(Debug)]
-pub struct MapTopic;
-impl Topic for MapTopic {
-    const NAME: &'static str = "map";
-    const HISTORY: usize = 1;
-    const BUFFER: usize = 2;
-}
-impl SliceTopic for MapTopic {
-    type Header = GridHeader;
-    type Element = i8;
-    fn validate(header: &GridHeader, cells: &[i8]) -> Result<(), InvalidMessage> {
-        validate::validate_grid(header, cells)
-    }
+slice_topic! {
+    /// `map`: the occupancy grid, from map-server.
+    pub MapTopic: [i8] + GridHeader, name = "map", history = 1, buffer = 2,
+    validate = validate::validate_grid
 }
 
-/// `scan`: the laser scan, from the base, once per tick.
-#[derive(Debug)]
-pub struct ScanTopic;
-impl Topic for ScanTopic {
-    const NAME: &'static str = "scan";
-    const HISTORY: usize = 0;
-    const BUFFER: usize = 2;
-}
-impl SliceTopic for ScanTopic {
-    type Header = ScanHeader;
-    type Element = f32;
-    fn validate(header: &ScanHeader, ranges: &[f32]) -> Result<(), InvalidMessage> {
-        validate::validate_scan(header, ranges)
-    }
+slice_topic! {
+    /// `scan`: the laser scan, from the base, once per tick.
+    pub ScanTopic: [f32] + ScanHeader, name = "scan", history = 0, buffer = 2,
+    validate = validate::validate_scan
 }
 
-/// `plan`: the global path, from global-planner.
-#[derive(Debug)]
-pub struct PlanTopic;
-impl Topic for PlanTopic {
-    const NAME: &'static str = "plan";
-    const HISTORY: usize = 1;
-    const BUFFER: usize = 2;
-}
-impl SliceTopic for PlanTopic {
-    type Header = PlanHeader;
-    type Element = Pose2D;
-    fn validate(header: &PlanHeader, poses: &[Pose2D]) -> Result<(), InvalidMessage> {
-        validate::validate_plan(header, poses)
-    }
+slice_topic! {
+    /// `plan`: the global path, from global-planner.
+    pub PlanTopic: [Pose2D] + PlanHeader, name = "plan", history = 1, buffer = 2,
+    validate = validate::validate_plan
 }
 
-/// `goal`: where to go, from the launcher or any tool.
-#[derive(Debug)]
-pub struct GoalTopic;
-impl Topic for GoalTopic {
-    const NAME: &'static str = "goal";
-    const HISTORY: usize = 1;
-    const BUFFER: usize = 4;
-}
-impl FixedTopic for GoalTopic {
-    type Payload = Goal;
+fixed_topic! {
+    /// `goal`: where to go, from the launcher or any tool.
+    pub GoalTopic: Goal, name = "goal", history = 1, buffer = 4
 }
 
-/// `odom`: pose and velocity, from the base, once per tick.
-#[derive(Debug)]
-pub struct OdomTopic;
-impl Topic for OdomTopic {
-    const NAME: &'static str = "odom";
-    const HISTORY: usize = 0;
-    const BUFFER: usize = 4;
-}
-impl FixedTopic for OdomTopic {
-    type Payload = Odometry;
+fixed_topic! {
+    /// `odom`: pose and velocity, from the base, once per tick.
+    pub OdomTopic: Odometry, name = "odom", history = 0, buffer = 4
 }
 
-/// `cmd_vel`: the velocity command, from local-planner, one per odometry message.
-#[derive(Debug)]
-pub struct CmdVelTopic;
-impl Topic for CmdVelTopic {
-    const NAME: &'static str = "cmd_vel";
-    const HISTORY: usize = 0;
-    const BUFFER: usize = 4;
-}
-impl FixedTopic for CmdVelTopic {
-    type Payload = CmdVel;
+fixed_topic! {
+    /// `cmd_vel`: the velocity command, from local-planner, one per odometry message.
+    pub CmdVelTopic: CmdVel, name = "cmd_vel", history = 0, buffer = 4
 }
 
-/// `status`: per-process state and events, for the launcher.
-#[derive(Debug)]
-pub struct StatusTopic;
-impl Topic for StatusTopic {
-    const NAME: &'static str = "status";
-    const HISTORY: usize = 0;
-    // Several processes report at start-up at once; the launcher must see every `ready`.
-    const BUFFER: usize = 64;
-}
-impl FixedTopic for StatusTopic {
-    type Payload = Status;
+fixed_topic! {
+    /// `status`: per-process state and events, for the launcher. Several processes report at
+    /// start-up at once, and the launcher must see every `ready`: a deep buffer.
+    pub StatusTopic: Status, name = "status", history = 0, buffer = 64
 }
 
-/// `truth`: a simulated base's ground truth, for the launcher's report.
-#[derive(Debug)]
-pub struct TruthTopic;
-impl Topic for TruthTopic {
-    const NAME: &'static str = "truth";
-    const HISTORY: usize = 0;
-    const BUFFER: usize = 4;
-}
-impl FixedTopic for TruthTopic {
-    type Payload = SimTruth;
+fixed_topic! {
+    /// `truth`: a simulated base's ground truth, for the launcher's report.
+    pub TruthTopic: SimTruth, name = "truth", history = 0, buffer = 4
 }
 
 /// The names of all topics, for `topic list` and `topic echo`.

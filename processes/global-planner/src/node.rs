@@ -131,24 +131,9 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
                 s.pending = true;
             }
         }
-        rejections.update(
-            "map",
-            map_sub.rejected(),
-            map_sub.take_rejection(),
-            &status_pub,
-        );
-        rejections.update(
-            "goal",
-            goal_sub.rejected(),
-            goal_sub.take_rejection(),
-            &status_pub,
-        );
-        rejections.update(
-            "odom",
-            odom_sub.rejected(),
-            odom_sub.take_rejection(),
-            &status_pub,
-        );
+        rejections.check("map", &map_sub, &status_pub);
+        rejections.check("goal", &goal_sub, &status_pub);
+        rejections.check("odom", &odom_sub, &status_pub);
         if s.pending && s.planner.is_some() && s.pose.is_some() {
             s.pending = false;
             s.last_replan = Some(s.robot_time_ns);

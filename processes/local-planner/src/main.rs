@@ -226,30 +226,10 @@ fn run(args: Args) -> anyhow::Result<i32> {
             );
             scan_stamp = Some(h.stamp_ns);
         }
-        rejections.update(
-            "map",
-            map_sub.rejected(),
-            map_sub.take_rejection(),
-            &status_pub,
-        );
-        rejections.update(
-            "plan",
-            plan_sub.rejected(),
-            plan_sub.take_rejection(),
-            &status_pub,
-        );
-        rejections.update(
-            "scan",
-            scan_sub.rejected(),
-            scan_sub.take_rejection(),
-            &status_pub,
-        );
-        rejections.update(
-            "odom",
-            odom_sub.rejected(),
-            odom_sub.take_rejection(),
-            &status_pub,
-        );
+        rejections.check("map", &map_sub, &status_pub);
+        rejections.check("plan", &plan_sub, &status_pub);
+        rejections.check("scan", &scan_sub, &status_pub);
+        rejections.check("odom", &odom_sub, &status_pub);
         let Some(odom) = odom_sample else {
             continue;
         };

@@ -270,12 +270,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
                 handle(&c);
             }
         }
-        rejections.update(
-            "cmd_vel",
-            cmd_sub.rejected(),
-            cmd_sub.take_rejection(),
-            &status_pub,
-        );
+        rejections.check("cmd_vel", &cmd_sub, &status_pub);
         if args.clock == Clock::Realtime && !answered {
             missed += 1;
         }

@@ -40,7 +40,7 @@ const DIR: &str = "/dev/shm";
 const SLOTS: usize = crate::topics::MAX_SUBSCRIBERS;
 /// How long a lease lasts unless renewed \[ns\]: a poller stopped longer (preempted, stopped,
 /// dead) is notified again.
-pub(crate) const LEASE_NS: u64 = 1_000_000;
+const LEASE_NS: u64 = 1_000_000;
 const MAP_LEN: usize = 4096;
 
 /// One subscriber's slot: its process, and until when it is polling (monotonic ns; 0: not).
@@ -303,6 +303,64 @@ impl Drop for Pollers {
         }
         // SAFETY: unmapping our own mapping once.
         unsafe { libc::munmap(self.page as *mut libc::c_void, MAP_LEN) };
+    }
+}
+
+/// A subscriber's claimed slot in its service's [`Pollers`], given back on drop.
+#[derive(Debug)]
+pub(crate) struct PollSlot {
+    pollers: Pollers,
+    slot: usize,
+}
+
+impl PollSlot {
+    /// Claims a slot of `pollers` for this subscriber; `None` when all are held (it is then
+    /// always notified).
+    pub(crate) fn claim(pollers: Pollers) -> Option<Self> {
+        let slot = pollers.claim()?;
+        Some(PollSlot { pollers, slot })
+    }
+
+    /// Publishers may skip this subscriber until it ends the lease (it only samples).
+    pub(crate) fn hold_lease_forever(&self) {
+        self.pollers.renew(self.slot, u64::MAX);
+    }
+
+    /// Notify this subscriber again; look for samples once more before sleeping.
+    pub(crate) fn end_lease(&self) {
+        self.pollers.end(self.slot);
+    }
+}
+
+impl Drop for PollSlot {
+    fn drop(&mut self) {
+        self.pollers.release(self.slot);
+    }
+}
+
+/// Holds a subscriber's polling lease while alive; dropping it ends the lease (with the fence
+/// after which the caller must look for samples once more before sleeping).
+pub(crate) struct PollLease<'a>(Option<&'a PollSlot>);
+
+impl<'a> PollLease<'a> {
+    /// A lease on `slot` (none without a slot), not yet held: [`PollLease::renew`] takes it.
+    pub(crate) fn new(slot: Option<&'a PollSlot>) -> Self {
+        PollLease(slot)
+    }
+
+    /// Holds the lease for [`LEASE_NS`] from `now_ns`.
+    pub(crate) fn renew(&self, now_ns: u64) {
+        if let Some(s) = self.0 {
+            s.pollers.renew(s.slot, now_ns + LEASE_NS);
+        }
+    }
+}
+
+impl Drop for PollLease<'_> {
+    fn drop(&mut self) {
+        if let Some(s) = self.0 {
+            s.end_lease();
+        }
     }
 }
 

@@ -1,0 +1,264 @@
+//! [`Node`]: one process's handle on the stack's IPC, and the one place where services are
+//! opened, each with its topic's quality of service.
+
+use super::error::{create_err, send_err};
+use super::publisher::{Announcer, Publisher, SlicePublisher};
+use super::subscriber::{SliceSubscriber, Subscriber, Wakeup};
+use super::{IpcError, Svc};
+use crate::topics::{self, FixedTopic, SliceTopic, Topic};
+use core::fmt::Debug;
+use core::time::Duration;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::*;
+use iceoryx2::service::builder::publish_subscribe::Builder as PubSubBuilder;
+
+type EventFactory = iceoryx2::service::port_factory::event::PortFactory<Svc>;
+
+/// Sets iceoryx2's log level once: `IOX2_LOG_LEVEL` when set, otherwise `Error`, so a normal
+/// run does not print the "no config file" warning.
+pub fn quiet_iceoryx2_logs() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| set_log_level_from_env_or(LogLevel::Error));
+}
+
+/// Runs `f` until it succeeds, a few hundred milliseconds at most.
+///
+/// Two processes may open the same service at the same moment; iceoryx2 then reports the
+/// service as being created or not yet initialised. Such a failure passes within milliseconds.
+fn retry<R, E: Debug>(mut f: impl FnMut() -> Result<R, E>) -> Result<R, E> {
+    const ATTEMPTS: u32 = 50;
+    const PAUSE: Duration = Duration::from_millis(10);
+    let mut attempt = 0;
+    loop {
+        match f() {
+            Ok(r) => return Ok(r),
+            Err(e) if attempt + 1 >= ATTEMPTS => return Err(e),
+            Err(_) => {
+                attempt += 1;
+                std::thread::sleep(PAUSE);
+            }
+        }
+    }
+}
+
+/// The quality of service of topic `T`, the same for publishers and subscribers (iceoryx2
+/// refuses to open a service with settings other than its creator's).
+fn with_qos<T: Topic, P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend>(
+    builder: PubSubBuilder<P, H, Svc>,
+) -> PubSubBuilder<P, H, Svc> {
+    builder
+        .history_size(T::HISTORY)
+        .subscriber_max_buffer_size(T::BUFFER)
+        .subscriber_max_borrowed_samples(topics::MAX_BORROWED)
+        .max_publishers(topics::MAX_PUBLISHERS)
+        .max_subscribers(topics::MAX_SUBSCRIBERS)
+        .max_nodes(topics::MAX_NODES)
+        .enable_safe_overflow(true)
+}
+
+/// One process's handle on the stack's IPC: an iceoryx2 node in a namespace.
+#[derive(Debug)]
+pub struct Node {
+    node: iceoryx2::node::Node<Svc>,
+    namespace: String,
+}
+
+impl Node {
+    /// Creates the node `name@namespace`, installs the SIGINT/SIGTERM handler that
+    /// [`Node::termination_requested`] reads, and removes the resources of dead nodes (so a
+    /// restart after `kill -9` never trips over stale shared memory).
+    pub fn new(namespace: &str, name: &str) -> Result<Self, IpcError> {
+        topics::check_namespace(namespace)?;
+        quiet_iceoryx2_logs();
+        let full = format!("{name}@{namespace}");
+        let node_name = NodeName::new(&full).map_err(|e| create_err("node", &full, e))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+            .create::<Svc>()
+            .map_err(|e| create_err("node", &full, e))?;
+        // installs the handler now
+        let _ = Self::termination_requested();
+        // the adaptive waiter sleeps until just before a message is due
+        super::timer::without_timer_slack();
+        node.try_cleanup_dead_nodes();
+        super::pollers::sweep();
+        Ok(Self {
+            node,
+            namespace: namespace.to_string(),
+        })
+    }
+
+    /// The namespace this node's topics live in.
+    pub fn namespace(&self) -> &str {
+        &self.namespace
+    }
+
+    /// True once SIGINT or SIGTERM was received, and from then on (iceoryx2's own query
+    /// forgets the signal once read; this one remembers it).
+    pub fn termination_requested() -> bool {
+        static REQUESTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+        use std::sync::atomic::Ordering::Relaxed;
+        if REQUESTED.load(Relaxed) {
+            return true;
+        }
+        if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+            REQUESTED.store(true, Relaxed);
+            return true;
+        }
+        false
+    }
+
+    /// A publisher of a fixed-size topic.
+    pub fn publisher<T: FixedTopic>(&self) -> Result<Publisher<T>, IpcError> {
+        let (name, service) = self.service_name(T::NAME)?;
+        let factory = retry(|| {
+            with_qos::<T, _, _>(
+                self.node
+                    .service_builder(&service)
+                    .publish_subscribe::<T::Payload>(),
+            )
+            .open_or_create()
+        })
+        .map_err(|e| create_err("service", &name, e))?;
+        let port = factory
+            .publisher_builder()
+            .create()
+            .map_err(|e| create_err("publisher", &name, e))?;
+        Ok(Publisher::new(port, factory, self.announcer::<T>(&name)?))
+    }
+
+    /// A subscriber of a fixed-size topic.
+    pub fn subscriber<T: FixedTopic>(&self) -> Result<Subscriber<T>, IpcError> {
+        let (name, service) = self.service_name(T::NAME)?;
+        let factory = retry(|| {
+            with_qos::<T, _, _>(
+                self.node
+                    .service_builder(&service)
+                    .publish_subscribe::<T::Payload>(),
+            )
+            .open_or_create()
+        })
+        .map_err(|e| create_err("service", &name, e))?;
+        // the wake-up (and its polling slot) exists before the port: see `pollers.rs`
+        let wakeup = Wakeup::new(self.listener(&name)?, &name);
+        let port = factory
+            .subscriber_builder()
+            .buffer_size(T::BUFFER)
+            .create()
+            .map_err(|e| create_err("subscriber", &name, e))?;
+        self.announce_join::<T>()?;
+        Ok(Subscriber::new(port, wakeup))
+    }
+
+    /// A publisher of a slice topic. `initial_max_len` sizes the first shared memory segment;
+    /// longer slices get a larger one (power-of-two growth), so any length can be sent.
+    pub fn slice_publisher<T: SliceTopic>(
+        &self,
+        initial_max_len: usize,
+    ) -> Result<SlicePublisher<T>, IpcError> {
+        let (name, service) = self.service_name(T::NAME)?;
+        let factory = retry(|| {
+            with_qos::<T, _, _>(
+                self.node
+                    .service_builder(&service)
+                    .publish_subscribe::<[T::Element]>()
+                    .user_header::<T::Header>(),
+            )
+            .open_or_create()
+        })
+        .map_err(|e| create_err("service", &name, e))?;
+        let port = factory
+            .publisher_builder()
+            .initial_max_slice_len(initial_max_len.max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| create_err("publisher", &name, e))?;
+        Ok(SlicePublisher::new(
+            port,
+            factory,
+            self.announcer::<T>(&name)?,
+        ))
+    }
+
+    /// A subscriber of a slice topic.
+    pub fn slice_subscriber<T: SliceTopic>(&self) -> Result<SliceSubscriber<T>, IpcError> {
+        let (name, service) = self.service_name(T::NAME)?;
+        let factory = retry(|| {
+            with_qos::<T, _, _>(
+                self.node
+                    .service_builder(&service)
+                    .publish_subscribe::<[T::Element]>()
+                    .user_header::<T::Header>(),
+            )
+            .open_or_create()
+        })
+        .map_err(|e| create_err("service", &name, e))?;
+        let wakeup = Wakeup::new(self.listener(&name)?, &name);
+        let port = factory
+            .subscriber_builder()
+            .buffer_size(T::BUFFER)
+            .create()
+            .map_err(|e| create_err("subscriber", &name, e))?;
+        self.announce_join::<T>()?;
+        Ok(SliceSubscriber::new(port, wakeup))
+    }
+
+    fn service_name(&self, topic: &str) -> Result<(String, ServiceName), IpcError> {
+        let name = topics::service_name(&self.namespace, topic);
+        let service = ServiceName::new(&name).map_err(|e| create_err("service name", &name, e))?;
+        Ok((name, service))
+    }
+
+    /// The event service of a topic (or of its `joins`), sized for the stack.
+    fn event(&self, name: &str) -> Result<EventFactory, IpcError> {
+        let service = ServiceName::new(name).map_err(|e| create_err("service name", name, e))?;
+        retry(|| {
+            self.node
+                .service_builder(&service)
+                .event()
+                .max_nodes(topics::MAX_NODES)
+                .max_listeners(topics::MAX_SUBSCRIBERS + 1)
+                .max_notifiers(topics::MAX_PUBLISHERS + topics::MAX_SUBSCRIBERS)
+                .open_or_create()
+        })
+        .map_err(|e| create_err("event service", name, e))
+    }
+
+    fn listener(&self, name: &str) -> Result<Listener<Svc>, IpcError> {
+        self.event(name)?
+            .listener_builder()
+            .create()
+            .map_err(|e| create_err("listener", name, e))
+    }
+
+    fn notifier(&self, name: &str) -> Result<iceoryx2::port::notifier::Notifier<Svc>, IpcError> {
+        self.event(name)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| create_err("notifier", name, e))
+    }
+
+    /// The notifier of topic `T`'s data, and for a history topic the listener on which late
+    /// joiners announce themselves.
+    fn announcer<T: Topic>(&self, name: &str) -> Result<Announcer, IpcError> {
+        let joins = if T::HISTORY > 0 {
+            Some(self.listener(&topics::joins_service_name(&self.namespace, T::NAME))?)
+        } else {
+            None
+        };
+        Ok(Announcer::new(self.notifier(name)?, joins, name))
+    }
+
+    /// Tells the publisher of a history topic that a subscriber joined.
+    fn announce_join<T: Topic>(&self) -> Result<(), IpcError> {
+        if T::HISTORY == 0 {
+            return Ok(());
+        }
+        let name = topics::joins_service_name(&self.namespace, T::NAME);
+        self.notifier(&name)?
+            .notify()
+            .map_err(|e| send_err(&name, e))?;
+        Ok(())
+    }
+}
