@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# A/B test of two versions of the A* engine (src/astar.rs) in one process: the host this was
-# written on slowed whole runs by up to a third from minute to minute, so runs of two
-# binaries one after the other could not resolve a few percent. Here both versions take turns
+# A/B test of two versions of the A* engine (src/astar/) in one process: a shared host can
+# slow whole runs by a third from minute to minute, so runs of two binaries one after the
+# other cannot resolve a few percent. Here both versions take turns
 # on chunks of 8 problems; functions are aligned to 64 bytes so that where the linker puts
 # each copy does not matter much (two identical copies: b/a 1.004-1.015). Repeat runs agree
 # to 1-2 %, so read a difference below 2 % as none; swap REV_A and REV_B to check one.
@@ -18,13 +18,23 @@ here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../../.." && pwd)
 crate=${AB_DIR:-${TMPDIR:-/tmp}/zeronav-ab}
 mkdir -p "$crate/src"
-version() { # REV DEST: that revision's astar.rs as a module of the test crate
-    if [ "$1" = work ]; then cat "$repo/processes/global-planner/src/astar.rs"
-    else git -C "$repo" show "$1:processes/global-planner/src/astar.rs"; fi |
-        sed 's/crate::/global_planner::/g' > "$2"
+src=processes/global-planner/src
+version() { # REV NAME: that revision's A* engine as module NAME of the test crate
+    local out="$crate/src/$2"
+    rm -rf "$out" "$out.rs"
+    if [ "$1" = work ]; then
+        if [ -d "$repo/$src/astar" ]; then cp -r "$repo/$src/astar" "$out"
+        else cp "$repo/$src/astar.rs" "$out.rs"; fi
+    elif git -C "$repo" cat-file -e "$1:$src/astar/mod.rs" 2>/dev/null; then
+        mkdir -p "$out"
+        git -C "$repo" archive "$1" "$src/astar" | tar -x -C "$out" --strip-components=4
+    else
+        git -C "$repo" show "$1:$src/astar.rs" > "$out.rs"
+    fi
+    find "$crate/src" -path "$out*" -name '*.rs' -exec sed -i 's/crate::/global_planner::/g' {} +
 }
-version "$1" "$crate/src/va.rs"
-version "$2" "$crate/src/vb.rs"
+version "$1" va
+version "$2" vb
 cp "$here/main.rs" "$crate/src/main.rs"
 cat > "$crate/Cargo.toml" <<TOML
 [package]

@@ -1,10 +1,9 @@
-//! Two versions of `astar.rs` (`va.rs`, `vb.rs`) in one process, run in turn on chunks of 8
-//! problems of a MovingAI scenario, so that the host's slow stretches fall on both alike.
-//! Built and run by `ab.sh`; not part of the workspace.
+//! Two versions of the A* engine (modules `va` and `vb`: `astar/` or, for older revisions,
+//! `astar.rs`) in one process, run in turn on chunks of 8 problems of a MovingAI scenario, so
+//! that the host's slow stretches fall on both alike. Built and run by `ab.sh`; not part of
+//! the workspace.
 #![allow(dead_code)]
-#[path = "va.rs"]
 mod va;
-#[path = "vb.rs"]
 mod vb;
 
 use global_planner::{config::Algorithm, costmap::Costmap, GlobalPlannerConfig};
