@@ -4,7 +4,7 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|text: &str| {
-    let Ok(scenario) = sim_base::Scenario::parse(text) else {
+    let Ok(scenario) = sim_base::Scenario::parse(text, std::path::Path::new("scenario.toml")) else {
         return;
     };
     for o in &scenario.obstacles {

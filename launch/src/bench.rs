@@ -630,8 +630,7 @@ fn stack(launch_dir: &Path, ticks: u64, rate: f64, realtime: bool) -> anyhow::Re
         quiet: true,
         ..Overrides::default()
     };
-    let mut lf = crate::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))
-        .map_err(anyhow::Error::msg)?;
+    let mut lf = crate::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))?;
     lf.rate = rate;
     if realtime {
         let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());

@@ -84,9 +84,8 @@ fn verdict(holds: bool) -> &'static str {
 /// Runs the experiment, writes `out/results.json` and one SVG per run, returns the tables.
 pub fn paper(launch_dir: &Path, out: &Path) -> anyhow::Result<String> {
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
-    let base = LaunchFile::load(&launch_dir.join("paper.toml")).map_err(anyhow::Error::msg)?;
-    let dynamic =
-        LaunchFile::load(&launch_dir.join("paper-dynamic.toml")).map_err(anyhow::Error::msg)?;
+    let base = LaunchFile::load(&launch_dir.join("paper.toml"))?;
+    let dynamic = LaunchFile::load(&launch_dir.join("paper-dynamic.toml"))?;
     let traditional = plan_metrics(&["--planner", "traditional"])?;
     let improved_raw = plan_metrics(&["--no-optimize"])?;
     let improved = plan_metrics(&[])?;

@@ -4,6 +4,7 @@
 use global_planner::GlobalPlannerConfig;
 use local_planner::LocalPlannerConfig;
 use serde::{Deserialize, Serialize};
+use shared_types::config::{self, ConfigError, LoadError};
 use sim_base::{BaseConfig, LaserConfig, ObstacleSpec};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -200,9 +201,11 @@ impl ProcessSpec {
 
 impl LaunchFile {
     /// Parses a launch file's text; `path` names it in errors and anchors relative map paths.
-    pub fn parse(text: &str, path: &Path) -> Result<Self, String> {
-        let mut f: LaunchFile =
-            toml::from_str(text).map_err(|e| format!("{}: {e}", path.display()))?;
+    pub fn parse(text: &str, path: &Path) -> Result<Self, LoadError> {
+        let mut f: LaunchFile = toml::from_str(text).map_err(|e| LoadError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
         // a relative map file is relative to the launch file
         if map_server::builtin(&f.map).is_none() && Path::new(&f.map).is_relative() {
             let beside = path.parent().unwrap_or(Path::new("")).join(&f.map);
@@ -214,15 +217,19 @@ impl LaunchFile {
         f.processes = default_processes();
         f.processes.extend(given);
         f.apply_robot();
-        f.validate()
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+        f.validate().map_err(|source| LoadError::Invalid {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Ok(f)
     }
 
     /// Reads and parses a launch file.
-    pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    pub fn load(path: &Path) -> Result<Self, LoadError> {
+        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::parse(&text, path)
     }
 
@@ -238,70 +245,70 @@ impl LaunchFile {
     }
 
     /// Checks the values; the error names the field.
-    pub fn validate(&self) -> Result<(), String> {
-        for (field, v) in [
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        config::positive(&[
             ("time_scale", self.time_scale),
             ("rate", self.rate),
             ("time_limit_s", self.time_limit_s),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{field} must be > 0, got {v}"));
-            }
-        }
-        if !(self.robot.radius.is_finite() && self.robot.radius >= 0.0) {
-            return Err(format!(
-                "robot.radius must be >= 0, got {}",
-                self.robot.radius
-            ));
-        }
+        ])?;
+        config::non_negative(&[("robot.radius", self.robot.radius)])?;
         for role in self.processes.keys() {
             if !ROLES.contains(&role.as_str()) {
-                return Err(format!(
-                    "processes.{role}: unknown process (the roles are {})",
-                    ROLES.join(", ")
+                return Err(ConfigError::invalid(
+                    &format!("processes.{role}"),
+                    format!("unknown process (the roles are {})", ROLES.join(", ")),
                 ));
             }
         }
         for role in ROLES {
             if !self.processes.contains_key(role) {
-                return Err(format!("processes.{role} is missing"));
+                return Err(ConfigError::invalid(
+                    &format!("processes.{role}"),
+                    "missing",
+                ));
             }
         }
         for (role, p) in &self.processes {
             if p.realtime_priority > 99 {
-                return Err(format!(
-                    "processes.{role}.realtime_priority must be 0-99, got {}",
-                    p.realtime_priority
+                return Err(ConfigError::out_of_range(
+                    &format!("processes.{role}.realtime_priority"),
+                    "0-99",
+                    p.realtime_priority,
                 ));
             }
             if let Some(cpu) = p.cpus.iter().find(|&&c| c >= libc::CPU_SETSIZE as usize) {
-                return Err(format!(
-                    "processes.{role}.cpus: {cpu} is beyond the {} CPUs Linux can name",
-                    libc::CPU_SETSIZE
+                return Err(ConfigError::invalid(
+                    &format!("processes.{role}.cpus"),
+                    format!(
+                        "{cpu} is beyond the {} CPUs Linux can name",
+                        libc::CPU_SETSIZE
+                    ),
                 ));
             }
         }
         if !self.namespace.is_empty() {
-            shared_types::topics::check_namespace(&self.namespace).map_err(|e| e.to_string())?;
+            shared_types::topics::check_namespace(&self.namespace)
+                .map_err(|e| ConfigError::invalid("namespace", e.to_string()))?;
         }
         self.global_planner
             .validate()
-            .map_err(|e| format!("global_planner: {e}"))?;
+            .map_err(|e| e.within("global_planner"))?;
         self.local_planner
             .validate()
-            .map_err(|e| format!("local_planner: {e}"))?;
+            .map_err(|e| e.within("local_planner"))?;
+        self.base.validate().map_err(|e| e.within("base"))?;
+        self.laser.validate().map_err(|e| e.within("laser"))?;
         for (i, o) in self.scenario.obstacles.iter().enumerate() {
             o.validate()
-                .map_err(|e| format!("scenario.obstacles[{i}]: {e}"))?;
+                .map_err(|e| e.within(&format!("scenario.obstacles[{i}]")))?;
         }
-        if !self
-            .scenario
-            .start
-            .iter()
-            .chain(&self.scenario.goal)
-            .all(|v| v.is_finite())
-        {
-            return Err("scenario.start and scenario.goal must be finite".into());
+        for (field, p) in [
+            ("scenario.start", &self.scenario.start[..]),
+            ("scenario.goal", &self.scenario.goal[..]),
+        ] {
+            if !p.iter().all(|v| v.is_finite()) {
+                return Err(ConfigError::out_of_range(field, "finite", format!("{p:?}")));
+            }
         }
         Ok(())
     }
@@ -373,19 +380,22 @@ mod tests {
     #[test]
     fn unknown_keys_name_the_key_and_the_file() {
         let e = LaunchFile::parse(&format!("{MINIMAL}colour = 3\n"), Path::new("bad.toml"))
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("bad.toml") && e.contains("colour"), "{e}");
         let e = LaunchFile::parse(
             &format!("{MINIMAL}[local_planner]\nalpah = 0.3\n"),
             Path::new("bad.toml"),
         )
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("alpah"), "{e}");
         let e = LaunchFile::parse(
             &format!("{MINIMAL}[processes.planner]\ncommand = \"x\"\n"),
             Path::new("bad.toml"),
         )
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("processes.planner"), "{e}");
     }
 
@@ -414,7 +424,9 @@ mod tests {
             ("cpus = [4096]", "processes.base.cpus"),
         ] {
             let text = format!("{MINIMAL}[processes.base]\ncommand = \"sim-base\"\n{bad}\n");
-            let e = LaunchFile::parse(&text, Path::new("rt.toml")).unwrap_err();
+            let e = LaunchFile::parse(&text, Path::new("rt.toml"))
+                .unwrap_err()
+                .to_string();
             assert!(e.contains(field), "{e}");
         }
     }

@@ -222,7 +222,7 @@ pub struct RunResult {
 
 /// Runs a launch file to its end.
 pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<RunResult> {
-    let mut lf = LaunchFile::load(file).map_err(anyhow::Error::msg)?;
+    let mut lf = LaunchFile::load(file)?;
     if let Some(c) = overrides.clock {
         lf.clock = c;
     }
@@ -244,9 +244,7 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
     if let Some(ns) = &overrides.namespace {
         lf.namespace = ns.clone();
     }
-    lf.validate()
-        .map_err(anyhow::Error::msg)
-        .with_context(|| file.display().to_string())?;
+    lf.validate().with_context(|| file.display().to_string())?;
     for (p, _) in &overrides.kills {
         if !ROLES.contains(&p.as_str()) {
             bail!(

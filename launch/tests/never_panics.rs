@@ -26,7 +26,7 @@ proptest! {
     #[test]
     fn scenarios(bytes in proptest::collection::vec(any::<u8>(), 0..300), at in 0usize..200, junk in proptest::collection::vec(any::<u8>(), 0..10)) {
         let valid = "[[obstacles]]\nshape = \"circle\"\nradius = 0.3\nstart = [11.0, 7.0]\nwaypoints = [[6.0, 4.5]]\nspeed = 0.4\n";
-        let _ = sim_base::Scenario::parse(&String::from_utf8_lossy(&bytes));
-        let _ = sim_base::Scenario::parse(&String::from_utf8_lossy(&mutate(valid.as_bytes(), at, &junk)));
+        let _ = sim_base::Scenario::parse(&String::from_utf8_lossy(&bytes), std::path::Path::new("s.toml"));
+        let _ = sim_base::Scenario::parse(&String::from_utf8_lossy(&mutate(valid.as_bytes(), at, &junk)), std::path::Path::new("s.toml"));
     }
 }

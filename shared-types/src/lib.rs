@@ -9,6 +9,8 @@
 //! - [`ipc`]: typed publishers and subscribers over iceoryx2, paired with event notification
 //!   so a process sleeps until data arrives.
 //! - [`clock`]: the system-wide monotonic clock the stamps come from.
+//! - [`config`]: the checks and the loading every component's configuration shares.
+//! - [`cli`]: what every binary does alike (logging, exit codes, reporting refusals).
 //!
 //! Design decision: nothing else in the tree calls iceoryx2. The process libraries are pure
 //! (no IPC), their binaries wire them to this crate, and a change of transport stays here.
@@ -31,6 +33,7 @@
 
 pub mod cli;
 pub mod clock;
+pub mod config;
 pub mod ipc;
 pub mod messages;
 pub mod topics;

@@ -1,7 +1,8 @@
 //! The global planner's parameters, one struct, loadable from a launch file's
-//! `[global_planner]` table. Defaults follow the paper (Sec. II) and PAPER-NOTES.
+//! `[global_planner]` table. Defaults follow the paper (Sec. II) and `docs/paper-notes.md`.
 
 use serde::{Deserialize, Serialize};
+use shared_types::config::{self, ConfigError, Configuration};
 
 /// Which search runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -13,15 +14,18 @@ pub enum Algorithm {
     Improved,
 }
 
+/// A planner name that is neither `traditional` nor `improved`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("planner must be traditional or improved, got {0:?}")]
+pub struct UnknownAlgorithm(pub String);
+
 impl std::str::FromStr for Algorithm {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownAlgorithm;
+    fn from_str(s: &str) -> Result<Self, UnknownAlgorithm> {
         match s {
             "traditional" => Ok(Self::Traditional),
             "improved" => Ok(Self::Improved),
-            _ => Err(format!(
-                "planner must be traditional or improved, got {s:?}"
-            )),
+            _ => Err(UnknownAlgorithm(s.to_string())),
         }
     }
 }
@@ -91,32 +95,28 @@ impl GlobalPlannerConfig {
     }
 
     /// Checks every value; the error names the field and the value.
-    pub fn validate(&self) -> Result<(), String> {
-        let non_negative = [
-            ("length_weight", self.length_weight),
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        config::positive(&[("length_weight", self.length_weight)])?;
+        config::non_negative(&[
             ("heuristic_weight", self.heuristic_weight),
             ("safety_weight", self.safety_weight),
             ("safety_window_m", self.safety_window_m),
             ("safety_threshold_m", self.safety_threshold_m),
             ("inflation_radius_m", self.inflation_radius_m),
-        ];
-        for (field, v) in non_negative {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{field} must be a finite number >= 0, got {v}"));
-            }
-        }
-        if self.length_weight <= 0.0 {
-            return Err(format!(
-                "length_weight must be > 0, got {}",
-                self.length_weight
-            ));
-        }
+        ])?;
         if !(0..=100).contains(&self.occupied_threshold) {
-            return Err(format!(
-                "occupied_threshold must be within 0..=100, got {}",
-                self.occupied_threshold
+            return Err(ConfigError::out_of_range(
+                "occupied_threshold",
+                "within 0..=100",
+                self.occupied_threshold,
             ));
         }
         Ok(())
+    }
+}
+
+impl Configuration for GlobalPlannerConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        GlobalPlannerConfig::validate(self)
     }
 }

@@ -40,7 +40,7 @@ use map_server::OccupancyGrid;
 pub enum PlanError {
     /// A configuration value is out of range.
     #[error("invalid global planner configuration: {0}")]
-    InvalidConfig(String),
+    InvalidConfig(shared_types::config::ConfigError),
     /// The start lies outside the map.
     #[error("start ({x}, {y}) is outside the map")]
     StartOutsideMap {

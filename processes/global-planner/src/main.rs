@@ -3,7 +3,7 @@
 
 mod node;
 
-use anyhow::{bail, Context};
+use anyhow::bail;
 use clap::{Parser, Subcommand};
 use global_planner::{
     Algorithm, GlobalPlannerConfig, PathMetrics, Plan, PlanError, Planner, Point,
@@ -135,7 +135,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
     match args.command {
         None => {
             let config = match &args.config {
-                Some(path) => load_config(path)?,
+                Some(path) => shared_types::config::load(path)?,
                 None => GlobalPlannerConfig::default(),
             };
             node::run(&args.namespace, config)?;
@@ -164,18 +164,6 @@ fn run(args: Args) -> anyhow::Result<i32> {
             inflation,
         }) => compare(&map, &start, &goal, inflation),
     }
-}
-
-/// Reads a planner configuration file (TOML, unknown keys are errors).
-pub fn load_config(path: &std::path::Path) -> anyhow::Result<GlobalPlannerConfig> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
-    let config: GlobalPlannerConfig =
-        toml::from_str(&text).with_context(|| format!("{}", path.display()))?;
-    config
-        .validate()
-        .map_err(anyhow::Error::msg)
-        .with_context(|| format!("{}", path.display()))?;
-    Ok(config)
 }
 
 fn point(text: &str, what: &str) -> anyhow::Result<Point> {

@@ -38,7 +38,7 @@ struct State {
 
 /// Runs until SIGINT/SIGTERM.
 pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
-    config.validate().map_err(anyhow::Error::msg)?;
+    config.validate()?;
     let node = Node::new(namespace, "global-planner").context("starting global-planner")?;
     let map_sub = node.slice_subscriber::<MapTopic>()?;
     let goal_sub = node.subscriber::<GoalTopic>()?;

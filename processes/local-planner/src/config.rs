@@ -2,8 +2,9 @@
 //! `[local_planner]` table. Defaults from the paper's Tables III and IV.
 
 use serde::{Deserialize, Serialize};
+use shared_types::config::{self, ConfigError, Configuration};
 
-/// Which DWA runs (PAPER-NOTES, "Fusion").
+/// Which DWA runs (`docs/paper-notes.md`, "Fusion").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Variant {
@@ -131,8 +132,8 @@ impl Default for LocalPlannerConfig {
 
 impl LocalPlannerConfig {
     /// Checks every value; the error names the field and the value.
-    pub fn validate(&self) -> Result<(), String> {
-        let positive = [
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        config::positive(&[
             ("max_v", self.max_v),
             ("max_w", self.max_w),
             ("acc_v", self.acc_v),
@@ -148,13 +149,8 @@ impl LocalPlannerConfig {
             ("goal_tolerance", self.goal_tolerance),
             ("progress_time", self.progress_time),
             ("stale_timeout", self.stale_timeout),
-        ];
-        for (field, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{field} must be a finite number > 0, got {v}"));
-            }
-        }
-        let non_negative = [
+        ])?;
+        config::non_negative(&[
             ("min_v", self.min_v),
             ("max_vy", self.max_vy),
             ("alpha", self.alpha),
@@ -166,28 +162,27 @@ impl LocalPlannerConfig {
             ("obstacle_horizon", self.obstacle_horizon),
             ("clearance_memo_cell", self.clearance_memo_cell),
             ("progress_distance", self.progress_distance),
-        ];
-        for (field, v) in non_negative {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{field} must be a finite number >= 0, got {v}"));
-            }
-        }
+        ])?;
         if self.min_v > self.max_v {
-            return Err(format!(
-                "min_v {} must not exceed max_v {}",
-                self.min_v, self.max_v
+            return Err(ConfigError::invalid(
+                "min_v",
+                format!("{} must not exceed max_v {}", self.min_v, self.max_v),
             ));
         }
         if !(0.0..1.0).contains(&self.adaptive_gain) {
-            return Err(format!(
-                "adaptive_gain must be within [0, 1), got {}",
-                self.adaptive_gain
+            return Err(ConfigError::out_of_range(
+                "adaptive_gain",
+                "within [0, 1)",
+                self.adaptive_gain,
             ));
         }
         if self.sim_step > self.predict_time {
-            return Err(format!(
-                "sim_step {} must not exceed predict_time {}",
-                self.sim_step, self.predict_time
+            return Err(ConfigError::invalid(
+                "sim_step",
+                format!(
+                    "{} must not exceed predict_time {}",
+                    self.sim_step, self.predict_time
+                ),
             ));
         }
         Ok(())
@@ -199,5 +194,11 @@ impl LocalPlannerConfig {
         let nw = (2.0 * self.acc_w * self.control_period / self.w_resolution).floor() as usize + 2;
         let steps = (self.predict_time / self.sim_step).round() as usize;
         (nv * nw, steps)
+    }
+}
+
+impl Configuration for LocalPlannerConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        LocalPlannerConfig::validate(self)
     }
 }

@@ -239,7 +239,7 @@ pub struct LocalPlanner {
 
 impl LocalPlanner {
     /// A planner with `config` (validated) and no map, scan or path yet.
-    pub fn new(config: LocalPlannerConfig) -> Result<Self, String> {
+    pub fn new(config: LocalPlannerConfig) -> Result<Self, shared_types::config::ConfigError> {
         config.validate()?;
         let (n, _) = config.sizes();
         Ok(LocalPlanner {

@@ -71,17 +71,6 @@ fn main() {
     shared_types::cli::exit("local-planner", run(args));
 }
 
-fn load_config(path: &std::path::Path) -> anyhow::Result<LocalPlannerConfig> {
-    let text = std::fs::read_to_string(path).with_context(|| path.display().to_string())?;
-    let config: LocalPlannerConfig =
-        toml::from_str(&text).with_context(|| path.display().to_string())?;
-    config
-        .validate()
-        .map_err(anyhow::Error::msg)
-        .with_context(|| path.display().to_string())?;
-    Ok(config)
-}
-
 fn bench(map: &str, json: bool) -> anyhow::Result<i32> {
     use local_planner::bench::{setup, Size};
     let grid = map_server::load(map)?;
@@ -138,11 +127,11 @@ fn run(args: Args) -> anyhow::Result<i32> {
         return bench(map, *json);
     }
     let config = match &args.config {
-        Some(p) => load_config(p)?,
+        Some(p) => shared_types::config::load(p)?,
         None => LocalPlannerConfig::default(),
     };
     let stale_ns = (config.stale_timeout * 1e9) as u64;
-    let mut planner = LocalPlanner::new(config).map_err(anyhow::Error::msg)?;
+    let mut planner = LocalPlanner::new(config)?;
     let node = Node::new(&args.namespace, "local-planner").context("starting local-planner")?;
     let map_sub = node.slice_subscriber::<MapTopic>()?;
     let plan_sub = node.slice_subscriber::<PlanTopic>()?;

@@ -4,6 +4,7 @@
 //! collision detection of its circular footprint.
 
 use serde::{Deserialize, Serialize};
+use shared_types::config::{self, ConfigError};
 use shared_types::messages::{Pose2D, Twist2D};
 
 /// The base's parameters.
@@ -39,6 +40,21 @@ impl Default for BaseConfig {
             cmd_timeout: 0.5,
             robot_radius: 0.2,
         }
+    }
+}
+
+impl BaseConfig {
+    /// Checks every value; the error names the field and the value.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        config::positive(&[
+            ("max_v", self.max_v),
+            ("max_w", self.max_w),
+            ("acc_v", self.acc_v),
+            ("acc_w", self.acc_w),
+            ("emergency_decel", self.emergency_decel),
+            ("cmd_timeout", self.cmd_timeout),
+        ])?;
+        config::non_negative(&[("robot_radius", self.robot_radius)])
     }
 }
 

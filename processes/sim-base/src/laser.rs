@@ -4,6 +4,7 @@
 
 use crate::world::{Shape, World};
 use serde::{Deserialize, Serialize};
+use shared_types::config::{self, ConfigError};
 
 /// The laser's parameters (defaults as a common 360-degree lidar).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,6 +38,39 @@ impl Default for LaserConfig {
 }
 
 impl LaserConfig {
+    /// Checks every value; the error names the field and the value.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.beams == 0 || self.beams > shared_types::validate::limits::MAX_SCAN_BEAMS {
+            return Err(ConfigError::out_of_range(
+                "beams",
+                &format!(
+                    "within 1..={}",
+                    shared_types::validate::limits::MAX_SCAN_BEAMS
+                ),
+                self.beams,
+            ));
+        }
+        if !self.angle_min.is_finite() {
+            return Err(ConfigError::out_of_range(
+                "angle_min",
+                "finite",
+                self.angle_min,
+            ));
+        }
+        config::non_negative(&[("range_min", self.range_min), ("noise_std", self.noise_std)])?;
+        config::positive(&[("range_max", self.range_max)])?;
+        if self.range_min >= self.range_max {
+            return Err(ConfigError::invalid(
+                "range_min",
+                format!(
+                    "{} must be below range_max {}",
+                    self.range_min, self.range_max
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Angle between beams \[rad\].
     pub fn angle_increment(&self) -> f64 {
         std::f64::consts::TAU / self.beams as f64

@@ -20,6 +20,7 @@ pub use laser::LaserConfig;
 pub use world::{ObstacleSpec, Shape, ShapeKind, World};
 
 use serde::{Deserialize, Serialize};
+use shared_types::config::{ConfigError, Configuration};
 use shared_types::messages::{Pose2D, Twist2D};
 
 /// A scenario file: extra obstacles the planner's map does not have.
@@ -31,13 +32,39 @@ pub struct Scenario {
 }
 
 impl Scenario {
-    /// Parses a scenario's TOML; errors name the field.
-    pub fn parse(text: &str) -> Result<Self, String> {
-        let s: Scenario = toml::from_str(text).map_err(|e| e.to_string())?;
-        for (i, o) in s.obstacles.iter().enumerate() {
-            o.validate().map_err(|e| format!("obstacles[{i}]: {e}"))?;
+    /// Parses and checks a scenario's TOML; `path` names it in errors.
+    pub fn parse(
+        text: &str,
+        path: &std::path::Path,
+    ) -> Result<Self, shared_types::config::LoadError> {
+        shared_types::config::parse(text, path)
+    }
+}
+
+impl Configuration for Scenario {
+    fn validate(&self) -> Result<(), ConfigError> {
+        for (i, o) in self.obstacles.iter().enumerate() {
+            o.validate()
+                .map_err(|e| e.within(&format!("obstacles[{i}]")))?;
         }
-        Ok(s)
+        Ok(())
+    }
+}
+
+/// sim-base's configuration file: the `[base]` and `[laser]` tables.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimConfig {
+    /// The base's limits and timeouts.
+    pub base: BaseConfig,
+    /// The laser.
+    pub laser: LaserConfig,
+}
+
+impl Configuration for SimConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        self.base.validate().map_err(|e| e.within("base"))?;
+        self.laser.validate().map_err(|e| e.within("laser"))
     }
 }
 
@@ -219,16 +246,40 @@ mod tests {
 
     #[test]
     fn scenario_parses_and_names_bad_fields() {
-        let s = Scenario::parse("[[obstacles]]\nshape = \"circle\"\nradius = 0.3\nstart = [20.0, 18.0]\nvelocity = [-0.5, 0.0]\n").unwrap();
+        let parse = |text: &str| {
+            shared_types::config::parse::<Scenario>(text, std::path::Path::new("s.toml"))
+                .map_err(|e| e.to_string())
+        };
+        let s = parse("[[obstacles]]\nshape = \"circle\"\nradius = 0.3\nstart = [20.0, 18.0]\nvelocity = [-0.5, 0.0]\n").unwrap();
         assert!(s.obstacles[0].moves());
-        let e =
-            Scenario::parse("[[obstacles]]\nshape = \"circle\"\nradius = -1\nstart = [0.0, 0.0]\n")
-                .unwrap_err();
-        assert!(e.contains("obstacles[0]") && e.contains("radius"), "{e}");
-        let e = Scenario::parse(
+        let e = parse("[[obstacles]]\nshape = \"circle\"\nradius = -1\nstart = [0.0, 0.0]\n")
+            .unwrap_err();
+        assert!(e.contains("s.toml: obstacles[0].radius"), "{e}");
+        let e = parse(
             "[[obstacles]]\nshape = \"circle\"\nradius = 1\nstart = [0.0, 0.0]\nspeeed = 1\n",
         )
         .unwrap_err();
         assert!(e.contains("speeed"), "{e}");
+        let e = parse("[[obstacles]]\nshape = \"box\"\nsize = [1.0, 1.0]\nstart = [0.0, 0.0]\nwaypoints = [[1.0, nan]]\nspeed = 1.0\n")
+            .unwrap_err();
+        assert!(e.contains("obstacles[0].waypoints must be finite"), "{e}");
+    }
+
+    #[test]
+    fn base_and_laser_values_are_checked() {
+        let parse = |text: &str| {
+            shared_types::config::parse::<SimConfig>(text, std::path::Path::new("b.toml"))
+                .map_err(|e| e.to_string())
+        };
+        assert!(parse("").is_ok());
+        let e = parse("[base]\ncmd_timeout = 0.0\n").unwrap_err();
+        assert!(
+            e.contains("base.cmd_timeout must be a finite number > 0"),
+            "{e}"
+        );
+        let e = parse("[laser]\nbeams = 0\n").unwrap_err();
+        assert!(e.contains("laser.beams"), "{e}");
+        let e = parse("[laser]\nrange_min = 5.0\nrange_max = 2.0\n").unwrap_err();
+        assert!(e.contains("laser.range_min"), "{e}");
     }
 }

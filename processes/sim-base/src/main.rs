@@ -10,7 +10,7 @@ use shared_types::ipc::{Node, WaitStrategy, Waiter};
 use shared_types::messages::*;
 use shared_types::topics::*;
 use shared_types::TwistLimits;
-use sim_base::{BaseConfig, LaserConfig, Scenario, Sim, World};
+use sim_base::{Scenario, Sim, SimConfig, World};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -69,13 +69,6 @@ struct Args {
     max_ticks: u64,
 }
 
-#[derive(Debug, Default, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
-struct FileConfig {
-    base: BaseConfig,
-    laser: LaserConfig,
-}
-
 fn main() {
     shared_types::cli::init_logging();
     let args = Args::parse();
@@ -118,24 +111,16 @@ fn run(args: Args) -> anyhow::Result<i32> {
     }
     let start = parse_pose(&args.start)?;
     let grid = map_server::load(&args.world)?;
-    let file: FileConfig = match &args.config {
-        Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| p.display().to_string())?;
-            toml::from_str(&text).with_context(|| p.display().to_string())?
-        }
-        None => FileConfig::default(),
+    let file: SimConfig = match &args.config {
+        Some(p) => shared_types::config::load(p)?,
+        None => SimConfig::default(),
     };
     let mut base = file.base;
     if let Some(t) = args.cmd_timeout {
         base.cmd_timeout = t;
     }
-    let scenario = match &args.scenario {
-        Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| p.display().to_string())?;
-            Scenario::parse(&text)
-                .map_err(anyhow::Error::msg)
-                .with_context(|| p.display().to_string())?
-        }
+    let scenario: Scenario = match &args.scenario {
+        Some(p) => shared_types::config::load(p)?,
         None => Scenario::default(),
     };
     let world = World {

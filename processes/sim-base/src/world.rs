@@ -4,6 +4,7 @@
 
 use map_server::OccupancyGrid;
 use serde::{Deserialize, Serialize};
+use shared_types::config::{self, ConfigError};
 
 /// An obstacle's shape kind, as a scenario names it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -90,33 +91,30 @@ impl ObstacleSpec {
     }
 
     /// Checks the numbers; the error names the field.
-    pub fn validate(&self) -> Result<(), String> {
-        let finite = |v: f64| v.is_finite();
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         match self.geometry() {
-            Shape::Circle { radius } if !(finite(radius) && radius > 0.0) => {
-                return Err(format!("radius must be > 0, got {radius}"))
+            Shape::Circle { radius } => config::positive(&[("radius", radius)])?,
+            Shape::Box { size } if !(finite(&size) && size.iter().all(|&s| s > 0.0)) => {
+                return Err(ConfigError::out_of_range(
+                    "size",
+                    "two numbers > 0",
+                    format!("{size:?}"),
+                ))
             }
-            Shape::Box { size } if !size.iter().all(|&s| finite(s) && s > 0.0) => {
-                return Err(format!("size must be two numbers > 0, got {size:?}"))
-            }
-            _ => {}
+            Shape::Box { .. } => {}
         }
-        if !self.start.iter().all(|&v| finite(v)) {
-            return Err(format!("start must be finite, got {:?}", self.start));
-        }
-        if let Some(v) = self.velocity {
-            if !v.iter().all(|&x| finite(x)) {
-                return Err(format!("velocity must be finite, got {v:?}"));
+        let points = std::iter::once(("start", &self.start))
+            .chain(self.waypoints.iter().map(|w| ("waypoints", w)))
+            .chain(self.velocity.iter().map(|v| ("velocity", v)));
+        for (field, p) in points {
+            if !finite(p) {
+                return Err(ConfigError::out_of_range(field, "finite", format!("{p:?}")));
             }
         }
-        if !(finite(self.speed) && self.speed >= 0.0 && finite(self.delay) && self.delay >= 0.0) {
-            return Err(format!(
-                "speed and delay must be >= 0, got {} and {}",
-                self.speed, self.delay
-            ));
-        }
+        config::non_negative(&[("speed", self.speed), ("delay", self.delay)])?;
         if !self.waypoints.is_empty() && self.speed <= 0.0 {
-            return Err("waypoints need a speed > 0".into());
+            return Err(ConfigError::invalid("speed", "waypoints need a speed > 0"));
         }
         Ok(())
     }
