@@ -9,6 +9,7 @@
 //! - [`ipc`]: typed publishers and subscribers over iceoryx2, paired with event notification
 //!   so a process sleeps until data arrives.
 //! - [`clock`]: the system-wide monotonic clock the stamps come from.
+//! - [`geometry`]: angle arithmetic and where a scan's beams go.
 //! - [`config`]: the checks and the loading every component's configuration shares.
 //! - [`cli`]: what every binary does alike (logging, exit codes, reporting refusals).
 //!
@@ -34,6 +35,7 @@
 pub mod cli;
 pub mod clock;
 pub mod config;
+pub mod geometry;
 pub mod ipc;
 pub mod messages;
 pub mod topics;

@@ -1,5 +1,7 @@
 //! Paths in the map frame and their metrics (Tables I and II of the paper).
 
+use shared_types::geometry::angle_diff;
+
 /// A point in the map frame \[m\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Point {
@@ -59,17 +61,6 @@ pub fn metrics(path: &[Point]) -> PathMetrics {
     }
 }
 
-/// `a - b` wrapped to (-pi, pi].
-pub fn angle_diff(a: f64, b: f64) -> f64 {
-    let mut d = (a - b) % std::f64::consts::TAU;
-    if d > std::f64::consts::PI {
-        d -= std::f64::consts::TAU;
-    } else if d <= -std::f64::consts::PI {
-        d += std::f64::consts::TAU;
-    }
-    d
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,11 +78,5 @@ mod tests {
         assert_eq!(m.turning_points, 1);
         assert!((m.turning_angle_deg - 90.0).abs() < 1e-9);
         assert!((m.length_m - 3.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn angle_diff_wraps() {
-        assert!((angle_diff(3.0, -3.0) - (6.0 - std::f64::consts::TAU)).abs() < 1e-12);
-        assert_eq!(angle_diff(0.5, 0.25), 0.25);
     }
 }

@@ -6,6 +6,7 @@ use crate::config::LocalPlannerConfig;
 use crate::dwa::{LocalPlanner, RobotState};
 use crate::obstacles::DistanceField;
 use map_server::OccupancyGrid;
+use shared_types::geometry::ScanGeometry;
 
 /// A workload size.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -92,14 +93,13 @@ pub fn setup(grid: &OccupancyGrid, size: Size) -> (LocalPlanner, RobotState) {
     };
     let field = DistanceField::new(grid, 65);
     let ranges = synthesise_scan(&field, (robot.x, robot.y, robot.yaw), 360, 30.0);
-    planner.set_scan(
-        (robot.x, robot.y, robot.yaw),
-        0.0,
-        1f64.to_radians(),
-        &ranges,
-        0.05,
-        30.0,
-        0.0,
-    );
+    let geometry = ScanGeometry {
+        pose: robot.pose(),
+        angle_min: 0.0,
+        angle_increment: 1f64.to_radians(),
+        range_min: 0.05,
+        range_max: 30.0,
+    };
+    planner.set_scan(&geometry, &ranges, 0.0);
     (planner, robot)
 }

@@ -93,6 +93,9 @@ pub struct LocalPlannerConfig {
     pub progress_time: f64,
     /// Odometry or scan older than this means stop \[s\]. Default 0.5.
     pub stale_timeout: f64,
+    /// Map cells with at least this occupancy (0..100) are obstacles; unknown cells (-1)
+    /// are too. Default 65 (as ROS's occupied_thresh 0.65).
+    pub occupied_threshold: i8,
 }
 
 impl Default for LocalPlannerConfig {
@@ -126,6 +129,7 @@ impl Default for LocalPlannerConfig {
             progress_distance: 0.5,
             progress_time: 10.0,
             stale_timeout: 0.5,
+            occupied_threshold: 65,
         }
     }
 }
@@ -163,6 +167,13 @@ impl LocalPlannerConfig {
             ("clearance_memo_cell", self.clearance_memo_cell),
             ("progress_distance", self.progress_distance),
         ])?;
+        if !(0..=100).contains(&self.occupied_threshold) {
+            return Err(ConfigError::out_of_range(
+                "occupied_threshold",
+                "within 0..=100",
+                self.occupied_threshold,
+            ));
+        }
         if self.min_v > self.max_v {
             return Err(ConfigError::invalid(
                 "min_v",

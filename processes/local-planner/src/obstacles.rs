@@ -3,6 +3,7 @@
 //! query looks at a handful of cells and buckets, never at every obstacle.
 
 use map_server::{GridInfo, OccupancyGrid};
+use shared_types::geometry::ScanGeometry;
 
 const NONE: u32 = u32::MAX;
 
@@ -207,32 +208,20 @@ pub struct ScanObstacles {
 }
 
 impl ScanObstacles {
-    /// Replaces the points: beams from `pose` (x, y, yaw), beam i at `angle_min + i * inc`,
-    /// valid readings in [range_min, range_max). Points beyond `reach` of the robot are dropped
-    /// (no trajectory gets near them). No allocation once the buffers have grown.
-    #[allow(clippy::too_many_arguments)]
-    pub fn update(
-        &mut self,
-        pose: (f64, f64, f64),
-        angle_min: f64,
-        angle_increment: f64,
-        ranges: &[f32],
-        range_min: f64,
-        range_max: f64,
-        reach: f64,
-        bucket: f64,
-    ) {
+    /// Replaces the points with the returns of `ranges` (beams as `geometry` says). Points
+    /// beyond `reach` of the robot are dropped (no trajectory gets near them). No allocation
+    /// once the buffers have grown.
+    pub fn update(&mut self, geometry: &ScanGeometry, ranges: &[f32], reach: f64, bucket: f64) {
         let mut points = std::mem::take(&mut self.incoming);
         points.clear();
         for (i, &r) in ranges.iter().enumerate() {
             let r = r as f64;
-            if !(r.is_finite() && r >= range_min && r < range_max && r <= reach * 1.5) {
-                continue;
+            if geometry.is_return(r) && r <= reach * 1.5 {
+                points.push(geometry.point(i, r));
             }
-            let a = pose.2 + angle_min + i as f64 * angle_increment;
-            points.push((pose.0 + r * a.cos(), pose.1 + r * a.sin()));
         }
-        self.set_points((pose.0, pose.1), &points, reach, bucket);
+        let pose = geometry.pose;
+        self.set_points((pose.x, pose.y), &points, reach, bucket);
         self.incoming = points;
     }
 
@@ -408,16 +397,13 @@ mod tests {
         let mut s = ScanObstacles::default();
         // four beams: +x at 1 m, +y at 2 m, -x nothing, -y at 0.5 m
         let ranges = [1.0, 2.0, f32::INFINITY, 0.5];
-        s.update(
-            (0.0, 0.0, 0.0),
-            0.0,
-            std::f64::consts::FRAC_PI_2,
-            &ranges,
-            0.05,
-            30.0,
-            4.0,
-            0.5,
-        );
+        let geometry = ScanGeometry {
+            angle_increment: std::f64::consts::FRAC_PI_2,
+            range_min: 0.05,
+            range_max: 30.0,
+            ..ScanGeometry::default()
+        };
+        s.update(&geometry, &ranges, 4.0, 0.5);
         assert_eq!(s.len(), 3);
         assert!((s.clearance(0.0, 0.0, 3.0) - 0.5).abs() < 1e-9);
         assert!((s.clearance(1.0, 0.5, 3.0) - 0.5).abs() < 1e-9);

@@ -4,7 +4,8 @@
 use global_planner::{GlobalPlannerConfig, Planner, Point};
 use local_planner::{LocalPlanner, LocalPlannerConfig, RobotState, Variant};
 use map_server::OccupancyGrid;
-use shared_types::messages::PlannerState;
+use shared_types::geometry::ScanGeometry;
+use shared_types::messages::{PlannerState, Pose2D};
 
 const DT: f64 = 0.1;
 
@@ -119,15 +120,14 @@ fn run_from(
             movers.iter().map(|m| (m.at(t), m.radius)).collect();
         circles.extend_from_slice(blocks);
         let ranges = scan(&robot, &circles);
-        lp.set_scan(
-            (robot.x, robot.y, robot.yaw),
-            0.0,
-            1f64.to_radians(),
-            &ranges,
-            0.05,
-            30.0,
-            t,
-        );
+        let geometry = ScanGeometry {
+            pose: robot.pose(),
+            angle_min: 0.0,
+            angle_increment: 1f64.to_radians(),
+            range_min: 0.05,
+            range_max: 30.0,
+        };
+        lp.set_scan(&geometry, &ranges, t);
         let d = lp.step(robot, t);
         match d.state {
             PlannerState::GoalReached => {
@@ -137,15 +137,7 @@ fn run_from(
             PlannerState::Blocked => r.blocked = true,
             _ => {}
         }
-        let (x, y, yaw) = local_planner::dwa::motion_step(
-            robot.x,
-            robot.y,
-            robot.yaw,
-            d.twist.v_x,
-            0.0,
-            d.twist.w,
-            DT,
-        );
+        let Pose2D { x, y, yaw } = local_planner::dwa::motion_step(robot.pose(), d.twist, DT);
         r.driven_m += (x - robot.x).hypot(y - robot.y);
         r.turning_deg += (d.twist.w * DT).abs().to_degrees();
         robot = RobotState {

@@ -1,14 +1,11 @@
 //! `map-server`: loads a map, checks it (`--check`), or serves it on the `map` topic.
 
-use anyhow::Context;
+mod node;
+
+use anyhow::bail;
 use clap::Parser;
 use map_server::OccupancyGrid;
-use shared_types::clock::monotonic_ns;
-use shared_types::ipc::{wait_any, Fd, Node, SlicePublisher};
-use shared_types::messages::{ProcessKind, Status, StatusEvent};
-use shared_types::topics::{MapTopic, StatusTopic};
-use std::path::Path;
-use std::time::{Duration, Instant, SystemTime};
+use std::time::Duration;
 
 /// Loads an occupancy grid (ROS map_server YAML + PGM/PNG, MovingAI .map, or the built-in
 /// `paper`) and publishes it on zeronav/<namespace>/map, zero-copy, with history 1 so late
@@ -45,7 +42,11 @@ fn run(args: Args) -> anyhow::Result<i32> {
         print_summary(&grid, args.json);
         return Ok(0);
     }
-    serve(&args, grid)?;
+    if !(args.watch_period.is_finite() && args.watch_period > 0.0) {
+        bail!("--watch-period must be > 0, got {}", args.watch_period);
+    }
+    let watch = Duration::from_secs_f64(args.watch_period);
+    node::serve(&args.namespace, &args.map, watch, grid)?;
     Ok(0)
 }
 
@@ -77,82 +78,4 @@ fn print_summary(grid: &OccupancyGrid, json: bool) {
             c.unknown
         );
     }
-}
-
-fn publish(
-    publisher: &SlicePublisher<MapTopic>,
-    grid: &OccupancyGrid,
-    seq: u64,
-) -> anyhow::Result<()> {
-    publisher.send_with(grid.cells.len(), |header, cells| {
-        *header = grid.header(seq, monotonic_ns());
-        for (out, &c) in cells.iter_mut().zip(&grid.cells) {
-            out.write(c);
-        }
-    })?;
-    Ok(())
-}
-
-fn modified(spec: &str) -> Option<SystemTime> {
-    std::fs::metadata(Path::new(spec))
-        .and_then(|m| m.modified())
-        .ok()
-}
-
-fn serve(args: &Args, mut grid: OccupancyGrid) -> anyhow::Result<()> {
-    let node = Node::new(&args.namespace, "map-server").context("starting map-server")?;
-    let publisher = node.slice_publisher::<MapTopic>(grid.cells.len())?;
-    let status = node.publisher::<StatusTopic>()?;
-    let mut seq = 1;
-    publish(&publisher, &grid, seq)?;
-    tracing::info!(
-        "serving {} ({} x {} cells, map_id {:016x}) on zeronav/{}/map",
-        args.map,
-        grid.info.width,
-        grid.info.height,
-        grid.map_id(),
-        args.namespace
-    );
-    status.send(Status::new(
-        ProcessKind::MapServer,
-        StatusEvent::Ready,
-        &args.map,
-    ))?;
-
-    let joins = Fd(publisher.joins_fd().expect("map is a history topic"));
-    let watch = Duration::from_secs_f64(args.watch_period.max(0.05));
-    let mut last_mtime = modified(&args.map);
-    let mut next_watch = Instant::now() + watch;
-    while !Node::termination_requested() {
-        let timeout = next_watch.saturating_duration_since(Instant::now());
-        if wait_any(&[&joins], timeout)? != 0 {
-            publisher.serve_late_joiners()?;
-        }
-        if Instant::now() < next_watch {
-            continue;
-        }
-        next_watch = Instant::now() + watch;
-        let mtime = modified(&args.map);
-        if mtime == last_mtime {
-            continue;
-        }
-        last_mtime = mtime;
-        match map_server::load(&args.map) {
-            Ok(new) if new.map_id() != grid.map_id() => {
-                seq += 1;
-                grid = new;
-                publish(&publisher, &grid, seq)?;
-                tracing::info!("{} changed: published seq {seq}", args.map);
-            }
-            Ok(_) => {}
-            Err(e) => tracing::error!("{e}; still serving the previous map"),
-        }
-    }
-    let _ = status.send(Status::new(
-        ProcessKind::MapServer,
-        StatusEvent::Stopping,
-        "signal",
-    ));
-    tracing::info!("stopped");
-    Ok(())
 }

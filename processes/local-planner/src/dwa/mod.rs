@@ -1,0 +1,475 @@
+//! The dynamic window approach (Sec. III), its adaptive weights (Sec. III.A) and its fusion
+//! with the global path (Sec. IV), one cycle at a time.
+//!
+//! A cycle: the dynamic window V = V1 ∩ V2 from the limits and what the accelerations reach
+//! in one control period ([`window`]); every sampled (v, w) is rolled out with the motion
+//! model (eq. 4) and kept when admissible ([`rollout`]): it never comes within the robot
+//! radius plus the safety margin of an obstacle ([`clearance`]), and the robot, braking at
+//! acc_v, can still stop within the clearance it keeps; admissible rollouts are scored with
+//! eq. 5 (eq. 6 for the smoothed variant), each term normalised by its sum over the
+//! admissible set ([`score`]). A robot that does not move on is reported blocked
+//! ([`progress`]).
+
+pub mod clearance;
+pub mod progress;
+pub mod rollout;
+pub mod score;
+pub mod window;
+
+pub use score::{heading_score, Weights};
+pub use window::{motion_step, window_samples, VelocityWindow};
+
+use crate::config::{LocalPlannerConfig, Variant};
+use crate::obstacles::{DistanceField, ScanObstacles};
+use crate::tracks::{Track, Tracker, MAX_OBSTACLE_SPEED};
+use clearance::ClearanceMemo;
+use progress::ProgressChecker;
+use rollout::Targets;
+use score::{best_sample, Sample};
+use shared_types::geometry::ScanGeometry;
+use shared_types::messages::{DwaWeights, PlannerState, Pose2D, Twist2D};
+
+/// A point in the map frame \[m\].
+type Point = (f64, f64);
+
+/// Scan points farther than this from every mapped obstacle are not on the map \[m\].
+pub const UNMAPPED_CLEARANCE: f64 = 0.1;
+
+/// The robot's state as the planner sees it: pose in the map frame and body velocity.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RobotState {
+    /// x \[m\].
+    pub x: f64,
+    /// y \[m\].
+    pub y: f64,
+    /// Heading \[rad\].
+    pub yaw: f64,
+    /// Forward speed [m/s].
+    pub v: f64,
+    /// Sideways speed [m/s] (holonomic bases).
+    pub vy: f64,
+    /// Yaw rate [rad/s].
+    pub w: f64,
+}
+
+impl RobotState {
+    /// The pose part.
+    pub fn pose(&self) -> Pose2D {
+        Pose2D::new(self.x, self.y, self.yaw)
+    }
+}
+
+/// What one cycle decided.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decision {
+    /// The command.
+    pub twist: Twist2D,
+    /// The weights used (after adaptation).
+    pub weights: DwaWeights,
+    /// The planner's state.
+    pub state: PlannerState,
+    /// Index of the sub-target being tracked.
+    pub sub_target: usize,
+    /// Admissible samples this cycle.
+    pub admissible: usize,
+    /// Samples rolled out this cycle.
+    pub samples: usize,
+}
+
+/// The local planner: DWA over a distance field and the latest scan, tracking sub-targets.
+#[derive(Debug, Clone)]
+pub struct LocalPlanner {
+    config: LocalPlannerConfig,
+    field: Option<DistanceField>,
+    scan: ScanObstacles,
+    /// Scan points the map does not explain (something not on the map), as tracked objects
+    /// that may move.
+    tracker: Tracker,
+    /// Scratch: this scan's points the map explains, and those it does not.
+    split: (Vec<Point>, Vec<Point>),
+    path: Vec<Point>,
+    sub_target: usize,
+    progress: ProgressChecker,
+    samples: Vec<Sample>,
+    memo: std::cell::RefCell<ClearanceMemo>,
+}
+
+impl LocalPlanner {
+    /// A planner with `config` (validated) and no map, scan or path yet.
+    pub fn new(config: LocalPlannerConfig) -> Result<Self, shared_types::config::ConfigError> {
+        config.validate()?;
+        let (n, _) = config.sizes();
+        Ok(LocalPlanner {
+            config,
+            field: None,
+            scan: ScanObstacles::default(),
+            tracker: Tracker::default(),
+            split: (Vec::new(), Vec::new()),
+            path: Vec::new(),
+            sub_target: 0,
+            progress: ProgressChecker::default(),
+            samples: Vec::with_capacity(n),
+            memo: Default::default(),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &LocalPlannerConfig {
+        &self.config
+    }
+
+    /// Sets the static map (builds its distance field).
+    pub fn set_map(&mut self, grid: &map_server::OccupancyGrid) {
+        let mut field = DistanceField::new(grid, self.config.occupied_threshold);
+        // exact wherever admissibility is decided: within the radius plus a cell
+        field.set_exact_within(self.config.robot_radius + grid.info.resolution);
+        self.field = Some(field);
+    }
+
+    /// True once a map was set.
+    pub fn has_map(&self) -> bool {
+        self.field.is_some()
+    }
+
+    /// Sets the global path (start first, goal last); tracking starts at its second point.
+    /// An empty path clears it (no plan: stand still).
+    pub fn set_path(&mut self, points: &[Point]) {
+        self.path.clear();
+        self.path.extend_from_slice(points);
+        self.sub_target = if points.len() > 1 { 1 } else { 0 };
+        self.progress.reset();
+    }
+
+    /// True when there is a path to follow.
+    pub fn has_path(&self) -> bool {
+        !self.path.is_empty()
+    }
+
+    /// The path being followed.
+    pub fn path(&self) -> &[Point] {
+        &self.path
+    }
+
+    /// Replaces the scan obstacles with the returns of `ranges` (beams as `geometry` says),
+    /// taken at time `stamp_s` [s, the clock of [`LocalPlanner::step`]].
+    ///
+    /// Points the map explains (within [`UNMAPPED_CLEARANCE`] of a mapped obstacle) are kept
+    /// as they are. The others belong to something not on the map: they are cut into objects
+    /// tracked from scan to scan ([`Tracker`]), and rollouts see each moved by its estimated
+    /// velocity times the look-ahead time, so an obstacle coming at the robot is avoided where
+    /// it will be, not where it was.
+    pub fn set_scan(&mut self, geometry: &ScanGeometry, ranges: &[f32], stamp_s: f64) {
+        let c = &self.config;
+        let reach = c.max_v * c.predict_time + c.dist_cap + c.robot_radius;
+        // what may move matters from farther away: as far as the robot and an obstacle can
+        // close within the obstacle horizon
+        let unmapped_reach = reach + (c.max_v + MAX_OBSTACLE_SPEED) * c.obstacle_horizon;
+        let bucket = (c.dist_cap / 2.0).max(0.25);
+        self.scan.update(geometry, ranges, unmapped_reach, bucket);
+        let (mut mapped, mut unmapped) = std::mem::take(&mut self.split);
+        mapped.clear();
+        unmapped.clear();
+        for &p in self.scan.points() {
+            let explained = self
+                .field
+                .as_ref()
+                .is_some_and(|f| f.clearance(p.0, p.1) <= UNMAPPED_CLEARANCE);
+            if explained || self.field.is_none() {
+                mapped.push(p);
+            } else {
+                unmapped.push(p);
+            }
+        }
+        let robot = (geometry.pose.x, geometry.pose.y);
+        self.scan.set_points(robot, &mapped, reach, bucket);
+        self.tracker.update(robot, &unmapped, stamp_s);
+        self.split = (mapped, unmapped);
+    }
+
+    /// What the scan sees that is not on the map, as tracked objects.
+    pub fn tracks(&self) -> &[Track] {
+        self.tracker.tracks()
+    }
+
+    fn goal(&self) -> Option<Point> {
+        self.path.last().copied()
+    }
+
+    /// Advances the sub-target past points the robot has reached or passed.
+    fn update_sub_target(&mut self, x: f64, y: f64) {
+        if !self.config.variant.uses_path() {
+            self.sub_target = self.path.len().saturating_sub(1);
+            return;
+        }
+        while self.sub_target + 1 < self.path.len() {
+            let (tx, ty) = self.path[self.sub_target];
+            let (nx, ny) = self.path[self.sub_target + 1];
+            let reached = (tx - x).hypot(ty - y) < self.config.sub_target_radius;
+            // passed: the robot is nearer the next point than the current one is
+            let passed = (nx - x).hypot(ny - y) < (nx - tx).hypot(ny - ty);
+            if reached || passed {
+                self.sub_target += 1;
+            } else {
+                break;
+            }
+        }
+    }
+
+    /// One cycle at time `now` \[s\] (any monotonic clock: it only feeds the progress checker).
+    pub fn step(&mut self, robot: RobotState, now: f64) -> Decision {
+        let c = self.config.clone();
+        let stand = |state, weights, sub_target| Decision {
+            twist: Twist2D::ZERO,
+            weights,
+            state,
+            sub_target,
+            admissible: 0,
+            samples: 0,
+        };
+        let fixed = wire_weights(&Weights::fixed(&c));
+        let Some(goal) = self.goal() else {
+            return stand(PlannerState::Idle, fixed, 0);
+        };
+        if self.field.is_none() {
+            return stand(PlannerState::Idle, fixed, 0);
+        }
+        if (goal.0 - robot.x).hypot(goal.1 - robot.y) < c.goal_tolerance {
+            self.sub_target = self.path.len() - 1;
+            return stand(PlannerState::GoalReached, fixed, self.sub_target);
+        }
+        self.update_sub_target(robot.x, robot.y);
+        let targets = Targets {
+            sub_target: self.path[self.sub_target],
+            smooth_point: if c.variant == Variant::Smoothed {
+                self.path.get(self.sub_target + 1).copied()
+            } else {
+                None
+            },
+        };
+        // weights: fixed for classic, adapted to the current clearance otherwise
+        let mut weights = match c.variant {
+            Variant::Classic => Weights::fixed(&c),
+            _ => Weights::adaptive(&c, self.clearance(robot.x, robot.y)),
+        };
+        if targets.smooth_point.is_some() {
+            weights.smooth = c.smooth_weight;
+        }
+
+        let window = VelocityWindow::new(&c, robot.v, robot.w);
+        let steps = (c.predict_time / c.sim_step).round() as usize;
+        if c.clearance_memo_cell > 0.0 {
+            // as far as a rollout reaches, plus a cell
+            let reach = c.max_v.max(c.max_vy) * c.predict_time + c.clearance_memo_cell;
+            self.memo
+                .get_mut()
+                .begin((robot.x, robot.y), reach, c.clearance_memo_cell);
+        }
+        self.samples.clear();
+        let mut rolled = 0;
+        for v in window.v_samples(c.v_resolution) {
+            for w in window.w_samples(c.w_resolution) {
+                rolled += 1;
+                if let Some(s) = self.rollout(&c, robot, (v, w), steps, targets) {
+                    self.samples.push(s);
+                }
+            }
+        }
+        let admissible = self.samples.len();
+        let decision = |twist, state| Decision {
+            twist,
+            weights: wire_weights(&weights),
+            state,
+            sub_target: self.sub_target,
+            admissible,
+            samples: rolled,
+        };
+        if admissible == 0 {
+            let twist = self.braking_command(&c, robot, &window, steps);
+            return decision(twist, PlannerState::Blocked);
+        }
+        let stuck =
+            self.progress
+                .stuck(robot.x, robot.y, now, c.progress_distance, c.progress_time);
+        let (v, w) = match self.turn_to_drive_off(&c, robot, steps, targets.sub_target) {
+            Some(w) => (0.0, w),
+            None => best_sample(&self.samples, &weights).map_or((0.0, 0.0), |s| (s.v, s.w)),
+        };
+        let twist = Twist2D {
+            v_x: v,
+            v_y: 0.0,
+            w,
+        };
+        let state = if stuck {
+            PlannerState::Blocked
+        } else {
+            PlannerState::Tracking
+        };
+        decision(twist, state)
+    }
+}
+
+/// The weights as `cmd_vel` carries them.
+fn wire_weights(w: &Weights) -> DwaWeights {
+    DwaWeights {
+        alpha: w.alpha as f32,
+        beta: w.beta as f32,
+        gamma: w.gamma as f32,
+        smooth: w.smooth as f32,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The test scans' geometry: 360 beams 1 deg apart from `pose`, 0.05-30 m.
+    fn scan_geometry(pose: (f64, f64, f64)) -> ScanGeometry {
+        ScanGeometry {
+            pose: Pose2D::new(pose.0, pose.1, pose.2),
+            angle_min: 0.0,
+            angle_increment: 1f64.to_radians(),
+            range_min: 0.05,
+            range_max: 30.0,
+        }
+    }
+
+    /// A planner on an empty 20 m x 10 m room (0.1 m cells, walls around) with a straight
+    /// path along y = 5 from x = 2 to x = 18.
+    fn planner_in_a_room() -> LocalPlanner {
+        let (w, h) = (200, 100);
+        let mut cells = vec![map_server::grid::FREE; w * h];
+        for r in 0..h {
+            for c in 0..w {
+                if r == 0 || c == 0 || r == h - 1 || c == w - 1 {
+                    cells[r * w + c] = map_server::grid::OCCUPIED;
+                }
+            }
+        }
+        let grid = map_server::OccupancyGrid {
+            info: map_server::grid::GridInfo {
+                width: w,
+                height: h,
+                resolution: 0.1,
+                origin: Default::default(),
+            },
+            cells,
+        };
+        let mut lp = LocalPlanner::new(LocalPlannerConfig::default()).unwrap();
+        lp.set_map(&grid);
+        lp.set_path(&[(2.0, 5.0), (18.0, 5.0)]);
+        lp
+    }
+
+    /// Beams (1 deg apart, from angle 0 in the robot frame) that hit only a disc.
+    fn scan_of_disc(robot: (f64, f64, f64), centre: (f64, f64), radius: f64) -> Vec<f32> {
+        (0..360)
+            .map(|i| {
+                let a = robot.2 + (i as f64).to_radians();
+                let (ox, oy) = (robot.0 - centre.0, robot.1 - centre.1);
+                let b = ox * a.cos() + oy * a.sin();
+                let disc = b * b - (ox * ox + oy * oy - radius * radius);
+                let t = -b - disc.max(0.0).sqrt();
+                if disc >= 0.0 && t > 0.0 {
+                    t as f32
+                } else {
+                    f32::INFINITY
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_head_on_obstacle_beyond_the_rollouts_is_seen_and_makes_the_robot_turn_aside() {
+        // The disc is 6 m ahead on the path, coming at 0.5 m/s: no 2 s rollout reaches it,
+        // but going on straight meets it, so the planner must already steer off the path.
+        let mut lp = planner_in_a_room();
+        let robot = RobotState {
+            x: 4.0,
+            y: 5.0,
+            v: 0.8,
+            ..RobotState::default()
+        };
+        let pose = (robot.x, robot.y, robot.yaw);
+        for k in 0..10 {
+            let t = k as f64 * 0.1;
+            let centre = (10.0 - 0.5 * t, 5.0);
+            let ranges = scan_of_disc(pose, centre, 0.3);
+            lp.set_scan(&scan_geometry(pose), &ranges, t);
+        }
+        assert_eq!(lp.tracks().len(), 1, "{:?}", lp.tracks());
+        let (vx, vy) = lp.tracks()[0].velocity;
+        assert!(
+            (vx + 0.5).abs() < 0.1 && vy.abs() < 0.05,
+            "velocity {vx}, {vy}"
+        );
+        let straight = lp.closest_approach(Pose2D::new(5.6, 5.0, 0.0), 0.8, 2.0, 2.0);
+        let aside = lp.closest_approach(Pose2D::new(5.6, 5.3, 0.3), 0.8, 2.0, 2.0);
+        assert!(
+            straight < 0.1,
+            "straight on meets the disc's front: {straight}"
+        );
+        assert!(aside > straight + 0.5, "turned away misses it: {aside}");
+        let aware = lp.step(robot, 1.0);
+        assert_eq!(aware.state, PlannerState::Tracking);
+        // without the obstacle horizon the same planner holds its heading along the path (as
+        // near as the window's samples allow); with it, it turns harder
+        let mut blind = planner_in_a_room();
+        blind.config.obstacle_horizon = 0.0;
+        for k in 0..10 {
+            let t = k as f64 * 0.1;
+            let ranges = scan_of_disc(pose, (10.0 - 0.5 * t, 5.0), 0.3);
+            blind.set_scan(&scan_geometry(pose), &ranges, t);
+        }
+        let held = blind.step(robot, 1.0);
+        eprintln!("aware {:?}, blind {:?}", aware.twist, held.twist);
+        assert!(held.twist.w.abs() <= lp.config.w_resolution);
+        assert!(
+            aware.twist.w.abs() > 2.0 * lp.config.w_resolution,
+            "kept straight at the disc: {:?}",
+            aware.twist
+        );
+    }
+
+    #[test]
+    fn a_robot_pushed_inside_the_safety_margin_can_still_move_away() {
+        // 0.25 m from the bottom wall's face: inside radius + margin (0.3 m), outside the radius
+        let mut lp = planner_in_a_room();
+        let robot = RobotState {
+            x: 6.0,
+            y: 0.1 + 0.25,
+            yaw: 0.0,
+            ..RobotState::default()
+        };
+        let d = lp.step(robot, 0.0);
+        assert_eq!(d.state, PlannerState::Tracking, "{d:?}");
+        assert!(d.twist.v_x > 0.0, "frozen at the wall: {d:?}");
+    }
+
+    #[test]
+    fn the_clearance_memo_never_overestimates_and_is_within_a_cell_diagonal() {
+        let mut lp = planner_in_a_room();
+        let pose = (1.2, 1.0, 0.3);
+        // a disc the map does not have, seen by the scan, near the robot
+        let ranges = scan_of_disc(pose, (2.0, 1.6), 0.3);
+        lp.set_scan(&scan_geometry(pose), &ranges, 0.0);
+        let cell = lp.config.clearance_memo_cell;
+        lp.memo.get_mut().begin((pose.0, pose.1), 2.5, cell);
+        let mut seed = 12345u64;
+        let mut uniform = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..20_000 {
+            let (x, y) = (0.1 + 3.5 * uniform(), 0.1 + 3.0 * uniform());
+            let exact = lp.clearance_at(x, y, 0.0);
+            let memo = lp.rollout_clearance(x, y, 0.0);
+            assert!(memo <= exact + 1e-6, "over at ({x}, {y}): {memo} > {exact}");
+            assert!(
+                memo >= exact - cell * std::f64::consts::SQRT_2 - 1e-6,
+                "too low at ({x}, {y}): {memo} vs {exact}"
+            );
+        }
+    }
+}

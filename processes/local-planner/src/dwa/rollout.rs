@@ -1,0 +1,218 @@
+//! Rolling a velocity out (eq. 4) and deciding whether it is admissible: it never comes within
+//! the robot radius plus the safety margin of an obstacle, and the robot braking at acc_v can
+//! still stop within the clearance it keeps. Also the two fallbacks of a cycle with nothing to
+//! score: the braking arc of a blocked robot, and the turn in place of a cornered one.
+
+use super::score::{heading_score, Sample};
+use super::window::{motion_step, VelocityWindow};
+use super::{LocalPlanner, RobotState};
+use crate::config::LocalPlannerConfig;
+use shared_types::geometry::angle_diff;
+use shared_types::messages::{Pose2D, Twist2D};
+
+/// What a cycle rolls out toward: the sub-target, and for eq. 6 the smooth point after it.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Targets {
+    pub(super) sub_target: (f64, f64),
+    pub(super) smooth_point: Option<(f64, f64)>,
+}
+
+impl LocalPlanner {
+    /// Rolls (v, w) out for `steps` (eq. 4) and scores it; `None` when inadmissible.
+    pub(super) fn rollout(
+        &self,
+        c: &LocalPlannerConfig,
+        robot: RobotState,
+        (v, w): (f64, f64),
+        steps: usize,
+        targets: Targets,
+    ) -> Option<Sample> {
+        // eq. 4 stepped with a rotating heading vector: one sin/cos per rollout, not per step
+        let (mut x, mut y, mut yaw) = (robot.x, robot.y, robot.yaw);
+        let (mut sin, mut cos) = yaw.sin_cos();
+        let (dsin, dcos) = (w * c.sim_step).sin_cos();
+        let step = v * c.sim_step;
+        let mut min_clear = self.rollout_clearance(x, y, 0.0);
+        let floor = clearance_floor(c, min_clear);
+        for k in 0..steps {
+            x += step * cos;
+            y += step * sin;
+            (sin, cos) = (sin * dcos + cos * dsin, cos * dcos - sin * dsin);
+            yaw += w * c.sim_step;
+            let d = self.rollout_clearance(x, y, (k + 1) as f64 * c.sim_step);
+            if d <= floor {
+                return None;
+            }
+            min_clear = min_clear.min(d);
+        }
+        // The robot must be able to stop in the free space it has (`docs/paper-notes.md`):
+        // braking at acc_v from v takes v^2 / (2 acc_v) of the clearance beyond the robot's
+        // radius and margin (beyond the radius alone when it already is inside the margin).
+        let free = min_clear
+            - if floor < c.robot_radius + c.safety_margin {
+                c.robot_radius
+            } else {
+                floor
+            };
+        if v * v / (2.0 * c.acc_v) > free {
+            return None;
+        }
+        let end = Pose2D::new(x, y, yaw);
+        let ahead = self.closest_approach(end, v, steps as f64 * c.sim_step, min_clear);
+        Some(Sample {
+            v,
+            w,
+            head: heading_score(end, targets.sub_target),
+            dist: min_clear.min(ahead).min(c.dist_cap),
+            smooth: targets.smooth_point.map_or(0.0, |p| heading_score(end, p)),
+        })
+    }
+
+    /// The closest the robot comes to a moving unmapped point after a rollout that ends at
+    /// `end` at time `t_end` with speed `v`, when both go on straight for the obstacle horizon
+    /// (the robot along its final heading, the points at their estimated velocity); `cap` when
+    /// nothing moves or nothing comes closer. A velocity-obstacle test beyond the rollout.
+    pub(super) fn closest_approach(&self, end: Pose2D, v: f64, t_end: f64, cap: f64) -> f64 {
+        let horizon = self.config.obstacle_horizon;
+        if horizon <= 0.0 {
+            return cap;
+        }
+        self.tracker
+            .closest_approach((end.x, end.y, end.yaw), v, t_end, horizon, cap)
+    }
+
+    /// The command of a blocked cycle (no admissible sample): brake as hard as the limits
+    /// allow, the yaw rate free within the window, steered to the arc that keeps the most
+    /// clearance. An obstacle coming at the robot is not escaped by stopping: while
+    /// something unmapped moves, every reachable speed is a candidate too, and the arc that
+    /// keeps the most clearance wins (the slower one on a tie).
+    pub(super) fn braking_command(
+        &self,
+        c: &LocalPlannerConfig,
+        robot: RobotState,
+        window: &VelocityWindow,
+        steps: usize,
+    ) -> Twist2D {
+        let t = c.control_period;
+        let braked = if robot.v > 0.0 {
+            (robot.v - c.acc_v * t).max(0.0)
+        } else {
+            (robot.v + c.acc_v * t).min(0.0)
+        };
+        let speeds = if self.tracker.any_moving() {
+            *window
+        } else {
+            VelocityWindow {
+                v_min: braked,
+                v_max: braked,
+                ..*window
+            }
+        };
+        // (clearance, v, w) of the best arc so far
+        let mut best: (f64, f64, f64) = (f64::NEG_INFINITY, braked, 0.0);
+        for v in speeds.v_samples(c.v_resolution) {
+            for w in speeds.w_samples(c.w_resolution) {
+                let clear = self.arc_clearance(c, robot, v, w, steps);
+                if clear > best.0 + 1e-9 || (clear > best.0 - 1e-9 && v < best.1) {
+                    best = (clear, v, w);
+                }
+            }
+        }
+        Twist2D {
+            v_x: best.1,
+            v_y: 0.0,
+            w: best.2,
+        }
+    }
+
+    /// The smallest clearance along the arc of (v, w) over `steps` (no admissibility test).
+    fn arc_clearance(
+        &self,
+        c: &LocalPlannerConfig,
+        robot: RobotState,
+        v: f64,
+        w: f64,
+        steps: usize,
+    ) -> f64 {
+        let mut pose = robot.pose();
+        let twist = Twist2D {
+            v_x: v,
+            v_y: 0.0,
+            w,
+        };
+        let mut min_clear = self.rollout_clearance(pose.x, pose.y, 0.0);
+        for k in 0..steps {
+            pose = motion_step(pose, twist, c.sim_step);
+            let tau = (k + 1) as f64 * c.sim_step;
+            min_clear = min_clear.min(self.rollout_clearance(pose.x, pose.y, tau));
+        }
+        min_clear
+    }
+
+    /// The turn in place to make when turning in place is all the robot may do (every
+    /// admissible sample has v = 0), or `None` when some sample drives.
+    ///
+    /// Eq. 5 alone then keeps it facing its sub-target and turns it a hair either way, tick
+    /// after tick: a robot left facing a corner it cannot drive past (pushed there by
+    /// something that moved) stays there for good. Instead it turns, as fast as the window
+    /// allows, toward the nearest heading from which a slow straight drive is admissible (on a
+    /// tie, the side of the sub-target), until some sample drives again. Not while something
+    /// unmapped moves: then the clearance term, which sees where it is going, picks the turn.
+    pub(super) fn turn_to_drive_off(
+        &self,
+        c: &LocalPlannerConfig,
+        robot: RobotState,
+        steps: usize,
+        target: (f64, f64),
+    ) -> Option<f64> {
+        if self.tracker.any_moving() || self.samples.iter().any(|s| s.v != 0.0) {
+            return None;
+        }
+        // headings 1/32 of a turn apart, nearest first
+        const HEADINGS: usize = 32;
+        let step = std::f64::consts::TAU / HEADINGS as f64;
+        let bearing = (target.1 - robot.y).atan2(target.0 - robot.x);
+        let toward_target = if angle_diff(bearing, robot.yaw) >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        let straight = Targets {
+            sub_target: target,
+            smooth_point: None,
+        };
+        let drives_off = |yaw: f64| {
+            let probe = RobotState {
+                yaw,
+                v: 0.0,
+                vy: 0.0,
+                w: 0.0,
+                ..robot
+            };
+            self.rollout(c, probe, (c.v_resolution, 0.0), steps, straight)
+                .is_some()
+        };
+        let side = (1..=HEADINGS / 2).find_map(|k| {
+            [toward_target, -toward_target]
+                .into_iter()
+                .find(|&side| drives_off(robot.yaw + side * k as f64 * step))
+        })?;
+        // the fastest admissible turn that way (every sample here turns in place)
+        self.samples
+            .iter()
+            .map(|s| s.w)
+            .filter(|&w| w * side > 0.0)
+            .max_by(|a, b| (a * side).total_cmp(&(b * side)))
+    }
+}
+
+/// The clearance a rollout must stay above: the robot radius plus the safety margin, or,
+/// when the robot already is inside the margin (pushed there by something that moved), just
+/// below where it is, so that rollouts that do not go deeper stay admissible and the robot
+/// can back out instead of freezing. Never the radius itself: that is a collision.
+fn clearance_floor(c: &LocalPlannerConfig, start_clearance: f64) -> f64 {
+    const SLACK: f64 = 1e-6;
+    (c.robot_radius + c.safety_margin)
+        .min(start_clearance - SLACK)
+        .max(c.robot_radius)
+}
