@@ -97,7 +97,7 @@ fn spin(duration: Duration) -> Stalls {
 /// Sleeps to each tick of `period` for `duration` on the calling thread; how late each sleep
 /// ended \[ns\].
 fn wake_lateness(duration: Duration, period: Duration) -> Histogram<u64> {
-    let mut late = crate::bench::histogram();
+    let mut late = crate::stats::histogram();
     // as the stack's processes sleep (shared_types::ipc::Node::new)
     shared_types::ipc::without_timer_slack();
     let start = Instant::now();
@@ -128,7 +128,7 @@ pub fn probe(duration: Duration, period: Duration) -> Value {
         })
         .collect();
     let mut stalls = Stalls::default();
-    let mut late = crate::bench::histogram();
+    let mut late = crate::stats::histogram();
     for t in threads {
         if let Ok((s, l)) = t.join() {
             stalls.merge(&s);

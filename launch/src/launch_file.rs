@@ -156,6 +156,19 @@ fn three_hundred() -> f64 {
     300.0
 }
 
+/// The configuration files a launch writes for its components.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ComponentConfigs {
+    /// The `[global_planner]` table.
+    pub global_planner: PathBuf,
+    /// The `[local_planner]` table.
+    pub local_planner: PathBuf,
+    /// sim-base's `[base]` and `[laser]` tables.
+    pub base: PathBuf,
+    /// The scenario's obstacles.
+    pub scenario: PathBuf,
+}
+
 /// The four roles, in start order.
 pub const ROLES: [&str; 4] = ["map-server", "global-planner", "local-planner", "base"];
 
@@ -313,9 +326,8 @@ impl LaunchFile {
         Ok(())
     }
 
-    /// Writes each component's configuration file into `dir`, returning their paths
-    /// (global planner, local planner, base + laser, scenario).
-    pub fn write_component_configs(&self, dir: &Path) -> std::io::Result<[PathBuf; 4]> {
+    /// Writes each component's configuration file into `dir`, returning their paths.
+    pub fn write_component_configs(&self, dir: &Path) -> std::io::Result<ComponentConfigs> {
         std::fs::create_dir_all(dir)?;
         let write = |name: &str, text: String| -> std::io::Result<PathBuf> {
             let p = dir.join(name);
@@ -331,16 +343,16 @@ impl LaunchFile {
         struct ScenarioFile<'a> {
             obstacles: &'a [ObstacleSpec],
         }
-        Ok([
-            write(
+        Ok(ComponentConfigs {
+            global_planner: write(
                 "global_planner.toml",
                 toml::to_string(&self.global_planner).unwrap_or_default(),
             )?,
-            write(
+            local_planner: write(
                 "local_planner.toml",
                 toml::to_string(&self.local_planner).unwrap_or_default(),
             )?,
-            write(
+            base: write(
                 "base.toml",
                 toml::to_string(&BaseFile {
                     base: &self.base,
@@ -348,14 +360,14 @@ impl LaunchFile {
                 })
                 .unwrap_or_default(),
             )?,
-            write(
+            scenario: write(
                 "scenario.toml",
                 toml::to_string(&ScenarioFile {
                     obstacles: &self.scenario.obstacles,
                 })
                 .unwrap_or_default(),
             )?,
-        ])
+        })
     }
 }
 

@@ -11,4 +11,5 @@ pub mod json;
 pub mod launch_file;
 pub mod run;
 pub mod sched;
+pub mod stats;
 pub mod svg;

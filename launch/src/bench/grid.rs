@@ -1,0 +1,143 @@
+//! The 1,000,000-cell grid's delivery: through the IPC layer (nothing copied: only the
+//! header is rewritten) and over a Unix socket (the whole grid written and read).
+
+use super::exchange::{connect, reap, uds_exchange, uds_path};
+use super::peer::{spawn_peer, this_exe};
+use crate::stats::histogram;
+use anyhow::{bail, Context};
+use hdrhistogram::Histogram;
+use serde_json::{json, Value};
+use shared_types::clock::monotonic_ns;
+use shared_types::ipc::{Node, WaitStrategy, Waiter};
+use shared_types::messages::*;
+use shared_types::topics::*;
+use std::time::{Duration, Instant};
+
+const GRID_CELLS: usize = 1_000_000;
+
+shared_types::slice_topic! {
+    /// The grid of the delivery case: the map's header and cells, with only the header
+    /// checked, so what is timed is delivery (a map subscriber also checks every cell).
+    pub(super) BenchGridTopic: [i8] + GridHeader, name = "bench_grid", history = 0, buffer = 2,
+    validate = check_grid_size
+}
+
+/// The delivery case's check: the header's size matches the cells.
+fn check_grid_size(h: &GridHeader, cells: &[i8]) -> Result<(), shared_types::InvalidMessage> {
+    if h.width as usize * h.height as usize == cells.len() {
+        Ok(())
+    } else {
+        Err(shared_types::InvalidMessage::LengthMismatch {
+            field: "width * height",
+            header: h.width as usize * h.height as usize,
+            slice: cells.len(),
+        })
+    }
+}
+
+/// How often the delivery case sends a grid: on a fixed schedule, as a map or costmap
+/// publisher does, so a receiver can learn when the next one is due.
+const GRID_PERIOD: Duration = Duration::from_millis(2);
+
+pub(super) fn grid_ipc(count: u64) -> anyhow::Result<Value> {
+    let ns = format!(
+        "bench-grid-{}-{}",
+        std::process::id(),
+        monotonic_ns() % 1_000_000
+    );
+    let node = Node::new(&ns, "bench-grid")?;
+    let map = node.slice_publisher::<BenchGridTopic>(GRID_CELLS)?;
+    let ack = node.subscriber::<CmdVelTopic>()?;
+    let status = node.subscriber::<StatusTopic>()?;
+    let child = spawn_peer(
+        &this_exe()?,
+        &[
+            "--namespace",
+            &ns,
+            "--strategy",
+            WaitStrategy::default().name(),
+            "--ticks",
+            &count.to_string(),
+            "--grid",
+        ],
+    )?;
+    if status.wait(Duration::from_secs(20))?.is_none() {
+        bail!("the bench peer did not start");
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    let (mut delivery, mut round_trip) = (histogram(), histogram());
+    let mut waiter = Waiter::new(WaitStrategy::default());
+    let mut next = Instant::now();
+    for seq in 1..=count {
+        map.prepare(GRID_CELLS)?;
+        let stamp = monotonic_ns();
+        let sent = Instant::now();
+        // the cells live in shared memory already (a planner or SLAM node writes them in
+        // place): only the header is written per message, nothing is copied
+        map.send_with(GRID_CELLS, |hdr, _cells| {
+            *hdr = GridHeader {
+                seq,
+                stamp_ns: stamp,
+                width: 1000,
+                height: 1000,
+                resolution: 0.05,
+                ..GridHeader::default()
+            }
+        })?;
+        let received = loop {
+            match ack.wait_with(&mut waiter, Some(sent), sent + Duration::from_secs(2))? {
+                Some(a) if a.odom_seq == seq => break a.receive_stamp_ns,
+                Some(_) => continue,
+                None => bail!("no acknowledgement for grid {seq}"),
+            }
+        };
+        let _ = round_trip.record((monotonic_ns() - stamp).max(1));
+        let _ = delivery.record(received.saturating_sub(stamp).max(1));
+        next += GRID_PERIOD;
+        shared_types::ipc::sleep_until(next);
+    }
+    reap(child);
+    Ok(grid_stats(&delivery, &round_trip))
+}
+
+/// `{p50, p99}` of the delivery, and the same of the round trip.
+fn grid_stats(delivery: &Histogram<u64>, round_trip: &Histogram<u64>) -> Value {
+    let us = |h: &Histogram<u64>, q: f64| h.value_at_quantile(q) as f64 / 1e3;
+    json!({
+        "p50": us(delivery, 0.5),
+        "p99": us(delivery, 0.99),
+        "round_trip": {"p50": us(round_trip, 0.5), "p99": us(round_trip, 0.99)},
+    })
+}
+
+pub(super) fn grid_uds(count: u64) -> anyhow::Result<Value> {
+    let path = uds_path();
+    let child = spawn_peer(
+        &this_exe()?,
+        &["--uds", path.to_str().unwrap_or_default(), "--grid"],
+    )?;
+    let mut stream = connect(&path)?;
+    let (mut delivery, mut round_trip) = (histogram(), histogram());
+    let mut payload = vec![0u8; GRID_CELLS];
+    let mut reply = Vec::new();
+    let mut next = Instant::now();
+    for seq in 1..=count {
+        let stamp = monotonic_ns();
+        payload[..8].copy_from_slice(&seq.to_le_bytes());
+        uds_exchange(&mut stream, &payload, &mut reply)?;
+        let _ = round_trip.record((monotonic_ns() - stamp).max(1));
+        let ack: [u8; 16] = reply[..]
+            .try_into()
+            .context("the uds acknowledgement is not seq + stamp")?;
+        if ack[..8] != seq.to_le_bytes() {
+            bail!("uds acknowledgement out of order");
+        }
+        let received = u64::from_le_bytes(ack[8..].try_into().expect("8 bytes"));
+        let _ = delivery.record(received.saturating_sub(stamp).max(1));
+        next += GRID_PERIOD;
+        shared_types::ipc::sleep_until(next);
+    }
+    drop(stream);
+    reap(child);
+    Ok(grid_stats(&delivery, &round_trip))
+}

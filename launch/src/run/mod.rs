@@ -1,0 +1,167 @@
+//! `launch run`: start the four processes, wait until each is ready, send the goal, supervise
+//! (restart what dies when asked), stop on goal, collision, time limit or Ctrl-C, and write
+//! the report and the picture.
+
+mod process;
+mod report;
+mod supervise;
+
+pub use process::resolve;
+pub use report::summary;
+
+use crate::launch_file::{Clock, LaunchFile, ROLES};
+use anyhow::{bail, Context};
+use global_planner::{Planner, Point};
+use serde_json::Value;
+use shared_types::clock::monotonic_ns;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use supervise::{supervise, Ports};
+
+/// Overrides from the command line.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    /// Clock.
+    pub clock: Option<Clock>,
+    /// Time scale.
+    pub time_scale: Option<f64>,
+    /// Map.
+    pub map: Option<String>,
+    /// Start pose.
+    pub start: Option<[f64; 3]>,
+    /// Goal.
+    pub goal: Option<[f64; 2]>,
+    /// Namespace.
+    pub namespace: Option<String>,
+    /// Time limit [simulated s].
+    pub timeout: Option<f64>,
+    /// Processes to SIGKILL at simulated times.
+    pub kills: Vec<(String, f64)>,
+    /// No live progress line.
+    pub quiet: bool,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// The local planner reached the goal.
+    Reached,
+    /// The time limit passed.
+    Timeout,
+    /// The robot touched an obstacle.
+    Collision,
+    /// Ctrl-C, or the stack could not start.
+    Aborted,
+    /// No path, or no progress for a long time.
+    Stuck,
+}
+
+impl Outcome {
+    /// The name in report.json.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Reached => "reached",
+            Outcome::Timeout => "timeout",
+            Outcome::Collision => "collision",
+            Outcome::Aborted => "aborted",
+            Outcome::Stuck => "stuck",
+        }
+    }
+}
+
+/// A finished run: the report and where it was written.
+pub struct RunResult {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// report.json's content.
+    pub report: Value,
+    /// The picture's path.
+    pub svg: PathBuf,
+}
+
+/// Runs a launch file to its end.
+pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<RunResult> {
+    let mut lf = LaunchFile::load(file)?;
+    if let Some(c) = overrides.clock {
+        lf.clock = c;
+    }
+    if let Some(k) = overrides.time_scale {
+        lf.time_scale = k;
+    }
+    if let Some(m) = &overrides.map {
+        lf.map = m.clone();
+    }
+    if let Some(s) = overrides.start {
+        lf.scenario.start = s;
+    }
+    if let Some(g) = overrides.goal {
+        lf.scenario.goal = g;
+    }
+    if let Some(t) = overrides.timeout {
+        lf.time_limit_s = t;
+    }
+    if let Some(ns) = &overrides.namespace {
+        lf.namespace = ns.clone();
+    }
+    lf.validate().with_context(|| file.display().to_string())?;
+    for (p, _) in &overrides.kills {
+        if !ROLES.contains(&p.as_str()) {
+            bail!(
+                "--kill {p}: unknown process (the roles are {})",
+                ROLES.join(", ")
+            );
+        }
+    }
+    let namespace = if lf.namespace.is_empty() {
+        format!("run-{}-{}", std::process::id(), monotonic_ns() % 1_000_000)
+    } else {
+        lf.namespace.clone()
+    };
+    // The map and the global path of the report come from the same libraries the processes use.
+    let grid = map_server::load(&lf.map)?;
+    let (start, goal) = (lf.scenario.start, lf.scenario.goal);
+    let reference = Planner::new(&grid, lf.global_planner.clone())?
+        .plan(Point::new(start[0], start[1]), Point::new(goal[0], goal[1]));
+
+    std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
+    let config_dir = out.join("config");
+    let configs = lf.write_component_configs(&config_dir)?;
+    let logs = out.join("logs");
+    std::fs::create_dir_all(&logs)?;
+
+    let ports = Ports::open(&namespace)?;
+    let mut procs = process::processes(&lf, &namespace, &configs, &logs);
+    for p in &procs {
+        // `ProcessSpec::scheduling` drops the priority under the lockstep clock
+        if p.spec.realtime_priority != p.wanted.fifo_priority {
+            eprintln!(
+                "launch: {}: realtime_priority ignored: a lockstep loop never sleeps, and at a \
+                 real-time priority it would starve the machine",
+                p.role
+            );
+        }
+    }
+    let wall_start = Instant::now();
+    let result = supervise(
+        &lf,
+        &namespace,
+        &mut procs,
+        &overrides.kills,
+        overrides.quiet,
+        &ports,
+    );
+    for p in procs.iter_mut().rev() {
+        p.stop(Duration::from_secs(3));
+    }
+    let sup = result?;
+    let finished = report::Finished {
+        lf: &lf,
+        namespace: &namespace,
+        grid: &grid,
+        reference: reference.as_ref().ok(),
+        procs: &procs,
+        sup,
+        wall_time: wall_start.elapsed().as_secs_f64(),
+    };
+    report::write(finished, out)
+}

@@ -1,0 +1,201 @@
+//! The stack's processes as the launcher manages them: started with the scheduling they ask
+//! for, signalled, stopped and always reaped.
+
+use crate::launch_file::{ComponentConfigs, LaunchFile, ProcessSpec, ROLES};
+use crate::sched::Scheduling;
+use anyhow::Context;
+use shared_types::messages::ProcessKind;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// One process of the stack.
+pub(super) struct Managed {
+    pub(super) role: &'static str,
+    pub(super) spec: ProcessSpec,
+    /// The scheduling the launch file asks for, and the one it runs with.
+    pub(super) wanted: Scheduling,
+    pub(super) scheduling: Scheduling,
+    pub(super) args: Vec<String>,
+    pub(super) child: Option<Child>,
+    pub(super) exits: u32,
+    pub(super) restarts: u32,
+    pub(super) log: PathBuf,
+    pub(super) killed_at: Option<(f64, Instant)>,
+}
+
+/// Finds a program: a path as given, else beside the running `launch` binary (the build's
+/// target directory), else on PATH.
+pub fn resolve(command: &str) -> PathBuf {
+    if command.contains('/') {
+        return PathBuf::from(command);
+    }
+    if let Some(dir) = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent().map(Path::to_path_buf))
+    {
+        let beside = dir.join(command);
+        if beside.exists() {
+            return beside;
+        }
+    }
+    PathBuf::from(command)
+}
+
+impl Managed {
+    /// Starts the process with the scheduling it asks for; when the kernel refuses that, with
+    /// the same CPUs at the normal priority, then with neither, saying so.
+    pub(super) fn spawn(&mut self) -> anyhow::Result<()> {
+        let log = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&self.log)
+            .with_context(|| self.log.display().to_string())?;
+        let program = resolve(&self.spec.command);
+        let wanted = &self.wanted;
+        let mut attempts = vec![wanted.clone()];
+        for fallback in [wanted.without_priority(), Scheduling::default()] {
+            if !attempts.contains(&fallback) {
+                attempts.push(fallback);
+            }
+        }
+        let mut refused = None;
+        for sched in attempts {
+            let mut command = Command::new(&program);
+            command
+                .args(&self.args)
+                .stdin(Stdio::null())
+                .stdout(log.try_clone()?)
+                .stderr(log.try_clone()?);
+            sched.apply_in_child(&mut command);
+            match command.spawn() {
+                Ok(child) => {
+                    if let Some(e) = refused {
+                        let hint = if wanted.fifo_priority > 0 {
+                            "; a real-time priority needs CAP_SYS_NICE or `ulimit -r`"
+                        } else {
+                            ""
+                        };
+                        eprintln!(
+                            "launch: {}: {wanted} refused ({e}{hint}): running with {sched}",
+                            self.role
+                        );
+                    }
+                    self.scheduling = sched;
+                    self.child = Some(child);
+                    return Ok(());
+                }
+                Err(e) if !sched.is_default() => refused = refused.or(Some(e)),
+                Err(e) => {
+                    return Err(e)
+                        .with_context(|| format!("starting {} ({})", self.role, program.display()))
+                }
+            }
+        }
+        unreachable!("the last attempt uses the default scheduling")
+    }
+
+    fn pid(&self) -> Option<u32> {
+        self.child.as_ref().map(Child::id)
+    }
+
+    pub(super) fn signal(&self, sig: i32) {
+        if let Some(pid) = self.pid() {
+            // SAFETY: plain kill(2) on our own child's pid.
+            unsafe { libc::kill(pid as i32, sig) };
+        }
+    }
+
+    /// Stops the child: SIGTERM, then SIGKILL after `grace`; always reaped.
+    pub(super) fn stop(&mut self, grace: Duration) {
+        let Some(mut child) = self.child.take() else {
+            return;
+        };
+        if let Ok(None) = child.try_wait() {
+            // SAFETY: as above.
+            unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+            let deadline = Instant::now() + grace;
+            while Instant::now() < deadline {
+                if let Ok(Some(_)) = child.try_wait() {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            let _ = child.kill();
+        }
+        let _ = child.wait();
+    }
+}
+
+pub(super) fn process_kind_role(kind: u32) -> Option<&'static str> {
+    match ProcessKind::from_wire(kind)? {
+        ProcessKind::MapServer => Some("map-server"),
+        ProcessKind::GlobalPlanner => Some("global-planner"),
+        ProcessKind::LocalPlanner => Some("local-planner"),
+        ProcessKind::Base => Some("base"),
+        _ => None,
+    }
+}
+
+/// The four processes of `lf` in start order, with the arguments the launcher passes each:
+/// `--namespace` always; the map and the component configuration files written into the
+/// run's folder; sim-base's world, start, scenario, rate and clock. Logs go to `logs`.
+pub(super) fn processes(
+    lf: &LaunchFile,
+    namespace: &str,
+    configs: &ComponentConfigs,
+    logs: &Path,
+) -> Vec<Managed> {
+    let start = lf.scenario.start;
+    let path = |p: &Path| p.to_string_lossy().into_owned();
+    let wait = lf.wait.name().to_string();
+    ROLES
+        .iter()
+        .map(|&role| {
+            let spec = lf.processes[role].clone();
+            let mut args = vec!["--namespace".to_string(), namespace.to_string()];
+            match role {
+                "map-server" => args.extend(["--map".into(), lf.map.clone()]),
+                "global-planner" => args.extend(["--config".into(), path(&configs.global_planner)]),
+                "local-planner" => args.extend([
+                    "--config".into(),
+                    path(&configs.local_planner),
+                    "--wait".into(),
+                    wait.clone(),
+                ]),
+                _ if spec.is_simulated() => args.extend([
+                    "--world".into(),
+                    lf.map.clone(),
+                    "--start".into(),
+                    format!("{},{},{}", start[0], start[1], start[2]),
+                    "--scenario".into(),
+                    path(&configs.scenario),
+                    "--config".into(),
+                    path(&configs.base),
+                    "--rate".into(),
+                    lf.rate.to_string(),
+                    "--clock".into(),
+                    lf.clock.name().into(),
+                    "--time-scale".into(),
+                    lf.time_scale.to_string(),
+                    "--wait".into(),
+                    wait.clone(),
+                ]),
+                _ => {}
+            }
+            args.extend(spec.args.iter().cloned());
+            Managed {
+                role,
+                wanted: spec.scheduling(lf.clock),
+                scheduling: Scheduling::default(),
+                spec,
+                args,
+                child: None,
+                exits: 0,
+                restarts: 0,
+                log: logs.join(format!("{role}.log")),
+                killed_at: None,
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,166 @@
+//! What a run leaves behind: `report.json`, `run.svg`, and the summary printed at the end.
+
+use super::process::Managed;
+use super::supervise::Supervised;
+use super::{Outcome, RunResult};
+use crate::launch_file::LaunchFile;
+use crate::stats::latency_summary_us;
+use crate::svg;
+use global_planner::Plan;
+use map_server::OccupancyGrid;
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// What the report is written from.
+pub(super) struct Finished<'a> {
+    pub(super) lf: &'a LaunchFile,
+    pub(super) namespace: &'a str,
+    pub(super) grid: &'a OccupancyGrid,
+    /// The launcher's own plan from the start, for the raw path (and the path when the
+    /// planner published none).
+    pub(super) reference: Option<&'a Plan>,
+    pub(super) procs: &'a [Managed],
+    pub(super) sup: Supervised,
+    pub(super) wall_time: f64,
+}
+
+/// Writes `out/report.json` and `out/run.svg`.
+pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
+    let Finished {
+        lf,
+        namespace,
+        grid,
+        reference,
+        procs,
+        sup,
+        wall_time,
+    } = run;
+    let (start, goal) = (lf.scenario.start, lf.scenario.goal);
+    let t = sup.truth;
+    let raw_path: Vec<(f64, f64)> = reference
+        .as_ref()
+        .map(|p| p.raw.iter().map(|q| (q.x, q.y)).collect())
+        .unwrap_or_default();
+    let opt_path: Vec<(f64, f64)> = match &sup.plan {
+        Some(p) => p.clone(),
+        None => reference
+            .as_ref()
+            .map(|p| p.path.iter().map(|q| (q.x, q.y)).collect())
+            .unwrap_or_default(),
+    };
+    let global_len: f64 = opt_path
+        .windows(2)
+        .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+        .fold(0.0, |a, b| a + b); // (an empty sum would print as -0)
+    let processes: BTreeMap<&str, Value> = procs
+        .iter()
+        .map(|p| {
+            let sched = p.scheduling.to_string();
+            (
+                p.role,
+                json!({"exits": p.exits, "restarts": p.restarts, "scheduling": sched}),
+            )
+        })
+        .collect();
+    let finite = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
+    let has_truth = t.is_some();
+    let t = t.unwrap_or_default();
+    let report = json!({
+        "name": lf.name,
+        "namespace": namespace,
+        "outcome": sup.outcome.name(),
+        "reached_goal": sup.outcome == Outcome::Reached,
+        "collisions": t.collisions,
+        "min_clearance_m": if has_truth { finite(t.min_clearance_m) } else { Value::Null },
+        "driven_length_m": t.driven_m,
+        "global_path_length_m": global_len,
+        "total_turning_deg": t.turning_rad.to_degrees(),
+        "sim_time_s": t.sim_time_ns as f64 * 1e-9,
+        "wall_time_s": wall_time,
+        "ticks": t.seq,
+        "clock": lf.clock.name(),
+        "time_scale": lf.time_scale,
+        "rate_hz": lf.rate,
+        "rejected_messages": sup.rejected.values().sum::<f64>() as u64,
+        "missed_deadlines": t.missed_deadlines,
+        "latency_us": latency_summary_us(&t.latency),
+        "latency_breakdown_us": {
+            "odom_delivery": latency_summary_us(&t.odom_delivery),
+            "compute": latency_summary_us(&t.compute),
+            "cmd_delivery": latency_summary_us(&t.cmd_delivery),
+        },
+        "processes": processes,
+        "faults": sup.faults,
+        "min_obstacle_gap_m": if lf.scenario.obstacles.iter().any(|o| o.moves()) { finite(t.min_obstacle_gap_m) } else { Value::Null },
+    });
+    std::fs::write(
+        out.join("report.json"),
+        serde_json::to_string_pretty(&report)? + "\n",
+    )?;
+    let max_speed = sup
+        .trajectory
+        .iter()
+        .map(|p| p.2)
+        .fold(lf.local_planner.max_v.min(1e9), f64::max);
+    let picture = svg::Picture {
+        title: format!(
+            "{} — {} after {:.1} s, driven {:.2} m",
+            if lf.name.is_empty() { "run" } else { &lf.name },
+            sup.outcome.name(),
+            t.sim_time_ns as f64 * 1e-9,
+            t.driven_m
+        ),
+        raw_path: &raw_path,
+        path: &opt_path,
+        trajectory: &sup.trajectory,
+        obstacle_tracks: &sup.obstacle_tracks,
+        scenario_obstacles: &lf.scenario.obstacles,
+        start: (start[0], start[1]),
+        goal: (goal[0], goal[1]),
+        max_speed,
+    };
+    let svg_path = out.join("run.svg");
+    std::fs::write(&svg_path, svg::render(grid, &picture))?;
+    Ok(RunResult {
+        outcome: sup.outcome,
+        report,
+        svg: svg_path,
+    })
+}
+
+/// The short table printed at the end of a run.
+pub fn summary(report: &Value, svg: &Path) -> String {
+    let g = |k: &str| report.get(k).cloned().unwrap_or(Value::Null);
+    let f = |v: Value| v.as_f64().map_or("-".to_string(), |x| format!("{x:.2}"));
+    let l = &report["latency_us"];
+    format!(
+        "outcome           {}\n\
+         driven length     {} m (global path {} m)\n\
+         total turning     {} deg\n\
+         min clearance     {} m\n\
+         simulated time    {} s (wall {} s, {} ticks, {} clock)\n\
+         collisions        {}\n\
+         rejected messages {}\n\
+         loop latency      p50 {} us  p90 {} us  p99 {} us  p99.9 {} us  max {} us  (n = {})\n\
+         picture           {}\n",
+        g("outcome").as_str().unwrap_or("?"),
+        f(g("driven_length_m")),
+        f(g("global_path_length_m")),
+        f(g("total_turning_deg")),
+        f(g("min_clearance_m")),
+        f(g("sim_time_s")),
+        f(g("wall_time_s")),
+        g("ticks"),
+        g("clock").as_str().unwrap_or("?"),
+        g("collisions"),
+        g("rejected_messages"),
+        f(l["p50"].clone()),
+        f(l["p90"].clone()),
+        f(l["p99"].clone()),
+        f(l["p999"].clone()),
+        f(l["max"].clone()),
+        l["count"],
+        svg.display()
+    )
+}

@@ -1,0 +1,359 @@
+//! Supervising a run: the processes started in order and each awaited until ready, the goal
+//! sent, and then the run watched until it ends.
+
+use super::process::{process_kind_role, Managed};
+use super::Outcome;
+use crate::launch_file::{Clock, LaunchFile};
+use anyhow::{bail, Context};
+use serde_json::{json, Value};
+use shared_types::clock::monotonic_ns;
+use shared_types::ipc::{wait_any, Fd, Node, Publisher, SliceSubscriber, Subscriber};
+use shared_types::messages::*;
+use shared_types::topics::*;
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::process::Child;
+use std::time::{Duration, Instant};
+
+/// The simulated time without 0.5 m of progress after which a run is `stuck` \[s\].
+const STUCK_AFTER_S: f64 = 60.0;
+/// A stop of the robot counts as caused by a fault only this soon after it [simulated s]
+/// (command timeout 0.5 s + a tick + emergency braking from full speed 0.5 s, with margin).
+const STOP_WINDOW_S: f64 = 3.0;
+/// After the goal is reached, how long the base may take to come to rest [simulated s].
+const REST_WAIT_S: f64 = 10.0;
+/// How long each process has to report ready.
+const READY_TIMEOUT: Duration = Duration::from_secs(20);
+
+/// The launcher's own ports on the run's topics.
+pub(super) struct Ports {
+    _node: Node,
+    status_sub: Subscriber<StatusTopic>,
+    truth_sub: Subscriber<TruthTopic>,
+    odom_sub: Subscriber<OdomTopic>,
+    plan_sub: SliceSubscriber<PlanTopic>,
+    goal_pub: Publisher<GoalTopic>,
+}
+
+impl Ports {
+    /// Opens them in `namespace`.
+    pub(super) fn open(namespace: &str) -> anyhow::Result<Self> {
+        let node = Node::new(namespace, "launcher").context("starting the launcher's node")?;
+        Ok(Ports {
+            status_sub: node.subscriber::<StatusTopic>()?,
+            truth_sub: node.subscriber::<TruthTopic>()?,
+            odom_sub: node.subscriber::<OdomTopic>()?,
+            plan_sub: node.slice_subscriber::<PlanTopic>()?,
+            goal_pub: node.publisher::<GoalTopic>()?,
+            _node: node,
+        })
+    }
+}
+
+pub(super) struct Supervised {
+    pub(super) outcome: Outcome,
+    pub(super) truth: Option<SimTruth>,
+    pub(super) trajectory: Vec<(f64, f64, f64)>,
+    pub(super) obstacle_tracks: Vec<Vec<(f64, f64)>>,
+    pub(super) plan: Option<Vec<(f64, f64)>>,
+    pub(super) rejected: BTreeMap<u32, f64>,
+    pub(super) faults: Vec<Value>,
+}
+
+/// Starts `procs` in order, each ready before the next; sends the goal; then watches the run
+/// until it ends (goal, collision, time limit, Ctrl-C), restarting what dies when asked and
+/// carrying out the `kills`.
+pub(super) fn supervise(
+    lf: &LaunchFile,
+    namespace: &str,
+    procs: &mut [Managed],
+    kills: &[(String, f64)],
+    quiet: bool,
+    ports: &Ports,
+) -> anyhow::Result<Supervised> {
+    let Ports {
+        status_sub,
+        truth_sub,
+        odom_sub,
+        plan_sub,
+        goal_pub,
+        _node,
+    } = ports;
+    let mut sup = Supervised {
+        outcome: Outcome::Aborted,
+        truth: None,
+        trajectory: Vec::new(),
+        obstacle_tracks: Vec::new(),
+        plan: None,
+        rejected: BTreeMap::new(),
+        faults: Vec::new(),
+    };
+    // start in order, each one ready before the next
+    for p in procs.iter_mut() {
+        p.spawn()?;
+        let role = p.role;
+        let deadline = Instant::now() + READY_TIMEOUT;
+        let mut ready = false;
+        while !ready {
+            if Node::termination_requested() {
+                return Ok(sup);
+            }
+            if Instant::now() > deadline {
+                bail!(
+                    "{role} did not report ready within {} s (see {})",
+                    READY_TIMEOUT.as_secs(),
+                    p.log.display()
+                );
+            }
+            if let Some(Ok(Some(status))) = p.child.as_mut().map(Child::try_wait) {
+                bail!(
+                    "{role} exited with {status} before it was ready (see {})",
+                    p.log.display()
+                );
+            }
+            wait_any(&[status_sub, odom_sub], Duration::from_millis(50))?;
+            while let Some(s) = status_sub.receive()? {
+                if s.event == StatusEvent::Ready as u32
+                    && process_kind_role(s.process) == Some(role)
+                {
+                    ready = true;
+                }
+            }
+            // a real base that does not announce itself is ready once it publishes odometry
+            if role == "base" && odom_sub.latest()?.is_some() {
+                ready = true;
+            }
+        }
+    }
+    // Odometry only told when the base was ready: from here on the launcher must not cost
+    // every control tick a notification.
+    odom_sub.never_notify();
+    let goal = Goal {
+        seq: 1,
+        stamp_ns: monotonic_ns(),
+        pose: Pose2D::new(lf.scenario.goal[0], lf.scenario.goal[1], 0.0),
+        use_yaw: 0,
+        _reserved: 0,
+    };
+    goal_pub.send(goal)?;
+    let joins = Fd(goal_pub.joins_fd().expect("goal is a history topic"));
+    let tty = std::io::stderr().is_terminal() && !quiet;
+    let mut last_progress = Instant::now();
+    let mut progress_anchor = (lf.scenario.start[0], lf.scenario.start[1], 0.0);
+    let mut pending_kills: Vec<(String, f64)> = kills.to_vec();
+    let wall_limit = Duration::from_secs_f64(
+        lf.time_limit_s
+            / if lf.clock == Clock::Realtime {
+                lf.time_scale
+            } else {
+                50.0
+            }
+            * 3.0
+            + 60.0,
+    );
+    let wall_start = Instant::now();
+    let n_moving = lf
+        .scenario
+        .obstacles
+        .iter()
+        .filter(|o| o.moves())
+        .count()
+        .min(TRUTH_OBSTACLES);
+    sup.obstacle_tracks = vec![Vec::new(); n_moving];
+    let goal_xy = (lf.scenario.goal[0], lf.scenario.goal[1]);
+    let mut last_pose_for_restart: Option<Pose2D> = None;
+    let mut reached_at: Option<f64> = None;
+    let mut base_offset = SimTruth::default();
+    loop {
+        if Node::termination_requested() {
+            sup.outcome = Outcome::Aborted;
+            break;
+        }
+        wait_any(
+            &[status_sub, truth_sub, plan_sub, &joins],
+            Duration::from_millis(50),
+        )?;
+        goal_pub.serve_late_joiners()?;
+        let mut reached = false;
+        let mut no_path = false;
+        while let Some(s) = status_sub.receive()? {
+            match StatusEvent::from_wire(s.event) {
+                Some(StatusEvent::GoalReached) => reached = true,
+                Some(StatusEvent::NoPath) => no_path = true,
+                Some(StatusEvent::Rejected) => {
+                    sup.rejected.insert(s.pid, s.value);
+                }
+                _ => {}
+            }
+        }
+        // the report's global path is the first plan, from the start (replans after a fault
+        // or a blockage start wherever the robot is)
+        if let Some(p) = plan_sub.latest()? {
+            if p.user_header().status == PlanStatus::Valid as u32 && sup.plan.is_none() {
+                sup.plan = Some(p.payload().iter().map(|q| (q.x, q.y)).collect());
+            }
+        }
+        while let Some(t) = truth_sub.receive()? {
+            let mut t = *t;
+            // A restarted base counts from zero again: carry the earlier instance's totals.
+            if let Some(prev) = sup.truth {
+                if t.seq + base_offset.seq < prev.seq {
+                    base_offset = prev;
+                }
+            }
+            if base_offset.seq > 0 {
+                let o = &base_offset;
+                t.seq += o.seq;
+                t.sim_time_ns += o.sim_time_ns;
+                t.driven_m += o.driven_m;
+                t.turning_rad += o.turning_rad;
+                t.collisions += o.collisions;
+                t.rejected_commands += o.rejected_commands;
+                t.missed_deadlines += o.missed_deadlines;
+                t.stale_command_ticks += o.stale_command_ticks;
+                t.min_clearance_m = t.min_clearance_m.min(o.min_clearance_m);
+                t.min_obstacle_gap_m = t.min_obstacle_gap_m.min(o.min_obstacle_gap_m);
+            }
+            let sim_s = t.sim_time_ns as f64 * 1e-9;
+            sup.trajectory.push((t.pose.x, t.pose.y, t.twist.v_x.abs()));
+            for (track, o) in sup
+                .obstacle_tracks
+                .iter_mut()
+                .zip(&t.obstacles[..t.obstacle_count as usize])
+            {
+                track.push((o.x, o.y));
+            }
+            last_pose_for_restart = Some(t.pose);
+            // faults: did the robot have to stop after a kill? (only a stop soon after it
+            // counts; the stop at the goal is not one)
+            for f in sup.faults.iter_mut() {
+                if f["_waiting_stop"] != true {
+                    continue;
+                }
+                let at = f["at_s"].as_f64().unwrap_or(0.0);
+                if sim_s - at > STOP_WINDOW_S {
+                    f["_waiting_stop"] = json!(false);
+                } else if t.twist.v_x.abs() < 1e-9 {
+                    f["robot_stopped_after_s"] = json!(sim_s - at);
+                    f["_waiting_stop"] = json!(false);
+                }
+            }
+            if (t.pose.x - progress_anchor.0).hypot(t.pose.y - progress_anchor.1) >= 0.5 {
+                progress_anchor = (t.pose.x, t.pose.y, sim_s);
+            }
+            sup.truth = Some(t);
+        }
+        let sim_now = sup.truth.map_or(0.0, |t| t.sim_time_ns as f64 * 1e-9);
+        // fault injection
+        pending_kills.retain(|(role, at)| {
+            if sim_now < *at {
+                return true;
+            }
+            if let Some(p) = procs.iter_mut().find(|p| p.role == role) {
+                p.signal(libc::SIGKILL);
+                p.killed_at = Some((sim_now, Instant::now()));
+            }
+            false
+        });
+        // children that died
+        for p in procs.iter_mut() {
+            let Some(child) = p.child.as_mut() else {
+                continue;
+            };
+            let Ok(Some(status)) = child.try_wait() else {
+                continue;
+            };
+            p.child = None;
+            p.exits += 1;
+            eprintln!("\nlaunch: {} exited with {status}", p.role);
+            let mut fault = json!({"process": p.role, "at_s": sim_now, "detected_after_s": Value::Null, "robot_stopped_after_s": Value::Null, "restarted": false, "recovered": false, "_waiting_stop": true});
+            if let Some((at, wall)) = p.killed_at.take() {
+                fault["at_s"] = json!(at);
+                fault["detected_after_s"] = json!(wall.elapsed().as_secs_f64());
+            }
+            if p.spec.respawn {
+                if p.role == "base" && p.spec.is_simulated() {
+                    // resume where the robot is, not at the scenario's start
+                    if let (Some(pose), Some(i)) = (
+                        last_pose_for_restart,
+                        p.args.iter().position(|a| a == "--start"),
+                    ) {
+                        p.args[i + 1] = format!("{},{},{}", pose.x, pose.y, pose.yaw);
+                    }
+                }
+                match p.spawn() {
+                    Ok(()) => {
+                        p.restarts += 1;
+                        fault["restarted"] = json!(true);
+                    }
+                    Err(e) => eprintln!("launch: cannot restart {}: {e:#}", p.role),
+                }
+            }
+            sup.faults.push(fault);
+        }
+        if reached {
+            sup.outcome = Outcome::Reached;
+            reached_at.get_or_insert(sim_now);
+        }
+        // once reached, let the base come to rest so the report's final state (driven length,
+        // pose) does not depend on when the launcher happened to look
+        if let Some(at) = reached_at {
+            let resting = sup
+                .truth
+                .is_none_or(|t| t.twist.v_x.abs() < 1e-9 && t.twist.w.abs() < 1e-9);
+            if resting || sim_now - at > REST_WAIT_S {
+                break;
+            }
+            continue;
+        }
+        if let Some(t) = sup.truth {
+            if t.collisions > 0 {
+                sup.outcome = Outcome::Collision;
+                break;
+            }
+            if sim_now >= lf.time_limit_s {
+                sup.outcome = Outcome::Timeout;
+                break;
+            }
+            if sim_now - progress_anchor.2 > STUCK_AFTER_S {
+                sup.outcome = Outcome::Stuck;
+                break;
+            }
+        }
+        if no_path && sup.plan.is_none() {
+            sup.outcome = Outcome::Stuck;
+            break;
+        }
+        if wall_start.elapsed() > wall_limit {
+            sup.outcome = Outcome::Timeout;
+            break;
+        }
+        if last_progress.elapsed() >= Duration::from_millis(if tty { 250 } else { 5000 }) && !quiet
+        {
+            last_progress = Instant::now();
+            if let Some(t) = sup.truth {
+                let d = (goal_xy.0 - t.pose.x).hypot(goal_xy.1 - t.pose.y);
+                let line = format!(
+                    "[{namespace}] t {:6.1} s  to goal {:5.2} m  v {:4.2} m/s  loop p50 {:.0} us  p99 {:.0} us",
+                    sim_now, d, t.twist.v_x, t.latency.p50 as f64 / 1e3, t.latency.p99 as f64 / 1e3
+                );
+                if tty {
+                    eprint!("\r{line}   ");
+                } else {
+                    eprintln!("{line}");
+                }
+            }
+        }
+    }
+    if tty {
+        eprintln!();
+    }
+    let reached = sup.outcome == Outcome::Reached;
+    for f in sup.faults.iter_mut() {
+        f["recovered"] = json!(reached);
+        if let Some(o) = f.as_object_mut() {
+            o.remove("_waiting_stop");
+        }
+    }
+    Ok(sup)
+}
