@@ -16,3 +16,5 @@ mod sim_base;
 mod bench;
 // Waiting strategies: every message is delivered whatever the timing.
 mod waiting;
+// The examples in examples/ run as their headers say.
+mod examples;

@@ -30,7 +30,7 @@ fn target_profile_dir() -> PathBuf {
 /// The path of one of the stack's binaries, built once per test run.
 ///
 /// Cargo only builds binaries of a test's own package, so the first call builds every binary
-/// of the workspace with the same profile (a no-op when they are up to date).
+/// and example of the workspace with the same profile (a no-op when they are up to date).
 pub fn bin(name: &str) -> PathBuf {
     static BUILT: OnceLock<()> = OnceLock::new();
     BUILT.get_or_init(|| {
@@ -39,7 +39,7 @@ pub fn bin(name: &str) -> PathBuf {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
         cmd.current_dir(root())
-            .args(["build", "--workspace", "--bins", "--quiet"]);
+            .args(["build", "--workspace", "--bins", "--examples", "--quiet"]);
         if release {
             cmd.arg("--release");
         }
@@ -47,12 +47,27 @@ pub fn bin(name: &str) -> PathBuf {
             cmd.arg("--target-dir").arg(target_dir);
         }
         let status = cmd.status().expect("running cargo build for the binaries");
-        assert!(status.success(), "cargo build --workspace --bins failed");
+        assert!(
+            status.success(),
+            "cargo build --workspace --bins --examples failed"
+        );
     });
     let path = target_profile_dir().join(name);
     assert!(
         path.exists(),
         "binary {} missing after build",
+        path.display()
+    );
+    path
+}
+
+/// The path of one of the examples (`examples/NAME.rs`), built with the binaries.
+pub fn example(name: &str) -> PathBuf {
+    let launcher = bin("launch");
+    let path = launcher.with_file_name("examples").join(name);
+    assert!(
+        path.exists(),
+        "example {} missing after build",
         path.display()
     );
     path

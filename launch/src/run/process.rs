@@ -24,11 +24,13 @@ pub(super) struct Managed {
     pub(super) killed_at: Option<(f64, Instant)>,
 }
 
-/// Finds a program: a path as given, else beside the running `launch` binary (the build's
-/// target directory), else on PATH.
+/// Finds a program: an absolute path as given; a relative path that exists from the working
+/// directory; else the name or relative path beside the running `launch` binary (the build's
+/// target directory, whose `examples/` holds the examples); else the name on PATH.
 pub fn resolve(command: &str) -> PathBuf {
-    if command.contains('/') {
-        return PathBuf::from(command);
+    let given = Path::new(command);
+    if given.is_absolute() || (command.contains('/') && given.exists()) {
+        return given.to_path_buf();
     }
     if let Some(dir) = std::env::current_exe()
         .ok()
@@ -39,7 +41,7 @@ pub fn resolve(command: &str) -> PathBuf {
             return beside;
         }
     }
-    PathBuf::from(command)
+    given.to_path_buf()
 }
 
 impl Managed {

@@ -81,8 +81,12 @@ pub(crate) struct Pollers {
     page: *const Page,
 }
 
-// SAFETY: the mapping is only accessed through atomics and lives as long as the value.
+// SAFETY: `page` points into a shared mapping that this value owns (unmapped only when it
+// drops) and that holds only atomics: moving the value to another thread moves nothing the
+// mapping depends on.
 unsafe impl Send for Pollers {}
+// SAFETY: every access through `&Pollers` is an atomic load or store on the mapping, so
+// concurrent use from several threads is as sound as from several processes.
 unsafe impl Sync for Pollers {}
 
 /// Holds an exclusive flock on `file` while alive.
@@ -90,7 +94,8 @@ struct Locked<'a>(&'a File);
 
 impl<'a> Locked<'a> {
     fn new(file: &'a File) -> std::io::Result<Self> {
-        // SAFETY: flock on an open descriptor.
+        // SAFETY: flock takes an open descriptor (owned by `file`, alive for this call) and a
+        // constant; it touches no memory of ours.
         if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) } != 0 {
             return Err(std::io::Error::last_os_error());
         }
@@ -100,13 +105,14 @@ impl<'a> Locked<'a> {
 
 impl Drop for Locked<'_> {
     fn drop(&mut self) {
-        // SAFETY: unlocking our own lock.
+        // SAFETY: as in `new`: an open descriptor and a constant.
         unsafe { libc::flock(self.0.as_raw_fd(), libc::LOCK_UN) };
     }
 }
 
 fn alive(pid: u32) -> bool {
-    // SAFETY: signal 0 only checks that the process exists.
+    // SAFETY: kill with signal 0 sends nothing and touches no memory: it only checks that
+    // the process exists.
     let r = unsafe { libc::kill(pid as libc::pid_t, 0) };
     r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
 }
@@ -146,16 +152,19 @@ pub(crate) fn sweep() {
 impl Pollers {
     /// Maps an open registry file (at least `MAP_LEN` long).
     fn map(file: File, path: PathBuf) -> Option<Self> {
-        // SAFETY: fstat fills the struct.
+        // SAFETY: `libc::stat` is a C struct of integers, for which all zeroes is a value.
         let mut st: libc::stat = unsafe { std::mem::zeroed() };
-        if unsafe { libc::fstat(file.as_raw_fd(), &mut st) } != 0 || st.st_nlink == 0 {
+        // SAFETY: `st` is a valid, writable stat and the descriptor is open (owned by `file`).
+        let failed = unsafe { libc::fstat(file.as_raw_fd(), &mut st) } != 0;
+        if failed || st.st_nlink == 0 {
             return None;
         }
         if (st.st_size as usize) < MAP_LEN {
             file.set_len(MAP_LEN as u64).ok()?;
         }
-        // SAFETY: a shared mapping of a file of at least MAP_LEN bytes; new bytes are 0,
-        // which is a valid Page (atomics only).
+        // SAFETY: a new shared mapping of MAP_LEN bytes of a file at least that long (set
+        // above) and open for reading and writing; it aliases no memory of ours. Bytes the file
+        // grew by are 0, which is a valid Page (atomics only).
         let map = unsafe {
             libc::mmap(
                 std::ptr::null_mut(),
@@ -178,7 +187,8 @@ impl Pollers {
 
     /// Unmaps without unregistering (for [`sweep`], which never registered).
     fn unmap(self) {
-        // SAFETY: unmapping our own mapping once; Drop is skipped.
+        // SAFETY: `page` is this value's own mapping of MAP_LEN bytes, unmapped once: `forget`
+        // skips Drop, and nothing refers into the mapping after this.
         unsafe { libc::munmap(self.page as *mut libc::c_void, MAP_LEN) };
         std::mem::forget(self);
     }
@@ -224,7 +234,9 @@ impl Pollers {
     }
 
     fn page(&self) -> &Page {
-        // SAFETY: the mapping holds a Page and lives as long as self.
+        // SAFETY: `page` points at the start of a live, page-aligned mapping of MAP_LEN >=
+        // size_of::<Page>() bytes (the const assertion above) that lives as long as `self`; a
+        // Page is atomics only, valid for any bytes, and only ever accessed through them.
         unsafe { &*self.page }
     }
 
@@ -301,7 +313,8 @@ impl Drop for Pollers {
                 let _ = std::fs::remove_file(&self.path);
             }
         }
-        // SAFETY: unmapping our own mapping once.
+        // SAFETY: `page` is this value's own mapping of MAP_LEN bytes, unmapped once, as the
+        // value goes; no reference into it outlives `self`.
         unsafe { libc::munmap(self.page as *mut libc::c_void, MAP_LEN) };
     }
 }

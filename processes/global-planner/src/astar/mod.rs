@@ -98,7 +98,11 @@ unsafe fn dominated<const VIAS: usize>(
         // inside the padded arrays.
         let sc = unsafe { at(state, c) }.word;
         // seen or closed by this search (blocked cells are never either)
-        sc != BLOCKED && sc & !MOVE_MASK >= seen && unsafe { at(cost, c) } + unit_step < new_cost
+        sc != BLOCKED && sc & !MOVE_MASK >= seen && {
+            // SAFETY: c is in bounds, as above.
+            let cc = unsafe { at(cost, c) };
+            cc + unit_step < new_cost
+        }
     })
 }
 
@@ -287,18 +291,21 @@ impl Search {
         // counted here, not in the field: the compiler cannot keep a field in a register
         // across the open list's stores
         let mut expansions = 0;
-        // SAFETY (every unchecked access below): the open list holds only the start, checked
-        // traversable by `run`, and targets of moves open from a traversable cell, which are
-        // traversable (`Cell::free_moves`). So `i` is a traversable cell, and every index the
-        // loop touches is `i` or within `reach` rows and columns of it: inside the padded
-        // arrays, whose blocked border is `costmap::PAD` >= `reach` cells wide.
+        // The invariant every unchecked access below rests on: the open list holds only the
+        // start, checked traversable by `run`, and targets of moves open from a traversable
+        // cell, which are traversable (`Cell::free_moves`). So a popped `i` is a traversable
+        // cell, and every index the loop touches is `i` or within `reach` rows and columns of
+        // it: inside `state`, `cost` and `safety` (one entry per padded cell each), whose
+        // blocked border is `costmap::PAD` >= `reach` cells wide.
         while let Some(i) = self.open.pop() {
+            // SAFETY: i is traversable (the invariant above), so in bounds.
             let word = unsafe { at(state, i) }.word;
             if word & !MOVE_MASK == closed {
                 // A stale duplicate: with a consistent heuristic the better entry of the same
                 // node always pops first and closes it.
                 continue;
             }
+            // SAFETY: i is in bounds, as above.
             unsafe { set_word(state, i, closed | (word & MOVE_MASK)) };
             expansions += 1;
             if i == goal {
@@ -318,10 +325,10 @@ impl Search {
                     prefetch(cost, row);
                 }
             }
-            let here = unsafe { at(cost, i) };
+            // SAFETY: i is in bounds, as above.
+            let (here, open_moves) = unsafe { (at(cost, i), at(state, i).free_moves) };
             // one division per expansion; the neighbours' coordinates are offsets from these
             let (ci, ri) = ((i % stride) as f64, (i / stride) as f64);
-            let open_moves = unsafe { at(state, i) }.free_moves;
             // The body is written out once per move (a loop over the moves is not unrolled),
             // so each move's tests get their own branches, which the predictor learns per
             // direction.
@@ -333,8 +340,8 @@ impl Search {
                             break 'neighbour;
                         }
                         let m = &moves[K];
-                        // j: a move open from i, so a traversable cell
                         let j = (i as isize + m.offset) as usize;
+                        // SAFETY: move K is open from i, so j is a traversable cell.
                         let sj = unsafe { at(state, j) }.word;
                         if sj & !MOVE_MASK == closed {
                             break 'neighbour;
@@ -342,19 +349,23 @@ impl Search {
                         // eq. 3 without the heuristic: a * g + c * s, accumulated along the
                         // path; the weight per metre into cell j
                         let weight = if SAFETY {
+                            // SAFETY: j is traversable, so in bounds.
                             weights.length + weights.safety * unsafe { at(safety, j) } as f64
                         } else {
                             weights.length
                         };
                         let new_cost = here + weight * m.length_m;
-                        if (sj & !MOVE_MASK != seen || new_cost < unsafe { at(cost, j) })
-                            && !(prune
-                                && unsafe {
-                                    dominated::<VIAS>(
+                        // SAFETY: j is in bounds, and i is traversable, which `dominated`
+                        // asks for.
+                        let improves = unsafe {
+                            (sj & !MOVE_MASK != seen || new_cost < at(cost, j))
+                                && !(prune
+                                    && dominated::<VIAS>(
                                         m, i, new_cost, weight * res, state, cost, seen,
-                                    )
-                                })
-                        {
+                                    ))
+                        };
+                        if improves {
+                            // SAFETY: j is in bounds.
                             unsafe {
                                 set_word(state, j, seen | K as u32);
                                 set(cost, j, new_cost);
