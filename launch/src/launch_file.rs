@@ -457,8 +457,31 @@ mod tests {
     }
 
     #[test]
+    fn the_readme_parameter_block_copies_the_defaults() {
+        let readme =
+            std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md"))
+                .unwrap();
+        let section = &readme[readme.find("## Parameters").expect("a Parameters section")..];
+        let start = section.find("```toml\n").expect("a TOML block") + "```toml\n".len();
+        let block = &section[start..start + section[start..].find("```").unwrap()];
+        let f = LaunchFile::parse(&format!("{MINIMAL}{block}"), Path::new("README.md"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        let defaults = LaunchFile::parse(MINIMAL, Path::new("m.toml")).unwrap();
+        assert_eq!(f.local_planner, defaults.local_planner);
+        assert_eq!(f.global_planner, defaults.global_planner);
+        assert_eq!(f.base, defaults.base);
+        assert_eq!(f.robot, defaults.robot);
+        assert_eq!(f.processes["local-planner"].realtime_priority, 10);
+    }
+
+    #[test]
     fn shipped_launch_files_parse() {
-        for name in ["paper.toml", "paper-dynamic.toml"] {
+        for name in [
+            "paper.toml",
+            "paper-dynamic.toml",
+            "crowd.toml",
+            "../examples/minimal-base.toml",
+        ] {
             let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(name);
             LaunchFile::load(&path).unwrap_or_else(|e| panic!("{e}"));
         }

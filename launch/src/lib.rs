@@ -1,7 +1,19 @@
 //! The launcher of zeronav and its tools.
 //!
+//! - [`launch_file`]: what a launch file says (processes, map, scenario, clock, parameters).
+//! - [`run`]: `launch run`: start, supervise, stop, report.
+//! - [`experiment`]: `launch experiment paper`, the paper's tables through the real processes.
+//! - [`bench`]: `launch bench latency`, the control loop's round trip side by side.
+//! - [`host`]: what the machine itself does to a thread (stalls, timer lateness).
+//! - [`sched`]: CPUs and real-time priorities for the processes.
+//! - [`stats`]: latency histograms and their summaries.
+//! - [`svg`]: the picture of a run.
 //! - [`json`]: every message of the contract as one JSON object, the form `topic echo --json`
 //!   prints and the launcher's reports reuse.
+//!
+//! Design decision: the launcher plans the reference path and draws the map with the same
+//! libraries the processes use, so the report's picture and the run cannot disagree about the
+//! map.
 #![deny(missing_docs)]
 
 pub mod bench;

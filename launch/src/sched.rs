@@ -3,7 +3,7 @@
 //! On a two-core machine the control loop's base and local planner share the CPUs with the
 //! other processes, the launcher and the kernel's own work. An ordinary process that polls
 //! with `sched_yield` hands its CPU to whatever else is runnable there, for up to a scheduler
-//! slice; then an odometry message waits 25-100 us to be seen. Given a FIFO priority, no
+//! slice; then an odometry message waits that long to be seen. Given a FIFO priority, no
 //! ordinary task can take the CPU from the loop, and pinning the two ends to different CPUs
 //! keeps them from queueing behind each other. This is what ros2_control does for its
 //! control thread. Both are asked for in the launch file, per process.

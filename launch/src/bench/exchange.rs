@@ -35,7 +35,7 @@ pub(super) struct CmdWire {
     pub(super) w: f64,
 }
 
-/// Waits for `child` to exit (its CPU is measured while it runs: [`process_cpu_seconds`]).
+/// Waits for `child` to exit (its CPU is measured while it runs).
 pub(super) fn reap(mut child: Child) {
     let _ = child.wait();
 }
@@ -49,8 +49,7 @@ pub trait Exchange {
     fn round_trip(&mut self) -> anyhow::Result<u64>;
     /// Sleeps until the next tick as this kind of base would: the IPC layer's on a
     /// [`Ticker`] (as sim-base does), the socket's with a plain timed sleep (as a loop written
-    /// against a socket would; with the ticker its p50 measured 15 % higher, 36 against 31 us,
-    /// four alternating runs).
+    /// against a socket would, and which suits the socket better than the ticker).
     fn sleep_until(&mut self, tick: Instant);
     /// The peer process.
     fn peer_pid(&self) -> u32;

@@ -1,9 +1,9 @@
 //! Which subscribers of one service are polling right now, in shared memory, so a publisher
 //! whose every subscriber is polling skips the notification.
 //!
-//! Why: the notification is a Unix datagram, and on this kind of VM sending it costs the
-//! publisher 8-18 us at the median (measured in `launch bench latency`, base side): most of a
-//! control-loop round trip when the other side is polling anyway.
+//! Why: the notification is a Unix datagram, and sending it costs the publisher a syscall on
+//! the control loop's critical path: much of a round trip when the other side is polling
+//! anyway (`docs/latency.md`).
 //!
 //! Why it is safe for subscribers that know nothing of it: a subscriber of this layer claims a
 //! slot before its iceoryx2 port exists, and a publisher skips the notification only when

@@ -53,9 +53,8 @@ impl Ticks {
             return;
         };
         // A late or early arrival (a sender's timer waking it a millisecond late, a receiver
-        // that took it late) moves the track by a bounded step only: unbounded, one 1 ms
-        // outlier moved the period by 5 us, and the drift made the receiver wake late for
-        // the next 20 ticks.
+        // that took it late) moves the track by a bounded step only: unbounded, one outlier
+        // moves the period, and the drift makes the receiver wake late for many ticks.
         let bound = if self.residual.ready() {
             (4.0 * self.residual.deviation + super::Waiter::MIN_GUARD.as_secs_f64())
                 .max(Self::OUTLIER * self.period)
@@ -90,8 +89,8 @@ impl Ticks {
     ///
     /// Why: a track starts from one interval, off by the difference of two latenesses.
     /// With the steady gains from the start, that error drifted the
-    /// track past its bounds before it was corrected, and with lateness alternating by 120 us
-    /// it started again and again and was never ready. A line through the arrivals so far is
+    /// track past its bounds before it was corrected, and with a lateness that alternates it
+    /// started again and again and was never ready. A line through the arrivals so far is
     /// the best estimate there is, and it is the alpha-beta tracker with these gains.
     fn gains(n: u32) -> (f64, f64) {
         let n = f64::from(n.max(2));

@@ -264,8 +264,7 @@ impl Waiter {
                 }
                 // Yield rather than spin: a process this one woke is often queued on this
                 // CPU (Unix-socket wake-ups are "sync", made for a waker about to sleep), and
-                // a spinning waker kept it from running: adaptive's p50 was 100 us against
-                // block's 56 us when the base polled for its answer (measured).
+                // a spinning waker keeps it from running.
                 // SAFETY: sched_yield has no arguments and cannot fail.
                 unsafe { libc::sched_yield() };
             }
