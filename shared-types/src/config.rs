@@ -125,6 +125,15 @@ pub fn non_negative(fields: &[(&str, f64)]) -> Result<(), ConfigError> {
     }
 }
 
+/// Checks that an occupancy threshold `value` is a percentage, 0..=100 (the grid's values).
+pub fn occupancy(field: &str, value: i8) -> Result<(), ConfigError> {
+    if (0..=100).contains(&value) {
+        Ok(())
+    } else {
+        Err(ConfigError::out_of_range(field, "within 0..=100", value))
+    }
+}
+
 /// A component's configuration: a TOML table (unknown keys refused by the type's serde
 /// attributes) and the checks of its values.
 pub trait Configuration: serde::de::DeserializeOwned {

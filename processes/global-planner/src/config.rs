@@ -104,13 +104,7 @@ impl GlobalPlannerConfig {
             ("safety_threshold_m", self.safety_threshold_m),
             ("inflation_radius_m", self.inflation_radius_m),
         ])?;
-        if !(0..=100).contains(&self.occupied_threshold) {
-            return Err(ConfigError::out_of_range(
-                "occupied_threshold",
-                "within 0..=100",
-                self.occupied_threshold,
-            ));
-        }
+        config::occupancy("occupied_threshold", self.occupied_threshold)?;
         Ok(())
     }
 }

@@ -167,13 +167,7 @@ impl LocalPlannerConfig {
             ("clearance_memo_cell", self.clearance_memo_cell),
             ("progress_distance", self.progress_distance),
         ])?;
-        if !(0..=100).contains(&self.occupied_threshold) {
-            return Err(ConfigError::out_of_range(
-                "occupied_threshold",
-                "within 0..=100",
-                self.occupied_threshold,
-            ));
-        }
+        config::occupancy("occupied_threshold", self.occupied_threshold)?;
         if self.min_v > self.max_v {
             return Err(ConfigError::invalid(
                 "min_v",

@@ -127,15 +127,19 @@ fn parse_dim(v: &str, what: &str, path: &Path, line: usize) -> Result<usize, Map
     }
 }
 
-/// Loads a `.map` file.
-pub fn load_map(path: &Path) -> Result<OccupancyGrid, MapError> {
+/// The text of the file at `path` (an error names the file when it cannot be read or is not
+/// UTF-8).
+fn read_text(path: &Path) -> Result<String, MapError> {
     let bytes = std::fs::read(path).map_err(|error| MapError::Io {
         path: path.to_path_buf(),
         error,
     })?;
-    let text = String::from_utf8(bytes)
-        .map_err(|e| format_err(path, 1, format!("not text (UTF-8): {e}")))?;
-    parse_map(&text, path)
+    String::from_utf8(bytes).map_err(|e| format_err(path, 1, format!("not text (UTF-8): {e}")))
+}
+
+/// Loads a `.map` file.
+pub fn load_map(path: &Path) -> Result<OccupancyGrid, MapError> {
+    parse_map(&read_text(path)?, path)
 }
 
 /// One problem of a `.scen` file. Coordinates are the benchmark's: x = column, y = row.
@@ -231,13 +235,7 @@ pub fn parse_scen(text: &str, path: &Path) -> Result<Vec<ScenProblem>, MapError>
 
 /// Loads a `.scen` file.
 pub fn load_scen(path: &Path) -> Result<Vec<ScenProblem>, MapError> {
-    let bytes = std::fs::read(path).map_err(|error| MapError::Io {
-        path: path.to_path_buf(),
-        error,
-    })?;
-    let text = String::from_utf8(bytes)
-        .map_err(|e| format_err(path, 1, format!("not text (UTF-8): {e}")))?;
-    parse_scen(&text, path)
+    parse_scen(&read_text(path)?, path)
 }
 
 #[cfg(test)]

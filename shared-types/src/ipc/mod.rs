@@ -65,12 +65,20 @@ pub use error::IpcError;
 pub use iceoryx2::prelude::ZeroCopySend;
 pub use node::{quiet_iceoryx2_logs, Node};
 pub use poll::{wait_any, Fd, Wakeable};
-pub use publisher::{Publisher, SlicePublisher};
+pub use publisher::{Publication, Publish, Publisher, SlicePublisher};
 pub use subscriber::{Receive, Rejecting, SliceSubscriber, Subscriber, Subscription};
 pub use timer::{sleep_until, without_timer_slack, Ticker};
 pub use waiter::{WaitStrategy, Waiter};
 
 use crate::topics::{FixedTopic, SliceTopic};
+
+/// The kind of a fixed-size topic `T`'s ports: one struct per message.
+#[derive(Debug)]
+pub struct FixedPort<T>(core::marker::PhantomData<T>);
+
+/// The kind of a slice topic `T`'s ports: a header and a slice per message.
+#[derive(Debug)]
+pub struct SlicePort<T>(core::marker::PhantomData<T>);
 
 /// The iceoryx2 service variant: inter-process, shared memory.
 pub type Svc = iceoryx2::prelude::ipc::Service;

@@ -13,6 +13,10 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::builder::publish_subscribe::Builder as PubSubBuilder;
 
 type EventFactory = iceoryx2::service::port_factory::event::PortFactory<Svc>;
+type PubSubFactory<P, H> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<Svc, P, H>;
+type FixedFactory<T> = PubSubFactory<<T as FixedTopic>::Payload, ()>;
+type SliceFactory<T> = PubSubFactory<[<T as SliceTopic>::Element], <T as SliceTopic>::Header>;
 
 /// Sets iceoryx2's log level once: `IOX2_LOG_LEVEL` when set, otherwise `Error`, so a normal
 /// run does not print the "no config file" warning.
@@ -111,16 +115,7 @@ impl Node {
 
     /// A publisher of a fixed-size topic.
     pub fn publisher<T: FixedTopic>(&self) -> Result<Publisher<T>, IpcError> {
-        let (name, service) = self.service_name(T::NAME)?;
-        let factory = retry(|| {
-            with_qos::<T, _, _>(
-                self.node
-                    .service_builder(&service)
-                    .publish_subscribe::<T::Payload>(),
-            )
-            .open_or_create()
-        })
-        .map_err(|e| create_err("service", &name, e))?;
+        let (name, factory) = self.fixed_service::<T>()?;
         let port = factory
             .publisher_builder()
             .create()
@@ -130,24 +125,8 @@ impl Node {
 
     /// A subscriber of a fixed-size topic.
     pub fn subscriber<T: FixedTopic>(&self) -> Result<Subscriber<T>, IpcError> {
-        let (name, service) = self.service_name(T::NAME)?;
-        let factory = retry(|| {
-            with_qos::<T, _, _>(
-                self.node
-                    .service_builder(&service)
-                    .publish_subscribe::<T::Payload>(),
-            )
-            .open_or_create()
-        })
-        .map_err(|e| create_err("service", &name, e))?;
-        // the wake-up (and its polling slot) exists before the port: see `pollers.rs`
-        let wakeup = Wakeup::new(self.listener(&name)?, &name);
-        let port = factory
-            .subscriber_builder()
-            .buffer_size(T::BUFFER)
-            .create()
-            .map_err(|e| create_err("subscriber", &name, e))?;
-        self.announce_join::<T>()?;
+        let (name, factory) = self.fixed_service::<T>()?;
+        let (port, wakeup) = self.subscription::<T, _, _>(&name, &factory)?;
         Ok(Subscriber::new(port, wakeup))
     }
 
@@ -157,17 +136,7 @@ impl Node {
         &self,
         initial_max_len: usize,
     ) -> Result<SlicePublisher<T>, IpcError> {
-        let (name, service) = self.service_name(T::NAME)?;
-        let factory = retry(|| {
-            with_qos::<T, _, _>(
-                self.node
-                    .service_builder(&service)
-                    .publish_subscribe::<[T::Element]>()
-                    .user_header::<T::Header>(),
-            )
-            .open_or_create()
-        })
-        .map_err(|e| create_err("service", &name, e))?;
+        let (name, factory) = self.slice_service::<T>()?;
         let port = factory
             .publisher_builder()
             .initial_max_slice_len(initial_max_len.max(1))
@@ -183,6 +152,29 @@ impl Node {
 
     /// A subscriber of a slice topic.
     pub fn slice_subscriber<T: SliceTopic>(&self) -> Result<SliceSubscriber<T>, IpcError> {
+        let (name, factory) = self.slice_service::<T>()?;
+        let (port, wakeup) = self.subscription::<T, _, _>(&name, &factory)?;
+        Ok(SliceSubscriber::new(port, wakeup))
+    }
+
+    /// The publish-subscribe service of fixed-size topic `T`, opened (or created) with its
+    /// QoS, and its full name.
+    fn fixed_service<T: FixedTopic>(&self) -> Result<(String, FixedFactory<T>), IpcError> {
+        let (name, service) = self.service_name(T::NAME)?;
+        let factory = retry(|| {
+            with_qos::<T, _, _>(
+                self.node
+                    .service_builder(&service)
+                    .publish_subscribe::<T::Payload>(),
+            )
+            .open_or_create()
+        })
+        .map_err(|e| create_err("service", &name, e))?;
+        Ok((name, factory))
+    }
+
+    /// As [`Node::fixed_service`], for slice topic `T` (elements and a header).
+    fn slice_service<T: SliceTopic>(&self) -> Result<(String, SliceFactory<T>), IpcError> {
         let (name, service) = self.service_name(T::NAME)?;
         let factory = retry(|| {
             with_qos::<T, _, _>(
@@ -194,14 +186,25 @@ impl Node {
             .open_or_create()
         })
         .map_err(|e| create_err("service", &name, e))?;
-        let wakeup = Wakeup::new(self.listener(&name)?, &name);
+        Ok((name, factory))
+    }
+
+    /// A subscriber port of `factory` (topic `T`, service `name`) and its wake-up, which is
+    /// made first (its polling slot must exist before the port: see `pollers.rs`); for a
+    /// history topic, the join is announced so the publisher hands over the latest message.
+    fn subscription<T: Topic, P: IceoryxSend + Debug + ?Sized, H: Debug + ZeroCopySend>(
+        &self,
+        name: &str,
+        factory: &PubSubFactory<P, H>,
+    ) -> Result<(iceoryx2::port::subscriber::Subscriber<Svc, P, H>, Wakeup), IpcError> {
+        let wakeup = Wakeup::new(self.listener(name)?, name);
         let port = factory
             .subscriber_builder()
             .buffer_size(T::BUFFER)
             .create()
-            .map_err(|e| create_err("subscriber", &name, e))?;
+            .map_err(|e| create_err("subscriber", name, e))?;
         self.announce_join::<T>()?;
-        Ok(SliceSubscriber::new(port, wakeup))
+        Ok((port, wakeup))
     }
 
     fn service_name(&self, topic: &str) -> Result<(String, ServiceName), IpcError> {

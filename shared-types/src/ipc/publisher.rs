@@ -3,7 +3,7 @@
 
 use super::error::{send_err, wait_err};
 use super::pollers::Pollers;
-use super::{IpcError, Svc};
+use super::{FixedPort, IpcError, SlicePort, Svc};
 use crate::clock::monotonic_ns;
 use crate::topics::{FixedTopic, SliceTopic};
 use core::mem::MaybeUninit;
@@ -88,60 +88,57 @@ impl Announcer {
     }
 }
 
-/// Publishes one fixed-size message type.
-#[derive(Debug)]
-pub struct Publisher<T: FixedTopic> {
-    port: iceoryx2::port::publisher::Publisher<Svc, T::Payload, ()>,
-    announcer: Announcer,
-    factory: PubSubFactory<T::Payload, ()>,
+/// What a kind of publisher port is made of ([`FixedPort`] for one struct per message,
+/// [`SlicePort`] for a header and a slice).
+pub trait Publish {
+    /// The iceoryx2 port.
+    type Port: core::fmt::Debug + UpdateConnections;
+    /// The service's port factory (it counts the subscribers).
+    type Factory: core::fmt::Debug;
+    /// How many subscribers the service has now.
+    fn subscribers(factory: &Self::Factory) -> usize;
 }
 
-impl<T: FixedTopic> Publisher<T> {
-    pub(crate) fn new(
-        port: iceoryx2::port::publisher::Publisher<Svc, T::Payload, ()>,
-        factory: PubSubFactory<T::Payload, ()>,
-        announcer: Announcer,
-    ) -> Self {
-        Publisher {
+impl<T: FixedTopic> Publish for FixedPort<T> {
+    type Port = iceoryx2::port::publisher::Publisher<Svc, T::Payload, ()>;
+    type Factory = PubSubFactory<T::Payload, ()>;
+    fn subscribers(factory: &Self::Factory) -> usize {
+        factory.dynamic_config().number_of_subscribers()
+    }
+}
+
+impl<T: SliceTopic> Publish for SlicePort<T> {
+    type Port = iceoryx2::port::publisher::Publisher<Svc, [T::Element], T::Header>;
+    type Factory = PubSubFactory<[T::Element], T::Header>;
+    fn subscribers(factory: &Self::Factory) -> usize {
+        factory.dynamic_config().number_of_subscribers()
+    }
+}
+
+/// A publisher of a fixed-size topic.
+pub type Publisher<T> = Publication<FixedPort<T>>;
+/// A publisher of a slice topic.
+pub type SlicePublisher<T> = Publication<SlicePort<T>>;
+
+/// Publishes one topic: a [`Publisher`] or a [`SlicePublisher`].
+#[derive(Debug)]
+pub struct Publication<K: Publish> {
+    port: K::Port,
+    announcer: Announcer,
+    factory: K::Factory,
+}
+
+impl<K: Publish> Publication<K> {
+    pub(crate) fn new(port: K::Port, factory: K::Factory, announcer: Announcer) -> Self {
+        Publication {
             port,
             announcer,
             factory,
         }
     }
 
-    /// Sends one message (written straight into shared memory) and wakes the subscribers.
-    pub fn send(&self, value: T::Payload) -> Result<(), IpcError> {
-        let sample = self
-            .port
-            .loan_uninit()
-            .map_err(|e| self.announcer.send_error(e))?;
-        sample
-            .write_payload(value)
-            .send()
-            .map_err(|e| self.announcer.send_error(e))?;
-        self.announcer.announce(self.subscribers())
-    }
-
-    /// Walks the send path without sending: loans a sample and gives it back, and reads what
-    /// the next [`Publisher::send`] will read to decide whether to notify.
-    ///
-    /// After a few milliseconds asleep a process's caches and TLB are cold, and the first send
-    /// costs many times a warm one. Calling this shortly before a send that must be fast moves
-    /// that cost off the critical path: the base before it stamps its odometry, the local
-    /// planner while it polls for odometry (see
-    /// [`Subscriber::wait_preparing`](super::Subscriber::wait_preparing)).
-    pub fn prepare(&self) -> Result<(), IpcError> {
-        let sample = self
-            .port
-            .loan_uninit()
-            .map_err(|e| self.announcer.send_error(e))?;
-        drop(sample);
-        self.announcer.would_skip(self.subscribers());
-        Ok(())
-    }
-
     /// For history topics: if subscribers joined since the last call, hands them the latest
-    /// message. Call it when [`Publisher::joins_fd`] becomes readable (or periodically).
+    /// message. Call it when [`Publication::joins_fd`] becomes readable (or periodically).
     /// Returns whether anyone joined.
     pub fn serve_late_joiners(&self) -> Result<bool, IpcError> {
         self.announcer.serve_late_joiners(&self.port)
@@ -154,7 +151,17 @@ impl<T: FixedTopic> Publisher<T> {
     }
 
     fn subscribers(&self) -> usize {
-        self.factory.dynamic_config().number_of_subscribers()
+        K::subscribers(&self.factory)
+    }
+
+    /// Announces a sent sample.
+    fn announce(&self) -> Result<(), IpcError> {
+        self.announcer.announce(self.subscribers())
+    }
+
+    /// Reads what the next send reads to decide whether to notify (part of `prepare`).
+    fn prepare_announce(&self) {
+        self.announcer.would_skip(self.subscribers());
     }
 
     /// Whether a send now would skip its notification.
@@ -165,27 +172,40 @@ impl<T: FixedTopic> Publisher<T> {
     }
 }
 
-/// Publishes one slice message type (header + elements).
-#[derive(Debug)]
-pub struct SlicePublisher<T: SliceTopic> {
-    port: iceoryx2::port::publisher::Publisher<Svc, [T::Element], T::Header>,
-    announcer: Announcer,
-    factory: PubSubFactory<[T::Element], T::Header>,
-}
-
-impl<T: SliceTopic> SlicePublisher<T> {
-    pub(crate) fn new(
-        port: iceoryx2::port::publisher::Publisher<Svc, [T::Element], T::Header>,
-        factory: PubSubFactory<[T::Element], T::Header>,
-        announcer: Announcer,
-    ) -> Self {
-        SlicePublisher {
-            port,
-            announcer,
-            factory,
-        }
+impl<T: FixedTopic> Publication<FixedPort<T>> {
+    /// Sends one message (written straight into shared memory) and wakes the subscribers.
+    pub fn send(&self, value: T::Payload) -> Result<(), IpcError> {
+        let sample = self
+            .port
+            .loan_uninit()
+            .map_err(|e| self.announcer.send_error(e))?;
+        sample
+            .write_payload(value)
+            .send()
+            .map_err(|e| self.announcer.send_error(e))?;
+        self.announce()
     }
 
+    /// Walks the send path without sending: loans a sample and gives it back, and reads what
+    /// the next [`Publication::send`] will read to decide whether to notify.
+    ///
+    /// After a few milliseconds asleep a process's caches and TLB are cold, and the first send
+    /// costs many times a warm one. Calling this shortly before a send that must be fast moves
+    /// that cost off the critical path: the base before it stamps its odometry, the local
+    /// planner while it polls for odometry (see
+    /// [`Subscription::wait_preparing`](super::Subscription::wait_preparing)).
+    pub fn prepare(&self) -> Result<(), IpcError> {
+        let sample = self
+            .port
+            .loan_uninit()
+            .map_err(|e| self.announcer.send_error(e))?;
+        drop(sample);
+        self.prepare_announce();
+        Ok(())
+    }
+}
+
+impl<T: SliceTopic> Publication<SlicePort<T>> {
     /// Loans `len` elements of shared memory, lets `fill` write the header and the elements
     /// in place (no intermediate buffer), sends, and wakes the subscribers.
     ///
@@ -210,17 +230,17 @@ impl<T: SliceTopic> SlicePublisher<T> {
         // bytes a valid element.
         let sample = unsafe { sample.assume_init() };
         sample.send().map_err(|e| self.announcer.send_error(e))?;
-        self.announcer.announce(self.subscribers())
+        self.announce()
     }
 
-    /// As [`Publisher::prepare`], for a message of `len` elements.
+    /// As the fixed-size publisher's `prepare`, for a message of `len` elements.
     pub fn prepare(&self, len: usize) -> Result<(), IpcError> {
         let sample = self
             .port
             .loan_slice_uninit(len)
             .map_err(|e| self.announcer.send_error(e))?;
         drop(sample);
-        self.announcer.would_skip(self.subscribers());
+        self.prepare_announce();
         Ok(())
     }
 
@@ -232,20 +252,6 @@ impl<T: SliceTopic> SlicePublisher<T> {
                 o.write(*e);
             }
         })
-    }
-
-    /// See [`Publisher::serve_late_joiners`].
-    pub fn serve_late_joiners(&self) -> Result<bool, IpcError> {
-        self.announcer.serve_late_joiners(&self.port)
-    }
-
-    /// See [`Publisher::joins_fd`].
-    pub fn joins_fd(&self) -> Option<RawFd> {
-        self.announcer.joins_fd()
-    }
-
-    fn subscribers(&self) -> usize {
-        self.factory.dynamic_config().number_of_subscribers()
     }
 }
 

@@ -9,11 +9,10 @@ use super::error::wait_err;
 use super::poll::{wait_fds, Wakeable};
 use super::pollers::{PollSlot, Pollers};
 use super::waiter::Waiter;
-use super::{IpcError, Node, Sample, SliceSample, Svc};
+use super::{FixedPort, IpcError, Node, Sample, SlicePort, SliceSample, Svc};
 use crate::topics::{FixedTopic, SliceTopic};
 use crate::validate::{InvalidMessage, Validate};
 use core::cell::{Cell, RefCell};
-use core::marker::PhantomData;
 use core::time::Duration;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::FileDescriptorBased;
@@ -37,10 +36,6 @@ pub trait Receive {
     fn validate(item: &Self::Item) -> Result<(), InvalidMessage>;
 }
 
-/// The port kind of a fixed-size topic `T`.
-#[derive(Debug)]
-pub struct FixedPort<T>(PhantomData<T>);
-
 impl<T: FixedTopic> Receive for FixedPort<T> {
     type Port = iceoryx2::port::subscriber::Subscriber<Svc, T::Payload, ()>;
     type Item = Sample<T>;
@@ -51,10 +46,6 @@ impl<T: FixedTopic> Receive for FixedPort<T> {
         sample.payload().validate()
     }
 }
-
-/// The port kind of a slice topic `T`.
-#[derive(Debug)]
-pub struct SlicePort<T>(PhantomData<T>);
 
 impl<T: SliceTopic> Receive for SlicePort<T> {
     type Port = iceoryx2::port::subscriber::Subscriber<Svc, [T::Element], T::Header>;
