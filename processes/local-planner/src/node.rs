@@ -38,7 +38,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
     let scan_sub = node.slice_subscriber::<ScanTopic>()?;
     let odom_sub = node.subscriber::<OdomTopic>()?;
     // map, plan and scan are taken as they are when the odometry comes, never waited for: their
-    // publishers need not notify (the scan's notification was a syscall in the base's tick)
+    // publishers need not notify (the scan's notification would be a syscall in the base's tick)
     map_sub.never_notify();
     plan_sub.never_notify();
     scan_sub.never_notify();

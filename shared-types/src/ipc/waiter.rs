@@ -74,8 +74,8 @@ impl std::str::FromStr for WaitStrategy {
 /// first two arrivals predict.
 ///
 /// A third estimate is how late this process's own timed sleeps end: on a VM a sleep can end
-/// a large share of a tick late, and without it the waiter woke after the message had come
-/// and was woken by the notification, as `Block` is. The sleep is cut short by that lateness
+/// a large share of a tick late, and without it the waiter would wake after the message came
+/// and be woken by the notification, as `Block` is. The sleep is cut short by that lateness
 /// (mean + 2 deviations, bounded: `TimerLead`).
 #[derive(Debug, Clone)]
 pub struct Waiter {
