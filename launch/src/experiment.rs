@@ -7,7 +7,7 @@ use crate::run::{self, Overrides};
 use anyhow::{bail, Context};
 use local_planner::Variant;
 use serde_json::{json, Value};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The paper's own figures, for the tables.
 mod paper {
@@ -199,4 +199,142 @@ pub fn paper(launch_dir: &Path, out: &Path) -> anyhow::Result<String> {
     );
     s += &format!("\nresults: {}\n", out.join("results.json").display());
     Ok(s)
+}
+
+/// The sets of `launch experiment robustness`: what was run, and how each run ended.
+pub struct RobustnessSet {
+    /// What the set is ("paper path, a box every 1.5 m", "depot, random pairs", ...).
+    pub name: String,
+    /// Its runs.
+    pub results: Vec<crate::trials::TrialResult>,
+}
+
+impl RobustnessSet {
+    /// How many runs reached the goal.
+    pub fn reached(&self) -> usize {
+        self.results
+            .iter()
+            .filter(|r| r.outcome() == "reached")
+            .count()
+    }
+
+    /// How many runs collided.
+    pub fn collisions(&self) -> usize {
+        self.results
+            .iter()
+            .filter(|r| r.report["collisions"].as_u64().unwrap_or(0) > 0)
+            .count()
+    }
+}
+
+/// Side of the parked boxes \[m\].
+pub const BOX_SIZE: f64 = 0.6;
+/// Spacing of the boxes along the paper's path \[m\].
+pub const BOX_SPACING: f64 = 1.5;
+
+/// `launch experiment robustness`: the paper scenario with a box parked every 1.5 m along its
+/// path in turn, then on each of `maps` `pairs` random start/goal pairs, with no added
+/// obstacle and with a box parked on each path. Lockstep, real processes.
+pub fn robustness(
+    launch_dir: &Path,
+    maps: &[PathBuf],
+    pairs: usize,
+    seed: u64,
+    out: &Path,
+) -> anyhow::Result<Vec<RobustnessSet>> {
+    use crate::trials::{self, Clearances, Trial};
+    std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
+    let base = LaunchFile::load(&launch_dir.join("paper.toml"))?;
+    let parallel = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(2);
+    let inflation = base.global_planner.inflation_radius_m;
+    let clear = Clearances::for_robot(inflation, BOX_SIZE);
+    let mut sets = Vec::new();
+
+    let grid = map_server::load(&base.map)?;
+    let field =
+        local_planner::obstacles::DistanceField::new(&grid, base.local_planner.occupied_threshold);
+    let (s, g) = (base.scenario.start, base.scenario.goal);
+    let path = trials::global_path(&base, &grid, [s[0], s[1]], g)
+        .context("the paper scenario has no global path")?;
+    let paper_trials: Vec<Trial> = trials::placements_along(&path, &field, BOX_SPACING, &clear)
+        .into_iter()
+        .enumerate()
+        .map(|(i, p)| Trial {
+            name: format!("paper-box{i:02}"),
+            start: s,
+            goal: g,
+            obstacles: vec![trials::parked_box(p, BOX_SIZE)],
+        })
+        .collect();
+    sets.push(RobustnessSet {
+        name: format!("paper path, a {BOX_SIZE} m box every {BOX_SPACING} m"),
+        results: trials::run_all(&base, &paper_trials, &out.join("paper"), parallel)?,
+    });
+
+    for map in maps {
+        let mut lf = base.clone();
+        lf.map = std::fs::canonicalize(map)
+            .with_context(|| map.display().to_string())?
+            .to_string_lossy()
+            .into_owned();
+        let grid = map_server::load(&lf.map)?;
+        let field = local_planner::obstacles::DistanceField::new(
+            &grid,
+            lf.local_planner.occupied_threshold,
+        );
+        let stem = map
+            .file_stem()
+            .map_or("map".into(), |s| s.to_string_lossy().into_owned());
+        let free = trials::random_pairs(&lf, &grid, pairs, seed, &clear, 3.0);
+        let boxed: Vec<Trial> = free
+            .iter()
+            .filter_map(|t| trials::with_box_on_path(&lf, &grid, &field, t, BOX_SIZE, &clear))
+            .collect();
+        let dir = out.join(&stem);
+        sets.push(RobustnessSet {
+            name: format!("{stem}, random pairs"),
+            results: trials::run_all(&lf, &free, &dir, parallel)?,
+        });
+        sets.push(RobustnessSet {
+            name: format!("{stem}, random pairs, a box on each path"),
+            results: trials::run_all(&lf, &boxed, &dir, parallel)?,
+        });
+    }
+    Ok(sets)
+}
+
+/// The table `launch experiment robustness` prints.
+pub fn robustness_table(sets: &[RobustnessSet]) -> String {
+    let mut s = String::new();
+    for set in sets {
+        s += &format!(
+            "{:<48} reached {:>3}/{:<3} ({:>5.1} %)  collisions {}\n",
+            set.name,
+            set.reached(),
+            set.results.len(),
+            100.0 * set.reached() as f64 / set.results.len().max(1) as f64,
+            set.collisions()
+        );
+        for r in set.results.iter().filter(|r| r.outcome() != "reached") {
+            let t = &r.trial;
+            s += &format!(
+                "    {:<14} {:<9} start ({:.2}, {:.2}, {:.2}) goal ({:.2}, {:.2}){}  {}\n",
+                t.name,
+                r.outcome(),
+                t.start[0],
+                t.start[1],
+                t.start[2],
+                t.goal[0],
+                t.goal[1],
+                t.obstacles.first().map_or(String::new(), |o| format!(
+                    " box ({:.2}, {:.2})",
+                    o.start[0], o.start[1]
+                )),
+                r.report["reason"].as_str().unwrap_or(""),
+            );
+        }
+    }
+    s
 }

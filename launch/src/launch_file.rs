@@ -82,13 +82,22 @@ pub struct ScenarioSpec {
 #[serde(default, deny_unknown_fields)]
 pub struct RobotSpec {
     /// Footprint radius \[m\]; sets the DWA's radius, the base's footprint and, with the DWA's
-    /// safety margin, the global planner's inflation. Default 0.2.
+    /// safety margin and `path_margin`, the global planner's inflation. Default 0.2.
     pub radius: f64,
+    /// Clearance the global path keeps beyond the local planner's safety margin \[m\]. The
+    /// local planner may only drive as fast as it can stop within the clearance it has beyond
+    /// that margin, so a path at the margin itself (a gap the global planner just fits
+    /// through) is one it can only crawl along. Default 0.05 (room to drive such a gap at
+    /// 0.14 m/s at its acceleration limit of 0.2 m/s^2).
+    pub path_margin: f64,
 }
 
 impl Default for RobotSpec {
     fn default() -> Self {
-        Self { radius: 0.2 }
+        Self {
+            radius: 0.2,
+            path_margin: 0.05,
+        }
     }
 }
 
@@ -247,12 +256,13 @@ impl LaunchFile {
     }
 
     /// The robot's radius is the one source of the inflation, the DWA radius and the footprint.
-    /// The global planner inflates by the radius plus the local planner's safety margin: a path
-    /// closer to an obstacle than that is one the local planner cannot follow (its rollouts
-    /// keep the margin), and the robot would stall beside it.
+    /// The global planner inflates by the radius, the local planner's safety margin and the
+    /// robot's `path_margin`: a path closer to an obstacle than radius plus margin is one the
+    /// local planner cannot follow (its rollouts keep the margin), and one just outside it is
+    /// one the local planner can only crawl along.
     pub fn apply_robot(&mut self) {
         self.global_planner.inflation_radius_m =
-            self.robot.radius + self.local_planner.safety_margin;
+            self.robot.radius + self.local_planner.safety_margin + self.robot.path_margin;
         self.local_planner.robot_radius = self.robot.radius;
         self.base.robot_radius = self.robot.radius;
     }
@@ -385,8 +395,8 @@ mod tests {
         assert_eq!(f.rate, 10.0);
         assert_eq!(f.processes.len(), 4);
         assert!(f.processes["base"].is_simulated());
-        // robot radius 0.2 plus the local planner's margin 0.1
-        assert!((f.global_planner.inflation_radius_m - 0.3).abs() < 1e-12);
+        // robot radius 0.2, the local planner's margin 0.1, the path margin 0.05
+        assert!((f.global_planner.inflation_radius_m - 0.35).abs() < 1e-12);
     }
 
     #[test]

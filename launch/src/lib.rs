@@ -25,3 +25,4 @@ pub mod run;
 pub mod sched;
 pub mod stats;
 pub mod svg;
+pub mod trials;

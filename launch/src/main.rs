@@ -91,8 +91,12 @@ enum Cmd {
     },
     /// Reproduce the paper's results through the real processes (lockstep) and print them
     /// beside the paper's numbers: Tables I, II, V, Fig. 8 and Fig. 10.
+    ///
+    /// `robustness` runs the paper scenario with a box parked every 1.5 m along its path in
+    /// turn, and on each map random start/goal pairs, with and without a box parked on each
+    /// path; it prints the reached rate of each set and how every other run ended.
     Experiment {
-        /// Which experiment (only `paper`).
+        /// Which experiment: `paper` or `robustness`.
         which: String,
         /// Where results.json and the SVGs go.
         #[arg(long, default_value = "out/experiment")]
@@ -100,6 +104,15 @@ enum Cmd {
         /// The folder with paper.toml and paper-dynamic.toml.
         #[arg(long, default_value = "launch")]
         launch_dir: PathBuf,
+        /// robustness: the ROS maps to draw pairs on.
+        #[arg(long, num_args = 1.., default_values = ["tests/data/ros-maps/depot/depot.yaml", "tests/data/ros-maps/tb3_sandbox/tb3_sandbox.yaml"])]
+        maps: Vec<PathBuf>,
+        /// robustness: start/goal pairs per map.
+        #[arg(long, default_value_t = 20)]
+        pairs: usize,
+        /// robustness: the seed the pairs are drawn with.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
 }
 
@@ -159,11 +172,19 @@ fn run(args: Args) -> anyhow::Result<i32> {
             which,
             out,
             launch_dir,
+            maps,
+            pairs,
+            seed,
         } => {
-            if which != "paper" {
-                bail!("unknown experiment {which:?}; the experiments are: paper");
+            match which.as_str() {
+                "paper" => print!("{}", launch::experiment::paper(&launch_dir, &out)?),
+                "robustness" => {
+                    let sets =
+                        launch::experiment::robustness(&launch_dir, &maps, pairs, seed, &out)?;
+                    print!("{}", launch::experiment::robustness_table(&sets));
+                }
+                _ => bail!("unknown experiment {which:?}; the experiments are: paper, robustness"),
             }
-            print!("{}", launch::experiment::paper(&launch_dir, &out)?);
             Ok(0)
         }
         Cmd::Run {

@@ -63,9 +63,20 @@ fn scan(robot: &RobotState, circles: &[((f64, f64), f64)]) -> Vec<f32> {
         .collect()
 }
 
-/// The paper scenario from (3, 3), its path inflated by the robot's radius.
+/// The global planner's inflation in the stack: the robot's radius, the local planner's
+/// safety margin and the path margin (`launch_file::RobotSpec`) \[m\].
+const STACK_INFLATION: f64 = 0.35;
+
+/// The paper scenario from (3, 3), its path inflated as the stack inflates it.
 fn run(variant: Variant, movers: &[Mover], blocks: &[((f64, f64), f64)], max_time: f64) -> Run {
-    run_from((3.0, 3.0, 0.0), 0.2, variant, movers, blocks, max_time)
+    run_from(
+        (3.0, 3.0, 0.0),
+        STACK_INFLATION,
+        variant,
+        movers,
+        blocks,
+        max_time,
+    )
 }
 
 /// A run to the paper's goal from `start` (x, y, yaw), on a path inflated by `inflation` [m].
@@ -261,7 +272,7 @@ fn a_robot_left_facing_a_corner_it_cannot_drive_past_turns_away_and_goes_on() {
     // facing its sub-target, so it turned a hair either way for minutes. The path is inflated
     // as the launcher does it (radius plus the DWA's margin).
     let start = (5.33, 6.25, -0.04);
-    let r = run_from(start, 0.3, Variant::Smoothed, &[], &[], 60.0);
+    let r = run_from(start, STACK_INFLATION, Variant::Smoothed, &[], &[], 60.0);
     assert!(!r.collided);
     let moved = (r.end.0 - start.0).hypot(r.end.1 - start.1);
     assert!(

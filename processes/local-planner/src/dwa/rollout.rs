@@ -48,12 +48,15 @@ impl LocalPlanner {
         // The robot must be able to stop in the free space it has (`docs/paper-notes.md`):
         // braking at acc_v from v takes v^2 / (2 acc_v) of the clearance beyond the robot's
         // radius and margin (beyond the radius alone when it already is inside the margin).
-        let free = min_clear
-            - if floor < c.robot_radius + c.safety_margin {
-                c.robot_radius
-            } else {
-                floor
-            };
+        // It may always go as fast as it can stop within the margin itself: the rollout keeps
+        // the margin for its whole horizon, so nothing is nearer on its way. Without that
+        // floor, a gap that leaves just the margin (one the global path fits through) could
+        // only be crawled through.
+        let free = if floor < c.robot_radius + c.safety_margin {
+            min_clear - c.robot_radius
+        } else {
+            (min_clear - floor).max(c.safety_margin)
+        };
         if v * v / (2.0 * c.acc_v) > free {
             return None;
         }
