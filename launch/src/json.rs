@@ -66,6 +66,18 @@ pub fn plan(h: &PlanHeader, poses: &[Pose2D]) -> Value {
     })
 }
 
+/// The tracked obstacles, each as `{x, y, v_x, v_y, radius, tracked_s}`.
+pub fn obstacles(h: &ObstaclesHeader, obstacles: &[TrackedObstacle]) -> Value {
+    let list: Vec<Value> = obstacles
+        .iter()
+        .map(|o| json!({"x": o.x, "y": o.y, "v_x": o.v_x, "v_y": o.v_y, "radius": o.radius, "tracked_s": o.tracked_s}))
+        .collect();
+    json!({
+        "scan_seq": h.scan_seq, "stamp_ns": h.stamp_ns, "sim_time_ns": h.sim_time_ns,
+        "obstacles": list,
+    })
+}
+
 /// A goal.
 pub fn goal(g: &Goal) -> Value {
     json!({

@@ -354,6 +354,12 @@ pub enum StatusEvent {
     GoalReached = 7,
     /// local-planner: blocked (no admissible velocity, or no progress).
     Blocked = 8,
+    /// local-planner: a recovery behaviour began; `code` is its [`RecoveryKind`], `text`
+    /// what blocks.
+    Recovery = 9,
+    /// local-planner: every recovery was tried and the robot is still blocked; `text` says
+    /// which were tried and what blocks. The robot stands still until the next plan.
+    GaveUp = 10,
 }
 
 impl StatusEvent {
@@ -369,6 +375,8 @@ impl StatusEvent {
             6 => Self::Replanning,
             7 => Self::GoalReached,
             8 => Self::Blocked,
+            9 => Self::Recovery,
+            10 => Self::GaveUp,
             _ => return None,
         })
     }
@@ -385,10 +393,87 @@ impl StatusEvent {
             Self::Replanning => "replanning",
             Self::GoalReached => "goal_reached",
             Self::Blocked => "blocked",
+            Self::Recovery => "recovery",
+            Self::GaveUp => "gave_up",
         }
     }
 }
 
+/// The recovery behaviours of a blocked local planner, in the order it tries them (the `code`
+/// of a [`StatusEvent::Recovery`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum RecoveryKind {
+    /// Stand still for a while: what blocks may move away.
+    Wait = 0,
+    /// Ask the global planner to forget the obstacles it saw around the robot and to replan.
+    ClearAndReplan = 1,
+    /// Back up a short way, when nothing is behind.
+    BackUp = 2,
+    /// Turn in place toward free space.
+    Spin = 3,
+}
+
+impl RecoveryKind {
+    /// Every kind, in the order they are tried.
+    pub const ALL: [RecoveryKind; 4] = [Self::Wait, Self::ClearAndReplan, Self::BackUp, Self::Spin];
+
+    /// The kind from its wire value, `None` when out of range.
+    pub fn from_wire(value: u32) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| *k as u32 == value)
+    }
+
+    /// A lowercase name for logs and JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Wait => "wait",
+            Self::ClearAndReplan => "clear_and_replan",
+            Self::BackUp => "back_up",
+            Self::Spin => "spin",
+        }
+    }
+}
+
+/// Header of the `obstacles` topic; the tracked obstacles follow as a [`TrackedObstacle`]
+/// slice of `count` entries.
+///
+/// What the local planner's laser sees that the map does not explain, cut into objects and
+/// tracked from scan to scan; the global planner marks the ones that stand still on its
+/// obstacle layer.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("zeronav::ObstaclesHeader")]
+pub struct ObstaclesHeader {
+    /// The `seq` of the scan the obstacles were seen in.
+    pub scan_seq: u64,
+    /// When it was published [ns, monotonic].
+    pub stamp_ns: u64,
+    /// The robot's time of that scan [ns, as [`Odometry::sim_time_ns`]].
+    pub sim_time_ns: u64,
+    /// Number of obstacles, equal to the slice length.
+    pub count: u32,
+    /// Zero; keeps the layout explicit.
+    pub _reserved: u32,
+}
+
+/// One tracked obstacle (an element of the `obstacles` topic).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("zeronav::TrackedObstacle")]
+pub struct TrackedObstacle {
+    /// Centre of its points in the map frame \[m\].
+    pub x: f64,
+    /// Centre of its points in the map frame \[m\].
+    pub y: f64,
+    /// Estimated velocity, map frame [m/s].
+    pub v_x: f64,
+    /// Estimated velocity, map frame [m/s].
+    pub v_y: f64,
+    /// Distance from the centre to its farthest point \[m\].
+    pub radius: f64,
+    /// How long it has been tracked \[s of the robot's time\].
+    pub tracked_s: f64,
+}
 /// Capacity of [`Status::text`] in bytes.
 pub const STATUS_TEXT_LEN: usize = 96;
 
@@ -548,6 +633,8 @@ mod tests {
         assert_eq!(size_of::<DwaWeights>(), 16);
         assert_eq!(size_of::<CmdVel>(), 80);
         assert_eq!(size_of::<Status>(), 136);
+        assert_eq!(size_of::<ObstaclesHeader>(), 32);
+        assert_eq!(size_of::<TrackedObstacle>(), 48);
         for align in [
             align_of::<GridHeader>(),
             align_of::<Odometry>(),
@@ -601,9 +688,13 @@ mod tests {
             assert_eq!(ProcessKind::from_wire(v).unwrap() as u32, v);
         }
         assert_eq!(ProcessKind::from_wire(6), None);
-        for v in 0..9 {
+        for v in 0..11 {
             assert_eq!(StatusEvent::from_wire(v).unwrap() as u32, v);
         }
-        assert_eq!(StatusEvent::from_wire(9), None);
+        assert_eq!(StatusEvent::from_wire(11), None);
+        for v in 0..4 {
+            assert_eq!(RecoveryKind::from_wire(v).unwrap() as u32, v);
+        }
+        assert_eq!(RecoveryKind::from_wire(4), None);
     }
 }

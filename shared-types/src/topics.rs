@@ -52,6 +52,9 @@ unsafe impl AnyBitPattern for f32 {}
 // SAFETY: three f64 fields in a #[repr(C)] struct of 24 bytes: no padding, every bit pattern
 // is a value (the layout test in `messages` checks the size).
 unsafe impl AnyBitPattern for Pose2D {}
+// SAFETY: six f64 fields in a #[repr(C)] struct of 48 bytes: no padding, every bit pattern is
+// a value (the layout test in `messages` checks the size).
+unsafe impl AnyBitPattern for TrackedObstacle {}
 
 /// Declares a topic of one fixed-size payload: a unit struct with [`Topic`] and [`FixedTopic`].
 ///
@@ -136,6 +139,14 @@ slice_topic! {
     validate = validate::validate_plan
 }
 
+slice_topic! {
+    /// `obstacles`: what the local planner's laser sees that the map does not explain, as
+    /// tracked objects; published when that changes (and at least every second while
+    /// anything is tracked), so a subscriber may sleep on it.
+    pub ObstaclesTopic: [TrackedObstacle] + ObstaclesHeader, name = "obstacles", history = 0,
+    buffer = 2, validate = validate::validate_obstacles
+}
+
 fixed_topic! {
     /// `goal`: where to go, from the launcher or any tool.
     pub GoalTopic: Goal, name = "goal", history = 1, buffer = 4
@@ -163,7 +174,7 @@ fixed_topic! {
 }
 
 /// The names of all topics, for `topic list` and `topic echo`.
-pub const ALL: [&str; 8] = [
+pub const ALL: [&str; 9] = [
     MapTopic::NAME,
     GoalTopic::NAME,
     OdomTopic::NAME,
@@ -172,6 +183,7 @@ pub const ALL: [&str; 8] = [
     CmdVelTopic::NAME,
     StatusTopic::NAME,
     TruthTopic::NAME,
+    ObstaclesTopic::NAME,
 ];
 
 /// The prefix shared by every service of the stack.

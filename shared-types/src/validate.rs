@@ -19,6 +19,10 @@ pub mod limits {
     pub const MAX_SCAN_BEAMS: usize = 1 << 16;
     /// Most points in one plan.
     pub const MAX_PLAN_POINTS: usize = 1 << 20;
+    /// Most tracked obstacles in one `obstacles` message.
+    pub const MAX_OBSTACLES: usize = 1 << 12;
+    /// Fastest obstacle velocity accepted [m/s].
+    pub const MAX_OBSTACLE_SPEED: f64 = 100.0;
 }
 
 /// Why a received message was refused.
@@ -302,6 +306,33 @@ pub fn validate_plan(header: &PlanHeader, poses: &[Pose2D]) -> Result<(), Invali
     Ok(())
 }
 
+/// Checks an `obstacles` header against its obstacles: the count, finite positions within
+/// the coordinate limit, finite velocities, a radius and a tracked time >= 0.
+pub fn validate_obstacles(
+    header: &ObstaclesHeader,
+    obstacles: &[TrackedObstacle],
+) -> Result<(), InvalidMessage> {
+    length("count", header.count as usize, obstacles.len())?;
+    if obstacles.len() > limits::MAX_OBSTACLES {
+        return Err(InvalidMessage::OutOfRange {
+            field: "count",
+            value: obstacles.len() as f64,
+            min: 0.0,
+            max: limits::MAX_OBSTACLES as f64,
+        });
+    }
+    let (m, v) = (limits::MAX_COORDINATE, limits::MAX_OBSTACLE_SPEED);
+    for o in obstacles {
+        within("obstacles[i].x", o.x, -m, m)?;
+        within("obstacles[i].y", o.y, -m, m)?;
+        within("obstacles[i].v_x", o.v_x, -v, v)?;
+        within("obstacles[i].v_y", o.v_y, -v, v)?;
+        within("obstacles[i].radius", o.radius, 0.0, m)?;
+        within("obstacles[i].tracked_s", o.tracked_s, 0.0, f64::MAX)?;
+    }
+    Ok(())
+}
+
 /// The velocity and acceleration limits a base enforces on commands (Table III by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TwistLimits {
@@ -415,6 +446,37 @@ mod tests {
         c.twist = Twist2D::ZERO;
         c.state = 17;
         assert!(c.validate().is_err());
+    }
+
+    #[test]
+    fn obstacles_count_and_values() {
+        let ok = TrackedObstacle {
+            x: 1.0,
+            y: 2.0,
+            radius: 0.3,
+            tracked_s: 1.5,
+            ..TrackedObstacle::default()
+        };
+        let header = |count| ObstaclesHeader {
+            count,
+            ..ObstaclesHeader::default()
+        };
+        assert!(validate_obstacles(&header(1), &[ok]).is_ok());
+        assert!(validate_obstacles(&header(2), &[ok]).is_err());
+        for bad in [
+            TrackedObstacle { x: f64::NAN, ..ok },
+            TrackedObstacle {
+                v_y: f64::INFINITY,
+                ..ok
+            },
+            TrackedObstacle { radius: -0.1, ..ok },
+            TrackedObstacle {
+                tracked_s: -1.0,
+                ..ok
+            },
+        ] {
+            assert!(validate_obstacles(&header(1), &[bad]).is_err(), "{bad:?}");
+        }
     }
 
     #[test]

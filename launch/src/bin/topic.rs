@@ -189,6 +189,13 @@ fn for_each_message(
                 s.payload()
             )
         ),
+        "obstacles" => pump!(
+            node.slice_subscriber::<ObstaclesTopic>()?,
+            |s: &shared_types::ipc::SliceSample<ObstaclesTopic>| json::obstacles(
+                s.user_header(),
+                s.payload()
+            )
+        ),
         "goal" => pump!(
             node.subscriber::<GoalTopic>()?,
             |s: &shared_types::ipc::Sample<GoalTopic>| json::goal(s)

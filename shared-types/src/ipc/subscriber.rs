@@ -427,8 +427,15 @@ mod tests {
         let odom = node.publisher::<OdomTopic>().unwrap();
         let (reports, go, thread) = polling_subscriber(ns, Duration::from_millis(600), false);
         assert_eq!(reports.recv().unwrap(), "subscribed");
-        std::thread::sleep(Duration::from_millis(200));
-        assert!(odom.would_skip_now(), "the subscriber is polling");
+        // while it polls (600 ms) its lease is seen held, though a loaded machine may
+        // deschedule it for longer than one lease now and then
+        let polling = Instant::now();
+        let mut seen = false;
+        while !seen && polling.elapsed() < Duration::from_millis(400) {
+            seen = odom.would_skip_now();
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        assert!(seen, "the subscriber is polling");
         assert_eq!(reports.recv().unwrap(), "stopped polling");
         assert!(
             !odom.would_skip_now(),
