@@ -367,7 +367,11 @@ fn a_goal_inside_an_obstacle_is_refused_counted_and_never_driven_to() {
     );
     assert_eq!(code, 3, "{stdout} {stderr}");
     let r = report(&out);
-    assert_eq!(r["outcome"], "stuck");
+    // the global planner says there is no path, and the run ends on it
+    assert_eq!(r["outcome"], "no_path", "{r}");
+    let reason = r["reason"].as_str().unwrap();
+    assert!(reason.contains("goal"), "{reason}");
+    assert!(r["sim_time_s"].as_f64().unwrap() < 10.0, "{r}");
     assert!(r["rejected_messages"].as_u64().unwrap() >= 1, "{r}");
     assert!(
         r["driven_length_m"].as_f64().unwrap() < 0.05,

@@ -18,3 +18,5 @@ mod bench;
 mod waiting;
 // The examples in examples/ run as their headers say.
 mod examples;
+// Obstacles left on the way: driven around, planned around, forgotten, or blocked with a reason.
+mod parked;

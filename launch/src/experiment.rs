@@ -49,6 +49,10 @@ fn drive(base: &LaunchFile, variant: Variant, name: &str, out: &Path) -> anyhow:
     lf.name = name.to_string();
     lf.local_planner.variant = variant;
     lf.clock = Clock::Lockstep;
+    // Fig. 8 is the DWA alone in the trap, as in the paper: no recoveries to end the run
+    if !variant.uses_path() {
+        lf.local_planner.recovery.enabled = false;
+    }
     let dir = out.join(name);
     std::fs::create_dir_all(&dir)?;
     let file = dir.join("launch.toml");
@@ -253,21 +257,26 @@ pub fn robustness(
     let mut sets = Vec::new();
 
     let grid = map_server::load(&base.map)?;
-    let field =
-        local_planner::obstacles::DistanceField::new(&grid, base.local_planner.occupied_threshold);
     let (s, g) = (base.scenario.start, base.scenario.goal);
     let path = trials::global_path(&base, &grid, [s[0], s[1]], g)
         .context("the paper scenario has no global path")?;
-    let paper_trials: Vec<Trial> = trials::placements_along(&path, &field, BOX_SPACING, &clear)
-        .into_iter()
-        .enumerate()
-        .map(|(i, p)| Trial {
-            name: format!("paper-box{i:02}"),
-            start: s,
-            goal: g,
-            obstacles: vec![trials::parked_box(p, BOX_SIZE)],
-        })
-        .collect();
+    let paper = Trial {
+        name: "paper".into(),
+        start: s,
+        goal: g,
+        obstacles: Vec::new(),
+    };
+    let paper_trials: Vec<Trial> =
+        trials::placements_along(&base, &grid, &paper, &path, BOX_SPACING, BOX_SIZE, &clear)
+            .into_iter()
+            .enumerate()
+            .map(|(i, p)| Trial {
+                name: format!("paper-box{i:02}"),
+                start: s,
+                goal: g,
+                obstacles: vec![trials::parked_box(p, BOX_SIZE)],
+            })
+            .collect();
     sets.push(RobustnessSet {
         name: format!("paper path, a {BOX_SIZE} m box every {BOX_SPACING} m"),
         results: trials::run_all(&base, &paper_trials, &out.join("paper"), parallel)?,
@@ -280,18 +289,26 @@ pub fn robustness(
             .to_string_lossy()
             .into_owned();
         let grid = map_server::load(&lf.map)?;
-        let field = local_planner::obstacles::DistanceField::new(
-            &grid,
-            lf.local_planner.occupied_threshold,
-        );
         let stem = map
             .file_stem()
             .map_or("map".into(), |s| s.to_string_lossy().into_owned());
         let free = trials::random_pairs(&lf, &grid, pairs, seed, &clear, 3.0);
-        let boxed: Vec<Trial> = free
-            .iter()
-            .filter_map(|t| trials::with_box_on_path(&lf, &grid, &field, t, BOX_SIZE, &clear))
-            .collect();
+        // as many pairs again, each with a box that leaves a way around on its path (a
+        // small map has few: more pairs are drawn until there are enough)
+        let mut boxed: Vec<Trial> = Vec::new();
+        let mut draw = seed.wrapping_add(1 << 32);
+        while boxed.len() < pairs && draw < seed.wrapping_add(1 << 32) + 20 {
+            let more = trials::random_pairs(&lf, &grid, pairs, draw, &clear, 3.0);
+            boxed.extend(
+                more.iter()
+                    .filter_map(|t| trials::with_box_on_path(&lf, &grid, t, BOX_SIZE, &clear))
+                    .take(pairs - boxed.len()),
+            );
+            draw += 1;
+        }
+        for (i, t) in boxed.iter_mut().enumerate() {
+            t.name = format!("box{i:02}");
+        }
         let dir = out.join(&stem);
         sets.push(RobustnessSet {
             name: format!("{stem}, random pairs"),
@@ -302,7 +319,48 @@ pub fn robustness(
             results: trials::run_all(&lf, &boxed, &dir, parallel)?,
         });
     }
+    std::fs::write(
+        out.join("robustness.json"),
+        serde_json::to_string_pretty(&robustness_json(&sets))? + "\n",
+    )?;
     Ok(sets)
+}
+
+/// `robustness.json`: each set with its runs' scenarios and how they ended.
+pub fn robustness_json(sets: &[RobustnessSet]) -> Value {
+    let runs = |set: &RobustnessSet| -> Vec<Value> {
+        set.results
+            .iter()
+            .map(|r| {
+                let t = &r.trial;
+                json!({
+                    "name": t.name,
+                    "start": t.start,
+                    "goal": t.goal,
+                    "box": t.obstacles.first().map(|o| o.start),
+                    "outcome": r.outcome(),
+                    "reason": r.report["reason"],
+                    "collisions": r.report["collisions"],
+                    "driven_length_m": r.report["driven_length_m"],
+                    "sim_time_s": r.report["sim_time_s"],
+                    "replans": r.report["replans"]["count"],
+                    "recoveries": r.report["recoveries"],
+                })
+            })
+            .collect()
+    };
+    let sets: Vec<Value> = sets
+        .iter()
+        .map(|set| {
+            json!({
+                "name": set.name,
+                "runs": runs(set),
+                "reached": set.reached(),
+                "collisions": set.collisions(),
+            })
+        })
+        .collect();
+    json!({ "sets": sets })
 }
 
 /// The table `launch experiment robustness` prints.

@@ -261,8 +261,9 @@ impl LaunchFile {
     /// local planner cannot follow (its rollouts keep the margin), and one just outside it is
     /// one the local planner can only crawl along.
     pub fn apply_robot(&mut self) {
-        self.global_planner.inflation_radius_m =
-            self.robot.radius + self.local_planner.safety_margin + self.robot.path_margin;
+        let keep_off = self.robot.radius + self.local_planner.safety_margin;
+        self.global_planner.inflation_radius_m = keep_off + self.robot.path_margin;
+        self.global_planner.obstacle_layer.blocking_clearance_m = keep_off;
         self.local_planner.robot_radius = self.robot.radius;
         self.base.robot_radius = self.robot.radius;
     }

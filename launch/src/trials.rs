@@ -55,21 +55,55 @@ pub struct Trial {
 pub struct Clearances {
     /// The least clearance of a start or a goal from the map's obstacles \[m\].
     pub endpoint: f64,
-    /// The least static clearance at a parked box's centre \[m\]: its half width, then room
-    /// for the robot and its margins on one side.
-    pub parked_box: f64,
+    /// The least distance from a parked box's centre to the start and to the goal \[m\].
+    pub box_to_endpoint: f64,
 }
 
 impl Clearances {
     /// For a global planner that inflates obstacles by `inflation` and a box of side
-    /// `box_size`: the endpoints a little outside the inflation, and beside the box a gap
-    /// the global path fits through with as much to spare.
+    /// `box_size`: the endpoints a little outside the inflation, and a box no nearer to them
+    /// than its half diagonal, the inflation and half a metre.
     pub fn for_robot(inflation: f64, box_size: f64) -> Self {
         Clearances {
             endpoint: inflation + 0.05,
-            parked_box: box_size / 2.0 + 2.0 * inflation + 0.1,
+            box_to_endpoint: box_size * std::f64::consts::FRAC_1_SQRT_2 + inflation + 0.5,
         }
     }
+}
+
+/// `grid` with the cells a square box of side `size` at `centre` touches occupied.
+pub fn grid_with_box(grid: &OccupancyGrid, centre: (f64, f64), size: f64) -> OccupancyGrid {
+    let mut out = grid.clone();
+    let info = grid.info;
+    let half = (size + info.resolution) / 2.0;
+    for r in 0..info.height {
+        for c in 0..info.width {
+            let (x, y) = info.cell_center(c, r);
+            if (x - centre.0).abs() < half && (y - centre.1).abs() < half {
+                out.cells[info.index(c, r)] = map_server::grid::OCCUPIED;
+            }
+        }
+    }
+    out
+}
+
+/// True when a box of side `size` parked at `centre` leaves a way from `trial`'s start to its
+/// goal (so the robot can go around it, on either side or another way), and stands clear of
+/// both.
+pub fn box_leaves_a_way(
+    lf: &LaunchFile,
+    grid: &OccupancyGrid,
+    trial: &Trial,
+    centre: (f64, f64),
+    size: f64,
+    clear: &Clearances,
+) -> bool {
+    let near = |p: [f64; 2]| (p[0] - centre.0).hypot(p[1] - centre.1) < clear.box_to_endpoint;
+    if near([trial.start[0], trial.start[1]]) || near(trial.goal) {
+        return false;
+    }
+    let with_box = grid_with_box(grid, centre, size);
+    global_path(lf, &with_box, [trial.start[0], trial.start[1]], trial.goal).is_some()
 }
 
 /// The global path `lf`'s planner finds from `start` to `goal` on `grid`, if any.
@@ -158,20 +192,23 @@ pub fn parked_box(centre: (f64, f64), size: f64) -> ObstacleSpec {
     }
 }
 
-/// Where boxes can be parked on `path`: every `spacing` metres from `spacing` after the start
-/// to `spacing` before the goal, where the static clearance leaves room to pass.
+/// Where boxes of side `size` can be parked on `trial`'s global `path`: every `spacing`
+/// metres along it, where the box leaves a way around ([`box_leaves_a_way`]).
 pub fn placements_along(
+    lf: &LaunchFile,
+    grid: &OccupancyGrid,
+    trial: &Trial,
     path: &[Point],
-    field: &DistanceField,
     spacing: f64,
+    size: f64,
     clear: &Clearances,
 ) -> Vec<(f64, f64)> {
     let length: f64 = path.windows(2).map(|w| w[0].distance(&w[1])).sum();
     let mut out = Vec::new();
     let mut s = spacing;
-    while s <= length - spacing {
+    while s < length {
         if let Some((p, _)) = along(path, s) {
-            if field.clearance(p.0, p.1) >= clear.parked_box {
+            if box_leaves_a_way(lf, grid, trial, p, size, clear) {
                 out.push(p);
             }
         }
@@ -180,13 +217,12 @@ pub fn placements_along(
     out
 }
 
-/// `trial` with a box of side `size` parked on its global path: at the first point with room to
-/// pass, searched from the middle of the path outwards (between a third and two thirds of its
-/// length); `None` when there is no such point.
+/// `trial` with a box of side `size` parked on its global path: at the first point that leaves
+/// a way around, searched from the middle of the path outwards (between a third and two thirds
+/// of its length); `None` when there is no such point.
 pub fn with_box_on_path(
     lf: &LaunchFile,
     grid: &OccupancyGrid,
-    field: &DistanceField,
     trial: &Trial,
     size: f64,
     clear: &Clearances,
@@ -200,7 +236,7 @@ pub fn with_box_on_path(
             let Some((p, _)) = along(&path, s) else {
                 continue;
             };
-            if field.clearance(p.0, p.1) >= clear.parked_box {
+            if box_leaves_a_way(lf, grid, trial, p, size, clear) {
                 return Some(Trial {
                     name: format!("{}-box", trial.name),
                     obstacles: vec![parked_box(p, size)],

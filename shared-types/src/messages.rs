@@ -348,7 +348,8 @@ pub enum StatusEvent {
     Planned = 4,
     /// global-planner: no path to the goal (`text` says why).
     NoPath = 5,
-    /// global-planner: replanning because the local planner is blocked.
+    /// global-planner: replanning (`text` says why: the local planner is blocked, the path is
+    /// blocked by what the laser sees, a recovery, marked obstacles cleared).
     Replanning = 6,
     /// local-planner: within the goal tolerance.
     GoalReached = 7,
@@ -357,8 +358,9 @@ pub enum StatusEvent {
     /// local-planner: a recovery behaviour began; `code` is its [`RecoveryKind`], `text`
     /// what blocks.
     Recovery = 9,
-    /// local-planner: every recovery was tried and the robot is still blocked; `text` says
-    /// which were tried and what blocks. The robot stands still until the next plan.
+    /// local-planner: every recovery of a blockage, or the goal's last, was tried and the
+    /// robot is still blocked; `text` says which were tried and what blocks. The robot stands
+    /// still until a plan for a new goal.
     GaveUp = 10,
 }
 
@@ -475,7 +477,7 @@ pub struct TrackedObstacle {
     pub tracked_s: f64,
 }
 /// Capacity of [`Status::text`] in bytes.
-pub const STATUS_TEXT_LEN: usize = 96;
+pub const STATUS_TEXT_LEN: usize = 192;
 
 /// The `status` topic: per-process state and events, for the launcher and `topic echo`.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
@@ -632,7 +634,7 @@ mod tests {
         assert_eq!(size_of::<PlanHeader>(), 56);
         assert_eq!(size_of::<DwaWeights>(), 16);
         assert_eq!(size_of::<CmdVel>(), 80);
-        assert_eq!(size_of::<Status>(), 136);
+        assert_eq!(size_of::<Status>(), 232);
         assert_eq!(size_of::<ObstaclesHeader>(), 32);
         assert_eq!(size_of::<TrackedObstacle>(), 48);
         for align in [

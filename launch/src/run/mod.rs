@@ -52,8 +52,12 @@ pub enum Outcome {
     Collision,
     /// Ctrl-C, or the stack could not start.
     Aborted,
-    /// No path, or no progress for a long time.
+    /// No progress for a long time.
     Stuck,
+    /// The local planner tried every recovery and is still blocked.
+    Blocked,
+    /// The global planner found no path to the goal.
+    NoPath,
 }
 
 impl Outcome {
@@ -65,6 +69,8 @@ impl Outcome {
             Outcome::Collision => "collision",
             Outcome::Aborted => "aborted",
             Outcome::Stuck => "stuck",
+            Outcome::Blocked => "blocked",
+            Outcome::NoPath => "no_path",
         }
     }
 }

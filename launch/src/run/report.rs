@@ -70,6 +70,9 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         "name": lf.name,
         "namespace": namespace,
         "outcome": sup.outcome.name(),
+        "reason": sup.reason.as_ref().map_or(Value::Null, |r| json!(r)),
+        "replans": {"count": sup.replans.len(), "reasons": sup.replans},
+        "recoveries": sup.recoveries,
         "reached_goal": sup.outcome == Outcome::Reached,
         "collisions": t.collisions,
         "min_clearance_m": if has_truth { finite(t.min_clearance_m) } else { Value::Null },
@@ -134,8 +137,14 @@ pub fn summary(report: &Value, svg: &Path) -> String {
     let g = |k: &str| report.get(k).cloned().unwrap_or(Value::Null);
     let f = |v: Value| v.as_f64().map_or("-".to_string(), |x| format!("{x:.2}"));
     let l = &report["latency_us"];
+    let outcome = match report["reason"].as_str() {
+        Some(why) => format!("{} ({why})", g("outcome").as_str().unwrap_or("?")),
+        None => g("outcome").as_str().unwrap_or("?").to_string(),
+    };
+    let recoveries = report["recoveries"].as_array().map_or(0, Vec::len);
     format!(
         "outcome           {}\n\
+         replans           {} ({} recoveries)\n\
          driven length     {} m (global path {} m)\n\
          total turning     {} deg\n\
          min clearance     {} m\n\
@@ -144,7 +153,9 @@ pub fn summary(report: &Value, svg: &Path) -> String {
          rejected messages {}\n\
          loop latency      p50 {} us  p90 {} us  p99 {} us  p99.9 {} us  max {} us  (n = {})\n\
          picture           {}\n",
-        g("outcome").as_str().unwrap_or("?"),
+        outcome,
+        report["replans"]["count"],
+        recoveries,
         f(g("driven_length_m")),
         f(g("global_path_length_m")),
         f(g("total_turning_deg")),

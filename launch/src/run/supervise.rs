@@ -58,6 +58,19 @@ pub(super) struct Supervised {
     pub(super) plan: Option<Vec<(f64, f64)>>,
     pub(super) rejected: BTreeMap<u32, f64>,
     pub(super) faults: Vec<Value>,
+    /// Why the run ended as it did, when it did not reach the goal.
+    pub(super) reason: Option<String>,
+    /// The global planner's replans after the first plan: `{at_s, reason}`.
+    pub(super) replans: Vec<Value>,
+    /// The local planner's recoveries: `{kind, at_s, blocked_by}`.
+    pub(super) recoveries: Vec<Value>,
+}
+
+impl Supervised {
+    fn end(&mut self, outcome: Outcome, reason: impl Into<String>) {
+        self.outcome = outcome;
+        self.reason = Some(reason.into());
+    }
 }
 
 /// Starts `procs` in order, each ready before the next; sends the goal; then watches the run
@@ -87,6 +100,9 @@ pub(super) fn supervise(
         plan: None,
         rejected: BTreeMap::new(),
         faults: Vec::new(),
+        reason: None,
+        replans: Vec::new(),
+        recoveries: Vec::new(),
     };
     // start in order, each one ready before the next
     for p in procs.iter_mut() {
@@ -96,6 +112,7 @@ pub(super) fn supervise(
         let mut ready = false;
         while !ready {
             if Node::termination_requested() {
+                sup.reason = Some("interrupted before the stack was ready".into());
                 return Ok(sup);
             }
             if Instant::now() > deadline {
@@ -164,9 +181,11 @@ pub(super) fn supervise(
     let mut last_pose_for_restart: Option<Pose2D> = None;
     let mut reached_at: Option<f64> = None;
     let mut base_offset = SimTruth::default();
+    // a process that died and was not restarted, for the reason of what follows
+    let mut dead: Option<String> = None;
     loop {
         if Node::termination_requested() {
-            sup.outcome = Outcome::Aborted;
+            sup.end(Outcome::Aborted, "interrupted (SIGINT or SIGTERM)");
             break;
         }
         wait_any(
@@ -175,14 +194,25 @@ pub(super) fn supervise(
         )?;
         goal_pub.serve_late_joiners()?;
         let mut reached = false;
-        let mut no_path = false;
+        let mut no_path = None;
+        let mut gave_up = None;
+        let sim_then = sup.truth.map_or(0.0, |t| t.sim_time_ns as f64 * 1e-9);
         while let Some(s) = status_sub.receive()? {
             match StatusEvent::from_wire(s.event) {
                 Some(StatusEvent::GoalReached) => reached = true,
-                Some(StatusEvent::NoPath) => no_path = true,
+                Some(StatusEvent::NoPath) => no_path = Some(s.text()),
+                Some(StatusEvent::GaveUp) => gave_up = Some(s.text()),
                 Some(StatusEvent::Rejected) => {
                     sup.rejected.insert(s.pid, s.value);
                 }
+                Some(StatusEvent::Replanning) => sup
+                    .replans
+                    .push(json!({"at_s": sim_then, "reason": s.text()})),
+                Some(StatusEvent::Recovery) => sup.recoveries.push(json!({
+                    "kind": RecoveryKind::from_wire(s.code).map_or("?", RecoveryKind::name),
+                    "at_s": sim_then,
+                    "blocked_by": s.text(),
+                })),
                 _ => {}
             }
         }
@@ -271,7 +301,9 @@ pub(super) fn supervise(
                 fault["at_s"] = json!(at);
                 fault["detected_after_s"] = json!(wall.elapsed().as_secs_f64());
             }
-            if p.spec.respawn {
+            if !p.spec.respawn {
+                dead = Some(format!("{} exited ({status}) and is not restarted", p.role));
+            } else {
                 if p.role == "base" && p.spec.is_simulated() {
                     // resume where the robot is, not at the scenario's start
                     if let (Some(pose), Some(i)) = (
@@ -306,26 +338,47 @@ pub(super) fn supervise(
             }
             continue;
         }
+        let because = |what: String| match &dead {
+            Some(d) => format!("{what}; {d}"),
+            None => what,
+        };
         if let Some(t) = sup.truth {
             if t.collisions > 0 {
-                sup.outcome = Outcome::Collision;
+                let c = t.collision_pose;
+                sup.end(
+                    Outcome::Collision,
+                    format!("collided at ({:.2}, {:.2}) after {sim_now:.1} s", c.x, c.y),
+                );
                 break;
             }
             if sim_now >= lf.time_limit_s {
-                sup.outcome = Outcome::Timeout;
+                let why = format!("the time limit of {} s passed", lf.time_limit_s);
+                sup.end(Outcome::Timeout, because(why));
                 break;
             }
             if sim_now - progress_anchor.2 > STUCK_AFTER_S {
-                sup.outcome = Outcome::Stuck;
+                let why = format!(
+                    "no progress of 0.5 m for {STUCK_AFTER_S} s (at ({:.2}, {:.2}))",
+                    t.pose.x, t.pose.y
+                );
+                sup.end(Outcome::Stuck, because(why));
                 break;
             }
         }
-        if no_path && sup.plan.is_none() {
-            sup.outcome = Outcome::Stuck;
+        if let Some(why) = gave_up {
+            sup.end(Outcome::Blocked, why);
+            break;
+        }
+        if let Some(why) = no_path {
+            sup.end(Outcome::NoPath, why);
             break;
         }
         if wall_start.elapsed() > wall_limit {
-            sup.outcome = Outcome::Timeout;
+            let why = format!(
+                "the wall-clock limit of {:.0} s passed (the base's time did not advance)",
+                wall_limit.as_secs_f64()
+            );
+            sup.end(Outcome::Timeout, because(why));
             break;
         }
         if last_progress.elapsed() >= Duration::from_millis(if tty { 250 } else { 5000 }) && !quiet

@@ -63,6 +63,8 @@ pub struct GlobalPlannerConfig {
     pub occupied_threshold: i8,
     /// Most node expansions before a search gives up with `IterationLimit`. Default 50,000,000.
     pub max_expansions: u64,
+    /// The obstacle layer of the process (`[global_planner.obstacle_layer]`).
+    pub obstacle_layer: crate::obstacle_layer::ObstacleLayerConfig,
 }
 
 impl Default for GlobalPlannerConfig {
@@ -79,6 +81,7 @@ impl Default for GlobalPlannerConfig {
             unknown_is_occupied: true,
             occupied_threshold: 65,
             max_expansions: 50_000_000,
+            obstacle_layer: crate::obstacle_layer::ObstacleLayerConfig::default(),
         }
     }
 }
@@ -105,6 +108,9 @@ impl GlobalPlannerConfig {
             ("inflation_radius_m", self.inflation_radius_m),
         ])?;
         config::occupancy("occupied_threshold", self.occupied_threshold)?;
+        self.obstacle_layer
+            .validate()
+            .map_err(|e| e.within("obstacle_layer"))?;
         Ok(())
     }
 }

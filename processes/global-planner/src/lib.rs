@@ -3,6 +3,7 @@
 //! - [`config`]: [`GlobalPlannerConfig`], every parameter with its default.
 //! - [`costmap`]: what the search sees of a map: obstacles, inflation, the safety cost s(n).
 //! - [`astar`]: the search engine, traditional (8 directions) or improved (24 directions).
+//! - [`obstacle_layer`]: what the laser sees that the map does not have, marked and cleared.
 //! - [`optimize`]: path-point optimisation (collinear removal, line-of-sight pruning).
 //! - [`path`]: points and the metrics of Tables I and II.
 //!
@@ -24,10 +25,12 @@
 pub mod astar;
 pub mod config;
 pub mod costmap;
+pub mod obstacle_layer;
 pub mod optimize;
 pub mod path;
 
 pub use config::{Algorithm, GlobalPlannerConfig};
+pub use obstacle_layer::{Exclusion, ObstacleLayer, ObstacleLayerConfig};
 pub use path::{metrics, PathMetrics, Point};
 
 use astar::{Search, SearchFailure, Weights};

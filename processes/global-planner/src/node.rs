@@ -1,11 +1,21 @@
-//! The global planner process: map, goal and odom in; plan and status out.
+//! The global planner process: map, goal, odometry, scan and tracked obstacles in; plan and
+//! status out.
+//!
+//! It plans on every new goal and map, and replans from the robot's pose when the local
+//! planner reports `blocked`, when a recovery asks it to clear its obstacle layer, when what
+//! the laser sees (the layer) blocks the current path, and when cells the layer had marked
+//! clear and a way at least `shorter_by` shorter opens.
 
 use anyhow::Context;
-use global_planner::{GlobalPlannerConfig, PlanError, Planner, Point};
+use global_planner::obstacle_layer::LayerChange;
+use global_planner::{
+    Exclusion, GlobalPlannerConfig, ObstacleLayer, Plan, PlanError, Planner, Point,
+};
 use map_server::OccupancyGrid;
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
-use shared_types::ipc::{wait_any, Fd, Node, Publisher, SlicePublisher};
+use shared_types::geometry::ScanGeometry;
+use shared_types::ipc::{wait_any, Fd, Node, Publisher, SlicePublisher, SliceSubscriber};
 use shared_types::messages::*;
 use shared_types::topics::*;
 use std::time::{Duration, Instant};
@@ -22,79 +32,171 @@ const POLL: Duration = Duration::from_millis(500);
 /// replan for its turn (the odometry does not wake it: see `run`).
 const POSE_POLL: Duration = Duration::from_millis(20);
 
+/// Why a plan is made.
+#[derive(Debug, Clone, PartialEq)]
+enum Reason {
+    /// A new goal, or a new map.
+    Goal,
+    /// The local planner is blocked (its words).
+    Blocked(String),
+    /// A recovery asked to forget the layer within this radius around the robot \[m\].
+    Recovery(f64),
+    /// A marked cell lies on the current path.
+    PathBlocked((f64, f64)),
+    /// Marked cells cleared: maybe a shorter way.
+    Cleared,
+}
+
+impl Reason {
+    /// What the `replanning` status says.
+    fn text(&self) -> String {
+        match self {
+            Reason::Goal => "new goal or map".into(),
+            Reason::Blocked(why) => format!("local planner blocked: {why}"),
+            Reason::Recovery(r) => format!("recovery: obstacles within {r:.1} m forgotten"),
+            Reason::PathBlocked((x, y)) => {
+                format!("path blocked by an obstacle at ({x:.2}, {y:.2})")
+            }
+            Reason::Cleared => "obstacles cleared: a shorter way is free".into(),
+        }
+    }
+
+    /// True when the replan waits for the rate limit.
+    fn rate_limited(&self) -> bool {
+        matches!(
+            self,
+            Reason::Blocked(_) | Reason::PathBlocked(_) | Reason::Cleared
+        )
+    }
+}
+
+/// What the current plan knows of the obstacle layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Basis {
+    /// Nothing was marked: the static map alone.
+    Map,
+    /// Around the marked cells.
+    AroundMarks,
+    /// Through them: they left no way around, so the path is the map's, and the local planner
+    /// and its recoveries meet what blocks it.
+    ThroughMarks,
+}
+
+/// One map and what is planned on it.
+struct MapState {
+    id: u64,
+    grid: OccupancyGrid,
+    /// On the static map alone.
+    planner: Planner,
+    /// What the laser sees that the map does not have (`None` when the layer is off).
+    layer: Option<ObstacleLayer>,
+    /// The planner on the map with the layer's marked cells, built when a plan needs it
+    /// after they changed.
+    overlay: Option<Planner>,
+}
+
 struct State {
-    planner: Option<(u64, Planner)>,
+    config: GlobalPlannerConfig,
+    map: Option<MapState>,
     goal: Option<Goal>,
     pose: Option<Pose2D>,
     /// The robot's time of the latest odometry \[ns\].
     robot_time_ns: u64,
-    pending: bool,
-    /// The local planner reported `blocked` (its reason): replan once that is due.
-    blocked: Option<String>,
+    /// A plan to make, and why.
+    pending: Option<Reason>,
     plan_seq: u64,
     /// The robot's time of the last plan \[ns\].
-    last_replan: Option<u64>,
+    last_plan_ns: Option<u64>,
+    /// The path last published, and what it knew of the layer.
+    path: Vec<Point>,
+    basis: Basis,
+}
+
+impl State {
+    /// True when a rate-limited replan may happen now (a restarted base starts its time
+    /// again: that is due too).
+    fn replan_due(&self, period_ns: u64) -> bool {
+        self.last_plan_ns
+            .is_none_or(|t| self.robot_time_ns < t || self.robot_time_ns - t >= period_ns)
+    }
+
+    /// Asks for a plan for `reason`, unless a more urgent one is pending.
+    fn ask(&mut self, reason: Reason) {
+        let keep = matches!(self.pending, Some(Reason::Goal) | Some(Reason::Recovery(_)));
+        if !keep {
+            self.pending = Some(reason);
+        }
+    }
+}
+
+/// The ports of the process.
+struct Ports {
+    map: SliceSubscriber<MapTopic>,
+    goal: shared_types::ipc::Subscriber<GoalTopic>,
+    odom: shared_types::ipc::Subscriber<OdomTopic>,
+    status: shared_types::ipc::Subscriber<StatusTopic>,
+    scan: SliceSubscriber<ScanTopic>,
+    obstacles: SliceSubscriber<ObstaclesTopic>,
+    plan_pub: SlicePublisher<PlanTopic>,
+    status_pub: Publisher<StatusTopic>,
 }
 
 /// Runs until SIGINT/SIGTERM.
 pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
     config.validate()?;
     let node = Node::new(namespace, "global-planner").context("starting global-planner")?;
-    let map_sub = node.slice_subscriber::<MapTopic>()?;
-    let goal_sub = node.subscriber::<GoalTopic>()?;
-    let odom_sub = node.subscriber::<OdomTopic>()?;
-    // The pose is sampled when a plan is made; being woken by every odometry message (200 Hz
-    // in the latency benchmark) cost the control loop a notification and a context switch.
-    odom_sub.never_notify();
-    let status_sub = node.subscriber::<StatusTopic>()?;
-    let plan_pub = node.slice_publisher::<PlanTopic>(1024)?;
-    let status_pub = node.publisher::<StatusTopic>()?;
-    let joins = Fd(plan_pub.joins_fd().expect("plan is a history topic"));
+    let ports = Ports {
+        map: node.slice_subscriber::<MapTopic>()?,
+        goal: node.subscriber::<GoalTopic>()?,
+        odom: node.subscriber::<OdomTopic>()?,
+        status: node.subscriber::<StatusTopic>()?,
+        scan: node.slice_subscriber::<ScanTopic>()?,
+        obstacles: node.slice_subscriber::<ObstaclesTopic>()?,
+        plan_pub: node.slice_publisher::<PlanTopic>(1024)?,
+        status_pub: node.publisher::<StatusTopic>()?,
+    };
+    // The pose and the scan are sampled when they are needed; being woken by every odometry
+    // message (200 Hz in the latency benchmark) cost the control loop a notification and a
+    // context switch. The tracked obstacles, published when they change, wake it.
+    ports.odom.never_notify();
+    ports.scan.never_notify();
+    let joins = Fd(ports.plan_pub.joins_fd().expect("plan is a history topic"));
     let mut rejections = RejectionReport::new(ProcessKind::GlobalPlanner);
-    status_pub.send(Status::new(
+    ports.status_pub.send(Status::new(
         ProcessKind::GlobalPlanner,
         StatusEvent::Ready,
         "waiting for map and goal",
     ))?;
     tracing::info!("ready on zeronav/{namespace}");
     let mut s = State {
-        planner: None,
+        config,
+        map: None,
         goal: None,
         pose: None,
         robot_time_ns: 0,
-        pending: false,
-        blocked: None,
+        pending: None,
         plan_seq: 0,
-        last_replan: None,
+        last_plan_ns: None,
+        path: Vec::new(),
+        basis: Basis::Map,
     };
     while !Node::termination_requested() {
-        let timeout = if (s.pending && s.pose.is_none()) || s.blocked.is_some() {
-            POSE_POLL
-        } else {
-            POLL
-        };
-        wait_any(&[&map_sub, &goal_sub, &status_sub, &joins], timeout)?;
-        plan_pub.serve_late_joiners()?;
-        if let Some(map) = map_sub.latest()? {
-            let h = map.user_header();
-            let same = s.planner.as_ref().is_some_and(|(id, _)| *id == h.map_id);
-            if same {
-                tracing::info!(
-                    "map {:016x} received again (seq {}): keeping the planner",
-                    h.map_id,
-                    h.seq
-                );
-            } else {
-                let grid = OccupancyGrid::from_wire(h, map.payload());
-                let planner = Planner::new(&grid, config.clone())?;
-                tracing::info!("map {:016x}: {} x {} cells", h.map_id, h.width, h.height);
-                s.planner = Some((h.map_id, planner));
-                s.pending = s.goal.is_some();
-            }
-        }
-        if let Some(goal) = goal_sub.latest()? {
+        let timeout = if s.pending.is_some() { POSE_POLL } else { POLL };
+        wait_any(
+            &[
+                &ports.map,
+                &ports.goal,
+                &ports.status,
+                &joins,
+                &ports.obstacles,
+            ],
+            timeout,
+        )?;
+        ports.plan_pub.serve_late_joiners()?;
+        take_map(&mut s, &ports)?;
+        if let Some(goal) = ports.goal.latest()? {
             s.goal = Some(*goal);
-            s.pending = true;
+            s.pending = Some(Reason::Goal);
             tracing::info!(
                 "goal ({:.2}, {:.2}) seq {}",
                 goal.pose.x,
@@ -102,45 +204,52 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
                 goal.seq
             );
         }
-        if let Some(odom) = odom_sub.latest()? {
+        if let Some(odom) = ports.odom.latest()? {
             s.pose = Some(odom.pose);
             s.robot_time_ns = odom.sim_time_ns;
         }
-        while let Some(st) = status_sub.receive()? {
-            if st.process == ProcessKind::LocalPlanner as u32
-                && st.event == StatusEvent::Blocked as u32
-                && s.goal.is_some()
-            {
-                s.blocked = Some(st.text());
+        while let Some(st) = ports.status.receive()? {
+            if st.process != ProcessKind::LocalPlanner as u32 || s.goal.is_none() {
+                continue;
+            }
+            match StatusEvent::from_wire(st.event) {
+                Some(StatusEvent::Blocked) => s.ask(Reason::Blocked(st.text())),
+                Some(StatusEvent::Recovery) if st.code == RecoveryKind::ClearAndReplan as u32 => {
+                    s.pending = Some(Reason::Recovery(st.value.max(0.0)));
+                }
+                _ => {}
             }
         }
+        if let Some(obstacles) = ports.obstacles.latest()? {
+            see(&mut s, &ports, obstacles.user_header(), obstacles.payload())?;
+        }
+        rejections.check("map", &ports.map, &ports.status_pub);
+        rejections.check("goal", &ports.goal, &ports.status_pub);
+        rejections.check("odom", &ports.odom, &ports.status_pub);
+        rejections.check("scan", &ports.scan, &ports.status_pub);
+        rejections.check("obstacles", &ports.obstacles, &ports.status_pub);
+        let Some(reason) = s.pending.clone() else {
+            continue;
+        };
+        let period = if matches!(reason, Reason::Blocked(_)) {
+            REPLAN_MIN_PERIOD_NS
+        } else {
+            (s.config.obstacle_layer.replan_period_s * 1e9) as u64
+        };
         // a replan asked for too soon after the last plan waits for its turn (the loop wakes
-        // at least every POLL), it is not dropped
-        // (a restarted base starts its time again: that is due too)
-        let due = s
-            .last_replan
-            .is_none_or(|t| s.robot_time_ns < t || s.robot_time_ns - t >= REPLAN_MIN_PERIOD_NS);
-        if due {
-            if let Some(why) = s.blocked.take() {
-                tracing::info!("local planner blocked: replanning from the current pose");
-                status_pub.send(Status::new(
-                    ProcessKind::GlobalPlanner,
-                    StatusEvent::Replanning,
-                    &why,
-                ))?;
-                s.pending = true;
-            }
+        // at least every POSE_POLL while one is pending), it is not dropped
+        if reason.rate_limited() && !s.replan_due(period) {
+            continue;
         }
-        rejections.check("map", &map_sub, &status_pub);
-        rejections.check("goal", &goal_sub, &status_pub);
-        rejections.check("odom", &odom_sub, &status_pub);
-        if s.pending && s.planner.is_some() && s.pose.is_some() {
-            s.pending = false;
-            s.last_replan = Some(s.robot_time_ns);
-            plan_and_publish(&mut s, &plan_pub, &status_pub, &mut rejections)?;
+        if s.map.is_some() && s.pose.is_some() && s.goal.is_some() {
+            s.pending = None;
+            if let Reason::Recovery(radius) = reason {
+                forget_around(&mut s, &ports, radius)?;
+            }
+            plan_and_publish(&mut s, &ports, &reason, &mut rejections)?;
         }
     }
-    let _ = status_pub.send(Status::new(
+    let _ = ports.status_pub.send(Status::new(
         ProcessKind::GlobalPlanner,
         StatusEvent::Stopping,
         "signal",
@@ -148,25 +257,268 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn plan_and_publish(
-    s: &mut State,
-    plan_pub: &SlicePublisher<PlanTopic>,
-    status_pub: &Publisher<StatusTopic>,
-    rejections: &mut RejectionReport,
-) -> anyhow::Result<()> {
-    let (Some((_, planner)), Some(goal), Some(pose)) = (s.planner.as_mut(), s.goal, s.pose) else {
+/// Takes a new map (a republished same map keeps the planner and the layer).
+fn take_map(s: &mut State, ports: &Ports) -> anyhow::Result<()> {
+    let Some(map) = ports.map.latest()? else {
         return Ok(());
     };
-    let target = Point::new(goal.pose.x, goal.pose.y);
-    let mut start = Point::new(pose.x, pose.y);
+    let h = map.user_header();
+    if s.map.as_ref().is_some_and(|m| m.id == h.map_id) {
+        tracing::info!(
+            "map {:016x} received again (seq {}): keeping the planner",
+            h.map_id,
+            h.seq
+        );
+        return Ok(());
+    }
+    let grid = OccupancyGrid::from_wire(h, map.payload());
+    let planner = Planner::new(&grid, s.config.clone())?;
+    let c = &s.config;
+    let layer = c.obstacle_layer.enabled.then(|| {
+        ObstacleLayer::new(
+            &grid,
+            c.occupied_threshold,
+            c.unknown_is_occupied,
+            c.obstacle_layer.clone(),
+        )
+    });
+    tracing::info!("map {:016x}: {} x {} cells", h.map_id, h.width, h.height);
+    s.map = Some(MapState {
+        id: h.map_id,
+        grid,
+        planner,
+        layer,
+        overlay: None,
+    });
+    if s.goal.is_some() {
+        s.pending = Some(Reason::Goal);
+    }
+    Ok(())
+}
+
+/// The newest scan, preferring the one of `seq` (the scan the tracked obstacles were seen in)
+/// while it is still queued.
+fn scan_of(ports: &Ports, seq: u64) -> anyhow::Result<Option<(ScanGeometry, Vec<f32>)>> {
+    let mut chosen = None;
+    while let Some(scan) = ports.scan.receive()? {
+        let h = scan.user_header();
+        let matches = h.seq == seq;
+        if chosen.is_none() || matches || h.seq > seq {
+            chosen = Some((ScanGeometry::from_header(h), scan.payload().to_vec()));
+        }
+        if matches {
+            break;
+        }
+    }
+    Ok(chosen)
+}
+
+/// The discs whose returns are not marked: the obstacles that move, or have not been tracked
+/// long enough to tell.
+fn exclusions(
+    c: &global_planner::ObstacleLayerConfig,
+    obstacles: &[TrackedObstacle],
+) -> Vec<Exclusion> {
+    obstacles
+        .iter()
+        .filter(|o| o.v_x.hypot(o.v_y) > c.moving_speed || o.tracked_s < c.settle_s)
+        .map(|o| Exclusion {
+            x: o.x,
+            y: o.y,
+            radius: o.radius + c.track_margin_m,
+        })
+        .collect()
+}
+
+/// Updates the layer with the newest scan and the tracked obstacles, and asks for a replan
+/// when what it marked blocks the path, or what cleared may open a shorter one.
+fn see(
+    s: &mut State,
+    ports: &Ports,
+    header: &ObstaclesHeader,
+    obstacles: &[TrackedObstacle],
+) -> anyhow::Result<()> {
+    let Some(map) = s.map.as_mut() else {
+        return Ok(());
+    };
+    let Some(layer) = map.layer.as_mut() else {
+        return Ok(());
+    };
+    let Some((geometry, ranges)) = scan_of(ports, header.scan_seq)? else {
+        return Ok(());
+    };
+    let change = layer.update(&geometry, &ranges, &exclusions(layer.config(), obstacles));
+    note_change(map, change);
+    if s.goal.is_none() || s.path.is_empty() {
+        return Ok(());
+    }
+    let layer = map.layer.as_ref().expect("checked above");
+    let ahead = remaining(&s.path, s.pose);
+    // a path through the marks was made knowing they block every way: only what clears can
+    // change that
+    let through = s.basis == Basis::ThroughMarks;
+    match layer.blocks(&ahead) {
+        Some(at) if !through => s.ask(Reason::PathBlocked(at)),
+        _ if change.cleared > 0 && s.basis != Basis::Map => s.ask(Reason::Cleared),
+        _ => {}
+    }
+    Ok(())
+}
+
+/// A changed layer makes the overlay planner stale.
+fn note_change(map: &mut MapState, change: LayerChange) {
+    if !change.is_empty() {
+        map.overlay = None;
+        tracing::debug!(
+            "obstacle layer: {} marked, {} cleared",
+            change.marked,
+            change.cleared
+        );
+    }
+}
+
+/// Forgets the layer's cells within `radius` of the robot, then takes the newest scan again
+/// (what is still there is marked again at once).
+fn forget_around(s: &mut State, ports: &Ports, radius: f64) -> anyhow::Result<()> {
+    let (Some(map), Some(pose)) = (s.map.as_mut(), s.pose) else {
+        return Ok(());
+    };
+    let Some(layer) = map.layer.as_mut() else {
+        return Ok(());
+    };
+    let cleared = layer.clear_around(pose.x, pose.y, radius);
+    note_change(map, cleared);
+    tracing::info!(
+        "recovery: forgot {} marked cells within {radius:.1} m",
+        cleared.cleared
+    );
+    if let Some(obstacles) = ports.obstacles.latest()? {
+        let (h, o) = (*obstacles.user_header(), obstacles.payload().to_vec());
+        drop(obstacles);
+        if let Some((geometry, ranges)) = scan_of(ports, h.scan_seq)? {
+            let layer = map.layer.as_mut().expect("checked above");
+            let change = layer.update(&geometry, &ranges, &exclusions(layer.config(), &o));
+            note_change(map, change);
+        }
+    }
+    Ok(())
+}
+
+/// The part of `path` ahead of the robot at `pose`: from the point of the path nearest to it.
+fn remaining(path: &[Point], pose: Option<Pose2D>) -> Vec<Point> {
+    let Some(pose) = pose else {
+        return path.to_vec();
+    };
+    let here = Point::new(pose.x, pose.y);
+    let nearest = path
+        .windows(2)
+        .enumerate()
+        .map(|(i, w)| {
+            let (a, b) = (w[0], w[1]);
+            let (dx, dy) = (b.x - a.x, b.y - a.y);
+            let len2 = dx * dx + dy * dy;
+            let t = if len2 > 0.0 {
+                (((here.x - a.x) * dx + (here.y - a.y) * dy) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let p = Point::new(a.x + t * dx, a.y + t * dy);
+            (p.distance(&here), i, p)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    match nearest {
+        Some((_, i, p)) => std::iter::once(p)
+            .chain(path[i + 1..].iter().copied())
+            .collect(),
+        None => path.to_vec(),
+    }
+}
+
+fn length(path: &[Point]) -> f64 {
+    path.windows(2).map(|w| w[0].distance(&w[1])).sum()
+}
+
+/// Plans from the robot's pose to the goal: around what the layer marked when it has marked
+/// anything; on the static map when the marked cells leave no way (the local planner and its
+/// recoveries then meet what blocks).
+fn plan_from(s: &mut State, start: Point, target: Point) -> (Result<Plan, PlanError>, Basis) {
+    let map = s.map.as_mut().expect("planned with a map");
+    let marks = map.layer.as_ref().is_some_and(|l| l.count() > 0);
+    if marks {
+        if map.overlay.is_none() {
+            let grid = map.layer.as_ref().expect("marks").overlay(&map.grid);
+            map.overlay = Planner::new(&grid, s.config.clone()).ok();
+        }
+        if let Some(overlay) = map.overlay.as_mut() {
+            let mut start = start;
+            if !overlay.is_free(start.x, start.y) {
+                start = overlay
+                    .nearest_free(start, START_SEARCH_RADIUS_M)
+                    .unwrap_or(start);
+            }
+            match overlay.plan(start, target) {
+                Ok(plan) => return (Ok(plan), Basis::AroundMarks),
+                Err(e) if e.is_unreachable() || matches!(e, PlanError::StartOccupied { .. }) => {
+                    tracing::warn!(
+                        "no way around the obstacles the laser sees ({e}): planning on the map"
+                    );
+                }
+                Err(e) => return (Err(e), Basis::AroundMarks),
+            }
+        }
+    }
+    let basis = if marks {
+        Basis::ThroughMarks
+    } else {
+        Basis::Map
+    };
+    let planner = &mut map.planner;
+    let mut start = start;
     if !planner.is_free(start.x, start.y) {
         if let Some(free) = planner.nearest_free(start, START_SEARCH_RADIUS_M) {
             start = free;
         }
     }
+    (planner.plan(start, target), basis)
+}
+
+fn plan_and_publish(
+    s: &mut State,
+    ports: &Ports,
+    reason: &Reason,
+    rejections: &mut RejectionReport,
+) -> anyhow::Result<()> {
+    let (Some(goal), Some(pose)) = (s.goal, s.pose) else {
+        return Ok(());
+    };
+    let target = Point::new(goal.pose.x, goal.pose.y);
     let t = Instant::now();
-    let result = planner.plan(start, target);
+    let (result, basis) = plan_from(s, Point::new(pose.x, pose.y), target);
+    // once marks cleared, a plan is taken when it opens a way where there was none, or is
+    // shorter by enough: the same path again, or one barely shorter, would only jolt the robot
+    if let (Reason::Cleared, Ok(plan)) = (reason, &result) {
+        let rest = length(&remaining(&s.path, s.pose));
+        let shorter_by = s.config.obstacle_layer.shorter_by;
+        let opens = s.basis == Basis::ThroughMarks && basis != Basis::ThroughMarks;
+        let shorter = plan.metrics().length_m <= rest * (1.0 - shorter_by);
+        if !(opens || shorter) {
+            if basis != Basis::ThroughMarks {
+                s.basis = basis;
+            }
+            s.last_plan_ns = Some(s.robot_time_ns);
+            return Ok(());
+        }
+    }
     s.plan_seq += 1;
+    s.last_plan_ns = Some(s.robot_time_ns);
+    if *reason != Reason::Goal {
+        tracing::info!("replanning: {}", reason.text());
+        ports.status_pub.send(Status::new(
+            ProcessKind::GlobalPlanner,
+            StatusEvent::Replanning,
+            &reason.text(),
+        ))?;
+    }
     let mut header = PlanHeader {
         seq: s.plan_seq,
         goal_seq: goal.seq,
@@ -197,20 +549,27 @@ fn plan_and_publish(
                 })
                 .collect();
             header.stamp_ns = monotonic_ns();
-            plan_pub.send_slice(header, &poses)?;
+            ports.plan_pub.send_slice(header, &poses)?;
             tracing::info!(
-                "plan {}: {} points, {:.2} m ({} raw points, {:.2} m), {} expansions, {} us",
+                "plan {}: {} points, {:.2} m ({} raw points, {:.2} m), {} expansions, {} us{}",
                 s.plan_seq,
                 n,
                 m.length_m,
                 plan.raw.len(),
                 raw.length_m,
                 plan.expansions,
-                t.elapsed().as_micros()
+                t.elapsed().as_micros(),
+                match basis {
+                    Basis::Map => "",
+                    Basis::AroundMarks => " around what the laser sees",
+                    Basis::ThroughMarks => " through what the laser sees (no way around)",
+                }
             );
+            s.path = plan.path;
+            s.basis = basis;
             let mut st = Status::new(ProcessKind::GlobalPlanner, StatusEvent::Planned, "");
             st.value = m.length_m;
-            status_pub.send(st)?;
+            ports.status_pub.send(st)?;
         }
         Err(e) => {
             header.status = match e {
@@ -223,12 +582,13 @@ fn plan_and_publish(
                 _ => PlanStatus::NoPath,
             } as u32;
             if header.status == PlanStatus::InvalidGoal as u32 {
-                rejections.note("goal", 1, &e.to_string(), status_pub);
+                rejections.note("goal", 1, &e.to_string(), &ports.status_pub);
             }
             header.stamp_ns = monotonic_ns();
-            plan_pub.send_slice(header, &[])?;
+            ports.plan_pub.send_slice(header, &[])?;
+            s.path.clear();
             tracing::warn!("no plan: {e}");
-            status_pub.send(Status::new(
+            ports.status_pub.send(Status::new(
                 ProcessKind::GlobalPlanner,
                 StatusEvent::NoPath,
                 &e.to_string(),
@@ -236,4 +596,43 @@ fn plan_and_publish(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_path_ahead_starts_where_the_robot_is_nearest_to_it() {
+        let path = [
+            Point::new(0.0, 0.0),
+            Point::new(4.0, 0.0),
+            Point::new(4.0, 4.0),
+        ];
+        let ahead = remaining(&path, Some(Pose2D::new(4.5, 1.0, 0.0)));
+        assert_eq!(ahead, vec![Point::new(4.0, 1.0), Point::new(4.0, 4.0)]);
+        assert!((length(&ahead) - 3.0).abs() < 1e-12);
+        assert_eq!(remaining(&path, None), path.to_vec());
+    }
+
+    #[test]
+    fn only_what_moves_or_is_new_is_left_out_of_the_layer() {
+        let c = global_planner::ObstacleLayerConfig::default();
+        let parked = TrackedObstacle {
+            x: 1.0,
+            radius: 0.3,
+            tracked_s: 5.0,
+            ..TrackedObstacle::default()
+        };
+        let walking = TrackedObstacle { v_x: 0.5, ..parked };
+        let new = TrackedObstacle {
+            tracked_s: 0.2,
+            ..parked
+        };
+        let e = exclusions(&c, &[parked, walking, new]);
+        assert_eq!(e.len(), 2);
+        assert!(e
+            .iter()
+            .all(|e| (e.radius - 0.3 - c.track_margin_m).abs() < 1e-12));
+    }
 }

@@ -87,7 +87,8 @@ pub struct LocalPlannerConfig {
     pub sub_target_radius: f64,
     /// The goal counts as reached within this distance \[m\]. Default 0.25.
     pub goal_tolerance: f64,
-    /// Progress checker: the robot must move this far ... \[m\]. Default 0.5 (Nav2).
+    /// Progress checker: the robot must come this much closer to the goal along the path ...
+    /// \[m\]. Default 0.5 (Nav2's distance, measured along the path).
     pub progress_distance: f64,
     /// ... within this time, or the planner reports `blocked` \[s\]. Default 10 (Nav2).
     pub progress_time: f64,
@@ -96,6 +97,8 @@ pub struct LocalPlannerConfig {
     /// Map cells with at least this occupancy (0..100) are obstacles; unknown cells (-1)
     /// are too. Default 65 (as ROS's occupied_thresh 0.65).
     pub occupied_threshold: i8,
+    /// The recoveries of a blocked robot (`[local_planner.recovery]`).
+    pub recovery: crate::recovery::RecoveryConfig,
 }
 
 impl Default for LocalPlannerConfig {
@@ -130,6 +133,7 @@ impl Default for LocalPlannerConfig {
             progress_time: 10.0,
             stale_timeout: 0.5,
             occupied_threshold: 65,
+            recovery: crate::recovery::RecoveryConfig::default(),
         }
     }
 }
@@ -168,6 +172,7 @@ impl LocalPlannerConfig {
             ("progress_distance", self.progress_distance),
         ])?;
         config::occupancy("occupied_threshold", self.occupied_threshold)?;
+        self.recovery.validate().map_err(|e| e.within("recovery"))?;
         if self.min_v > self.max_v {
             return Err(ConfigError::invalid(
                 "min_v",

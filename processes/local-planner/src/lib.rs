@@ -5,6 +5,7 @@
 //! - [`obstacles`]: the static map's distance field and the scan's bucketed points.
 //! - [`tracks`]: scan points the map does not explain, cut into objects and tracked from scan
 //!   to scan, each with its own velocity.
+//! - [`recovery`]: what a blocked robot tries, in order: wait, clear and replan, back up, spin.
 //! - [`dwa`]: the window, the motion model (eq. 4), the evaluation (eq. 5, 6), the adaptive
 //!   weights (Sec. III.A), sub-target tracking (Sec. IV) and the progress checker.
 //!
@@ -28,7 +29,9 @@ pub mod bench;
 pub mod config;
 pub mod dwa;
 pub mod obstacles;
+pub mod recovery;
 pub mod tracks;
 
 pub use config::{LocalPlannerConfig, Variant};
 pub use dwa::{Decision, LocalPlanner, RobotState};
+pub use recovery::{Recoveries, RecoveryConfig, RecoveryState, RecoveryUpdate};

@@ -2,12 +2,12 @@
 //! command carrying the odometry's seq and stamp.
 
 use anyhow::Context;
-use local_planner::{LocalPlanner, LocalPlannerConfig, RobotState};
+use local_planner::{LocalPlanner, LocalPlannerConfig, Recoveries, RobotState};
 use map_server::OccupancyGrid;
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
 use shared_types::geometry::ScanGeometry;
-use shared_types::ipc::{Node, WaitStrategy, Waiter};
+use shared_types::ipc::{Node, SlicePublisher, WaitStrategy, Waiter};
 use shared_types::messages::*;
 use shared_types::topics::*;
 use std::time::{Duration, Instant};
@@ -28,9 +28,54 @@ fn blocked_report_due(last_state: PlannerState, last_report_s: Option<f64>, now_
         || last_report_s.is_none_or(|t| now_s - t >= BLOCKED_REPEAT_S)
 }
 
+/// While anything is tracked, the `obstacles` topic goes out at least this often
+/// \[s of the base's clock\], besides whenever the number of tracked obstacles changes: the
+/// global planner sleeps on it and updates its obstacle layer when it comes.
+const OBSTACLES_PERIOD_S: f64 = 0.5;
+
+/// Whether the tracked obstacles are due to be published: their count changed since the last
+/// time, or they have not gone out for [`OBSTACLES_PERIOD_S`] while any are tracked.
+fn obstacles_due(last: Option<(usize, f64)>, count: usize, now_s: f64) -> bool {
+    match last {
+        None => count > 0,
+        Some((n, t)) => n != count || (count > 0 && now_s - t >= OBSTACLES_PERIOD_S),
+    }
+}
+
+/// Publishes the tracked obstacles of the scan `scan_seq` taken at `sim_time_ns`.
+fn publish_obstacles(
+    publisher: &SlicePublisher<ObstaclesTopic>,
+    planner: &LocalPlanner,
+    scan_seq: u64,
+    sim_time_ns: u64,
+) -> anyhow::Result<()> {
+    let tracks = planner.tracks();
+    publisher.send_with(tracks.len(), |h, out| {
+        *h = ObstaclesHeader {
+            scan_seq,
+            stamp_ns: monotonic_ns(),
+            sim_time_ns,
+            count: tracks.len() as u32,
+            _reserved: 0,
+        };
+        for (o, t) in out.iter_mut().zip(tracks) {
+            o.write(TrackedObstacle {
+                x: t.centroid.0,
+                y: t.centroid.1,
+                v_x: t.velocity.0,
+                v_y: t.velocity.1,
+                radius: t.radius,
+                tracked_s: t.tracked_s(),
+            });
+        }
+    })?;
+    Ok(())
+}
+
 /// Runs until SIGINT/SIGTERM.
 pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> anyhow::Result<()> {
     let stale_ns = (config.stale_timeout * 1e9) as u64;
+    let mut recoveries = Recoveries::new(config.recovery.clone());
     let mut planner = LocalPlanner::new(config)?;
     let node = Node::new(namespace, "local-planner").context("starting local-planner")?;
     let map_sub = node.slice_subscriber::<MapTopic>()?;
@@ -44,6 +89,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
     scan_sub.never_notify();
     let cmd_pub = node.publisher::<CmdVelTopic>()?;
     let status_pub = node.publisher::<StatusTopic>()?;
+    let obstacles_pub = node.slice_publisher::<ObstaclesTopic>(64)?;
     let mut rejections = RejectionReport::new(ProcessKind::LocalPlanner);
     status_pub.send(Status::new(
         ProcessKind::LocalPlanner,
@@ -57,8 +103,11 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
     let mut last_state = PlannerState::Idle;
     let mut last_blocked_report_s: Option<f64> = None;
     let mut plan_goal_seq = None;
+    let mut plans_received = 0u64;
     let mut waiter = Waiter::new(wait);
     let mut last_sim_s = 0.0;
+    let mut scan_seq = None;
+    let mut obstacles_sent: Option<(usize, f64)> = None;
     while !Node::termination_requested() {
         // The loop is paced by odometry; map, plan and scan are taken as they are when it
         // arrives (the base publishes the scan just before the odometry of the same tick).
@@ -95,7 +144,11 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
                     PlanStatus::from_wire(h.status).map_or("?", |s| s.name())
                 );
             }
+            if plan_goal_seq != Some(h.goal_seq) {
+                recoveries.reset();
+            }
             plan_goal_seq = Some(h.goal_seq);
+            plans_received += 1;
             last_state = PlannerState::Idle;
         }
         if let Some(s) = scan_sub.latest()? {
@@ -110,6 +163,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
                     .map_or(last_sim_s, |o| o.sim_time_ns as f64 * 1e-9),
             );
             scan_stamp = Some(h.stamp_ns);
+            scan_seq = Some(h.seq);
         }
         rejections.check("map", &map_sub, &status_pub);
         rejections.check("plan", &plan_sub, &status_pub);
@@ -131,9 +185,12 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             vy: o.twist.v_y,
             w: o.twist.w,
         };
-        let decision = planner.step(robot, o.sim_time_ns as f64 * 1e-9);
+        let decision = planner.step(robot, last_sim_s);
+        let recovery = recoveries.update(&planner, &decision, robot, last_sim_s, plans_received);
         let (twist, state) = if stale {
             (Twist2D::ZERO, PlannerState::Stale)
+        } else if let Some(twist) = recovery.twist {
+            (twist, PlannerState::Blocked)
         } else {
             (decision.twist, decision.state)
         };
@@ -147,7 +204,34 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             state: state as u32,
             sub_target: decision.sub_target as u32,
         })?;
+        // off the loop's critical path: after the command
+        let tracked = planner.tracks().len();
+        if let Some(seq) = scan_seq.filter(|_| obstacles_due(obstacles_sent, tracked, last_sim_s)) {
+            publish_obstacles(&obstacles_pub, &planner, seq, o.sim_time_ns)?;
+            obstacles_sent = Some((tracked, last_sim_s));
+        }
         // announce state changes the rest of the stack acts on
+        if let Some(kind) = recovery.started {
+            let what = planner.what_blocks(robot);
+            tracing::warn!(
+                "blocked at ({:.2}, {:.2}) by {what}: recovery {}",
+                o.pose.x,
+                o.pose.y,
+                kind.name()
+            );
+            let mut st = Status::new(ProcessKind::LocalPlanner, StatusEvent::Recovery, &what);
+            st.code = kind as u32;
+            st.value = planner.config().recovery.clear_radius_m;
+            status_pub.send(st)?;
+        }
+        if let Some(reason) = &recovery.gave_up {
+            tracing::error!("gave up: {reason}");
+            status_pub.send(Status::new(
+                ProcessKind::LocalPlanner,
+                StatusEvent::GaveUp,
+                reason,
+            ))?;
+        }
         match state {
             PlannerState::GoalReached if last_state != PlannerState::GoalReached => {
                 tracing::info!("goal reached (plan for goal {:?})", plan_goal_seq);
@@ -187,6 +271,18 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn obstacles_go_out_when_their_number_changes_and_every_period_while_any_are_tracked() {
+        assert!(!obstacles_due(None, 0, 0.0), "nothing seen, nothing to say");
+        assert!(obstacles_due(None, 1, 0.0));
+        assert!(!obstacles_due(Some((1, 1.0)), 1, 1.2));
+        assert!(obstacles_due(Some((1, 1.0)), 1, 1.0 + OBSTACLES_PERIOD_S));
+        assert!(obstacles_due(Some((1, 1.0)), 2, 1.1));
+        // the last one gone is said once, then nothing while nothing is tracked
+        assert!(obstacles_due(Some((1, 1.0)), 0, 1.1));
+        assert!(!obstacles_due(Some((0, 1.1)), 0, 9.0));
+    }
 
     #[test]
     fn a_persisting_block_is_announced_again_by_the_base_s_clock() {

@@ -31,13 +31,21 @@ pub struct Track {
     pub radius: f64,
     /// Its points in the latest scan (map frame).
     pub points: Vec<Point>,
+    /// When it was seen last \[s\].
     stamp: f64,
+    /// When it was seen first \[s\].
+    since: f64,
 }
 
 impl Track {
     /// True when it moves faster than [`MOVING_SPEED`].
     pub fn moves(&self) -> bool {
         self.velocity.0.hypot(self.velocity.1) > MOVING_SPEED
+    }
+
+    /// How long it has been tracked \[s\]: 0 in the scan it first appeared in.
+    pub fn tracked_s(&self) -> f64 {
+        self.stamp - self.since
     }
 }
 
@@ -119,6 +127,7 @@ impl Tracker {
                 .map(|p| (p.0 - c.0).hypot(p.1 - c.1))
                 .fold(0.0, f64::max);
             t.stamp = stamp_s;
+            t.since = stamp_s;
             t.velocity = (0.0, 0.0);
             // continue the nearest previous track that could have come here
             let mut best: Option<(f64, &Track)> = None;
@@ -137,6 +146,7 @@ impl Tracker {
                 }
             }
             if let Some((_, prev)) = best {
+                t.since = prev.since;
                 let dt = stamp_s - prev.stamp;
                 let v = ((c.0 - prev.centroid.0) / dt, (c.1 - prev.centroid.1) / dt);
                 if v.0.hypot(v.1) <= MAX_OBSTACLE_SPEED {
@@ -243,6 +253,11 @@ mod tests {
         );
         let cart = tr.tracks().iter().find(|t| t.centroid.0 < 0.0).unwrap();
         assert!(!cart.moves(), "{:?}", cart.velocity);
+        // each has been followed since the first scan
+        assert!(tr
+            .tracks()
+            .iter()
+            .all(|t| (t.tracked_s() - 1.1).abs() < 1e-9));
         // a rollout's clearance sees each object moved by its own velocity: where the upward
         // one's top point will be in 1 s, it is there then, and about half a metre away now
         let upward = tr.tracks().iter().find(|t| t.centroid.1 > 0.5).unwrap();

@@ -77,6 +77,70 @@ impl GridInfo {
     }
 }
 
+impl GridInfo {
+    /// Calls `visit(col, row)` for every cell of the grid the segment from map-frame point
+    /// `from` to `to` passes through, in order from `from`'s cell (an exact grid traversal,
+    /// Amanatides and Woo 1987); cells outside the grid are skipped, and the walk stops when
+    /// `visit` returns false.
+    pub fn walk_segment(
+        &self,
+        from: (f64, f64),
+        to: (f64, f64),
+        mut visit: impl FnMut(usize, usize) -> bool,
+    ) {
+        let inv = 1.0 / self.resolution;
+        let (gx0, gy0) = self.world_to_grid(from.0, from.1);
+        let (gx1, gy1) = self.world_to_grid(to.0, to.1);
+        let (px, py) = (gx0 * inv, gy0 * inv);
+        let (dx, dy) = (gx1 * inv - px, gy1 * inv - py);
+        let (mut c, mut r) = (px.floor() as i64, py.floor() as i64);
+        let (end_c, end_r) = ((gx1 * inv).floor() as i64, (gy1 * inv).floor() as i64);
+        let step_c = if dx > 0.0 { 1 } else { -1 };
+        let step_r = if dy > 0.0 { 1 } else { -1 };
+        // parameter t in [0, 1] along the segment at which the next column / row line is hit
+        let next_line = |p: f64, d: f64, cell: i64| {
+            if d > 0.0 {
+                ((cell + 1) as f64 - p) / d
+            } else if d < 0.0 {
+                (cell as f64 - p) / d
+            } else {
+                f64::INFINITY
+            }
+        };
+        let (mut t_c, mut t_r) = (next_line(px, dx, c), next_line(py, dy, r));
+        let (dt_c, dt_r) = (
+            if dx != 0.0 {
+                1.0 / dx.abs()
+            } else {
+                f64::INFINITY
+            },
+            if dy != 0.0 {
+                1.0 / dy.abs()
+            } else {
+                f64::INFINITY
+            },
+        );
+        let cells = (end_c - c).abs() + (end_r - r).abs();
+        for _ in 0..=cells {
+            let inside =
+                c >= 0 && r >= 0 && (c as usize) < self.width && (r as usize) < self.height;
+            if inside && !visit(c as usize, r as usize) {
+                return;
+            }
+            if (c, r) == (end_c, end_r) {
+                return;
+            }
+            if t_c < t_r {
+                c += step_c;
+                t_c += dt_c;
+            } else {
+                r += step_r;
+                t_r += dt_r;
+            }
+        }
+    }
+}
+
 /// An occupancy grid as ROS `nav_msgs/OccupancyGrid`: row-major cells, row 0 at the origin,
 /// values -1 unknown, 0 free .. 100 occupied.
 #[derive(Debug, Clone, PartialEq)]
@@ -226,5 +290,49 @@ mod tests {
         h.cells[5] = 100;
         assert_ne!(g.map_id(), h.map_id());
         assert_eq!(g.map_id(), g.clone().map_id());
+    }
+
+    #[test]
+    fn a_segment_walks_every_cell_it_crosses_in_order() {
+        let info = GridInfo {
+            width: 10,
+            height: 10,
+            resolution: 0.5,
+            origin: Pose2D::new(-1.0, -1.0, 0.0),
+        };
+        let walk = |from, to| {
+            let mut cells = Vec::new();
+            info.walk_segment(from, to, |c, r| {
+                cells.push((c, r));
+                true
+            });
+            cells
+        };
+        // along a row
+        assert_eq!(
+            walk((-0.9, -0.9), (0.4, -0.9)),
+            vec![(0, 0), (1, 0), (2, 0)]
+        );
+        // a diagonal crosses each column and row line once: steps of one cell each
+        let d = walk((-0.9, -0.8), (1.1, 1.15));
+        assert_eq!(d.first(), Some(&(0, 0)));
+        assert_eq!(d.last(), Some(&(4, 4)));
+        assert!(d.windows(2).all(|w| {
+            let (a, b) = (w[0], w[1]);
+            a.0.abs_diff(b.0) + a.1.abs_diff(b.1) == 1
+        }));
+        assert_eq!(d.len(), 9);
+        // backwards, and clipped to the grid
+        assert_eq!(
+            walk((0.4, -0.9), (-5.0, -0.9)),
+            vec![(2, 0), (1, 0), (0, 0)]
+        );
+        // stops when told
+        let mut n = 0;
+        info.walk_segment((-0.9, -0.9), (3.9, -0.9), |_, _| {
+            n += 1;
+            n < 3
+        });
+        assert_eq!(n, 3);
     }
 }

@@ -221,6 +221,9 @@ pub fn scan(
         let mut best =
             cast_grid(world, pose.0, pose.1, a, laser.range_max).unwrap_or(f64::INFINITY);
         for (o, &(cx, cy)) in world.obstacles.iter().zip(&positions) {
+            if !o.present(t) {
+                continue;
+            }
             if let Some(d) = cast_shape(&o.geometry(), cx, cy, pose.0, pose.1, a) {
                 best = best.min(d);
             }

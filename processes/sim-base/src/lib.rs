@@ -137,7 +137,7 @@ impl Sim {
         let p = self.base.pose;
         let reach = 5.0;
         let mut d = self.world.grid_clearance(p.x, p.y, reach);
-        for o in &self.world.obstacles {
+        for o in self.world.obstacles.iter().filter(|o| o.present(self.t)) {
             d = d.min(self.world.obstacle_distance(o, self.t, p.x, p.y));
         }
         d - self.config.robot_radius
@@ -148,7 +148,7 @@ impl Sim {
         self.min_clearance = self.min_clearance.min(c);
         let p = self.base.pose;
         for (i, o) in self.world.obstacles.iter().enumerate() {
-            if o.moves() {
+            if o.moves() && o.present(self.t) {
                 let gap =
                     self.world.obstacle_distance(o, self.t, p.x, p.y) - self.config.robot_radius;
                 self.closest_approach[i] = self.closest_approach[i].min(gap);
@@ -242,6 +242,36 @@ mod tests {
             0.1,
         );
         assert_eq!(sim.base.pose, stopped);
+    }
+
+    #[test]
+    fn an_obstacle_taken_away_is_neither_seen_nor_touched() {
+        let grid = map_server::load("paper").unwrap();
+        let mut parked = ObstacleSpec::circle(0.3, [5.0, 3.0], None);
+        parked.until = Some(1.0);
+        let world = World {
+            grid,
+            obstacles: vec![parked],
+        };
+        let mut sim = Sim::new(
+            world,
+            Pose2D::new(3.0, 3.0, 0.0),
+            BaseConfig::default(),
+            LaserConfig::default(),
+        );
+        let mut ranges = Vec::new();
+        sim.scan(&mut ranges);
+        assert!(
+            (ranges[0] - 1.7).abs() < 1e-4,
+            "beam 0 hits it: {}",
+            ranges[0]
+        );
+        for _ in 0..11 {
+            sim.step(None, 0.1);
+        }
+        sim.scan(&mut ranges);
+        assert!(ranges[0] > 5.0, "gone after 1 s: {}", ranges[0]);
+        assert!(sim.clearance() > 0.5);
     }
 
     #[test]

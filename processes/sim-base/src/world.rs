@@ -57,6 +57,10 @@ pub struct ObstacleSpec {
     /// Seconds before it starts moving. Default 0.
     #[serde(default)]
     pub delay: f64,
+    /// Simulated second at which it is taken away (it is gone from then on: nothing sees or
+    /// touches it). Default: never.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub until: Option<f64>,
 }
 
 impl ObstacleSpec {
@@ -71,7 +75,13 @@ impl ObstacleSpec {
             waypoints: Vec::new(),
             speed: 0.0,
             delay: 0.0,
+            until: None,
         }
+    }
+
+    /// True when it is in the world at simulated time `t` \[s\] (not yet taken away).
+    pub fn present(&self, t: f64) -> bool {
+        self.until.is_none_or(|u| t < u)
     }
 
     /// Its geometry.
@@ -113,6 +123,9 @@ impl ObstacleSpec {
             }
         }
         config::non_negative(&[("speed", self.speed), ("delay", self.delay)])?;
+        if let Some(until) = self.until {
+            config::non_negative(&[("until", until)])?;
+        }
         if !self.waypoints.is_empty() && self.speed <= 0.0 {
             return Err(ConfigError::invalid("speed", "waypoints need a speed > 0"));
         }

@@ -10,6 +10,7 @@
 //! admissible set ([`score`]). A robot that does not move on is reported blocked
 //! ([`progress`]).
 
+pub mod blockage;
 pub mod clearance;
 pub mod progress;
 pub mod rollout;
@@ -17,7 +18,7 @@ pub mod score;
 pub mod window;
 
 pub use score::{heading_score, Weights};
-pub use window::{motion_step, window_samples, VelocityWindow};
+pub use window::{motion_step, turning_reach_speed, window_samples, VelocityWindow};
 
 use crate::config::{LocalPlannerConfig, Variant};
 use crate::obstacles::{DistanceField, ScanObstacles};
@@ -186,6 +187,16 @@ impl LocalPlanner {
         self.split = (mapped, unmapped);
     }
 
+    /// How far the robot is from the goal along the path (0 without one) \[m\]: the length
+    /// left from the point of the path nearest it, from the segment it tracks on.
+    pub fn distance_to_go(&self, robot: RobotState) -> f64 {
+        progress::remaining_along(
+            &self.path,
+            self.sub_target.saturating_sub(1),
+            (robot.x, robot.y),
+        )
+    }
+
     /// What the scan sees that is not on the map, as tracked objects.
     pub fn tracks(&self) -> &[Track] {
         self.tracker.tracks()
@@ -255,7 +266,14 @@ impl LocalPlanner {
             weights.smooth = c.smooth_weight;
         }
 
-        let window = VelocityWindow::new(&c, robot.v, robot.w);
+        // no faster than the robot can turn onto the sub-target from
+        let tolerance = if self.sub_target + 1 == self.path.len() {
+            c.goal_tolerance
+        } else {
+            c.sub_target_radius
+        };
+        let v_cap = turning_reach_speed(robot.pose(), targets.sub_target, tolerance, c.max_w);
+        let window = VelocityWindow::new(&c, robot.v, robot.w).capped(v_cap);
         let steps = (c.predict_time / c.sim_step).round() as usize;
         if c.clearance_memo_cell > 0.0 {
             // as far as a rollout reaches, plus a cell
@@ -287,9 +305,10 @@ impl LocalPlanner {
             let twist = self.braking_command(&c, robot, &window, steps);
             return decision(twist, PlannerState::Blocked);
         }
-        let stuck =
-            self.progress
-                .stuck(robot.x, robot.y, now, c.progress_distance, c.progress_time);
+        let to_go = self.distance_to_go(robot);
+        let stuck = self
+            .progress
+            .stuck(to_go, now, c.progress_distance, c.progress_time);
         let (v, w) = match self.turn_to_drive_off(&c, robot, steps, targets.sub_target) {
             Some(w) => (0.0, w),
             None => best_sample(&self.samples, &weights).map_or((0.0, 0.0), |s| (s.v, s.w)),

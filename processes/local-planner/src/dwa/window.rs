@@ -47,6 +47,15 @@ impl VelocityWindow {
         }
     }
 
+    /// The window with forward speeds above `v_cap` left out, as far as the deceleration
+    /// allows (a robot faster than the cap keeps its slowest reachable speed).
+    pub fn capped(self, v_cap: f64) -> Self {
+        VelocityWindow {
+            v_max: self.v_max.min(v_cap.max(self.v_min)),
+            ..self
+        }
+    }
+
     /// The forward speeds sampled at `resolution` (Table IV), both edges included.
     pub fn v_samples(&self, resolution: f64) -> impl Iterator<Item = f64> {
         window_samples(self.v_min, self.v_max, resolution)
@@ -56,6 +65,24 @@ impl VelocityWindow {
     pub fn w_samples(&self, resolution: f64) -> impl Iterator<Item = f64> {
         window_samples(self.w_min, self.w_max, resolution)
     }
+}
+
+/// The fastest forward speed from which a robot at `pose`, turning at `max_w`, can still pass
+/// within `tolerance` of `target` [m/s]: the circle tangent to its heading through the target
+/// has radius (d / 2) / sin(bearing), and a turn of radius v / max_w must fit inside it. A
+/// target to the side or behind needs the tightest circle, radius d / 2. Without this a robot
+/// coming fast past a sub-target circles it at its turning radius for ever (a DWA with a
+/// large speed weight does not slow down by itself); Nav2's Regulated Pure Pursuit slows on
+/// curvature for the same reason.
+pub fn turning_reach_speed(pose: Pose2D, target: (f64, f64), tolerance: f64, max_w: f64) -> f64 {
+    let (dx, dy) = (target.0 - pose.x, target.1 - pose.y);
+    let d = dx.hypot(dy) + tolerance;
+    let bearing = shared_types::geometry::angle_diff(dy.atan2(dx), pose.yaw).abs();
+    let sin = bearing.min(std::f64::consts::FRAC_PI_2).sin();
+    if sin <= 0.0 {
+        return f64::INFINITY;
+    }
+    max_w * d / (2.0 * sin)
 }
 
 /// The samples of one axis of the dynamic window: `lo`, `lo + res`, ..., and the window's
@@ -71,6 +98,31 @@ pub fn window_samples(lo: f64, hi: f64, res: f64) -> impl Iterator<Item = f64> {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    #[test]
+    fn the_turning_reach_speed_lets_the_robot_turn_onto_the_target() {
+        let w = 20f64.to_radians();
+        let at = Pose2D::new(0.0, 0.0, 0.0);
+        // straight ahead: no limit
+        assert_eq!(turning_reach_speed(at, (3.0, 0.0), 0.25, w), f64::INFINITY);
+        // 2 m to the left: a circle of 1 m radius (plus the tolerance's half)
+        let v = turning_reach_speed(at, (0.0, 2.0), 0.0, w);
+        assert!((v - w * 1.0).abs() < 1e-12, "{v}");
+        // at that speed the robot's own circle (radius v / w) passes through the target
+        let r = v / w;
+        assert!(((0.0f64 - 0.0).hypot(2.0 - r) - r).abs() < 1e-12);
+        // behind: as tight as to the side
+        assert!((turning_reach_speed(at, (-2.0, 0.0), 0.0, w) - w).abs() < 1e-12);
+        // 45 deg off, 2 m: radius sqrt 2
+        let v = turning_reach_speed(at, (2f64.sqrt(), 2f64.sqrt()), 0.0, w);
+        assert!((v - w * 2f64.sqrt()).abs() < 1e-9, "{v}");
+        // a capped window keeps what the deceleration cannot leave
+        let c = LocalPlannerConfig::default();
+        let win = VelocityWindow::new(&c, 0.5, 0.0);
+        assert!((win.capped(0.3).v_max - win.v_min).abs() < 1e-12);
+        assert!((win.capped(0.49).v_max - 0.49).abs() < 1e-12);
+        assert_eq!(win.capped(2.0), win);
+    }
 
     #[test]
     fn window_is_limits_intersected_with_reachable() {
