@@ -8,11 +8,8 @@ use std::path::Path;
 use std::time::Duration;
 use zeronav::{assert_clean, data, launch_run, namespace, out_dir, report, root, run};
 
-/// At least this share of all the runs reaches its goal ...
+/// At least this share of the runs of each set reaches its goal.
 const REACHED_SHARE: f64 = 0.95;
-/// ... and at least this share of each set's (a set of 20 is too small to hold each to 95 %:
-/// one unlucky run is 5 %).
-const REACHED_SHARE_OF_A_SET: f64 = 0.85;
 
 /// `launch experiment robustness` with `pairs` pairs per map, its `robustness.json`.
 fn robustness(pairs: usize, seed: u64) -> Value {
@@ -58,18 +55,16 @@ fn parked_boxes_and_random_starts_are_driven_around_on_the_paper_map_and_two_ros
         "placements: {}",
         paper["runs"]
     );
-    let (mut all, mut all_reached) = (0, 0);
     for set in sets {
         let runs = set["runs"].as_array().unwrap();
         let name = set["name"].as_str().unwrap();
         assert!(runs.len() >= 10, "{name}: only {} runs", runs.len());
         let reached = runs.iter().filter(|r| r["outcome"] == "reached").count();
         assert!(
-            reached as f64 >= REACHED_SHARE_OF_A_SET * runs.len() as f64,
+            reached as f64 >= REACHED_SHARE * runs.len() as f64,
             "{name}: {reached} of {} reached\n{set}",
             runs.len()
         );
-        (all, all_reached) = (all + runs.len(), all_reached + reached);
         for r in runs {
             assert_eq!(r["collisions"], 0, "{name}: {r}");
             if r["outcome"] != "reached" {
@@ -78,10 +73,6 @@ fn parked_boxes_and_random_starts_are_driven_around_on_the_paper_map_and_two_ros
             }
         }
     }
-    assert!(
-        all_reached as f64 >= REACHED_SHARE * all as f64,
-        "{all_reached} of {all} reached"
-    );
 }
 
 /// A launch file for `map` (`two-ways`: a short way through a 1 m corridor and a long way

@@ -23,6 +23,12 @@ pub struct Costmap {
     pub blocked: Vec<bool>,
     /// s(n): the fraction of cells in the safety window that are obstacles (0..1); padded.
     pub safety: Vec<f32>,
+    /// The obstacles each cell's safety window counts (s(n) times the window's cells); padded.
+    safety_count: Vec<u32>,
+    /// The window's half side in cells, and its cells other than the centre.
+    safety_window: (usize, f32),
+    /// The cells an obstacle blocks, as (column, row) offsets from it.
+    inflation: Vec<(isize, isize)>,
 }
 
 impl Costmap {
@@ -48,21 +54,64 @@ impl Costmap {
                 blocked[(row + PAD) * stride + col + PAD] = obstacle[row * w + col];
             }
         }
-        inflate(
-            &info,
-            &obstacle,
-            config.inflation_radius_m,
-            stride,
-            &mut blocked,
-        );
-        let safety = safety_cost(&info, &obstacle, config.safety_window_m, stride);
+        let inflation = inflation_offsets(&info, config.inflation_radius_m);
+        inflate(&info, &obstacle, &inflation, stride, &mut blocked);
+        let k = (config.safety_window_m / info.resolution).round() as usize;
+        let window_cells = ((2 * k + 1) * (2 * k + 1) - 1) as f32;
+        let safety_count = safety_counts(&info, &obstacle, k, stride);
+        let safety = safety_count
+            .iter()
+            .map(|&n| if k == 0 { 0.0 } else { n as f32 / window_cells })
+            .collect();
         Costmap {
             info,
             stride,
             obstacle,
             blocked,
             safety,
+            safety_count,
+            safety_window: (k, window_cells),
+            inflation,
         }
+    }
+
+    /// Adds obstacles at `cells` (column, row): they block, inflate and count in the safety
+    /// windows exactly as they would in a costmap made with them. Returns the padded indices
+    /// of the cells that became blocked. Far cheaper than a new costmap for a few cells (the
+    /// obstacle layer's marks on a large map).
+    pub fn add_obstacles(&mut self, cells: &[(usize, usize)]) -> Vec<usize> {
+        let (w, h) = (self.info.width as isize, self.info.height as isize);
+        let (k, window_cells) = (self.safety_window.0 as isize, self.safety_window.1);
+        let mut newly = Vec::new();
+        for &(col, row) in cells {
+            if col >= w as usize || row >= h as usize || self.obstacle[row * w as usize + col] {
+                continue;
+            }
+            self.obstacle[row * w as usize + col] = true;
+            let (col, row) = (col as isize, row as isize);
+            let pad = |c: isize, r: isize| (r as usize + PAD) * self.stride + c as usize + PAD;
+            for (dc, dr) in std::iter::once(&(0, 0)).chain(&self.inflation) {
+                let (c, r) = (col + dc, row + dr);
+                if c >= 0 && r >= 0 && c < w && r < h && !self.blocked[pad(c, r)] {
+                    self.blocked[pad(c, r)] = true;
+                    newly.push(pad(c, r));
+                }
+            }
+            if k == 0 {
+                continue;
+            }
+            // every window that holds the cell, other than its own
+            for r in (row - k).max(0)..=(row + k).min(h - 1) {
+                for c in (col - k).max(0)..=(col + k).min(w - 1) {
+                    if (c, r) != (col, row) {
+                        let i = pad(c, r);
+                        self.safety_count[i] += 1;
+                        self.safety[i] = self.safety_count[i] as f32 / window_cells;
+                    }
+                }
+            }
+        }
+        newly
     }
 
     /// Padded index of cell (column, row).
@@ -84,12 +133,12 @@ impl Costmap {
     }
 }
 
-/// Blocks every cell whose centre is closer than `radius` \[m\] to an obstacle cell's square.
-fn inflate(info: &GridInfo, obstacle: &[bool], radius: f64, stride: usize, blocked: &mut [bool]) {
+/// The offsets (column, row) of the cells whose centres are closer than `radius` \[m\] to an
+/// obstacle cell's square (none for no radius).
+fn inflation_offsets(info: &GridInfo, radius: f64) -> Vec<(isize, isize)> {
     if radius <= 0.0 {
-        return;
+        return Vec::new();
     }
-    let (w, h) = (info.width as isize, info.height as isize);
     // Distance from a cell centre to the square of a cell (dc, dr) away, in cells:
     // each axis contributes max(|d| - 0.5, 0).
     let r = radius / info.resolution;
@@ -104,6 +153,21 @@ fn inflate(info: &GridInfo, obstacle: &[bool], radius: f64, stride: usize, block
             }
         }
     }
+    offsets
+}
+
+/// Blocks the cells at `offsets` from every obstacle.
+fn inflate(
+    info: &GridInfo,
+    obstacle: &[bool],
+    offsets: &[(isize, isize)],
+    stride: usize,
+    blocked: &mut [bool],
+) {
+    if offsets.is_empty() {
+        return;
+    }
+    let (w, h) = (info.width as isize, info.height as isize);
     for row in 0..h {
         for col in 0..w {
             if !obstacle[(row * w + col) as usize] {
@@ -121,7 +185,7 @@ fn inflate(info: &GridInfo, obstacle: &[bool], radius: f64, stride: usize, block
             if interior {
                 continue;
             }
-            for &(dc, dr) in &offsets {
+            for &(dc, dr) in offsets {
                 let (c, rr) = (col + dc, row + dr);
                 if c >= 0 && rr >= 0 && c < w && rr < h {
                     blocked[(rr as usize + PAD) * stride + c as usize + PAD] = true;
@@ -131,15 +195,14 @@ fn inflate(info: &GridInfo, obstacle: &[bool], radius: f64, stride: usize, block
     }
 }
 
-/// s(n) for every cell (eq. 3): obstacles in the square window of `window_m` radius around
-/// the cell, excluding the cell itself, as a fraction of the window's cells. Cells outside
-/// the map count as obstacles (a wall). A summed-area table makes it O(cells).
-fn safety_cost(info: &GridInfo, obstacle: &[bool], window_m: f64, stride: usize) -> Vec<f32> {
+/// The count behind s(n) for every cell (eq. 3): obstacles in the square window of `k` cells
+/// around the cell, excluding the cell itself (s(n) is the count over the window's cells).
+/// Cells outside the map count as obstacles (a wall). A summed-area table makes it O(cells).
+fn safety_counts(info: &GridInfo, obstacle: &[bool], k: usize, stride: usize) -> Vec<u32> {
     let (w, h) = (info.width, info.height);
-    let mut safety = vec![0.0f32; stride * (h + 2 * PAD)];
-    let k = (window_m / info.resolution).round() as usize;
+    let mut counts = vec![0u32; stride * (h + 2 * PAD)];
     if k == 0 {
-        return safety;
+        return counts;
     }
     // sat[(r) * (w + 1) + c] = obstacles in rows < r, columns < c.
     let mut sat = vec![0u32; (w + 1) * (h + 1)];
@@ -151,7 +214,6 @@ fn safety_cost(info: &GridInfo, obstacle: &[bool], window_m: f64, stride: usize)
         }
     }
     let side = 2 * k + 1;
-    let window_cells = (side * side - 1) as f32;
     for row in 0..h {
         for col in 0..w {
             let (c0, c1) = (col.saturating_sub(k), (col + k + 1).min(w));
@@ -163,10 +225,10 @@ fn safety_cost(info: &GridInfo, obstacle: &[bool], window_m: f64, stride: usize)
             let outside = side as u32 * side as u32 - window_inside;
             let own = obstacle[row * w + col] as u32;
             let count = inside + outside - own;
-            safety[(row + PAD) * stride + col + PAD] = count as f32 / window_cells;
+            counts[(row + PAD) * stride + col + PAD] = count;
         }
     }
-    safety
+    counts
 }
 
 #[cfg(test)]

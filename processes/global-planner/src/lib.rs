@@ -141,6 +141,16 @@ impl Planner {
         })
     }
 
+    /// This planner with obstacles added at `cells` (column, row): the same as a planner made
+    /// on the grid with those cells occupied, prepared in time proportional to the cells
+    /// rather than to the map (the obstacle layer's marks replan on large maps at 1 Hz).
+    pub fn with_obstacles(&self, cells: &[(usize, usize)]) -> Planner {
+        let mut planner = self.clone();
+        let newly = planner.costmap.add_obstacles(cells);
+        planner.search.block(&planner.costmap, &newly);
+        planner
+    }
+
     /// The configuration in use.
     pub fn config(&self) -> &GlobalPlannerConfig {
         &self.config
@@ -308,6 +318,62 @@ mod tests {
 
     fn centre(c: usize, r: usize) -> Point {
         Point::new(c as f64 + 0.5, r as f64 + 0.5)
+    }
+
+    #[test]
+    fn obstacles_added_to_a_planner_are_as_if_they_were_on_the_map() {
+        let depot = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../tests/data/ros-maps/depot/depot.yaml"
+        );
+        // the paper's 1 m cells, and depot's 5 cm ones (wide inflation, a 41-cell window)
+        for (map, start, goal) in [
+            ("paper", Point::new(3.0, 3.0), Point::new(28.0, 20.0)),
+            (depot, Point::new(3.8, 3.0), Point::new(26.0, 14.4)),
+        ] {
+            let grid = map_server::load(map).unwrap();
+            let (w, h) = (grid.info.width, grid.info.height);
+            // a box a third of the way in, a few scattered cells (some twice, some on the
+            // edges, some on obstacles already)
+            let (bc, br) = (w / 3, h / 3);
+            let mut cells: Vec<(usize, usize)> = (bc..bc + w / 10)
+                .flat_map(|c| (br..br + h / 10).map(move |r| (c, r)))
+                .collect();
+            cells.extend([
+                (0, 0),
+                (w - 1, h / 2),
+                (w / 2, h - 1),
+                (w / 2, h / 2),
+                (w / 2, h / 2),
+            ]);
+            let mut marked = grid.clone();
+            for &(c, r) in &cells {
+                marked.cells[r * w + c] = map_server::grid::OCCUPIED;
+            }
+            for algorithm in [Algorithm::Traditional, Algorithm::Improved] {
+                let config = GlobalPlannerConfig {
+                    algorithm,
+                    inflation_radius_m: 0.35,
+                    ..GlobalPlannerConfig::default()
+                };
+                let base = Planner::new(&grid, config.clone()).unwrap();
+                let mut fresh = Planner::new(&marked, config).unwrap();
+                let mut added = base.with_obstacles(&cells);
+                assert_eq!(added.costmap.blocked, fresh.costmap.blocked, "{map}");
+                assert_eq!(added.costmap.obstacle, fresh.costmap.obstacle, "{map}");
+                assert_eq!(added.costmap.safety, fresh.costmap.safety, "{map}");
+                assert_eq!(
+                    added.search.free_moves(),
+                    fresh.search.free_moves(),
+                    "{map}"
+                );
+                assert_eq!(
+                    added.plan(start, goal).unwrap().path,
+                    fresh.plan(start, goal).unwrap().path,
+                    "{map}"
+                );
+            }
+        }
     }
 
     #[test]

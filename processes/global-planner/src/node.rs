@@ -61,6 +61,19 @@ impl Reason {
         }
     }
 
+    /// How urgent a plan for this reason is: a pending one is replaced only by a more urgent
+    /// one (a blocked robot's request must not give way to a maybe-shorter way, which may be
+    /// dropped when it is not shorter).
+    fn urgency(&self) -> u8 {
+        match self {
+            Reason::Goal => 4,
+            Reason::Recovery(_) => 3,
+            Reason::Blocked(_) => 2,
+            Reason::PathBlocked(_) => 1,
+            Reason::Cleared => 0,
+        }
+    }
+
     /// True when the replan waits for the rate limit.
     fn rate_limited(&self) -> bool {
         matches!(
@@ -85,13 +98,12 @@ enum Basis {
 /// One map and what is planned on it.
 struct MapState {
     id: u64,
-    grid: OccupancyGrid,
     /// On the static map alone.
     planner: Planner,
     /// What the laser sees that the map does not have (`None` when the layer is off).
     layer: Option<ObstacleLayer>,
-    /// The planner on the map with the layer's marked cells, built when a plan needs it
-    /// after they changed.
+    /// The planner on the map with the layer's marked cells, made from `planner` when a plan
+    /// needs it after they changed.
     overlay: Option<Planner>,
 }
 
@@ -113,6 +125,22 @@ struct State {
 }
 
 impl State {
+    /// Nothing received, nothing planned.
+    fn new(config: GlobalPlannerConfig) -> Self {
+        State {
+            config,
+            map: None,
+            goal: None,
+            pose: None,
+            robot_time_ns: 0,
+            pending: None,
+            plan_seq: 0,
+            last_plan_ns: None,
+            path: Vec::new(),
+            basis: Basis::Map,
+        }
+    }
+
     /// True when a rate-limited replan may happen now (a restarted base starts its time
     /// again: that is due too).
     fn replan_due(&self, period_ns: u64) -> bool {
@@ -122,8 +150,11 @@ impl State {
 
     /// Asks for a plan for `reason`, unless a more urgent one is pending.
     fn ask(&mut self, reason: Reason) {
-        let keep = matches!(self.pending, Some(Reason::Goal) | Some(Reason::Recovery(_)));
-        if !keep {
+        if self
+            .pending
+            .as_ref()
+            .is_none_or(|p| reason.urgency() >= p.urgency())
+        {
             self.pending = Some(reason);
         }
     }
@@ -168,18 +199,7 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         "waiting for map and goal",
     ))?;
     tracing::info!("ready on zeronav/{namespace}");
-    let mut s = State {
-        config,
-        map: None,
-        goal: None,
-        pose: None,
-        robot_time_ns: 0,
-        pending: None,
-        plan_seq: 0,
-        last_plan_ns: None,
-        path: Vec::new(),
-        basis: Basis::Map,
-    };
+    let mut s = State::new(config);
     while !Node::termination_requested() {
         let timeout = if s.pending.is_some() { POSE_POLL } else { POLL };
         wait_any(
@@ -215,7 +235,7 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
             match StatusEvent::from_wire(st.event) {
                 Some(StatusEvent::Blocked) => s.ask(Reason::Blocked(st.text())),
                 Some(StatusEvent::Recovery) if st.code == RecoveryKind::ClearAndReplan as u32 => {
-                    s.pending = Some(Reason::Recovery(st.value.max(0.0)));
+                    s.ask(Reason::Recovery(st.value.max(0.0)));
                 }
                 _ => {}
             }
@@ -285,7 +305,6 @@ fn take_map(s: &mut State, ports: &Ports) -> anyhow::Result<()> {
     tracing::info!("map {:016x}: {} x {} cells", h.map_id, h.width, h.height);
     s.map = Some(MapState {
         id: h.map_id,
-        grid,
         planner,
         layer,
         overlay: None,
@@ -445,26 +464,24 @@ fn plan_from(s: &mut State, start: Point, target: Point) -> (Result<Plan, PlanEr
     let map = s.map.as_mut().expect("planned with a map");
     let marks = map.layer.as_ref().is_some_and(|l| l.count() > 0);
     if marks {
-        if map.overlay.is_none() {
-            let grid = map.layer.as_ref().expect("marks").overlay(&map.grid);
-            map.overlay = Planner::new(&grid, s.config.clone()).ok();
+        let overlay = map.overlay.get_or_insert_with(|| {
+            let marked = map.layer.as_ref().expect("marks").marked_cells();
+            map.planner.with_obstacles(&marked)
+        });
+        let mut start = start;
+        if !overlay.is_free(start.x, start.y) {
+            start = overlay
+                .nearest_free(start, START_SEARCH_RADIUS_M)
+                .unwrap_or(start);
         }
-        if let Some(overlay) = map.overlay.as_mut() {
-            let mut start = start;
-            if !overlay.is_free(start.x, start.y) {
-                start = overlay
-                    .nearest_free(start, START_SEARCH_RADIUS_M)
-                    .unwrap_or(start);
+        match overlay.plan(start, target) {
+            Ok(plan) => return (Ok(plan), Basis::AroundMarks),
+            Err(e) if e.is_unreachable() || matches!(e, PlanError::StartOccupied { .. }) => {
+                tracing::warn!(
+                    "no way around the obstacles the laser sees ({e}): planning on the map"
+                );
             }
-            match overlay.plan(start, target) {
-                Ok(plan) => return (Ok(plan), Basis::AroundMarks),
-                Err(e) if e.is_unreachable() || matches!(e, PlanError::StartOccupied { .. }) => {
-                    tracing::warn!(
-                        "no way around the obstacles the laser sees ({e}): planning on the map"
-                    );
-                }
-                Err(e) => return (Err(e), Basis::AroundMarks),
-            }
+            Err(e) => return (Err(e), Basis::AroundMarks),
         }
     }
     let basis = if marks {
@@ -613,6 +630,23 @@ mod tests {
         assert_eq!(ahead, vec![Point::new(4.0, 1.0), Point::new(4.0, 4.0)]);
         assert!((length(&ahead) - 3.0).abs() < 1e-12);
         assert_eq!(remaining(&path, None), path.to_vec());
+    }
+
+    #[test]
+    fn a_pending_plan_gives_way_only_to_a_more_urgent_one() {
+        let mut s = State::new(GlobalPlannerConfig::default());
+        s.ask(Reason::Blocked("no progress".into()));
+        // what cleared may open a shorter way, but the blocked robot asked first
+        s.ask(Reason::Cleared);
+        assert_eq!(s.pending, Some(Reason::Blocked("no progress".into())));
+        s.ask(Reason::PathBlocked((1.0, 2.0)));
+        assert!(matches!(s.pending, Some(Reason::Blocked(_))));
+        s.ask(Reason::Recovery(2.0));
+        s.ask(Reason::Blocked("again".into()));
+        assert_eq!(s.pending, Some(Reason::Recovery(2.0)));
+        s.ask(Reason::Goal);
+        s.ask(Reason::Recovery(2.0));
+        assert_eq!(s.pending, Some(Reason::Goal));
     }
 
     #[test]

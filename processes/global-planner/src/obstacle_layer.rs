@@ -300,15 +300,16 @@ impl ObstacleLayer {
         LayerChange { marked: 0, cleared }
     }
 
-    /// `grid` (the static map this layer was made for) with the marked cells occupied.
-    pub fn overlay(&self, grid: &OccupancyGrid) -> OccupancyGrid {
-        let mut out = grid.clone();
-        for (cell, &m) in out.cells.iter_mut().zip(&self.marked) {
-            if m {
-                *cell = map_server::grid::OCCUPIED;
-            }
-        }
-        out
+    /// The marked cells, (column, row): what [`crate::Planner::with_obstacles`] adds to the
+    /// static map's planner.
+    pub fn marked_cells(&self) -> Vec<(usize, usize)> {
+        let w = self.info.width;
+        self.marked
+            .iter()
+            .enumerate()
+            .filter(|(_, &m)| m)
+            .map(|(i, _)| (i % w, i / w))
+            .collect()
     }
 
     /// The first marked cell (its centre) whose square comes closer than
@@ -493,14 +494,14 @@ mod tests {
             + 0.05;
         assert_eq!(l.blocks(&passing(top + 0.31)), None);
         assert!(l.blocks(&passing(top + 0.25)).is_some());
-        // planned on the overlay, the path keeps the inflation from the marked cells
-        let overlay = l.overlay(&grid());
+        // planned with the marked cells, the path keeps the inflation from them
         let config = crate::GlobalPlannerConfig {
             inflation_radius_m: 0.35,
             ..crate::GlobalPlannerConfig::default()
         };
-        let plan = crate::Planner::new(&overlay, config)
+        let plan = crate::Planner::new(&grid(), config)
             .unwrap()
+            .with_obstacles(&l.marked_cells())
             .plan(Point::new(2.0, 5.0), Point::new(7.0, 5.0))
             .unwrap();
         assert_eq!(l.blocks(&plan.path), None, "{:?}", plan.path);

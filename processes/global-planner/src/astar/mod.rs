@@ -114,6 +114,10 @@ unsafe fn dominated<const VIAS: usize>(
 #[derive(Debug, Clone)]
 pub struct Search {
     moves: Vec<IndexedMove>,
+    /// Per move: the padded-index offsets of its target and of the cells it must find free.
+    needs: Vec<Vec<isize>>,
+    /// The farthest any of them lies from the source, in cells along an axis.
+    needs_reach: usize,
     stride: usize,
     generation: u32,
     /// Per padded cell.
@@ -125,6 +129,19 @@ pub struct Search {
     prune_dominated: bool,
     /// Nodes taken off the open list by the last search.
     pub expansions: u64,
+}
+
+/// The mask of the moves open from padded cell `i` of `blocked`: bit k set when move k's
+/// target and every cell it must find free (`needs[k]`, offsets) are traversable; none from a
+/// blocked cell.
+fn free_moves(blocked: &[bool], i: usize, needs: &[Vec<isize>]) -> u32 {
+    if blocked[i] {
+        return 0;
+    }
+    let open = |t: isize| !blocked[(i as isize + t) as usize];
+    needs.iter().enumerate().fold(0u32, |mask, (k, need)| {
+        mask | (need.iter().all(|&t| open(t)) as u32) << k
+    })
 }
 
 impl Search {
@@ -149,33 +166,34 @@ impl Search {
             .map(|m| IndexedMove::new(m, stride, reach(algorithm), moves.len(), res))
             .collect();
         let index_offset = |(c, r): (i32, i32)| r as isize * stride + c as isize;
+        let needs: Vec<Vec<isize>> = moves
+            .iter()
+            .map(|m| {
+                std::iter::once(index_offset((m.dc, m.dr)))
+                    .chain(m.through.iter().map(|&c| index_offset(c)))
+                    .collect()
+            })
+            .collect();
+        let needs_reach = moves
+            .iter()
+            .flat_map(|m| m.through.iter().copied().chain([(m.dc, m.dr)]))
+            .map(|(c, r)| c.unsigned_abs().max(r.unsigned_abs()) as usize)
+            .max()
+            .unwrap_or(0);
         // Which moves the static map leaves open, once, so the search tests one bit per move
         // instead of the target and the cells its segment touches. The 2-cell blocked border
         // keeps every offset of a traversable cell inside the array.
         let blocked = &costmap.blocked;
-        let free_moves: Vec<u32> = (0..blocked.len())
-            .map(|i| {
-                if blocked[i] {
-                    return 0;
-                }
-                let open = |t: isize| !blocked[(i as isize + t) as usize];
-                moves.iter().enumerate().fold(0u32, |mask, (k, m)| {
-                    let target = index_offset((m.dc, m.dr));
-                    let clear = open(target) && m.through.iter().all(|&c| open(index_offset(c)));
-                    mask | (clear as u32) << k
-                })
-            })
-            .collect();
-        let state = blocked
-            .iter()
-            .zip(free_moves)
-            .map(|(&b, free_moves)| Cell {
-                word: if b { BLOCKED } else { 0 },
-                free_moves,
+        let state = (0..blocked.len())
+            .map(|i| Cell {
+                word: if blocked[i] { BLOCKED } else { 0 },
+                free_moves: free_moves(blocked, i, &needs),
             })
             .collect();
         Search {
             moves: indexed,
+            needs,
+            needs_reach,
             stride: costmap.stride,
             generation: 0,
             state,
@@ -184,6 +202,38 @@ impl Search {
             prune_dominated: true,
             expansions: 0,
         }
+    }
+
+    /// Takes the cells at `newly` (padded indices) as blocked in `costmap`, which already
+    /// has them blocked: they and every move that needed them close, as in an engine made on
+    /// that costmap.
+    pub fn block(&mut self, costmap: &Costmap, newly: &[usize]) {
+        let (stride, rows) = (self.stride, costmap.blocked.len() / self.stride);
+        let reach = self.needs_reach;
+        let mut near = Vec::new();
+        for &b in newly {
+            self.state[b] = Cell {
+                word: BLOCKED,
+                free_moves: 0,
+            };
+            let (col, row) = (b % stride, b / stride);
+            for r in row.saturating_sub(reach)..=(row + reach).min(rows - 1) {
+                for c in col.saturating_sub(reach)..=(col + reach).min(stride - 1) {
+                    near.push(r * stride + c);
+                }
+            }
+        }
+        near.sort_unstable();
+        near.dedup();
+        for i in near {
+            self.state[i].free_moves = free_moves(&costmap.blocked, i, &self.needs);
+        }
+    }
+
+    /// The open moves of every padded cell, for tests.
+    #[cfg(test)]
+    pub(crate) fn free_moves(&self) -> Vec<u32> {
+        self.state.iter().map(|c| c.free_moves).collect()
     }
 
     fn next_generation(&mut self) {

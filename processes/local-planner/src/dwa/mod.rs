@@ -450,6 +450,39 @@ mod tests {
     }
 
     #[test]
+    fn a_new_path_from_where_the_robot_is_is_taken_without_a_stop() {
+        // driving at 0.8 m/s along y = 5, a replan bends the way up past x = 10
+        let mut lp = planner_in_a_room();
+        let mut robot = RobotState {
+            x: 6.0,
+            y: 5.0,
+            v: 0.8,
+            ..RobotState::default()
+        };
+        let mut slowest = f64::INFINITY;
+        for k in 0..30 {
+            if k == 5 {
+                lp.set_path(&[(robot.x, robot.y), (10.0, 5.0), (12.0, 7.0), (18.0, 7.0)]);
+            }
+            let d = lp.step(robot, k as f64 * 0.1);
+            assert_eq!(d.state, PlannerState::Tracking, "{d:?}");
+            slowest = slowest.min(d.twist.v_x);
+            let pose = motion_step(robot.pose(), d.twist, 0.1);
+            robot = RobotState {
+                x: pose.x,
+                y: pose.y,
+                yaw: pose.yaw,
+                v: d.twist.v_x,
+                vy: 0.0,
+                w: d.twist.w,
+            };
+        }
+        // never below what two cycles of braking leave
+        let c = LocalPlannerConfig::default();
+        assert!(slowest >= 0.8 - 2.0 * c.acc_v * c.control_period - 1e-9, "{slowest}");
+    }
+
+    #[test]
     fn a_robot_pushed_inside_the_safety_margin_can_still_move_away() {
         // 0.25 m from the bottom wall's face: inside radius + margin (0.3 m), outside the radius
         let mut lp = planner_in_a_room();
