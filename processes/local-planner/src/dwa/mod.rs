@@ -479,7 +479,10 @@ mod tests {
         }
         // never below what two cycles of braking leave
         let c = LocalPlannerConfig::default();
-        assert!(slowest >= 0.8 - 2.0 * c.acc_v * c.control_period - 1e-9, "{slowest}");
+        assert!(
+            slowest >= 0.8 - 2.0 * c.acc_v * c.control_period - 1e-9,
+            "{slowest}"
+        );
     }
 
     #[test]
