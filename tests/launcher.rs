@@ -355,27 +355,117 @@ fn the_paper_experiment_writes_its_tables_and_results() {
     }
 }
 
-#[test]
-fn a_goal_inside_an_obstacle_is_refused_counted_and_never_driven_to() {
-    let (ns, out) = (namespace("bad-goal"), out_dir("bad-goal"));
-    // (14, 5) is inside the wall at x = 13..15
-    let (code, stdout, stderr) = launch_run(
-        &launch_file("paper.toml"),
-        &ns,
-        &out,
-        &["--clock", "lockstep", "--goal", "14,5"],
+/// `launch run launch/paper.toml` with `extra`, expected to be refused before anything
+/// starts: exit 1, the one line on stderr, nothing in `out`, nothing in the namespace.
+fn refused(name: &str, extra: &[&str]) -> String {
+    let (ns, out) = (namespace(name), out_dir(name));
+    let (code, stdout, stderr) = launch_run(&launch_file("paper.toml"), &ns, &out, extra);
+    assert_eq!(code, 1, "{stdout} {stderr}");
+    assert!(
+        !out.join("report.json").exists(),
+        "a refused run left a report"
     );
-    assert_eq!(code, 3, "{stdout} {stderr}");
+    assert!(
+        !out.join("logs").exists(),
+        "a refused run started processes"
+    );
+    assert_clean(&ns);
+    let line = stderr.trim().to_string();
+    assert_eq!(line.lines().count(), 1, "{line}");
+    line
+}
+
+#[test]
+fn a_start_or_goal_off_the_map_or_in_a_wall_is_refused_before_anything_starts() {
+    assert_eq!(
+        refused("goal-off-map", &["--goal", "100,100"]),
+        "launch: error: --goal 100,100: outside the map; nearest free cell (30.00, 22.00)"
+    );
+    assert_eq!(
+        refused("goal-in-wall", &["--goal", "0,0"]),
+        "launch: error: --goal 0,0: in an obstacle; nearest free cell (1.00, 1.00)"
+    );
+    assert_eq!(
+        refused("start-in-wall", &["--start", "0,0,0"]),
+        "launch: error: --start 0,0,0: in an obstacle; nearest free cell (1.00, 1.00)"
+    );
+}
+
+#[test]
+fn a_free_goal_in_an_enclosed_room_is_refused_as_unreachable() {
+    let out = out_dir("enclosed");
+    std::fs::create_dir_all(&out).unwrap();
+    // 10 m x 10 m of 0.1 m cells, a room of 2 m walled all round in the middle
+    let (w, h) = (100usize, 100usize);
+    let mut pgm = format!("P5\n{w} {h}\n255\n").into_bytes();
+    for row in 0..h {
+        for col in 0..w {
+            let wall = (40..=60).contains(&row) && (col == 40 || col == 60)
+                || (40..=60).contains(&col) && (row == 40 || row == 60);
+            pgm.push(if wall { 0 } else { 254 });
+        }
+    }
+    std::fs::write(out.join("room.pgm"), pgm).unwrap();
+    std::fs::write(
+        out.join("room.yaml"),
+        "image: room.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n\
+         occupied_thresh: 0.65\nfree_thresh: 0.25\n",
+    )
+    .unwrap();
+    let file = out.join("room.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "name = \"room\"\nmap = \"{}\"\n\n[scenario]\nstart = [1.0, 1.0, 0.0]\n\
+             goal = [5.0, 5.0]\n",
+            out.join("room.yaml").display()
+        ),
+    )
+    .unwrap();
+    let ns = namespace("enclosed");
+    let run_out = out.join("run");
+    let (code, stdout, stderr) = launch_run(file.to_str().unwrap(), &ns, &run_out, &[]);
+    assert_eq!(code, 1, "{stdout} {stderr}");
+    let expected = format!(
+        "launch: error: scenario.goal (5, 5) in {}: not reachable from the start (1.00, 1.00): \
+         no path from start to goal",
+        file.display()
+    );
+    assert!(stderr.trim().starts_with(&expected), "{stderr}");
+    assert!(!run_out.join("logs").exists());
+    assert_clean(&ns);
+}
+
+#[test]
+fn a_goal_made_unreachable_during_a_run_ends_it_promptly_as_no_path_with_the_reason() {
+    let (ns, out) = (namespace("no-path"), out_dir("no-path"));
+    let mut child = start_realtime_run(&ns, &out);
+    std::thread::sleep(Duration::from_secs(1));
+    // a new goal inside the wall at x = 13..15, which the global planner refuses
+    let (code, stdout, stderr) = run(
+        "topic",
+        &["pub", "goal", "--namespace", &ns, "--", "14,5"],
+        Duration::from_secs(30),
+    );
+    assert_eq!(code, 0, "{stdout} {stderr}");
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "the run went on after the planner found no path"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert_eq!(status.code(), Some(3));
     let r = report(&out);
-    // the global planner says there is no path, and the run ends on it
     assert_eq!(r["outcome"], "no_path", "{r}");
     let reason = r["reason"].as_str().unwrap();
-    assert!(reason.contains("goal"), "{reason}");
-    assert!(r["sim_time_s"].as_f64().unwrap() < 10.0, "{r}");
-    assert!(r["rejected_messages"].as_u64().unwrap() >= 1, "{r}");
     assert!(
-        r["driven_length_m"].as_f64().unwrap() < 0.05,
-        "the robot must not drive toward a refused goal"
+        reason.contains("goal (14, 5) is in an obstacle"),
+        "{reason}"
     );
     assert_clean(&ns);
 }

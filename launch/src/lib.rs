@@ -21,6 +21,7 @@ pub mod experiment;
 pub mod host;
 pub mod json;
 pub mod launch_file;
+pub mod preflight;
 pub mod run;
 pub mod sched;
 pub mod stats;

@@ -198,27 +198,32 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
         bar * scale,
         by + 22.0
     );
-    // legend
+    // legend: what the picture shows, nothing else
     let lx = margin + bar * scale + 40.0;
     let entries = [
         (
+            pic.raw_path.len() >= 2,
             r##"stroke="#888" stroke-width="3" stroke-dasharray="6 4""##,
             "global path (search)",
         ),
         (
+            pic.path.len() >= 2,
             r##"stroke="#1f5fd6" stroke-width="3""##,
             "global path (optimised)",
         ),
         (
+            !pic.obstacle_tracks.is_empty(),
             r##"stroke="#e07b00" stroke-width="3" stroke-dasharray="5 4""##,
             "moving obstacle",
         ),
         (
+            pic.scenario_obstacles.iter().any(|o| !o.moves()),
             r##"stroke="#e07b00" stroke-opacity="0.45" stroke-width="8""##,
             "obstacle not on the map",
         ),
     ];
-    for (i, (style, label)) in entries.iter().enumerate() {
+    let shown = entries.iter().filter(|e| e.0).map(|e| (e.1, e.2));
+    for (i, (style, label)) in shown.enumerate() {
         let y = by + i as f64 * 18.0;
         let _ = writeln!(
             s,
@@ -293,5 +298,43 @@ mod tests {
         );
         assert!(svg.contains("t &lt;1&gt;"));
         assert!(svg.matches("<line").count() >= 2);
+    }
+
+    #[test]
+    fn the_legend_lists_only_what_the_picture_shows() {
+        let grid = map_server::load("paper").unwrap();
+        let path = [(3.0, 3.0), (28.0, 20.0)];
+        let plain = Picture {
+            path: &path,
+            start: (3.0, 3.0),
+            goal: (28.0, 20.0),
+            max_speed: 1.0,
+            ..Picture::default()
+        };
+        let svg = render(&grid, &plain);
+        assert!(svg.contains(">global path (optimised)<"));
+        for absent in [
+            "global path (search)",
+            "moving obstacle",
+            "obstacle not on the map",
+        ] {
+            assert!(!svg.contains(absent), "{absent} in a picture without it");
+        }
+        let tracks = vec![vec![(10.0, 10.0), (9.0, 9.0)]];
+        let parked = [sim_base::world::ObstacleSpec::circle(0.3, [7.0, 4.0], None)];
+        let busy = Picture {
+            raw_path: &path,
+            obstacle_tracks: &tracks,
+            scenario_obstacles: &parked,
+            ..plain
+        };
+        let svg = render(&grid, &busy);
+        for present in [
+            "global path (search)",
+            "moving obstacle",
+            "obstacle not on the map",
+        ] {
+            assert!(svg.contains(present), "{present} missing");
+        }
     }
 }

@@ -293,6 +293,9 @@ fn numbers(values: &str, topic: &str, expected: &str) -> anyhow::Result<Vec<f64>
         .collect()
 }
 
+/// How long `topic pub` keeps its publisher after the last message.
+const PUBLISHER_LINGER: Duration = Duration::from_millis(500);
+
 fn publish(
     topic: &str,
     namespace: &str,
@@ -357,5 +360,8 @@ fn publish(
             std::thread::sleep(period);
         }
     }
+    // A sample lives in its publisher's shared memory, and a subscriber that reads it after
+    // the publisher is gone may find it gone too: the publisher stays a moment for them.
+    std::thread::sleep(PUBLISHER_LINGER);
     Ok(0)
 }

@@ -10,6 +10,7 @@ pub use process::resolve;
 pub use report::summary;
 
 use crate::launch_file::{Clock, LaunchFile, ROLES};
+use crate::preflight::{self, ScenarioPoint};
 use anyhow::{bail, Context};
 use global_planner::{Planner, Point};
 use serde_json::Value;
@@ -123,11 +124,30 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
     } else {
         lf.namespace.clone()
     };
-    // The map and the global path of the report come from the same libraries the processes use.
+    // The map and the global path of the report come from the same libraries the processes
+    // use; a scenario they would refuse is refused before anything starts.
     let grid = map_server::load(&lf.map)?;
     let (start, goal) = (lf.scenario.start, lf.scenario.goal);
-    let reference = Planner::new(&grid, lf.global_planner.clone())?
-        .plan(Point::new(start[0], start[1]), Point::new(goal[0], goal[1]));
+    let mut planner = Planner::new(&grid, lf.global_planner.clone())?;
+    let named = |flag: &str, key: &str, overridden: bool, values: &[f64]| {
+        let numbers: Vec<String> = values.iter().map(f64::to_string).collect();
+        if overridden {
+            format!("--{flag} {}", numbers.join(","))
+        } else {
+            let xy = &numbers[..2];
+            format!("{key} ({}) in {}", xy.join(", "), file.display())
+        }
+    };
+    let start_point = lf.processes["base"].is_simulated().then(|| ScenarioPoint {
+        label: named("start", "scenario.start", overrides.start.is_some(), &start),
+        at: Point::new(start[0], start[1]),
+    });
+    let goal_point = ScenarioPoint {
+        label: named("goal", "scenario.goal", overrides.goal.is_some(), &goal),
+        at: Point::new(goal[0], goal[1]),
+    };
+    preflight::check(&mut planner, start_point.as_ref(), &goal_point)?;
+    let reference = planner.plan(Point::new(start[0], start[1]), Point::new(goal[0], goal[1]));
 
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
     let config_dir = out.join("config");

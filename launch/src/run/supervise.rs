@@ -12,6 +12,7 @@ use shared_types::messages::*;
 use shared_types::topics::*;
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
+use std::path::Path;
 use std::process::Child;
 use std::time::{Duration, Instant};
 
@@ -123,8 +124,11 @@ pub(super) fn supervise(
                 );
             }
             if let Some(Ok(Some(status))) = p.child.as_mut().map(Child::try_wait) {
+                let why = last_error_line(&p.log)
+                    .map(|line| format!(": {line}"))
+                    .unwrap_or_default();
                 bail!(
-                    "{role} exited with {status} before it was ready (see {})",
+                    "{role} exited with {status} before it was ready{why} (see {})",
                     p.log.display()
                 );
             }
@@ -409,4 +413,55 @@ pub(super) fn supervise(
         }
     }
     Ok(sup)
+}
+
+/// The last line of a process's log that reports an error (an `ERROR` record, or the
+/// `program: error: ...` line every binary of the stack exits with), else its last line;
+/// `None` for an empty or unreadable log.
+fn last_error_line(log: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(log).ok()?;
+    let lines: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    let error = lines
+        .iter()
+        .rev()
+        .find(|l| l.contains(" ERROR ") || l.contains("error:") || l.starts_with("ERROR"));
+    error.or(lines.last()).map(|l| l.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_last_error_line_of_a_log_is_found() {
+        let dir = std::env::temp_dir().join(format!("zeronav-log-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let log = dir.join("base.log");
+        std::fs::write(
+            &log,
+            "2026-12-18T05:00:00Z  INFO ready soon\n\
+             sim-base: error: start (0, 0) puts the robot inside an obstacle\n\n",
+        )
+        .unwrap();
+        assert_eq!(
+            last_error_line(&log).as_deref(),
+            Some("sim-base: error: start (0, 0) puts the robot inside an obstacle")
+        );
+        std::fs::write(&log, "2026-12-18T05:00:00Z ERROR map: no such file\nbye\n").unwrap();
+        assert_eq!(
+            last_error_line(&log).as_deref(),
+            Some("2026-12-18T05:00:00Z ERROR map: no such file")
+        );
+        // no error line: the last line says most
+        std::fs::write(&log, "one\ntwo\n").unwrap();
+        assert_eq!(last_error_line(&log).as_deref(), Some("two"));
+        std::fs::write(&log, "").unwrap();
+        assert_eq!(last_error_line(&log), None);
+        assert_eq!(last_error_line(&dir.join("missing.log")), None);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -178,12 +178,11 @@ impl Planner {
             (gy / info.resolution).floor() as i64,
         );
         let k = (max_m / info.resolution).ceil() as i64;
+        let (w, h) = (info.width as i64, info.height as i64);
         let mut best: Option<(f64, Point)> = None;
-        for r in cy - k..=cy + k {
-            for c in cx - k..=cx + k {
-                if c < 0 || r < 0 || c >= info.width as i64 || r >= info.height as i64 {
-                    continue;
-                }
+        // the window clipped to the map: a point far outside costs no more than the map
+        for r in (cy - k).max(0)..=(cy + k).min(h - 1) {
+            for c in (cx - k).max(0)..=(cx + k).min(w - 1) {
                 let (c, r) = (c as usize, r as usize);
                 if self.costmap.blocked[self.costmap.index(c, r)] {
                     continue;
