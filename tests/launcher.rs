@@ -507,3 +507,42 @@ fn after_kill_9_of_the_launcher_and_its_children_a_new_launch_in_the_same_namesp
     assert_eq!(report(&out2)["outcome"], "reached");
     assert_clean(&ns);
 }
+
+#[test]
+fn a_base_that_dies_before_it_is_ready_has_its_last_error_line_shown() {
+    let out = out_dir("dead-base");
+    std::fs::create_dir_all(&out).unwrap();
+    let base = out.join("my-base.sh");
+    std::fs::write(
+        &base,
+        "#!/bin/sh\necho 'my-base: opening /dev/ttyUSB0'\n\
+         echo 'my-base: error: no serial port /dev/ttyUSB0' >&2\nexit 2\n",
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&base, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let file = out.join("dead-base.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "name = \"dead-base\"\nmap = \"paper\"\n\n[scenario]\nstart = [3.0, 3.0, 0.0]\n\
+             goal = [28.0, 20.0]\n\n[processes.base]\ncommand = \"{}\"\nrespawn = false\n\
+             simulated = false\n",
+            base.display()
+        ),
+    )
+    .unwrap();
+    let ns = namespace("dead-base");
+    let run_out = out.join("run");
+    let (code, stdout, stderr) = launch_run(file.to_str().unwrap(), &ns, &run_out, &[]);
+    assert_eq!(code, 1, "{stdout} {stderr}");
+    let log = run_out.join("logs").join("base.log");
+    let line = stderr.trim().lines().last().unwrap_or_default().to_string();
+    assert!(
+        line.starts_with("launch: error: base exited with exit status: 2 before it was ready: ")
+            && line.contains("my-base: error: no serial port /dev/ttyUSB0")
+            && line.ends_with(&format!("(see {})", log.display())),
+        "{stderr}"
+    );
+    assert_clean(&ns);
+}
