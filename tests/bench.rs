@@ -51,7 +51,7 @@ fn the_latency_benchmark_reports_every_case_and_the_machine() {
     for side in ["iceoryx2", "uds"] {
         ordered(&v["grid_1m"][side], side, &["p50", "p99"]);
     }
-    for stack in ["stack", "stack_rt"] {
+    for stack in ["stack", "stack_observed", "stack_rt"] {
         let s = &v[stack];
         ordered(s, stack, &["p50", "p99", "p999", "max"]);
         assert!(
@@ -63,7 +63,16 @@ fn the_latency_benchmark_reports_every_case_and_the_machine() {
             ordered(&b[leg], leg, &["p50", "p90", "p99", "p999", "max"]);
         }
         assert!(s["scheduling"]["base"].is_string(), "{stack}: {s}");
+        // only the observed case compares the launcher's arrival times with the base's
+        assert_eq!(
+            s["observer_lag"].is_object(),
+            stack == "stack_observed",
+            "{s}"
+        );
     }
+    let lag = &v["stack_observed"]["observer_lag"];
+    assert!(lag["count"].as_u64().unwrap() > 0, "{lag}");
+    assert!(lag["p99"].as_f64().unwrap() >= lag["p50"].as_f64().unwrap());
     for when in ["before_stack", "after_stack_rt"] {
         let h = &v["host_stalls"][when];
         let cpus = h["cpus"].as_u64().unwrap();
@@ -86,6 +95,8 @@ fn the_latency_benchmark_reports_every_case_and_the_machine() {
         "uds",
         "1,000,000-cell grid delivery",
         "stack_rt (4",
+        "stack_observed (4",
+        "the launcher had each command later than the base",
         "host, a thread on each",
         "timer wakes late",
     ] {

@@ -2,7 +2,10 @@
 
 use std::process::{Command, Stdio};
 use std::time::Duration;
-use zeronav::{assert_clean, example, launch_run, namespace, out_dir, report, root, Proc};
+use zeronav::{
+    assert_clean, example, launch_run, namespace, out_dir, python_env, report, root, run,
+    run_with_path, Proc,
+};
 
 #[test]
 fn the_minimal_base_example_drives_the_stack_to_a_goal() {
@@ -52,4 +55,118 @@ fn the_echo_example_prints_the_odometry_of_a_running_stack() {
     );
     drop(_base);
     std::thread::sleep(Duration::from_millis(100));
+}
+
+#[test]
+fn the_python_base_drives_the_paper_scenario_and_is_measured_from_its_topics() {
+    let python = python_env(
+        "base",
+        &root().join("examples/python-base/requirements.txt"),
+    );
+    let (ns, out) = (namespace("python-base"), out_dir("python-base"));
+    let file = root().join("examples/python-base/python-base.toml");
+    let args: Vec<String> = [
+        "run",
+        file.to_str().unwrap(),
+        "--namespace",
+        &ns,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]
+    .map(String::from)
+    .into();
+    let launcher = std::thread::spawn(move || {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        run_with_path("launch", &args, Some(&python), Duration::from_secs(240))
+    });
+    // a command the base must refuse, sent beside the local planner's once the run is going
+    let report_file = out.join("report.json");
+    let log = out.join("logs").join("base.log");
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    while !std::fs::read_to_string(&log).is_ok_and(|l| l.contains("ready:")) {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the Python base never got ready"
+        );
+        assert!(
+            !report_file.exists(),
+            "the run ended before the base was ready"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let (code, _, err) = run(
+        "topic",
+        &["pub", "cmd_vel", "--namespace", &ns, "--", "nan,0,0"],
+        Duration::from_secs(30),
+    );
+    assert_eq!(code, 0, "{err}");
+    let (code, stdout, stderr) = launcher.join().unwrap();
+    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
+    let r = report(&out);
+    assert_eq!(r["outcome"], "reached", "{r}");
+    // measured from its own topics: no ground truth, nothing made up for it
+    assert_eq!(r["truth"], false, "{r}");
+    assert!(
+        r["collisions"].is_null() && r["min_clearance_m"].is_null(),
+        "{r}"
+    );
+    assert_eq!(r["sources"]["driven_length_m"], "odometry", "{r}");
+    assert_eq!(r["latency_source"], "base", "{r}");
+    let ticks = r["ticks"].as_f64().unwrap();
+    let latency_count = r["latency_us"]["count"].as_f64().unwrap();
+    assert!(
+        ticks > 500.0 && (latency_count - ticks).abs() <= 0.02 * ticks,
+        "{latency_count} latency samples for {ticks} ticks: {r}"
+    );
+    let p50 = r["latency_us"]["p50"].as_f64().unwrap();
+    assert!(
+        p50 > 0.0 && p50 <= r["latency_us"]["p99"].as_f64().unwrap(),
+        "{r}"
+    );
+    assert!(r["rejected_messages"].as_u64().unwrap() >= 1, "{r}");
+    // the driven length the launcher integrates from odometry is the one the base integrated
+    let log = std::fs::read_to_string(&log).unwrap();
+    let own: f64 = log
+        .lines()
+        .find_map(|l| l.split("driven ").nth(1)?.split(' ').next()?.parse().ok())
+        .unwrap_or_else(|| panic!("no driven length in the base's log:\n{log}"));
+    let driven = r["driven_length_m"].as_f64().unwrap();
+    assert!(
+        (driven - own).abs() <= 0.03 * own && own > 30.0,
+        "launcher {driven} m, base {own} m"
+    );
+    // the trajectory is in the picture, one segment per tick
+    let svg = std::fs::read_to_string(out.join("run.svg")).unwrap();
+    let segments = svg.matches("stroke-linecap=\"round\"").count() as f64;
+    assert!(
+        segments >= 0.9 * ticks,
+        "{segments} segments for {ticks} ticks"
+    );
+    assert_clean(&ns);
+}
+
+#[test]
+fn a_base_without_receipts_is_measured_by_the_launcher_observing_cmd_vel() {
+    let (ns, out) = (namespace("minimal-observed"), out_dir("minimal-observed"));
+    let file = root().join("examples/minimal-base.toml");
+    let (code, stdout, stderr) = launch_run(&file.to_string_lossy(), &ns, &out, &["--goal", "9,6"]);
+    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
+    let r = report(&out);
+    assert_eq!(r["truth"], false, "{r}");
+    assert_eq!(r["latency_source"], "launcher", "{r}");
+    let ticks = r["ticks"].as_f64().unwrap();
+    let count = r["latency_us"]["count"].as_f64().unwrap();
+    assert!(
+        ticks > 50.0 && (count - ticks).abs() <= 0.02 * ticks,
+        "{count} observed commands for {ticks} ticks: {r}"
+    );
+    assert!(r["driven_length_m"].as_f64().unwrap() > 5.0, "{r}");
+    assert!(r["sim_time_s"].as_f64().unwrap() > 5.0, "{r}");
+    assert!(
+        stdout.contains("observed by the launcher on cmd_vel")
+            && stdout.contains("ground truth      none"),
+        "{stdout}"
+    );
+    assert_clean(&ns);
 }

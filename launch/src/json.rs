@@ -106,6 +106,19 @@ pub fn cmd_vel(c: &CmdVel) -> Value {
     })
 }
 
+/// A base's receipt of one command, with the loop's latency it gives [us].
+pub fn cmd_receipt(r: &CmdReceipt) -> Value {
+    let us = |ns: u64| ns as f64 * 1e-3;
+    json!({
+        "odom_seq": r.odom_seq,
+        "odom_stamp_ns": r.odom_stamp_ns,
+        "receive_stamp_ns": r.receive_stamp_ns,
+        "send_stamp_ns": r.send_stamp_ns,
+        "base_receive_stamp_ns": r.base_receive_stamp_ns,
+        "latency_us": us(r.base_receive_stamp_ns.saturating_sub(r.odom_stamp_ns)),
+    })
+}
+
 /// A status message.
 pub fn status(s: &Status) -> Value {
     let process = ProcessKind::from_wire(s.process)

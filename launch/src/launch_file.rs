@@ -35,7 +35,11 @@ impl Clock {
 pub struct ProcessSpec {
     /// The program: a name looked up beside the `launch` binary first, then on PATH, or a path.
     pub command: String,
-    /// Extra arguments, after the ones the launcher passes (`--namespace NS` always).
+    /// Extra arguments, after the ones the launcher passes (`--namespace NS` always). In
+    /// the command and its arguments `{launch_dir}` is the launch file's folder; in the
+    /// arguments `{map}` is the map's path, `{start}` the start pose `X,Y,YAW`, `{rate}` the
+    /// control-loop rate \[Hz\] and `{time_scale}` the realtime time scale, as the run has
+    /// them after the command line's overrides: what a base of one's own needs to know.
     #[serde(default)]
     pub args: Vec<String>,
     /// Restart it when it dies. Default true.
@@ -211,6 +215,11 @@ impl ProcessSpec {
         }
     }
 
+    /// True when its arguments take the scenario's start (`{start}`).
+    pub fn takes_start(&self) -> bool {
+        self.args.iter().any(|a| a.contains("{start}"))
+    }
+
     /// True when this is the simulated base.
     pub fn is_simulated(&self) -> bool {
         self.simulated.unwrap_or_else(|| {
@@ -238,6 +247,20 @@ impl LaunchFile {
         let given = std::mem::take(&mut f.processes);
         f.processes = default_processes();
         f.processes.extend(given);
+        // `{launch_dir}` in a command or its arguments is the launch file's folder
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        let dir = dir.to_string_lossy();
+        for p in f.processes.values_mut() {
+            p.command = p.command.replace("{launch_dir}", &dir);
+            for a in &mut p.args {
+                *a = a.replace("{launch_dir}", &dir);
+            }
+        }
         f.apply_robot();
         f.validate().map_err(|source| LoadError::Invalid {
             path: path.to_path_buf(),

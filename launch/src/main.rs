@@ -53,6 +53,12 @@ enum Cmd {
         /// No live progress line.
         #[arg(long)]
         quiet: bool,
+        /// Observe cmd_vel in the launcher even when the base reports when it received each
+        /// command (cmd_receipt), and report how much later the launcher had each one
+        /// (observer_lag_us): how far to trust the launcher's figures for a base that does
+        /// not report.
+        #[arg(long)]
+        observe_commands: bool,
     },
     /// Benchmarks: `launch bench latency` measures the control loop's round trip through each
     /// waiting strategy, a Unix socket, a 1M-cell grid, and the real stack (scheduled normally,
@@ -199,6 +205,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
             timeout,
             kills,
             quiet,
+            observe_commands,
         } => {
             let mut o = Overrides {
                 clock,
@@ -207,6 +214,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
                 namespace,
                 timeout,
                 quiet,
+                observe_commands,
                 ..Overrides::default()
             };
             if let Some(s) = start {

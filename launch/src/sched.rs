@@ -96,6 +96,18 @@ pub fn allowed_cpus() -> Vec<usize> {
     }
 }
 
+/// Moves the calling thread to SCHED_IDLE: it runs only on a CPU nothing else wants, and any
+/// other thread that wakes takes that CPU from it at once.
+pub fn idle_this_thread() -> std::io::Result<()> {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: pid 0 is the calling thread; `param` is a valid sched_param.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
 /// Keeps the calling thread on `cpu`.
 pub fn pin_this_thread(cpu: usize) -> std::io::Result<()> {
     if cpu >= libc::CPU_SETSIZE as usize {

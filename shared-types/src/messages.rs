@@ -287,6 +287,38 @@ pub struct CmdVel {
     pub sub_target: u32,
 }
 
+/// The `cmd_receipt` topic: a base's word that it applied one command, and when it received
+/// it, so the loop's latency is measured where the loop ends (optional for a base; the
+/// launcher observes `cmd_vel` itself when a base does not report).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("zeronav::CmdReceipt")]
+pub struct CmdReceipt {
+    /// The command's [`CmdVel::odom_seq`].
+    pub odom_seq: u64,
+    /// The command's [`CmdVel::odom_stamp_ns`] [ns, monotonic].
+    pub odom_stamp_ns: u64,
+    /// The command's [`CmdVel::receive_stamp_ns`] [ns, monotonic].
+    pub receive_stamp_ns: u64,
+    /// The command's [`CmdVel::send_stamp_ns`] [ns, monotonic].
+    pub send_stamp_ns: u64,
+    /// When the base received the command [ns, monotonic].
+    pub base_receive_stamp_ns: u64,
+}
+
+impl CmdReceipt {
+    /// The receipt of `command`, received by the base at `base_receive_stamp_ns`.
+    pub fn of(command: &CmdVel, base_receive_stamp_ns: u64) -> Self {
+        CmdReceipt {
+            odom_seq: command.odom_seq,
+            odom_stamp_ns: command.odom_stamp_ns,
+            receive_stamp_ns: command.receive_stamp_ns,
+            send_stamp_ns: command.send_stamp_ns,
+            base_receive_stamp_ns,
+        }
+    }
+}
+
 /// Which process a [`Status`] comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u32)]
@@ -634,6 +666,7 @@ mod tests {
         assert_eq!(size_of::<PlanHeader>(), 56);
         assert_eq!(size_of::<DwaWeights>(), 16);
         assert_eq!(size_of::<CmdVel>(), 80);
+        assert_eq!(size_of::<CmdReceipt>(), 40);
         assert_eq!(size_of::<Status>(), 232);
         assert_eq!(size_of::<ObstaclesHeader>(), 32);
         assert_eq!(size_of::<TrackedObstacle>(), 48);
@@ -662,6 +695,10 @@ mod tests {
         assert_eq!(offset_of!(CmdVel, weights), 56);
         assert_eq!(offset_of!(CmdVel, state), 72);
         assert_eq!(offset_of!(CmdVel, sub_target), 76);
+        assert_eq!(offset_of!(CmdReceipt, odom_stamp_ns), 8);
+        assert_eq!(offset_of!(CmdReceipt, receive_stamp_ns), 16);
+        assert_eq!(offset_of!(CmdReceipt, send_stamp_ns), 24);
+        assert_eq!(offset_of!(CmdReceipt, base_receive_stamp_ns), 32);
         assert_eq!(offset_of!(Status, value), 16);
         assert_eq!(offset_of!(Status, process), 28);
         assert_eq!(offset_of!(Status, text), 40);

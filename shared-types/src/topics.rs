@@ -17,6 +17,10 @@ pub trait Topic {
     const HISTORY: usize;
     /// How many unread messages a subscriber keeps before the oldest is dropped.
     const BUFFER: usize;
+    /// The most a subscriber may ask to keep ([`crate::ipc::Node::subscriber_keeping`]): a
+    /// service setting, so one observer can take every message while the others keep
+    /// [`Topic::BUFFER`].
+    const MAX_BUFFER: usize = Self::BUFFER;
 }
 
 /// A topic whose payload is one fixed-size struct.
@@ -69,7 +73,7 @@ unsafe impl AnyBitPattern for TrackedObstacle {}
 #[macro_export]
 macro_rules! fixed_topic {
     ($(#[$meta:meta])* $vis:vis $topic:ident: $payload:ty, name = $name:literal,
-     history = $history:expr, buffer = $buffer:expr $(,)?) => {
+     history = $history:expr, buffer = $buffer:expr $(, max_buffer = $max_buffer:expr)? $(,)?) => {
         $(#[$meta])*
         #[derive(Debug)]
         $vis struct $topic;
@@ -77,6 +81,7 @@ macro_rules! fixed_topic {
             const NAME: &'static str = $name;
             const HISTORY: usize = $history;
             const BUFFER: usize = $buffer;
+            $(const MAX_BUFFER: usize = $max_buffer;)?
         }
         impl $crate::topics::FixedTopic for $topic {
             type Payload = $payload;
@@ -152,14 +157,27 @@ fixed_topic! {
     pub GoalTopic: Goal, name = "goal", history = 1, buffer = 4
 }
 
+/// How many messages the launcher keeps of the topics it must see whole (every odometry,
+/// every command, every receipt) while it looks only every few ticks.
+pub const OBSERVER_BUFFER: usize = 64;
+
 fixed_topic! {
     /// `odom`: pose and velocity, from the base, once per tick.
-    pub OdomTopic: Odometry, name = "odom", history = 0, buffer = 4
+    pub OdomTopic: Odometry, name = "odom", history = 0, buffer = 4,
+    max_buffer = OBSERVER_BUFFER
 }
 
 fixed_topic! {
     /// `cmd_vel`: the velocity command, from local-planner, one per odometry message.
-    pub CmdVelTopic: CmdVel, name = "cmd_vel", history = 0, buffer = 4
+    pub CmdVelTopic: CmdVel, name = "cmd_vel", history = 0, buffer = 4,
+    max_buffer = OBSERVER_BUFFER
+}
+
+fixed_topic! {
+    /// `cmd_receipt`: from the base, one per command it applied, with its receive time
+    /// (optional: a base that does not publish it is measured from `cmd_vel`).
+    pub CmdReceiptTopic: CmdReceipt, name = "cmd_receipt", history = 0,
+    buffer = OBSERVER_BUFFER
 }
 
 fixed_topic! {
@@ -174,13 +192,14 @@ fixed_topic! {
 }
 
 /// The names of all topics, for `topic list` and `topic echo`.
-pub const ALL: [&str; 9] = [
+pub const ALL: [&str; 10] = [
     MapTopic::NAME,
     GoalTopic::NAME,
     OdomTopic::NAME,
     ScanTopic::NAME,
     PlanTopic::NAME,
     CmdVelTopic::NAME,
+    CmdReceiptTopic::NAME,
     StatusTopic::NAME,
     TruthTopic::NAME,
     ObstaclesTopic::NAME,

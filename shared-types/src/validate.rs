@@ -67,6 +67,18 @@ pub enum InvalidMessage {
         /// What was received.
         value: u32,
     },
+    /// Two stamps of one message are in the wrong order.
+    #[error("{later} ({later_ns} ns) must not be before {earlier} ({earlier_ns} ns)")]
+    OutOfOrder {
+        /// The stamp that must come first.
+        earlier: &'static str,
+        /// Its value.
+        earlier_ns: u64,
+        /// The stamp that must not precede it.
+        later: &'static str,
+        /// Its value.
+        later_ns: u64,
+    },
     /// A grid cell holds a value outside -1..=100.
     #[error("cell {index} must be -1 (unknown) or 0..=100, got {value}")]
     BadCell {
@@ -166,6 +178,29 @@ impl Validate for CmdVel {
                 field: "state",
                 value: self.state,
             });
+        }
+        Ok(())
+    }
+}
+
+impl Validate for CmdReceipt {
+    fn validate(&self) -> Result<(), InvalidMessage> {
+        let stamps = [
+            ("odom_stamp_ns", self.odom_stamp_ns),
+            ("receive_stamp_ns", self.receive_stamp_ns),
+            ("send_stamp_ns", self.send_stamp_ns),
+            ("base_receive_stamp_ns", self.base_receive_stamp_ns),
+        ];
+        for w in stamps.windows(2) {
+            let ((earlier, earlier_ns), (later, later_ns)) = (w[0], w[1]);
+            if later_ns < earlier_ns {
+                return Err(InvalidMessage::OutOfOrder {
+                    earlier,
+                    earlier_ns,
+                    later,
+                    later_ns,
+                });
+            }
         }
         Ok(())
     }
@@ -446,6 +481,31 @@ mod tests {
         c.twist = Twist2D::ZERO;
         c.state = 17;
         assert!(c.validate().is_err());
+    }
+
+    #[test]
+    fn a_receipt_with_its_stamps_out_of_order_is_refused() {
+        let ok = CmdReceipt {
+            odom_seq: 7,
+            odom_stamp_ns: 100,
+            receive_stamp_ns: 110,
+            send_stamp_ns: 150,
+            base_receive_stamp_ns: 160,
+        };
+        assert!(ok.validate().is_ok());
+        let early = CmdReceipt {
+            base_receive_stamp_ns: 140,
+            ..ok
+        };
+        assert_eq!(
+            early.validate().unwrap_err().to_string(),
+            "base_receive_stamp_ns (140 ns) must not be before send_stamp_ns (150 ns)"
+        );
+        let unset = CmdReceipt {
+            base_receive_stamp_ns: 0,
+            ..ok
+        };
+        assert!(unset.validate().is_err());
     }
 
     #[test]

@@ -159,7 +159,24 @@ pub fn signal(pid: u32, sig: i32) {
 /// Runs `bin(name)` with `args` to completion (with a watchdog) and returns
 /// (exit code, stdout, stderr).
 pub fn run(name: &str, args: &[&str], timeout: Duration) -> (i32, String, String) {
-    let mut child = Command::new(bin(name))
+    run_with_path(name, args, None, timeout)
+}
+
+/// As [`run`], with `path_first` (when given) ahead of the rest of PATH.
+pub fn run_with_path(
+    name: &str,
+    args: &[&str],
+    path_first: Option<&Path>,
+    timeout: Duration,
+) -> (i32, String, String) {
+    let mut command = Command::new(bin(name));
+    if let Some(dir) = path_first {
+        let rest = std::env::var_os("PATH").unwrap_or_default();
+        let mut paths = vec![dir.to_path_buf()];
+        paths.extend(std::env::split_paths(&rest));
+        command.env("PATH", std::env::join_paths(paths).expect("PATH entries"));
+    }
+    let mut child = command
         .args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -245,4 +262,50 @@ pub fn launch_run(file: &str, ns: &str, out: &Path, extra: &[&str]) -> (i32, Str
     let mut args = vec!["run", file, "--namespace", ns, "--out", &out, "--quiet"];
     args.extend_from_slice(extra);
     run("launch", &args, Duration::from_secs(240))
+}
+
+/// A Python environment `target/python-NAME` with the pinned packages of `requirements`
+/// installed, made on first use (and again when the requirements change); its `bin` folder.
+/// Panics with what to install when Python 3 (with venv and pip) is missing.
+pub fn python_env(name: &str, requirements: &Path) -> PathBuf {
+    let target = target_profile_dir()
+        .parent()
+        .expect("target/<profile>")
+        .to_path_buf();
+    let venv = target.join(format!("python-{name}"));
+    let wanted = std::fs::read_to_string(requirements)
+        .unwrap_or_else(|e| panic!("{}: {e}", requirements.display()));
+    // one test makes it; the others wait for it
+    let lock = std::fs::File::create(target.join(format!("python-{name}.lock")))
+        .expect("creating the venv's lock file");
+    lock.lock().expect("locking the venv");
+    let marker = venv.join("zeronav-requirements.txt");
+    if std::fs::read_to_string(&marker).ok().as_deref() == Some(wanted.as_str()) {
+        return venv.join("bin");
+    }
+    let python = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
+    let made = Command::new(&python)
+        .args(["-m", "venv", "--clear"])
+        .arg(&venv)
+        .status();
+    assert!(
+        made.is_ok_and(|s| s.success()),
+        "this test needs Python 3 with venv and pip ({python} -m venv {} failed): install \
+         python3 and python3-venv, or set PYTHON to an interpreter",
+        venv.display()
+    );
+    let pip = Command::new(venv.join("bin/pip"))
+        .args(["install", "--quiet", "--disable-pip-version-check", "-r"])
+        .arg(requirements)
+        .output()
+        .expect("running pip");
+    assert!(
+        pip.status.success(),
+        "pip install -r {} into {} failed:\n{}",
+        requirements.display(),
+        venv.display(),
+        String::from_utf8_lossy(&pip.stderr)
+    );
+    std::fs::write(&marker, wanted).expect("writing the venv's marker");
+    venv.join("bin")
 }

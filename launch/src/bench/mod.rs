@@ -14,6 +14,9 @@
 //!   `launch/paper.toml` leaves them (normally); `stack_rt`: the same with the base and the
 //!   local planner at SCHED_FIFO priority [`STACK_RT_PRIORITY`] on CPUs of their own (see
 //!   [`crate::sched`]), where the machine allows it. Each reports the scheduling it got.
+//! - `stack_observed`: `stack` with the launcher also observing `cmd_vel` (as it does for a
+//!   base that sends no receipts): what observing costs the loop, and how much later than
+//!   the base the launcher has each command.
 //! - `host_stalls`: what the machine itself does to a thread on each CPU, just before `stack`
 //!   and just after `stack_rt` ([`crate::host`]): the time a spinning thread lost to stalls,
 //!   how many stalls of 20/50/100 us and more, and how late a thread sleeping to each tick of
@@ -156,8 +159,9 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
         json!({"iceoryx2": grid::grid_ipc(grid_count)?, "uds": grid::grid_uds(grid_count)?});
     let period = Duration::from_secs_f64(1.0 / rate);
     let host_before = host::probe(HOST_PROBE, period);
-    let stack_normal = stack::stack(launch_dir, ticks, rate, false)?;
-    let stack_rt = stack::stack(launch_dir, ticks, rate, true)?;
+    let stack_normal = stack::stack(launch_dir, ticks, rate, false, false)?;
+    let stack_observed = stack::stack(launch_dir, ticks, rate, false, true)?;
+    let stack_rt = stack::stack(launch_dir, ticks, rate, true, false)?;
     let host_after = host::probe(HOST_PROBE, period);
     Ok(json!({
         "ticks": ticks,
@@ -167,6 +171,7 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
         "warmup_ticks": WARMUP_TICKS,
         "grid_1m": grid_1m,
         "stack": stack_normal,
+        "stack_observed": stack_observed,
         "stack_rt": stack_rt,
         "host_stalls": {"before_stack": host_before, "after_stack_rt": host_after},
     }))
@@ -212,7 +217,7 @@ pub fn table(v: &Value) -> String {
             at("uds", "p99")
         );
     }
-    for key in ["stack", "stack_rt"] {
+    for key in ["stack", "stack_observed", "stack_rt"] {
         let st = &v[key];
         let b = &st["breakdown"];
         let sched = &st["scheduling"];
@@ -222,6 +227,15 @@ pub fn table(v: &Value) -> String {
             f(&b["odom_delivery"]["p50"]), f(&b["odom_delivery"]["p90"]), f(&b["odom_delivery"]["p99"]), f(&b["compute"]["p50"]), f(&b["compute"]["p99"]), f(&b["cmd_delivery"]["p50"]), f(&b["cmd_delivery"]["p90"]), f(&b["cmd_delivery"]["p99"]),
             sched["base"].as_str().unwrap_or("-"), sched["local_planner"].as_str().unwrap_or("-"),
         );
+        let lag = &st["observer_lag"];
+        if lag.is_object() {
+            s += &format!(
+                "  the launcher had each command later than the base by p50 {} p99 {} (n = {})\n",
+                f(&lag["p50"]),
+                f(&lag["p99"]),
+                lag["count"]
+            );
+        }
     }
     let h = &v["host_stalls"];
     let (a, b) = (&h["before_stack"], &h["after_stack_rt"]);

@@ -11,12 +11,15 @@ use std::path::Path;
 pub const STACK_RT_PRIORITY: u8 = 10;
 
 /// The stack on the paper map; with `realtime`, the base on CPU 0 and the local planner on
-/// CPU 1 (on a machine with two or more) at [`STACK_RT_PRIORITY`].
+/// CPU 1 (on a machine with two or more) at [`STACK_RT_PRIORITY`]; with `observe`, the
+/// launcher observing `cmd_vel` beside the base's receipts (what it costs the loop, and how
+/// much later than the base it has each command: `observer_lag`).
 pub(super) fn stack(
     launch_dir: &Path,
     ticks: u64,
     rate: f64,
     realtime: bool,
+    observe: bool,
 ) -> anyhow::Result<Value> {
     let out = std::env::temp_dir().join(format!("zeronav-bench-stack-{}", std::process::id()));
     let o = Overrides {
@@ -24,6 +27,7 @@ pub(super) fn stack(
         time_scale: Some(1.0),
         timeout: Some(ticks as f64 / rate),
         quiet: true,
+        observe_commands: observe,
         ..Overrides::default()
     };
     let mut lf = crate::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))?;
@@ -47,6 +51,7 @@ pub(super) fn stack(
     Ok(json!({
         "p50": l["p50"], "p99": l["p99"], "p999": l["p999"], "max": l["max"], "count": l["count"],
         "breakdown": r["latency_breakdown_us"],
+        "observer_lag": r["observer_lag_us"],
         "scheduling": {
             "base": r["processes"]["base"]["scheduling"],
             "local_planner": r["processes"]["local-planner"]["scheduling"],

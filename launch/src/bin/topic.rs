@@ -208,6 +208,10 @@ fn for_each_message(
             node.subscriber::<CmdVelTopic>()?,
             |s: &shared_types::ipc::Sample<CmdVelTopic>| json::cmd_vel(s)
         ),
+        "cmd_receipt" => pump!(
+            node.subscriber::<CmdReceiptTopic>()?,
+            |s: &shared_types::ipc::Sample<CmdReceiptTopic>| json::cmd_receipt(s)
+        ),
         "truth" => pump!(
             node.subscriber::<TruthTopic>()?,
             |s: &shared_types::ipc::Sample<TruthTopic>| json::truth(s)

@@ -2,6 +2,8 @@
 //! (restart what dies when asked), stop on goal, collision, time limit or Ctrl-C, and write
 //! the report and the picture.
 
+mod measure;
+mod observer;
 mod process;
 mod report;
 mod supervise;
@@ -40,6 +42,9 @@ pub struct Overrides {
     pub kills: Vec<(String, f64)>,
     /// No live progress line.
     pub quiet: bool,
+    /// Observe `cmd_vel` even when the base reports its receipts, and report how much later
+    /// than the base the launcher had each command.
+    pub observe_commands: bool,
 }
 
 /// How a run ended.
@@ -138,7 +143,8 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
             format!("{key} ({}) in {}", xy.join(", "), file.display())
         }
     };
-    let start_point = lf.processes["base"].is_simulated().then(|| ScenarioPoint {
+    let base = &lf.processes["base"];
+    let start_point = (base.is_simulated() || base.takes_start()).then(|| ScenarioPoint {
         label: named("start", "scenario.start", overrides.start.is_some(), &start),
         at: Point::new(start[0], start[1]),
     });
@@ -174,6 +180,7 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
         &mut procs,
         &overrides.kills,
         overrides.quiet,
+        overrides.observe_commands,
         &ports,
     );
     for p in procs.iter_mut().rev() {

@@ -185,7 +185,13 @@ pub(super) fn processes(
                 ]),
                 _ => {}
             }
-            args.extend(spec.args.iter().cloned());
+            let start_arg = format!("{},{},{}", start[0], start[1], start[2]);
+            args.extend(spec.args.iter().map(|a| {
+                a.replace("{map}", &lf.map)
+                    .replace("{start}", &start_arg)
+                    .replace("{rate}", &lf.rate.to_string())
+                    .replace("{time_scale}", &lf.time_scale.to_string())
+            }));
             Managed {
                 role,
                 wanted: spec.scheduling(lf.clock),

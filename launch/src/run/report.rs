@@ -4,7 +4,6 @@ use super::process::Managed;
 use super::supervise::Supervised;
 use super::{Outcome, RunResult};
 use crate::launch_file::LaunchFile;
-use crate::stats::latency_summary_us;
 use crate::svg;
 use global_planner::Plan;
 use map_server::OccupancyGrid;
@@ -37,7 +36,6 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         wall_time,
     } = run;
     let (start, goal) = (lf.scenario.start, lf.scenario.goal);
-    let t = sup.truth;
     let raw_path: Vec<(f64, f64)> = reference
         .as_ref()
         .map(|p| p.raw.iter().map(|q| (q.x, q.y)).collect())
@@ -64,8 +62,29 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         })
         .collect();
     let finite = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
-    let has_truth = t.is_some();
-    let t = t.unwrap_or_default();
+    let truth = sup.truth;
+    let odometry = &sup.odometry;
+    let latency = sup.latency();
+    let has_latency = latency.count() > 0;
+    let moving = lf.scenario.obstacles.iter().any(|o| o.moves());
+    // the simulator's truth where there is one; else what the odometry says
+    let (ticks, sim_time_s, driven_m, turning_rad) = match truth {
+        Some(t) => (
+            t.seq,
+            t.sim_time_ns as f64 * 1e-9,
+            t.driven_m,
+            t.turning_rad,
+        ),
+        None => (
+            odometry.ticks(),
+            odometry.time_s(),
+            odometry.driven_m,
+            odometry.turning_rad,
+        ),
+    };
+    let kinematics = if truth.is_some() { "truth" } else { "odometry" };
+    let only_truth = |v: Value| if truth.is_some() { v } else { Value::Null };
+    let latency_source = has_latency.then(|| latency.source().name());
     let report = json!({
         "name": lf.name,
         "namespace": namespace,
@@ -74,28 +93,41 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         "replans": {"count": sup.replans.len(), "reasons": sup.replans},
         "recoveries": sup.recoveries,
         "reached_goal": sup.outcome == Outcome::Reached,
-        "collisions": t.collisions,
-        "min_clearance_m": if has_truth { finite(t.min_clearance_m) } else { Value::Null },
-        "driven_length_m": t.driven_m,
+        "truth": truth.is_some(),
+        "collisions": truth.map_or(Value::Null, |t| json!(t.collisions)),
+        "min_clearance_m": truth.map_or(Value::Null, |t| finite(t.min_clearance_m)),
+        "driven_length_m": driven_m,
         "global_path_length_m": global_len,
-        "total_turning_deg": t.turning_rad.to_degrees(),
-        "sim_time_s": t.sim_time_ns as f64 * 1e-9,
+        "total_turning_deg": turning_rad.to_degrees(),
+        "sim_time_s": sim_time_s,
         "wall_time_s": wall_time,
-        "ticks": t.seq,
+        "ticks": ticks,
         "clock": lf.clock.name(),
         "time_scale": lf.time_scale,
         "rate_hz": lf.rate,
         "rejected_messages": sup.rejected.values().sum::<f64>() as u64,
-        "missed_deadlines": t.missed_deadlines,
-        "latency_us": latency_summary_us(&t.latency),
-        "latency_breakdown_us": {
-            "odom_delivery": latency_summary_us(&t.odom_delivery),
-            "compute": latency_summary_us(&t.compute),
-            "cmd_delivery": latency_summary_us(&t.cmd_delivery),
+        "missed_deadlines": truth.map_or(Value::Null, |t| json!(t.missed_deadlines)),
+        "lost_odometry": odometry.lost,
+        "late_commands": if has_latency { json!(latency.late(odometry)) } else { Value::Null },
+        "latency_us": latency.summary_us(),
+        "latency_breakdown_us": latency.breakdown_us(),
+        "latency_source": latency_source,
+        "observer_lag_us": sup.observed.as_ref().and_then(|seen| seen.lag_behind(&sup.reported)),
+        "sources": {
+            "ticks": kinematics, "sim_time_s": kinematics, "driven_length_m": kinematics,
+            "total_turning_deg": kinematics, "trajectory": kinematics,
+            "latency_us": latency_source,
+            "collisions": only_truth(json!("truth")),
+            "min_clearance_m": only_truth(json!("truth")),
+            "min_obstacle_gap_m": only_truth(json!("truth")),
+            "missed_deadlines": only_truth(json!("truth")),
         },
         "processes": processes,
         "faults": sup.faults,
-        "min_obstacle_gap_m": if lf.scenario.obstacles.iter().any(|o| o.moves()) { finite(t.min_obstacle_gap_m) } else { Value::Null },
+        "min_obstacle_gap_m": match truth {
+            Some(t) if moving => finite(t.min_obstacle_gap_m),
+            _ => Value::Null,
+        },
     });
     std::fs::write(
         out.join("report.json"),
@@ -111,8 +143,8 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
             "{} — {} after {:.1} s, driven {:.2} m",
             if lf.name.is_empty() { "run" } else { &lf.name },
             sup.outcome.name(),
-            t.sim_time_ns as f64 * 1e-9,
-            t.driven_m
+            sim_time_s,
+            driven_m
         ),
         raw_path: &raw_path,
         path: &opt_path,
@@ -142,16 +174,34 @@ pub fn summary(report: &Value, svg: &Path) -> String {
         None => g("outcome").as_str().unwrap_or("?").to_string(),
     };
     let recoveries = report["recoveries"].as_array().map_or(0, Vec::len);
+    let truth = if report["truth"] == true {
+        format!(
+            "min clearance     {} m\ncollisions        {}\n",
+            f(g("min_clearance_m")),
+            g("collisions")
+        )
+    } else {
+        "ground truth      none (not a simulated base): no collisions or clearance\n".into()
+    };
+    let time = if report["truth"] == true {
+        "simulated time"
+    } else {
+        "base time     "
+    };
+    let measured_by = match report["latency_source"].as_str() {
+        Some("base") => ", reported by the base",
+        Some("launcher") => ", observed by the launcher on cmd_vel",
+        _ => "",
+    };
     format!(
         "outcome           {}\n\
          replans           {} ({} recoveries)\n\
          driven length     {} m (global path {} m)\n\
          total turning     {} deg\n\
-         min clearance     {} m\n\
-         simulated time    {} s (wall {} s, {} ticks, {} clock)\n\
-         collisions        {}\n\
+         {truth}\
+         {time}    {} s (wall {} s, {} ticks, {} clock)\n\
          rejected messages {}\n\
-         loop latency      p50 {} us  p90 {} us  p99 {} us  p99.9 {} us  max {} us  (n = {})\n\
+         loop latency      p50 {} us  p90 {} us  p99 {} us  p99.9 {} us  max {} us  (n = {}{measured_by})\n\
          picture           {}\n",
         outcome,
         report["replans"]["count"],
@@ -159,12 +209,10 @@ pub fn summary(report: &Value, svg: &Path) -> String {
         f(g("driven_length_m")),
         f(g("global_path_length_m")),
         f(g("total_turning_deg")),
-        f(g("min_clearance_m")),
         f(g("sim_time_s")),
         f(g("wall_time_s")),
         g("ticks"),
         g("clock").as_str().unwrap_or("?"),
-        g("collisions"),
         g("rejected_messages"),
         f(l["p50"].clone()),
         f(l["p90"].clone()),

@@ -1,6 +1,8 @@
 //! Supervising a run: the processes started in order and each awaited until ready, the goal
 //! sent, and then the run watched until it ends.
 
+use super::measure::{CommandArrival, LatencySource, LoopLatency, OdometryTrack};
+use super::observer::CommandObserver;
 use super::process::{process_kind_role, Managed};
 use super::Outcome;
 use crate::launch_file::{Clock, LaunchFile};
@@ -32,6 +34,7 @@ pub(super) struct Ports {
     status_sub: Subscriber<StatusTopic>,
     truth_sub: Subscriber<TruthTopic>,
     odom_sub: Subscriber<OdomTopic>,
+    receipt_sub: Subscriber<CmdReceiptTopic>,
     plan_sub: SliceSubscriber<PlanTopic>,
     goal_pub: Publisher<GoalTopic>,
 }
@@ -43,7 +46,8 @@ impl Ports {
         Ok(Ports {
             status_sub: node.subscriber::<StatusTopic>()?,
             truth_sub: node.subscriber::<TruthTopic>()?,
-            odom_sub: node.subscriber::<OdomTopic>()?,
+            odom_sub: node.subscriber_keeping::<OdomTopic>(OBSERVER_BUFFER)?,
+            receipt_sub: node.subscriber_keeping::<CmdReceiptTopic>(OBSERVER_BUFFER)?,
             plan_sub: node.slice_subscriber::<PlanTopic>()?,
             goal_pub: node.publisher::<GoalTopic>()?,
             _node: node,
@@ -53,7 +57,14 @@ impl Ports {
 
 pub(super) struct Supervised {
     pub(super) outcome: Outcome,
+    /// The simulator's ground truth, from a simulated base.
     pub(super) truth: Option<SimTruth>,
+    /// What the base's odometry tells.
+    pub(super) odometry: OdometryTrack,
+    /// The loop's latency from the base's receipts.
+    pub(super) reported: LoopLatency,
+    /// The loop's latency from the launcher's own observation of `cmd_vel`, when it observed.
+    pub(super) observed: Option<LoopLatency>,
     pub(super) trajectory: Vec<(f64, f64, f64)>,
     pub(super) obstacle_tracks: Vec<Vec<(f64, f64)>>,
     pub(super) plan: Option<Vec<(f64, f64)>>,
@@ -67,7 +78,24 @@ pub(super) struct Supervised {
     pub(super) recoveries: Vec<Value>,
 }
 
+/// One tick of the robot: the base's time, pose and velocity.
+#[derive(Debug, Clone, Copy)]
+struct Tick {
+    sim_s: f64,
+    pose: Pose2D,
+    twist: Twist2D,
+}
+
 impl Supervised {
+    /// The loop's latency: the base's receipts when it sent any, else the launcher's own
+    /// observation.
+    pub(super) fn latency(&self) -> &LoopLatency {
+        match &self.observed {
+            Some(seen) if self.reported.count() == 0 => seen,
+            _ => &self.reported,
+        }
+    }
+
     fn end(&mut self, outcome: Outcome, reason: impl Into<String>) {
         self.outcome = outcome;
         self.reason = Some(reason.into());
@@ -83,12 +111,14 @@ pub(super) fn supervise(
     procs: &mut [Managed],
     kills: &[(String, f64)],
     quiet: bool,
+    observe_commands: bool,
     ports: &Ports,
 ) -> anyhow::Result<Supervised> {
     let Ports {
         status_sub,
         truth_sub,
         odom_sub,
+        receipt_sub,
         plan_sub,
         goal_pub,
         _node,
@@ -96,6 +126,9 @@ pub(super) fn supervise(
     let mut sup = Supervised {
         outcome: Outcome::Aborted,
         truth: None,
+        odometry: OdometryTrack::default(),
+        reported: LoopLatency::new(LatencySource::Base),
+        observed: None,
         trajectory: Vec::new(),
         obstacle_tracks: Vec::new(),
         plan: None,
@@ -141,14 +174,20 @@ pub(super) fn supervise(
                 }
             }
             // a real base that does not announce itself is ready once it publishes odometry
-            if role == "base" && odom_sub.latest()?.is_some() {
-                ready = true;
+            if role == "base" {
+                while let Some(o) = odom_sub.receive()? {
+                    sup.odometry.push(&o);
+                    ready = true;
+                }
             }
         }
     }
     // Odometry only told when the base was ready: from here on the launcher must not cost
-    // every control tick a notification.
+    // every control tick a notification, and takes the messages every few ticks.
     odom_sub.never_notify();
+    receipt_sub.never_notify();
+    // Until the base shows it reports receipts, the launcher observes the commands itself.
+    let mut observer = Some(CommandObserver::start(namespace, lf.wait)?);
     let goal = Goal {
         seq: 1,
         stamp_ns: monotonic_ns(),
@@ -187,6 +226,9 @@ pub(super) fn supervise(
     let mut base_offset = SimTruth::default();
     // a process that died and was not restarted, for the reason of what follows
     let mut dead: Option<String> = None;
+    let simulated = lf.processes["base"].is_simulated();
+    let mut ticks: Vec<Tick> = Vec::new();
+    let mut robot: Option<Tick> = None;
     loop {
         if Node::termination_requested() {
             sup.end(Outcome::Aborted, "interrupted (SIGINT or SIGTERM)");
@@ -200,7 +242,7 @@ pub(super) fn supervise(
         let mut reached = false;
         let mut no_path = None;
         let mut gave_up = None;
-        let sim_then = sup.truth.map_or(0.0, |t| t.sim_time_ns as f64 * 1e-9);
+        let sim_then = robot.map_or(0.0, |t| t.sim_s);
         while let Some(s) = status_sub.receive()? {
             match StatusEvent::from_wire(s.event) {
                 Some(StatusEvent::GoalReached) => reached = true,
@@ -227,6 +269,32 @@ pub(super) fn supervise(
                 sup.plan = Some(p.payload().iter().map(|q| (q.x, q.y)).collect());
             }
         }
+        while let Some(o) = odom_sub.receive()? {
+            sup.odometry.push(&o);
+            if !simulated {
+                ticks.push(Tick {
+                    sim_s: sup.odometry.time_s(),
+                    pose: o.pose,
+                    twist: o.twist,
+                });
+            }
+        }
+        while let Some(r) = receipt_sub.receive()? {
+            sup.reported.push(CommandArrival::reported(&r));
+        }
+        if let Some(o) = &observer {
+            let seen = sup
+                .observed
+                .get_or_insert_with(|| LoopLatency::new(LatencySource::Launcher));
+            for c in o.arrivals() {
+                seen.push(c);
+            }
+            // the base reports: the launcher's own look is not needed (unless asked for)
+            if sup.reported.count() > 0 && !observe_commands {
+                observer.take().map(CommandObserver::stop).transpose()?;
+                sup.observed = None;
+            }
+        }
         while let Some(t) = truth_sub.receive()? {
             let mut t = *t;
             // A restarted base counts from zero again: carry the earlier instance's totals.
@@ -248,8 +316,6 @@ pub(super) fn supervise(
                 t.min_clearance_m = t.min_clearance_m.min(o.min_clearance_m);
                 t.min_obstacle_gap_m = t.min_obstacle_gap_m.min(o.min_obstacle_gap_m);
             }
-            let sim_s = t.sim_time_ns as f64 * 1e-9;
-            sup.trajectory.push((t.pose.x, t.pose.y, t.twist.v_x.abs()));
             for (track, o) in sup
                 .obstacle_tracks
                 .iter_mut()
@@ -257,7 +323,18 @@ pub(super) fn supervise(
             {
                 track.push((o.x, o.y));
             }
-            last_pose_for_restart = Some(t.pose);
+            ticks.push(Tick {
+                sim_s: t.sim_time_ns as f64 * 1e-9,
+                pose: t.pose,
+                twist: t.twist,
+            });
+            sup.truth = Some(t);
+        }
+        // each tick of the robot, from the simulator's truth or else from the odometry
+        for tick in ticks.drain(..) {
+            let (sim_s, pose) = (tick.sim_s, tick.pose);
+            sup.trajectory.push((pose.x, pose.y, tick.twist.v_x.abs()));
+            last_pose_for_restart = Some(pose);
             // faults: did the robot have to stop after a kill? (only a stop soon after it
             // counts; the stop at the goal is not one)
             for f in sup.faults.iter_mut() {
@@ -267,17 +344,17 @@ pub(super) fn supervise(
                 let at = f["at_s"].as_f64().unwrap_or(0.0);
                 if sim_s - at > STOP_WINDOW_S {
                     f["_waiting_stop"] = json!(false);
-                } else if t.twist.v_x.abs() < 1e-9 {
+                } else if tick.twist.v_x.abs() < 1e-9 {
                     f["robot_stopped_after_s"] = json!(sim_s - at);
                     f["_waiting_stop"] = json!(false);
                 }
             }
-            if (t.pose.x - progress_anchor.0).hypot(t.pose.y - progress_anchor.1) >= 0.5 {
-                progress_anchor = (t.pose.x, t.pose.y, sim_s);
+            if (pose.x - progress_anchor.0).hypot(pose.y - progress_anchor.1) >= 0.5 {
+                progress_anchor = (pose.x, pose.y, sim_s);
             }
-            sup.truth = Some(t);
+            robot = Some(tick);
         }
-        let sim_now = sup.truth.map_or(0.0, |t| t.sim_time_ns as f64 * 1e-9);
+        let sim_now = robot.map_or(0.0, |t| t.sim_s);
         // fault injection
         pending_kills.retain(|(role, at)| {
             if sim_now < *at {
@@ -308,7 +385,7 @@ pub(super) fn supervise(
             if !p.spec.respawn {
                 dead = Some(format!("{} exited ({status}) and is not restarted", p.role));
             } else {
-                if p.role == "base" && p.spec.is_simulated() {
+                if p.role == "base" && (p.spec.is_simulated() || p.spec.takes_start()) {
                     // resume where the robot is, not at the scenario's start
                     if let (Some(pose), Some(i)) = (
                         last_pose_for_restart,
@@ -334,9 +411,7 @@ pub(super) fn supervise(
         // once reached, let the base come to rest so the report's final state (driven length,
         // pose) does not depend on when the launcher happened to look
         if let Some(at) = reached_at {
-            let resting = sup
-                .truth
-                .is_none_or(|t| t.twist.v_x.abs() < 1e-9 && t.twist.w.abs() < 1e-9);
+            let resting = robot.is_none_or(|t| t.twist.v_x.abs() < 1e-9 && t.twist.w.abs() < 1e-9);
             if resting || sim_now - at > REST_WAIT_S {
                 break;
             }
@@ -346,15 +421,15 @@ pub(super) fn supervise(
             Some(d) => format!("{what}; {d}"),
             None => what,
         };
-        if let Some(t) = sup.truth {
-            if t.collisions > 0 {
-                let c = t.collision_pose;
-                sup.end(
-                    Outcome::Collision,
-                    format!("collided at ({:.2}, {:.2}) after {sim_now:.1} s", c.x, c.y),
-                );
-                break;
-            }
+        if let Some(t) = sup.truth.filter(|t| t.collisions > 0) {
+            let c = t.collision_pose;
+            sup.end(
+                Outcome::Collision,
+                format!("collided at ({:.2}, {:.2}) after {sim_now:.1} s", c.x, c.y),
+            );
+            break;
+        }
+        if let Some(t) = robot {
             if sim_now >= lf.time_limit_s {
                 let why = format!("the time limit of {} s passed", lf.time_limit_s);
                 sup.end(Outcome::Timeout, because(why));
@@ -388,11 +463,12 @@ pub(super) fn supervise(
         if last_progress.elapsed() >= Duration::from_millis(if tty { 250 } else { 5000 }) && !quiet
         {
             last_progress = Instant::now();
-            if let Some(t) = sup.truth {
+            if let Some(t) = robot {
                 let d = (goal_xy.0 - t.pose.x).hypot(goal_xy.1 - t.pose.y);
+                let latency = sup.latency().summary_us();
                 let line = format!(
                     "[{namespace}] t {:6.1} s  to goal {:5.2} m  v {:4.2} m/s  loop p50 {:.0} us  p99 {:.0} us",
-                    sim_now, d, t.twist.v_x, t.latency.p50 as f64 / 1e3, t.latency.p99 as f64 / 1e3
+                    sim_now, d, t.twist.v_x, latency["p50"].as_f64().unwrap_or(0.0), latency["p99"].as_f64().unwrap_or(0.0)
                 );
                 if tty {
                     eprint!("\r{line}   ");
@@ -404,6 +480,21 @@ pub(super) fn supervise(
     }
     if tty {
         eprintln!();
+    }
+    if let Some(o) = observer {
+        let seen = sup
+            .observed
+            .get_or_insert_with(|| LoopLatency::new(LatencySource::Launcher));
+        for c in o.arrivals() {
+            seen.push(c);
+        }
+        o.stop()?;
+    }
+    while let Some(r) = receipt_sub.receive()? {
+        sup.reported.push(CommandArrival::reported(&r));
+    }
+    while let Some(o) = odom_sub.receive()? {
+        sup.odometry.push(&o);
     }
     let reached = sup.outcome == Outcome::Reached;
     for f in sup.faults.iter_mut() {

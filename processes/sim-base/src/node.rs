@@ -1,6 +1,6 @@
 //! The simulated base process: it owns the control loop's clock. Each tick it publishes scan
-//! and odometry, waits for the command answering them, steps the world, and publishes the
-//! ground truth.
+//! and odometry, waits for the command answering them (a receipt for each command it
+//! applies), steps the world, and publishes the ground truth.
 
 use anyhow::Context;
 use clap::ValueEnum;
@@ -49,6 +49,7 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
     let odom_pub = node.publisher::<OdomTopic>()?;
     let scan_pub = node.slice_publisher::<ScanTopic>(beams)?;
     let truth_pub = node.publisher::<TruthTopic>()?;
+    let receipt_pub = node.publisher::<CmdReceiptTopic>()?;
     let status_pub = node.publisher::<StatusTopic>()?;
     let cmd_sub = node.subscriber::<CmdVelTopic>()?;
     let mut rejections = RejectionReport::new(ProcessKind::Base);
@@ -142,6 +143,8 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
                     return;
                 }
                 last_cmd = Some((c.twist, sim.t));
+                // the launcher measures the loop from these; a lost one costs only a sample
+                let _ = receipt_pub.send(CmdReceipt::of(c, received));
                 if c.odom_seq == tick && c.odom_stamp_ns == odom_stamp {
                     answered = true;
                     let total = received.saturating_sub(odom_stamp).max(1);

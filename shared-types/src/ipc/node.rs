@@ -52,7 +52,7 @@ fn with_qos<T: Topic, P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend>(
 ) -> PubSubBuilder<P, H, Svc> {
     builder
         .history_size(T::HISTORY)
-        .subscriber_max_buffer_size(T::BUFFER)
+        .subscriber_max_buffer_size(T::MAX_BUFFER)
         .subscriber_max_borrowed_samples(topics::MAX_BORROWED)
         .max_publishers(topics::MAX_PUBLISHERS)
         .max_subscribers(topics::MAX_SUBSCRIBERS)
@@ -123,10 +123,20 @@ impl Node {
         Ok(Publisher::new(port, factory, self.announcer::<T>(&name)?))
     }
 
-    /// A subscriber of a fixed-size topic.
+    /// A subscriber of a fixed-size topic, keeping [`Topic::BUFFER`] unread messages.
     pub fn subscriber<T: FixedTopic>(&self) -> Result<Subscriber<T>, IpcError> {
+        self.subscriber_keeping::<T>(T::BUFFER)
+    }
+
+    /// A subscriber of a fixed-size topic that keeps up to `buffer` unread messages (at most
+    /// [`Topic::MAX_BUFFER`]), for one that must see every message but looks only now and then.
+    pub fn subscriber_keeping<T: FixedTopic>(
+        &self,
+        buffer: usize,
+    ) -> Result<Subscriber<T>, IpcError> {
         let (name, factory) = self.fixed_service::<T>()?;
-        let (port, wakeup) = self.subscription::<T, _, _>(&name, &factory)?;
+        let (port, wakeup) =
+            self.subscription::<T, _, _>(&name, &factory, buffer.min(T::MAX_BUFFER))?;
         Ok(Subscriber::new(port, wakeup))
     }
 
@@ -153,7 +163,7 @@ impl Node {
     /// A subscriber of a slice topic.
     pub fn slice_subscriber<T: SliceTopic>(&self) -> Result<SliceSubscriber<T>, IpcError> {
         let (name, factory) = self.slice_service::<T>()?;
-        let (port, wakeup) = self.subscription::<T, _, _>(&name, &factory)?;
+        let (port, wakeup) = self.subscription::<T, _, _>(&name, &factory, T::BUFFER)?;
         Ok(SliceSubscriber::new(port, wakeup))
     }
 
@@ -196,11 +206,12 @@ impl Node {
         &self,
         name: &str,
         factory: &PubSubFactory<P, H>,
+        buffer: usize,
     ) -> Result<(iceoryx2::port::subscriber::Subscriber<Svc, P, H>, Wakeup), IpcError> {
         let wakeup = Wakeup::new(self.listener(name)?, name);
         let port = factory
             .subscriber_builder()
-            .buffer_size(T::BUFFER)
+            .buffer_size(buffer)
             .create()
             .map_err(|e| create_err("subscriber", name, e))?;
         self.announce_join::<T>()?;

@@ -257,6 +257,41 @@ impl<K: Receive> Subscription<K> {
         })
     }
 
+    /// As [`Self::wait_with`] for periodic messages, but hands every message that came to
+    /// `each`, oldest first, where `wait_with` keeps only the newest: for an observer that
+    /// must see them all. Returns how many it handed, 0 when `deadline` passed.
+    pub fn wait_each(
+        &self,
+        waiter: &mut Waiter,
+        deadline: Instant,
+        mut each: impl FnMut(K::Item),
+    ) -> Result<usize, IpcError> {
+        let fd = self.wakeup.fd();
+        let slot = self.wakeup.poll_slot.as_ref();
+        let handed = waiter.wait(
+            fd,
+            slot,
+            None,
+            deadline,
+            || (),
+            |drain| {
+                let mut n = 0;
+                loop {
+                    let next = if drain {
+                        self.receive()?
+                    } else {
+                        self.receive_raw()?
+                    };
+                    let Some(sample) = next else { break };
+                    each(sample);
+                    n += 1;
+                }
+                Ok((n > 0).then_some(n))
+            },
+        )?;
+        Ok(handed.unwrap_or(0))
+    }
+
     /// Sleeps until a valid message arrives (returns the newest) or `timeout` passes
     /// (returns `None`, also on SIGINT/SIGTERM).
     pub fn wait(&self, timeout: Duration) -> Result<Option<K::Item>, IpcError> {
