@@ -253,9 +253,10 @@ def main():
             count=BEAMS)
         sample.assume_init().send()
         scan_pub[1].notify()
-        odom_stamp = now_ns()
-        send(odom_pub, Odometry(seq=seq, stamp_ns=odom_stamp, sim_time_ns=round(base_t * 1e9),
-                                pose=pose, twist=Twist2D(robot.v, 0.0, robot.w)))
+        odom = Odometry(seq=seq, sim_time_ns=round(base_t * 1e9), pose=pose,
+                        twist=Twist2D(robot.v, 0.0, robot.w))
+        odom.stamp_ns = odom_stamp = now_ns()
+        send(odom_pub, odom)
         # 2. commands until the one answering this odometry, or the next tick
         next_tick += period_ns
         answered = False

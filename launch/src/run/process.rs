@@ -207,3 +207,49 @@ pub(super) fn processes(
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_base_of_ones_own_gets_the_runs_map_start_rate_and_folder() {
+        let dir = std::env::temp_dir().join(format!("zeronav-args-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("mine.toml");
+        let text = "map = \"paper\"\nrate = 20.0\ntime_scale = 2.0\n\
+                    [scenario]\nstart = [3.0, 3.0, 0.5]\ngoal = [28.0, 20.0]\n\
+                    [processes.base]\ncommand = \"{launch_dir}/my-base\"\n\
+                    args = [\"--map\", \"{map}\", \"--start\", \"{start}\", \"--hz\", \"{rate}\", \
+                    \"--scale={time_scale}\", \"{unknown}\"]\nsimulated = false\n";
+        let mut lf = LaunchFile::parse(text, &file).unwrap();
+        // what the command line overrides is what the base gets
+        lf.scenario.start = [4.0, 5.0, -1.0];
+        let configs = ComponentConfigs {
+            global_planner: dir.join("gp.toml"),
+            local_planner: dir.join("lp.toml"),
+            base: dir.join("base.toml"),
+            scenario: dir.join("scenario.toml"),
+        };
+        let procs = processes(&lf, "ns1", &configs, &dir);
+        let base = procs.iter().find(|p| p.role == "base").unwrap();
+        assert_eq!(base.spec.command, format!("{}/my-base", dir.display()));
+        assert_eq!(
+            base.args,
+            [
+                "--namespace",
+                "ns1",
+                "--map",
+                "paper",
+                "--start",
+                "4,5,-1",
+                "--hz",
+                "20",
+                "--scale=2",
+                "{unknown}"
+            ]
+        );
+        assert!(base.spec.takes_start());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
