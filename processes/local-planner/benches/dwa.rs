@@ -1,8 +1,12 @@
-//! One DWA cycle at the three sizes of `local-planner bench`: the paper's Table IV, Nav2 DWB's
-//! default, and an MPPI-sized batch. Run: `cargo bench -p local-planner --bench dwa`.
+//! The local planner at the three sizes of `local-planner bench` (the paper's Table IV, Nav2
+//! DWB's default, an MPPI-sized batch): one DWA cycle at a fixed state, and the whole tick as
+//! the process runs it over the ticks recorded along the paper's dynamic scenario.
+//! Run: `cargo bench -p local-planner --bench dwa`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use local_planner::bench::{setup, Size};
+use local_planner::bench::recording::Recording;
+use local_planner::bench::{replay_planner, replay_tick, setup, Size};
+use std::time::{Duration, Instant};
 
 fn cycles(c: &mut Criterion) {
     let grid = map_server::load("paper").unwrap();
@@ -19,5 +23,32 @@ fn cycles(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, cycles);
+/// Each iteration is the next recorded tick; at the end of the recording a fresh planner
+/// starts it again (set up outside the timing).
+fn ticks(c: &mut Criterion) {
+    let grid = map_server::load("paper").unwrap();
+    let recording = Recording::paper_dynamic();
+    let mut group = c.benchmark_group("local_planner_tick");
+    for size in Size::ALL {
+        group.bench_function(size.name(), |b| {
+            b.iter_custom(|iters| {
+                let (mut planner, mut recoveries) = replay_planner(&grid, size, &recording);
+                let mut total = Duration::ZERO;
+                for n in 0..iters as usize {
+                    let i = n % recording.ticks.len();
+                    if i == 0 && n > 0 {
+                        (planner, recoveries) = replay_planner(&grid, size, &recording);
+                    }
+                    let started = Instant::now();
+                    replay_tick(&mut planner, &mut recoveries, &recording, i);
+                    total += started.elapsed();
+                }
+                total
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, cycles, ticks);
 criterion_main!(benches);

@@ -6,6 +6,7 @@
 //! - [`tracks`]: scan points the map does not explain, cut into objects and tracked from scan
 //!   to scan, each with its own velocity.
 //! - [`recovery`]: what a blocked robot tries, in order: wait, clear and replan, back up, spin.
+//! - [`tick`]: one tick as the process runs it: scan in, cycle, recoveries, command.
 //! - [`dwa`]: the window, the motion model (eq. 4), the evaluation (eq. 5, 6), the adaptive
 //!   weights (Sec. III.A), sub-target tracking (Sec. IV) and the progress checker.
 //!
@@ -30,8 +31,10 @@ pub mod config;
 pub mod dwa;
 pub mod obstacles;
 pub mod recovery;
+pub mod tick;
 pub mod tracks;
 
 pub use config::{LocalPlannerConfig, Variant};
 pub use dwa::{Decision, LocalPlanner, RobotState};
 pub use recovery::{Recoveries, RecoveryConfig, RecoveryState, RecoveryUpdate};
+pub use tick::{tick, TickInput, TickOutcome, TickScan, TickTimes};

@@ -7,7 +7,6 @@ use clap::Parser;
 use local_planner::LocalPlannerConfig;
 use shared_types::ipc::WaitStrategy;
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// The local planner: adaptive DWA fused with the global plan.
 ///
@@ -20,7 +19,7 @@ struct Args {
     #[command(subcommand)]
     command: Option<Cmd>,
     /// Namespace of the topics.
-    #[arg(long, default_value = "default")]
+    #[arg(long, default_value = "default", global = true)]
     namespace: String,
     /// TOML file with the planner's parameters (the `[local_planner]` table of a launch file).
     #[arg(long)]
@@ -33,15 +32,27 @@ struct Args {
 
 #[derive(clap::Subcommand, Debug)]
 enum Cmd {
-    /// Time DWA cycles at three sizes (Table IV; Nav2 DWB's 20 x 20 over 1.7 s; MPPI's 2000 x
-    /// 56) on the paper map's start area with a 360-beam scan synthesised from the map.
+    /// Time the local planner's tick (scan ingest, DWA cycle, recoveries) at three sizes
+    /// (Table IV; Nav2 DWB's 20 x 20 over 1.7 s; MPPI's 2000 x 56), replaying 250 ticks
+    /// recorded along the paper's dynamic scenario; the cycle and the scan ingest apart.
     Bench {
-        /// Map (the robot stands at (3.5, 3.25) heading along the paper's first path segment).
+        /// Map the recording is replayed on (the paper's; the trajectories count comes from
+        /// the robot at (3.5, 3.25) heading along the paper's first path segment).
         #[arg(long, default_value = "paper")]
         map: String,
         /// One JSON line.
         #[arg(long)]
         json: bool,
+    },
+    /// Record what a local planner receives in a running stack (the plan, and each tick's
+    /// odometry and scan) into a file the tick benchmark replays.
+    Record {
+        /// Ticks to record.
+        #[arg(long, default_value_t = 250)]
+        ticks: usize,
+        /// The file to write.
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 
@@ -52,34 +63,38 @@ fn main() {
 }
 
 fn bench(map: &str, json: bool) -> anyhow::Result<i32> {
-    use local_planner::bench::{setup, Size};
+    use local_planner::bench::{recording::Recording, replay, setup, Size};
     let grid = map_server::load(map)?;
+    let recording = Recording::paper_dynamic();
     let mut out = serde_json::Map::new();
     for size in Size::ALL {
         let (mut planner, robot) = setup(&grid, size);
         let first = planner.step(robot, 0.0);
-        let cycles = match size {
-            Size::Paper => 5000,
-            Size::Dwb => 1000,
-            Size::Mppi => 100,
+        let passes = match size {
+            Size::Paper => 8,
+            Size::Dwb => 2,
+            Size::Mppi => 1,
         };
-        let mut times: Vec<f64> = (0..cycles)
-            .map(|_| {
-                let t = Instant::now();
-                std::hint::black_box(planner.step(robot, 0.0));
-                t.elapsed().as_secs_f64() * 1e6
-            })
-            .collect();
-        times.sort_by(f64::total_cmp);
-        let q = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize];
+        let times = replay(&grid, size, &recording, passes);
+        let quantiles = |part: fn(&local_planner::TickTimes) -> f64| {
+            let mut us: Vec<f64> = times.iter().map(|t| part(t) * 1e6).collect();
+            us.sort_by(f64::total_cmp);
+            let q = |p: f64| us[((us.len() - 1) as f64 * p).round() as usize];
+            serde_json::json!({"p50_us": q(0.5), "p99_us": q(0.99)})
+        };
+        let cycle = quantiles(|t| t.cycle);
         out.insert(
             size.name().into(),
             serde_json::json!({
                 "trajectories": first.samples,
                 "steps": size.config().sizes().1,
                 "admissible": first.admissible,
-                "p50_us": q(0.5),
-                "p99_us": q(0.99),
+                "ticks": times.len(),
+                "p50_us": cycle["p50_us"],
+                "p99_us": cycle["p99_us"],
+                "cycle": cycle,
+                "tick": quantiles(|t| t.tick),
+                "scan_ingest": quantiles(|t| t.scan_ingest),
             }),
         );
     }
@@ -87,24 +102,91 @@ fn bench(map: &str, json: bool) -> anyhow::Result<i32> {
     if json {
         println!("{v}");
     } else {
+        println!(
+            "{} recorded ticks of the paper's dynamic scenario, each as the process runs it",
+            recording.ticks.len()
+        );
         for size in Size::ALL {
             let r = &v[size.name()];
+            let f = |part: &str, q: &str| r[part][q].as_f64().unwrap_or(0.0);
             println!(
-                "{:<6} {:>5} trajectories x {:>3} steps   p50 {:>9.1} us   p99 {:>9.1} us",
+                "{:<6} {:>5} trajectories x {:>3} steps   tick p50 {:>8.1} p99 {:>8.1} us   \
+                 cycle p50 {:>8.1} p99 {:>8.1} us   scan ingest p50 {:>6.1} p99 {:>6.1} us",
                 size.name(),
                 r["trajectories"],
                 r["steps"],
-                r["p50_us"].as_f64().unwrap_or(0.0),
-                r["p99_us"].as_f64().unwrap_or(0.0)
+                f("tick", "p50_us"),
+                f("tick", "p99_us"),
+                f("cycle", "p50_us"),
+                f("cycle", "p99_us"),
+                f("scan_ingest", "p50_us"),
+                f("scan_ingest", "p99_us"),
             );
         }
     }
     Ok(0)
 }
 
+fn record(namespace: &str, ticks: usize, out: &std::path::Path) -> anyhow::Result<i32> {
+    use local_planner::bench::recording::{RecordedTick, Recording};
+    use local_planner::RobotState;
+    use shared_types::geometry::ScanGeometry;
+    use shared_types::ipc::Node;
+    use shared_types::topics::{OdomTopic, PlanTopic, ScanTopic};
+    use std::time::Duration;
+    let node = Node::new(namespace, "local-planner-record")?;
+    let odom = node.subscriber::<OdomTopic>()?;
+    let scan = node.slice_subscriber::<ScanTopic>()?;
+    let plan = node.slice_subscriber::<PlanTopic>()?;
+    scan.never_notify();
+    plan.never_notify();
+    let mut rec = Recording::default();
+    while rec.ticks.len() < ticks && !Node::termination_requested() {
+        if let Some(p) = plan.latest()? {
+            if rec.ticks.is_empty() {
+                rec.plan = p.payload().iter().map(|q| (q.x, q.y)).collect();
+            }
+        }
+        let Some(o) = odom.wait(Duration::from_secs(5))? else {
+            anyhow::bail!("no odometry on zeronav/{namespace}/odom for 5 s");
+        };
+        // the base publishes a tick's scan just before its odometry
+        let Some(s) = scan.latest()?.filter(|s| s.user_header().seq == o.seq) else {
+            continue;
+        };
+        if rec.plan.is_empty() {
+            continue;
+        }
+        let p = o.pose;
+        rec.ticks.push(RecordedTick {
+            now: o.sim_time_ns as f64 * 1e-9,
+            robot: RobotState {
+                x: p.x,
+                y: p.y,
+                yaw: p.yaw,
+                v: o.twist.v_x,
+                vy: o.twist.v_y,
+                w: o.twist.w,
+            },
+            geometry: ScanGeometry::from_header(s.user_header()),
+            ranges: s.payload().to_vec(),
+        });
+    }
+    std::fs::write(out, rec.encode()).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
+    eprintln!(
+        "recorded {} ticks and a plan of {} points into {}",
+        rec.ticks.len(),
+        rec.plan.len(),
+        out.display()
+    );
+    Ok(0)
+}
+
 fn run(args: Args) -> anyhow::Result<i32> {
-    if let Some(Cmd::Bench { map, json }) = &args.command {
-        return bench(map, *json);
+    match &args.command {
+        Some(Cmd::Bench { map, json }) => return bench(map, *json),
+        Some(Cmd::Record { ticks, out }) => return record(&args.namespace, *ticks, out),
+        None => {}
     }
     let config = match &args.config {
         Some(p) => shared_types::config::load(p)?,

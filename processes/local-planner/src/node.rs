@@ -2,12 +2,16 @@
 //! command carrying the odometry's seq and stamp.
 
 use anyhow::Context;
-use local_planner::{LocalPlanner, LocalPlannerConfig, Recoveries, RobotState};
+use local_planner::{
+    tick, LocalPlanner, LocalPlannerConfig, Recoveries, RobotState, TickInput, TickOutcome,
+    TickScan,
+};
 use map_server::OccupancyGrid;
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
 use shared_types::geometry::ScanGeometry;
 use shared_types::ipc::{Node, SlicePublisher, WaitStrategy, Waiter};
+use shared_types::ipc::{SliceSubscriber, Subscriber};
 use shared_types::messages::*;
 use shared_types::topics::*;
 use std::time::{Duration, Instant};
@@ -70,6 +74,21 @@ fn publish_obstacles(
         }
     })?;
     Ok(())
+}
+
+/// Reports what each subscription refused since the last look.
+fn check_rejections(
+    rejections: &mut RejectionReport,
+    status: &shared_types::ipc::Publisher<StatusTopic>,
+    map: &SliceSubscriber<MapTopic>,
+    plan: &SliceSubscriber<PlanTopic>,
+    scan: &SliceSubscriber<ScanTopic>,
+    odom: &Subscriber<OdomTopic>,
+) {
+    rejections.check("map", map, status);
+    rejections.check("plan", plan, status);
+    rejections.check("scan", scan, status);
+    rejections.check("odom", odom, status);
 }
 
 /// Runs until SIGINT/SIGTERM.
@@ -151,30 +170,34 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             plans_received += 1;
             last_state = PlannerState::Idle;
         }
-        if let Some(s) = scan_sub.latest()? {
-            let h = *s.user_header();
-            planner.set_scan(
-                &ScanGeometry::from_header(&h),
-                s.payload(),
-                // the scan of a tick is taken with its odometry: the base's clock, which the
-                // obstacle velocity estimate needs (the wall clock runs faster when time-scaled)
-                odom_sample
-                    .as_ref()
-                    .map_or(last_sim_s, |o| o.sim_time_ns as f64 * 1e-9),
-            );
-            scan_stamp = Some(h.stamp_ns);
-            scan_seq = Some(h.seq);
-        }
-        rejections.check("map", &map_sub, &status_pub);
-        rejections.check("plan", &plan_sub, &status_pub);
-        rejections.check("scan", &scan_sub, &status_pub);
-        rejections.check("odom", &odom_sub, &status_pub);
+        let scan = scan_sub.latest()?;
         let Some(odom) = odom_sample else {
+            // no tick: the scan is kept for when the odometry comes
+            if let Some(s) = &scan {
+                let h = *s.user_header();
+                planner.set_scan(&ScanGeometry::from_header(&h), s.payload(), last_sim_s);
+                scan_stamp = Some(h.stamp_ns);
+                scan_seq = Some(h.seq);
+            }
+            check_rejections(
+                &mut rejections,
+                &status_pub,
+                &map_sub,
+                &plan_sub,
+                &scan_sub,
+                &odom_sub,
+            );
             continue;
         };
         let o = *odom;
         drop(odom);
         last_sim_s = o.sim_time_ns as f64 * 1e-9;
+        let header = scan.as_ref().map(|s| *s.user_header());
+        let geometry = header.as_ref().map(ScanGeometry::from_header);
+        if let Some(h) = &header {
+            scan_stamp = Some(h.stamp_ns);
+            scan_seq = Some(h.seq);
+        }
         let stale = received.saturating_sub(o.stamp_ns) > stale_ns
             || scan_stamp.is_none_or(|s| o.stamp_ns.saturating_sub(s) > stale_ns);
         let robot = RobotState {
@@ -185,15 +208,25 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             vy: o.twist.v_y,
             w: o.twist.w,
         };
-        let decision = planner.step(robot, last_sim_s);
-        let recovery = recoveries.update(&planner, &decision, robot, last_sim_s, plans_received);
-        let (twist, state) = if stale {
-            (Twist2D::ZERO, PlannerState::Stale)
-        } else if let Some(twist) = recovery.twist {
-            (twist, PlannerState::Blocked)
-        } else {
-            (decision.twist, decision.state)
+        // the scan of a tick is taken with its odometry: the base's clock, which the obstacle
+        // velocity estimate needs (the wall clock runs faster when time-scaled)
+        let input = TickInput {
+            robot,
+            now: last_sim_s,
+            scan: scan.as_ref().zip(geometry.as_ref()).map(|(s, g)| TickScan {
+                geometry: g,
+                ranges: s.payload(),
+            }),
+            stale,
+            plans: plans_received,
         };
+        let TickOutcome {
+            decision,
+            recovery,
+            twist,
+            state,
+        } = tick(&mut planner, &mut recoveries, input, None);
+        drop(scan);
         cmd_pub.send(CmdVel {
             twist,
             odom_seq: o.seq,
@@ -205,6 +238,14 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             sub_target: decision.sub_target as u32,
         })?;
         // off the loop's critical path: after the command
+        check_rejections(
+            &mut rejections,
+            &status_pub,
+            &map_sub,
+            &plan_sub,
+            &scan_sub,
+            &odom_sub,
+        );
         let tracked = planner.tracks().len();
         if let Some(seq) = scan_seq.filter(|_| obstacles_due(obstacles_sent, tracked, last_sim_s)) {
             publish_obstacles(&obstacles_pub, &planner, seq, o.sim_time_ns)?;

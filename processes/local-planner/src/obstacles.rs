@@ -188,6 +188,34 @@ impl DistanceField {
         best * info.resolution
     }
 
+    /// Whether (x, y) is within `d` \[m\] of an obstacle, of unknown space or of the map's edge:
+    /// `clearance(x, y) <= d` for any `d` up to the exact range, at the cost of the cells
+    /// within `d` only.
+    pub fn is_within(&self, x: f64, y: f64, d: f64) -> bool {
+        let info = &self.info;
+        let (gx, gy) = info.world_to_grid(x, y);
+        let inv = 1.0 / info.resolution;
+        let (px, py, dc) = (gx * inv, gy * inv, d * inv);
+        let (c, r) = (floor_i64(px), floor_i64(py));
+        let (w, h) = (info.width as i64, info.height as i64);
+        if c < 0 || r < 0 || c >= w || r >= h {
+            return true;
+        }
+        if px.min(py).min(w as f64 - px).min(h as f64 - py) <= dc {
+            return true;
+        }
+        let square2 = |cc: i64, rr: i64| {
+            let dx = (cc as f64 - px).max(0.0).max(px - (cc as f64 + 1.0));
+            let dy = (rr as f64 - py).max(0.0).max(py - (rr as f64 + 1.0));
+            dx * dx + dy * dy
+        };
+        let (c0, c1) = (floor_i64(px - dc).max(0), floor_i64(px + dc).min(w - 1));
+        let (r0, r1) = (floor_i64(py - dc).max(0), floor_i64(py + dc).min(h - 1));
+        (r0..=r1).any(|rr| {
+            (c0..=c1).any(|cc| self.obstacle[(rr * w + cc) as usize] && square2(cc, rr) <= dc * dc)
+        })
+    }
+
     /// Clearances up to this are computed exactly \[m\] (default: 1 m).
     pub fn set_exact_within(&mut self, metres: f64) {
         self.exact_within = metres;
@@ -213,16 +241,40 @@ impl ScanObstacles {
     /// once the buffers have grown.
     pub fn update(&mut self, geometry: &ScanGeometry, ranges: &[f32], reach: f64, bucket: f64) {
         let mut points = std::mem::take(&mut self.incoming);
-        points.clear();
-        for (i, &r) in ranges.iter().enumerate() {
-            let r = r as f64;
-            if geometry.is_return(r) && r <= reach * 1.5 {
-                points.push(geometry.point(i, r));
-            }
-        }
+        Self::returns(geometry, ranges, reach, bucket, &mut points);
         let pose = geometry.pose;
         self.set_points((pose.x, pose.y), &points, reach, bucket);
         self.incoming = points;
+    }
+
+    /// The returns of `ranges` in the map frame, in beam order, that [`Self::update`] with
+    /// `reach` and `bucket` would keep, into `out` (cleared first).
+    pub fn returns(
+        geometry: &ScanGeometry,
+        ranges: &[f32],
+        reach: f64,
+        bucket: f64,
+        out: &mut Vec<(f64, f64)>,
+    ) {
+        out.clear();
+        // the square `set_points` buckets: `side` buckets from `centre - reach`
+        let side = ((2.0 * reach / bucket).ceil()).max(1.0);
+        let origin = (geometry.pose.x - reach, geometry.pose.y - reach);
+        // floor((v - o) / bucket) in 0..side, without the floor
+        let inside = |v: f64, o: f64| {
+            let b = (v - o) / bucket;
+            (0.0..side).contains(&b)
+        };
+        let (x, y) = (geometry.pose.x, geometry.pose.y);
+        for (&r, (c, s)) in ranges.iter().zip(geometry.directions()) {
+            let r = r as f64;
+            if geometry.is_return(r) && r <= reach * 1.5 {
+                let p = (x + r * c, y + r * s);
+                if inside(p.0, origin.0) && inside(p.1, origin.1) {
+                    out.push(p);
+                }
+            }
+        }
     }
 
     /// Replaces the points with `points` (map frame), bucketed around `centre`; points beyond
@@ -390,6 +442,33 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn within_a_distance_is_the_clearance_compared_without_the_search() {
+        let occupied: Vec<(usize, usize)> =
+            (0..40).map(|i| ((i * 7) % 23, (i * 11) % 17)).collect();
+        let g = grid(23, 17, &occupied);
+        let field = DistanceField::new(&g, 65);
+        let mut near = 0;
+        for i in 0..20_000 {
+            // beyond the map's sides too
+            let x = -0.5 + (i as f64 * 0.618_034) % 12.5;
+            let y = -0.5 + (i as f64 * 0.414_214) % 9.5;
+            for d in [0.05, 0.1, 0.3, 0.6] {
+                let c = field.clearance(x, y);
+                if (c - d).abs() < 1e-9 {
+                    continue;
+                }
+                assert_eq!(
+                    field.is_within(x, y, d),
+                    c <= d,
+                    "({x}, {y}) d {d}: clearance {c}"
+                );
+                near += usize::from(c <= d);
+            }
+        }
+        assert!(near > 10_000, "the points must test both answers: {near}");
     }
 
     #[test]

@@ -86,8 +86,8 @@ pub struct LocalPlanner {
     /// Scan points the map does not explain (something not on the map), as tracked objects
     /// that may move.
     tracker: Tracker,
-    /// Scratch: this scan's points the map explains, and those it does not.
-    split: (Vec<Point>, Vec<Point>),
+    /// Scratch: this scan's points the map explains, those it does not, and all of them.
+    split: (Vec<Point>, Vec<Point>, Vec<Point>),
     path: Vec<Point>,
     sub_target: usize,
     progress: ProgressChecker,
@@ -105,7 +105,7 @@ impl LocalPlanner {
             field: None,
             scan: ScanObstacles::default(),
             tracker: Tracker::default(),
-            split: (Vec::new(), Vec::new()),
+            split: (Vec::new(), Vec::new(), Vec::new()),
             path: Vec::new(),
             sub_target: 0,
             progress: ProgressChecker::default(),
@@ -166,15 +166,15 @@ impl LocalPlanner {
         // close within the obstacle horizon
         let unmapped_reach = reach + (c.max_v + MAX_OBSTACLE_SPEED) * c.obstacle_horizon;
         let bucket = (c.dist_cap / 2.0).max(0.25);
-        self.scan.update(geometry, ranges, unmapped_reach, bucket);
-        let (mut mapped, mut unmapped) = std::mem::take(&mut self.split);
+        let (mut mapped, mut unmapped, mut returns) = std::mem::take(&mut self.split);
+        ScanObstacles::returns(geometry, ranges, unmapped_reach, bucket, &mut returns);
         mapped.clear();
         unmapped.clear();
-        for &p in self.scan.points() {
+        for &p in &returns {
             let explained = self
                 .field
                 .as_ref()
-                .is_some_and(|f| f.clearance(p.0, p.1) <= UNMAPPED_CLEARANCE);
+                .is_some_and(|f| f.is_within(p.0, p.1, UNMAPPED_CLEARANCE));
             if explained || self.field.is_none() {
                 mapped.push(p);
             } else {
@@ -184,7 +184,7 @@ impl LocalPlanner {
         let robot = (geometry.pose.x, geometry.pose.y);
         self.scan.set_points(robot, &mapped, reach, bucket);
         self.tracker.update(robot, &unmapped, stamp_s);
-        self.split = (mapped, unmapped);
+        self.split = (mapped, unmapped, returns);
     }
 
     /// How far the robot is from the goal along the path (0 without one) \[m\]: the length

@@ -1,11 +1,18 @@
-//! The DWA workloads `local-planner bench` and the criterion benchmarks time: the paper's
-//! Table IV sampling, Nav2 DWB's default size, and an MPPI-sized batch, each on the paper map's
-//! start area with a 360-beam scan synthesised from the map.
+//! The workloads `local-planner bench` and the criterion benchmarks time, at three sizes (the
+//! paper's Table IV sampling, Nav2 DWB's default size, an MPPI-sized batch): the whole tick as
+//! the process runs it, replayed over ticks recorded along the paper's dynamic scenario
+//! ([`recording`]), with its scan ingest and its DWA cycle timed apart; and one cycle on the
+//! paper map's start area with a 360-beam scan synthesised from the map.
+
+pub mod recording;
 
 use crate::config::LocalPlannerConfig;
 use crate::dwa::{LocalPlanner, RobotState};
 use crate::obstacles::DistanceField;
+use crate::recovery::Recoveries;
+use crate::tick::{tick, TickInput, TickScan, TickTimes};
 use map_server::OccupancyGrid;
+use recording::Recording;
 use shared_types::geometry::ScanGeometry;
 
 /// A workload size.
@@ -102,4 +109,60 @@ pub fn setup(grid: &OccupancyGrid, size: Size) -> (LocalPlanner, RobotState) {
     };
     planner.set_scan(&geometry, &ranges, 0.0);
     (planner, robot)
+}
+
+/// A planner of `size` on `grid`, following `recording`'s plan, as a process has it when the
+/// recorded ticks begin.
+pub fn replay_planner(
+    grid: &OccupancyGrid,
+    size: Size,
+    recording: &Recording,
+) -> (LocalPlanner, Recoveries) {
+    let config = size.config();
+    let recoveries = Recoveries::new(config.recovery.clone());
+    let mut planner = LocalPlanner::new(config).expect("bench configurations are valid");
+    planner.set_map(grid);
+    planner.set_path(&recording.plan);
+    (planner, recoveries)
+}
+
+/// Runs recorded tick `i` on `planner` as the process would, timing its parts.
+pub fn replay_tick(
+    planner: &mut LocalPlanner,
+    recoveries: &mut Recoveries,
+    recording: &Recording,
+    i: usize,
+) -> TickTimes {
+    let t = &recording.ticks[i];
+    let input = TickInput {
+        robot: t.robot,
+        now: t.now,
+        scan: Some(TickScan {
+            geometry: &t.geometry,
+            ranges: &t.ranges,
+        }),
+        stale: false,
+        plans: 1,
+    };
+    let mut times = TickTimes::default();
+    std::hint::black_box(tick(planner, recoveries, input, Some(&mut times)));
+    times
+}
+
+/// Every tick of `recording`, `passes` times over (each pass from a fresh planner), with
+/// `size`'s configuration on `grid`: where each tick's time went.
+pub fn replay(
+    grid: &OccupancyGrid,
+    size: Size,
+    recording: &Recording,
+    passes: usize,
+) -> Vec<TickTimes> {
+    let mut times = Vec::with_capacity(passes * recording.ticks.len());
+    for _ in 0..passes {
+        let (mut planner, mut recoveries) = replay_planner(grid, size, recording);
+        for i in 0..recording.ticks.len() {
+            times.push(replay_tick(&mut planner, &mut recoveries, recording, i));
+        }
+    }
+    times
 }
