@@ -58,17 +58,6 @@ impl ScanGeometry {
         range.is_finite() && range >= self.range_min && range < self.range_max
     }
 
-    /// The unit direction `(cos, sin)` of each beam in turn, in the map frame: beam `i`'s
-    /// [`Self::beam_angle`], by rotating beam 0's by the increment (one `sin_cos` a scan, not
-    /// one a beam; the rounding it adds stays below 1e-12 over 65,536 beams).
-    pub fn directions(&self) -> impl Iterator<Item = (f64, f64)> {
-        let (s0, c0) = self.beam_angle(0).sin_cos();
-        let (si, ci) = self.angle_increment.sin_cos();
-        std::iter::successors(Some((c0, s0)), move |&(c, s)| {
-            Some((c * ci - s * si, s * ci + c * si))
-        })
-    }
-
     /// The point beam `i` hit at `range`, in the map frame \[m\].
     #[inline]
     pub fn point(&self, i: usize, range: f64) -> (f64, f64) {
@@ -80,24 +69,6 @@ impl ScanGeometry {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn beam_directions_by_rotation_are_the_beam_angles() {
-        let g = ScanGeometry {
-            pose: crate::messages::Pose2D::new(1.0, 2.0, 2.9),
-            angle_min: -1.0,
-            angle_increment: std::f64::consts::TAU / 65_536.0,
-            range_min: 0.05,
-            range_max: 30.0,
-        };
-        for (i, (c, s)) in g.directions().take(65_536).enumerate() {
-            let (s_i, c_i) = g.beam_angle(i).sin_cos();
-            assert!(
-                (c - c_i).abs() < 1e-12 && (s - s_i).abs() < 1e-12,
-                "beam {i}"
-            );
-        }
-    }
 
     #[test]
     fn angle_diff_wraps_into_minus_pi_to_pi() {

@@ -265,11 +265,10 @@ impl ScanObstacles {
             let b = (v - o) / bucket;
             (0.0..side).contains(&b)
         };
-        let (x, y) = (geometry.pose.x, geometry.pose.y);
-        for (&r, (c, s)) in ranges.iter().zip(geometry.directions()) {
+        for (i, &r) in ranges.iter().enumerate() {
             let r = r as f64;
             if geometry.is_return(r) && r <= reach * 1.5 {
-                let p = (x + r * c, y + r * s);
+                let p = geometry.point(i, r);
                 if inside(p.0, origin.0) && inside(p.1, origin.1) {
                     out.push(p);
                 }
