@@ -103,3 +103,35 @@ fn the_latency_benchmark_reports_every_case_and_the_machine() {
         assert!(table.contains(line), "{line:?} missing from\n{table}");
     }
 }
+
+#[test]
+fn the_local_planner_bench_reports_tick_cycle_and_scan_ingest_at_each_size() {
+    let (code, out, err) = run(
+        "local-planner",
+        &["bench", "--json"],
+        Duration::from_secs(300),
+    );
+    assert_eq!(code, 0, "local-planner bench failed: {err}");
+    let v: Value = serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("{e}: {out}"));
+    for size in ["paper", "dwb", "mppi"] {
+        let s = &v[size];
+        for part in ["tick", "cycle", "scan_ingest"] {
+            ordered(&s[part], &format!("{size}.{part}"), &["p50_us", "p99_us"]);
+        }
+        // the fields scripts read stay the cycle's
+        assert_eq!(s["p50_us"], s["cycle"]["p50_us"], "{s}");
+        assert_eq!(s["p99_us"], s["cycle"]["p99_us"], "{s}");
+        // a tick is its scan ingest and its cycle, and more
+        let p50 = |part: &str| s[part]["p50_us"].as_f64().unwrap();
+        assert!(
+            p50("tick") >= p50("cycle") && p50("tick") >= p50("scan_ingest"),
+            "{s}"
+        );
+        assert!(s["ticks"].as_u64().unwrap() >= 250, "{s}");
+        assert!(s["trajectories"].as_u64().unwrap() > 0, "{s}");
+    }
+    let trajectories = |size: &str| v[size]["trajectories"].as_u64().unwrap();
+    assert!(
+        trajectories("paper") < trajectories("dwb") && trajectories("dwb") < trajectories("mppi")
+    );
+}

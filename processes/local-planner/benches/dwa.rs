@@ -6,7 +6,8 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use local_planner::bench::recording::Recording;
 use local_planner::bench::{replay_planner, replay_tick, setup, Size};
-use std::time::{Duration, Instant};
+use local_planner::TickTimes;
+use std::time::Duration;
 
 fn cycles(c: &mut Criterion) {
     let grid = map_server::load("paper").unwrap();
@@ -23,29 +24,38 @@ fn cycles(c: &mut Criterion) {
     group.finish();
 }
 
+/// One part of a tick's time \[s\].
+type TickPart = fn(&TickTimes) -> f64;
+
 /// Each iteration is the next recorded tick; at the end of the recording a fresh planner
-/// starts it again (set up outside the timing).
+/// starts it again (set up outside the timing). `{size}` times the whole tick, `{size}_cycle`
+/// and `{size}_scan_ingest` its parts within the same ticks.
 fn ticks(c: &mut Criterion) {
     let grid = map_server::load("paper").unwrap();
     let recording = Recording::paper_dynamic();
     let mut group = c.benchmark_group("local_planner_tick");
+    let parts: [(&str, TickPart); 3] = [
+        ("", |t| t.tick),
+        ("_cycle", |t| t.cycle),
+        ("_scan_ingest", |t| t.scan_ingest),
+    ];
     for size in Size::ALL {
-        group.bench_function(size.name(), |b| {
-            b.iter_custom(|iters| {
-                let (mut planner, mut recoveries) = replay_planner(&grid, size, &recording);
-                let mut total = Duration::ZERO;
-                for n in 0..iters as usize {
-                    let i = n % recording.ticks.len();
-                    if i == 0 && n > 0 {
-                        (planner, recoveries) = replay_planner(&grid, size, &recording);
+        for (suffix, part) in parts {
+            group.bench_function(format!("{}{suffix}", size.name()), |b| {
+                b.iter_custom(|iters| {
+                    let (mut planner, mut recoveries) = replay_planner(&grid, size, &recording);
+                    let mut total = 0.0;
+                    for n in 0..iters as usize {
+                        let i = n % recording.ticks.len();
+                        if i == 0 && n > 0 {
+                            (planner, recoveries) = replay_planner(&grid, size, &recording);
+                        }
+                        total += part(&replay_tick(&mut planner, &mut recoveries, &recording, i));
                     }
-                    let started = Instant::now();
-                    replay_tick(&mut planner, &mut recoveries, &recording, i);
-                    total += started.elapsed();
-                }
-                total
-            })
-        });
+                    Duration::from_secs_f64(total)
+                })
+            });
+        }
     }
     group.finish();
 }
