@@ -20,3 +20,5 @@ mod waiting;
 mod examples;
 // Obstacles left on the way: driven around, planned around, forgotten, or blocked with a reason.
 mod parked;
+// `launch experiment sweep`: the paper's claims over every shipped map.
+mod sweep;

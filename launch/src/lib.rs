@@ -3,6 +3,7 @@
 //! - [`launch_file`]: what a launch file says (processes, map, scenario, clock, parameters).
 //! - [`run`]: `launch run`: start, supervise, stop, report.
 //! - [`experiment`]: `launch experiment paper`, the paper's tables through the real processes.
+//! - [`sweep`]: `launch experiment sweep`, the paper's claims over many maps, with intervals.
 //! - [`bench`]: `launch bench latency`, the control loop's round trip side by side.
 //! - [`host`]: what the machine itself does to a thread (stalls, timer lateness).
 //! - [`sched`]: CPUs and real-time priorities for the processes.
@@ -26,4 +27,5 @@ pub mod run;
 pub mod sched;
 pub mod stats;
 pub mod svg;
+pub mod sweep;
 pub mod trials;

@@ -102,7 +102,7 @@ enum Cmd {
     /// turn, and on each map random start/goal pairs, with and without a box parked on each
     /// path; it prints the reached rate of each set and how every other run ended.
     Experiment {
-        /// Which experiment: `paper` or `robustness`.
+        /// Which experiment: `paper`, `robustness` or `sweep`.
         which: String,
         /// Where results.json and the SVGs go.
         #[arg(long, default_value = "out/experiment")]
@@ -110,15 +110,20 @@ enum Cmd {
         /// The folder with paper.toml and paper-dynamic.toml.
         #[arg(long, default_value = "launch")]
         launch_dir: PathBuf,
-        /// robustness: the ROS maps to draw pairs on.
-        #[arg(long, num_args = 1.., default_values = ["tests/data/ros-maps/depot/depot.yaml", "tests/data/ros-maps/tb3_sandbox/tb3_sandbox.yaml"])]
+        /// robustness: the ROS maps to draw pairs on (default: depot and tb3_sandbox);
+        /// sweep: MovingAI .map files (their .map.scen beside them) and ROS .yaml maps
+        /// (default: every map under tests/data).
+        #[arg(long, num_args = 1..)]
         maps: Vec<PathBuf>,
-        /// robustness: start/goal pairs per map.
+        /// robustness and sweep: start/goal pairs (problems) per map.
         #[arg(long, default_value_t = 20)]
         pairs: usize,
-        /// robustness: the seed the pairs are drawn with.
+        /// robustness and sweep: the seed the pairs are drawn with.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// sweep: 3 problems per map, for a check that it runs.
+        #[arg(long)]
+        quick: bool,
     },
 }
 
@@ -181,15 +186,37 @@ fn run(args: Args) -> anyhow::Result<i32> {
             maps,
             pairs,
             seed,
+            quick,
         } => {
             match which.as_str() {
                 "paper" => print!("{}", launch::experiment::paper(&launch_dir, &out)?),
                 "robustness" => {
+                    let maps = if maps.is_empty() {
+                        ["depot/depot.yaml", "tb3_sandbox/tb3_sandbox.yaml"]
+                            .map(|m| PathBuf::from("tests/data/ros-maps").join(m))
+                            .to_vec()
+                    } else {
+                        maps
+                    };
                     let sets =
                         launch::experiment::robustness(&launch_dir, &maps, pairs, seed, &out)?;
                     print!("{}", launch::experiment::robustness_table(&sets));
                 }
-                _ => bail!("unknown experiment {which:?}; the experiments are: paper, robustness"),
+                "sweep" => {
+                    let maps = if maps.is_empty() {
+                        launch::sweep::default_maps(std::path::Path::new("tests/data"))?
+                    } else {
+                        maps
+                    };
+                    let pairs = if quick { 3 } else { pairs };
+                    let started = std::time::Instant::now();
+                    let opts = launch::sweep::SweepOptions { maps, pairs, seed };
+                    print!("{}", launch::sweep::sweep(&launch_dir, &opts, &out)?);
+                    println!("  ({:.1} s)", started.elapsed().as_secs_f64());
+                }
+                _ => bail!(
+                    "unknown experiment {which:?}; the experiments are: paper, robustness, sweep"
+                ),
             }
             Ok(0)
         }

@@ -120,6 +120,9 @@ pub fn global_path(
     Some(plan.path)
 }
 
+/// Random points tried for one free start or goal before a map counts as having no room.
+const FREE_POINT_TRIES: usize = 100_000;
+
 /// `n` random start/goal pairs on `grid`: both at least `clear.endpoint` from obstacles, at
 /// least `min_distance` apart, the goal reachable by `lf`'s global planner; any start yaw.
 pub fn random_pairs(
@@ -137,19 +140,21 @@ pub fn random_pairs(
         info.height as f64 * info.resolution,
     );
     let mut rng = SplitMix64::new(seed);
-    let free_point = |rng: &mut SplitMix64| loop {
-        let (gx, gy) = (rng.uniform(0.0, w), rng.uniform(0.0, h));
-        let (x, y) = info.grid_to_world(gx, gy);
-        if field.clearance(x, y) >= clear.endpoint {
-            return [x, y];
-        }
+    // a map with (almost) no room for the robot gives no pairs rather than no answer
+    let free_point = |rng: &mut SplitMix64| {
+        (0..FREE_POINT_TRIES).find_map(|_| {
+            let (gx, gy) = (rng.uniform(0.0, w), rng.uniform(0.0, h));
+            let (x, y) = info.grid_to_world(gx, gy);
+            (field.clearance(x, y) >= clear.endpoint).then_some([x, y])
+        })
     };
     let mut out = Vec::new();
     let mut attempts = 0;
     while out.len() < n && attempts < 100 * n.max(1) {
         attempts += 1;
-        let s = free_point(&mut rng);
-        let g = free_point(&mut rng);
+        let (Some(s), Some(g)) = (free_point(&mut rng), free_point(&mut rng)) else {
+            break;
+        };
         let yaw = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
         if (s[0] - g[0]).hypot(s[1] - g[1]) < min_distance || global_path(lf, grid, s, g).is_none()
         {

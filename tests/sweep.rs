@@ -1,0 +1,103 @@
+//! `launch experiment sweep --quick` runs on every shipped map and writes a sweep.json whose
+//! every number is finite, with a verdict for each claim, pooled and per map.
+
+use serde_json::Value;
+use std::time::Duration;
+use zeronav::{out_dir, root, run};
+
+/// Every number in `v` is finite (JSON has no NaN, but a writer could put null where a number
+/// was NaN: those are counted, and only allowed where a map had no problems).
+fn numbers(v: &Value, path: &str, nulls: &mut Vec<String>) {
+    match v {
+        Value::Number(n) => assert!(n.as_f64().is_some_and(f64::is_finite), "{path}: {n}"),
+        Value::Null => nulls.push(path.to_string()),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, x)| numbers(x, &format!("{path}[{i}]"), nulls)),
+        Value::Object(o) => o
+            .iter()
+            .for_each(|(k, x)| numbers(x, &format!("{path}.{k}"), nulls)),
+        _ => {}
+    }
+}
+
+#[test]
+fn the_quick_sweep_covers_every_map_with_finite_figures_and_a_verdict_per_claim() {
+    let out = out_dir("sweep");
+    let launch_dir = root().join("launch");
+    let (code, stdout, stderr) = run(
+        "launch",
+        &[
+            "experiment",
+            "sweep",
+            "--quick",
+            "--out",
+            out.to_str().unwrap(),
+            "--launch-dir",
+            launch_dir.to_str().unwrap(),
+        ],
+        Duration::from_secs(120),
+    );
+    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    let maps = v["maps"].as_array().unwrap();
+    // the MovingAI maps with a scenario file and the four ROS maps of obstacles
+    assert_eq!(maps.len(), 14, "{maps:?}");
+    let mut nulls = Vec::new();
+    numbers(&v, "sweep", &mut nulls);
+    for m in maps {
+        let n = m["problems"].as_u64().unwrap();
+        assert!(n <= 3, "{m}");
+        if n > 0 {
+            for r in v["ratios"].as_array().unwrap() {
+                let d = &m["ratios"][r["key"].as_str().unwrap()];
+                let shares = &d["shares"];
+                let total: f64 = ["better", "equal", "worse"]
+                    .iter()
+                    .map(|k| shares[k].as_f64().unwrap())
+                    .sum();
+                assert!((total - 1.0).abs() < 1e-9, "{d}");
+                if d["ratios"].as_u64().unwrap() > 0 {
+                    let (lo, med, hi) = (
+                        d["ci95"][0].as_f64().unwrap(),
+                        d["median"].as_f64().unwrap(),
+                        d["ci95"][1].as_f64().unwrap(),
+                    );
+                    assert!(lo <= med && med <= hi, "{d}");
+                }
+            }
+        }
+    }
+    // nulls only where there was nothing to measure
+    for path in &nulls {
+        let empty = maps
+            .iter()
+            .enumerate()
+            .any(|(i, m)| path.starts_with(&format!("sweep.maps[{i}]")) && m["problems"] == 0);
+        assert!(
+            empty
+                || path.ends_with("median")
+                || path.ends_with("q1")
+                || path.ends_with("q3")
+                || path.ends_with("ci95"),
+            "null at {path}"
+        );
+    }
+    assert!(
+        v["pooled"]["problems"].as_u64().unwrap() >= 30,
+        "{}",
+        v["pooled"]
+    );
+    let claims = v["claims"].as_array().unwrap();
+    assert_eq!(claims.len(), 5);
+    for c in claims {
+        let verdict = c["verdict"].as_str().unwrap();
+        assert!(
+            ["holds", "does not hold", "inconclusive"].contains(&verdict),
+            "{c}"
+        );
+        assert!(stdout.contains(c["claim"].as_str().unwrap()), "{stdout}");
+    }
+}
