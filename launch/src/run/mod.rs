@@ -186,7 +186,11 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
     for p in procs.iter_mut().rev() {
         p.stop(Duration::from_secs(3));
     }
-    let sup = result?;
+    let mut sup = result?;
+    // with the processes gone the machine has room for the observer's idle thread to end
+    if let Some(o) = sup.observer.take() {
+        o.stop()?;
+    }
     let finished = report::Finished {
         lf: &lf,
         namespace: &namespace,

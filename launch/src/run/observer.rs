@@ -80,7 +80,14 @@ impl CommandObserver {
         self.arrivals.try_iter()
     }
 
-    /// Stops the thread; its error, if it failed.
+    /// Asks the thread to stop, without waiting for it: at SCHED_IDLE it may not run for a
+    /// long while on a busy machine, and the launcher must not wait with it.
+    pub fn request_stop(&self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+
+    /// Stops the thread and waits for it (when the run's processes are gone and the machine
+    /// has room); its error, if it failed.
     pub fn stop(mut self) -> anyhow::Result<()> {
         self.stop.store(true, Ordering::Relaxed);
         match self.thread.take().map(JoinHandle::join) {

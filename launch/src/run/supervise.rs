@@ -65,6 +65,8 @@ pub(super) struct Supervised {
     pub(super) reported: LoopLatency,
     /// The loop's latency from the launcher's own observation of `cmd_vel`, when it observed.
     pub(super) observed: Option<LoopLatency>,
+    /// The observer's thread, asked to stop; joined once the run's processes are stopped.
+    pub(super) observer: Option<CommandObserver>,
     pub(super) trajectory: Vec<(f64, f64, f64)>,
     pub(super) obstacle_tracks: Vec<Vec<(f64, f64)>>,
     pub(super) plan: Option<Vec<(f64, f64)>>,
@@ -129,6 +131,7 @@ pub(super) fn supervise(
         odometry: OdometryTrack::default(),
         reported: LoopLatency::new(LatencySource::Base),
         observed: None,
+        observer: None,
         trajectory: Vec::new(),
         obstacle_tracks: Vec::new(),
         plan: None,
@@ -187,7 +190,8 @@ pub(super) fn supervise(
     odom_sub.never_notify();
     receipt_sub.never_notify();
     // Until the base shows it reports receipts, the launcher observes the commands itself.
-    let mut observer = Some(CommandObserver::start(namespace, lf.wait)?);
+    sup.observer = Some(CommandObserver::start(namespace, lf.wait)?);
+    let mut observing = true;
     let goal = Goal {
         seq: 1,
         stamp_ns: monotonic_ns(),
@@ -282,17 +286,20 @@ pub(super) fn supervise(
         while let Some(r) = receipt_sub.receive()? {
             sup.reported.push(CommandArrival::reported(&r));
         }
-        if let Some(o) = &observer {
-            let seen = sup
-                .observed
-                .get_or_insert_with(|| LoopLatency::new(LatencySource::Launcher));
-            for c in o.arrivals() {
-                seen.push(c);
-            }
-            // the base reports: the launcher's own look is not needed (unless asked for)
-            if sup.reported.count() > 0 && !observe_commands {
-                observer.take().map(CommandObserver::stop).transpose()?;
-                sup.observed = None;
+        if observing {
+            if let Some(o) = &sup.observer {
+                let seen = sup
+                    .observed
+                    .get_or_insert_with(|| LoopLatency::new(LatencySource::Launcher));
+                for c in o.arrivals() {
+                    seen.push(c);
+                }
+                // the base reports: the launcher's own look is not needed (unless asked for)
+                if sup.reported.count() > 0 && !observe_commands {
+                    o.request_stop();
+                    observing = false;
+                    sup.observed = None;
+                }
             }
         }
         while let Some(t) = truth_sub.receive()? {
@@ -481,14 +488,14 @@ pub(super) fn supervise(
     if tty {
         eprintln!();
     }
-    if let Some(o) = observer {
+    if let Some(o) = sup.observer.as_ref().filter(|_| observing) {
         let seen = sup
             .observed
             .get_or_insert_with(|| LoopLatency::new(LatencySource::Launcher));
         for c in o.arrivals() {
             seen.push(c);
         }
-        o.stop()?;
+        o.request_stop();
     }
     while let Some(r) = receipt_sub.receive()? {
         sup.reported.push(CommandArrival::reported(&r));
