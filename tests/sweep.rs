@@ -90,6 +90,15 @@ fn the_quick_sweep_covers_every_map_with_finite_figures_and_a_verdict_per_claim(
         "{}",
         v["pooled"]
     );
+    // a box plot per ratio, a box per map with problems and one pooled
+    for r in v["ratios"].as_array().unwrap() {
+        let svg = std::fs::read_to_string(out.join(format!("{}.svg", r["key"].as_str().unwrap())))
+            .unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("pooled (n = "),
+            "{svg}"
+        );
+    }
     let claims = v["claims"].as_array().unwrap();
     assert_eq!(claims.len(), 5);
     for c in claims {

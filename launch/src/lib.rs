@@ -8,7 +8,7 @@
 //! - [`host`]: what the machine itself does to a thread (stalls, timer lateness).
 //! - [`sched`]: CPUs and real-time priorities for the processes.
 //! - [`stats`]: latency histograms and their summaries.
-//! - [`svg`]: the picture of a run.
+//! - [`svg`]: the picture of a run; [`boxplot`]: box plots of the sweep's ratios.
 //! - [`json`]: every message of the contract as one JSON object, the form `topic echo --json`
 //!   prints and the launcher's reports reuse.
 //!
@@ -18,6 +18,7 @@
 #![deny(missing_docs)]
 
 pub mod bench;
+pub mod boxplot;
 pub mod experiment;
 pub mod host;
 pub mod json;

@@ -3,7 +3,8 @@
 //! sampled problems of every MovingAI scenario file and on random start/goal pairs of every ROS
 //! map: per map and pooled, the distribution of improved/traditional (after/before) ratios,
 //! with median, interquartile range, a 95 % bootstrap confidence interval of the median, the
-//! shares better / equal / worse, and each claim marked holds / does not hold / inconclusive.
+//! shares better / equal / worse, and each claim marked holds / does not hold / inconclusive;
+//! `sweep.json`, and a box plot of each ratio over the maps (`<ratio>.svg`).
 //!
 //! The searches run the global planner's library, the code its process runs (the process adds
 //! only the topics). Nothing is tuned: the planners have the paper's defaults.
@@ -241,6 +242,15 @@ fn distribution(values: &[(f64, f64)], rng: &mut SplitMix64) -> Value {
     })
 }
 
+/// The ratios of `values` that have a denominator (what the quantiles and the box plots use).
+fn defined_ratios(values: &[(f64, f64)]) -> Vec<f64> {
+    values
+        .iter()
+        .filter(|(_, den)| den.abs() >= EQUAL)
+        .map(|(num, den)| num / den)
+        .collect()
+}
+
 /// Whether "lower" (`strict`: below 1; else not above 1) holds at 95 % for `d`.
 fn verdict(d: &Value, strict: bool) -> &'static str {
     let (Some(lo), Some(hi)) = (d["ci95"][0].as_f64(), d["ci95"][1].as_f64()) else {
@@ -301,6 +311,8 @@ pub fn sweep(launch_dir: &Path, opts: &SweepOptions, out: &Path) -> anyhow::Resu
         }
         Value::Object(v)
     };
+    // per ratio, each map's defined ratios (and the pooled ones last), for the box plots
+    let mut plotted: Vec<Vec<(String, Vec<f64>)>> = vec![Vec::new(); RATIOS.len()];
     for map in &opts.maps {
         let (problems, unreachable) = problems(map, &base, opts.pairs, opts.seed)
             .with_context(|| map.display().to_string())?;
@@ -315,6 +327,10 @@ pub fn sweep(launch_dir: &Path, opts: &SweepOptions, out: &Path) -> anyhow::Resu
             || map.display().to_string(),
             |n| n.to_string_lossy().into_owned(),
         );
+        for (k, plot) in plotted.iter_mut().enumerate() {
+            let values: Vec<(f64, f64)> = problems.iter().map(|p| ratios(p)[k]).collect();
+            plot.push((name.clone(), defined_ratios(&values)));
+        }
         s += &format!("{name:<28} {:>5}", problems.len());
         for (key, _) in RATIOS {
             s += &format!(" {:>22}", cell(&d[key]));
@@ -324,6 +340,12 @@ pub fn sweep(launch_dir: &Path, opts: &SweepOptions, out: &Path) -> anyhow::Resu
         pooled.extend(problems);
     }
     let all = summarise(&pooled, &mut rng);
+    for (k, (key, what)) in RATIOS.iter().enumerate() {
+        let values: Vec<(f64, f64)> = pooled.iter().map(|p| ratios(p)[k]).collect();
+        plotted[k].push(("pooled".into(), defined_ratios(&values)));
+        let svg = crate::boxplot::render(&format!("{what} (below 1: better)"), &plotted[k], 1.0);
+        std::fs::write(out.join(format!("{key}.svg")), svg)?;
+    }
     s += &format!("{:<28} {:>5}", "pooled", pooled.len());
     for (key, _) in RATIOS {
         s += &format!(" {:>22}", cell(&all[key]));
