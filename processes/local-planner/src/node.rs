@@ -274,6 +274,17 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             ))?;
         }
         match state {
+            PlannerState::Stale if last_state != PlannerState::Stale => {
+                let odom_age = received.saturating_sub(o.stamp_ns) as f64 * 1e-9;
+                match scan_stamp {
+                    None => tracing::warn!("stale: no scan yet; standing still"),
+                    Some(s) => tracing::warn!(
+                        "stale: odometry {odom_age:.3} s old when received, scan {:.3} s older \
+                         than it; standing still",
+                        o.stamp_ns.saturating_sub(s) as f64 * 1e-9
+                    ),
+                }
+            }
             PlannerState::GoalReached if last_state != PlannerState::GoalReached => {
                 tracing::info!("goal reached (plan for goal {:?})", plan_goal_seq);
                 status_pub.send(Status::new(
