@@ -4,6 +4,7 @@ use super::process::Managed;
 use super::supervise::Supervised;
 use super::{Outcome, RunResult};
 use crate::launch_file::LaunchFile;
+use crate::stats::latency_summary_us;
 use crate::svg;
 use global_planner::Plan;
 use map_server::OccupancyGrid;
@@ -84,7 +85,24 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
     };
     let kinematics = if truth.is_some() { "truth" } else { "odometry" };
     let only_truth = |v: Value| if truth.is_some() { v } else { Value::Null };
-    let latency_source = has_latency.then(|| latency.source().name());
+    // In lockstep the simulation can outrun the launcher, which then sees only some of the
+    // receipts; sim-base's own histograms of the same stamps (its ground truth) count them all.
+    let complete_truth = truth.filter(|t| t.latency.count > latency.count());
+    let latency_source = match complete_truth {
+        Some(_) => Some("truth"),
+        None => has_latency.then(|| latency.source().name()),
+    };
+    let (latency_us, breakdown_us) = match complete_truth {
+        Some(t) => (
+            latency_summary_us(&t.latency),
+            json!({
+                "odom_delivery": latency_summary_us(&t.odom_delivery),
+                "compute": latency_summary_us(&t.compute),
+                "cmd_delivery": latency_summary_us(&t.cmd_delivery),
+            }),
+        ),
+        None => (latency.summary_us(), latency.breakdown_us()),
+    };
     let report = json!({
         "name": lf.name,
         "namespace": namespace,
@@ -109,8 +127,8 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         "missed_deadlines": truth.map_or(Value::Null, |t| json!(t.missed_deadlines)),
         "lost_odometry": odometry.lost,
         "late_commands": if has_latency { json!(latency.late(odometry)) } else { Value::Null },
-        "latency_us": latency.summary_us(),
-        "latency_breakdown_us": latency.breakdown_us(),
+        "latency_us": latency_us,
+        "latency_breakdown_us": breakdown_us,
         "latency_source": latency_source,
         "observer_lag_us": sup.observed.as_ref().and_then(|seen| seen.lag_behind(&sup.reported)),
         "sources": {
@@ -191,6 +209,7 @@ pub fn summary(report: &Value, svg: &Path) -> String {
     let measured_by = match report["latency_source"].as_str() {
         Some("base") => ", reported by the base",
         Some("launcher") => ", observed by the launcher on cmd_vel",
+        Some("truth") => ", the simulated base's own count",
         _ => "",
     };
     format!(
