@@ -101,6 +101,10 @@ enum Cmd {
     /// `robustness` runs the paper scenario with a box parked every 1.5 m along its path in
     /// turn, and on each map random start/goal pairs, with and without a box parked on each
     /// path; it prints the reached rate of each set and how every other run ended.
+    ///
+    /// `sweep` puts Tables I and II to many problems on every shipped map (or --maps): per map
+    /// and pooled, the median improved/traditional ratios with 95 % bootstrap intervals, each
+    /// claim marked holds / does not hold / inconclusive; sweep.json and a box plot per ratio.
     Experiment {
         /// Which experiment: `paper`, `robustness` or `sweep`.
         which: String,
