@@ -2,18 +2,8 @@
 //! values within 1.5 interquartile ranges, the values beyond as dots), with a reference line,
 //! for the sweep's ratios.
 
+use crate::stats::quantile;
 use std::fmt::Write;
-
-/// The `q` quantile of sorted `v` (linear between neighbours).
-fn quantile(v: &[f64], q: f64) -> f64 {
-    let x = q * (v.len() - 1) as f64;
-    let (i, f) = (x.floor() as usize, x.fract());
-    if i + 1 < v.len() {
-        v[i] * (1.0 - f) + v[i + 1] * f
-    } else {
-        v[i]
-    }
-}
 
 /// An SVG of one box per `(name, values)` group, titled `title`, with a dashed line at
 /// `reference` (1.0 for a ratio: below it, better). Groups without values get no box.

@@ -10,6 +10,7 @@
 //! only the topics). Nothing is tuned: the planners have the paper's defaults.
 
 use crate::launch_file::LaunchFile;
+use crate::stats::quantile;
 use crate::trials::{random_pairs, Clearances, SplitMix64};
 use anyhow::Context;
 use global_planner::{GlobalPlannerConfig, PathMetrics, Planner, Point};
@@ -167,23 +168,7 @@ fn map_name(m: &Value) -> String {
 
 /// The median of sorted `v`.
 fn median(v: &[f64]) -> f64 {
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
-/// The `q` quantile of sorted `v` (linear between neighbours).
-fn quantile(v: &[f64], q: f64) -> f64 {
-    let x = q * (v.len() - 1) as f64;
-    let (i, f) = (x.floor() as usize, x.fract());
-    if i + 1 < v.len() {
-        v[i] * (1.0 - f) + v[i + 1] * f
-    } else {
-        v[i]
-    }
+    quantile(v, 0.5)
 }
 
 /// A 95 % percentile-bootstrap confidence interval of the median of `v`.

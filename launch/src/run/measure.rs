@@ -6,7 +6,7 @@
 //! A command's end of the loop is when the base received it: from the base's own receipt
 //! (`cmd_receipt`) when it publishes one, else from the launcher's observation of `cmd_vel`.
 
-use crate::stats::{histogram, summary_us};
+use crate::stats::{histogram, quantile, summary_us};
 use hdrhistogram::Histogram;
 use serde_json::{json, Value};
 use shared_types::messages::{CmdReceipt, CmdVel, Odometry};
@@ -207,7 +207,7 @@ impl LoopLatency {
             .iter()
             .map(|c| ((c.odom_stamp_ns, c.send_stamp_ns), c.arrived_ns))
             .collect();
-        let mut lag: Vec<i64> = self
+        let lag: Vec<i64> = self
             .arrivals
             .iter()
             .filter_map(|c| {
@@ -218,9 +218,10 @@ impl LoopLatency {
         if lag.is_empty() {
             return None;
         }
-        lag.sort_unstable();
-        let q = |p: f64| lag[((lag.len() - 1) as f64 * p).round() as usize] as f64 / 1e3;
-        Some(json!({"count": lag.len(), "p50": q(0.5), "p99": q(0.99)}))
+        let mut us: Vec<f64> = lag.iter().map(|&ns| ns as f64 / 1e3).collect();
+        us.sort_by(f64::total_cmp);
+        let count = us.len();
+        Some(json!({"count": count, "p50": quantile(&us, 0.5), "p99": quantile(&us, 0.99)}))
     }
 }
 

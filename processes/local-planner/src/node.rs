@@ -11,7 +11,6 @@ use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
 use shared_types::geometry::ScanGeometry;
 use shared_types::ipc::{Node, SlicePublisher, WaitStrategy, Waiter};
-use shared_types::ipc::{SliceSubscriber, Subscriber};
 use shared_types::messages::*;
 use shared_types::topics::*;
 use std::time::{Duration, Instant};
@@ -76,21 +75,6 @@ fn publish_obstacles(
     Ok(())
 }
 
-/// Reports what each subscription refused since the last look.
-fn check_rejections(
-    rejections: &mut RejectionReport,
-    status: &shared_types::ipc::Publisher<StatusTopic>,
-    map: &SliceSubscriber<MapTopic>,
-    plan: &SliceSubscriber<PlanTopic>,
-    scan: &SliceSubscriber<ScanTopic>,
-    odom: &Subscriber<OdomTopic>,
-) {
-    rejections.check("map", map, status);
-    rejections.check("plan", plan, status);
-    rejections.check("scan", scan, status);
-    rejections.check("odom", odom, status);
-}
-
 /// Runs until SIGINT/SIGTERM.
 pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> anyhow::Result<()> {
     let stale_ns = (config.stale_timeout * 1e9) as u64;
@@ -110,6 +94,13 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
     let status_pub = node.publisher::<StatusTopic>()?;
     let obstacles_pub = node.slice_publisher::<ObstaclesTopic>(64)?;
     let mut rejections = RejectionReport::new(ProcessKind::LocalPlanner);
+    // what each subscription refused since the last look
+    let mut report_rejections = || {
+        rejections.check("map", &map_sub, &status_pub);
+        rejections.check("plan", &plan_sub, &status_pub);
+        rejections.check("scan", &scan_sub, &status_pub);
+        rejections.check("odom", &odom_sub, &status_pub);
+    };
     status_pub.send(Status::new(
         ProcessKind::LocalPlanner,
         StatusEvent::Ready,
@@ -179,14 +170,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
                 scan_stamp = Some(h.stamp_ns);
                 scan_seq = Some(h.seq);
             }
-            check_rejections(
-                &mut rejections,
-                &status_pub,
-                &map_sub,
-                &plan_sub,
-                &scan_sub,
-                &odom_sub,
-            );
+            report_rejections();
             continue;
         };
         let o = *odom;
@@ -238,14 +222,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             sub_target: decision.sub_target as u32,
         })?;
         // off the loop's critical path: after the command
-        check_rejections(
-            &mut rejections,
-            &status_pub,
-            &map_sub,
-            &plan_sub,
-            &scan_sub,
-            &odom_sub,
-        );
+        report_rejections();
         let tracked = planner.tracks().len();
         if let Some(seq) = scan_seq.filter(|_| obstacles_due(obstacles_sent, tracked, last_sim_s)) {
             publish_obstacles(&obstacles_pub, &planner, seq, o.sim_time_ns)?;
