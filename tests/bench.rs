@@ -51,7 +51,7 @@ fn the_latency_benchmark_reports_every_case_and_the_machine() {
     for side in ["iceoryx2", "uds"] {
         ordered(&v["grid_1m"][side], side, &["p50", "p99"]);
     }
-    for stack in ["stack", "stack_observed", "stack_rt"] {
+    for stack in ["stack", "stack_viewer", "stack_observed", "stack_rt"] {
         let s = &v[stack];
         ordered(s, stack, &["p50", "p99", "p999", "max"]);
         assert!(
@@ -96,6 +96,7 @@ fn the_latency_benchmark_reports_every_case_and_the_machine() {
         "1,000,000-cell grid delivery",
         "stack_rt (4",
         "stack_observed (4",
+        "stack_viewer (4",
         "the launcher had each command later than the base",
         "host, a thread on each",
         "timer wakes late",

@@ -22,3 +22,5 @@ mod examples;
 mod parked;
 // `launch experiment sweep`: the paper's claims over every shipped map.
 mod sweep;
+// The viewer: recorded runs read back with an independent reader, replay and rerun.
+mod viewer;

@@ -42,7 +42,8 @@ ScanHeader = message("ScanHeader", [("seq", U64), ("stamp_ns", U64), ("pose", Po
                                     ("count", U32), ("_reserved", U32)])
 CmdVel = message("CmdVel", [("twist", Twist2D), ("odom_seq", U64), ("odom_stamp_ns", U64),
                             ("receive_stamp_ns", U64), ("send_stamp_ns", U64),
-                            ("weights", F32 * 4), ("state", U32), ("sub_target", U32)])
+                            ("weights", F32 * 4), ("state", U32), ("sub_target", U32),
+                            ("plan_seq", U64)])
 CmdReceipt = message("CmdReceipt", [("odom_seq", U64), ("odom_stamp_ns", U64),
                                     ("receive_stamp_ns", U64), ("send_stamp_ns", U64),
                                     ("base_receive_stamp_ns", U64)])
@@ -50,7 +51,7 @@ Status = message("Status", [("seq", U64), ("stamp_ns", U64), ("value", F64), ("p
                             ("process", U32), ("event", U32), ("code", U32),
                             ("text", ctypes.c_char * 192)])
 for layout, size in [(Pose2D, 24), (Twist2D, 24), (Odometry, 72), (ScanHeader, 64),
-                     (CmdVel, 80), (CmdReceipt, 40), (Status, 232)]:
+                     (CmdVel, 88), (CmdReceipt, 40), (Status, 232)]:
     assert ctypes.sizeof(layout) == size, f"{layout.__name__}: {ctypes.sizeof(layout)} bytes"
 
 BASE, READY, REJECTED = 4, 0, 3  # Status.process and Status.event values
@@ -218,11 +219,11 @@ def main():
     node = iox2.NodeBuilder.new().name(iox2.NodeName.new(f"python-base@{args.namespace}")) \
         .signal_handling_mode(iox2.SignalHandlingMode.Disabled).create(iox2.ServiceType.Ipc)
     topic = lambda *a, **k: Topic(node, args.namespace, *a, **k)  # noqa: E731
-    scan_pub = topic("scan", iox2.Slice[F32], 2, header=ScanHeader).publisher(BEAMS)
-    odom_pub = topic("odom", Odometry, 64).publisher()
-    receipt_pub = topic("cmd_receipt", CmdReceipt, 64).publisher()
+    scan_pub = topic("scan", iox2.Slice[F32], 1024, header=ScanHeader).publisher(BEAMS)
+    odom_pub = topic("odom", Odometry, 1024).publisher()
+    receipt_pub = topic("cmd_receipt", CmdReceipt, 1024).publisher()
     status_pub = topic("status", Status, 64).publisher()
-    cmd_sub, cmd_wakeup = topic("cmd_vel", CmdVel, 64).subscriber()
+    cmd_sub, cmd_wakeup = topic("cmd_vel", CmdVel, 1024).subscriber()
     status_seq, rejected = 0, 0
 
     def status(event, value, text):

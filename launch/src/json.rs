@@ -95,6 +95,7 @@ pub fn cmd_vel(c: &CmdVel) -> Value {
         "v": c.twist.v_x, "vy": c.twist.v_y, "w": c.twist.w,
         "state": state,
         "sub_target": c.sub_target,
+        "plan_seq": c.plan_seq,
         "weights": {
             "alpha": c.weights.alpha, "beta": c.weights.beta,
             "gamma": c.weights.gamma, "smooth": c.weights.smooth,

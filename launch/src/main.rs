@@ -59,6 +59,36 @@ enum Cmd {
         /// not report.
         #[arg(long)]
         observe_commands: bool,
+        /// Watch the run live in Foxglove: serve its WebSocket protocol on HOST:PORT
+        /// (127.0.0.1:8765 when none is given; connect with ws://HOST:PORT).
+        #[arg(long, value_name = "HOST:PORT", num_args = 0..=1,
+              default_missing_value = run::DEFAULT_FOXGLOVE)]
+        foxglove: Option<String>,
+        /// Record the run to an MCAP file (Foxglove's views and zeronav's own messages); an
+        /// existing file is never overwritten.
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
+    },
+    /// Replay a recording (`launch run --record`): republish its zeronav messages into
+    /// --namespace at their recorded pace, as `ros2 bag play` does. With --check, rerun the
+    /// local planner on the recorded inputs instead and compare its commands with the
+    /// recorded ones (exit 3 when any differs).
+    Replay {
+        /// The recording.
+        file: PathBuf,
+        /// Namespace to publish into.
+        #[arg(long, default_value = "replay")]
+        namespace: String,
+        /// Pace: 2 replays twice as fast, 0 as fast as possible.
+        #[arg(long, default_value_t = 1.0)]
+        time_scale: f64,
+        /// Rerun the local planner on the recording and compare the commands.
+        #[arg(long)]
+        check: bool,
+        /// With --check: rerun with this local planner configuration (a `[local_planner]`
+        /// table as TOML) instead of the recorded one.
+        #[arg(long, value_name = "FILE", requires = "check")]
+        config: Option<PathBuf>,
     },
     /// Benchmarks: `launch bench latency` measures the control loop's round trip through each
     /// waiting strategy, a Unix socket, a 1M-cell grid, and the real stack (scheduled normally,
@@ -183,6 +213,30 @@ fn run(args: Args) -> anyhow::Result<i32> {
             }
             Ok(0)
         }
+        Cmd::Replay {
+            file,
+            namespace,
+            time_scale,
+            check,
+            config,
+        } => {
+            // the viewer links the MCAP reader and the Foxglove SDK; the launcher does not
+            let mut viewer = std::process::Command::new(run::resolve("viewer"));
+            viewer.args(["--namespace", &namespace]);
+            if check {
+                viewer.arg("check").arg(&file);
+                if let Some(c) = &config {
+                    viewer.arg("--config").arg(c);
+                }
+            } else {
+                viewer
+                    .arg("replay")
+                    .arg(&file)
+                    .args(["--time-scale", &time_scale.to_string()]);
+            }
+            let status = viewer.status().context("starting the viewer")?;
+            Ok(status.code().unwrap_or(1))
+        }
         Cmd::Experiment {
             which,
             out,
@@ -237,6 +291,8 @@ fn run(args: Args) -> anyhow::Result<i32> {
             kills,
             quiet,
             observe_commands,
+            foxglove,
+            record,
         } => {
             let mut o = Overrides {
                 clock,
@@ -246,6 +302,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
                 timeout,
                 quiet,
                 observe_commands,
+                viewer: run::ViewerOptions { foxglove, record },
                 ..Overrides::default()
             };
             if let Some(s) = start {
@@ -269,6 +326,9 @@ fn run(args: Args) -> anyhow::Result<i32> {
             }
             let result = run::run(&file, &o, &out)?;
             print!("{}", run::summary(&result.report, &result.svg));
+            if let Some(r) = &o.viewer.record {
+                println!("  recording  {}", r.display());
+            }
             Ok(if result.outcome == Outcome::Reached {
                 0
             } else {

@@ -285,6 +285,9 @@ pub struct CmdVel {
     pub state: u32,
     /// Index of the sub-target being tracked (0 when there is no plan).
     pub sub_target: u32,
+    /// The [`PlanHeader::seq`] of the plan this command follows (0 before the first plan), so
+    /// a recording says which plan each command came from.
+    pub plan_seq: u64,
 }
 
 /// The `cmd_receipt` topic: a base's word that it applied one command, and when it received
@@ -394,6 +397,9 @@ pub enum StatusEvent {
     /// robot is still blocked; `text` says which were tried and what blocks. The robot stands
     /// still until a plan for a new goal.
     GaveUp = 10,
+    /// local-planner: a [`ParameterSet`] was applied (`code` 0, `value` the new value) or
+    /// refused (`code` 1); `text` names it and says why.
+    Parameter = 11,
 }
 
 impl StatusEvent {
@@ -411,6 +417,7 @@ impl StatusEvent {
             8 => Self::Blocked,
             9 => Self::Recovery,
             10 => Self::GaveUp,
+            11 => Self::Parameter,
             _ => return None,
         })
     }
@@ -429,6 +436,7 @@ impl StatusEvent {
             Self::Blocked => "blocked",
             Self::Recovery => "recovery",
             Self::GaveUp => "gave_up",
+            Self::Parameter => "parameter",
         }
     }
 }
@@ -466,6 +474,50 @@ impl RecoveryKind {
             Self::Spin => "spin",
         }
     }
+}
+
+/// Header of the `trajectories` topic; the local planner's rollouts of one cycle follow as a
+/// [`Rollout`] slice of `count` entries.
+///
+/// Each rollout is the velocity pair held for `predict_time` from `pose` (eq. 4, in steps of
+/// `sim_step`), so a viewer redraws it exactly.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("zeronav::TrajectoriesHeader")]
+pub struct TrajectoriesHeader {
+    /// The odometry message of the cycle.
+    pub odom_seq: u64,
+    /// When it was published [ns, monotonic].
+    pub stamp_ns: u64,
+    /// Where the rollouts start (the robot at the cycle).
+    pub pose: Pose2D,
+    /// How long each rollout runs \[s\].
+    pub predict_time: f64,
+    /// The motion model's step \[s\].
+    pub sim_step: f64,
+    /// Number of rollouts, equal to the slice length.
+    pub count: u32,
+    /// Index of the chosen rollout; `u32::MAX` when the command came from elsewhere (turning
+    /// in place, braking).
+    pub chosen: u32,
+}
+
+/// One rollout of a cycle (an element of the `trajectories` topic).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("zeronav::Rollout")]
+pub struct Rollout {
+    /// Forward velocity \[m/s\].
+    pub v: f64,
+    /// Yaw rate \[rad/s\].
+    pub w: f64,
+    /// Its value by eq. 5 / 6 among the cycle's admissible rollouts (higher is better); 0 for
+    /// an inadmissible one.
+    pub score: f64,
+    /// 1 when admissible (clear of obstacles, and the robot can stop within its clearance).
+    pub admissible: u32,
+    /// Zero; keeps the layout explicit.
+    pub _reserved: u32,
 }
 
 /// Header of the `obstacles` topic; the tracked obstacles follow as a [`TrackedObstacle`]
@@ -508,6 +560,60 @@ pub struct TrackedObstacle {
     /// How long it has been tracked \[s of the robot's time\].
     pub tracked_s: f64,
 }
+/// Capacity of [`ParameterSet::name`] in bytes.
+pub const PARAMETER_NAME_LEN: usize = 48;
+
+/// The `parameter` topic: a request to change one numeric parameter of the local planner
+/// while it runs (from a viewer); it answers on `status` (event `parameter`).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("zeronav::ParameterSet")]
+pub struct ParameterSet {
+    /// Increments with every request from one sender.
+    pub seq: u64,
+    /// When it was sent [ns, monotonic].
+    pub stamp_ns: u64,
+    /// The new value, in the parameter's unit (as in the launch file).
+    pub value: f64,
+    /// The parameter's name in the `[local_planner]` table, UTF-8, NUL-padded.
+    pub name: [u8; PARAMETER_NAME_LEN],
+}
+
+impl Default for ParameterSet {
+    fn default() -> Self {
+        Self {
+            seq: 0,
+            stamp_ns: 0,
+            value: 0.0,
+            name: [0; PARAMETER_NAME_LEN],
+        }
+    }
+}
+
+impl ParameterSet {
+    /// A request; `None` when the name does not fit [`PARAMETER_NAME_LEN`] bytes.
+    pub fn new(name: &str, value: f64) -> Option<Self> {
+        let mut p = Self {
+            value,
+            ..Self::default()
+        };
+        p.name
+            .get_mut(..name.len())?
+            .copy_from_slice(name.as_bytes());
+        Some(p)
+    }
+
+    /// The name up to the first NUL; `None` when it is not UTF-8.
+    pub fn name(&self) -> Option<&str> {
+        let end = self
+            .name
+            .iter()
+            .position(|&b| b == 0)
+            .unwrap_or(self.name.len());
+        std::str::from_utf8(&self.name[..end]).ok()
+    }
+}
+
 /// Capacity of [`Status::text`] in bytes.
 pub const STATUS_TEXT_LEN: usize = 192;
 
@@ -665,11 +771,14 @@ mod tests {
         assert_eq!(size_of::<ScanHeader>(), 64);
         assert_eq!(size_of::<PlanHeader>(), 56);
         assert_eq!(size_of::<DwaWeights>(), 16);
-        assert_eq!(size_of::<CmdVel>(), 80);
+        assert_eq!(size_of::<CmdVel>(), 88);
         assert_eq!(size_of::<CmdReceipt>(), 40);
         assert_eq!(size_of::<Status>(), 232);
         assert_eq!(size_of::<ObstaclesHeader>(), 32);
         assert_eq!(size_of::<TrackedObstacle>(), 48);
+        assert_eq!(size_of::<TrajectoriesHeader>(), 64);
+        assert_eq!(size_of::<Rollout>(), 32);
+        assert_eq!(size_of::<ParameterSet>(), 72);
         for align in [
             align_of::<GridHeader>(),
             align_of::<Odometry>(),
@@ -695,6 +804,7 @@ mod tests {
         assert_eq!(offset_of!(CmdVel, weights), 56);
         assert_eq!(offset_of!(CmdVel, state), 72);
         assert_eq!(offset_of!(CmdVel, sub_target), 76);
+        assert_eq!(offset_of!(CmdVel, plan_seq), 80);
         assert_eq!(offset_of!(CmdReceipt, odom_stamp_ns), 8);
         assert_eq!(offset_of!(CmdReceipt, receive_stamp_ns), 16);
         assert_eq!(offset_of!(CmdReceipt, send_stamp_ns), 24);
@@ -727,10 +837,10 @@ mod tests {
             assert_eq!(ProcessKind::from_wire(v).unwrap() as u32, v);
         }
         assert_eq!(ProcessKind::from_wire(6), None);
-        for v in 0..11 {
+        for v in 0..12 {
             assert_eq!(StatusEvent::from_wire(v).unwrap() as u32, v);
         }
-        assert_eq!(StatusEvent::from_wire(11), None);
+        assert_eq!(StatusEvent::from_wire(12), None);
         for v in 0..4 {
             assert_eq!(RecoveryKind::from_wire(v).unwrap() as u32, v);
         }

@@ -59,6 +59,70 @@ unsafe impl AnyBitPattern for Pose2D {}
 // SAFETY: six f64 fields in a #[repr(C)] struct of 48 bytes: no padding, every bit pattern is
 // a value (the layout test in `messages` checks the size).
 unsafe impl AnyBitPattern for TrackedObstacle {}
+// SAFETY: three f64 and two u32 fields in a #[repr(C)] struct of 32 bytes: no padding, every
+// bit pattern is a value (the layout test in `messages` checks the size).
+unsafe impl AnyBitPattern for Rollout {}
+// SAFETY: as the headers below.
+unsafe impl AnyBitPattern for TrajectoriesHeader {}
+// SAFETY: as the headers below.
+unsafe impl AnyBitPattern for ParameterSet {}
+
+// SAFETY: each is a #[repr(C)] struct of integers, floats and arrays of them, laid out without
+// padding (explicit `_reserved` fields; the layout tests in `messages` check every size and
+// offset against the contract), so every bit pattern is a value.
+unsafe impl AnyBitPattern for GridHeader {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for ScanHeader {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for PlanHeader {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for ObstaclesHeader {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for Goal {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for Odometry {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for CmdVel {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for CmdReceipt {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for Status {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for SimTruth {}
+
+/// A message's bytes as they lie in shared memory (`#[repr(C)]`, the machine's byte order):
+/// what a recording keeps so a replay republishes exactly what crossed.
+pub fn bytes_of<T: AnyBitPattern>(value: &T) -> &[u8] {
+    bytes_of_slice(core::slice::from_ref(value))
+}
+
+/// As [`bytes_of`], for a slice of elements.
+pub fn bytes_of_slice<T: AnyBitPattern>(values: &[T]) -> &[u8] {
+    // SAFETY: `T` has no padding (AnyBitPattern's contract), so every byte of the slice is
+    // initialised; the length is the slice's size in bytes and u8 has no alignment.
+    unsafe {
+        core::slice::from_raw_parts(values.as_ptr().cast::<u8>(), core::mem::size_of_val(values))
+    }
+}
+
+/// Reads a `T` from the start of `bytes` (any alignment); `None` when `bytes` is too short.
+pub fn read_from_bytes<T: AnyBitPattern>(bytes: &[u8]) -> Option<T> {
+    if bytes.len() < core::mem::size_of::<T>() {
+        return None;
+    }
+    // SAFETY: enough bytes are there, any bit pattern is a `T` (AnyBitPattern), and
+    // read_unaligned has no alignment requirement.
+    Some(unsafe { bytes.as_ptr().cast::<T>().read_unaligned() })
+}
+
+/// Reads a whole number of `T`s from `bytes`; `None` when the length is not a multiple.
+pub fn read_slice_from_bytes<T: AnyBitPattern>(bytes: &[u8]) -> Option<Vec<T>> {
+    let size = core::mem::size_of::<T>();
+    if size == 0 || !bytes.len().is_multiple_of(size) {
+        return None;
+    }
+    bytes.chunks_exact(size).map(read_from_bytes).collect()
+}
 
 /// Declares a topic of one fixed-size payload: a unit struct with [`Topic`] and [`FixedTopic`].
 ///
@@ -94,7 +158,8 @@ macro_rules! fixed_topic {
 #[macro_export]
 macro_rules! slice_topic {
     ($(#[$meta:meta])* $vis:vis $topic:ident: [$element:ty] + $header:ty, name = $name:literal,
-     history = $history:expr, buffer = $buffer:expr, validate = $validate:expr $(,)?) => {
+     history = $history:expr, buffer = $buffer:expr $(, max_buffer = $max_buffer:expr)?,
+     validate = $validate:expr $(,)?) => {
         $(#[$meta])*
         #[derive(Debug)]
         $vis struct $topic;
@@ -102,6 +167,7 @@ macro_rules! slice_topic {
             const NAME: &'static str = $name;
             const HISTORY: usize = $history;
             const BUFFER: usize = $buffer;
+            $(const MAX_BUFFER: usize = $max_buffer;)?
         }
         impl $crate::topics::SliceTopic for $topic {
             type Header = $header;
@@ -126,6 +192,13 @@ pub const MAX_NODES: usize = 32;
 /// Most samples a subscriber may hold at once (a planner keeps the map sample while it uses it).
 pub const MAX_BORROWED: usize = 4;
 
+/// How many messages an observer (the launcher, the viewer) keeps of the topics it must see
+/// whole (every odometry, scan, command and receipt) while it looks only every few ticks.
+pub const OBSERVER_BUFFER: usize = 1024;
+
+/// How many plans an observer keeps: replans can come several to a look.
+pub const EVENT_BUFFER: usize = 16;
+
 slice_topic! {
     /// `map`: the occupancy grid, from map-server.
     pub MapTopic: [i8] + GridHeader, name = "map", history = 1, buffer = 2,
@@ -135,13 +208,29 @@ slice_topic! {
 slice_topic! {
     /// `scan`: the laser scan, from the base, once per tick.
     pub ScanTopic: [f32] + ScanHeader, name = "scan", history = 0, buffer = 2,
-    validate = validate::validate_scan
+    max_buffer = OBSERVER_BUFFER, validate = validate::validate_scan
 }
 
 slice_topic! {
     /// `plan`: the global path, from global-planner.
     pub PlanTopic: [Pose2D] + PlanHeader, name = "plan", history = 1, buffer = 2,
-    validate = validate::validate_plan
+    max_buffer = EVENT_BUFFER, validate = validate::validate_plan
+}
+
+slice_topic! {
+    /// `raw_plan`: the global path as the search found it, before point optimisation, from
+    /// global-planner just before each `plan`, with the plan's header: the slice holds
+    /// `raw_count` points. For viewers; no history (one that joins late sees the next).
+    pub RawPlanTopic: [Pose2D] + PlanHeader, name = "raw_plan", history = 0, buffer = 2,
+    max_buffer = EVENT_BUFFER, validate = validate::validate_raw_plan
+}
+
+slice_topic! {
+    /// `trajectories`: every rollout of the local planner's last cycle with its score, for
+    /// viewers; published after the command, and only while someone subscribes.
+    pub TrajectoriesTopic: [Rollout] + TrajectoriesHeader, name = "trajectories",
+    history = 0, buffer = 2, max_buffer = EVENT_BUFFER,
+    validate = validate::validate_trajectories
 }
 
 slice_topic! {
@@ -149,17 +238,13 @@ slice_topic! {
     /// tracked objects; published when that changes (and at least every second while
     /// anything is tracked), so a subscriber may sleep on it.
     pub ObstaclesTopic: [TrackedObstacle] + ObstaclesHeader, name = "obstacles", history = 0,
-    buffer = 2, validate = validate::validate_obstacles
+    buffer = 2, max_buffer = OBSERVER_BUFFER, validate = validate::validate_obstacles
 }
 
 fixed_topic! {
     /// `goal`: where to go, from the launcher or any tool.
     pub GoalTopic: Goal, name = "goal", history = 1, buffer = 4
 }
-
-/// How many messages the launcher keeps of the topics it must see whole (every odometry,
-/// every command, every receipt) while it looks only every few ticks.
-pub const OBSERVER_BUFFER: usize = 64;
 
 fixed_topic! {
     /// `odom`: pose and velocity, from the base, once per tick.
@@ -187,22 +272,31 @@ fixed_topic! {
 }
 
 fixed_topic! {
+    /// `parameter`: a live change of one local planner parameter, from a viewer. The last
+    /// changes are kept for a local planner that starts (or restarts) after them.
+    pub ParameterTopic: ParameterSet, name = "parameter", history = 16, buffer = 16
+}
+
+fixed_topic! {
     /// `truth`: a simulated base's ground truth, for the launcher's report.
     pub TruthTopic: SimTruth, name = "truth", history = 0, buffer = 4
 }
 
 /// The names of all topics, for `topic list` and `topic echo`.
-pub const ALL: [&str; 10] = [
+pub const ALL: [&str; 13] = [
     MapTopic::NAME,
     GoalTopic::NAME,
     OdomTopic::NAME,
     ScanTopic::NAME,
     PlanTopic::NAME,
+    RawPlanTopic::NAME,
     CmdVelTopic::NAME,
     CmdReceiptTopic::NAME,
     StatusTopic::NAME,
     TruthTopic::NAME,
     ObstaclesTopic::NAME,
+    TrajectoriesTopic::NAME,
+    ParameterTopic::NAME,
 ];
 
 /// The prefix shared by every service of the stack.
@@ -254,10 +348,11 @@ mod tests {
     }
 
     #[test]
-    fn history_topics_are_map_goal_plan() {
+    fn history_topics_are_map_goal_plan_and_parameter() {
         assert_eq!(MapTopic::HISTORY, 1);
         assert_eq!(GoalTopic::HISTORY, 1);
         assert_eq!(PlanTopic::HISTORY, 1);
         assert_eq!(OdomTopic::HISTORY, 0);
+        assert_eq!(ParameterTopic::HISTORY, 16);
     }
 }

@@ -155,6 +155,21 @@ impl Validate for Goal {
     }
 }
 
+impl Validate for ParameterSet {
+    fn validate(&self) -> Result<(), InvalidMessage> {
+        finite("value", self.value)?;
+        match self.name() {
+            Some(n) if !n.is_empty() => Ok(()),
+            _ => Err(InvalidMessage::OutOfRange {
+                field: "name (UTF-8, not empty)",
+                value: 0.0,
+                min: 1.0,
+                max: PARAMETER_NAME_LEN as f64,
+            }),
+        }
+    }
+}
+
 impl Validate for Odometry {
     fn validate(&self) -> Result<(), InvalidMessage> {
         pose(["pose.x", "pose.y", "pose.yaw"], &self.pose)?;
@@ -314,6 +329,18 @@ pub fn validate_scan(header: &ScanHeader, ranges: &[f32]) -> Result<(), InvalidM
 /// Checks a plan header against its points.
 pub fn validate_plan(header: &PlanHeader, poses: &[Pose2D]) -> Result<(), InvalidMessage> {
     length("count", header.count as usize, poses.len())?;
+    plan_points(header, poses)
+}
+
+/// Checks a `raw_plan` message: as a plan, but the slice holds the `raw_count` points of the
+/// search before optimisation.
+pub fn validate_raw_plan(header: &PlanHeader, poses: &[Pose2D]) -> Result<(), InvalidMessage> {
+    length("raw_count", header.raw_count as usize, poses.len())?;
+    plan_points(header, poses)
+}
+
+/// What a plan and a raw plan share: the point limit, the status, finite lengths and poses.
+fn plan_points(header: &PlanHeader, poses: &[Pose2D]) -> Result<(), InvalidMessage> {
     if poses.len() > limits::MAX_PLAN_POINTS {
         return Err(InvalidMessage::OutOfRange {
             field: "count",
@@ -337,6 +364,36 @@ pub fn validate_plan(header: &PlanHeader, poses: &[Pose2D]) -> Result<(), Invali
     finite("raw_length_m", header.raw_length_m)?;
     for p in poses {
         pose(["poses[i].x", "poses[i].y", "poses[i].yaw"], p)?;
+    }
+    Ok(())
+}
+
+/// Checks a `trajectories` message: the count, a finite pose, positive times, finite
+/// velocities and scores, a chosen index within the slice (or none).
+pub fn validate_trajectories(
+    header: &TrajectoriesHeader,
+    rollouts: &[Rollout],
+) -> Result<(), InvalidMessage> {
+    length("count", header.count as usize, rollouts.len())?;
+    pose(["pose.x", "pose.y", "pose.yaw"], &header.pose)?;
+    for (field, value) in [
+        ("predict_time", header.predict_time),
+        ("sim_step", header.sim_step),
+    ] {
+        within(field, value, f64::MIN_POSITIVE, 60.0)?;
+    }
+    if header.chosen != u32::MAX && header.chosen as usize >= rollouts.len() {
+        return Err(InvalidMessage::OutOfRange {
+            field: "chosen",
+            value: header.chosen as f64,
+            min: 0.0,
+            max: rollouts.len() as f64,
+        });
+    }
+    for r in rollouts {
+        finite("rollouts[i].v", r.v)?;
+        finite("rollouts[i].w", r.w)?;
+        finite("rollouts[i].score", r.score)?;
     }
     Ok(())
 }

@@ -14,6 +14,8 @@
 //!   `launch/paper.toml` leaves them (normally); `stack_rt`: the same with the base and the
 //!   local planner at SCHED_FIFO priority [`STACK_RT_PRIORITY`] on CPUs of their own (see
 //!   [`crate::sched`]), where the machine allows it. Each reports the scheduling it got.
+//! - `stack_viewer`: `stack` with the viewer beside it, recording the run to MCAP (and so the
+//!   local planner publishing its rollouts every cycle): what watching a run costs the loop.
 //! - `stack_observed`: `stack` with the launcher also observing `cmd_vel` (as it does for a
 //!   base that sends no receipts): what observing costs the loop, and how much later than
 //!   the base the launcher has each command.
@@ -159,9 +161,10 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
         json!({"iceoryx2": grid::grid_ipc(grid_count)?, "uds": grid::grid_uds(grid_count)?});
     let period = Duration::from_secs_f64(1.0 / rate);
     let host_before = host::probe(HOST_PROBE, period);
-    let stack_normal = stack::stack(launch_dir, ticks, rate, false, false)?;
-    let stack_observed = stack::stack(launch_dir, ticks, rate, false, true)?;
-    let stack_rt = stack::stack(launch_dir, ticks, rate, true, false)?;
+    let stack_normal = stack::stack(launch_dir, ticks, rate, false, false, false)?;
+    let stack_viewer = stack::stack(launch_dir, ticks, rate, false, false, true)?;
+    let stack_observed = stack::stack(launch_dir, ticks, rate, false, true, false)?;
+    let stack_rt = stack::stack(launch_dir, ticks, rate, true, false, false)?;
     let host_after = host::probe(HOST_PROBE, period);
     Ok(json!({
         "ticks": ticks,
@@ -171,6 +174,7 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
         "warmup_ticks": WARMUP_TICKS,
         "grid_1m": grid_1m,
         "stack": stack_normal,
+        "stack_viewer": stack_viewer,
         "stack_observed": stack_observed,
         "stack_rt": stack_rt,
         "host_stalls": {"before_stack": host_before, "after_stack_rt": host_after},
@@ -217,7 +221,7 @@ pub fn table(v: &Value) -> String {
             at("uds", "p99")
         );
     }
-    for key in ["stack", "stack_observed", "stack_rt"] {
+    for key in ["stack", "stack_viewer", "stack_observed", "stack_rt"] {
         let st = &v[key];
         let b = &st["breakdown"];
         let sched = &st["scheduling"];

@@ -13,21 +13,29 @@ pub const STACK_RT_PRIORITY: u8 = 10;
 /// The stack on the paper map; with `realtime`, the base on CPU 0 and the local planner on
 /// CPU 1 (on a machine with two or more) at [`STACK_RT_PRIORITY`]; with `observe`, the
 /// launcher observing `cmd_vel` beside the base's receipts (what it costs the loop, and how
-/// much later than the base it has each command: `observer_lag`).
+/// much later than the base it has each command: `observer_lag`); with `viewer`, the viewer
+/// beside it recording the run (what watching and recording cost the loop).
 pub(super) fn stack(
     launch_dir: &Path,
     ticks: u64,
     rate: f64,
     realtime: bool,
     observe: bool,
+    viewer: bool,
 ) -> anyhow::Result<Value> {
     let out = std::env::temp_dir().join(format!("zeronav-bench-stack-{}", std::process::id()));
+    let recording = out.join("stack.mcap");
+    let _ = std::fs::remove_file(&recording);
     let o = Overrides {
         clock: Some(crate::launch_file::Clock::Realtime),
         time_scale: Some(1.0),
         timeout: Some(ticks as f64 / rate),
         quiet: true,
         observe_commands: observe,
+        viewer: run::ViewerOptions {
+            foxglove: None,
+            record: viewer.then(|| recording.clone()),
+        },
         ..Overrides::default()
     };
     let mut lf = crate::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))?;
@@ -47,6 +55,7 @@ pub(super) fn stack(
     let file = out.join("launch.toml");
     std::fs::write(&file, toml::to_string(&lf)?)?;
     let r = run::run(&file, &o, &out)?.report;
+    let _ = std::fs::remove_file(&recording);
     let l = &r["latency_us"];
     Ok(json!({
         "p50": l["p50"], "p99": l["p99"], "p999": l["p999"], "max": l["max"], "count": l["count"],

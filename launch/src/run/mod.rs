@@ -7,9 +7,11 @@ mod observer;
 mod process;
 mod report;
 mod supervise;
+mod viewer;
 
 pub use process::resolve;
 pub use report::summary;
+pub use viewer::{ViewerOptions, DEFAULT_FOXGLOVE};
 
 use crate::launch_file::{Clock, LaunchFile, ROLES};
 use crate::preflight::{self, ScenarioPoint};
@@ -45,6 +47,8 @@ pub struct Overrides {
     /// Observe `cmd_vel` even when the base reports its receipts, and report how much later
     /// than the base the launcher had each command.
     pub observe_commands: bool,
+    /// The viewer beside the run: live in Foxglove, recorded as MCAP.
+    pub viewer: ViewerOptions,
 }
 
 /// How a run ended.
@@ -173,6 +177,22 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
             );
         }
     }
+    let viewer = if overrides.viewer.wanted() {
+        let attach = [
+            configs.global_planner.as_path(),
+            &configs.local_planner,
+            &configs.base,
+            &configs.scenario,
+        ];
+        Some(viewer::Viewer::start(
+            &namespace,
+            &overrides.viewer,
+            &attach,
+            &logs,
+        )?)
+    } else {
+        None
+    };
     let wall_start = Instant::now();
     let result = supervise(
         &lf,
@@ -186,7 +206,12 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
     for p in procs.iter_mut().rev() {
         p.stop(Duration::from_secs(3));
     }
+    // the viewer goes last: it records the stack's last words
+    let viewed = viewer.map(viewer::Viewer::stop);
     let mut sup = result?;
+    if let Some(Err(e)) = viewed {
+        eprintln!("launch: {e:#}");
+    }
     // with the processes gone the machine has room for the observer's idle thread to end
     if let Some(o) = sup.observer.take() {
         o.stop()?;

@@ -1,7 +1,7 @@
 //! The stack's processes as the launcher manages them: started with the scheduling they ask
 //! for, signalled, stopped and always reaped.
 
-use crate::launch_file::{ComponentConfigs, LaunchFile, ProcessSpec, ROLES};
+use crate::launch_file::{Clock, ComponentConfigs, LaunchFile, ProcessSpec, ROLES};
 use crate::sched::Scheduling;
 use anyhow::Context;
 use shared_types::messages::ProcessKind;
@@ -184,6 +184,10 @@ pub(super) fn processes(
                     wait.clone(),
                 ]),
                 _ => {}
+            }
+            if spec.is_simulated() && role == "base" && lf.clock == Clock::Lockstep {
+                // the run starts when the stack has planned, not when this machine got to it
+                args.push("--hold-until-plan".into());
             }
             let start_arg = format!("{},{},{}", start[0], start[1], start[2]);
             args.extend(spec.args.iter().map(|a| {

@@ -116,6 +116,7 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         "min_clearance_m": truth.map_or(Value::Null, |t| finite(t.min_clearance_m)),
         "driven_length_m": driven_m,
         "global_path_length_m": global_len,
+        "global_path": opt_path.iter().map(|&(x, y)| [x, y]).collect::<Vec<_>>(),
         "total_turning_deg": turning_rad.to_degrees(),
         "sim_time_s": sim_time_s,
         "wall_time_s": wall_time,

@@ -516,7 +516,7 @@ pub(super) fn supervise(
 /// The last line of a process's log that reports an error (an `ERROR` record, or the
 /// `program: error: ...` line every binary of the stack exits with), else its last line;
 /// `None` for an empty or unreadable log.
-fn last_error_line(log: &Path) -> Option<String> {
+pub(super) fn last_error_line(log: &Path) -> Option<String> {
     let text = std::fs::read_to_string(log).ok()?;
     let lines: Vec<&str> = text
         .lines()

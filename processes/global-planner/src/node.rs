@@ -169,6 +169,7 @@ struct Ports {
     scan: SliceSubscriber<ScanTopic>,
     obstacles: SliceSubscriber<ObstaclesTopic>,
     plan_pub: SlicePublisher<PlanTopic>,
+    raw_plan_pub: SlicePublisher<RawPlanTopic>,
     status_pub: Publisher<StatusTopic>,
 }
 
@@ -184,6 +185,7 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         scan: node.slice_subscriber::<ScanTopic>()?,
         obstacles: node.slice_subscriber::<ObstaclesTopic>()?,
         plan_pub: node.slice_publisher::<PlanTopic>(1024)?,
+        raw_plan_pub: node.slice_publisher::<RawPlanTopic>(1024)?,
         status_pub: node.publisher::<StatusTopic>()?,
     };
     // The pose and the scan are sampled when they are needed; being woken by every odometry
@@ -550,22 +552,12 @@ fn plan_and_publish(
             header.count = plan.path.len() as u32;
             header.raw_count = plan.raw.len() as u32;
             let n = plan.path.len();
-            let poses: Vec<Pose2D> = (0..n)
-                .map(|i| {
-                    let p = plan.path[i];
-                    let yaw = if i + 1 < n {
-                        (plan.path[i + 1].y - p.y).atan2(plan.path[i + 1].x - p.x)
-                    } else if goal.use_yaw == 1 {
-                        goal.pose.yaw
-                    } else if n >= 2 {
-                        (p.y - plan.path[n - 2].y).atan2(p.x - plan.path[n - 2].x)
-                    } else {
-                        pose.yaw
-                    };
-                    Pose2D::new(p.x, p.y, yaw)
-                })
-                .collect();
+            let end_yaw = (goal.use_yaw == 1).then_some(goal.pose.yaw);
+            let poses = path_poses(&plan.path, end_yaw, pose.yaw);
             header.stamp_ns = monotonic_ns();
+            ports
+                .raw_plan_pub
+                .send_slice(header, &path_poses(&plan.raw, end_yaw, pose.yaw))?;
             ports.plan_pub.send_slice(header, &poses)?;
             tracing::info!(
                 "plan {}: {} points, {:.2} m ({} raw points, {:.2} m), {} expansions, {} us{}",
@@ -602,6 +594,7 @@ fn plan_and_publish(
                 rejections.note("goal", 1, &e.to_string(), &ports.status_pub);
             }
             header.stamp_ns = monotonic_ns();
+            ports.raw_plan_pub.send_slice(header, &[])?;
             ports.plan_pub.send_slice(header, &[])?;
             s.path.clear();
             tracing::warn!("no plan: {e}");
@@ -613,6 +606,27 @@ fn plan_and_publish(
         }
     }
     Ok(())
+}
+
+/// The poses of a path: each point heading to the next; the last one at `end_yaw` when the
+/// goal asks for a heading, else along the last segment (`start_yaw` for a single point).
+fn path_poses(path: &[Point], end_yaw: Option<f64>, start_yaw: f64) -> Vec<Pose2D> {
+    let n = path.len();
+    (0..n)
+        .map(|i| {
+            let p = path[i];
+            let yaw = if i + 1 < n {
+                (path[i + 1].y - p.y).atan2(path[i + 1].x - p.x)
+            } else if let Some(yaw) = end_yaw {
+                yaw
+            } else if n >= 2 {
+                (p.y - path[n - 2].y).atan2(p.x - path[n - 2].x)
+            } else {
+                start_yaw
+            };
+            Pose2D::new(p.x, p.y, yaw)
+        })
+        .collect()
 }
 
 #[cfg(test)]

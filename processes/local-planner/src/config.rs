@@ -207,8 +207,111 @@ impl LocalPlannerConfig {
     }
 }
 
+/// What a live change of one parameter ([`LocalPlannerConfig::with_parameter`]) refuses.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParameterError {
+    /// No numeric parameter has that name.
+    #[error("{0}: not a numeric parameter of the local planner")]
+    Unknown(String),
+    /// It shapes the map's distance field, which is built when a map comes.
+    #[error("{0}: shapes the map's distance field; set it in the launch file")]
+    NotLive(String),
+    /// The value breaks the rules a launch file's value must keep.
+    #[error("{0}")]
+    Invalid(#[from] ConfigError),
+}
+
+impl LocalPlannerConfig {
+    /// The parameters the distance field is built with when a map comes: not changed live.
+    pub const MAP_PARAMETERS: [&'static str; 2] = ["robot_radius", "occupied_threshold"];
+
+    /// As [`LocalPlannerConfig::with_parameter`], for a change while the planner runs: the
+    /// map's parameters ([`LocalPlannerConfig::MAP_PARAMETERS`]) are refused.
+    pub fn with_live_parameter(&self, name: &str, value: f64) -> Result<Self, ParameterError> {
+        if Self::MAP_PARAMETERS.contains(&name) {
+            return Err(ParameterError::NotLive(name.to_string()));
+        }
+        self.with_parameter(name, value)
+    }
+
+    /// The numeric parameters (the top-level numbers of the `[local_planner]` table), by name,
+    /// with their values: what a live tool may change.
+    pub fn numeric_parameters(&self) -> Vec<(String, f64)> {
+        let v = serde_json::to_value(self).expect("a configuration is plain data");
+        v.as_object()
+            .into_iter()
+            .flatten()
+            .filter_map(|(k, v)| Some((k.clone(), v.as_f64()?)))
+            .collect()
+    }
+
+    /// This configuration with parameter `name` set to `value`, checked by the rules a launch
+    /// file's values keep (its type, [`LocalPlannerConfig::validate`]); unchanged on error.
+    pub fn with_parameter(&self, name: &str, value: f64) -> Result<Self, ParameterError> {
+        let mut v = serde_json::to_value(self).expect("a configuration is plain data");
+        let unknown = || ParameterError::Unknown(name.to_string());
+        let slot = v
+            .get_mut(name)
+            .filter(|s| s.is_number())
+            .ok_or_else(unknown)?;
+        if !value.is_finite() {
+            let why = format!("must be a finite number, got {value}");
+            return Err(ConfigError::invalid(name, why).into());
+        }
+        *slot = if slot.is_f64() {
+            serde_json::json!(value)
+        } else if value.fract() == 0.0 && value >= 0.0 && value <= u32::MAX as f64 {
+            serde_json::json!(value as u64)
+        } else {
+            return Err(
+                ConfigError::invalid(name, format!("must be a whole number, got {value}")).into(),
+            );
+        };
+        let changed: Self =
+            serde_json::from_value(v).map_err(|e| ConfigError::invalid(name, e.to_string()))?;
+        changed.validate()?;
+        Ok(changed)
+    }
+}
+
 impl Configuration for LocalPlannerConfig {
     fn validate(&self) -> Result<(), ConfigError> {
         LocalPlannerConfig::validate(self)
+    }
+}
+
+#[cfg(test)]
+mod parameter_tests {
+    use super::*;
+
+    #[test]
+    fn a_parameter_changes_alone_and_only_to_a_value_a_launch_file_may_hold() {
+        let c = LocalPlannerConfig::default();
+        let names: Vec<String> = c.numeric_parameters().into_iter().map(|(n, _)| n).collect();
+        assert!(names.contains(&"alpha".to_string()) && names.contains(&"max_v".to_string()));
+        let slower = c.with_parameter("max_v", 0.5).unwrap();
+        assert_eq!(slower.max_v, 0.5);
+        assert_eq!(
+            LocalPlannerConfig {
+                max_v: c.max_v,
+                ..slower
+            },
+            c
+        );
+        let e = c.with_parameter("max_v", -1.0).unwrap_err();
+        assert_eq!(e.to_string(), "max_v must be a finite number > 0, got -1");
+        assert!(matches!(
+            c.with_parameter("warp", 9.0),
+            Err(ParameterError::Unknown(_))
+        ));
+        assert!(matches!(
+            c.with_parameter("variant", 1.0),
+            Err(ParameterError::Unknown(_))
+        ));
+        assert!(c.with_parameter("robot_radius", 0.3).is_ok());
+        assert!(matches!(
+            c.with_live_parameter("robot_radius", 0.3),
+            Err(ParameterError::NotLive(_))
+        ));
     }
 }

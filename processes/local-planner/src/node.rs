@@ -2,14 +2,9 @@
 //! command carrying the odometry's seq and stamp.
 
 use anyhow::Context;
-use local_planner::{
-    tick, LocalPlanner, LocalPlannerConfig, Recoveries, RobotState, TickInput, TickOutcome,
-    TickScan,
-};
-use map_server::OccupancyGrid;
+use local_planner::{LocalPlanner, LocalPlannerConfig, PlannerSession, RobotState, TickOutcome};
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
-use shared_types::geometry::ScanGeometry;
 use shared_types::ipc::{Node, SlicePublisher, WaitStrategy, Waiter};
 use shared_types::messages::*;
 use shared_types::topics::*;
@@ -75,16 +70,50 @@ fn publish_obstacles(
     Ok(())
 }
 
+/// Publishes the rollouts of the cycle for `odom_seq`, for a viewer.
+fn publish_rollouts(
+    publisher: &SlicePublisher<TrajectoriesTopic>,
+    planner: &LocalPlanner,
+    odom_seq: u64,
+) -> anyhow::Result<()> {
+    let Some(r) = planner.rollouts() else {
+        return Ok(());
+    };
+    let c = planner.config();
+    publisher.send_with(r.rollouts.len(), |h, out| {
+        *h = TrajectoriesHeader {
+            odom_seq,
+            stamp_ns: monotonic_ns(),
+            pose: r.robot.pose(),
+            predict_time: c.predict_time,
+            sim_step: c.sim_step,
+            count: r.rollouts.len() as u32,
+            chosen: r.chosen.map_or(u32::MAX, |i| i as u32),
+        };
+        for (o, v) in out.iter_mut().zip(&r.rollouts) {
+            o.write(Rollout {
+                v: v.v,
+                w: v.w,
+                score: v.score.unwrap_or(0.0),
+                admissible: v.score.is_some() as u32,
+                _reserved: 0,
+            });
+        }
+    })?;
+    Ok(())
+}
+
 /// Runs until SIGINT/SIGTERM.
 pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> anyhow::Result<()> {
-    let stale_ns = (config.stale_timeout * 1e9) as u64;
-    let mut recoveries = Recoveries::new(config.recovery.clone());
-    let mut planner = LocalPlanner::new(config)?;
+    let mut session = PlannerSession::new(config)?;
     let node = Node::new(namespace, "local-planner").context("starting local-planner")?;
     let map_sub = node.slice_subscriber::<MapTopic>()?;
     let plan_sub = node.slice_subscriber::<PlanTopic>()?;
     let scan_sub = node.slice_subscriber::<ScanTopic>()?;
     let odom_sub = node.subscriber::<OdomTopic>()?;
+    // live parameter changes, taken between ticks
+    let parameter_sub = node.subscriber::<ParameterTopic>()?;
+    parameter_sub.never_notify();
     // map, plan and scan are taken as they are when the odometry comes, never waited for: their
     // publishers need not notify (the scan's notification would be a syscall in the base's tick)
     map_sub.never_notify();
@@ -93,6 +122,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
     let cmd_pub = node.publisher::<CmdVelTopic>()?;
     let status_pub = node.publisher::<StatusTopic>()?;
     let obstacles_pub = node.slice_publisher::<ObstaclesTopic>(64)?;
+    let trajectories_pub = node.slice_publisher::<TrajectoriesTopic>(256)?;
     let mut rejections = RejectionReport::new(ProcessKind::LocalPlanner);
     // what each subscription refused since the last look
     let mut report_rejections = || {
@@ -100,6 +130,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
         rejections.check("plan", &plan_sub, &status_pub);
         rejections.check("scan", &scan_sub, &status_pub);
         rejections.check("odom", &odom_sub, &status_pub);
+        rejections.check("parameter", &parameter_sub, &status_pub);
     };
     status_pub.send(Status::new(
         ProcessKind::LocalPlanner,
@@ -108,14 +139,9 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
     ))?;
     tracing::info!("ready on zeronav/{namespace}");
 
-    let mut map_id = None;
-    let mut scan_stamp: Option<u64> = None;
     let mut last_state = PlannerState::Idle;
     let mut last_blocked_report_s: Option<f64> = None;
-    let mut plan_goal_seq = None;
-    let mut plans_received = 0u64;
     let mut waiter = Waiter::new(wait);
-    let mut last_sim_s = 0.0;
     let mut scan_seq = None;
     let mut obstacles_sent: Option<(usize, f64)> = None;
     while !Node::termination_requested() {
@@ -129,87 +155,49 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
         let received = monotonic_ns();
         if let Some(m) = map_sub.latest()? {
             let h = m.user_header();
-            if map_id != Some(h.map_id) {
-                planner.set_map(&OccupancyGrid::from_wire(h, m.payload()));
-                map_id = Some(h.map_id);
+            if session.take_map(h, m.payload()) {
                 tracing::info!("map {:016x}: distance field ready", h.map_id);
             }
         }
         if let Some(p) = plan_sub.latest()? {
             let h = p.user_header();
+            session.take_plan(h, p.payload());
             if h.status == PlanStatus::Valid as u32 {
-                let points: Vec<(f64, f64)> = p.payload().iter().map(|q| (q.x, q.y)).collect();
-                planner.set_path(&points);
-                tracing::info!(
-                    "plan {}: {} points, {:.2} m",
-                    h.seq,
-                    points.len(),
-                    h.length_m
-                );
+                tracing::info!("plan {}: {} points, {:.2} m", h.seq, h.count, h.length_m);
             } else {
-                planner.set_path(&[]);
                 tracing::warn!(
                     "plan {} has no path ({}): standing still",
                     h.seq,
                     PlanStatus::from_wire(h.status).map_or("?", |s| s.name())
                 );
             }
-            if plan_goal_seq != Some(h.goal_seq) {
-                recoveries.reset();
-            }
-            plan_goal_seq = Some(h.goal_seq);
-            plans_received += 1;
             last_state = PlannerState::Idle;
         }
         let scan = scan_sub.latest()?;
         let Some(odom) = odom_sample else {
             // no tick: the scan is kept for when the odometry comes
             if let Some(s) = &scan {
-                let h = *s.user_header();
-                planner.set_scan(&ScanGeometry::from_header(&h), s.payload(), last_sim_s);
-                scan_stamp = Some(h.stamp_ns);
-                scan_seq = Some(h.seq);
+                session.take_scan_between_ticks(s.user_header(), s.payload());
+                scan_seq = Some(s.user_header().seq);
             }
             report_rejections();
             continue;
         };
         let o = *odom;
         drop(odom);
-        last_sim_s = o.sim_time_ns as f64 * 1e-9;
-        let header = scan.as_ref().map(|s| *s.user_header());
-        let geometry = header.as_ref().map(ScanGeometry::from_header);
-        if let Some(h) = &header {
-            scan_stamp = Some(h.stamp_ns);
-            scan_seq = Some(h.seq);
+        if let Some(s) = &scan {
+            scan_seq = Some(s.user_header().seq);
         }
-        let stale = received.saturating_sub(o.stamp_ns) > stale_ns
-            || scan_stamp.is_none_or(|s| o.stamp_ns.saturating_sub(s) > stale_ns);
-        let robot = RobotState {
-            x: o.pose.x,
-            y: o.pose.y,
-            yaw: o.pose.yaw,
-            v: o.twist.v_x,
-            vy: o.twist.v_y,
-            w: o.twist.w,
-        };
-        // the scan of a tick is taken with its odometry: the base's clock, which the obstacle
-        // velocity estimate needs (the wall clock runs faster when time-scaled)
-        let input = TickInput {
-            robot,
-            now: last_sim_s,
-            scan: scan.as_ref().zip(geometry.as_ref()).map(|(s, g)| TickScan {
-                geometry: g,
-                ranges: s.payload(),
-            }),
-            stale,
-            plans: plans_received,
-        };
         let TickOutcome {
             decision,
             recovery,
             twist,
             state,
-        } = tick(&mut planner, &mut recoveries, input, None);
+        } = session.tick(
+            &o,
+            received,
+            scan.as_ref().map(|s| (s.user_header(), s.payload())),
+        );
         drop(scan);
         cmd_pub.send(CmdVel {
             twist,
@@ -220,12 +208,55 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             weights: decision.weights,
             state: state as u32,
             sub_target: decision.sub_target as u32,
+            plan_seq: session.plan_seq(),
         })?;
         // off the loop's critical path: after the command
         report_rejections();
+        if decision.samples > 0 && trajectories_pub.has_subscribers() {
+            publish_rollouts(&trajectories_pub, &session.planner, o.seq)?;
+        }
+        // applied for the next tick
+        while let Some(p) = parameter_sub.receive()? {
+            let (name, value) = (p.name().unwrap_or_default().to_string(), p.value);
+            drop(p);
+            let mut st = match session.set_parameter(&name, value) {
+                Ok(()) => {
+                    tracing::info!("parameter {name} = {value}: applied");
+                    let mut st = Status::new(
+                        ProcessKind::LocalPlanner,
+                        StatusEvent::Parameter,
+                        &format!("{name} = {value}"),
+                    );
+                    st.value = value;
+                    st
+                }
+                Err(why) => {
+                    tracing::warn!("parameter {name} = {value} refused: {why}");
+                    let mut st = Status::new(
+                        ProcessKind::LocalPlanner,
+                        StatusEvent::Parameter,
+                        &format!("{name} = {value} refused: {why}"),
+                    );
+                    st.code = 1;
+                    st
+                }
+            };
+            st.value = value;
+            status_pub.send(st)?;
+        }
+        let last_sim_s = session.last_sim_s();
+        let planner = &session.planner;
+        let robot = RobotState {
+            x: o.pose.x,
+            y: o.pose.y,
+            yaw: o.pose.yaw,
+            v: o.twist.v_x,
+            vy: o.twist.v_y,
+            w: o.twist.w,
+        };
         let tracked = planner.tracks().len();
         if let Some(seq) = scan_seq.filter(|_| obstacles_due(obstacles_sent, tracked, last_sim_s)) {
-            publish_obstacles(&obstacles_pub, &planner, seq, o.sim_time_ns)?;
+            publish_obstacles(&obstacles_pub, planner, seq, o.sim_time_ns)?;
             obstacles_sent = Some((tracked, last_sim_s));
         }
         // announce state changes the rest of the stack acts on
@@ -253,7 +284,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
         match state {
             PlannerState::Stale if last_state != PlannerState::Stale => {
                 let odom_age = received.saturating_sub(o.stamp_ns) as f64 * 1e-9;
-                match scan_stamp {
+                match session.scan_stamp_ns() {
                     None => tracing::warn!("stale: no scan yet; standing still"),
                     Some(s) => tracing::warn!(
                         "stale: odometry {odom_age:.3} s old when received, scan {:.3} s older \
@@ -263,7 +294,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
                 }
             }
             PlannerState::GoalReached if last_state != PlannerState::GoalReached => {
-                tracing::info!("goal reached (plan for goal {:?})", plan_goal_seq);
+                tracing::info!("goal reached (plan for goal {:?})", session.plan_goal_seq());
                 status_pub.send(Status::new(
                     ProcessKind::LocalPlanner,
                     StatusEvent::GoalReached,

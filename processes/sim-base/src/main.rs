@@ -57,6 +57,10 @@ struct Args {
     /// Stop after this many ticks (0: run until signalled).
     #[arg(long, default_value_t = 0)]
     max_ticks: u64,
+    /// Lockstep only: simulated time stands still until the first plan is published, so a
+    /// run starts the same however long the global planner takes on this machine.
+    #[arg(long)]
+    hold_until_plan: bool,
 }
 
 fn main() {
@@ -124,6 +128,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
         lockstep_timeout: args.lockstep_timeout,
         wait: args.wait,
         max_ticks: args.max_ticks,
+        hold_until_plan: args.hold_until_plan,
     };
     node::run(&opts, sim, limits)?;
     Ok(0)

@@ -39,6 +39,8 @@ pub struct Options {
     pub wait: WaitStrategy,
     /// Stop after this many ticks (0: run until signalled).
     pub max_ticks: u64,
+    /// Lockstep only: the first step waits for the first plan (any status).
+    pub hold_until_plan: bool,
 }
 
 /// Runs `sim` until SIGINT/SIGTERM (or `max_ticks`), with `limits` on the commands it takes.
@@ -52,6 +54,11 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
     let receipt_pub = node.publisher::<CmdReceiptTopic>()?;
     let status_pub = node.publisher::<StatusTopic>()?;
     let cmd_sub = node.subscriber::<CmdVelTopic>()?;
+    // in lockstep, the global planner's first plan takes wall time the simulation must not
+    // spend: a loaded machine otherwise starts the robot seconds of simulated time late
+    let hold = (opts.hold_until_plan && opts.clock == Clock::Lockstep)
+        .then(|| node.slice_subscriber::<PlanTopic>())
+        .transpose()?;
     let mut rejections = RejectionReport::new(ProcessKind::Base);
     status_pub.send(Status::new(
         ProcessKind::Base,
@@ -176,6 +183,14 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
             && (sim.base.twist.v_x != 0.0 || sim.base.twist.w != 0.0 || last_cmd.is_some())
         {
             stale_ticks += 1;
+        }
+        if let Some(plans) = &hold {
+            if tick == 0 {
+                tracing::info!("holding simulated time until the first plan");
+                while !Node::termination_requested()
+                    && plans.wait(Duration::from_millis(100))?.is_none()
+                {}
+            }
         }
         sim.step(fresh, dt);
         tick += 1;

@@ -160,10 +160,19 @@ impl Node {
         ))
     }
 
-    /// A subscriber of a slice topic.
+    /// A subscriber of a slice topic, keeping [`Topic::BUFFER`] unread messages.
     pub fn slice_subscriber<T: SliceTopic>(&self) -> Result<SliceSubscriber<T>, IpcError> {
+        self.slice_subscriber_keeping::<T>(T::BUFFER)
+    }
+
+    /// As [`Node::subscriber_keeping`], for a slice topic.
+    pub fn slice_subscriber_keeping<T: SliceTopic>(
+        &self,
+        buffer: usize,
+    ) -> Result<SliceSubscriber<T>, IpcError> {
         let (name, factory) = self.slice_service::<T>()?;
-        let (port, wakeup) = self.subscription::<T, _, _>(&name, &factory, T::BUFFER)?;
+        let (port, wakeup) =
+            self.subscription::<T, _, _>(&name, &factory, buffer.min(T::MAX_BUFFER))?;
         Ok(SliceSubscriber::new(port, wakeup))
     }
 

@@ -154,6 +154,12 @@ impl<K: Publish> Publication<K> {
         K::subscribers(&self.factory)
     }
 
+    /// Whether anyone subscribes to the topic now: a publisher of something costly to make
+    /// (the local planner's rollouts) makes it only for someone.
+    pub fn has_subscribers(&self) -> bool {
+        self.subscribers() > 0
+    }
+
     /// Announces a sent sample.
     fn announce(&self) -> Result<(), IpcError> {
         self.announcer.announce(self.subscribers())

@@ -92,7 +92,41 @@ pub struct LocalPlanner {
     sub_target: usize,
     progress: ProgressChecker,
     samples: Vec<Sample>,
+    /// The last cycle that rolled out, for [`LocalPlanner::rollouts`].
+    last_cycle: Option<Cycle>,
     memo: std::cell::RefCell<ClearanceMemo>,
+}
+
+/// What a cycle that rolled out decided with: enough to list its rollouts afterwards.
+#[derive(Debug, Clone, Copy)]
+struct Cycle {
+    robot: RobotState,
+    window: VelocityWindow,
+    weights: Weights,
+    chosen: Option<(f64, f64)>,
+}
+
+/// One rollout of the last cycle, for viewers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RolloutView {
+    /// Forward velocity \[m/s\].
+    pub v: f64,
+    /// Yaw rate \[rad/s\].
+    pub w: f64,
+    /// Its score by eq. 5 / 6, `None` when it was not admissible.
+    pub score: Option<f64>,
+}
+
+/// The last cycle's rollouts: where they start, each one in the order sampled, and which one
+/// the command is (`None`: the command was not a rollout's, as when turning in place).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rollouts {
+    /// The robot at the cycle.
+    pub robot: RobotState,
+    /// Every sampled velocity pair.
+    pub rollouts: Vec<RolloutView>,
+    /// Index of the chosen one.
+    pub chosen: Option<usize>,
 }
 
 impl LocalPlanner {
@@ -110,6 +144,7 @@ impl LocalPlanner {
             sub_target: 0,
             progress: ProgressChecker::default(),
             samples: Vec::with_capacity(n),
+            last_cycle: None,
             memo: Default::default(),
         })
     }
@@ -117,6 +152,20 @@ impl LocalPlanner {
     /// The configuration.
     pub fn config(&self) -> &LocalPlannerConfig {
         &self.config
+    }
+
+    /// Runs the next cycles with `config` (validated), keeping the map, path, scan and tracks.
+    /// The distance field stays as the map was built with
+    /// ([`LocalPlannerConfig::MAP_PARAMETERS`] take effect with the next map).
+    pub fn reconfigure(
+        &mut self,
+        config: LocalPlannerConfig,
+    ) -> Result<(), shared_types::config::ConfigError> {
+        config.validate()?;
+        let (n, _) = config.sizes();
+        self.samples.reserve(n.saturating_sub(self.samples.len()));
+        self.config = config;
+        Ok(())
     }
 
     /// Sets the static map (builds its distance field).
@@ -226,6 +275,35 @@ impl LocalPlanner {
         }
     }
 
+    /// The last cycle's rollouts with their scores (recomputed from what the cycle kept: a
+    /// viewer's question, asked after the command went out); `None` before any cycle rolled
+    /// out.
+    pub fn rollouts(&self) -> Option<Rollouts> {
+        let cycle = self.last_cycle?;
+        let c = &self.config;
+        let scores: Vec<f64> = score::sample_scores(&self.samples, &cycle.weights).collect();
+        let mut admissible = self.samples.iter().zip(scores).peekable();
+        let mut rollouts = Vec::new();
+        let mut chosen = None;
+        for v in cycle.window.v_samples(c.v_resolution) {
+            for w in cycle.window.w_samples(c.w_resolution) {
+                // the admissible samples are a subsequence of the window's, in its order
+                let score = admissible
+                    .next_if(|(s, _)| s.v == v && s.w == w)
+                    .map(|(_, g)| g);
+                if cycle.chosen == Some((v, w)) && score.is_some() {
+                    chosen = Some(rollouts.len());
+                }
+                rollouts.push(RolloutView { v, w, score });
+            }
+        }
+        Some(Rollouts {
+            robot: cycle.robot,
+            rollouts,
+            chosen,
+        })
+    }
+
     /// One cycle at time `now` \[s\] (any monotonic clock: it only feeds the progress checker).
     pub fn step(&mut self, robot: RobotState, now: f64) -> Decision {
         let c = self.config.clone();
@@ -293,6 +371,12 @@ impl LocalPlanner {
             }
         }
         let admissible = self.samples.len();
+        self.last_cycle = Some(Cycle {
+            robot,
+            window,
+            weights,
+            chosen: None,
+        });
         let decision = |twist, state| Decision {
             twist,
             weights: wire_weights(&weights),
@@ -311,7 +395,13 @@ impl LocalPlanner {
             .stuck(to_go, now, c.progress_distance, c.progress_time);
         let (v, w) = match self.turn_to_drive_off(&c, robot, steps, targets.sub_target) {
             Some(w) => (0.0, w),
-            None => best_sample(&self.samples, &weights).map_or((0.0, 0.0), |s| (s.v, s.w)),
+            None => {
+                let best = best_sample(&self.samples, &weights).map(|s| (s.v, s.w));
+                if let Some(cycle) = self.last_cycle.as_mut() {
+                    cycle.chosen = best;
+                }
+                best.unwrap_or((0.0, 0.0))
+            }
         };
         let twist = Twist2D {
             v_x: v,

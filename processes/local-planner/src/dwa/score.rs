@@ -66,9 +66,12 @@ pub(crate) struct Sample {
     pub(crate) smooth: f64,
 }
 
-/// eq. 5 / 6: the sample with the best weighted sum of its terms, each normalised by its sum
-/// over all `samples` (Fox, Burgard, Thrun 1997); `None` when there are none.
-pub(crate) fn best_sample(samples: &[Sample], w: &Weights) -> Option<Sample> {
+/// eq. 5 / 6: each sample's weighted sum of its terms, each normalised by its sum over all
+/// `samples` (Fox, Burgard, Thrun 1997), in the order of `samples`.
+pub(crate) fn sample_scores<'a>(
+    samples: &'a [Sample],
+    w: &'a Weights,
+) -> impl Iterator<Item = f64> + 'a {
     let (mut sh, mut sd, mut sv, mut ss) = (0.0, 0.0, 0.0, 0.0);
     for s in samples {
         sh += s.head;
@@ -77,12 +80,18 @@ pub(crate) fn best_sample(samples: &[Sample], w: &Weights) -> Option<Sample> {
         ss += s.smooth;
     }
     let norm = |x: f64, sum: f64| if sum > 0.0 { x / sum } else { 0.0 };
-    let mut best = (f64::NEG_INFINITY, None);
-    for s in samples {
-        let g = w.alpha * norm(s.head, sh)
+    samples.iter().map(move |s| {
+        w.alpha * norm(s.head, sh)
             + w.beta * norm(s.dist, sd)
             + w.gamma * norm(s.v.abs(), sv)
-            + w.smooth * norm(s.smooth, ss);
+            + w.smooth * norm(s.smooth, ss)
+    })
+}
+
+/// The sample with the best score ([`sample_scores`]); `None` when there are none.
+pub(crate) fn best_sample(samples: &[Sample], w: &Weights) -> Option<Sample> {
+    let mut best = (f64::NEG_INFINITY, None);
+    for (s, g) in samples.iter().zip(sample_scores(samples, w)) {
         if g > best.0 {
             best = (g, Some(*s));
         }

@@ -1,0 +1,256 @@
+//! A recording's zeronav messages, read back and republished into a namespace at their
+//! recorded pace (as `ros2 bag play`), so any process or `topic echo` can consume them.
+
+use crate::recording::{self, decode_fixed, decode_slice, RecordedTopic};
+use anyhow::{bail, Context};
+use shared_types::ipc::{Node, Publisher, SlicePublisher};
+use shared_types::messages::*;
+use shared_types::topics::*;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// One recorded zeronav message.
+#[derive(Debug, Clone)]
+pub struct Recorded {
+    /// Its topic.
+    pub topic: &'static RecordedTopic,
+    /// When it was logged [ns, Unix].
+    pub log_time_ns: u64,
+    /// Its bytes, as they crossed shared memory.
+    pub bytes: Vec<u8>,
+}
+
+/// A recording's zeronav messages in log-time order, and why reading stopped early when the
+/// file's tail is missing (a recording whose viewer was killed).
+#[derive(Debug, Clone)]
+pub struct Recording {
+    /// The messages.
+    pub messages: Vec<Recorded>,
+    /// `Some(reason)` when the file ended inside a record.
+    pub truncated: Option<String>,
+    /// The attachments (name, content): the run's component configurations.
+    pub attachments: Vec<(String, Vec<u8>)>,
+}
+
+impl Recording {
+    /// Reads `file`; the viewer's own channels are skipped.
+    pub fn read(file: &Path) -> anyhow::Result<Self> {
+        let bytes = std::fs::read(file).with_context(|| file.display().to_string())?;
+        // a file whose tail is missing (its viewer was killed) is read up to there; anything
+        // else wrong (a chunk whose CRC or compression fails) refuses the file
+        let options = mcap::read::Options::IgnoreEndMagic | mcap::read::Options::ValidateChunkCrcs;
+        let stream = mcap::MessageStream::new_with_options(&bytes, options)
+            .with_context(|| format!("{}: not an MCAP file", file.display()))?;
+        let mut messages = Vec::new();
+        let mut truncated = None;
+        for m in stream {
+            match m {
+                Ok(m) => {
+                    if let Some(topic) = recording::topic_of_channel(&m.channel.topic) {
+                        messages.push(Recorded {
+                            topic,
+                            log_time_ns: m.log_time,
+                            bytes: m.data.into_owned(),
+                        });
+                    }
+                }
+                Err(e @ (mcap::McapError::UnexpectedEof | mcap::McapError::UnexpectedEoc))
+                    if !messages.is_empty() =>
+                {
+                    truncated = Some(e.to_string());
+                    break;
+                }
+                Err(e) if !messages.is_empty() => {
+                    let last = messages.last().map_or(0, |m: &Recorded| m.log_time_ns);
+                    bail!(
+                        "{}: corrupt after {} zeronav messages (the last logged at {last} ns): \
+                         {e}",
+                        file.display(),
+                        messages.len()
+                    );
+                }
+                Err(e) => {
+                    return Err(e)
+                        .with_context(|| format!("{}: not a readable MCAP file", file.display()))
+                }
+            }
+        }
+        if messages.is_empty() {
+            bail!(
+                "{}: no zeronav messages (no /zeronav/* channel: was it recorded by `viewer \
+                 --record`?)",
+                file.display()
+            );
+        }
+        messages.sort_by_key(|m| m.log_time_ns);
+        let records = mcap::read::LinearReader::new_with_options(
+            &bytes,
+            mcap::read::Options::IgnoreEndMagic.into(),
+        )?;
+        let attachments = records
+            .map_while(Result::ok)
+            .filter_map(|r| match r {
+                mcap::records::Record::Attachment { header, data, .. } => {
+                    Some((header.name, data.into_owned()))
+                }
+                _ => None,
+            })
+            .collect();
+        Ok(Self {
+            messages,
+            truncated,
+            attachments,
+        })
+    }
+
+    /// The attachment named `name`.
+    pub fn attachment(&self, name: &str) -> Option<&[u8]> {
+        self.attachments
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, data)| data.as_slice())
+    }
+
+    /// The messages of one topic, in order.
+    pub fn of<'a>(&'a self, topic: &'a str) -> impl Iterator<Item = &'a Recorded> + 'a {
+        self.messages.iter().filter(move |m| m.topic.topic == topic)
+    }
+}
+
+/// Publishers of every recorded topic.
+struct Publishers {
+    map: SlicePublisher<MapTopic>,
+    goal: Publisher<GoalTopic>,
+    odom: Publisher<OdomTopic>,
+    scan: SlicePublisher<ScanTopic>,
+    plan: SlicePublisher<PlanTopic>,
+    raw_plan: SlicePublisher<RawPlanTopic>,
+    cmd_vel: Publisher<CmdVelTopic>,
+    cmd_receipt: Publisher<CmdReceiptTopic>,
+    status: Publisher<StatusTopic>,
+    truth: Publisher<TruthTopic>,
+    obstacles: SlicePublisher<ObstaclesTopic>,
+    trajectories: SlicePublisher<TrajectoriesTopic>,
+    parameter: Publisher<ParameterTopic>,
+}
+
+impl Publishers {
+    fn open(node: &Node) -> anyhow::Result<Self> {
+        Ok(Self {
+            map: node.slice_publisher::<MapTopic>(1 << 16)?,
+            goal: node.publisher::<GoalTopic>()?,
+            odom: node.publisher::<OdomTopic>()?,
+            scan: node.slice_publisher::<ScanTopic>(1024)?,
+            plan: node.slice_publisher::<PlanTopic>(1024)?,
+            raw_plan: node.slice_publisher::<RawPlanTopic>(1024)?,
+            cmd_vel: node.publisher::<CmdVelTopic>()?,
+            cmd_receipt: node.publisher::<CmdReceiptTopic>()?,
+            status: node.publisher::<StatusTopic>()?,
+            truth: node.publisher::<TruthTopic>()?,
+            obstacles: node.slice_publisher::<ObstaclesTopic>(64)?,
+            trajectories: node.slice_publisher::<TrajectoriesTopic>(256)?,
+            parameter: node.publisher::<ParameterTopic>()?,
+        })
+    }
+
+    /// Sends one recorded message as it was.
+    fn send(&self, m: &Recorded) -> anyhow::Result<()> {
+        let ch = m.topic.channel();
+        let b = &m.bytes;
+        match m.topic.topic {
+            "map" => {
+                let (h, cells) = decode_slice::<GridHeader, i8>(&ch, b)?;
+                self.map.send_slice(h, &cells)?
+            }
+            "goal" => self.goal.send(decode_fixed(&ch, b)?)?,
+            "odom" => self.odom.send(decode_fixed(&ch, b)?)?,
+            "scan" => {
+                let (h, ranges) = decode_slice::<ScanHeader, f32>(&ch, b)?;
+                self.scan.send_slice(h, &ranges)?
+            }
+            "plan" => {
+                let (h, poses) = decode_slice::<PlanHeader, Pose2D>(&ch, b)?;
+                self.plan.send_slice(h, &poses)?
+            }
+            "raw_plan" => {
+                let (h, poses) = decode_slice::<PlanHeader, Pose2D>(&ch, b)?;
+                self.raw_plan.send_slice(h, &poses)?
+            }
+            "cmd_vel" => self.cmd_vel.send(decode_fixed(&ch, b)?)?,
+            "cmd_receipt" => self.cmd_receipt.send(decode_fixed(&ch, b)?)?,
+            "status" => self.status.send(decode_fixed(&ch, b)?)?,
+            "truth" => self.truth.send(decode_fixed(&ch, b)?)?,
+            "obstacles" => {
+                let (h, tracked) = decode_slice::<ObstaclesHeader, TrackedObstacle>(&ch, b)?;
+                self.obstacles.send_slice(h, &tracked)?
+            }
+            "trajectories" => {
+                let (h, rollouts) = decode_slice::<TrajectoriesHeader, Rollout>(&ch, b)?;
+                self.trajectories.send_slice(h, &rollouts)?
+            }
+            "parameter" => self.parameter.send(decode_fixed(&ch, b)?)?,
+            other => bail!("{ch}: no publisher for topic {other}"),
+        }
+        Ok(())
+    }
+
+    /// Hands the latest map, goal and plan to subscribers that joined since the last call.
+    fn serve_late_joiners(&self) -> anyhow::Result<()> {
+        self.map.serve_late_joiners()?;
+        self.goal.serve_late_joiners()?;
+        self.plan.serve_late_joiners()?;
+        self.parameter.serve_late_joiners()?;
+        Ok(())
+    }
+}
+
+/// The longest the replay sleeps at once, so late joiners and Ctrl-C are answered.
+const MAX_NAP: Duration = Duration::from_millis(50);
+
+/// Republishes `file` into `namespace`, `time_scale` times the recorded pace (0: as fast as
+/// possible). Returns how many messages went out.
+pub fn replay(file: &Path, namespace: &str, time_scale: f64) -> anyhow::Result<usize> {
+    if !(time_scale.is_finite() && time_scale >= 0.0) {
+        bail!("--time-scale {time_scale}: must be a number >= 0 (0: as fast as possible)");
+    }
+    let recording = Recording::read(file)?;
+    if let Some(why) = &recording.truncated {
+        tracing::warn!(
+            "{}: the file ends early ({why}); replaying the {} messages before that",
+            file.display(),
+            recording.messages.len()
+        );
+    }
+    let node = Node::new(namespace, "replay")?;
+    let publishers = Publishers::open(&node)?;
+    let first = recording.messages[0].log_time_ns;
+    let started = Instant::now();
+    let mut sent = 0;
+    for m in &recording.messages {
+        if time_scale > 0.0 {
+            let due = started
+                + Duration::from_secs_f64((m.log_time_ns - first) as f64 * 1e-9 / time_scale);
+            loop {
+                publishers.serve_late_joiners()?;
+                if Node::termination_requested() {
+                    tracing::info!("interrupted after {sent} messages");
+                    return Ok(sent);
+                }
+                let now = Instant::now();
+                if now >= due {
+                    break;
+                }
+                std::thread::sleep((due - now).min(MAX_NAP));
+            }
+        }
+        publishers.send(m)?;
+        sent += 1;
+    }
+    publishers.serve_late_joiners()?;
+    tracing::info!(
+        "replayed {sent} messages of {} into zeronav/{namespace}/ in {:.2} s",
+        file.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(sent)
+}
