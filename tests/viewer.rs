@@ -350,7 +350,8 @@ fn a_replay_republishes_the_recorded_odometry_byte_for_byte_at_its_pace() {
 }
 
 #[test]
-fn a_recording_never_overwrites_a_file_and_an_interrupted_run_leaves_a_readable_one() {
+fn a_recording_never_overwrites_a_file_and_an_interrupted_run_or_a_killed_viewer_leaves_a_readable_one(
+) {
     let (ns, out) = (namespace("record-refused"), out_dir("record-refused"));
     std::fs::create_dir_all(&out).unwrap();
     let existing = out.join("kept.mcap");
@@ -409,6 +410,47 @@ fn a_recording_never_overwrites_a_file_and_an_interrupted_run_leaves_a_readable_
         odom
     );
     assert_clean(&ns);
+
+    // the viewer itself killed mid-run: the file is readable up to its last flush
+    let ns = namespace("record-killed");
+    let mcap = out.join("killed.mcap");
+    let mut viewer = Command::new(bin("viewer"))
+        .args(["--namespace", &ns, "--record", mcap.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut base = Command::new(bin("sim-base"))
+        .args(["--namespace", &ns, "--rate", "50", "--max-ticks", "1000"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // past one flush (every 2 s), then SIGKILL: no chance to finish the file
+    std::thread::sleep(Duration::from_millis(3500));
+    signal(viewer.id(), 9);
+    viewer.wait().unwrap();
+    signal(base.id(), 15);
+    base.wait().unwrap();
+    let recording = viewer::replay::Recording::read(&mcap).expect("a killed viewer's file reads");
+    let odom = recording.of("odom").count();
+    assert!(
+        odom >= 50,
+        "{odom} odometry messages in the first 2 s at 50 Hz"
+    );
+    let (code, _, stderr) = run(
+        "launch",
+        &[
+            "replay",
+            mcap.to_str().unwrap(),
+            "--namespace",
+            &ns,
+            "--time-scale",
+            "0",
+        ],
+        Duration::from_secs(60),
+    );
+    assert_eq!(code, 0, "{stderr}");
 }
 
 /// A port nothing listens on now, on loopback.
