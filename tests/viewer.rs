@@ -369,6 +369,18 @@ fn a_recording_never_overwrites_a_file_and_an_interrupted_run_or_a_killed_viewer
     );
     assert_eq!(std::fs::read(&existing).unwrap(), b"not mine to overwrite");
     assert_clean(&ns);
+    let (code, _, stderr) = launch_run(
+        &launch_file("paper.toml"),
+        &ns,
+        &out.join("run"),
+        &["--foxglove", "localhost"],
+    );
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr.contains("--foxglove localhost: not HOST:PORT"),
+        "{stderr}"
+    );
+    assert_clean(&ns);
 
     // SIGINT to a realtime run: the launcher stops the stack, the viewer finishes the file
     let (ns, out) = (namespace("record-sigint"), out_dir("record-sigint"));

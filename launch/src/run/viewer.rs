@@ -50,6 +50,11 @@ impl Viewer {
                 bail!("--record {}: the file exists; not overwritten", r.display());
             }
         }
+        if let Some(a) = &opts.foxglove {
+            if a.parse::<std::net::SocketAddr>().is_err() {
+                bail!("--foxglove {a}: not HOST:PORT (an IP address and a port, e.g. {DEFAULT_FOXGLOVE})");
+            }
+        }
         let log = logs.join("viewer.log");
         let log_file = std::fs::File::create(&log).with_context(|| log.display().to_string())?;
         let program = super::resolve("viewer");
