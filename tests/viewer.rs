@@ -474,6 +474,11 @@ fn free_port() -> u16 {
 #[test]
 fn foxglove_watches_a_run_live_and_its_goal_and_parameter_changes_are_checked_and_applied() {
     let (ns, out) = (namespace("foxglove-live"), out_dir("foxglove-live"));
+    // the client's venv first: made on a fresh machine it takes longer than the run would wait
+    let python = python_env(
+        "foxglove",
+        &root().join("tests/viewer/live-requirements.txt"),
+    );
     let port = free_port();
     let address = format!("127.0.0.1:{port}");
     let mut launch = Command::new(bin("launch"))
@@ -492,10 +497,6 @@ fn foxglove_watches_a_run_live_and_its_goal_and_parameter_changes_are_checked_an
         .spawn()
         .unwrap();
     // a goal outside the map first (refused), then one behind the robot, off the paper's path
-    let python = python_env(
-        "foxglove",
-        &root().join("tests/viewer/live-requirements.txt"),
-    );
     let client = Command::new(python.join("python"))
         .arg(root().join("tests/viewer/foxglove_client.py"))
         .args([&port.to_string(), "8", "100,100", "2,8"])
@@ -583,10 +584,12 @@ fn foxglove_watches_a_run_live_and_its_goal_and_parameter_changes_are_checked_an
     assert_eq!(status.code(), Some(0), "{stderr}");
     let r = report(&out);
     assert_eq!(r["outcome"], "reached", "{r}");
-    let driven = r["driven_length_m"].as_f64().unwrap();
+    let at: Vec<f64> = serde_json::from_value(r["final_pose"].clone()).unwrap();
     assert!(
-        driven < 15.0,
-        "drove {driven} m: to (28, 20), not to (2, 8)"
+        (at[0] - 2.0).hypot(at[1] - 8.0) < 0.5,
+        "ended at ({:.2}, {:.2}), not at (2, 8)",
+        at[0],
+        at[1]
     );
     let log = std::fs::read_to_string(out.join("logs/viewer.log")).unwrap();
     assert!(log.contains("from Foxglove: (2.00, 8.00)"), "{log}");

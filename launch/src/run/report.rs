@@ -117,6 +117,7 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         "driven_length_m": driven_m,
         "global_path_length_m": global_len,
         "global_path": opt_path.iter().map(|&(x, y)| [x, y]).collect::<Vec<_>>(),
+        "final_pose": truth.map_or(Value::Null, |t| json!([t.pose.x, t.pose.y, t.pose.yaw])),
         "total_turning_deg": turning_rad.to_degrees(),
         "sim_time_s": sim_time_s,
         "wall_time_s": wall_time,
