@@ -279,8 +279,11 @@ fn a_corrupt_recording_is_refused_with_what_is_wrong_and_where() {
         all.extend(args);
         let (code, stdout, stderr) = run("launch", &all, Duration::from_secs(120));
         assert_eq!(code, 1, "{all:?}: stdout {stdout}\nstderr {stderr}");
+        // a chunk that no longer decompresses, or a message that decodes to nonsense
         assert!(
-            stderr.starts_with("viewer: error: ") && stderr.contains("flipped.mcap: corrupt"),
+            stderr.starts_with("viewer: error: ")
+                && (stderr.contains("flipped.mcap: corrupt")
+                    || stderr.contains("flipped.mcap: refused: /zeronav/")),
             "{stderr}"
         );
         assert!(!stderr.contains("panicked"), "{stderr}");

@@ -6,6 +6,7 @@ use anyhow::{bail, Context};
 use shared_types::ipc::{Node, Publisher, SlicePublisher};
 use shared_types::messages::*;
 use shared_types::topics::*;
+use shared_types::Validate;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -204,6 +205,42 @@ impl Publishers {
     }
 }
 
+/// Decodes `m` and checks it as a subscriber checks what it receives: a replay publishes
+/// nothing a subscriber would refuse.
+fn validate(m: &Recorded) -> anyhow::Result<()> {
+    fn slice<T: SliceTopic>(ch: &str, b: &[u8]) -> anyhow::Result<()>
+    where
+        T::Header: AnyBitPattern,
+        T::Element: AnyBitPattern,
+    {
+        let (h, e) = decode_slice::<T::Header, T::Element>(ch, b)?;
+        Ok(T::validate(&h, &e)?)
+    }
+    fn fixed<T: FixedTopic>(ch: &str, b: &[u8]) -> anyhow::Result<()>
+    where
+        T::Payload: AnyBitPattern,
+    {
+        Ok(decode_fixed::<T::Payload>(ch, b)?.validate()?)
+    }
+    let (ch, b) = (m.topic.channel(), m.bytes.as_slice());
+    match m.topic.topic {
+        "map" => slice::<MapTopic>(&ch, b),
+        "scan" => slice::<ScanTopic>(&ch, b),
+        "plan" => slice::<PlanTopic>(&ch, b),
+        "raw_plan" => slice::<RawPlanTopic>(&ch, b),
+        "obstacles" => slice::<ObstaclesTopic>(&ch, b),
+        "trajectories" => slice::<TrajectoriesTopic>(&ch, b),
+        "goal" => fixed::<GoalTopic>(&ch, b),
+        "odom" => fixed::<OdomTopic>(&ch, b),
+        "cmd_vel" => fixed::<CmdVelTopic>(&ch, b),
+        "cmd_receipt" => fixed::<CmdReceiptTopic>(&ch, b),
+        "status" => fixed::<StatusTopic>(&ch, b),
+        "truth" => fixed::<TruthTopic>(&ch, b),
+        "parameter" => fixed::<ParameterTopic>(&ch, b),
+        other => bail!("{ch}: no topic {other}"),
+    }
+}
+
 /// The longest the replay sleeps at once, so late joiners and Ctrl-C are answered.
 const MAX_NAP: Duration = Duration::from_millis(50);
 
@@ -224,6 +261,20 @@ pub fn replay(file: &Path, namespace: &str, time_scale: f64) -> anyhow::Result<u
     let node = Node::new(namespace, "replay")?;
     let publishers = Publishers::open(&node)?;
     let first = recording.messages[0].log_time_ns;
+    // every message checked before the first goes out
+    let mut index = std::collections::BTreeMap::<&str, usize>::new();
+    for m in &recording.messages {
+        let i = index.entry(m.topic.topic).or_default();
+        validate(m).with_context(|| {
+            format!(
+                "{}: refused: {} message {i} (logged at {} ns)",
+                file.display(),
+                m.topic.channel(),
+                m.log_time_ns
+            )
+        })?;
+        *i += 1;
+    }
     let started = Instant::now();
     let mut sent = 0;
     for m in &recording.messages {
