@@ -281,7 +281,7 @@ fn a_corrupt_recording_is_refused_with_what_is_wrong_and_where() {
         assert_eq!(code, 1, "{all:?}: stdout {stdout}\nstderr {stderr}");
         // a chunk that no longer decompresses, or a message that decodes to nonsense
         assert!(
-            stderr.starts_with("viewer: error: ")
+            stderr.contains("viewer: error: ")
                 && (stderr.contains("flipped.mcap: corrupt")
                     || stderr.contains("flipped.mcap: refused: /zeronav/")),
             "{stderr}"

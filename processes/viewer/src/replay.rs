@@ -55,9 +55,7 @@ impl Recording {
                         });
                     }
                 }
-                Err(e @ (mcap::McapError::UnexpectedEof | mcap::McapError::UnexpectedEoc))
-                    if !messages.is_empty() =>
-                {
+                Err(e @ mcap::McapError::UnexpectedEof) if !messages.is_empty() => {
                     truncated = Some(e.to_string());
                     break;
                 }
