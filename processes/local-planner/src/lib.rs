@@ -7,7 +7,7 @@
 //!   to scan, each with its own velocity.
 //! - [`recovery`]: what a blocked robot tries, in order: wait, clear and replan, back up, spin.
 //! - [`tick`]: one tick as the process runs it: scan in, cycle, recoveries, command.
-//! - [`session`]: the planner from tick to tick: which map, which plans, the newest scan.
+//! - [`planner_loop`]: the planner from tick to tick: which map, which plans, the newest scan.
 //! - [`dwa`]: the window, the motion model (eq. 4), the evaluation (eq. 5, 6), the adaptive
 //!   weights (Sec. III.A), sub-target tracking (Sec. IV) and the progress checker.
 //!
@@ -31,13 +31,13 @@ pub mod bench;
 pub mod config;
 pub mod dwa;
 pub mod obstacles;
+pub mod planner_loop;
 pub mod recovery;
-pub mod session;
 pub mod tick;
 pub mod tracks;
 
 pub use config::{LocalPlannerConfig, ParameterError, Variant};
 pub use dwa::{Decision, LocalPlanner, RobotState, RolloutView, Rollouts};
+pub use planner_loop::PlannerLoop;
 pub use recovery::{Recoveries, RecoveryConfig, RecoveryState, RecoveryUpdate};
-pub use session::PlannerSession;
 pub use tick::{tick, TickInput, TickOutcome, TickScan, TickTimes};

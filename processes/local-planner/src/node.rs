@@ -2,7 +2,7 @@
 //! command carrying the odometry's seq and stamp.
 
 use anyhow::Context;
-use local_planner::{LocalPlanner, LocalPlannerConfig, PlannerSession, RobotState, TickOutcome};
+use local_planner::{LocalPlanner, LocalPlannerConfig, PlannerLoop, RobotState, TickOutcome};
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
 use shared_types::ipc::{Node, SlicePublisher, WaitStrategy, Waiter};
@@ -105,7 +105,7 @@ fn publish_rollouts(
 
 /// Runs until SIGINT/SIGTERM.
 pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> anyhow::Result<()> {
-    let mut session = PlannerSession::new(config)?;
+    let mut planner_loop = PlannerLoop::new(config)?;
     let node = Node::new(namespace, "local-planner").context("starting local-planner")?;
     let map_sub = node.slice_subscriber::<MapTopic>()?;
     let plan_sub = node.slice_subscriber::<PlanTopic>()?;
@@ -155,13 +155,13 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
         let received = monotonic_ns();
         if let Some(m) = map_sub.latest()? {
             let h = m.user_header();
-            if session.take_map(h, m.payload()) {
+            if planner_loop.take_map(h, m.payload()) {
                 tracing::info!("map {:016x}: distance field ready", h.map_id);
             }
         }
         if let Some(p) = plan_sub.latest()? {
             let h = p.user_header();
-            session.take_plan(h, p.payload());
+            planner_loop.take_plan(h, p.payload());
             if h.status == PlanStatus::Valid as u32 {
                 tracing::info!("plan {}: {} points, {:.2} m", h.seq, h.count, h.length_m);
             } else {
@@ -177,7 +177,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
         let Some(odom) = odom_sample else {
             // no tick: the scan is kept for when the odometry comes
             if let Some(s) = &scan {
-                session.take_scan_between_ticks(s.user_header(), s.payload());
+                planner_loop.take_scan_between_ticks(s.user_header(), s.payload());
                 scan_seq = Some(s.user_header().seq);
             }
             report_rejections();
@@ -193,7 +193,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             recovery,
             twist,
             state,
-        } = session.tick(
+        } = planner_loop.tick(
             &o,
             received,
             scan.as_ref().map(|s| (s.user_header(), s.payload())),
@@ -208,18 +208,18 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             weights: decision.weights,
             state: state as u32,
             sub_target: decision.sub_target as u32,
-            plan_seq: session.plan_seq(),
+            plan_seq: planner_loop.plan_seq(),
         })?;
         // off the loop's critical path: after the command
         report_rejections();
         if decision.samples > 0 && trajectories_pub.has_subscribers() {
-            publish_rollouts(&trajectories_pub, &session.planner, o.seq)?;
+            publish_rollouts(&trajectories_pub, &planner_loop.planner, o.seq)?;
         }
         // applied for the next tick
         while let Some(p) = parameter_sub.receive()? {
             let (name, value) = (p.name().unwrap_or_default().to_string(), p.value);
             drop(p);
-            let mut st = match session.set_parameter(&name, value) {
+            let mut st = match planner_loop.set_parameter(&name, value) {
                 Ok(()) => {
                     tracing::info!("parameter {name} = {value}: applied");
                     let mut st = Status::new(
@@ -244,8 +244,8 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             st.value = value;
             status_pub.send(st)?;
         }
-        let last_sim_s = session.last_sim_s();
-        let planner = &session.planner;
+        let last_sim_s = planner_loop.last_sim_s();
+        let planner = &planner_loop.planner;
         let robot = RobotState {
             x: o.pose.x,
             y: o.pose.y,
@@ -284,7 +284,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
         match state {
             PlannerState::Stale if last_state != PlannerState::Stale => {
                 let odom_age = received.saturating_sub(o.stamp_ns) as f64 * 1e-9;
-                match session.scan_stamp_ns() {
+                match planner_loop.scan_stamp_ns() {
                     None => tracing::warn!("stale: no scan yet; standing still"),
                     Some(s) => tracing::warn!(
                         "stale: odometry {odom_age:.3} s old when received, scan {:.3} s older \
@@ -294,7 +294,10 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
                 }
             }
             PlannerState::GoalReached if last_state != PlannerState::GoalReached => {
-                tracing::info!("goal reached (plan for goal {:?})", session.plan_goal_seq());
+                tracing::info!(
+                    "goal reached (plan for goal {:?})",
+                    planner_loop.plan_goal_seq()
+                );
                 status_pub.send(Status::new(
                     ProcessKind::LocalPlanner,
                     StatusEvent::GoalReached,

@@ -3,7 +3,7 @@
 //!
 //! Each tick is rebuilt from its recorded command: the plan it names (`plan_seq`), and, at its
 //! `receive_stamp_ns` (when the planner had the odometry), the newest map and scan published
-//! before. The planner runs as its process does ([`PlannerSession`]), with the configuration
+//! before. The planner runs as its process does ([`PlannerLoop`]), with the configuration
 //! the run attached, so the same inputs give the same commands. What a recording cannot
 //! rebuild: a tick whose command was not recorded (its receive time is taken as the
 //! odometry's stamp, and its plan as the newest stamped before), and a scan the process took
@@ -12,7 +12,7 @@
 use crate::recording::{decode_fixed, decode_slice};
 use crate::replay::{Recorded, Recording};
 use anyhow::{bail, Context};
-use local_planner::{LocalPlannerConfig, PlannerSession};
+use local_planner::{LocalPlannerConfig, PlannerLoop};
 use shared_types::messages::*;
 use shared_types::topics::{
     AnyBitPattern, CmdVelTopic, FixedTopic, MapTopic, OdomTopic, PlanTopic, ScanTopic, SliceTopic,
@@ -200,7 +200,7 @@ pub fn check(file: &Path, config: Option<&Path>) -> anyhow::Result<CheckReport> 
     if odoms.is_empty() {
         bail!("{}: no odometry recorded: nothing to rerun", file.display());
     }
-    let mut session = PlannerSession::new(config)?;
+    let mut planner_loop = PlannerLoop::new(config)?;
     let mut report = CheckReport {
         ticks: odoms.len(),
         compared: 0,
@@ -213,23 +213,23 @@ pub fn check(file: &Path, config: Option<&Path>) -> anyhow::Result<CheckReport> 
         // without the command, the planner's receive time is unknown: the odometry's stamp
         let received = recorded.map_or(o.stamp_ns, |c| c.receive_stamp_ns);
         if let Some((h, cells)) = maps.latest_by(received) {
-            session.take_map(h, cells);
+            planner_loop.take_map(h, cells);
         }
         // the plan the command followed, when it names one not taken yet; without a
         // command, the newest stamped before the odometry
         let newest = plans.latest_by(received);
         let plan = match recorded {
-            Some(c) if c.plan_seq != session.plan_seq() => {
+            Some(c) if c.plan_seq != planner_loop.plan_seq() => {
                 plan_by_seq.get(&c.plan_seq).map(|(h, p)| (h, p))
             }
             Some(_) => None,
             None => newest.map(|(h, p)| (h, p)),
         };
         if let Some((h, poses)) = plan {
-            session.take_plan(h, poses);
+            planner_loop.take_plan(h, poses);
         }
         let scan = scans.latest_by(received).map(|(h, r)| (h, r.as_slice()));
-        let outcome = session.tick(o, received, scan);
+        let outcome = planner_loop.tick(o, received, scan);
         let Some(c) = recorded else {
             report.unanswered += 1;
             continue;

@@ -12,7 +12,7 @@ use shared_types::messages::{GridHeader, Odometry, PlanHeader, PlanStatus, Pose2
 
 /// The local planner between ticks.
 #[derive(Debug)]
-pub struct PlannerSession {
+pub struct PlannerLoop {
     /// The DWA planner.
     pub planner: LocalPlanner,
     /// What it tries when blocked.
@@ -26,8 +26,8 @@ pub struct PlannerSession {
     last_sim_s: f64,
 }
 
-impl PlannerSession {
-    /// A session with `config`, before any input.
+impl PlannerLoop {
+    /// A loop with `config`, before any input.
     pub fn new(config: LocalPlannerConfig) -> Result<Self, ConfigError> {
         let stale_ns = (config.stale_timeout * 1e9) as u64;
         let recoveries = Recoveries::new(config.recovery.clone());
