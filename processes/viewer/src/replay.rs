@@ -39,11 +39,12 @@ impl Recording {
         let bytes = std::fs::read(file).with_context(|| file.display().to_string())?;
         // a file whose tail is missing (its viewer was killed) is read up to there; anything
         // else wrong (a chunk whose CRC or compression fails) refuses the file
+        let (complete, truncated) = complete_prefix(&bytes);
+        let bytes = &bytes[..complete];
         let options = mcap::read::Options::IgnoreEndMagic | mcap::read::Options::ValidateChunkCrcs;
-        let stream = mcap::MessageStream::new_with_options(&bytes, options)
+        let stream = mcap::MessageStream::new_with_options(bytes, options)
             .with_context(|| format!("{}: not an MCAP file", file.display()))?;
         let mut messages = Vec::new();
-        let mut truncated = None;
         for m in stream {
             match m {
                 Ok(m) => {
@@ -54,10 +55,6 @@ impl Recording {
                             bytes: m.data.into_owned(),
                         });
                     }
-                }
-                Err(e @ mcap::McapError::UnexpectedEof) if !messages.is_empty() => {
-                    truncated = Some(e.to_string());
-                    break;
                 }
                 Err(e) if !messages.is_empty() => {
                     let last = messages.last().map_or(0, |m: &Recorded| m.log_time_ns);
@@ -83,7 +80,7 @@ impl Recording {
         }
         messages.sort_by_key(|m| m.log_time_ns);
         let records = mcap::read::LinearReader::new_with_options(
-            &bytes,
+            bytes,
             mcap::read::Options::IgnoreEndMagic.into(),
         )?;
         let attachments = records
@@ -113,6 +110,90 @@ impl Recording {
     /// The messages of one topic, in order.
     pub fn of<'a>(&'a self, topic: &'a str) -> impl Iterator<Item = &'a Recorded> + 'a {
         self.messages.iter().filter(move |m| m.topic.topic == topic)
+    }
+}
+
+/// The MCAP records every file starts with, and the opcodes the tail check reads.
+const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+const OPCODE_FOOTER: u8 = 0x02;
+const OPCODE_CHUNK: u8 = 0x06;
+/// The length a chunk record carries until its writer closes it.
+const UNFINISHED_CHUNK_LENGTH: u64 = u64::MAX;
+
+/// How many bytes of an MCAP file are whole records, and why the rest is not: a writer killed
+/// mid-file leaves a record cut by the end of the file, or the chunk it was filling with its
+/// placeholder header. Only such a tail is cut; damage anywhere else is left for the reader to
+/// refuse.
+fn complete_prefix(bytes: &[u8]) -> (usize, Option<String>) {
+    const RECORD_HEADER: usize = 1 + 8; // opcode, length
+    if !bytes.starts_with(MCAP_MAGIC) {
+        return (bytes.len(), None);
+    }
+    let mut at = MCAP_MAGIC.len();
+    while at < bytes.len() {
+        let Some(header) = bytes.get(at..at + RECORD_HEADER) else {
+            return (
+                at,
+                Some(format!("the file ends inside a record header at byte {at}")),
+            );
+        };
+        let opcode = header[0];
+        let length = u64::from_le_bytes(header[1..].try_into().expect("8 bytes"));
+        if opcode == OPCODE_CHUNK && length == UNFINISHED_CHUNK_LENGTH {
+            return (
+                at,
+                Some(format!("the chunk at byte {at} was never finished")),
+            );
+        }
+        if opcode == OPCODE_CHUNK && !chunk_length_agrees(&bytes[at + RECORD_HEADER..], length) {
+            // a finished chunk whose length disagrees with its own header: damaged, not cut
+            return (bytes.len(), None);
+        }
+        let end = usize::try_from(length)
+            .ok()
+            .and_then(|length| (at + RECORD_HEADER).checked_add(length));
+        match end {
+            Some(end) if end <= bytes.len() => at = end,
+            _ => {
+                return (
+                    at,
+                    Some(format!(
+                        "the record at byte {at} (opcode {opcode:#04x}, {length} bytes) is cut \
+                         by the end of the file at byte {}",
+                        bytes.len()
+                    )),
+                )
+            }
+        }
+        if opcode == OPCODE_FOOTER {
+            // the end magic follows; the reader checks it
+            return (bytes.len(), None);
+        }
+    }
+    (bytes.len(), None)
+}
+
+/// Whether a finished chunk's record `length` is what its header says: start and end time,
+/// uncompressed size and CRC, the compression's name, the compressed size, and the data.
+/// `content` starts at the chunk header and may be cut short by the end of the file.
+fn chunk_length_agrees(content: &[u8], length: u64) -> bool {
+    let u32_at = |at: usize| {
+        content
+            .get(at..at + 4)
+            .map(|b| u32::from_le_bytes(b.try_into().unwrap()))
+    };
+    let u64_at = |at: usize| {
+        content
+            .get(at..at + 8)
+            .map(|b| u64::from_le_bytes(b.try_into().unwrap()))
+    };
+    let Some(name_length) = u32_at(28) else {
+        return true; // cut inside the header: nothing to compare
+    };
+    let header = 8 + 8 + 8 + 4 + 4 + name_length as u64 + 8;
+    match u64_at(header as usize - 8) {
+        Some(compressed_size) => header.checked_add(compressed_size) == Some(length),
+        None => true,
     }
 }
 
@@ -302,4 +383,85 @@ pub fn replay(file: &Path, namespace: &str, time_scale: f64) -> anyhow::Result<u
         started.elapsed().as_secs_f64()
     );
     Ok(sent)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+
+    /// An MCAP file as a writer killed mid-chunk leaves it (its unfinished chunk's placeholder
+    /// header and part of its data on disk), and its length at the last flush.
+    fn killed_recording() -> (Vec<u8>, usize) {
+        static FILES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = FILES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let path =
+            std::env::temp_dir().join(format!("zeronav-killed-{}-{n}.mcap", std::process::id()));
+        let file = std::fs::File::create(&path).unwrap();
+        let mut writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .create(file)
+            .unwrap();
+        let channel = writer
+            .add_channel(0, "/zeronav/odom", "zeronav.repr_c", &BTreeMap::new())
+            .unwrap();
+        let write = |writer: &mut mcap::Writer<std::fs::File>, seq: u32| {
+            let header = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: seq,
+                log_time: u64::from(seq),
+                publish_time: u64::from(seq),
+            };
+            writer
+                .write_to_known_channel(&header, &[seq as u8; 88])
+                .unwrap();
+        };
+        for seq in 0..100 {
+            write(&mut writer, seq);
+        }
+        writer.flush().unwrap();
+        let flushed = std::fs::metadata(&path).unwrap().len() as usize;
+        for seq in 100..5000 {
+            write(&mut writer, seq);
+        }
+        let bytes = std::fs::read(&path).unwrap();
+        std::mem::forget(writer); // killed: never finishes the file
+        std::fs::remove_file(&path).unwrap();
+        (bytes, flushed)
+    }
+
+    #[test]
+    fn a_killed_writers_unfinished_chunk_is_the_tail_cut() {
+        let (bytes, flushed) = killed_recording();
+        assert!(
+            bytes.len() > flushed,
+            "the unfinished chunk reached the file"
+        );
+        let (complete, why) = complete_prefix(&bytes);
+        assert_eq!(complete, flushed);
+        assert!(why.unwrap().contains("never finished"));
+    }
+
+    #[test]
+    fn a_record_cut_by_the_end_of_the_file_is_the_tail_cut() {
+        let (bytes, flushed) = killed_recording();
+        for cut in [flushed - 1, flushed - 100, 8 + 4] {
+            let (complete, why) = complete_prefix(&bytes[..cut]);
+            assert!(complete < cut, "cut at {cut}: {complete}");
+            assert!(why.unwrap().contains("at byte"), "cut at {cut}");
+        }
+    }
+
+    #[test]
+    fn a_chunk_whose_length_disagrees_with_its_header_is_not_a_tail() {
+        let (mut bytes, flushed) = killed_recording();
+        let bytes = &mut bytes[..flushed];
+        let first_chunk = (MCAP_MAGIC.len()..bytes.len())
+            .find(|&at| bytes[at] == OPCODE_CHUNK)
+            .unwrap();
+        let complete = complete_prefix(bytes);
+        assert_eq!(complete, (flushed, None));
+        bytes[first_chunk + 1 + 5] ^= 0x40; // the length now runs past the end of the file
+        assert_eq!(complete_prefix(bytes), (flushed, None));
+    }
 }
