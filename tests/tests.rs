@@ -24,3 +24,5 @@ mod parked;
 mod sweep;
 // The viewer: recorded runs read back with an independent reader, replay and rerun.
 mod viewer;
+// ros2-bridge with a fake ROS 2 robot on Cyclone DDS, inside a loopback-only namespace.
+mod ros2;

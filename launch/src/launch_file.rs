@@ -37,7 +37,7 @@ pub struct ProcessSpec {
     pub command: String,
     /// Extra arguments, after the ones the launcher passes (`--namespace NS` always). In
     /// the command and its arguments `{launch_dir}` is the launch file's folder; in the
-    /// arguments `{map}` is the map's path, `{start}` the start pose `X,Y,YAW`, `{rate}` the
+    /// arguments `{launch_file}` is the launch file itself, `{map}` is the map's path, `{start}` the start pose `X,Y,YAW`, `{rate}` the
     /// control-loop rate \[Hz\] and `{time_scale}` the realtime time scale, as the run has
     /// them after the command line's overrides: what a base of one's own needs to know.
     #[serde(default)]
@@ -154,6 +154,10 @@ pub struct LaunchFile {
     /// Simulated laser parameters.
     #[serde(default)]
     pub laser: LaserConfig,
+    /// ros2-bridge's parameters, which the bridge reads from this file itself
+    /// (`args = ["--config", "{launch_file}"]`): the launcher only carries them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ros2_bridge: Option<toml::Table>,
 }
 
 fn realtime() -> Clock {
@@ -255,10 +259,13 @@ impl LaunchFile {
             dir
         };
         let dir = dir.to_string_lossy();
+        let file = path.to_string_lossy();
         for p in f.processes.values_mut() {
             p.command = p.command.replace("{launch_dir}", &dir);
             for a in &mut p.args {
-                *a = a.replace("{launch_dir}", &dir);
+                *a = a
+                    .replace("{launch_dir}", &dir)
+                    .replace("{launch_file}", &file);
             }
         }
         f.apply_robot();

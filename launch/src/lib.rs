@@ -5,6 +5,7 @@
 //! - [`experiment`]: `launch experiment paper`, the paper's tables through the real processes.
 //! - [`sweep`]: `launch experiment sweep`, the paper's claims over many maps, with intervals.
 //! - [`bench`]: `launch bench latency`, the control loop's round trip side by side.
+//! - [`netns`]: a network namespace with only loopback, for whatever starts DDS or Zenoh.
 //! - [`host`]: what the machine itself does to a thread (stalls, timer lateness).
 //! - [`sched`]: CPUs and real-time priorities for the processes.
 //! - [`stats`]: latency histograms and their summaries.
@@ -23,6 +24,7 @@ pub mod experiment;
 pub mod host;
 pub mod json;
 pub mod launch_file;
+pub mod netns;
 pub mod preflight;
 pub mod run;
 pub mod sched;

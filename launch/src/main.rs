@@ -111,6 +111,15 @@ enum Cmd {
         #[arg(long, default_value = "launch")]
         launch_dir: PathBuf,
     },
+    /// Run a program in a network namespace of its own with only loopback up (multicast on,
+    /// 224.0.0.0/4 routed to it): whatever DDS or Zenoh it starts cannot reach another
+    /// machine. `launch netns -- launch run launch/ros2-base.toml` with a robot simulator
+    /// started the same way inside, e.g. from one shell: `launch netns -- sh -c '...'`.
+    Netns {
+        /// The program and its arguments.
+        #[arg(required = true, trailing_var_arg = true, allow_hyphen_values = true)]
+        command: Vec<String>,
+    },
     /// (internal) the planner-like side of `bench latency`.
     #[command(hide = true)]
     BenchPeer {
@@ -198,6 +207,12 @@ fn run(args: Args) -> anyhow::Result<i32> {
                 print!("{}", launch::bench::table(&v));
             }
             Ok(0)
+        }
+        Cmd::Netns { command } => {
+            let status = launch::netns::isolated(&command[0], &command[1..])
+                .status()
+                .context("starting unshare (util-linux) to make the network namespace")?;
+            Ok(status.code().unwrap_or(1))
         }
         Cmd::BenchPeer {
             namespace,

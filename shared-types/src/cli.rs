@@ -9,8 +9,16 @@ use std::time::{Duration, Instant};
 /// Logs to stderr through `tracing`, at `RUST_LOG` (default `info`), prefixed with nothing
 /// but the level so a launcher can pass lines through with the process's name in front.
 pub fn init_logging() {
+    init_logging_filtered("info");
+}
+
+/// As [`init_logging`], with `default_filter` (an `EnvFilter` directive such as
+/// `info,rustdds=warn`) where `RUST_LOG` is unset: for a process whose libraries log their
+/// routine at `info`.
+pub fn init_logging_filtered(default_filter: &str) {
     use tracing_subscriber::EnvFilter;
-    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    let filter =
+        EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(default_filter));
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)

@@ -400,6 +400,13 @@ pub enum StatusEvent {
     /// local-planner: a [`ParameterSet`] was applied (`code` 0, `value` the new value) or
     /// refused (`code` 1); `text` names it and says why.
     Parameter = 11,
+    /// base (a bridge to a robot): the robot's odometry stopped for longer than the command
+    /// timeout; the robot is commanded zero and commands are held back until it returns
+    /// (`value` the seconds since the last odometry).
+    OdometryStopped = 12,
+    /// base (a bridge to a robot): odometry is back, commands go through again (`value` how
+    /// long it was missing \[s\]).
+    OdometryResumed = 13,
 }
 
 impl StatusEvent {
@@ -418,6 +425,8 @@ impl StatusEvent {
             9 => Self::Recovery,
             10 => Self::GaveUp,
             11 => Self::Parameter,
+            12 => Self::OdometryStopped,
+            13 => Self::OdometryResumed,
             _ => return None,
         })
     }
@@ -437,6 +446,8 @@ impl StatusEvent {
             Self::Recovery => "recovery",
             Self::GaveUp => "gave_up",
             Self::Parameter => "parameter",
+            Self::OdometryStopped => "odometry_stopped",
+            Self::OdometryResumed => "odometry_resumed",
         }
     }
 }
@@ -837,10 +848,10 @@ mod tests {
             assert_eq!(ProcessKind::from_wire(v).unwrap() as u32, v);
         }
         assert_eq!(ProcessKind::from_wire(6), None);
-        for v in 0..12 {
+        for v in 0..14 {
             assert_eq!(StatusEvent::from_wire(v).unwrap() as u32, v);
         }
-        assert_eq!(StatusEvent::from_wire(12), None);
+        assert_eq!(StatusEvent::from_wire(14), None);
         for v in 0..4 {
             assert_eq!(RecoveryKind::from_wire(v).unwrap() as u32, v);
         }

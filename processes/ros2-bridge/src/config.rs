@@ -1,0 +1,272 @@
+//! The bridge's parameters: the `[ros2_bridge]` table of a launch file, with ROS's defaults.
+
+use serde::{Deserialize, Serialize};
+use shared_types::messages::Pose2D;
+use std::net::IpAddr;
+use std::path::Path;
+
+/// How a ROS topic delivers, as ROS 2's QoS presets name it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reliability {
+    /// Every message, resent until acknowledged (ROS's default).
+    Reliable,
+    /// The newest, never resent (ROS's sensor-data preset).
+    BestEffort,
+}
+
+/// The `[ros2_bridge]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Ros2BridgeConfig {
+    /// ROS node name.
+    pub node_name: String,
+    /// The robot's odometry, `nav_msgs/msg/Odometry`.
+    pub odom_topic: String,
+    /// The robot's laser, `sensor_msgs/msg/LaserScan`.
+    pub scan_topic: String,
+    /// Commands to the robot, `geometry_msgs/msg/Twist` (or `TwistStamped`).
+    pub cmd_vel_topic: String,
+    /// The occupancy grid for RViz and Foxglove, `nav_msgs/msg/OccupancyGrid`.
+    pub map_topic: String,
+    /// The global plan, `nav_msgs/msg/Path`.
+    pub plan_topic: String,
+    /// Transforms, `tf2_msgs/msg/TFMessage` (map -> odom).
+    pub tf_topic: String,
+    /// Publish `TwistStamped` (Jazzy's diff_drive_controller default) instead of `Twist`.
+    pub twist_stamped: bool,
+    /// QoS of the odometry subscription.
+    pub odom_qos: Reliability,
+    /// QoS of the scan subscription.
+    pub scan_qos: Reliability,
+    /// QoS of the command publisher.
+    pub cmd_vel_qos: Reliability,
+    /// Frame names (REP-105).
+    pub map_frame: String,
+    pub odom_frame: String,
+    pub base_frame: String,
+    /// Where the odometry frame's origin is in the map frame, `[x, y, yaw]` \[m, m, rad\]:
+    /// the robot's odometry (x, y, yaw) is at `map_to_odom` composed with it.
+    pub map_to_odom: [f64; 3],
+    /// Where the laser is mounted in base_link, `[x, y, yaw]` \[m, m, rad\].
+    pub laser_pose: [f64; 3],
+    /// Odometry missing for longer than this \[s\]: the robot is commanded zero and commands
+    /// are held back until it returns (as ROS's diff_drive_controller times out commands).
+    pub cmd_timeout: f64,
+    /// Commands faster than this are refused \[m/s\] (Table III).
+    pub max_v: f64,
+    /// Commands turning faster than this are refused \[rad/s\] (Table III).
+    pub max_w: f64,
+    /// The local addresses DDS may use; `[]`: every interface. Loopback by default, for a
+    /// robot whose driver runs on the same computer: a bridge talks to the network only when
+    /// told to.
+    pub networks: Vec<String>,
+}
+
+impl Default for Ros2BridgeConfig {
+    fn default() -> Self {
+        Self {
+            node_name: "zeronav_bridge".into(),
+            odom_topic: "/odom".into(),
+            scan_topic: "/scan".into(),
+            cmd_vel_topic: "/cmd_vel".into(),
+            map_topic: "/map".into(),
+            plan_topic: "/plan".into(),
+            tf_topic: "/tf".into(),
+            twist_stamped: false,
+            odom_qos: Reliability::Reliable,
+            scan_qos: Reliability::BestEffort,
+            cmd_vel_qos: Reliability::Reliable,
+            map_frame: "map".into(),
+            odom_frame: "odom".into(),
+            base_frame: "base_link".into(),
+            map_to_odom: [0.0; 3],
+            laser_pose: [0.0; 3],
+            cmd_timeout: 0.5,
+            max_v: 1.0,
+            max_w: 20f64.to_radians(),
+            networks: vec!["127.0.0.1".into()],
+        }
+    }
+}
+
+/// A parameter the bridge cannot run with.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{path}: ros2_bridge.{field} = {value}: {why}")]
+    Field {
+        path: String,
+        field: &'static str,
+        value: String,
+        why: &'static str,
+    },
+    #[error("ROS_DOMAIN_ID={0}: not a domain id (0 to 232)")]
+    DomainId(String),
+}
+
+/// The largest domain id ROS 2 accepts.
+const MAX_DOMAIN_ID: u16 = 232;
+
+impl Ros2BridgeConfig {
+    /// Reads the `[ros2_bridge]` table of `path` (a launch file; its other tables are the
+    /// launcher's), defaults where absent, and checks it.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Parse {
+            path: name.clone(),
+            message: e.to_string(),
+        })?;
+        #[derive(Deserialize)]
+        struct File {
+            #[serde(default)]
+            ros2_bridge: Ros2BridgeConfig,
+        }
+        let f: File = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+            path: name.clone(),
+            message: e.to_string(),
+        })?;
+        f.ros2_bridge.check(&name)?;
+        Ok(f.ros2_bridge)
+    }
+
+    /// Checks every field; `path` names the file in errors.
+    pub fn check(&self, path: &str) -> Result<(), ConfigError> {
+        let field = |field, value: String, why| ConfigError::Field {
+            path: path.to_string(),
+            field,
+            value,
+            why,
+        };
+        for (name, topic) in [
+            ("odom_topic", &self.odom_topic),
+            ("scan_topic", &self.scan_topic),
+            ("cmd_vel_topic", &self.cmd_vel_topic),
+            ("map_topic", &self.map_topic),
+            ("plan_topic", &self.plan_topic),
+            ("tf_topic", &self.tf_topic),
+        ] {
+            if ros2_client::Name::parse(topic).is_err() {
+                return Err(field(name, format!("{topic:?}"), "not a ROS topic name"));
+            }
+        }
+        if ros2_client::NodeName::new("/", &self.node_name).is_err() {
+            return Err(field(
+                "node_name",
+                format!("{:?}", self.node_name),
+                "not a ROS node name",
+            ));
+        }
+        for (name, frame) in [
+            ("map_frame", &self.map_frame),
+            ("odom_frame", &self.odom_frame),
+            ("base_frame", &self.base_frame),
+        ] {
+            if frame.is_empty() {
+                return Err(field(name, "\"\"".into(), "a frame needs a name"));
+            }
+        }
+        for (name, pose) in [
+            ("map_to_odom", &self.map_to_odom),
+            ("laser_pose", &self.laser_pose),
+        ] {
+            if !pose.iter().all(|v| v.is_finite()) {
+                return Err(field(
+                    name,
+                    format!("{pose:?}"),
+                    "must be [x, y, yaw], finite",
+                ));
+            }
+        }
+        for (name, value) in [
+            ("cmd_timeout", self.cmd_timeout),
+            ("max_v", self.max_v),
+            ("max_w", self.max_w),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(field(name, value.to_string(), "must be > 0"));
+            }
+        }
+        for n in &self.networks {
+            if n.parse::<IpAddr>().is_err() {
+                return Err(field("networks", format!("{n:?}"), "not an IP address"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The map -> odom transform.
+    pub fn map_to_odom(&self) -> Pose2D {
+        let [x, y, yaw] = self.map_to_odom;
+        Pose2D::new(x, y, yaw)
+    }
+
+    /// The laser's pose in base_link.
+    pub fn laser_pose(&self) -> Pose2D {
+        let [x, y, yaw] = self.laser_pose;
+        Pose2D::new(x, y, yaw)
+    }
+
+    /// The addresses DDS may use, `None` for every interface.
+    pub fn networks(&self) -> Option<Vec<IpAddr>> {
+        (!self.networks.is_empty()).then(|| {
+            self.networks
+                .iter()
+                .filter_map(|n| n.parse().ok())
+                .collect()
+        })
+    }
+}
+
+/// The DDS domain: `ROS_DOMAIN_ID` from the environment, as ROS reads it (0 when unset).
+pub fn domain_id() -> Result<u16, ConfigError> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Err(_) => Ok(0),
+        Ok(v) if v.trim().is_empty() => Ok(0),
+        Ok(v) => match v.trim().parse::<u16>() {
+            Ok(id) if id <= MAX_DOMAIN_ID => Ok(id),
+            _ => Err(ConfigError::DomainId(v)),
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(text: &str) -> Result<Ros2BridgeConfig, ConfigError> {
+        let path = std::env::temp_dir().join(format!(
+            "zeronav-ros2-config-{}-{}.toml",
+            std::process::id(),
+            text.len()
+        ));
+        std::fs::write(&path, text).unwrap();
+        let r = Ros2BridgeConfig::load(&path);
+        let _ = std::fs::remove_file(&path);
+        r
+    }
+
+    #[test]
+    fn a_launch_file_without_the_table_gets_ros_defaults() {
+        let c = load("map = \"paper\"\n[scenario]\nstart = [3.0, 3.0, 0.0]\n").unwrap();
+        assert_eq!(c, Ros2BridgeConfig::default());
+        assert_eq!(c.odom_topic, "/odom");
+        assert_eq!(c.scan_qos, Reliability::BestEffort);
+        assert_eq!(c.networks().unwrap(), vec![IpAddr::from([127, 0, 0, 1])]);
+    }
+
+    #[test]
+    fn bad_fields_are_named() {
+        let e = load("[ros2_bridge]\ncmd_vel_topic = \"//x\"\n").unwrap_err();
+        assert!(e.to_string().contains("ros2_bridge.cmd_vel_topic"), "{e}");
+        let e = load("[ros2_bridge]\ncmd_timeout = 0.0\n").unwrap_err();
+        assert!(e.to_string().contains("cmd_timeout = 0"), "{e}");
+        let e = load("[ros2_bridge]\nnetworks = [\"lo\"]\n").unwrap_err();
+        assert!(e.to_string().contains("not an IP address"), "{e}");
+        let e = load("[ros2_bridge]\nodom_qos = \"fast\"\n").unwrap_err();
+        assert!(e.to_string().contains("odom_qos"), "{e}");
+        let e = load("[ros2_bridge]\nlaser_offset = [0.1, 0.0, 0.0]\n").unwrap_err();
+        assert!(e.to_string().contains("laser_offset"), "{e}");
+    }
+}
