@@ -120,6 +120,16 @@ enum Cmd {
         #[arg(required = true, trailing_var_arg = true, allow_hyphen_values = true)]
         command: Vec<String>,
     },
+    /// (internal) `bench latency`'s stack_ros2 case, inside its network namespace.
+    #[command(hide = true)]
+    BenchStackRos2 {
+        #[arg(long)]
+        ticks: u64,
+        #[arg(long)]
+        rate: f64,
+        #[arg(long)]
+        launch_dir: PathBuf,
+    },
     /// (internal) the planner-like side of `bench latency`.
     #[command(hide = true)]
     BenchPeer {
@@ -213,6 +223,15 @@ fn run(args: Args) -> anyhow::Result<i32> {
                 .status()
                 .context("starting unshare (util-linux) to make the network namespace")?;
             Ok(status.code().unwrap_or(1))
+        }
+        Cmd::BenchStackRos2 {
+            ticks,
+            rate,
+            launch_dir,
+        } => {
+            let v = launch::bench::stack_ros2_inside(&launch_dir, ticks, rate)?;
+            println!("{v}");
+            Ok(0)
         }
         Cmd::BenchPeer {
             namespace,

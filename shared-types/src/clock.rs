@@ -15,6 +15,21 @@ pub fn monotonic_ns() -> u64 {
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
+/// CPU time \[s\] of every thread of process `pid` so far, to the nanosecond
+/// (`/proc/<pid>/task/*/schedstat`); 0 when it cannot be read. For benchmarks that report
+/// what a transport costs both of its ends.
+pub fn process_cpu_seconds(pid: u32) -> f64 {
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return 0.0;
+    };
+    let ns: u64 = tasks
+        .flatten()
+        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+        .sum();
+    ns as f64 * 1e-9
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

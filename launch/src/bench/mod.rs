@@ -5,6 +5,9 @@
 //!   through the IPC layer with each waiting strategy, and over a blocking Unix domain socket
 //!   with serde (JSON) serialisation, what a user would otherwise write. The four cases run
 //!   in interleaved rounds, each with a fresh peer whose first ticks are not counted.
+//!   `ros2_dds` is the same round trip over ROS 2 (`nav_msgs/Odometry` out, a
+//!   `TwistStamped` back, reliable QoS, RustDDS through ros2-client) between two ros2-bridge
+//!   processes inside a network namespace with only loopback ([`crate::netns`]).
 //! - `grid_1m`: a 1,000,000-cell grid every 2 ms (on a fixed schedule), through the IPC layer
 //!   with its default waiting strategy on both sides and over the blocking Unix socket.
 //!   `p50`/`p99` are its delivery (from the sender's stamp until the receiver holds the grid,
@@ -19,6 +22,10 @@
 //! - `stack_observed`: `stack` with the launcher also observing `cmd_vel` (as it does for a
 //!   base that sends no receipts): what observing costs the loop, and how much later than
 //!   the base the launcher has each command.
+//! - `stack_ros2`: the stack with a ROS 2 robot (`ros2-bridge bench-robot`, on DDS) behind
+//!   ros2-bridge (`launch/ros2-base.toml`), inside a loopback-only namespace: from each
+//!   odometry message the robot publishes to the first twist it receives (`ros_side`), and
+//!   the part of it inside zeronav, bridge to bridge (`zeronav_side`).
 //! - `host_stalls`: what the machine itself does to a thread on each CPU, just before `stack`
 //!   and just after `stack_rt` ([`crate::host`]): the time a spinning thread lost to stalls,
 //!   how many stalls of 20/50/100 us and more, and how late a thread sleeping to each tick of
@@ -33,14 +40,15 @@ mod stack;
 
 pub use exchange::{Exchange, IpcExchange, UdsExchange};
 pub use peer::{peer_ipc, peer_uds};
-pub use stack::STACK_RT_PRIORITY;
+pub use stack::{stack_ros2_inside, STACK_RT_PRIORITY};
 
 use crate::host;
 use crate::stats::{histogram, summary_us};
-use anyhow::bail;
+use anyhow::{bail, Context};
 use hdrhistogram::Histogram;
 use peer::this_exe;
 use serde_json::{json, Value};
+use shared_types::clock::process_cpu_seconds;
 use shared_types::ipc::WaitStrategy;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -75,20 +83,6 @@ impl Tally {
         v["cpu_percent"] = json!(self.cpu_s / self.wall_s.max(1e-9) * 100.0);
         v
     }
-}
-
-/// CPU time \[s\] of every thread of process `pid` so far, to the nanosecond
-/// (`/proc/<pid>/task/*/schedstat`); 0 when it cannot be read.
-fn process_cpu_seconds(pid: u32) -> f64 {
-    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
-        return 0.0;
-    };
-    let ns: u64 = tasks
-        .flatten()
-        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
-        .filter_map(|s| s.split_whitespace().next()?.parse::<u64>().ok())
-        .sum();
-    ns as f64 * 1e-9
 }
 
 /// One round: `WARMUP_TICKS + ticks` round trips at `rate`, the last `ticks` counted into
@@ -127,6 +121,7 @@ fn transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
     ];
     let mut ipc: Vec<Tally> = STRATEGIES.iter().map(|_| Tally::new()).collect();
     let mut uds = Tally::new();
+    let mut ros2 = Tally::new();
     for round in 0..ROUNDS {
         let n = ticks / ROUNDS + u64::from(round < ticks % ROUNDS);
         if n == 0 {
@@ -137,13 +132,72 @@ fn transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
             periodic(tally, ex, n, rate)?;
         }
         periodic(&mut uds, UdsExchange::start(&this_exe()?)?, n, rate)?;
+        ros2_dds(&mut ros2, n, rate)?;
     }
     let mut out = serde_json::Map::new();
     for (s, tally) in STRATEGIES.iter().zip(&ipc) {
         out.insert(s.name().into(), tally.stats());
     }
     out.insert("uds".into(), uds.stats());
+    out.insert("ros2_dds".into(), ros2.stats());
     Ok(Value::Object(out))
+}
+
+/// One round of the `ros2_dds` case: the same round trip between two ros2-bridge processes
+/// over DDS (RustDDS, reliable, loopback), inside a network namespace of their own
+/// ([`crate::netns`]), each round after [`WARMUP_TICKS`] uncounted ones.
+fn ros2_dds(tally: &mut Tally, ticks: u64, rate: f64) -> anyhow::Result<()> {
+    let exe = crate::run::resolve("ros2-bridge");
+    let out = crate::netns::isolated(
+        &exe,
+        &[
+            "bench-ping",
+            "--ticks",
+            &ticks.to_string(),
+            "--rate",
+            &rate.to_string(),
+            "--warmup",
+            &WARMUP_TICKS.to_string(),
+        ],
+    )
+    .stderr(std::process::Stdio::inherit())
+    .output()
+    .with_context(|| {
+        format!(
+            "starting {} bench-ping in a network namespace",
+            exe.display()
+        )
+    })?;
+    if !out.status.success() {
+        bail!("the ros2_dds case failed ({})", out.status);
+    }
+    let r: ros2_result::Ping =
+        serde_json::from_slice(&out.stdout).context("reading bench-ping's JSON")?;
+    for ns in r.round_trips_ns {
+        let _ = tally.round_trips.record(ns);
+    }
+    tally.cpu_s += r.cpu_s;
+    tally.wall_s += r.wall_s;
+    Ok(())
+}
+
+/// What the ROS 2 side prints (ros2-bridge's `bench` module; the launcher does not link it).
+mod ros2_result {
+    /// `bench-ping`'s result.
+    #[derive(serde::Deserialize)]
+    pub(super) struct Ping {
+        pub(super) round_trips_ns: Vec<u64>,
+        pub(super) cpu_s: f64,
+        pub(super) wall_s: f64,
+    }
+
+    /// `bench-robot`'s result.
+    #[derive(serde::Deserialize)]
+    pub(super) struct Robot {
+        pub(super) ticks: u64,
+        pub(super) round_trips_ns: Vec<u64>,
+        pub(super) unanswered: u64,
+    }
 }
 
 /// How long each of the machine's probes runs before the stack cases and after them
@@ -165,6 +219,7 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
     let stack_viewer = stack::stack(launch_dir, ticks, rate, false, false, true)?;
     let stack_observed = stack::stack(launch_dir, ticks, rate, false, true, false)?;
     let stack_rt = stack::stack(launch_dir, ticks, rate, true, false, false)?;
+    let stack_ros2 = stack::stack_ros2(launch_dir, ticks, rate)?;
     let host_after = host::probe(HOST_PROBE, period);
     Ok(json!({
         "ticks": ticks,
@@ -177,6 +232,7 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
         "stack_viewer": stack_viewer,
         "stack_observed": stack_observed,
         "stack_rt": stack_rt,
+        "stack_ros2": stack_ros2,
         "host_stalls": {"before_stack": host_before, "after_stack_rt": host_after},
     }))
 }
@@ -192,7 +248,7 @@ pub fn table(v: &Value) -> String {
         "{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n",
         "transport", "p50", "p90", "p99", "p99.9", "max", "cpu %"
     );
-    for k in ["adaptive", "block", "spin", "uds"] {
+    for k in ["adaptive", "block", "spin", "uds", "ros2_dds"] {
         let t = &v["transport"][k];
         s += &format!(
             "{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n",
@@ -241,6 +297,13 @@ pub fn table(v: &Value) -> String {
             );
         }
     }
+    let r = &v["stack_ros2"];
+    let (ros, zn) = (&r["ros_side"], &r["zeronav_side"]);
+    s += &format!(
+        "\nstack_ros2 (a ROS 2 robot behind ros2-bridge, DDS on loopback)  odometry -> twist on the robot p50 {} p90 {} p99 {} p99.9 {} max {} (n = {}, {} unanswered)\n  the same loop inside zeronav (bridge to bridge) p50 {} p99 {}\n",
+        f(&ros["p50"]), f(&ros["p90"]), f(&ros["p99"]), f(&ros["p999"]), f(&ros["max"]), ros["count"], r["unanswered"],
+        f(&zn["p50"]), f(&zn["p99"]),
+    );
     let h = &v["host_stalls"];
     let (a, b) = (&h["before_stack"], &h["after_stack_rt"]);
     let both = |q: &dyn Fn(&Value) -> &Value| format!("{} | {}", f(q(a)), f(q(b)));

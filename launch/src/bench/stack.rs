@@ -3,6 +3,7 @@
 //! own.
 
 use crate::run::{self, Overrides};
+use anyhow::Context;
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -65,5 +66,85 @@ pub(super) fn stack(
             "base": r["processes"]["base"]["scheduling"],
             "local_planner": r["processes"]["local-planner"]["scheduling"],
         },
+    }))
+}
+
+/// How long the stack may take from the bridge's first odometry to its first answer \[s\]
+/// (the run's clock is the robot's, from the first odometry the bridge forwards; the global
+/// planner plans meanwhile).
+const ROS2_STARTUP_S: f64 = 2.0;
+
+/// `stack_ros2`: the stack with `launch/ros2-base.toml`, a ROS 2 robot (`ros2-bridge
+/// bench-robot`) behind the bridge, all inside a network namespace of their own; this
+/// process's own copy inside runs [`stack_ros2_inside`].
+pub(super) fn stack_ros2(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
+    let exe = super::peer::this_exe()?;
+    let out = crate::netns::isolated(
+        &exe,
+        &[
+            "bench-stack-ros2",
+            "--ticks",
+            &ticks.to_string(),
+            "--rate",
+            &rate.to_string(),
+            "--launch-dir",
+            &launch_dir.to_string_lossy(),
+        ],
+    )
+    .stderr(std::process::Stdio::inherit())
+    .output()
+    .context("starting the stack_ros2 case in a network namespace")?;
+    if !out.status.success() {
+        anyhow::bail!("the stack_ros2 case failed ({})", out.status);
+    }
+    serde_json::from_slice(&out.stdout).context("reading the stack_ros2 case's JSON")
+}
+
+/// Inside the namespace: the robot, the stack until `ticks` ticks of the robot's have been
+/// answered, then what both sides measured.
+pub fn stack_ros2_inside(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
+    let out = std::env::temp_dir().join(format!("zeronav-bench-ros2-{}", std::process::id()));
+    std::fs::create_dir_all(&out)?;
+    let mut lf = crate::launch_file::LaunchFile::load(&launch_dir.join("ros2-base.toml"))?;
+    lf.rate = rate;
+    let file = out.join("launch.toml");
+    std::fs::write(&file, toml::to_string(&lf)?)?;
+    let [x, y, yaw] = lf.scenario.start;
+    let robot = std::process::Command::new(run::resolve("ros2-bridge"))
+        .args(["bench-robot", "--rate", &rate.to_string()])
+        .arg(format!("--start={x},{y},{yaw}"))
+        .args(["--warmup", &super::WARMUP_TICKS.to_string()])
+        .args(["--ticks", &ticks.to_string()])
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .context("starting ros2-bridge bench-robot")?;
+    let o = Overrides {
+        clock: Some(crate::launch_file::Clock::Realtime),
+        time_scale: Some(1.0),
+        timeout: Some((ticks + super::WARMUP_TICKS) as f64 / rate + ROS2_STARTUP_S),
+        quiet: true,
+        ..Overrides::default()
+    };
+    let report = run::run(&file, &o, &out).map(|r| r.report);
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe { libc::kill(robot.id() as i32, libc::SIGTERM) };
+    let robot = robot
+        .wait_with_output()
+        .context("waiting for the bench robot")?;
+    let r = report?;
+    let measured: super::ros2_result::Robot = serde_json::from_slice(&robot.stdout)
+        .with_context(|| format!("reading the bench robot's JSON ({})", robot.status))?;
+    let mut h = crate::stats::histogram();
+    for ns in &measured.round_trips_ns {
+        let _ = h.record(*ns);
+    }
+    let l = &r["latency_us"];
+    Ok(json!({
+        "ros_side": crate::stats::summary_us(&h),
+        "ticks": measured.ticks,
+        "unanswered": measured.unanswered,
+        "zeronav_side": {"p50": l["p50"], "p99": l["p99"], "p999": l["p999"], "max": l["max"], "count": l["count"]},
+        "breakdown": r["latency_breakdown_us"],
     }))
 }

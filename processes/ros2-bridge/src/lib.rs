@@ -4,6 +4,7 @@
 //!
 //! The only crate that links DDS (`ros2-client`, RustDDS): no other process pays for it.
 
+pub mod bench;
 pub mod bridge;
 pub mod config;
 pub mod convert;

@@ -25,17 +25,92 @@ struct Args {
     /// ROS's defaults without it.
     #[arg(long)]
     config: Option<PathBuf>,
+    #[command(subcommand)]
+    bench: Option<Bench>,
+}
+
+/// The ROS 2 side of `launch bench latency` (internal: the launcher runs these inside a
+/// network namespace with only loopback, and reads their JSON).
+#[derive(clap::Subcommand, Debug)]
+enum Bench {
+    /// The base-like side of the `ros2_dds` case: starts the planner-like side, then prints
+    /// the counted round trips as JSON.
+    #[command(hide = true)]
+    BenchPing {
+        #[arg(long)]
+        ticks: u64,
+        #[arg(long)]
+        rate: f64,
+        #[arg(long, default_value_t = 20)]
+        warmup: u64,
+    },
+    /// The planner-like side of the `ros2_dds` case.
+    #[command(hide = true)]
+    BenchEcho,
+    /// A ROS 2 robot for `stack_ros2`: prints what it measured as JSON.
+    #[command(hide = true)]
+    BenchRobot {
+        #[arg(long)]
+        rate: f64,
+        /// Ticks not counted after the first answer.
+        #[arg(long, default_value_t = 20)]
+        warmup: u64,
+        /// Ticks counted after the warm-up (it goes on, uncounted, until SIGTERM).
+        #[arg(long)]
+        ticks: u64,
+        /// X,Y,YAW in its odometry frame.
+        #[arg(long, default_value = "3,3,0", allow_hyphen_values = true)]
+        start: String,
+    },
 }
 
 fn main() {
-    // RustDDS logs discovery and every match at info, and ros2-client warns that ROS_DISTRO
-    // is unset (it needs no ROS installation): neither is news to a zeronav user
-    shared_types::cli::init_logging_filtered("info,rustdds=warn,ros2_client=error");
+    // RustDDS logs discovery and every match at info and warns of every datagram over 1500
+    // bytes (a scan of 360 beams; loopback's MTU is 64 KiB), and ros2-client warns that
+    // ROS_DISTRO is unset (it needs no ROS installation): none of it is news to a user
+    shared_types::cli::init_logging_filtered(
+        "info,rustdds=warn,rustdds::network::udp_sender=error,ros2_client=error",
+    );
     let args = Args::parse();
     shared_types::cli::exit("ros2-bridge", run(args));
 }
 
 fn run(args: Args) -> anyhow::Result<i32> {
+    match args.bench {
+        Some(Bench::BenchPing {
+            ticks,
+            rate,
+            warmup,
+        }) => {
+            let exe = std::env::current_exe().context("finding ros2-bridge")?;
+            let r = ros2_bridge::bench::ping(&exe, ticks, rate, warmup)?;
+            println!("{}", serde_json::to_string(&r)?);
+            return Ok(0);
+        }
+        Some(Bench::BenchEcho) => {
+            ros2_bridge::bench::echo()?;
+            return Ok(0);
+        }
+        Some(Bench::BenchRobot {
+            rate,
+            warmup,
+            ticks,
+            start,
+        }) => {
+            let v: Vec<f64> = start
+                .split(',')
+                .map(|s| s.trim().parse())
+                .collect::<Result<_, _>>()
+                .with_context(|| format!("--start must be X,Y,YAW, got {start:?}"))?;
+            let [x, y, yaw] = v[..] else {
+                anyhow::bail!("--start must be X,Y,YAW, got {start:?}");
+            };
+            let r = ros2_bridge::bench::robot([x, y, yaw], rate, warmup, ticks)?;
+            println!("{}", serde_json::to_string(&r)?);
+            return Ok(0);
+        }
+        None => {}
+    }
     let config = match &args.config {
         Some(path) => Ros2BridgeConfig::load(path)?,
         None => Ros2BridgeConfig::default(),
