@@ -72,12 +72,23 @@ fn the_latency_benchmark_reports_every_case_and_the_machine() {
     }
     // a ROS 2 robot behind the bridge: its own round trips, and zeronav's part of them
     let r = &v["stack_ros2"];
-    ordered(&r["ros_side"], "stack_ros2.ros_side", &["p50", "p90", "p99", "p999", "max"]);
-    ordered(&r["zeronav_side"], "stack_ros2.zeronav_side", &["p50", "p99", "p999", "max"]);
+    ordered(
+        &r["ros_side"],
+        "stack_ros2.ros_side",
+        &["p50", "p90", "p99", "p999", "max"],
+    );
+    ordered(
+        &r["zeronav_side"],
+        "stack_ros2.zeronav_side",
+        &["p50", "p99", "p999", "max"],
+    );
     assert_eq!(r["ticks"], 60, "{r}");
     let answered = r["ros_side"]["count"].as_u64().unwrap();
     assert_eq!(answered + r["unanswered"].as_u64().unwrap(), 60, "{r}");
-    assert!(answered >= 30, "most odometry answered before the next: {r}");
+    assert!(
+        answered >= 30,
+        "most odometry answered before the next: {r}"
+    );
     let lag = &v["stack_observed"]["observer_lag"];
     assert!(lag["count"].as_u64().unwrap() > 0, "{lag}");
     assert!(lag["p99"].as_f64().unwrap() >= lag["p50"].as_f64().unwrap());

@@ -35,8 +35,8 @@ struct Args {
 enum Bench {
     /// The base-like side of the `ros2_dds` case: starts the planner-like side, then prints
     /// the counted round trips as JSON.
-    #[command(hide = true)]
-    BenchPing {
+    #[command(name = "bench-ping", hide = true)]
+    Ping {
         #[arg(long)]
         ticks: u64,
         #[arg(long)]
@@ -45,11 +45,11 @@ enum Bench {
         warmup: u64,
     },
     /// The planner-like side of the `ros2_dds` case.
-    #[command(hide = true)]
-    BenchEcho,
+    #[command(name = "bench-echo", hide = true)]
+    Echo,
     /// A ROS 2 robot for `stack_ros2`: prints what it measured as JSON.
-    #[command(hide = true)]
-    BenchRobot {
+    #[command(name = "bench-robot", hide = true)]
+    Robot {
         #[arg(long)]
         rate: f64,
         /// Ticks not counted after the first answer.
@@ -77,7 +77,7 @@ fn main() {
 
 fn run(args: Args) -> anyhow::Result<i32> {
     match args.bench {
-        Some(Bench::BenchPing {
+        Some(Bench::Ping {
             ticks,
             rate,
             warmup,
@@ -87,11 +87,11 @@ fn run(args: Args) -> anyhow::Result<i32> {
             println!("{}", serde_json::to_string(&r)?);
             return Ok(0);
         }
-        Some(Bench::BenchEcho) => {
+        Some(Bench::Echo) => {
             ros2_bridge::bench::echo()?;
             return Ok(0);
         }
-        Some(Bench::BenchRobot {
+        Some(Bench::Robot {
             rate,
             warmup,
             ticks,
