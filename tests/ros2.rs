@@ -87,10 +87,11 @@ fn a_ros2_robot_on_cyclone_dds_reaches_the_paper_goal_and_a_late_node_gets_the_m
 }
 
 #[test]
-fn an_offset_odom_frame_a_forward_laser_bad_messages_and_stopped_odometry() {
+fn an_offset_odom_frame_a_forward_laser_twist_stamped_bad_messages_and_stopped_odometry() {
     // the robot's odometry starts at odom's origin, (1, -2) turned 0.3 rad on the map; its
-    // laser is 0.1 m forward; before tick 60 it sends a NaN pose and a scan of half its
-    // beams; at tick 150 its odometry stops for 1.5 s
+    // laser is 0.1 m forward; it takes TwistStamped (Jazzy's diff_drive_controller); before
+    // tick 60 it sends a NaN pose and a scan of half its beams; at tick 150 its odometry stops
+    // for 1.5 s
     let text = std::fs::read_to_string(launch_file("ros2-base.toml")).unwrap();
     let text = text
         .replace(
@@ -100,8 +101,10 @@ fn an_offset_odom_frame_a_forward_laser_bad_messages_and_stopped_odometry() {
         .replace(
             "laser_pose = [0.0, 0.0, 0.0]",
             "laser_pose = [0.1, 0.0, 0.0]",
-        );
+        )
+        .replace("twist_stamped = false", "twist_stamped = true");
     assert!(text.contains("[1.0, -2.0, 0.3]") && text.contains("[0.1, 0.0, 0.0]"));
+    assert!(text.contains("twist_stamped = true"));
     let file = out_dir("ros2-offset").with_extension("toml");
     std::fs::create_dir_all(file.parent().unwrap()).unwrap();
     std::fs::write(&file, text).unwrap();
@@ -115,6 +118,7 @@ fn an_offset_odom_frame_a_forward_laser_bad_messages_and_stopped_odometry() {
             "0.3",
             "--laser-x",
             "0.1",
+            "--twist-stamped",
             "--bad-at-tick",
             "60",
             "--pause-at-tick",

@@ -103,7 +103,8 @@ class Robot:
         self.args = args
         self.odom_w = DataWriter(dp, Topic(dp, ros.ros_topic("/odom"), ros.Odometry), qos=ros.reliable())
         self.scan_w = DataWriter(dp, Topic(dp, ros.ros_topic("/scan"), ros.LaserScan), qos=ros.sensor_data())
-        self.cmd_r = DataReader(dp, Topic(dp, ros.ros_topic("/cmd_vel"), ros.Twist), qos=ros.reliable())
+        self.cmd_type = ros.TwistStamped if args.twist_stamped else ros.Twist
+        self.cmd_r = DataReader(dp, Topic(dp, ros.ros_topic("/cmd_vel"), self.cmd_type), qos=ros.reliable())
         self.map_r = DataReader(dp, Topic(dp, ros.ros_topic("/map"), ros.OccupancyGrid), qos=ros.latched())
         self.waitset = WaitSet(dp)
         self.waitset.attach(ReadCondition(self.cmd_r, SampleState.Any | ViewState.Any | InstanceState.Any))
@@ -188,8 +189,8 @@ class Robot:
         got = []
         while True:
             for c in self.cmd_r.take(N=64):
-                if isinstance(c, ros.Twist):  # not a writer's disposal or unregistration
-                    got.append((time.monotonic(), c))
+                if isinstance(c, self.cmd_type):  # not a writer's disposal or unregistration
+                    got.append((time.monotonic(), c.twist if self.args.twist_stamped else c))
             left = until - time.monotonic()
             if left <= 0:
                 return got
@@ -346,6 +347,7 @@ def main():
     s.add_argument("--goal", type=float, nargs=2, default=[28.0, 20.0])
     s.add_argument("--map-to-odom", type=float, nargs=3, default=[0.0, 0.0, 0.0])
     s.add_argument("--laser-x", type=float, default=0.0)
+    s.add_argument("--twist-stamped", action="store_true", help="take geometry_msgs/TwistStamped on /cmd_vel")
     s.add_argument("--rate", type=float, default=10.0, help="odometry rate on the robot's clock [Hz]")
     s.add_argument("--time-scale", type=float, default=4.0, help="the robot's clock runs this much faster than the wall's")
     s.add_argument("--pause-at-tick", type=int, default=0)

@@ -38,6 +38,9 @@ const MAX_SCAN_AGE: Duration = Duration::from_secs(1);
 /// How often the loop wakes when nothing happens (to see a termination request).
 const IDLE_WAKE: Duration = Duration::from_millis(200);
 
+/// How often the bridge says it still waits for the robot's first odometry.
+const WAITING_LOG_PERIOD: Duration = Duration::from_secs(5);
+
 const ODOM: Token = Token(0);
 const SCAN: Token = Token(1);
 const CMD: Token = Token(2);
@@ -123,6 +126,7 @@ pub struct Bridge {
     last_odometry: Option<Instant>,
     stopped_since: Option<Instant>,
     last_zero: Option<Instant>,
+    waiting_logged: Instant,
     counts: Counts,
 }
 
@@ -228,6 +232,7 @@ impl Bridge {
             last_odometry: None,
             stopped_since: None,
             last_zero: None,
+            waiting_logged: Instant::now(),
             counts: Counts::default(),
         };
         bridge.register()?;
@@ -516,6 +521,20 @@ impl Bridge {
     /// and say so; while it stays missing, command zero again every timeout.
     fn watchdog(&mut self) -> anyhow::Result<()> {
         let Some(last) = self.last_odometry else {
+            if self.waiting_logged.elapsed() >= WAITING_LOG_PERIOD {
+                self.waiting_logged = Instant::now();
+                tracing::warn!(
+                    "no odometry on {} yet: is the robot's driver running, on ROS_DOMAIN_ID {} \
+                     (this bridge's), reachable through {}?",
+                    self.config.odom_topic,
+                    crate::config::domain_id().unwrap_or(0),
+                    if self.config.networks.is_empty() {
+                        "any interface".to_string()
+                    } else {
+                        self.config.networks.join(", ")
+                    }
+                );
+            }
             return Ok(());
         };
         let missing = last.elapsed();
