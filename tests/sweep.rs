@@ -1,5 +1,6 @@
 //! `launch experiment sweep --quick` runs on every shipped map and writes a sweep.json whose
-//! every number is finite, with a verdict for each claim, pooled and per map.
+//! every number is finite, with a verdict for each claim, pooled and per map: Tables I and II
+//! through the planner, Table V and Fig. 8 through the whole stack.
 
 use serde_json::Value;
 use std::time::Duration;
@@ -71,11 +72,15 @@ fn the_quick_sweep_covers_every_map_with_finite_figures_and_a_verdict_per_claim(
         }
     }
     // nulls only where there was nothing to measure
+    let t5_maps = v["table5"]["maps"].as_array().unwrap();
     for path in &nulls {
         let empty = maps
             .iter()
             .enumerate()
-            .any(|(i, m)| path.starts_with(&format!("sweep.maps[{i}]")) && m["problems"] == 0);
+            .any(|(i, m)| path.starts_with(&format!("sweep.maps[{i}]")) && m["problems"] == 0)
+            || t5_maps.iter().enumerate().any(|(i, m)| {
+                path.starts_with(&format!("sweep.table5.maps[{i}]")) && m["pairs"] == 0
+            });
         assert!(
             empty
                 || path.ends_with("median")
@@ -84,6 +89,53 @@ fn the_quick_sweep_covers_every_map_with_finite_figures_and_a_verdict_per_claim(
                 || path.ends_with("ci95"),
             "null at {path}"
         );
+    }
+    // Table V: the paper map and the four ROS maps, the same pairs for both variants
+    assert_eq!(t5_maps.len(), 5, "{t5_maps:?}");
+    assert_eq!(t5_maps[0]["name"], "paper");
+    let mut runs = 0;
+    for m in t5_maps {
+        let pairs = m["pairs"].as_u64().unwrap();
+        assert!(pairs <= 3, "{m}");
+        for variant in ["fusion", "smoothed"] {
+            assert_eq!(m[variant]["runs"], pairs, "{m}");
+        }
+        for run in m["runs"].as_array().unwrap() {
+            for variant in ["fusion", "smoothed"] {
+                assert!(run[variant]["outcome"].is_string(), "{run}");
+            }
+            runs += 1;
+        }
+        for d in m["differences"].as_object().unwrap().values() {
+            if let (Some(lo), Some(med), Some(hi)) = (
+                d["ci95"][0].as_f64(),
+                d["median"].as_f64(),
+                d["ci95"][1].as_f64(),
+            ) {
+                assert!(lo <= med && med <= hi, "{d}");
+            }
+        }
+    }
+    assert!(runs >= 9, "Table V drove {runs} pairs");
+    // Fig. 8: every trap driven by both goal-only variants
+    let traps = v["fig8"]["traps"].as_array().unwrap();
+    assert_eq!(traps.len(), 2);
+    for t in traps {
+        for variant in ["classic", "adaptive"] {
+            assert!(t[variant]["escaped"].is_boolean(), "{t}");
+            assert!(
+                t[variant]["distance_to_goal_m"].as_f64().unwrap() >= 0.0,
+                "{t}"
+            );
+        }
+    }
+    for file in [
+        "table5_length_difference",
+        "table5_turning_difference",
+        "fig8_distance_to_goal",
+    ] {
+        let svg = std::fs::read_to_string(out.join(format!("{file}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg"), "{file}: {svg}");
     }
     assert!(
         v["pooled"]["problems"].as_u64().unwrap() >= 30,
@@ -100,7 +152,8 @@ fn the_quick_sweep_covers_every_map_with_finite_figures_and_a_verdict_per_claim(
         );
     }
     let claims = v["claims"].as_array().unwrap();
-    assert_eq!(claims.len(), 5);
+    // Tables I and II (5), Table V (3), Fig. 8 (1)
+    assert_eq!(claims.len(), 9);
     for c in claims {
         let verdict = c["verdict"].as_str().unwrap();
         assert!(

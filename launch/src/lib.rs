@@ -31,4 +31,5 @@ pub mod sched;
 pub mod stats;
 pub mod svg;
 pub mod sweep;
+pub mod sweep_stack;
 pub mod trials;

@@ -302,7 +302,12 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     };
                     let pairs = if quick { 3 } else { pairs };
                     let started = std::time::Instant::now();
-                    let opts = launch::sweep::SweepOptions { maps, pairs, seed };
+                    let opts = launch::sweep::SweepOptions {
+                        maps,
+                        pairs,
+                        seed,
+                        quick,
+                    };
                     print!("{}", launch::sweep::sweep(&launch_dir, &opts, &out)?);
                     println!("  ({:.1} s)", started.elapsed().as_secs_f64());
                 }

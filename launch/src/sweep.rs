@@ -4,7 +4,8 @@
 //! map: per map and pooled, the distribution of improved/traditional (after/before) ratios,
 //! with median, interquartile range, a 95 % bootstrap confidence interval of the median, the
 //! shares better / equal / worse, and each claim marked holds / does not hold / inconclusive;
-//! `sweep.json`, and a box plot of each ratio over the maps (`<ratio>.svg`).
+//! `sweep.json`, and a box plot of each ratio over the maps (`<ratio>.svg`). Then Table V
+//! and Fig. 8 through the whole stack ([`crate::sweep_stack`]), with their own box plots.
 //!
 //! The searches run the global planner's library, the code its process runs (the process adds
 //! only the topics). Nothing is tuned: the planners have the paper's defaults.
@@ -33,6 +34,8 @@ pub struct SweepOptions {
     pub pairs: usize,
     /// The seed of the random pairs and of the bootstrap.
     pub seed: u64,
+    /// Two traps instead of the family, for a check that it runs.
+    pub quick: bool,
 }
 
 /// The ROS maps of `tests/data/ros-maps` a robot navigates (`depot_speed` is a speed-filter
@@ -171,8 +174,8 @@ fn median(v: &[f64]) -> f64 {
     quantile(v, 0.5)
 }
 
-/// A 95 % percentile-bootstrap confidence interval of the median of `v`.
-fn median_ci(v: &[f64], rng: &mut SplitMix64) -> (f64, f64) {
+/// A 95 % percentile-bootstrap confidence interval of the median of sorted `v`.
+pub(crate) fn median_ci(v: &[f64], rng: &mut SplitMix64) -> (f64, f64) {
     let mut medians: Vec<f64> = (0..BOOTSTRAP)
         .map(|_| {
             let mut s: Vec<f64> = (0..v.len())
@@ -184,6 +187,23 @@ fn median_ci(v: &[f64], rng: &mut SplitMix64) -> (f64, f64) {
         .collect();
     medians.sort_by(f64::total_cmp);
     (quantile(&medians, 0.025), quantile(&medians, 0.975))
+}
+
+/// A 95 % percentile-bootstrap confidence interval of the mean of `v`; `(0, 0)` when empty.
+pub(crate) fn mean_ci(v: &[f64], rng: &mut SplitMix64) -> (f64, f64) {
+    if v.is_empty() {
+        return (0.0, 0.0);
+    }
+    let mut means: Vec<f64> = (0..BOOTSTRAP)
+        .map(|_| {
+            (0..v.len())
+                .map(|_| v[(rng.next_u64() % v.len() as u64) as usize])
+                .sum::<f64>()
+                / v.len() as f64
+        })
+        .collect();
+    means.sort_by(f64::total_cmp);
+    (quantile(&means, 0.025), quantile(&means, 0.975))
 }
 
 /// The distribution of one ratio over `problems` (lower is better): median, quartiles, the
@@ -238,18 +258,25 @@ fn defined_ratios(values: &[(f64, f64)]) -> Vec<f64> {
 
 /// Whether "lower" (`strict`: below 1; else not above 1) holds at 95 % for `d`.
 fn verdict(d: &Value, strict: bool) -> &'static str {
+    verdict_at(d, 1.0, strict)
+}
+
+/// Whether "below `reference`" (`strict`; else "not above it") holds at 95 % for `d`, whose
+/// `ci95` is the interval of its median: holds when the interval is below, does not hold
+/// when it is at or above, inconclusive when it straddles (or there is none).
+pub(crate) fn verdict_at(d: &Value, reference: f64, strict: bool) -> &'static str {
     let (Some(lo), Some(hi)) = (d["ci95"][0].as_f64(), d["ci95"][1].as_f64()) else {
         return "inconclusive";
     };
     let holds = if strict {
-        hi < 1.0 - EQUAL
+        hi < reference - EQUAL
     } else {
-        hi <= 1.0 + EQUAL
+        hi <= reference + EQUAL
     };
     let fails = if strict {
-        lo >= 1.0 - EQUAL
+        lo >= reference - EQUAL
     } else {
-        lo > 1.0 + EQUAL
+        lo > reference + EQUAL
     };
     if holds {
         "holds"
@@ -396,12 +423,64 @@ pub fn sweep(launch_dir: &Path, opts: &SweepOptions, out: &Path) -> anyhow::Resu
         b["equal"].as_f64().unwrap_or(0.0) * 100.0,
         b["worse"].as_f64().unwrap_or(0.0) * 100.0
     );
+    // the whole stack: Table V on the ROS maps and the paper map, Fig. 8 on the traps
+    let ros_maps: Vec<PathBuf> = opts
+        .maps
+        .iter()
+        .filter(|m| m.extension().is_some_and(|e| e == "yaml"))
+        .cloned()
+        .collect();
+    let (table5, t5) =
+        crate::sweep_stack::table5(&base, &ros_maps, opts.pairs, opts.seed, out, &mut rng)?;
+    let (fig8, f8) = crate::sweep_stack::fig8(&base, opts.quick, out, &mut rng)?;
+    s += "\n";
+    s += &t5;
+    s += &f8;
+    s += "  claim (pooled at 95 %; per map: where it does not hold)\n";
+    for c in table5["claims"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .chain(fig8["claims"].as_array().into_iter().flatten())
+    {
+        let per = c["per_map"]
+            .as_array()
+            .map(Vec::as_slice)
+            .unwrap_or_default();
+        let holds = per.iter().filter(|m| m["verdict"] == "holds").count();
+        let against: Vec<&str> = per
+            .iter()
+            .filter(|m| m["verdict"] == "does not hold")
+            .filter_map(|m| m["map"].as_str())
+            .collect();
+        let on_maps = if per.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " holds on {holds} of {} maps{}",
+                per.len(),
+                if against.is_empty() {
+                    String::new()
+                } else {
+                    format!("; does not hold on {}", against.join(", "))
+                }
+            )
+        };
+        s += &format!(
+            "  {:<50} {:<14}{on_maps}\n",
+            c["claim"].as_str().unwrap_or("?"),
+            c["verdict"].as_str().unwrap_or("?")
+        );
+        claims.push(c.clone());
+    }
     let result = json!({
         "seed": opts.seed,
         "pairs": opts.pairs,
         "ratios": RATIOS.iter().map(|(k, what)| json!({"key": k, "what": what})).collect::<Vec<_>>(),
         "maps": per_map,
         "pooled": {"problems": pooled.len(), "ratios": all},
+        "table5": table5,
+        "fig8": fig8,
         "claims": claims,
     });
     std::fs::write(

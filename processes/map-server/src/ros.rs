@@ -345,6 +345,44 @@ fn occupancy(yaml: &MapYaml, mean: f64, alpha: Option<f64>) -> i8 {
     }
 }
 
+/// Writes `grid` as a ROS map: `yaml_path` and a trinary PGM beside it (same stem), which
+/// [`load`] reads back to the same cells (occupied black, free white, unknown grey, with
+/// map_server's default thresholds).
+pub fn save(grid: &OccupancyGrid, yaml_path: &Path) -> std::io::Result<()> {
+    // map_server's defaults, and shades that fall clearly on each side of them
+    const OCCUPIED_THRESH: f64 = 0.65;
+    const FREE_THRESH: f64 = 0.25;
+    const SHADE_OCCUPIED: u8 = 0;
+    const SHADE_FREE: u8 = 254;
+    const SHADE_UNKNOWN: u8 = 128;
+    let image = yaml_path.with_extension("pgm");
+    let info = &grid.info;
+    let mut pgm = format!("P5\n{} {}\n255\n", info.width, info.height).into_bytes();
+    // image row 0 is the top: the grid's last row
+    for row in (0..info.height).rev() {
+        pgm.extend(
+            (0..info.width).map(|col| match grid.cells[info.index(col, row)] {
+                FREE => SHADE_FREE,
+                UNKNOWN => SHADE_UNKNOWN,
+                _ => SHADE_OCCUPIED,
+            }),
+        );
+    }
+    std::fs::write(&image, pgm)?;
+    let name = image
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let o = info.origin;
+    std::fs::write(
+        yaml_path,
+        format!(
+            "image: {name}\nresolution: {}\norigin: [{}, {}, {}]\nnegate: 0\n\
+             occupied_thresh: {OCCUPIED_THRESH}\nfree_thresh: {FREE_THRESH}\n",
+            info.resolution, o.x, o.y, o.yaw
+        ),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -426,5 +464,31 @@ mod tests {
         let base = "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
         let y = parse_yaml(base, Path::new("/maps/site/m.yaml")).unwrap();
         assert_eq!(y.image, PathBuf::from("/maps/site/m.pgm"));
+    }
+
+    #[test]
+    fn a_saved_map_loads_back_to_the_same_cells() {
+        let info = GridInfo {
+            width: 7,
+            height: 5,
+            resolution: 0.25,
+            origin: Pose2D::new(-1.0, 2.5, 0.0),
+        };
+        let cells = (0..35)
+            .map(|i| match i % 3 {
+                0 => FREE,
+                1 => OCCUPIED,
+                _ => UNKNOWN,
+            })
+            .collect();
+        let grid = OccupancyGrid { info, cells };
+        let dir = std::env::temp_dir().join(format!("zeronav-save-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let yaml = dir.join("saved.yaml");
+        save(&grid, &yaml).unwrap();
+        let back = load(&yaml).unwrap();
+        assert_eq!(back.info, grid.info);
+        assert_eq!(back.cells, grid.cells);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
