@@ -231,7 +231,13 @@ pub fn table5(
             _ => "inconclusive",
         }
     };
-    let per: Vec<(String, &str)> = per_map
+    // the maps that gave pairs
+    let per_map_with_pairs: Vec<Value> = per_map
+        .iter()
+        .filter(|m| m["pairs"].as_u64().unwrap_or(0) > 0)
+        .cloned()
+        .collect();
+    let per: Vec<(String, &str)> = per_map_with_pairs
         .iter()
         .map(|m| {
             let d = &m["differences"];
@@ -246,14 +252,14 @@ pub fn table5(
             "Table V: smoothed DWA drives shorter than fusion",
             "driven_length_m",
             verdict_at(pl, 0.0, true),
-            &per_map,
+            &per_map_with_pairs,
             |d| verdict_at(&d["driven_length_m"], 0.0, true),
         ),
         claim_json(
             "Table V: smoothed DWA turns less than fusion",
             "total_turning_deg",
             verdict_at(pt, 0.0, true),
-            &per_map,
+            &per_map_with_pairs,
             |d| verdict_at(&d["total_turning_deg"], 0.0, true),
         ),
         json!({
