@@ -39,7 +39,8 @@ impl Recording {
         let bytes = std::fs::read(file).with_context(|| file.display().to_string())?;
         // a file whose tail is missing (its viewer was killed) is read up to there; anything
         // else wrong (a chunk whose CRC or compression fails) refuses the file
-        let (complete, truncated) = complete_prefix(&bytes);
+        let (complete, truncated) = complete_prefix(&bytes)
+            .map_err(|why| anyhow::anyhow!("{}: corrupt: {why}", file.display()))?;
         let bytes = &bytes[..complete];
         let options = mcap::read::Options::IgnoreEndMagic | mcap::read::Options::ValidateChunkCrcs;
         let stream = mcap::MessageStream::new_with_options(bytes, options)
@@ -117,6 +118,9 @@ impl Recording {
 const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 const OPCODE_FOOTER: u8 = 0x02;
 const OPCODE_CHUNK: u8 = 0x06;
+/// The most uncompressed bytes a chunk may claim (zeronav writes 256 KiB chunks, rosbag2 and
+/// Foxglove a few MiB): a damaged size field must not make the reader reserve it.
+const MAX_CHUNK_UNCOMPRESSED: u64 = 1 << 30;
 /// The length a chunk record carries until its writer closes it.
 const UNFINISHED_CHUNK_LENGTH: u64 = u64::MAX;
 
@@ -124,30 +128,43 @@ const UNFINISHED_CHUNK_LENGTH: u64 = u64::MAX;
 /// mid-file leaves a record cut by the end of the file, or the chunk it was filling with its
 /// placeholder header. Only such a tail is cut; damage anywhere else is left for the reader to
 /// refuse.
-fn complete_prefix(bytes: &[u8]) -> (usize, Option<String>) {
+fn complete_prefix(bytes: &[u8]) -> Result<(usize, Option<String>), String> {
     const RECORD_HEADER: usize = 1 + 8; // opcode, length
     if !bytes.starts_with(MCAP_MAGIC) {
-        return (bytes.len(), None);
+        return Ok((bytes.len(), None));
     }
     let mut at = MCAP_MAGIC.len();
     while at < bytes.len() {
         let Some(header) = bytes.get(at..at + RECORD_HEADER) else {
-            return (
+            return Ok((
                 at,
                 Some(format!("the file ends inside a record header at byte {at}")),
-            );
+            ));
         };
         let opcode = header[0];
         let length = u64::from_le_bytes(header[1..].try_into().expect("8 bytes"));
         if opcode == OPCODE_CHUNK && length == UNFINISHED_CHUNK_LENGTH {
-            return (
+            return Ok((
                 at,
                 Some(format!("the chunk at byte {at} was never finished")),
-            );
+            ));
         }
         if opcode == OPCODE_CHUNK && !chunk_length_agrees(&bytes[at + RECORD_HEADER..], length) {
             // a finished chunk whose length disagrees with its own header: damaged, not cut
-            return (bytes.len(), None);
+            return Ok((bytes.len(), None));
+        }
+        if opcode == OPCODE_CHUNK {
+            // the reader would reserve what the header claims before decompressing
+            let content = &bytes[at + RECORD_HEADER..];
+            if let Some(size) = content.get(16..24) {
+                let size = u64::from_le_bytes(size.try_into().expect("8 bytes"));
+                if size > MAX_CHUNK_UNCOMPRESSED {
+                    return Err(format!(
+                        "the chunk at byte {at} claims {size} uncompressed bytes (at most \
+                         {MAX_CHUNK_UNCOMPRESSED} are read)"
+                    ));
+                }
+            }
         }
         let end = usize::try_from(length)
             .ok()
@@ -155,22 +172,22 @@ fn complete_prefix(bytes: &[u8]) -> (usize, Option<String>) {
         match end {
             Some(end) if end <= bytes.len() => at = end,
             _ => {
-                return (
+                return Ok((
                     at,
                     Some(format!(
                         "the record at byte {at} (opcode {opcode:#04x}, {length} bytes) is cut \
                          by the end of the file at byte {}",
                         bytes.len()
                     )),
-                )
+                ))
             }
         }
         if opcode == OPCODE_FOOTER {
             // the end magic follows; the reader checks it
-            return (bytes.len(), None);
+            return Ok((bytes.len(), None));
         }
     }
-    (bytes.len(), None)
+    Ok((bytes.len(), None))
 }
 
 /// Whether a finished chunk's record `length` is what its header says: start and end time,
@@ -437,7 +454,7 @@ mod tests {
             bytes.len() > flushed,
             "the unfinished chunk reached the file"
         );
-        let (complete, why) = complete_prefix(&bytes);
+        let (complete, why) = complete_prefix(&bytes).unwrap();
         assert_eq!(complete, flushed);
         assert!(why.unwrap().contains("never finished"));
     }
@@ -446,7 +463,7 @@ mod tests {
     fn a_record_cut_by_the_end_of_the_file_is_the_tail_cut() {
         let (bytes, flushed) = killed_recording();
         for cut in [flushed - 1, flushed - 100, 8 + 4] {
-            let (complete, why) = complete_prefix(&bytes[..cut]);
+            let (complete, why) = complete_prefix(&bytes[..cut]).unwrap();
             assert!(complete < cut, "cut at {cut}: {complete}");
             assert!(why.unwrap().contains("at byte"), "cut at {cut}");
         }
@@ -459,9 +476,15 @@ mod tests {
         let first_chunk = (MCAP_MAGIC.len()..bytes.len())
             .find(|&at| bytes[at] == OPCODE_CHUNK)
             .unwrap();
-        let complete = complete_prefix(bytes);
+        let complete = complete_prefix(bytes).unwrap();
         assert_eq!(complete, (flushed, None));
         bytes[first_chunk + 1 + 5] ^= 0x40; // the length now runs past the end of the file
-        assert_eq!(complete_prefix(bytes), (flushed, None));
+        assert_eq!(complete_prefix(bytes).unwrap(), (flushed, None));
+        bytes[first_chunk + 1 + 5] ^= 0x40;
+        // a damaged uncompressed size is refused before anything reserves it
+        bytes[first_chunk + 1 + 8 + 16 + 6] ^= 0x40;
+        assert!(complete_prefix(bytes)
+            .unwrap_err()
+            .contains("uncompressed bytes"));
     }
 }
