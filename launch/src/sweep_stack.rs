@@ -88,6 +88,27 @@ fn paired(
     )
 }
 
+/// Every metric's paired differences `b - a` (each computed once), and the differences of
+/// driven length and total turning themselves, for the box plots.
+fn differences(
+    a: &[TrialResult],
+    b: &[TrialResult],
+    rng: &mut SplitMix64,
+) -> (serde_json::Map<String, Value>, [Vec<f64>; 2]) {
+    let mut json = serde_json::Map::new();
+    let mut plotted = [Vec::new(), Vec::new()];
+    for (key, _) in METRICS {
+        let (d, values) = paired(a, b, key, rng);
+        match key {
+            "driven_length_m" => plotted[0] = values,
+            "total_turning_deg" => plotted[1] = values,
+            _ => {}
+        }
+        json.insert(key.into(), d);
+    }
+    (json, plotted)
+}
+
 /// One variant's runs: reached rate and each metric's median over the runs that reached.
 fn variant_summary(runs: &[TrialResult]) -> Value {
     let reached_runs: Vec<&TrialResult> = runs.iter().filter(|r| reached(r)).collect();
@@ -153,12 +174,11 @@ pub fn table5(
             &dir.join("smoothed"),
             parallel(),
         )?;
-        let (length, dl) = paired(&fusion, &smoothed, "driven_length_m", rng);
-        let (turning, dt) = paired(&fusion, &smoothed, "total_turning_deg", rng);
-        let mut diffs = serde_json::Map::new();
-        for (key, _) in METRICS {
-            diffs.insert(key.into(), paired(&fusion, &smoothed, key, rng).0);
-        }
+        let (diffs, [dl, dt]) = differences(&fusion, &smoothed, rng);
+        let (length, turning) = (
+            diffs["driven_length_m"].clone(),
+            diffs["total_turning_deg"].clone(),
+        );
         plotted[0].push((name.clone(), dl));
         plotted[1].push((name.clone(), dt));
         let (f, sm) = (variant_summary(&fusion), variant_summary(&smoothed));
@@ -181,14 +201,9 @@ pub fn table5(
         all_fusion.extend(fusion);
         all_smoothed.extend(smoothed);
     }
-    let mut pooled_diffs = serde_json::Map::new();
-    for (key, _) in METRICS {
-        pooled_diffs.insert(key.into(), paired(&all_fusion, &all_smoothed, key, rng).0);
-    }
-    for (k, key) in ["driven_length_m", "total_turning_deg"].iter().enumerate() {
-        let (_, d) = paired(&all_fusion, &all_smoothed, key, rng);
-        plotted[k].push(("pooled".into(), d));
-    }
+    let (pooled_diffs, [dl, dt]) = differences(&all_fusion, &all_smoothed, rng);
+    plotted[0].push(("pooled".into(), dl));
+    plotted[1].push(("pooled".into(), dt));
     let (pl, pt) = (
         &pooled_diffs["driven_length_m"],
         &pooled_diffs["total_turning_deg"],
