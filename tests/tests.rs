@@ -26,3 +26,6 @@ mod sweep;
 mod viewer;
 // ros2-bridge with a fake ROS 2 robot on Cyclone DDS, inside a loopback-only namespace.
 mod ros2;
+// A run split across two domains joined by iceoryx2's tunnel over Zenoh, inside a loopback-only
+// namespace.
+mod split;

@@ -169,11 +169,11 @@ class Topic:
         if header is not None:
             builder = builder.user_header(header)
         self.service = (builder.history_size(0).subscriber_max_buffer_size(buffer)
-                        .subscriber_max_borrowed_samples(4).max_publishers(4)
+                        .subscriber_max_borrowed_samples(4).max_publishers(8)
                         .max_subscribers(16).max_nodes(32).enable_safe_overflow(True)
                         .open_or_create())
         self.event = (node.service_builder(service_name).event().max_listeners(17)
-                      .max_notifiers(20).max_nodes(32).open_or_create())
+                      .max_notifiers(24).max_nodes(32).open_or_create())
 
     def publisher(self, slice_len=None):
         builder = self.service.publisher_builder()

@@ -34,6 +34,8 @@ impl Clock {
 #[serde(deny_unknown_fields)]
 pub struct ProcessSpec {
     /// The program: a name looked up beside the `launch` binary first, then on PATH, or a path.
+    /// Default: the stack's own binary for the role.
+    #[serde(default)]
     pub command: String,
     /// Extra arguments, after the ones the launcher passes (`--namespace NS` always). In
     /// the command and its arguments `{launch_dir}` is the launch file's folder; in the
@@ -58,6 +60,33 @@ pub struct ProcessSpec {
     /// whose loop never sleeps and would starve the machine.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub realtime_priority: u8,
+    /// The domain (host) it runs in, one of `[domains]`; required when there are domains.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub domain: Option<String>,
+}
+
+/// One domain of a split run (`[domains.NAME]`): a host, in effect, with its own iceoryx2
+/// domain, joined to the others by its tunnel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    /// Zenoh endpoints its tunnel accepts peers on, e.g. `tcp/127.0.0.1:7447`.
+    #[serde(default)]
+    pub listen: Vec<String>,
+    /// Zenoh endpoints of peers its tunnel reaches out to (retrying until they are up).
+    #[serde(default)]
+    pub connect: Vec<String>,
+    /// The topics that cross its tunnel. Default: map, goal, plan, status, odom (scan and
+    /// cmd_vel, the tight loop, stay where they are unless listed).
+    #[serde(default = "crossing_by_default")]
+    pub topics: Vec<String>,
+}
+
+/// The topics that cross a tunnel unless a domain lists its own.
+pub const CROSSING_BY_DEFAULT: [&str; 5] = ["map", "goal", "plan", "status", "odom"];
+
+fn crossing_by_default() -> Vec<String> {
+    CROSSING_BY_DEFAULT.iter().map(|t| t.to_string()).collect()
 }
 
 fn is_zero(v: &u8) -> bool {
@@ -158,6 +187,10 @@ pub struct LaunchFile {
     /// (`args = ["--config", "{launch_file}"]`): the launcher only carries them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ros2_bridge: Option<toml::Table>,
+    /// The domains of a split run, by name: each process names one, and each domain's tunnel
+    /// carries the topics that cross. None (the default): one machine, one domain.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub domains: BTreeMap<String, DomainSpec>,
 }
 
 fn realtime() -> Clock {
@@ -198,6 +231,7 @@ pub fn default_processes() -> BTreeMap<String, ProcessSpec> {
         simulated: None,
         cpus: Vec::new(),
         realtime_priority: 0,
+        domain: None,
     };
     BTreeMap::from([
         ("map-server".to_string(), command("map-server")),
@@ -250,7 +284,15 @@ impl LaunchFile {
         }
         let given = std::mem::take(&mut f.processes);
         f.processes = default_processes();
-        f.processes.extend(given);
+        for (role, mut spec) in given {
+            // a role given without a command runs the stack's own binary
+            if spec.command.is_empty() {
+                if let Some(default) = f.processes.get(&role) {
+                    spec.command = default.command.clone();
+                }
+            }
+            f.processes.insert(role, spec);
+        }
         // `{launch_dir}` in a command or its arguments is the launch file's folder
         let dir = path.parent().unwrap_or(Path::new(""));
         let dir = if dir.as_os_str().is_empty() {
@@ -340,6 +382,7 @@ impl LaunchFile {
                 ));
             }
         }
+        self.validate_domains()?;
         if !self.namespace.is_empty() {
             shared_types::topics::check_namespace(&self.namespace)
                 .map_err(|e| ConfigError::invalid("namespace", e.to_string()))?;
@@ -365,6 +408,67 @@ impl LaunchFile {
             }
         }
         Ok(())
+    }
+
+    /// Checks `[domains]` and the processes' `domain`: names, endpoints, topics, and that
+    /// every process of a split run names a declared domain.
+    fn validate_domains(&self) -> Result<(), ConfigError> {
+        for (name, d) in &self.domains {
+            let field = |f: &str| format!("domains.{name}{f}");
+            shared_types::ipc::Domain::named(name)
+                .map_err(|e| ConfigError::invalid(&field(""), e.to_string()))?;
+            let endpoints = shared_types::ipc::Endpoints {
+                listen: d.listen.clone(),
+                connect: d.connect.clone(),
+            };
+            endpoints
+                .check()
+                .map_err(|e| ConfigError::invalid(&field(""), e.to_string()))?;
+            if d.topics.is_empty() {
+                return Err(ConfigError::invalid(
+                    &field(".topics"),
+                    "empty: nothing would cross",
+                ));
+            }
+            if let Some(t) = d
+                .topics
+                .iter()
+                .find(|t| !shared_types::topics::ALL.contains(&t.as_str()))
+            {
+                return Err(ConfigError::invalid(
+                    &field(".topics"),
+                    format!(
+                        "{t:?} is no topic; the topics are {}",
+                        shared_types::topics::ALL.join(", ")
+                    ),
+                ));
+            }
+        }
+        for (role, p) in &self.processes {
+            let field = format!("processes.{role}.domain");
+            match (&p.domain, self.domains.is_empty()) {
+                (Some(d), _) if !self.domains.contains_key(d) => {
+                    let known: Vec<&str> = self.domains.keys().map(String::as_str).collect();
+                    return Err(ConfigError::invalid(
+                        &field,
+                        format!("{d:?} is not among [domains] ({})", known.join(", ")),
+                    ));
+                }
+                (None, false) => {
+                    return Err(ConfigError::invalid(
+                        &field,
+                        "missing: in a run with [domains] every process names its domain",
+                    ))
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// The domain of the base, whose launcher observes the loop; `None` without domains.
+    pub fn base_domain(&self) -> Option<&str> {
+        self.processes["base"].domain.as_deref()
     }
 
     /// Writes each component's configuration file into `dir`, returning their paths.

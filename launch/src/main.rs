@@ -68,6 +68,12 @@ enum Cmd {
         /// existing file is never overwritten.
         #[arg(long, value_name = "FILE.mcap")]
         record: Option<PathBuf>,
+        /// A split run (a launch file with [domains]): start only DOMAIN's processes and its
+        /// tunnel, as on each host. The launcher of the base's domain sends the goal and
+        /// writes the run's report; the others serve until it ends the run, then exit with
+        /// its outcome. Every launcher needs the same --namespace.
+        #[arg(long, value_name = "DOMAIN")]
+        only: Option<String>,
     },
     /// Replay a recording (`launch run --record`): republish its zeronav messages into
     /// --namespace at their recorded pace, as `ros2 bag play` does. With --check, rerun the
@@ -332,8 +338,10 @@ fn run(args: Args) -> anyhow::Result<i32> {
             observe_commands,
             foxglove,
             record,
+            only,
         } => {
             let mut o = Overrides {
+                only,
                 clock,
                 time_scale,
                 map,
@@ -362,6 +370,21 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     .filter(|v: &f64| v.is_finite() && *v >= 0.0)
                     .with_context(|| format!("--kill {k}: SECONDS must be a number >= 0"))?;
                 o.kills.push((p.to_string(), s));
+            }
+            if !run::holds_the_base(&file, &o)? {
+                let served = run::serve(&file, &o, &out)?;
+                let outcome = served
+                    .outcome
+                    .as_deref()
+                    .unwrap_or("interrupted before the end");
+                println!("served domain     {}", o.only.as_deref().unwrap_or(""));
+                println!("outcome           {outcome} (as the base's launcher announced it)");
+                println!("report            {}", out.join("report.json").display());
+                return Ok(if served.outcome.as_deref() == Some("reached") {
+                    0
+                } else {
+                    3
+                });
             }
             let result = run::run(&file, &o, &out)?;
             print!("{}", run::summary(&result.report, &result.svg));

@@ -182,9 +182,10 @@ macro_rules! slice_topic {
     };
 }
 
-/// Most publishers of one topic: the regular one, a restarted one whose dead predecessor is not
-/// yet cleaned up, and `topic pub`.
-pub const MAX_PUBLISHERS: usize = 4;
+/// Most publishers of one topic: `status` has one per process of the stack, and any topic may
+/// have besides a restarted one whose dead predecessor is not yet cleaned up, a tunnel's
+/// (which publishes what crosses from other domains) and `topic pub`.
+pub const MAX_PUBLISHERS: usize = 8;
 /// Most subscribers of one topic (the stack, the launcher, a few `topic echo`s).
 pub const MAX_SUBSCRIBERS: usize = 16;
 /// Most nodes that may open one topic.

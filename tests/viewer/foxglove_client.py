@@ -16,6 +16,10 @@ import sys
 
 import websockets
 
+# Commands reach this client after the viewer samples and forwards them: on a machine busy
+# with other tests, one made before the change can arrive this long after the server's answer.
+SETTLE_S = 1.5
+
 SUBSCRIBE = ["/odom", "/map", "/scan", "/tf", "/log", "/cmd_vel", "/latency"]
 
 
@@ -96,7 +100,7 @@ async def main(port, seconds, goals):
                     command = json.loads(msg[13:])
                     if "set_at" not in out:
                         out["alpha_before_set"].append(command["alpha"])
-                    elif loop.time() > out["set_at"] + 0.5:
+                    elif loop.time() > out["set_at"] + SETTLE_S:
                         out["v_after_set"].append(command["v_x"])
                         out["alpha_after_set"].append(command["alpha"])
                 if topic == "/log":

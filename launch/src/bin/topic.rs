@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 use launch::json;
 use serde_json::Value;
 use shared_types::clock::monotonic_ns;
-use shared_types::ipc::{list_services, Node};
+use shared_types::ipc::{list_services, Domain, Node, DOMAIN_ENV};
 use shared_types::messages::{CmdVel, Goal, PlannerState, Pose2D, Twist2D};
 use shared_types::topics::{self, *};
 use std::time::{Duration, Instant};
@@ -15,6 +15,10 @@ use std::time::{Duration, Instant};
 #[derive(Parser, Debug)]
 #[command(name = "topic", version)]
 struct Args {
+    /// The iceoryx2 domain to look in (see `launch run`'s domains); the default domain when
+    /// omitted.
+    #[arg(long, global = true, env = DOMAIN_ENV)]
+    domain: Option<String>,
     #[command(subcommand)]
     command: Command,
 }
@@ -82,12 +86,18 @@ fn main() {
 }
 
 fn run(args: Args) -> anyhow::Result<i32> {
+    let domain = match args.domain.as_deref() {
+        Some(name) if !name.is_empty() => Domain::named(name)?,
+        _ => Domain::default(),
+    };
+    // every node of this process lives in that domain (`Node::new` reads the variable)
+    std::env::set_var(DOMAIN_ENV, domain.name().unwrap_or(""));
     match args.command {
         Command::List { namespace } => {
             if let Some(ns) = &namespace {
                 topics::check_namespace(ns)?;
             }
-            for s in list_services(namespace.as_deref())? {
+            for s in list_services(&domain, namespace.as_deref())? {
                 if s.pattern == "publish_subscribe" {
                     println!("{}", s.name);
                 }

@@ -6,7 +6,9 @@ mod measure;
 mod observer;
 mod process;
 mod report;
+mod sidecar;
 mod supervise;
+mod tunnels;
 mod viewer;
 
 pub use process::resolve;
@@ -49,6 +51,8 @@ pub struct Overrides {
     pub observe_commands: bool,
     /// The viewer beside the run: live in Foxglove, recorded as MCAP.
     pub viewer: ViewerOptions,
+    /// A split run: start only this domain's processes and tunnel (as on each host).
+    pub only: Option<String>,
 }
 
 /// How a run ended.
@@ -95,8 +99,8 @@ pub struct RunResult {
     pub svg: PathBuf,
 }
 
-/// Runs a launch file to its end.
-pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<RunResult> {
+/// The launch file with the command line's overrides, checked, and the run's namespace.
+fn prepare(file: &Path, overrides: &Overrides) -> anyhow::Result<(LaunchFile, String)> {
     let mut lf = LaunchFile::load(file)?;
     if let Some(c) = overrides.clock {
         lf.clock = c;
@@ -128,11 +132,53 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
             );
         }
     }
+    if let Some(d) = &overrides.only {
+        if !lf.domains.contains_key(d) {
+            let known: Vec<&str> = lf.domains.keys().map(String::as_str).collect();
+            bail!(
+                "--only {d}: {} has no such domain (its domains: {})",
+                file.display(),
+                if known.is_empty() {
+                    "none".to_string()
+                } else {
+                    known.join(", ")
+                }
+            );
+        }
+        if lf.namespace.is_empty() {
+            bail!(
+                "--only {d}: the launchers of the domains must agree on the namespace: give \
+                 --namespace NS (the same on every host) or `namespace` in {}",
+                file.display()
+            );
+        }
+    }
     let namespace = if lf.namespace.is_empty() {
         format!("run-{}-{}", std::process::id(), monotonic_ns() % 1_000_000)
     } else {
         lf.namespace.clone()
     };
+    Ok((lf, namespace))
+}
+
+/// The domains whose processes this launcher starts: `--only`'s, or every one.
+fn domains_here<'a>(lf: &'a LaunchFile, overrides: &'a Overrides) -> Vec<&'a str> {
+    match &overrides.only {
+        Some(d) => vec![d.as_str()],
+        None => lf.domains.keys().map(String::as_str).collect(),
+    }
+}
+
+/// Whether this launcher holds the base (and so sends the goal and writes the run's report):
+/// always, unless `--only` names another domain.
+pub fn holds_the_base(file: &Path, overrides: &Overrides) -> anyhow::Result<bool> {
+    let (lf, _) = prepare(file, overrides)?;
+    Ok(overrides.only.is_none() || overrides.only.as_deref() == lf.base_domain())
+}
+
+/// Runs a launch file to its end.
+pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<RunResult> {
+    let (lf, namespace) = prepare(file, overrides)?;
     // The map and the global path of the report come from the same libraries the processes
     // use; a scenario they would refuse is refused before anything starts.
     let grid = map_server::load(&lf.map)?;
@@ -165,8 +211,14 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
     let logs = out.join("logs");
     std::fs::create_dir_all(&logs)?;
 
-    let ports = Ports::open(&namespace)?;
+    // a split run's tunnels first: every domain's first messages find their way across
+    let here = domains_here(&lf, overrides);
+    let tunnels = tunnels::Tunnels::start(&lf, &here, &namespace, out, &logs)?;
+    let ports = Ports::open(&lf, &namespace, &here)?;
     let mut procs = process::processes(&lf, &namespace, &configs, &logs);
+    procs.retain(|p| {
+        lf.domains.is_empty() || here.contains(&p.spec.domain.as_deref().unwrap_or(""))
+    });
     for p in &procs {
         // `ProcessSpec::scheduling` drops the priority under the lockstep clock
         if p.spec.realtime_priority != p.wanted.fifo_priority {
@@ -186,6 +238,7 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
         ];
         Some(viewer::Viewer::start(
             &namespace,
+            lf.base_domain(),
             &overrides.viewer,
             &attach,
             &logs,
@@ -203,11 +256,16 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
         overrides.observe_commands,
         &ports,
     );
+    // the launchers of the other domains end with the run
+    if let Ok(sup) = &result {
+        ports.announce_end(sup.outcome);
+    }
     for p in procs.iter_mut().rev() {
         p.stop(Duration::from_secs(3));
     }
     // the viewer goes last: it records the stack's last words
     let viewed = viewer.map(viewer::Viewer::stop);
+    let crossed = (!lf.domains.is_empty()).then(|| tunnels.stop());
     let mut sup = result?;
     if let Some(Err(e)) = viewed {
         eprintln!("launch: {e:#}");
@@ -222,8 +280,54 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
         grid: &grid,
         reference: reference.as_ref().ok(),
         procs: &procs,
+        crossed,
         sup,
         wall_time: wall_start.elapsed().as_secs_f64(),
     };
     report::write(finished, out)
+}
+
+/// What a launcher of a domain without the base (`--only`) saw: its processes served the run
+/// until the base's launcher announced its end (or Ctrl-C).
+pub struct Served {
+    /// How the run ended, as the base's launcher announced it; `None` when this launcher was
+    /// interrupted first.
+    pub outcome: Option<String>,
+    /// report.json's content.
+    pub report: Value,
+}
+
+/// Starts the processes and the tunnel of `--only`'s domain, which does not hold the base,
+/// keeps them running (restarting what dies when asked) until the base's launcher announces
+/// the end of the run, then stops them and writes `out/report.json`.
+pub fn serve(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Served> {
+    let (lf, namespace) = prepare(file, overrides)?;
+    let domain = overrides
+        .only
+        .clone()
+        .context("serve is for a launcher with --only")?;
+    std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
+    let configs = lf.write_component_configs(&out.join("config"))?;
+    let logs = out.join("logs");
+    std::fs::create_dir_all(&logs)?;
+    let here = [domain.as_str()];
+    let tunnels = tunnels::Tunnels::start(&lf, &here, &namespace, out, &logs)?;
+    let mut procs = process::processes(&lf, &namespace, &configs, &logs);
+    procs.retain(|p| p.spec.domain.as_deref() == Some(domain.as_str()));
+    let served = supervise::serve(&domain, &namespace, &mut procs);
+    for p in procs.iter_mut().rev() {
+        p.stop(Duration::from_secs(3));
+    }
+    let crossed = tunnels.stop();
+    let outcome = served?;
+    let report = report::write_served(
+        &lf,
+        &domain,
+        &namespace,
+        &procs,
+        outcome.as_deref(),
+        crossed,
+        out,
+    )?;
+    Ok(Served { outcome, report })
 }

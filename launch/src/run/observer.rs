@@ -5,7 +5,7 @@
 use super::measure::CommandArrival;
 use anyhow::Context;
 use shared_types::clock::monotonic_ns;
-use shared_types::ipc::{Node, WaitStrategy, Waiter};
+use shared_types::ipc::{Domain, Node, WaitStrategy, Waiter};
 use shared_types::topics::{CmdVelTopic, OBSERVER_BUFFER};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver};
@@ -24,17 +24,18 @@ pub struct CommandObserver {
 }
 
 impl CommandObserver {
-    /// Starts observing `cmd_vel` in `namespace`, waiting with `wait`; returns once the
+    /// Starts observing `cmd_vel` in `namespace` of `domain`, waiting with `wait`; returns once the
     /// subscription exists, so no later command is missed.
-    pub fn start(namespace: &str, wait: WaitStrategy) -> anyhow::Result<Self> {
+    pub fn start(namespace: &str, domain: &Domain, wait: WaitStrategy) -> anyhow::Result<Self> {
         let stop = Arc::new(AtomicBool::new(false));
         let (tx, arrivals) = mpsc::channel();
         let (opened_tx, opened) = mpsc::sync_channel::<anyhow::Result<()>>(1);
         let (ns, asked_to_stop) = (namespace.to_string(), stop.clone());
+        let domain = domain.clone();
         let thread = std::thread::Builder::new()
             .name("cmd_vel observer".into())
             .spawn(move || -> anyhow::Result<()> {
-                let subscribed = Node::new(&ns, "launcher-observer")
+                let subscribed = Node::in_domain(&domain, &ns, "launcher-observer")
                     .context("starting the launcher's observer node")
                     .and_then(|node| {
                         let sub = node.subscriber_keeping::<CmdVelTopic>(OBSERVER_BUFFER)?;

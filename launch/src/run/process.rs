@@ -4,6 +4,7 @@
 use crate::launch_file::{Clock, ComponentConfigs, LaunchFile, ProcessSpec, ROLES};
 use crate::sched::Scheduling;
 use anyhow::Context;
+use shared_types::ipc::DOMAIN_ENV;
 use shared_types::messages::ProcessKind;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -66,6 +67,7 @@ impl Managed {
             let mut command = Command::new(&program);
             command
                 .args(&self.args)
+                .env(DOMAIN_ENV, self.spec.domain.as_deref().unwrap_or(""))
                 .stdin(Stdio::null())
                 .stdout(log.try_clone()?)
                 .stderr(log.try_clone()?);

@@ -21,6 +21,8 @@ pub(super) struct Finished<'a> {
     /// planner published none).
     pub(super) reference: Option<&'a Plan>,
     pub(super) procs: &'a [Managed],
+    /// A split run's tunnels: what crossed each, by domain.
+    pub(super) crossed: Option<Value>,
     pub(super) sup: Supervised,
     pub(super) wall_time: f64,
 }
@@ -33,6 +35,7 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         grid,
         reference,
         procs,
+        crossed,
         sup,
         wall_time,
     } = run;
@@ -52,16 +55,7 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         .windows(2)
         .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
         .fold(0.0, |a, b| a + b); // (an empty sum would print as -0)
-    let processes: BTreeMap<&str, Value> = procs
-        .iter()
-        .map(|p| {
-            let sched = p.scheduling.to_string();
-            (
-                p.role,
-                json!({"exits": p.exits, "restarts": p.restarts, "scheduling": sched}),
-            )
-        })
-        .collect();
+    let processes = processes_report(procs);
     let finite = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
     let truth = sup.truth;
     let odometry = &sup.odometry;
@@ -143,6 +137,7 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
             "missed_deadlines": only_truth(json!("truth")),
         },
         "processes": processes,
+        "domains": domains_report(lf, crossed),
         "faults": sup.faults,
         "min_obstacle_gap_m": match truth {
             Some(t) if moving => finite(t.min_obstacle_gap_m),
@@ -243,4 +238,76 @@ pub fn summary(report: &Value, svg: &Path) -> String {
         l["count"],
         svg.display()
     )
+}
+
+/// A split run's domains: each one's processes and what crossed its tunnel (messages and
+/// bytes per topic both ways, the plan's delivery across it); `null` for a run in one domain.
+/// The loop latency of the report is the base's domain's (the robot side).
+fn domains_report(lf: &LaunchFile, crossed: Option<Value>) -> Value {
+    let Some(mut crossed) = crossed else {
+        return Value::Null;
+    };
+    let mut out = serde_json::Map::new();
+    for name in lf.domains.keys() {
+        let processes: Vec<&str> = lf
+            .processes
+            .iter()
+            .filter(|(_, p)| p.domain.as_deref() == Some(name.as_str()))
+            .map(|(role, _)| role.as_str())
+            .collect();
+        out.insert(
+            name.clone(),
+            json!({
+                "processes": processes,
+                "holds_the_base": lf.base_domain() == Some(name.as_str()),
+                "tunnel": crossed.get_mut(name).map(Value::take).unwrap_or(Value::Null),
+            }),
+        );
+    }
+    Value::Object(out)
+}
+
+/// Each process's exits, restarts and scheduling, by role.
+fn processes_report(procs: &[Managed]) -> BTreeMap<&str, Value> {
+    procs
+        .iter()
+        .map(|p| {
+            let sched = p.scheduling.to_string();
+            (
+                p.role,
+                json!({"exits": p.exits, "restarts": p.restarts, "scheduling": sched}),
+            )
+        })
+        .collect()
+}
+
+/// Writes `out/report.json` of a launcher that served one domain without the base
+/// (`--only`): the outcome the base's launcher announced (`null` when interrupted first), its
+/// processes, and what crossed its tunnel. Returns the report.
+pub(super) fn write_served(
+    lf: &LaunchFile,
+    domain: &str,
+    namespace: &str,
+    procs: &[Managed],
+    outcome: Option<&str>,
+    crossed: Value,
+    out: &Path,
+) -> anyhow::Result<Value> {
+    let mut domains = domains_report(lf, Some(crossed));
+    if let Value::Object(all) = &mut domains {
+        all.retain(|name, _| name == domain);
+    }
+    let report = json!({
+        "name": lf.name,
+        "namespace": namespace,
+        "served_domain": domain,
+        "outcome": outcome,
+        "processes": processes_report(procs),
+        "domains": domains,
+    });
+    std::fs::write(
+        out.join("report.json"),
+        serde_json::to_string_pretty(&report)? + "\n",
+    )?;
+    Ok(report)
 }

@@ -9,7 +9,9 @@ use crate::launch_file::{Clock, LaunchFile};
 use anyhow::{bail, Context};
 use serde_json::{json, Value};
 use shared_types::clock::monotonic_ns;
-use shared_types::ipc::{wait_any, Fd, Node, Publisher, SliceSubscriber, Subscriber};
+use shared_types::ipc::{
+    wait_any, Domain, Fd, Node, Publisher, SliceSubscriber, Subscriber, Wakeable,
+};
 use shared_types::messages::*;
 use shared_types::topics::*;
 use std::collections::BTreeMap;
@@ -28,30 +30,61 @@ const REST_WAIT_S: f64 = 10.0;
 /// How long each process has to report ready.
 const READY_TIMEOUT: Duration = Duration::from_secs(20);
 
-/// The launcher's own ports on the run's topics.
+/// The launcher's own ports on the run's topics, in the base's domain, and in a split run
+/// the status of every other domain it starts (its processes' `ready`).
 pub(super) struct Ports {
     _node: Node,
+    domain: Domain,
+    others: Vec<(Node, Subscriber<StatusTopic>)>,
     status_sub: Subscriber<StatusTopic>,
     truth_sub: Subscriber<TruthTopic>,
     odom_sub: Subscriber<OdomTopic>,
     receipt_sub: Subscriber<CmdReceiptTopic>,
     plan_sub: SliceSubscriber<PlanTopic>,
     goal_pub: Publisher<GoalTopic>,
+    status_pub: Publisher<StatusTopic>,
 }
 
 impl Ports {
-    /// Opens them in `namespace`.
-    pub(super) fn open(namespace: &str) -> anyhow::Result<Self> {
-        let node = Node::new(namespace, "launcher").context("starting the launcher's node")?;
+    /// Opens them in `namespace`: in the base's domain of `lf`, and the status in each of
+    /// `domains` besides.
+    pub(super) fn open(lf: &LaunchFile, namespace: &str, domains: &[&str]) -> anyhow::Result<Self> {
+        let domain = match lf.base_domain() {
+            Some(d) => Domain::named(d)?,
+            None => Domain::default(),
+        };
+        let node = Node::in_domain(&domain, namespace, "launcher")
+            .context("starting the launcher's node")?;
+        let mut others = Vec::new();
+        for name in domains.iter().filter(|d| Some(**d) != lf.base_domain()) {
+            let other = Node::in_domain(&Domain::named(name)?, namespace, "launcher")
+                .with_context(|| format!("starting the launcher's node in domain {name}"))?;
+            let status = other.subscriber::<StatusTopic>()?;
+            others.push((other, status));
+        }
         Ok(Ports {
+            domain,
+            others,
             status_sub: node.subscriber::<StatusTopic>()?,
             truth_sub: node.subscriber::<TruthTopic>()?,
             odom_sub: node.subscriber_keeping::<OdomTopic>(OBSERVER_BUFFER)?,
             receipt_sub: node.subscriber_keeping::<CmdReceiptTopic>(OBSERVER_BUFFER)?,
             plan_sub: node.slice_subscriber::<PlanTopic>()?,
             goal_pub: node.publisher::<GoalTopic>()?,
+            status_pub: node.publisher::<StatusTopic>()?,
             _node: node,
         })
+    }
+}
+
+impl Ports {
+    /// Tells every domain's launcher that the run ended and how (`stopping`, the outcome's
+    /// name as its text): the ones of a split run without the base end with it.
+    pub(super) fn announce_end(&self, outcome: Outcome) {
+        let end = Status::new(ProcessKind::Launcher, StatusEvent::Stopping, outcome.name());
+        if let Err(e) = self.status_pub.send(end) {
+            eprintln!("launch: cannot announce the end of the run: {e}");
+        }
     }
 }
 
@@ -117,12 +150,15 @@ pub(super) fn supervise(
     ports: &Ports,
 ) -> anyhow::Result<Supervised> {
     let Ports {
+        domain,
+        others,
         status_sub,
         truth_sub,
         odom_sub,
         receipt_sub,
         plan_sub,
         goal_pub,
+        status_pub: _,
         _node,
     } = ports;
     let mut sup = Supervised {
@@ -142,55 +178,18 @@ pub(super) fn supervise(
         recoveries: Vec::new(),
     };
     // start in order, each one ready before the next
-    for p in procs.iter_mut() {
-        p.spawn()?;
-        let role = p.role;
-        let deadline = Instant::now() + READY_TIMEOUT;
-        let mut ready = false;
-        while !ready {
-            if Node::termination_requested() {
-                sup.reason = Some("interrupted before the stack was ready".into());
-                return Ok(sup);
-            }
-            if Instant::now() > deadline {
-                bail!(
-                    "{role} did not report ready within {} s (see {})",
-                    READY_TIMEOUT.as_secs(),
-                    p.log.display()
-                );
-            }
-            if let Some(Ok(Some(status))) = p.child.as_mut().map(Child::try_wait) {
-                let why = last_error_line(&p.log)
-                    .map(|line| format!(": {line}"))
-                    .unwrap_or_default();
-                bail!(
-                    "{role} exited with {status} before it was ready{why} (see {})",
-                    p.log.display()
-                );
-            }
-            wait_any(&[status_sub, odom_sub], Duration::from_millis(50))?;
-            while let Some(s) = status_sub.receive()? {
-                if s.event == StatusEvent::Ready as u32
-                    && process_kind_role(s.process) == Some(role)
-                {
-                    ready = true;
-                }
-            }
-            // a real base that does not announce itself is ready once it publishes odometry
-            if role == "base" {
-                while let Some(o) = odom_sub.receive()? {
-                    sup.odometry.push(&o);
-                    ready = true;
-                }
-            }
-        }
+    let mut statuses: Vec<&Subscriber<StatusTopic>> = vec![status_sub];
+    statuses.extend(others.iter().map(|(_, s)| s));
+    if !start_in_order(procs, &statuses, Some((odom_sub, &mut sup.odometry)))? {
+        sup.reason = Some("interrupted before the stack was ready".into());
+        return Ok(sup);
     }
     // Odometry only told when the base was ready: from here on the launcher must not cost
     // every control tick a notification, and takes the messages every few ticks.
     odom_sub.never_notify();
     receipt_sub.never_notify();
     // Until the base shows it reports receipts, the launcher observes the commands itself.
-    sup.observer = Some(CommandObserver::start(namespace, lf.wait)?);
+    sup.observer = Some(CommandObserver::start(namespace, domain, lf.wait)?);
     let mut observing = true;
     let goal = Goal {
         seq: 1,
@@ -511,6 +510,107 @@ pub(super) fn supervise(
         }
     }
     Ok(sup)
+}
+
+/// A launcher of a domain without the base: starts `procs` (in `domain`) in order, then
+/// keeps them running, restarting what dies when its spec asks, until the base's launcher
+/// announces the end of the run (its outcome's name is returned) or SIGINT/SIGTERM (`None`).
+pub(super) fn serve(
+    domain: &str,
+    namespace: &str,
+    procs: &mut [Managed],
+) -> anyhow::Result<Option<String>> {
+    let node = Node::in_domain(&Domain::named(domain)?, namespace, "launcher")
+        .with_context(|| format!("starting the launcher's node in domain {domain}"))?;
+    let status = node.subscriber::<StatusTopic>()?;
+    if !start_in_order(procs, &[&status], None)? {
+        return Ok(None);
+    }
+    eprintln!("launch: domain {domain} ready; serving until the base's launcher ends the run");
+    while !Node::termination_requested() {
+        wait_any(&[&status], Duration::from_millis(200))?;
+        while let Some(s) = status.receive()? {
+            if s.event == StatusEvent::Stopping as u32 && s.process == ProcessKind::Launcher as u32
+            {
+                return Ok(Some(s.text()));
+            }
+        }
+        for p in procs.iter_mut() {
+            let Some(Ok(Some(exit))) = p.child.as_mut().map(Child::try_wait) else {
+                continue;
+            };
+            p.child = None;
+            p.exits += 1;
+            eprintln!("launch: {} exited with {exit}", p.role);
+            if p.spec.respawn {
+                match p.spawn() {
+                    Ok(()) => p.restarts += 1,
+                    Err(e) => eprintln!("launch: cannot restart {}: {e:#}", p.role),
+                }
+            }
+        }
+    }
+    Ok(None)
+}
+
+/// Starts `procs` in order, each one ready (its `ready` on one of `statuses`; a base that
+/// does not announce itself, its first odometry on `base_odometry`, which it is pushed to)
+/// before the next. False when interrupted first.
+pub(super) fn start_in_order(
+    procs: &mut [Managed],
+    statuses: &[&Subscriber<StatusTopic>],
+    mut base_odometry: Option<(&Subscriber<OdomTopic>, &mut OdometryTrack)>,
+) -> anyhow::Result<bool> {
+    for p in procs.iter_mut() {
+        p.spawn()?;
+        let role = p.role;
+        let deadline = Instant::now() + READY_TIMEOUT;
+        let mut ready = false;
+        while !ready {
+            if Node::termination_requested() {
+                return Ok(false);
+            }
+            if Instant::now() > deadline {
+                bail!(
+                    "{role} did not report ready within {} s (see {})",
+                    READY_TIMEOUT.as_secs(),
+                    p.log.display()
+                );
+            }
+            if let Some(Ok(Some(status))) = p.child.as_mut().map(Child::try_wait) {
+                let why = last_error_line(&p.log)
+                    .map(|line| format!(": {line}"))
+                    .unwrap_or_default();
+                bail!(
+                    "{role} exited with {status} before it was ready{why} (see {})",
+                    p.log.display()
+                );
+            }
+            let mut sources: Vec<&dyn Wakeable> =
+                statuses.iter().map(|s| *s as &dyn Wakeable).collect();
+            if let Some((odom, _)) = &base_odometry {
+                sources.push(*odom);
+            }
+            wait_any(&sources, Duration::from_millis(50))?;
+            for sub in statuses {
+                while let Some(s) = sub.receive()? {
+                    if s.event == StatusEvent::Ready as u32
+                        && process_kind_role(s.process) == Some(role)
+                    {
+                        ready = true;
+                    }
+                }
+            }
+            // a real base that does not announce itself is ready once it publishes odometry
+            if let (Some((odom, track)), "base") = (&mut base_odometry, role) {
+                while let Some(o) = odom.receive()? {
+                    track.push(&o);
+                    ready = true;
+                }
+            }
+        }
+    }
+    Ok(true)
 }
 
 /// The last line of a process's log that reports an error (an `ERROR` record, or the

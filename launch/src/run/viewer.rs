@@ -1,12 +1,12 @@
 //! The viewer beside a run (`--foxglove`, `--record`): started before the stack so it sees
 //! the first tick, stopped after it with SIGINT so the recording is finished.
 
-use super::supervise::last_error_line;
-use anyhow::{bail, Context};
-use std::io::BufRead;
+use super::sidecar::Sidecar;
+use anyhow::bail;
+use shared_types::ipc::DOMAIN_ENV;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
 
 /// What to do with the viewer.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -32,15 +32,16 @@ const STOP_GRACE: Duration = Duration::from_secs(10);
 
 /// A running viewer.
 pub(super) struct Viewer {
-    child: Child,
-    log: PathBuf,
+    sidecar: Sidecar,
 }
 
 impl Viewer {
-    /// Starts `viewer` on `namespace` and waits until it has subscribed (it prints `ready`);
-    /// a recording gets the files of `attach` (the run's component configurations).
+    /// Starts `viewer` on `namespace` in `domain` (the base's) and waits until it has
+    /// subscribed (it prints `ready`); a recording gets the files of `attach` (the run's
+    /// component configurations).
     pub(super) fn start(
         namespace: &str,
+        domain: Option<&str>,
         opts: &ViewerOptions,
         attach: &[&Path],
         logs: &Path,
@@ -55,11 +56,11 @@ impl Viewer {
                 bail!("--foxglove {a}: not HOST:PORT (an IP address and a port, e.g. {DEFAULT_FOXGLOVE})");
             }
         }
-        let log = logs.join("viewer.log");
-        let log_file = std::fs::File::create(&log).with_context(|| log.display().to_string())?;
         let program = super::resolve("viewer");
         let mut command = Command::new(&program);
-        command.args(["--namespace", namespace]);
+        command
+            .args(["--namespace", namespace])
+            .env(DOMAIN_ENV, domain.unwrap_or(""));
         if let Some(a) = &opts.foxglove {
             command.args(["--foxglove", a]);
             if let Some(config) = attach.iter().find(|p| p.ends_with("local_planner.toml")) {
@@ -73,52 +74,12 @@ impl Viewer {
                 command.arg("--attach").arg(a);
             }
         }
-        let mut child = command
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(log_file)
-            .spawn()
-            .with_context(|| format!("starting the viewer ({})", program.display()))?;
-        let mut line = String::new();
-        let stdout = child.stdout.take().expect("stdout is piped");
-        std::io::BufReader::new(stdout).read_line(&mut line)?;
-        if line.trim() != "ready" {
-            let status = child.wait()?;
-            let why = last_error_line(&log).unwrap_or_else(|| "no output".into());
-            bail!(
-                "the viewer exited with {status} before it was ready: {why} (see {})",
-                log.display()
-            );
-        }
-        Ok(Self { child, log })
+        let sidecar = Sidecar::start("the viewer", command, &logs.join("viewer.log"))?;
+        Ok(Self { sidecar })
     }
 
     /// Asks the viewer to finish (SIGINT), waits for it, and says whether it ended well.
-    pub(super) fn stop(mut self) -> anyhow::Result<()> {
-        // SAFETY: plain kill(2) on our own child's pid.
-        unsafe { libc::kill(self.child.id() as i32, libc::SIGINT) };
-        let deadline = Instant::now() + STOP_GRACE;
-        loop {
-            if let Some(status) = self.child.try_wait()? {
-                if status.success() {
-                    return Ok(());
-                }
-                let why = last_error_line(&self.log).unwrap_or_else(|| "no output".into());
-                bail!(
-                    "the viewer ended with {status}: {why} (see {})",
-                    self.log.display()
-                );
-            }
-            if Instant::now() >= deadline {
-                let _ = self.child.kill();
-                let _ = self.child.wait();
-                bail!(
-                    "the viewer did not finish within {} s of SIGINT and was killed (see {})",
-                    STOP_GRACE.as_secs(),
-                    self.log.display()
-                );
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
+    pub(super) fn stop(self) -> anyhow::Result<()> {
+        self.sidecar.stop(STOP_GRACE)
     }
 }

@@ -216,7 +216,13 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         )?;
         ports.plan_pub.serve_late_joiners()?;
         take_map(&mut s, &ports)?;
-        if let Some(goal) = ports.goal.latest()? {
+        // the same goal message again (a tunnel's answer to a peer that joined late) is nothing
+        // new: only a goal not yet planned for is
+        let fresh_goal = ports.goal.latest()?.filter(|g| {
+            s.goal
+                .is_none_or(|known| (known.seq, known.stamp_ns) != (g.seq, g.stamp_ns))
+        });
+        if let Some(goal) = fresh_goal {
             s.goal = Some(*goal);
             s.pending = Some(Reason::Goal);
             tracing::info!(

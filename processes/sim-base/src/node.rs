@@ -22,6 +22,11 @@ pub enum Clock {
     Lockstep,
 }
 
+/// How often a base holding simulated time (lockstep, until the first plan) looks for it.
+const HOLD_LOOK: Duration = Duration::from_millis(100);
+/// How often it publishes the start pose again while holding.
+const HOLD_REPEAT: Duration = Duration::from_secs(1);
+
 /// How the loop runs.
 #[derive(Debug, Clone)]
 pub struct Options {
@@ -187,9 +192,22 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
         if let Some(plans) = &hold {
             if tick == 0 {
                 tracing::info!("holding simulated time until the first plan");
-                while !Node::termination_requested()
-                    && plans.wait(Duration::from_millis(100))?.is_none()
-                {}
+                let mut waited = Duration::ZERO;
+                while !Node::termination_requested() && plans.wait(HOLD_LOOK)?.is_none() {
+                    waited += HOLD_LOOK;
+                    if waited >= HOLD_REPEAT {
+                        // the start pose again, for a planner that was not there to hear it
+                        // (one on another host, whose tunnel came up later)
+                        waited = Duration::ZERO;
+                        odom_pub.send(Odometry {
+                            seq: tick,
+                            stamp_ns: monotonic_ns(),
+                            sim_time_ns: 0,
+                            pose: sim.base.pose,
+                            twist: sim.base.twist,
+                        })?;
+                    }
+                }
             }
         }
         sim.step(fresh, dt);

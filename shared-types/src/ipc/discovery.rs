@@ -1,7 +1,7 @@
 //! The live services of the stack, as `topic list` shows them.
 
 use super::node::quiet_iceoryx2_logs;
-use super::{IpcError, Svc};
+use super::{Domain, IpcError, Svc};
 use crate::topics;
 use iceoryx2::prelude::CallbackProgression;
 use iceoryx2::service::static_config::messaging_pattern::MessagingPattern as StaticPattern;
@@ -15,15 +15,19 @@ pub struct ServiceEntry {
     pub pattern: &'static str,
 }
 
-/// Lists the stack's live services, in `namespace` or in every namespace.
-pub fn list_services(namespace: Option<&str>) -> Result<Vec<ServiceEntry>, IpcError> {
+/// Lists the stack's live services of `domain`, in `namespace` or in every namespace.
+pub fn list_services(
+    domain: &Domain,
+    namespace: Option<&str>,
+) -> Result<Vec<ServiceEntry>, IpcError> {
     quiet_iceoryx2_logs();
     let prefix = match namespace {
         Some(ns) => format!("{}/{ns}/", topics::PREFIX),
         None => format!("{}/", topics::PREFIX),
     };
     let mut out = Vec::new();
-    <Svc as iceoryx2::service::Service>::list(iceoryx2::config::Config::global_config(), |s| {
+    let config = domain.config()?;
+    <Svc as iceoryx2::service::Service>::list(&config, |s| {
         let name = s.static_details.name().as_str().to_string();
         if name.starts_with(&prefix) {
             let pattern = match s.static_details.messaging_pattern() {

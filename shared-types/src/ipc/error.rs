@@ -36,6 +36,9 @@ pub enum IpcError {
         /// iceoryx2's error.
         detail: String,
     },
+    /// A domain name (`ZERONAV_DOMAIN`, `--domain`) that is not one.
+    #[error("domain {0:?} must be 1 to 32 characters of lowercase ASCII letters, digits or '-'")]
+    InvalidDomain(String),
     /// Waiting for events failed.
     #[error("cannot wait for events: {0}")]
     Wait(String),

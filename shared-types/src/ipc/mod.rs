@@ -18,6 +18,8 @@
 //! - [`timer`]: absolute sleeps, timer-lateness compensation, [`Ticker`] for periodic loops.
 //! - [`poll`]: sleeping on descriptors ([`wait_any`], [`Wakeable`]).
 //! - [`discovery`]: the live services of the stack ([`list_services`]).
+//! - [`domain`]: [`Domain`], the iceoryx2 system a process belongs to (one per host, joined
+//!   by tunnels).
 //! - `pollers`: the shared-memory registry of polling subscribers, which lets a publisher skip
 //!   the notification when nobody sleeps.
 //!
@@ -50,6 +52,7 @@
 //! ```
 
 pub mod discovery;
+pub mod domain;
 mod error;
 pub mod node;
 pub mod poll;
@@ -61,9 +64,10 @@ pub mod tracking;
 pub mod waiter;
 
 pub use discovery::{list_services, ServiceEntry};
+pub use domain::{Domain, EndpointError, Endpoints, DOMAIN_ENV};
 pub use error::IpcError;
 pub use iceoryx2::prelude::ZeroCopySend;
-pub use node::{quiet_iceoryx2_logs, Node};
+pub use node::{quiet_iceoryx2_logs, HeldTopic, Node};
 pub use poll::{wait_any, Fd, Wakeable};
 pub use publisher::{Publication, Publish, Publisher, SlicePublisher};
 pub use subscriber::{Receive, Rejecting, SliceSubscriber, Subscriber, Subscription};

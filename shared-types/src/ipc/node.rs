@@ -1,16 +1,22 @@
 //! [`Node`]: one process's handle on the stack's IPC, and the one place where services are
 //! opened, each with its topic's quality of service.
 
-use super::error::{create_err, send_err};
+use super::error::{create_err, send_err, wait_err};
 use super::publisher::{Announcer, Publisher, SlicePublisher};
 use super::subscriber::{SliceSubscriber, Subscriber, Wakeup};
-use super::{IpcError, Svc};
+use super::{Domain, IpcError, Svc};
 use crate::topics::{self, FixedTopic, SliceTopic, Topic};
+use crate::topics::{
+    CmdReceiptTopic, CmdVelTopic, GoalTopic, MapTopic, ObstaclesTopic, OdomTopic, ParameterTopic,
+    PlanTopic, RawPlanTopic, ScanTopic, StatusTopic, TrajectoriesTopic, TruthTopic,
+};
 use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::publish_subscribe::Builder as PubSubBuilder;
+use iceoryx2::service::port_factory::PortFactory;
+use iceoryx2::service::service_hash::ServiceHash;
 
 type EventFactory = iceoryx2::service::port_factory::event::PortFactory<Svc>;
 type PubSubFactory<P, H> =
@@ -60,23 +66,101 @@ fn with_qos<T: Topic, P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend>(
         .enable_safe_overflow(true)
 }
 
+/// A topic's services held open ([`Node::hold_topic`]), with a listener on each event
+/// service: it wakes on every message announced and on every late joiner.
+pub struct HeldTopic {
+    hash: ServiceHash,
+    service: String,
+    listener: Listener<Svc>,
+    joins: Option<(Listener<Svc>, iceoryx2::port::notifier::Notifier<Svc>)>,
+    _data: Box<dyn Debug>,
+}
+
+impl Debug for HeldTopic {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("HeldTopic")
+            .field("service", &self.service)
+            .finish_non_exhaustive()
+    }
+}
+
+impl HeldTopic {
+    /// The publish-subscribe service's full name.
+    pub fn service(&self) -> &str {
+        &self.service
+    }
+
+    /// The publish-subscribe service's iceoryx2 hash (what a tunnel's bridges are keyed by).
+    pub fn service_hash(&self) -> &ServiceHash {
+        &self.hash
+    }
+
+    /// The descriptors to sleep on: the data's event service, then (history topics) the
+    /// joins'. Valid while `self` lives; poll them, never close them.
+    pub fn fds(&self) -> Vec<std::os::fd::RawFd> {
+        let fd = |l: &Listener<Svc>| {
+            // SAFETY: handed out for `poll(2)` only while the listener that owns it lives (this
+            // value's lifetime, as documented); nothing closes it.
+            unsafe { l.file_descriptor().native_handle() }
+        };
+        let mut fds = vec![fd(&self.listener)];
+        if let Some((joins, _)) = &self.joins {
+            fds.push(fd(joins));
+        }
+        fds
+    }
+
+    /// Consumes pending notifications; returns whether a late joiner announced itself.
+    pub fn drain(&self) -> Result<bool, IpcError> {
+        self.listener.try_wait(|_| {}).map_err(wait_err)?;
+        match &self.joins {
+            Some((joins, _)) => Ok(joins.try_wait(|_| {}).map_err(wait_err)? > 0),
+            None => Ok(false),
+        }
+    }
+
+    /// For a history topic: asks its publishers to hand their latest message to subscribers
+    /// that joined (as a new subscriber does). No effect on other topics.
+    pub fn request_history(&self) -> Result<(), IpcError> {
+        if let Some((_, notifier)) = &self.joins {
+            notifier.notify().map_err(|e| send_err(&self.service, e))?;
+        }
+        Ok(())
+    }
+
+    /// Whether this is a history topic (map, goal, plan, parameter).
+    pub fn has_history(&self) -> bool {
+        self.joins.is_some()
+    }
+}
+
 /// One process's handle on the stack's IPC: an iceoryx2 node in a namespace.
 #[derive(Debug)]
 pub struct Node {
     node: iceoryx2::node::Node<Svc>,
     namespace: String,
+    domain: Domain,
 }
 
 impl Node {
     /// Creates the node `name@namespace`, installs the SIGINT/SIGTERM handler that
     /// [`Node::termination_requested`] reads, and removes the resources of dead nodes (so a
     /// restart after `kill -9` never trips over stale shared memory).
+    /// The node lives in this process's domain ([`Domain::from_env`]).
     pub fn new(namespace: &str, name: &str) -> Result<Self, IpcError> {
+        Self::in_domain(&Domain::from_env()?, namespace, name)
+    }
+
+    /// As [`Node::new`], in `domain` (a launcher that supervises several domains holds a node
+    /// in each).
+    pub fn in_domain(domain: &Domain, namespace: &str, name: &str) -> Result<Self, IpcError> {
         topics::check_namespace(namespace)?;
         quiet_iceoryx2_logs();
         let full = format!("{name}@{namespace}");
         let node_name = NodeName::new(&full).map_err(|e| create_err("node", &full, e))?;
+        let config = domain.config()?;
         let node = NodeBuilder::new()
+            .config(&config)
             .name(&node_name)
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
             .create::<Svc>()
@@ -90,7 +174,13 @@ impl Node {
         Ok(Self {
             node,
             namespace: namespace.to_string(),
+            domain: domain.clone(),
         })
+    }
+
+    /// The domain this node lives in.
+    pub fn domain(&self) -> &Domain {
+        &self.domain
     }
 
     /// The namespace this node's topics live in.
@@ -176,6 +266,64 @@ impl Node {
         Ok(SliceSubscriber::new(port, wakeup))
     }
 
+    /// Opens (or creates) topic `topic`'s services with the stack's QoS and holds them while
+    /// the returned [`HeldTopic`] lives: its publish-subscribe service, the event service
+    /// that wakes its subscribers and, for a history topic, the one on which late joiners
+    /// announce themselves. For a tunnel: a service it mirrors from another domain must exist
+    /// with these settings before the mirror does, or the stack's processes could not open it
+    /// (iceoryx2 refuses settings other than the creator's).
+    pub fn hold_topic(&self, topic: &str) -> Result<HeldTopic, IpcError> {
+        let (name, _) = self.service_name(topic)?;
+        fn held<F: PortFactory + Debug + 'static>(f: F) -> (ServiceHash, Box<dyn Debug>) {
+            (*f.service_hash(), Box::new(f))
+        }
+        let (hash, data) = match topic {
+            MapTopic::NAME => held(self.slice_service::<MapTopic>()?.1),
+            ScanTopic::NAME => held(self.slice_service::<ScanTopic>()?.1),
+            PlanTopic::NAME => held(self.slice_service::<PlanTopic>()?.1),
+            RawPlanTopic::NAME => held(self.slice_service::<RawPlanTopic>()?.1),
+            TrajectoriesTopic::NAME => held(self.slice_service::<TrajectoriesTopic>()?.1),
+            ObstaclesTopic::NAME => held(self.slice_service::<ObstaclesTopic>()?.1),
+            GoalTopic::NAME => held(self.fixed_service::<GoalTopic>()?.1),
+            OdomTopic::NAME => held(self.fixed_service::<OdomTopic>()?.1),
+            CmdVelTopic::NAME => held(self.fixed_service::<CmdVelTopic>()?.1),
+            CmdReceiptTopic::NAME => held(self.fixed_service::<CmdReceiptTopic>()?.1),
+            StatusTopic::NAME => held(self.fixed_service::<StatusTopic>()?.1),
+            ParameterTopic::NAME => held(self.fixed_service::<ParameterTopic>()?.1),
+            TruthTopic::NAME => held(self.fixed_service::<TruthTopic>()?.1),
+            _ => {
+                return Err(create_err(
+                    "service",
+                    &name,
+                    format!(
+                        "no topic {topic:?}; the topics are {}",
+                        topics::ALL.join(", ")
+                    ),
+                ))
+            }
+        };
+        let history = [
+            MapTopic::NAME,
+            PlanTopic::NAME,
+            GoalTopic::NAME,
+            ParameterTopic::NAME,
+        ]
+        .contains(&topic);
+        let joins = if history {
+            let joins = topics::joins_service_name(&self.namespace, topic);
+            Some((self.listener(&joins)?, self.notifier(&joins)?))
+        } else {
+            None
+        };
+        Ok(HeldTopic {
+            hash,
+            service: name.clone(),
+            listener: self.listener(&name)?,
+            joins,
+            _data: data,
+        })
+    }
+
     /// The publish-subscribe service of fixed-size topic `T`, opened (or created) with its
     /// QoS, and its full name.
     fn fixed_service<T: FixedTopic>(&self) -> Result<(String, FixedFactory<T>), IpcError> {
@@ -217,7 +365,7 @@ impl Node {
         factory: &PubSubFactory<P, H>,
         buffer: usize,
     ) -> Result<(iceoryx2::port::subscriber::Subscriber<Svc, P, H>, Wakeup), IpcError> {
-        let wakeup = Wakeup::new(self.listener(name)?, name);
+        let wakeup = Wakeup::new(self.listener(name)?, name, &self.domain.registry_key(name));
         let port = factory
             .subscriber_builder()
             .buffer_size(buffer)
@@ -270,7 +418,12 @@ impl Node {
         } else {
             None
         };
-        Ok(Announcer::new(self.notifier(name)?, joins, name))
+        Ok(Announcer::new(
+            self.notifier(name)?,
+            joins,
+            name,
+            &self.domain.registry_key(name),
+        ))
     }
 
     /// Tells the publisher of a history topic that a subscriber joined.

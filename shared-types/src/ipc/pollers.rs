@@ -21,7 +21,8 @@
 //!
 //! A process that dies holding a slot leaves a lease that runs out within [`LEASE_NS`] and a
 //! slot that keeps `all_polling` false (publishers then notify as before) until a new
-//! subscriber reclaims it. The file lives in `/dev/shm`, named after the service, and lists
+//! subscriber reclaims it. The file lives in `/dev/shm`, named after the service and its domain
+//! ([`crate::ipc::Domain`]), and lists
 //! the processes using it; opening and closing hold an exclusive `flock`, the last live user
 //! removes it, and an opener checks that the file it locked is still linked. A file whose
 //! users all died is removed by the next [`sweep`] (every node's start). Losing or splitting a

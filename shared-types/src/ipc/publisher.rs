@@ -32,11 +32,12 @@ impl Announcer {
         notifier: Notifier<Svc>,
         joins: Option<Listener<Svc>>,
         service: &str,
+        registry: &str,
     ) -> Self {
         Announcer {
             notifier,
             joins,
-            pollers: Pollers::open(service),
+            pollers: Pollers::open(registry),
             service: service.to_string(),
         }
     }

@@ -84,9 +84,10 @@ pub(crate) struct Wakeup {
 impl Wakeup {
     /// The wake-up of `service`'s subscriber: its listener, and a claimed polling slot. It
     /// must exist before the subscriber's port does (see `pollers.rs`).
-    pub(crate) fn new(listener: Listener<Svc>, service: &str) -> Self {
+    /// `registry` names its polling registry (the service, qualified by its domain).
+    pub(crate) fn new(listener: Listener<Svc>, service: &str, registry: &str) -> Self {
         Wakeup {
-            poll_slot: Pollers::open(service).and_then(PollSlot::claim),
+            poll_slot: Pollers::open(registry).and_then(PollSlot::claim),
             sampling: Cell::new(false),
             listener,
             rejected: Cell::new(0),

@@ -1,0 +1,263 @@
+//! [`Counting`]: a carrier that counts what crosses it, measures the plan's delivery, and
+//! hands a history topic's latest message to peers that join late.
+//!
+//! It wraps the Zenoh carrier and adds no copy of its own to the data path beyond the one the
+//! network needs: a frame of a history topic is kept (the last one sent) so a peer whose
+//! subscriber joined after it crossed can be given it again ([`Traffic::resend`]). iceoryx2
+//! hands history to a subscriber only when its publisher next sends, and the mirror's
+//! publisher on the far side sends only what crosses: without the resend, a local planner
+//! that starts after the map crossed would wait for a map that never comes.
+
+use iceoryx2_bb_elementary::generation::Generation;
+use iceoryx2_link_backend::service_description::{ServiceDescriptor, ServiceTypes};
+use iceoryx2_link_backend::{Reactive, WakeHandle};
+use iceoryx2_link_carrier::{Announcement, Carrier, Channel, Frame, Offer, PeerId};
+use shared_types::clock::monotonic_ns;
+use shared_types::messages::PlanHeader;
+use shared_types::topics::{read_from_bytes, PlanTopic, Topic};
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::{Arc, Mutex, MutexGuard};
+
+/// What crossed one direction of one topic.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Flow {
+    /// Frames (messages, or notifications of an event service).
+    pub messages: u64,
+    /// Their bytes (user header and payload).
+    pub bytes: u64,
+}
+
+impl Flow {
+    fn add(&mut self, bytes: usize) {
+        self.messages += 1;
+        self.bytes += bytes as u64;
+    }
+}
+
+/// One service's traffic.
+#[derive(Debug, Default)]
+pub struct ServiceTraffic {
+    /// Sent to the peers.
+    pub sent: Flow,
+    /// Received from them.
+    pub received: Flow,
+    /// The last frame sent, for a history topic (`None` for the others): its header's
+    /// length and its bytes, header then payload.
+    last: Option<(usize, Vec<u8>)>,
+    keeps_last: bool,
+    resend: bool,
+    /// How many times the last frame was sent again for a late joiner.
+    pub resent: u64,
+}
+
+/// Everything the tunnel counted, shared between the carrier and the tunnel's loop.
+#[derive(Debug, Default)]
+pub struct TrafficLog {
+    /// By full service name; publish-subscribe services only (the notifications that follow
+    /// each message are counted apart in `notifications`).
+    pub services: BTreeMap<String, ServiceTraffic>,
+    /// Event frames (notifications) both ways.
+    pub notifications: Flow,
+    /// The plan's delivery across the tunnel: from its stamp (the global planner's send) to
+    /// its arrival here [ns]. Meaningful when both sides share the monotonic clock (one
+    /// machine); across hosts the stamps of one host mean nothing on the other.
+    pub plan_delivery_ns: Vec<u64>,
+    /// The newest plan's `seq` measured: a plan sent again for a late joiner is not
+    /// delivered anew.
+    last_plan_seq: Option<u64>,
+    /// Every peer whose offers were ever listed: a new one (a peer that started, or
+    /// restarted) has missed what crossed before it subscribed.
+    pub peers: BTreeSet<PeerId>,
+}
+
+/// The shared handle on a [`TrafficLog`].
+#[derive(Debug, Clone, Default)]
+pub struct Traffic(Arc<Mutex<TrafficLog>>);
+
+impl Traffic {
+    /// Locks the log (a poisoned lock still holds valid counters).
+    pub fn lock(&self) -> MutexGuard<'_, TrafficLog> {
+        self.0.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Keeps the last frame sent on `service` so it can be sent again.
+    pub fn keep_last(&self, service: &str) {
+        self.lock()
+            .services
+            .entry(service.to_string())
+            .or_default()
+            .keeps_last = true;
+    }
+
+    /// Sends `service`'s last frame again at the next propagation, if one was sent.
+    pub fn resend(&self, service: &str) {
+        if let Some(s) = self.lock().services.get_mut(service) {
+            s.resend = s.last.is_some();
+        }
+    }
+}
+
+/// A carrier that counts what crosses it (see the module's documentation).
+pub struct Counting<C: Carrier> {
+    inner: C,
+    traffic: Traffic,
+}
+
+impl<C: Carrier> Counting<C> {
+    /// Wraps `inner`, counting into `traffic`.
+    pub fn new(inner: C, traffic: Traffic) -> Self {
+        Self { inner, traffic }
+    }
+}
+
+impl<C: Carrier> Carrier for Counting<C> {
+    type AnnouncementError = C::AnnouncementError;
+    type ListError = C::ListError;
+    type ChannelError = C::ChannelError;
+    type Channel = CountingChannel<C::Channel>;
+
+    fn announce(&mut self, announcement: Announcement) -> Result<(), Self::AnnouncementError> {
+        self.inner.announce(announcement)
+    }
+
+    fn generation(&self) -> Generation {
+        self.inner.generation()
+    }
+
+    fn offers(&self, callback: &mut dyn FnMut(Offer)) -> Result<(), Self::ListError> {
+        let mut peers = Vec::new();
+        let listed = self.inner.offers(&mut |offer| {
+            peers.push(offer.peer);
+            callback(offer)
+        });
+        self.traffic.lock().peers.extend(peers);
+        listed
+    }
+
+    fn open_channel(
+        &mut self,
+        descriptor: &ServiceDescriptor,
+    ) -> Result<Self::Channel, Self::ChannelError> {
+        let inner = self.inner.open_channel(descriptor)?;
+        let service = descriptor.name.as_str().to_string();
+        let kind = match &descriptor.types {
+            ServiceTypes::Event => Kind::Event,
+            ServiceTypes::PublishSubscribe(types) => {
+                let is_plan = service.ends_with(&format!("/{}", PlanTopic::NAME));
+                Kind::Data {
+                    plan_header: is_plan.then_some(types.user_header.size),
+                }
+            }
+        };
+        if kind != Kind::Event {
+            self.traffic
+                .lock()
+                .services
+                .entry(service.clone())
+                .or_default();
+        }
+        Ok(CountingChannel {
+            inner,
+            service,
+            kind,
+            traffic: self.traffic.clone(),
+        })
+    }
+}
+
+impl<C: Carrier + Reactive> Reactive for Counting<C> {
+    fn attach(&mut self, wake: WakeHandle) {
+        self.inner.attach(wake);
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Event,
+    /// A publish-subscribe service; for the plan, the size of its user header.
+    Data {
+        plan_header: Option<usize>,
+    },
+}
+
+/// One service's channel, counted.
+pub struct CountingChannel<H: Channel> {
+    inner: H,
+    service: String,
+    kind: Kind,
+    traffic: Traffic,
+}
+
+impl<H: Channel> CountingChannel<H> {
+    /// The frame to send again, taken from the log, when a resend is due.
+    fn due_resend(&self) -> Option<(usize, Vec<u8>)> {
+        let mut log = self.traffic.lock();
+        let s = log.services.get_mut(&self.service)?;
+        if !s.resend {
+            return None;
+        }
+        s.resend = false;
+        s.last.clone()
+    }
+}
+
+impl<H: Channel> Channel for CountingChannel<H> {
+    type Error = H::Error;
+
+    fn send(&mut self, frame: Frame<'_>) -> Result<(), Self::Error> {
+        let bytes = frame.header.len() + frame.payload.len();
+        let (header, payload) = (frame.header, frame.payload);
+        self.inner.send(Frame { header, payload })?;
+        let mut log = self.traffic.lock();
+        match self.kind {
+            Kind::Event => log.notifications.add(bytes),
+            Kind::Data { .. } => {
+                let s = log.services.entry(self.service.clone()).or_default();
+                s.sent.add(bytes);
+                if s.keeps_last {
+                    s.last = Some((header.len(), [header, payload].concat()));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn receive<R>(&mut self, on_frame: impl FnOnce(&[u8]) -> R) -> Result<Option<R>, Self::Error> {
+        if let Some((header_len, last)) = self.due_resend() {
+            let (header, payload) = last.split_at(header_len);
+            self.inner.send(Frame { header, payload })?;
+            let mut log = self.traffic.lock();
+            let s = log.services.entry(self.service.clone()).or_default();
+            s.sent.add(last.len());
+            s.resent += 1;
+        }
+        let (kind, traffic, service) = (self.kind, &self.traffic, &self.service);
+        self.inner.receive(|bytes| {
+            let mut log = traffic.lock();
+            match kind {
+                Kind::Event => log.notifications.add(bytes.len()),
+                Kind::Data { plan_header } => {
+                    if let Some(h) = plan_header.and_then(|n| plan_header_of(bytes, n)) {
+                        if log.last_plan_seq.is_none_or(|seen| h.seq > seen) {
+                            log.last_plan_seq = Some(h.seq);
+                            let delivery = monotonic_ns().saturating_sub(h.stamp_ns);
+                            log.plan_delivery_ns.push(delivery);
+                        }
+                    }
+                    let s = log.services.entry(service.clone()).or_default();
+                    s.received.add(bytes.len());
+                }
+            }
+            drop(log);
+            on_frame(bytes)
+        })
+    }
+}
+
+/// The header of a plan frame whose user header is `header_len` bytes.
+fn plan_header_of(frame: &[u8], header_len: usize) -> Option<PlanHeader> {
+    if header_len != size_of::<PlanHeader>() || frame.len() < header_len {
+        return None;
+    }
+    read_from_bytes::<PlanHeader>(&frame[..header_len])
+}

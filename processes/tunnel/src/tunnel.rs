@@ -1,0 +1,272 @@
+//! The tunnel's loop: a domain's crossing topics held with the stack's QoS, iceoryx2's link
+//! over the counting Zenoh carrier, woken by the link (the peers sent something) and by the
+//! topics' own notifications (a local process sent something), never polling.
+
+use crate::counting::{Counting, Traffic};
+use crate::endpoints::zenoh_config;
+use anyhow::{bail, Context};
+use iceoryx2::prelude::*;
+use iceoryx2_integrations_zenoh_link_carrier::ZenohCarrier;
+use iceoryx2_link::Link;
+use iceoryx2_link_backend::AllowList;
+use iceoryx2_link_tunnel::Tunnel;
+use serde_json::{json, Value};
+use shared_types::ipc::{wait_any, Domain, Endpoints, Fd, HeldTopic, Node, Wakeable};
+use shared_types::topics;
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// What one tunnel carries, where, and how it reports.
+#[derive(Debug, Clone)]
+pub struct TunnelOptions {
+    /// The stack's namespace.
+    pub namespace: String,
+    /// The domain it serves (the process's own domain).
+    pub domain: Domain,
+    /// Its Zenoh endpoints.
+    pub endpoints: Endpoints,
+    /// The topics that cross, by name (`map`, `plan`, ...).
+    pub topics: Vec<String>,
+    /// Where to write what crossed (JSON), every second and at the end.
+    pub stats: Option<PathBuf>,
+    /// How often the link looks for services that appeared or went on either side, once
+    /// every crossing topic is bridged (before, every 100 ms).
+    pub discovery_period: Duration,
+}
+
+/// How often the statistics file is rewritten.
+const STATS_PERIOD: Duration = Duration::from_secs(1);
+/// After a new peer is seen, when this side asks for every history topic's latest message.
+const HISTORY_REQUEST_DELAYS: [Duration; 3] = [
+    Duration::ZERO,
+    Duration::from_millis(300),
+    Duration::from_millis(1000),
+];
+/// How often the link looks for services until every crossing topic is bridged.
+const STARTUP_DISCOVERY_PERIOD: Duration = Duration::from_millis(100);
+/// The longest a peer that went away waits to be connected again [ms].
+const RECONNECT_MS: u64 = 500;
+
+type ZenohLink = Link<ipc::Service, Tunnel<Counting<ZenohCarrier>>>;
+
+/// Runs the tunnel until SIGINT or SIGTERM. Prints `ready` on stdout once the topics are
+/// held and the Zenoh session is open.
+pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
+    opts.endpoints.check()?;
+    if opts.topics.is_empty() {
+        bail!("no topic crosses: name at least one with --topic");
+    }
+    for t in &opts.topics {
+        if !topics::ALL.contains(&t.as_str()) {
+            bail!(
+                "--topic {t}: no such topic; the topics are {}",
+                topics::ALL.join(", ")
+            );
+        }
+    }
+    let node = Node::in_domain(&opts.domain, &opts.namespace, "tunnel")?;
+    let held: Vec<HeldTopic> = opts
+        .topics
+        .iter()
+        .map(|t| node.hold_topic(t))
+        .collect::<Result<_, _>>()?;
+    let traffic = Traffic::default();
+    let mut admitted = Vec::new();
+    for h in &held {
+        admitted.push(h.service().to_string());
+        if h.has_history() {
+            traffic.keep_last(h.service());
+            admitted.push(format!("{}/joins", h.service()));
+        }
+    }
+    let mut link = open_link(opts, &traffic, admitted)?;
+    let wake = link
+        .listener()
+        .map_err(|e| anyhow::anyhow!("the link's listener: {e:?}"))?;
+    tracing::info!(
+        "domain {}: carrying {} of namespace {} over {:?} (listen) {:?} (connect)",
+        opts.domain,
+        opts.topics.join(", "),
+        opts.namespace,
+        opts.endpoints.listen,
+        opts.endpoints.connect
+    );
+    println!("ready");
+    std::io::stdout().flush()?;
+
+    // SAFETY: polled only while `wake` lives (this function); nothing closes it.
+    let wake_fd = Fd(unsafe { wake.file_descriptor().native_handle() });
+    let topic_fds: Vec<Fd> = held.iter().flat_map(|h| h.fds()).map(Fd).collect();
+    let mut bridged = vec![false; held.len()];
+    let mut next_discovery = Instant::now();
+    let mut next_stats = Instant::now();
+    let mut slowest_discovery = Duration::ZERO;
+    // when to ask the peers again for every history topic's latest message
+    let mut history_requests: Vec<Instant> = Vec::new();
+    let mut peers_known = 0;
+    while !Node::termination_requested() {
+        let mut sources: Vec<&dyn Wakeable> = vec![&wake_fd];
+        sources.extend(topic_fds.iter().map(|f| f as &dyn Wakeable));
+        let next = history_requests
+            .iter()
+            .copied()
+            .fold(next_discovery, Instant::min);
+        wait_any(&sources, next.saturating_duration_since(Instant::now()))?;
+        wake.try_wait(|_| {})
+            .map_err(|e| anyhow::anyhow!("the link's listener: {e:?}"))?;
+        for h in &held {
+            if h.drain()? {
+                // a late joiner here, or one on the far side (its join crossed): the last
+                // message this side sent goes again
+                traffic.resend(h.service());
+            }
+        }
+        if Instant::now() >= next_discovery {
+            let t0 = Instant::now();
+            if let Err(e) = link.discover() {
+                tracing::warn!("discovery: {e:?}");
+            }
+            let took = t0.elapsed();
+            slowest_discovery = slowest_discovery.max(took);
+            // A new peer missed what crossed before its subscriptions reached this side (and
+            // this side's requests before it was up): ask again now, and twice more while
+            // the subscriptions of both sides settle.
+            let peers = traffic.lock().peers.len();
+            if peers > peers_known {
+                peers_known = peers;
+                let now = Instant::now();
+                history_requests.extend(HISTORY_REQUEST_DELAYS.iter().map(|d| now + *d));
+            }
+            for (h, was) in held.iter().zip(bridged.iter_mut()) {
+                let now = link.bridges().contains(h.service_hash());
+                if now && !*was && h.has_history() {
+                    // the link's new subscriber gets the latest message from its publisher
+                    h.request_history()?;
+                }
+                *was = now;
+            }
+            // Discovery lists every service of the domain (milliseconds of CPU): quick until
+            // every crossing topic is bridged, then only now and then. Each of them is held
+            // here, so a bridge stays while the tunnel lives, whatever the peers do.
+            let period = if bridged.iter().all(|b| *b) {
+                opts.discovery_period
+            } else {
+                STARTUP_DISCOVERY_PERIOD
+            };
+            next_discovery = Instant::now() + period;
+        }
+        let due = history_requests.len();
+        history_requests.retain(|at| *at > Instant::now());
+        if history_requests.len() < due {
+            // a join announced here crosses to the peers, whose tunnels answer it with the
+            // last message they sent
+            for h in held.iter().filter(|h| h.has_history()) {
+                h.request_history()?;
+            }
+        }
+        if let Err(e) = link.propagate() {
+            tracing::warn!("propagation: {e:?}");
+        }
+        if Instant::now() >= next_stats {
+            write_stats(opts, &traffic, slowest_discovery)?;
+            next_stats = Instant::now() + STATS_PERIOD;
+        }
+    }
+    // what the last cycle took in still goes out
+    if let Err(e) = link.propagate() {
+        tracing::warn!("propagation: {e:?}");
+    }
+    write_stats(opts, &traffic, slowest_discovery)?;
+    tracing::info!("stopped");
+    Ok(0)
+}
+
+/// The link over the counting Zenoh carrier, admitting the crossing services only.
+fn open_link(
+    opts: &TunnelOptions,
+    traffic: &Traffic,
+    admitted: Vec<String>,
+) -> anyhow::Result<ZenohLink> {
+    let config = opts.domain.config()?;
+    let name = format!("tunnel-link@{}", opts.namespace);
+    let node = NodeBuilder::new()
+        .config(&config)
+        .name(&NodeName::new(&name).map_err(|e| anyhow::anyhow!("node name {name}: {e:?}"))?)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| anyhow::anyhow!("the link's node in domain {}: {e:?}", opts.domain))?;
+    let zenoh = zenoh_config(&opts.endpoints, RECONNECT_MS).map_err(anyhow::Error::msg)?;
+    let carrier = ZenohCarrier::create(zenoh).map_err(|e| {
+        anyhow::anyhow!(
+            "opening the Zenoh session ({e}) on {:?} / {:?}: is the port taken?",
+            opts.endpoints.listen,
+            opts.endpoints.connect
+        )
+    })?;
+    let allow = AllowList::new(&admitted);
+    Ok(Link::new(
+        node,
+        Tunnel::new(Counting::new(carrier, traffic.clone()), &config),
+    )
+    .with_filter(move |name: &ServiceName| allow.admits(name.as_str())))
+}
+
+/// What crossed, as JSON: per topic both ways, the notifications, and the plan's delivery.
+pub fn stats_json(opts: &TunnelOptions, traffic: &Traffic) -> Value {
+    let log = traffic.lock();
+    let prefix = topics::service_name(&opts.namespace, "");
+    let mut per_topic = serde_json::Map::new();
+    for (service, t) in &log.services {
+        let topic = service.strip_prefix(&prefix).unwrap_or(service);
+        per_topic.insert(
+            topic.to_string(),
+            json!({
+                "sent": {"messages": t.sent.messages, "bytes": t.sent.bytes},
+                "received": {"messages": t.received.messages, "bytes": t.received.bytes},
+                "resent_for_late_joiners": t.resent,
+            }),
+        );
+    }
+    let mut delivery: Vec<u64> = log.plan_delivery_ns.clone();
+    delivery.sort_unstable();
+    let quantile = |q: f64| -> Value {
+        if delivery.is_empty() {
+            return Value::Null;
+        }
+        let i = ((delivery.len() - 1) as f64 * q).round() as usize;
+        json!(delivery[i] as f64 / 1e3)
+    };
+    json!({
+        "domain": opts.domain.name(),
+        "namespace": opts.namespace,
+        "listen": opts.endpoints.listen,
+        "connect": opts.endpoints.connect,
+        "topics": per_topic,
+        "notifications": {"messages": log.notifications.messages, "bytes": log.notifications.bytes},
+        "plan_delivery_us": {
+            "count": delivery.len(),
+            "p50": quantile(0.5),
+            "p99": quantile(0.99),
+            "max": quantile(1.0),
+        },
+    })
+}
+
+fn write_stats(
+    opts: &TunnelOptions,
+    traffic: &Traffic,
+    slowest_discovery: Duration,
+) -> anyhow::Result<()> {
+    let Some(path) = &opts.stats else {
+        return Ok(());
+    };
+    // whole or not at all: a reader never sees half a file
+    let tmp = path.with_extension("json.tmp");
+    let mut stats = stats_json(opts, traffic);
+    stats["slowest_discovery_ms"] = json!(slowest_discovery.as_secs_f64() * 1e3);
+    let text = serde_json::to_string_pretty(&stats)?;
+    std::fs::write(&tmp, text).with_context(|| tmp.display().to_string())?;
+    std::fs::rename(&tmp, path).with_context(|| path.display().to_string())?;
+    Ok(())
+}

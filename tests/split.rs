@@ -1,0 +1,264 @@
+//! A run split across two domains (`launch/split.toml`: base and local planner in `robot`,
+//! map server and global planner in `server`) joined by iceoryx2's tunnel over Zenoh. Every
+//! run is inside `launch netns` (a network namespace with only loopback): Zenoh's traffic
+//! cannot leave the machine.
+
+use serde_json::Value;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+use zeronav::*;
+
+/// `launch netns -- launch run launch/split.toml ...`, started.
+fn start_split(ns: &str, out: &std::path::Path, extra: &[&str]) -> std::process::Child {
+    let _ = std::fs::remove_dir_all(out);
+    Command::new(bin("launch"))
+        .args(["netns", "--"])
+        .arg(bin("launch"))
+        .args([
+            "run",
+            &launch_file("split.toml"),
+            "--namespace",
+            ns,
+            "--quiet",
+        ])
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("launch netns")
+}
+
+/// Waits for the run (with a watchdog) and returns its report.
+fn finish(child: std::process::Child, out: &std::path::Path) -> Value {
+    let deadline = Instant::now() + Duration::from_secs(240);
+    let mut child = child;
+    while child.try_wait().unwrap().is_none() {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("the split run did not finish within 240 s");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let output = child.wait_with_output().unwrap();
+    assert!(
+        output.status.success(),
+        "launch run split.toml: {}\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    report(out)
+}
+
+/// The publish-subscribe services of `ns` that `topic list` shows in `domain`.
+fn topics_in(domain: &str, ns: &str) -> Vec<String> {
+    let (code, out, err) = run(
+        "topic",
+        &["list", "--domain", domain, "--namespace", ns],
+        Duration::from_secs(20),
+    );
+    assert_eq!(code, 0, "topic list --domain {domain}: {err}");
+    let prefix = format!("zeronav/{ns}/");
+    out.lines()
+        .filter_map(|l| l.strip_prefix(&prefix).map(str::to_string))
+        .collect()
+}
+
+/// Nothing of the run is left in any of its domains.
+fn assert_clean_everywhere(ns: &str) {
+    assert_clean(ns);
+    for domain in ["robot", "server"] {
+        assert_eq!(
+            topics_in(domain, ns),
+            Vec::<String>::new(),
+            "left in {domain}"
+        );
+    }
+}
+
+/// The goal is reached, and the report says what crossed: the map and the plan to the
+/// robot, the goal and the odometry to the server, the plan's delivery measured.
+fn assert_split_run(r: &Value) {
+    assert_eq!(r["outcome"], "reached", "{r:#}");
+    let robot = &r["domains"]["robot"];
+    let server = &r["domains"]["server"];
+    assert_eq!(
+        robot["processes"],
+        serde_json::json!(["base", "local-planner"])
+    );
+    assert_eq!(
+        server["processes"],
+        serde_json::json!(["global-planner", "map-server"])
+    );
+    assert_eq!(robot["holds_the_base"], true);
+    let received = |d: &Value, topic: &str| d["tunnel"]["topics"][topic]["received"].clone();
+    // the paper map is 32 x 24 cells of one byte
+    assert!(
+        received(robot, "map")["messages"].as_u64().unwrap() >= 1,
+        "{robot:#}"
+    );
+    assert!(
+        received(robot, "map")["bytes"].as_u64().unwrap() >= 32 * 24,
+        "{robot:#}"
+    );
+    assert!(
+        received(robot, "plan")["messages"].as_u64().unwrap() >= 1,
+        "{robot:#}"
+    );
+    assert!(
+        received(server, "goal")["messages"].as_u64().unwrap() >= 1,
+        "{server:#}"
+    );
+    let ticks = r["ticks"].as_u64().unwrap();
+    let odom = received(server, "odom")["messages"].as_u64().unwrap();
+    assert!(
+        odom > ticks / 2,
+        "{odom} odometry messages crossed of {ticks} ticks"
+    );
+    let delivery = &robot["tunnel"]["plan_delivery_us"];
+    assert!(delivery["count"].as_u64().unwrap() >= 1, "{delivery}");
+    assert!(delivery["p50"].as_f64().unwrap() > 0.0, "{delivery}");
+    // the loop itself never crossed: it is measured on the robot side, every tick
+    assert!(r["latency_us"]["count"].as_u64().unwrap() > 300, "{r:#}");
+    assert!(robot["tunnel"]["topics"]["cmd_vel"].is_null(), "{robot:#}");
+}
+
+#[test]
+fn a_split_run_reaches_the_goal_in_lockstep_with_the_map_and_plan_across_the_tunnel() {
+    let (ns, out) = (namespace("split-lockstep"), out_dir("split-lockstep"));
+    let r = finish(start_split(&ns, &out, &["--clock", "lockstep"]), &out);
+    assert_split_run(&r);
+    assert_clean_everywhere(&ns);
+}
+
+#[test]
+fn in_a_realtime_split_run_each_domain_sees_the_others_services_only_through_the_tunnel() {
+    let (ns, out) = (namespace("split-realtime"), out_dir("split-realtime"));
+    let child = start_split(&ns, &out, &[]);
+    // once the plan has crossed, both domains hold everything they will
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !topics_in("robot", &ns).contains(&"plan".to_string()) {
+        assert!(
+            Instant::now() < deadline,
+            "no plan in domain robot after 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let (robot, server) = (topics_in("robot", &ns), topics_in("server", &ns));
+    for crossing in ["map", "goal", "plan", "status", "odom"] {
+        assert!(robot.contains(&crossing.to_string()), "robot: {robot:?}");
+        assert!(server.contains(&crossing.to_string()), "server: {server:?}");
+    }
+    // raw_plan is the global planner's and does not cross; truth, cmd_vel and cmd_receipt
+    // are the robot's and nobody on the server asks for them
+    assert!(!robot.contains(&"raw_plan".to_string()), "robot: {robot:?}");
+    for robot_only in ["cmd_vel", "cmd_receipt", "truth"] {
+        assert!(
+            !server.contains(&robot_only.to_string()),
+            "server: {server:?}"
+        );
+    }
+    // and the default domain has none of it
+    assert_eq!(live_services(&ns), Vec::<String>::new());
+    let r = finish(child, &out);
+    assert_split_run(&r);
+    assert_eq!(r["clock"], "realtime");
+    assert_clean_everywhere(&ns);
+}
+
+/// The end of a script that ran the server's launcher in the foreground and the robot's as
+/// `$R`: both exit codes said, and the script fails unless both are 0.
+const BOTH_ENDED_WELL: &str = "S=$?; wait $R; R=$?; echo server=$S robot=$R; test $S = 0 -a $R = 0";
+
+/// Runs `script` with `sh` inside one loopback-only network namespace, `$LAUNCH` the launcher
+/// and `$SPLIT` the split launch file, and checks that it succeeded; returns its stdout.
+fn in_one_namespace(script: &str) -> String {
+    let output = Command::new(bin("launch"))
+        .args(["netns", "--", "sh", "-c", script])
+        .env("LAUNCH", bin("launch"))
+        .env("SPLIT", launch_file("split.toml"))
+        .stdin(Stdio::null())
+        .output()
+        .expect("launch netns");
+    assert!(
+        output.status.success(),
+        "{script}: {}\n{}\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+#[test]
+fn two_launchers_with_only_robot_and_only_server_reach_the_goal_whoever_starts_first() {
+    // the robot's side first: its goal and odometry go nowhere until the server is up
+    let ns = namespace("split-only");
+    let (robot, server) = (out_dir("split-only-robot"), out_dir("split-only-server"));
+    let script = format!(
+        "$LAUNCH run $SPLIT --only robot --namespace {ns} --out {r} --quiet --clock lockstep \
+         >/dev/null 2>&1 & R=$!; sleep 2; \
+         $LAUNCH run $SPLIT --only server --namespace {ns} --out {s} --quiet >/dev/null 2>&1; \
+         {BOTH_ENDED_WELL}",
+        r = robot.display(),
+        s = server.display()
+    );
+    in_one_namespace(&script);
+    let r = report(&robot);
+    assert_eq!(r["outcome"], "reached", "{r:#}");
+    assert_eq!(
+        r["domains"]["robot"]["processes"],
+        serde_json::json!(["base", "local-planner"])
+    );
+    assert!(
+        r["domains"]["server"]["tunnel"].is_null(),
+        "the other host's tunnel is not ours"
+    );
+    let s = report(&server);
+    assert_eq!(s["served_domain"], "server");
+    assert_eq!(s["outcome"], "reached", "{s:#}");
+    let sent = |topic: &str| {
+        s["domains"]["server"]["tunnel"]["topics"][topic]["sent"]["messages"]
+            .as_u64()
+            .unwrap()
+    };
+    assert!(sent("map") >= 1 && sent("plan") >= 1, "{s:#}");
+    assert_clean_everywhere(&ns);
+}
+
+#[test]
+fn the_server_killed_mid_run_and_restarted_leaves_the_robot_on_its_last_plan_and_the_run_completes()
+{
+    let ns = namespace("split-server-restart");
+    let (robot, first, second) = (
+        out_dir("split-restart-robot"),
+        out_dir("split-restart-server"),
+        out_dir("split-restart-server-again"),
+    );
+    // the server host dies (launcher, its processes and its tunnel, all SIGKILL) 4 s into a
+    // run of about 9 s, and comes back 2 s later
+    let script = format!(
+        "$LAUNCH run $SPLIT --only server --namespace {ns} --out {s1} --quiet >/dev/null 2>&1 & \
+         S=$!; sleep 1; \
+         $LAUNCH run $SPLIT --only robot --namespace {ns} --out {r} --quiet >/dev/null 2>&1 & \
+         R=$!; sleep 4; pkill -9 -P $S; kill -9 $S; sleep 2; \
+         $LAUNCH run $SPLIT --only server --namespace {ns} --out {s2} --quiet >/dev/null 2>&1; \
+         {BOTH_ENDED_WELL}",
+        s1 = first.display(),
+        r = robot.display(),
+        s2 = second.display()
+    );
+    in_one_namespace(&script);
+    let r = report(&robot);
+    assert_eq!(r["outcome"], "reached", "{r:#}");
+    assert_eq!(r["collisions"], 0, "{r:#}");
+    // plans came from both servers: the first before the kill, the second after it
+    let plans = r["domains"]["robot"]["tunnel"]["topics"]["plan"]["received"]["messages"]
+        .as_u64()
+        .unwrap();
+    assert!(plans >= 2, "{plans} plans received");
+    assert_eq!(report(&second)["outcome"], "reached");
+    assert_clean_everywhere(&ns);
+}
