@@ -1,5 +1,6 @@
 //! The 1,000,000-cell grid's delivery: through the IPC layer (nothing copied: only the
-//! header is rewritten) and over a Unix socket (the whole grid written and read).
+//! header is rewritten), over a Unix socket (the whole grid written and read), and from one
+//! domain to another through the tunnel (Zenoh over TCP).
 
 use super::exchange::{connect, reap, uds_exchange, uds_path};
 use super::peer::{spawn_peer, this_exe};
@@ -8,7 +9,7 @@ use anyhow::{bail, Context};
 use hdrhistogram::Histogram;
 use serde_json::{json, Value};
 use shared_types::clock::monotonic_ns;
-use shared_types::ipc::{Node, WaitStrategy, Waiter};
+use shared_types::ipc::{Domain, Node, WaitStrategy, Waiter};
 use shared_types::messages::*;
 use shared_types::topics::*;
 use std::time::{Duration, Instant};
@@ -140,4 +141,84 @@ pub(super) fn grid_uds(count: u64) -> anyhow::Result<Value> {
     drop(stream);
     reap(child);
     Ok(grid_stats(&delivery, &round_trip))
+}
+
+/// How often the tunnel's delivery case sends a grid: each one is a megabyte on the network
+/// side (Zenoh copies it into its frames), so at a tenth of the shared-memory case's rate.
+const TUNNEL_GRID_PERIOD: Duration = Duration::from_millis(20);
+
+/// The grid's delivery from one domain to another through two tunnels (`zeronav-tunnel`,
+/// Zenoh over TCP on loopback, inside a network namespace of their own): the `map` topic
+/// published in one domain and received in the other, as a map crosses to a robot.
+pub(super) fn grid_tunnel(count: u64) -> anyhow::Result<Value> {
+    let ns = format!(
+        "bench-tunnel-{}-{}",
+        std::process::id(),
+        monotonic_ns() % 1_000_000
+    );
+    let (from, to) = (Domain::named("bench-from")?, Domain::named("bench-to")?);
+    let tunnel = crate::run::resolve("zeronav-tunnel");
+    let t = tunnel.display();
+    // both ends in one namespace (its loopback joins them), stopped together
+    let script = format!(
+        "trap 'kill $A $B' TERM INT; \
+         ZERONAV_DOMAIN=bench-from {t} --namespace {ns} --topic map --listen tcp/127.0.0.1:7452 & A=$!; \
+         ZERONAV_DOMAIN=bench-to {t} --namespace {ns} --topic map --connect tcp/127.0.0.1:7452 & B=$!; \
+         wait"
+    );
+    let mut ends = crate::netns::isolated("sh", &["-c", &script])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .context("starting the tunnels in a network namespace")?;
+    let measured = (|| -> anyhow::Result<Value> {
+        let stdout = ends.stdout.take().context("the tunnels' stdout")?;
+        let mut lines = std::io::BufRead::lines(std::io::BufReader::new(stdout));
+        for _ in 0..2 {
+            match lines.next() {
+                Some(Ok(l)) if l.trim() == "ready" => {}
+                other => bail!("a tunnel did not start: {other:?}"),
+            }
+        }
+        let sender = Node::in_domain(&from, &ns, "bench-grid")?;
+        let receiver = Node::in_domain(&to, &ns, "bench-grid")?;
+        let map = sender.slice_publisher::<MapTopic>(GRID_CELLS)?;
+        let arrivals = receiver.slice_subscriber::<MapTopic>()?;
+        let mut delivery = histogram();
+        let mut next = Instant::now();
+        // the first grids also wait for the two ends to find each other
+        let mut patience = Duration::from_secs(20);
+        for seq in 1..=count {
+            map.prepare(GRID_CELLS)?;
+            let stamp = monotonic_ns();
+            map.send_with(GRID_CELLS, |hdr, _cells| {
+                *hdr = GridHeader {
+                    seq,
+                    stamp_ns: stamp,
+                    width: 1000,
+                    height: 1000,
+                    resolution: 0.05,
+                    ..GridHeader::default()
+                }
+            })?;
+            let deadline = Instant::now() + patience;
+            loop {
+                match arrivals.wait(deadline.saturating_duration_since(Instant::now()))? {
+                    Some(g) if g.user_header().seq == seq => break,
+                    Some(_) => continue,
+                    None => bail!("grid {seq} did not cross the tunnel within {patience:?}"),
+                }
+            }
+            let _ = delivery.record((monotonic_ns() - stamp).max(1));
+            patience = Duration::from_secs(2);
+            next += TUNNEL_GRID_PERIOD;
+            shared_types::ipc::sleep_until(next);
+        }
+        let us = |q: f64| delivery.value_at_quantile(q) as f64 / 1e3;
+        Ok(json!({"p50": us(0.5), "p99": us(0.99), "count": delivery.len()}))
+    })();
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe { libc::kill(ends.id() as i32, libc::SIGTERM) };
+    let _ = ends.wait();
+    measured
 }

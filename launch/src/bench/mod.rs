@@ -7,12 +7,16 @@
 //!   in interleaved rounds, each with a fresh peer whose first ticks are not counted.
 //!   `ros2_dds` is the same round trip over ROS 2 (`nav_msgs/Odometry` out, a
 //!   `TwistStamped` back, reliable QoS, RustDDS through ros2-client) between two ros2-bridge
-//!   processes inside a network namespace with only loopback ([`crate::netns`]).
+//!   processes inside a network namespace with only loopback ([`crate::netns`]); `zenoh` the
+//!   same over Zenoh pub/sub (the `zenoh` crate's defaults, TCP on loopback, scouting off)
+//!   between two zeronav-tunnel processes, in a namespace of its own too.
 //! - `grid_1m`: a 1,000,000-cell grid every 2 ms (on a fixed schedule), through the IPC layer
 //!   with its default waiting strategy on both sides and over the blocking Unix socket.
 //!   `p50`/`p99` are its delivery (from the sender's stamp until the receiver holds the grid,
 //!   one way, as the stack's "odom delivery"); `round_trip` adds the small acknowledgement
-//!   that answers it.
+//!   that answers it. `tunnel`: the grid as the `map` topic from one domain to another through
+//!   two zeronav-tunnel processes (Zenoh over TCP on loopback, in a loopback-only namespace),
+//!   every 20 ms, its delivery only.
 //! - `stack`: the real four processes on the paper map at the rate, scheduled as
 //!   `launch/paper.toml` leaves them (normally); `stack_rt`: the same with the base and the
 //!   local planner at SCHED_FIFO priority [`STACK_RT_PRIORITY`] on CPUs of their own (see
@@ -122,6 +126,7 @@ fn transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
     let mut ipc: Vec<Tally> = STRATEGIES.iter().map(|_| Tally::new()).collect();
     let mut uds = Tally::new();
     let mut ros2 = Tally::new();
+    let mut zenoh = Tally::new();
     for round in 0..ROUNDS {
         let n = ticks / ROUNDS + u64::from(round < ticks % ROUNDS);
         if n == 0 {
@@ -132,7 +137,8 @@ fn transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
             periodic(tally, ex, n, rate)?;
         }
         periodic(&mut uds, UdsExchange::start(&this_exe()?)?, n, rate)?;
-        ros2_dds(&mut ros2, n, rate)?;
+        isolated_ping(&mut ros2, "ros2-bridge", "ros2_dds", n, rate)?;
+        isolated_ping(&mut zenoh, "zeronav-tunnel", "zenoh", n, rate)?;
     }
     let mut out = serde_json::Map::new();
     for (s, tally) in STRATEGIES.iter().zip(&ipc) {
@@ -140,14 +146,22 @@ fn transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
     }
     out.insert("uds".into(), uds.stats());
     out.insert("ros2_dds".into(), ros2.stats());
+    out.insert("zenoh".into(), zenoh.stats());
     Ok(Value::Object(out))
 }
 
-/// One round of the `ros2_dds` case: the same round trip between two ros2-bridge processes
-/// over DDS (RustDDS, reliable, loopback), inside a network namespace of their own
-/// ([`crate::netns`]), each round after [`WARMUP_TICKS`] uncounted ones.
-fn ros2_dds(tally: &mut Tally, ticks: u64, rate: f64) -> anyhow::Result<()> {
-    let exe = crate::run::resolve("ros2-bridge");
+/// One round of a case run by `program bench-ping` inside a network namespace of its own
+/// ([`crate::netns`]), each round after [`WARMUP_TICKS`] uncounted ones: `ros2_dds` (two
+/// ros2-bridge processes over DDS, RustDDS, reliable) and `zenoh` (two zeronav-tunnel
+/// processes over Zenoh pub/sub, TCP), both on loopback.
+fn isolated_ping(
+    tally: &mut Tally,
+    program: &str,
+    case: &str,
+    ticks: u64,
+    rate: f64,
+) -> anyhow::Result<()> {
+    let exe = crate::run::resolve(program);
     let out = crate::netns::isolated(
         &exe,
         &[
@@ -169,9 +183,9 @@ fn ros2_dds(tally: &mut Tally, ticks: u64, rate: f64) -> anyhow::Result<()> {
         )
     })?;
     if !out.status.success() {
-        bail!("the ros2_dds case failed ({})", out.status);
+        bail!("the {case} case failed ({})", out.status);
     }
-    let r: ros2_result::Ping =
+    let r: peer_result::Ping =
         serde_json::from_slice(&out.stdout).context("reading bench-ping's JSON")?;
     for ns in r.round_trips_ns {
         let _ = tally.round_trips.record(ns);
@@ -181,8 +195,9 @@ fn ros2_dds(tally: &mut Tally, ticks: u64, rate: f64) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// What the ROS 2 side prints (ros2-bridge's `bench` module; the launcher does not link it).
-mod ros2_result {
+/// What the ROS 2 and Zenoh sides print (the `bench` modules of ros2-bridge and tunnel; the
+/// launcher links neither).
+mod peer_result {
     /// `bench-ping`'s result.
     #[derive(serde::Deserialize)]
     pub(super) struct Ping {
@@ -200,6 +215,9 @@ mod ros2_result {
     }
 }
 
+/// Most grids the tunnel case sends (each a megabyte through Zenoh's TCP).
+const TUNNEL_GRIDS: u64 = 100;
+
 /// How long each of the machine's probes runs before the stack cases and after them
 /// ([`host::probe`]): long enough to see the rarer long stalls, short beside the run.
 const HOST_PROBE: Duration = Duration::from_secs(2);
@@ -211,8 +229,11 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
     }
     let grid_count = (ticks / 10).clamp(20, 500);
     let transport = transport(ticks, rate)?;
-    let grid_1m =
-        json!({"iceoryx2": grid::grid_ipc(grid_count)?, "uds": grid::grid_uds(grid_count)?});
+    let grid_1m = json!({
+        "iceoryx2": grid::grid_ipc(grid_count)?,
+        "uds": grid::grid_uds(grid_count)?,
+        "tunnel": grid::grid_tunnel(grid_count.min(TUNNEL_GRIDS))?,
+    });
     let period = Duration::from_secs_f64(1.0 / rate);
     let host_before = host::probe(HOST_PROBE, period);
     let stack_normal = stack::stack(launch_dir, ticks, rate, false, false, false)?;
@@ -248,7 +269,7 @@ pub fn table(v: &Value) -> String {
         "{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n",
         "transport", "p50", "p90", "p99", "p99.9", "max", "cpu %"
     );
-    for k in ["adaptive", "block", "spin", "uds", "ros2_dds"] {
+    for k in ["adaptive", "block", "spin", "uds", "ros2_dds", "zenoh"] {
         let t = &v["transport"][k];
         s += &format!(
             "{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n",
@@ -277,6 +298,11 @@ pub fn table(v: &Value) -> String {
             at("uds", "p99")
         );
     }
+    s += &format!(
+        "1,000,000-cell grid through the tunnel (Zenoh, TCP on loopback) delivery p50 {} p99 {}\n",
+        f(&g["tunnel"]["p50"]),
+        f(&g["tunnel"]["p99"])
+    );
     for key in ["stack", "stack_viewer", "stack_observed", "stack_rt"] {
         let st = &v[key];
         let b = &st["breakdown"];

@@ -133,7 +133,7 @@ pub fn stack_ros2_inside(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Re
         .wait_with_output()
         .context("waiting for the bench robot")?;
     let r = report?;
-    let measured: super::ros2_result::Robot = serde_json::from_slice(&robot.stdout)
+    let measured: super::peer_result::Robot = serde_json::from_slice(&robot.stdout)
         .with_context(|| format!("reading the bench robot's JSON ({})", robot.status))?;
     let mut h = crate::stats::histogram();
     for ns in &measured.round_trips_ns {

@@ -6,7 +6,9 @@
 //! - [`counting`]: the carrier wrapper that counts what crosses, measures the plan's delivery
 //!   and gives late joiners on the far side a history topic's latest message.
 //! - [`tunnel`]: the loop, woken by the link and by the crossing topics' notifications.
+//! - [`bench`]: the `zenoh` case of `launch bench latency` (Zenoh pub/sub alone).
 
+pub mod bench;
 pub mod counting;
 pub mod endpoints;
 pub mod tunnel;

@@ -4,6 +4,7 @@ use clap::Parser;
 use shared_types::ipc::{Domain, Endpoints, DOMAIN_ENV};
 use std::path::PathBuf;
 use std::time::Duration;
+use tunnel::bench;
 use tunnel::tunnel::{run, TunnelOptions};
 
 /// Carries the topics of one zeronav domain to the tunnels of other domains (other hosts)
@@ -11,8 +12,15 @@ use tunnel::tunnel::{run, TunnelOptions};
 /// given: no multicast or gossip scouting, so nothing reaches any other address. Prints
 /// `ready` on stdout once the session is open; SIGINT or SIGTERM stops it.
 #[derive(Parser, Debug)]
-#[command(name = "zeronav-tunnel", version)]
+#[command(
+    name = "zeronav-tunnel",
+    version,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
 struct Args {
+    #[command(subcommand)]
+    bench: Option<Bench>,
     /// Namespace of the topics.
     #[arg(long, default_value = "default")]
     namespace: String,
@@ -44,6 +52,24 @@ struct Args {
     scheduling: Scheduling,
 }
 
+/// `launch bench latency`'s `zenoh` case (inside a loopback-only namespace).
+#[derive(clap::Subcommand, Debug)]
+enum Bench {
+    /// The base-like side: prints what it measured as JSON.
+    #[command(name = "bench-ping", hide = true)]
+    Ping {
+        #[arg(long)]
+        ticks: u64,
+        #[arg(long)]
+        rate: f64,
+        #[arg(long, default_value_t = 20)]
+        warmup: u64,
+    },
+    /// The planner-like side.
+    #[command(name = "bench-echo", hide = true)]
+    Echo,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum Scheduling {
     Idle,
@@ -70,8 +96,33 @@ fn schedule(how: Scheduling) -> std::io::Result<()> {
 }
 
 fn main() {
-    shared_types::cli::init_logging_filtered("info,zenoh=warn,zenoh_transport=warn");
     let args = Args::parse();
+    // a benchmark's sessions say nothing but errors; a tunnel's warnings (a peer it cannot
+    // reach) belong in its log
+    shared_types::cli::init_logging_filtered(if args.bench.is_some() {
+        "info,zenoh=error,zenoh_transport=error"
+    } else {
+        "info,zenoh=warn,zenoh_transport=warn"
+    });
+    match args.bench {
+        Some(Bench::Echo) => shared_types::cli::exit("zeronav-tunnel", bench::echo().map(|()| 0)),
+        Some(Bench::Ping {
+            ticks,
+            rate,
+            warmup,
+        }) => {
+            let measured = std::env::current_exe()
+                .map_err(anyhow::Error::from)
+                .and_then(|exe| bench::ping(&exe, ticks, rate, warmup))
+                .and_then(|r| Ok(serde_json::to_string(&r)?))
+                .map(|json| {
+                    println!("{json}");
+                    0
+                });
+            shared_types::cli::exit("zeronav-tunnel", measured)
+        }
+        None => {}
+    }
     // before Zenoh starts its threads, which inherit it
     if let Err(e) = schedule(args.scheduling) {
         tracing::warn!(

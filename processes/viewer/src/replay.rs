@@ -118,6 +118,7 @@ impl Recording {
 const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 const OPCODE_FOOTER: u8 = 0x02;
 const OPCODE_CHUNK: u8 = 0x06;
+const OPCODE_ATTACHMENT: u8 = 0x09;
 /// The most uncompressed bytes a chunk may claim (zeronav writes 256 KiB chunks, rosbag2 and
 /// Foxglove a few MiB): a damaged size field must not make the reader reserve it.
 const MAX_CHUNK_UNCOMPRESSED: u64 = 1 << 30;
@@ -154,16 +155,18 @@ fn complete_prefix(bytes: &[u8]) -> Result<(usize, Option<String>), String> {
             return Ok((bytes.len(), None));
         }
         if opcode == OPCODE_CHUNK {
-            // the reader would reserve what the header claims before decompressing
             let content = &bytes[at + RECORD_HEADER..];
-            if let Some(size) = content.get(16..24) {
-                let size = u64::from_le_bytes(size.try_into().expect("8 bytes"));
-                if size > MAX_CHUNK_UNCOMPRESSED {
-                    return Err(format!(
-                        "the chunk at byte {at} claims {size} uncompressed bytes (at most \
-                         {MAX_CHUNK_UNCOMPRESSED} are read)"
-                    ));
-                }
+            let whole = usize::try_from(length).ok().and_then(|n| content.get(..n));
+            if let Some(chunk) = whole {
+                check_chunk(chunk).map_err(|why| format!("the chunk at byte {at} {why}"))?;
+            }
+        }
+        if opcode == OPCODE_ATTACHMENT {
+            let content = &bytes[at + RECORD_HEADER..];
+            if let Some(false) = attachment_length_agrees(content, length) {
+                return Err(format!(
+                    "the attachment at byte {at} claims more data than its {length} bytes"
+                ));
             }
         }
         let end = usize::try_from(length)
@@ -188,6 +191,85 @@ fn complete_prefix(bytes: &[u8]) -> Result<(usize, Option<String>), String> {
         }
     }
     Ok((bytes.len(), None))
+}
+
+/// Checks a whole chunk (`chunk`: its record's content) before the reader sees it: the
+/// uncompressed size it claims is at most [`MAX_CHUNK_UNCOMPRESSED`], and its records
+/// decompress to exactly that size with the CRC it states (when it states one). The reader
+/// checks the CRC too, but only after it has parsed the records, and a damaged record length
+/// inside a chunk would make it reserve whatever that length says.
+fn check_chunk(chunk: &[u8]) -> Result<(), String> {
+    let u64_at = |at: usize| {
+        chunk
+            .get(at..at + 8)
+            .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
+    };
+    let u32_at = |at: usize| {
+        chunk
+            .get(at..at + 4)
+            .map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")))
+    };
+    let short = || "is shorter than its header".to_string();
+    let size = u64_at(16).ok_or_else(short)?;
+    if size > MAX_CHUNK_UNCOMPRESSED {
+        return Err(format!(
+            "claims {size} uncompressed bytes (at most {MAX_CHUNK_UNCOMPRESSED} are read)"
+        ));
+    }
+    let crc = u32_at(24).ok_or_else(short)?;
+    let name_length = u32_at(28).ok_or_else(short)? as usize;
+    let name = chunk.get(32..32 + name_length).ok_or_else(short)?;
+    let records_length = u64_at(32 + name_length).ok_or_else(short)?;
+    let records = usize::try_from(records_length)
+        .ok()
+        .and_then(|n| chunk.get(40 + name_length..(40 + name_length).checked_add(n)?))
+        .ok_or_else(short)?;
+    let records = match name {
+        b"" => std::borrow::Cow::Borrowed(records),
+        b"zstd" => std::borrow::Cow::Owned(
+            zstd::bulk::decompress(records, size as usize)
+                .map_err(|e| format!("does not decompress: {e}"))?,
+        ),
+        // another compression: left to the reader
+        _ => return Ok(()),
+    };
+    if records.len() as u64 != size {
+        return Err(format!(
+            "decompresses to {} bytes, not the {size} it claims",
+            records.len()
+        ));
+    }
+    if crc != 0 && crc32fast::hash(&records) != crc {
+        return Err("fails its CRC".into());
+    }
+    Ok(())
+}
+
+/// Whether an attachment's fields fit its record's `length`: log and create time, name and
+/// media type (each a u32 length and its bytes), the data (a u64 length and its bytes), a
+/// CRC. The reader reserves the data's claimed length before it reads it. `None` when the
+/// record is cut short by the end of the file (a tail, checked by the caller).
+fn attachment_length_agrees(content: &[u8], length: u64) -> Option<bool> {
+    let u32_at = |at: u64| {
+        let at = usize::try_from(at).ok()?;
+        let b = content.get(at..at.checked_add(4)?)?;
+        Some(u64::from(u32::from_le_bytes(b.try_into().ok()?)))
+    };
+    let u64_at = |at: u64| {
+        let at = usize::try_from(at).ok()?;
+        let b = content.get(at..at.checked_add(8)?)?;
+        Some(u64::from_le_bytes(b.try_into().ok()?))
+    };
+    let mut at: u64 = 16;
+    for _ in 0..2 {
+        at = at.checked_add(4)?.checked_add(u32_at(at)?)?;
+        if at > length {
+            return Some(false);
+        }
+    }
+    let data = u64_at(at)?;
+    let end = at.checked_add(8).and_then(|a| a.checked_add(data));
+    Some(end.and_then(|e| e.checked_add(4)) == Some(length))
 }
 
 /// Whether a finished chunk's record `length` is what its header says: start and end time,
@@ -486,5 +568,54 @@ mod tests {
         assert!(complete_prefix(bytes)
             .unwrap_err()
             .contains("uncompressed bytes"));
+    }
+
+    #[test]
+    fn a_chunk_whose_records_are_damaged_is_refused_before_the_reader_parses_them() {
+        let (mut bytes, flushed) = killed_recording();
+        let bytes = &mut bytes[..flushed];
+        let first_chunk = (MCAP_MAGIC.len()..bytes.len())
+            .find(|&at| bytes[at] == OPCODE_CHUNK)
+            .unwrap();
+        // well inside the first chunk's compressed records
+        for b in &mut bytes[first_chunk + 200..first_chunk + 264] {
+            *b ^= 0xa5;
+        }
+        let why = complete_prefix(bytes).unwrap_err();
+        assert!(
+            why.starts_with(&format!("the chunk at byte {first_chunk} "))
+                && (why.contains("CRC") || why.contains("decompress")),
+            "{why}"
+        );
+    }
+
+    #[test]
+    fn an_attachment_claiming_more_data_than_its_record_is_refused() {
+        // log time, create time, name "a", media type "t", data "xyz", crc
+        let mut content = vec![0u8; 16];
+        for field in [&b"a"[..], b"t"] {
+            content.extend((field.len() as u32).to_le_bytes());
+            content.extend(field);
+        }
+        content.extend(3u64.to_le_bytes());
+        content.extend(b"xyz");
+        content.extend(0u32.to_le_bytes());
+        let length = content.len() as u64;
+        assert_eq!(attachment_length_agrees(&content, length), Some(true));
+        let mut record = MCAP_MAGIC.to_vec();
+        record.push(OPCODE_ATTACHMENT);
+        record.extend(length.to_le_bytes());
+        record.extend(&content);
+        assert_eq!(complete_prefix(&record).unwrap(), (record.len(), None));
+        // the data's length with its top byte flipped
+        let data_length_at = MCAP_MAGIC.len() + 9 + 16 + 5 + 5 + 7;
+        record[data_length_at] ^= 0x80;
+        assert!(complete_prefix(&record)
+            .unwrap_err()
+            .contains("the attachment at byte 8 claims more data"));
+        // and the name's length flipped: past the record
+        record[data_length_at] ^= 0x80;
+        record[MCAP_MAGIC.len() + 9 + 16 + 3] ^= 0x10;
+        assert!(complete_prefix(&record).is_err());
     }
 }
