@@ -147,6 +147,9 @@ pub(super) fn grid_uds(count: u64) -> anyhow::Result<Value> {
 /// side (Zenoh copies it into its frames), so at a tenth of the shared-memory case's rate.
 const TUNNEL_GRID_PERIOD: Duration = Duration::from_millis(20);
 
+/// How long one grid may take to cross once the ends have found each other.
+const GRID_PATIENCE: Duration = Duration::from_secs(5);
+
 /// The grid's delivery from one domain to another through two tunnels (`zeronav-tunnel`,
 /// Zenoh over TCP on loopback, inside a network namespace of their own): the `map` topic
 /// published in one domain and received in the other, as a map crosses to a robot.
@@ -159,11 +162,15 @@ pub(super) fn grid_tunnel(count: u64) -> anyhow::Result<Value> {
     let (from, to) = (Domain::named("bench-from")?, Domain::named("bench-to")?);
     let tunnel = crate::run::resolve("zeronav-tunnel");
     let t = tunnel.display();
-    // both ends in one namespace (its loopback joins them), stopped together
+    // both ends in one namespace (its loopback joins them), stopped together; at the normal
+    // scheduler (niceness 10), not SCHED_IDLE, which a machine busy with anything else
+    // would starve: what is timed here is the tunnel itself
     let script = format!(
         "trap 'kill $A $B' TERM INT; \
-         ZERONAV_DOMAIN=bench-from {t} --namespace {ns} --topic map --listen tcp/127.0.0.1:7452 & A=$!; \
-         ZERONAV_DOMAIN=bench-to {t} --namespace {ns} --topic map --connect tcp/127.0.0.1:7452 & B=$!; \
+         ZERONAV_DOMAIN=bench-from {t} --namespace {ns} --topic map --scheduling nice \
+         --listen tcp/127.0.0.1:7452 & A=$!; \
+         ZERONAV_DOMAIN=bench-to {t} --namespace {ns} --topic map --scheduling nice \
+         --connect tcp/127.0.0.1:7452 & B=$!; \
          wait"
     );
     let mut ends = crate::netns::isolated("sh", &["-c", &script])
@@ -184,11 +191,7 @@ pub(super) fn grid_tunnel(count: u64) -> anyhow::Result<Value> {
         let receiver = Node::in_domain(&to, &ns, "bench-grid")?;
         let map = sender.slice_publisher::<MapTopic>(GRID_CELLS)?;
         let arrivals = receiver.slice_subscriber::<MapTopic>()?;
-        let mut delivery = histogram();
-        let mut next = Instant::now();
-        // the first grids also wait for the two ends to find each other
-        let mut patience = Duration::from_secs(20);
-        for seq in 1..=count {
+        let send = |seq: u64| -> anyhow::Result<u64> {
             map.prepare(GRID_CELLS)?;
             let stamp = monotonic_ns();
             map.send_with(GRID_CELLS, |hdr, _cells| {
@@ -201,16 +204,36 @@ pub(super) fn grid_tunnel(count: u64) -> anyhow::Result<Value> {
                     ..GridHeader::default()
                 }
             })?;
-            let deadline = Instant::now() + patience;
+            Ok(stamp)
+        };
+        // Until the two ends have found each other, a grid goes nowhere: grid 0, uncounted,
+        // again every 100 ms until one arrives.
+        let found = Instant::now() + Duration::from_secs(30);
+        'finding: loop {
+            send(0)?;
+            let retry = Instant::now() + Duration::from_millis(100);
+            while let Some(g) = arrivals.wait(retry.saturating_duration_since(Instant::now()))? {
+                if g.user_header().seq == 0 {
+                    break 'finding;
+                }
+            }
+            if Instant::now() > found {
+                bail!("no grid crossed the tunnel within 30 s");
+            }
+        }
+        let mut delivery = histogram();
+        let mut next = Instant::now();
+        for seq in 1..=count {
+            let stamp = send(seq)?;
+            let deadline = Instant::now() + GRID_PATIENCE;
             loop {
                 match arrivals.wait(deadline.saturating_duration_since(Instant::now()))? {
                     Some(g) if g.user_header().seq == seq => break,
                     Some(_) => continue,
-                    None => bail!("grid {seq} did not cross the tunnel within {patience:?}"),
+                    None => bail!("grid {seq} did not cross the tunnel within {GRID_PATIENCE:?}"),
                 }
             }
             let _ = delivery.record((monotonic_ns() - stamp).max(1));
-            patience = Duration::from_secs(2);
             next += TUNNEL_GRID_PERIOD;
             shared_types::ipc::sleep_until(next);
         }
