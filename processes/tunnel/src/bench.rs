@@ -35,7 +35,7 @@ pub struct PingResult {
     pub wall_s: f64,
 }
 
-fn session(endpoints: Endpoints) -> anyhow::Result<zenoh::Session> {
+fn open_zenoh(endpoints: Endpoints) -> anyhow::Result<zenoh::Session> {
     let config = crate::endpoints::zenoh_config(&endpoints, 100).map_err(anyhow::Error::msg)?;
     zenoh::open(config)
         .wait()
@@ -61,7 +61,7 @@ fn seq_of(bytes: &[u8]) -> Option<u64> {
 /// carrying its sequence number, until SIGTERM or [`ECHO_IDLE`] without one.
 pub fn echo() -> anyhow::Result<()> {
     let _ = Node::termination_requested();
-    let session = session(Endpoints {
+    let session = open_zenoh(Endpoints {
         listen: Vec::new(),
         connect: vec![ENDPOINT.into()],
     })?;
@@ -88,7 +88,7 @@ pub fn ping(
     rate: f64,
     warmup: u64,
 ) -> anyhow::Result<PingResult> {
-    let session = session(Endpoints {
+    let session = open_zenoh(Endpoints {
         listen: vec![ENDPOINT.into()],
         connect: Vec::new(),
     })?;

@@ -274,23 +274,34 @@ impl Node {
     /// (iceoryx2 refuses settings other than the creator's).
     pub fn hold_topic(&self, topic: &str) -> Result<HeldTopic, IpcError> {
         let (name, _) = self.service_name(topic)?;
-        fn held<F: PortFactory + Debug + 'static>(f: F) -> (ServiceHash, Box<dyn Debug>) {
-            (*f.service_hash(), Box::new(f))
+        // the service's hash, its factory (held), and whether topic `T` keeps history
+        fn held<T: Topic, F: PortFactory + Debug + 'static>(
+            f: F,
+        ) -> (ServiceHash, Box<dyn Debug>, bool) {
+            (*f.service_hash(), Box::new(f), T::HISTORY > 0)
         }
-        let (hash, data) = match topic {
-            MapTopic::NAME => held(self.slice_service::<MapTopic>()?.1),
-            ScanTopic::NAME => held(self.slice_service::<ScanTopic>()?.1),
-            PlanTopic::NAME => held(self.slice_service::<PlanTopic>()?.1),
-            RawPlanTopic::NAME => held(self.slice_service::<RawPlanTopic>()?.1),
-            TrajectoriesTopic::NAME => held(self.slice_service::<TrajectoriesTopic>()?.1),
-            ObstaclesTopic::NAME => held(self.slice_service::<ObstaclesTopic>()?.1),
-            GoalTopic::NAME => held(self.fixed_service::<GoalTopic>()?.1),
-            OdomTopic::NAME => held(self.fixed_service::<OdomTopic>()?.1),
-            CmdVelTopic::NAME => held(self.fixed_service::<CmdVelTopic>()?.1),
-            CmdReceiptTopic::NAME => held(self.fixed_service::<CmdReceiptTopic>()?.1),
-            StatusTopic::NAME => held(self.fixed_service::<StatusTopic>()?.1),
-            ParameterTopic::NAME => held(self.fixed_service::<ParameterTopic>()?.1),
-            TruthTopic::NAME => held(self.fixed_service::<TruthTopic>()?.1),
+        let (hash, data, history) = match topic {
+            MapTopic::NAME => held::<MapTopic, _>(self.slice_service::<MapTopic>()?.1),
+            ScanTopic::NAME => held::<ScanTopic, _>(self.slice_service::<ScanTopic>()?.1),
+            PlanTopic::NAME => held::<PlanTopic, _>(self.slice_service::<PlanTopic>()?.1),
+            RawPlanTopic::NAME => held::<RawPlanTopic, _>(self.slice_service::<RawPlanTopic>()?.1),
+            TrajectoriesTopic::NAME => {
+                held::<TrajectoriesTopic, _>(self.slice_service::<TrajectoriesTopic>()?.1)
+            }
+            ObstaclesTopic::NAME => {
+                held::<ObstaclesTopic, _>(self.slice_service::<ObstaclesTopic>()?.1)
+            }
+            GoalTopic::NAME => held::<GoalTopic, _>(self.fixed_service::<GoalTopic>()?.1),
+            OdomTopic::NAME => held::<OdomTopic, _>(self.fixed_service::<OdomTopic>()?.1),
+            CmdVelTopic::NAME => held::<CmdVelTopic, _>(self.fixed_service::<CmdVelTopic>()?.1),
+            CmdReceiptTopic::NAME => {
+                held::<CmdReceiptTopic, _>(self.fixed_service::<CmdReceiptTopic>()?.1)
+            }
+            StatusTopic::NAME => held::<StatusTopic, _>(self.fixed_service::<StatusTopic>()?.1),
+            ParameterTopic::NAME => {
+                held::<ParameterTopic, _>(self.fixed_service::<ParameterTopic>()?.1)
+            }
+            TruthTopic::NAME => held::<TruthTopic, _>(self.fixed_service::<TruthTopic>()?.1),
             _ => {
                 return Err(create_err(
                     "service",
@@ -302,13 +313,6 @@ impl Node {
                 ))
             }
         };
-        let history = [
-            MapTopic::NAME,
-            PlanTopic::NAME,
-            GoalTopic::NAME,
-            ParameterTopic::NAME,
-        ]
-        .contains(&topic);
         let joins = if history {
             let joins = topics::joins_service_name(&self.namespace, topic);
             Some((self.listener(&joins)?, self.notifier(&joins)?))
