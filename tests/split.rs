@@ -111,12 +111,18 @@ fn assert_split_run(r: &Value) {
         received(server, "goal")["messages"].as_u64().unwrap() >= 1,
         "{server:#}"
     );
+    // split.toml lets the odometry cross ten times a second, the newest each time
     let ticks = r["ticks"].as_u64().unwrap();
     let odom = received(server, "odom")["messages"].as_u64().unwrap();
+    let wall_s = r["wall_time_s"].as_f64().unwrap();
     assert!(
-        odom > ticks / 2,
-        "{odom} odometry messages crossed of {ticks} ticks"
+        odom >= 1 && (odom as f64) <= wall_s * 10.0 + 5.0 && odom < ticks,
+        "{odom} odometry messages crossed in {wall_s} s ({ticks} ticks)"
     );
+    let coalesced = robot["tunnel"]["topics"]["odom"]["coalesced"]
+        .as_u64()
+        .unwrap();
+    assert!(coalesced > 0, "{robot:#}");
     let delivery = &robot["tunnel"]["plan_delivery_us"];
     assert!(delivery["count"].as_u64().unwrap() >= 1, "{delivery}");
     assert!(delivery["p50"].as_f64().unwrap() > 0.0, "{delivery}");
@@ -225,6 +231,48 @@ fn two_launchers_with_only_robot_and_only_server_reach_the_goal_whoever_starts_f
             .unwrap()
     };
     assert!(sent("map") >= 1 && sent("plan") >= 1, "{s:#}");
+    assert_clean_everywhere(&ns);
+}
+
+#[test]
+fn a_tunnel_killed_mid_run_is_restarted_and_the_run_completes() {
+    let (ns, out) = (namespace("split-tunnel-kill"), out_dir("split-tunnel-kill"));
+    // the robot's tunnel (which connects) and later the server's (which listens): a run
+    // takes about 37 s of simulated time
+    let r = finish(
+        start_split(
+            &ns,
+            &out,
+            &["--kill", "tunnel:robot@8", "--kill", "tunnel:server@18"],
+        ),
+        &out,
+    );
+    assert_eq!(r["outcome"], "reached", "{r:#}");
+    assert_eq!(r["collisions"], 0, "{r:#}");
+    let faults = r["faults"].as_array().unwrap();
+    for (tunnel, at) in [("tunnel:robot", 8.0), ("tunnel:server", 18.0)] {
+        let f = faults
+            .iter()
+            .find(|f| f["process"] == tunnel)
+            .unwrap_or_else(|| panic!("no fault of {tunnel}: {r:#}"));
+        assert_eq!(f["restarted"], true, "{f}");
+        assert!(f["at_s"].as_f64().unwrap() >= at, "{f}");
+        assert!(f["detected_after_s"].as_f64().is_some(), "{f}");
+    }
+    for domain in ["robot", "server"] {
+        let t = &r["domains"][domain]["tunnel"];
+        assert_eq!(t["restarts"], 1, "{domain}: {t:#}");
+        // the first instance counted what crossed before it was killed
+        let first = &t["earlier"][0]["topics"];
+        let sent: u64 = ["odom", "plan"]
+            .iter()
+            .filter_map(|topic| first[topic]["sent"]["messages"].as_u64())
+            .sum();
+        assert!(sent >= 1, "{domain}: {t:#}");
+    }
+    // odometry reached the server through the restarted tunnels too
+    let server = &r["domains"]["server"]["tunnel"]["topics"]["odom"]["received"]["messages"];
+    assert!(server.as_u64().unwrap() >= 1, "{r:#}");
     assert_clean_everywhere(&ns);
 }
 

@@ -80,7 +80,34 @@ pub struct DomainSpec {
     /// cmd_vel, the tight loop, stay where they are unless listed).
     #[serde(default = "crossing_by_default")]
     pub topics: Vec<String>,
+    /// Streams its tunnel sends at most this often [Hz], each time the newest message: the
+    /// far side gets the latest state, and the base need not notify the tunnel of every
+    /// tick. Default: the odometry at 10 Hz when it crosses ([`RATE_LIMITED_BY_DEFAULT`]);
+    /// `{}` lets every message cross.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_rate_hz: Option<BTreeMap<String, f64>>,
 }
+
+impl DomainSpec {
+    /// The streams sent at a limited rate, and how often [Hz]: `max_rate_hz`, or by default
+    /// those of [`RATE_LIMITED_BY_DEFAULT`] that cross.
+    pub fn max_rates(&self) -> BTreeMap<String, f64> {
+        match &self.max_rate_hz {
+            Some(given) => given.clone(),
+            None => RATE_LIMITED_BY_DEFAULT
+                .iter()
+                .filter(|(t, _)| self.topics.iter().any(|c| c == t))
+                .map(|(t, hz)| (t.to_string(), *hz))
+                .collect(),
+        }
+    }
+}
+
+/// The streams a tunnel sends at a limited rate unless its domain says otherwise [Hz]: the
+/// global planner samples the robot's pose (for a replan's start), so the latest ten times
+/// a second serves it, and a base that had to notify the tunnel of every odometry message
+/// would pay for it on the control loop (`docs/latency.md`).
+pub const RATE_LIMITED_BY_DEFAULT: [(&str, f64); 1] = [("odom", 10.0)];
 
 /// The topics that cross a tunnel unless a domain lists its own.
 pub const CROSSING_BY_DEFAULT: [&str; 5] = ["map", "goal", "plan", "status", "odom"];
@@ -443,6 +470,28 @@ impl LaunchFile {
                     ),
                 ));
             }
+            for (t, hz) in &d.max_rates() {
+                let field = field(&format!(".max_rate_hz.{t}"));
+                if !d.topics.contains(t) {
+                    return Err(ConfigError::invalid(&field, "the topic does not cross"));
+                }
+                if !shared_types::topics::STREAMS.contains(&t.as_str()) {
+                    return Err(ConfigError::invalid(
+                        &field,
+                        format!(
+                            "only a stream whose newest message supersedes the others may \
+                             cross at a limited rate ({})",
+                            shared_types::topics::STREAMS.join(", ")
+                        ),
+                    ));
+                }
+                if !(hz.is_finite() && *hz > 0.0) {
+                    return Err(ConfigError::invalid(
+                        &field,
+                        format!("{hz} Hz: must be > 0"),
+                    ));
+                }
+            }
         }
         for (role, p) in &self.processes {
             let field = format!("processes.{role}.domain");
@@ -586,6 +635,93 @@ mod tests {
                 .to_string();
             assert!(e.contains(field), "{e}");
         }
+    }
+
+    #[test]
+    fn domains_are_checked_with_the_field_named() {
+        let split = |domains: &str| {
+            let mut text = MINIMAL.to_string();
+            for (role, d) in [
+                ("map-server", "server"),
+                ("global-planner", "server"),
+                ("local-planner", "robot"),
+                ("base", "robot"),
+            ] {
+                text += &format!("[processes.{role}]\ndomain = \"{d}\"\n");
+            }
+            text + domains
+        };
+        let good = "[domains.server]\nlisten = [\"tcp/127.0.0.1:7447\"]\n\
+                    [domains.robot]\nconnect = [\"tcp/127.0.0.1:7447\"]\n\
+                    max_rate_hz = { odom = 10.0 }\n";
+        let f = LaunchFile::parse(&split(good), Path::new("split.toml")).unwrap();
+        assert_eq!(f.base_domain(), Some("robot"));
+        assert_eq!(f.domains["robot"].max_rates()["odom"], 10.0);
+        assert_eq!(
+            f.domains["server"].topics,
+            CROSSING_BY_DEFAULT.map(String::from)
+        );
+        // by default the odometry crosses ten times a second, when it crosses
+        assert_eq!(
+            f.domains["server"].max_rates(),
+            BTreeMap::from([("odom".to_string(), 10.0)])
+        );
+        let every = split(&good.replace("{ odom = 10.0 }", "{}"));
+        let f = LaunchFile::parse(&every, Path::new("split.toml")).unwrap();
+        assert!(f.domains["robot"].max_rates().is_empty());
+        let no_odom = split(
+            &format!("{good}topics = [\"map\"]\n").replace("max_rate_hz = { odom = 10.0 }\n", ""),
+        );
+        let f = LaunchFile::parse(&no_odom, Path::new("split.toml")).unwrap();
+        assert!(f.domains["robot"].max_rates().is_empty());
+        let server = "[domains.server]\nlisten = [\"tcp/127.0.0.1:7447\"]\n";
+        for (robot, field, says) in [
+            (
+                "listen = [\"tcp/0.0.0.0:7447\"]",
+                "domains.robot",
+                "0.0.0.0",
+            ),
+            ("topics = []", "domains.robot.topics", "nothing would cross"),
+            (
+                "topics = [\"odometry\"]",
+                "domains.robot.topics",
+                "odometry",
+            ),
+            (
+                "topics = [\"map\"]\nmax_rate_hz = { odom = 10.0 }",
+                "domains.robot.max_rate_hz.odom",
+                "does not cross",
+            ),
+            (
+                "max_rate_hz = { status = 10.0 }",
+                "domains.robot.max_rate_hz.status",
+                "only a stream",
+            ),
+            (
+                "max_rate_hz = { odom = 0.0 }",
+                "domains.robot.max_rate_hz.odom",
+                "> 0",
+            ),
+        ] {
+            let connect = if robot.starts_with("listen") {
+                ""
+            } else {
+                "connect = [\"tcp/127.0.0.1:7447\"]\n"
+            };
+            let text = split(&format!("{server}[domains.robot]\n{connect}{robot}\n"));
+            let e = LaunchFile::parse(&text, Path::new("split.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(field) && e.contains(says), "{robot}: {e}");
+        }
+        // every process names a domain among [domains]
+        let e = LaunchFile::parse(&split(server), Path::new("split.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("processes.") && e.contains("\"robot\" is not among"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -47,7 +47,7 @@ enum Cmd {
         #[arg(long)]
         timeout: Option<f64>,
         /// Kill PROCESS with SIGKILL at SECONDS of simulated time (repeatable), e.g.
-        /// local-planner@12.
+        /// local-planner@12; a split run's tunnel is tunnel:DOMAIN, e.g. tunnel:robot@4.
         #[arg(long = "kill")]
         kills: Vec<String>,
         /// No live progress line.

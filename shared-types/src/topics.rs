@@ -300,6 +300,18 @@ pub const ALL: [&str; 13] = [
     ParameterTopic::NAME,
 ];
 
+/// The topics whose newest message supersedes every earlier one (a state, published each
+/// tick or on change): a consumer far away that needs only the latest may take them at a
+/// lower rate ([`crate::ipc::Domain`]'s tunnels). Events (`status`), commands and their
+/// receipts, and the history topics are never among them.
+pub const STREAMS: [&str; 5] = [
+    OdomTopic::NAME,
+    ScanTopic::NAME,
+    TruthTopic::NAME,
+    ObstaclesTopic::NAME,
+    TrajectoriesTopic::NAME,
+];
+
 /// The prefix shared by every service of the stack.
 pub const PREFIX: &str = "zeronav";
 

@@ -125,10 +125,21 @@ fn prepare(file: &Path, overrides: &Overrides) -> anyhow::Result<(LaunchFile, St
     }
     lf.validate().with_context(|| file.display().to_string())?;
     for (p, _) in &overrides.kills {
-        if !ROLES.contains(&p.as_str()) {
+        let tunnel_of = p.strip_prefix(tunnels::KILL_PREFIX);
+        if !ROLES.contains(&p.as_str()) && !tunnel_of.is_some_and(|d| lf.domains.contains_key(d)) {
+            let domains: Vec<String> = lf
+                .domains
+                .keys()
+                .map(|d| format!("{}{d}", tunnels::KILL_PREFIX))
+                .collect();
             bail!(
-                "--kill {p}: unknown process (the roles are {})",
-                ROLES.join(", ")
+                "--kill {p}: unknown process (the roles are {}{})",
+                ROLES.join(", "),
+                if domains.is_empty() {
+                    String::new()
+                } else {
+                    format!("; the tunnels {}", domains.join(", "))
+                }
             );
         }
     }
@@ -213,7 +224,7 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
 
     // a split run's tunnels first: every domain's first messages find their way across
     let here = domains_here(&lf, overrides);
-    let tunnels = tunnels::Tunnels::start(&lf, &here, &namespace, out, &logs)?;
+    let mut tunnels = tunnels::Tunnels::start(&lf, &here, &namespace, out, &logs)?;
     let ports = Ports::open(&lf, &namespace, &here)?;
     let mut procs = process::processes(&lf, &namespace, &configs, &logs);
     procs.retain(|p| {
@@ -247,15 +258,7 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
         None
     };
     let wall_start = Instant::now();
-    let result = supervise(
-        &lf,
-        &namespace,
-        &mut procs,
-        &overrides.kills,
-        overrides.quiet,
-        overrides.observe_commands,
-        &ports,
-    );
+    let result = supervise(&lf, &namespace, &mut procs, &mut tunnels, overrides, &ports);
     // the launchers of the other domains end with the run
     if let Ok(sup) = &result {
         ports.announce_end(sup.outcome);
@@ -311,10 +314,10 @@ pub fn serve(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<S
     let logs = out.join("logs");
     std::fs::create_dir_all(&logs)?;
     let here = [domain.as_str()];
-    let tunnels = tunnels::Tunnels::start(&lf, &here, &namespace, out, &logs)?;
+    let mut tunnels = tunnels::Tunnels::start(&lf, &here, &namespace, out, &logs)?;
     let mut procs = process::processes(&lf, &namespace, &configs, &logs);
     procs.retain(|p| p.spec.domain.as_deref() == Some(domain.as_str()));
-    let served = supervise::serve(&domain, &namespace, &mut procs);
+    let served = supervise::serve(&domain, &namespace, &mut procs, &mut tunnels);
     for p in procs.iter_mut().rev() {
         p.stop(Duration::from_secs(3));
     }

@@ -4,7 +4,8 @@
 use super::measure::{CommandArrival, LatencySource, LoopLatency, OdometryTrack};
 use super::observer::CommandObserver;
 use super::process::{process_kind_role, Managed};
-use super::Outcome;
+use super::tunnels::{Tunnels, KILL_PREFIX};
+use super::{Outcome, Overrides};
 use crate::launch_file::{Clock, LaunchFile};
 use anyhow::{bail, Context};
 use serde_json::{json, Value};
@@ -138,17 +139,17 @@ impl Supervised {
 }
 
 /// Starts `procs` in order, each ready before the next; sends the goal; then watches the run
-/// until it ends (goal, collision, time limit, Ctrl-C), restarting what dies when asked and
-/// carrying out the `kills`.
+/// until it ends (goal, collision, time limit, Ctrl-C), restarting what dies when asked (and
+/// any tunnel that ends), carrying out the overrides' kills.
 pub(super) fn supervise(
     lf: &LaunchFile,
     namespace: &str,
     procs: &mut [Managed],
-    kills: &[(String, f64)],
-    quiet: bool,
-    observe_commands: bool,
+    tunnels: &mut Tunnels,
+    overrides: &Overrides,
     ports: &Ports,
 ) -> anyhow::Result<Supervised> {
+    let (quiet, observe_commands) = (overrides.quiet, overrides.observe_commands);
     let Ports {
         domain,
         others,
@@ -203,7 +204,7 @@ pub(super) fn supervise(
     let tty = std::io::stderr().is_terminal() && !quiet;
     let mut last_progress = Instant::now();
     let mut progress_anchor = (lf.scenario.start[0], lf.scenario.start[1], 0.0);
-    let mut pending_kills: Vec<(String, f64)> = kills.to_vec();
+    let mut pending_kills: Vec<(String, f64)> = overrides.kills.clone();
     let wall_limit = Duration::from_secs_f64(
         lf.time_limit_s
             / if lf.clock == Clock::Realtime {
@@ -366,7 +367,9 @@ pub(super) fn supervise(
             if sim_now < *at {
                 return true;
             }
-            if let Some(p) = procs.iter_mut().find(|p| p.role == role) {
+            if let Some(domain) = role.strip_prefix(KILL_PREFIX) {
+                tunnels.kill(domain, sim_now);
+            } else if let Some(p) = procs.iter_mut().find(|p| p.role == role) {
                 p.signal(libc::SIGKILL);
                 p.killed_at = Some((sim_now, Instant::now()));
             }
@@ -383,11 +386,8 @@ pub(super) fn supervise(
             p.child = None;
             p.exits += 1;
             eprintln!("\nlaunch: {} exited with {status}", p.role);
-            let mut fault = json!({"process": p.role, "at_s": sim_now, "detected_after_s": Value::Null, "robot_stopped_after_s": Value::Null, "restarted": false, "recovered": false, "_waiting_stop": true});
-            if let Some((at, wall)) = p.killed_at.take() {
-                fault["at_s"] = json!(at);
-                fault["detected_after_s"] = json!(wall.elapsed().as_secs_f64());
-            }
+            let killed = p.killed_at.take().map(|(at, wall)| (at, wall.elapsed()));
+            let mut fault = fault_record(p.role, sim_now, killed);
             if !p.spec.respawn {
                 dead = Some(format!("{} exited ({status}) and is not restarted", p.role));
             } else {
@@ -407,6 +407,17 @@ pub(super) fn supervise(
                     }
                     Err(e) => eprintln!("launch: cannot restart {}: {e:#}", p.role),
                 }
+            }
+            sup.faults.push(fault);
+        }
+        for exit in tunnels.restart_exited() {
+            let mut fault = fault_record(&exit.process, sim_now, exit.killed);
+            fault["restarted"] = json!(exit.restarted);
+            if !exit.restarted {
+                dead = Some(format!(
+                    "{} exited ({}) and could not be restarted",
+                    exit.process, exit.status
+                ));
             }
             sup.faults.push(fault);
         }
@@ -512,13 +523,29 @@ pub(super) fn supervise(
     Ok(sup)
 }
 
+/// A fault's record in the report: `process` ended at simulated time `now_s` (or was killed
+/// at simulated time `at`, its end seen `detected` later), not yet restarted; the robot's
+/// stop after it is filled in as it comes.
+fn fault_record(process: &str, now_s: f64, killed: Option<(f64, Duration)>) -> Value {
+    let mut fault = json!({"process": process, "at_s": now_s, "detected_after_s": Value::Null,
+        "robot_stopped_after_s": Value::Null, "restarted": false, "recovered": false,
+        "_waiting_stop": true});
+    if let Some((at, detected)) = killed {
+        fault["at_s"] = json!(at);
+        fault["detected_after_s"] = json!(detected.as_secs_f64());
+    }
+    fault
+}
+
 /// A launcher of a domain without the base: starts `procs` (in `domain`) in order, then
-/// keeps them running, restarting what dies when its spec asks, until the base's launcher
-/// announces the end of the run (its outcome's name is returned) or SIGINT/SIGTERM (`None`).
+/// keeps them running, restarting what dies when its spec asks (and its tunnel, whenever it
+/// ends), until the base's launcher announces the end of the run (its outcome's name is
+/// returned) or SIGINT/SIGTERM (`None`).
 pub(super) fn serve(
     domain: &str,
     namespace: &str,
     procs: &mut [Managed],
+    tunnels: &mut Tunnels,
 ) -> anyhow::Result<Option<String>> {
     let node = Node::in_domain(&Domain::named(domain)?, namespace, "launcher")
         .with_context(|| format!("starting the launcher's node in domain {domain}"))?;
@@ -549,6 +576,7 @@ pub(super) fn serve(
                 }
             }
         }
+        tunnels.restart_exited();
     }
     Ok(None)
 }

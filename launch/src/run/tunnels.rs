@@ -1,6 +1,7 @@
 //! The tunnels of a split run: one `zeronav-tunnel` per domain, started before the stack
 //! (so every domain's topics find their way across from the first message), stopped after
-//! it, each writing what crossed it into the run's folder.
+//! it, each writing what crossed it into the run's folder. One that ends during the run is
+//! started again (its peers reconnect on their own).
 
 use super::sidecar::Sidecar;
 use crate::launch_file::LaunchFile;
@@ -8,8 +9,11 @@ use anyhow::Context;
 use serde_json::{json, Value};
 use shared_types::ipc::DOMAIN_ENV;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::time::Duration;
+use std::process::{Command, ExitStatus};
+use std::time::{Duration, Instant};
+
+/// How `--kill` names a domain's tunnel: `tunnel:DOMAIN`.
+pub const KILL_PREFIX: &str = "tunnel:";
 
 /// How long a tunnel has to write its last statistics once asked to stop.
 const STOP_GRACE: Duration = Duration::from_secs(5);
@@ -19,6 +23,22 @@ struct End {
     domain: String,
     sidecar: Sidecar,
     stats: PathBuf,
+    /// What the instances before the running one counted, oldest first.
+    earlier: Vec<Value>,
+    /// When it was killed as a fault (simulated s, and the wall clock).
+    killed_at: Option<(f64, Instant)>,
+}
+
+/// A tunnel that ended during the run.
+pub(super) struct TunnelExit {
+    /// `tunnel:DOMAIN`, as `--kill` names it.
+    pub process: String,
+    pub status: ExitStatus,
+    /// Whether it runs again.
+    pub restarted: bool,
+    /// If it was killed as a fault: when (simulated s), and how long after it its end was
+    /// seen.
+    pub killed: Option<(f64, Duration)>,
 }
 
 /// The running tunnels.
@@ -61,6 +81,9 @@ impl Tunnels {
             for t in &spec.topics {
                 command.args(["--topic", t]);
             }
+            for (t, hz) in &spec.max_rates() {
+                command.arg("--max-rate").arg(format!("{t}={hz}"));
+            }
             let what = format!("the tunnel of domain {domain}");
             let log = logs.join(format!("tunnel-{domain}.log"));
             let sidecar = Sidecar::start(&what, command, &log)?;
@@ -68,13 +91,63 @@ impl Tunnels {
                 domain: domain.clone(),
                 sidecar,
                 stats,
+                earlier: Vec::new(),
+                killed_at: None,
             });
         }
         Ok(Self { ends })
     }
 
+    /// Kills the tunnel of `domain` (SIGKILL) at simulated time `at_s`; false when this
+    /// launcher runs none there.
+    pub(super) fn kill(&mut self, domain: &str, at_s: f64) -> bool {
+        let Some(end) = self.ends.iter_mut().find(|e| e.domain == domain) else {
+            return false;
+        };
+        end.sidecar.kill();
+        end.killed_at = Some((at_s, Instant::now()));
+        true
+    }
+
+    /// Starts again every tunnel that ended, keeping what it had counted at its last write of
+    /// its statistics (every second; the file becomes `tunnel-DOMAIN.N.json`), and says
+    /// which ended.
+    pub(super) fn restart_exited(&mut self) -> Vec<TunnelExit> {
+        let mut exits = Vec::new();
+        for end in &mut self.ends {
+            let Some(status) = end.sidecar.exited() else {
+                continue;
+            };
+            let killed = end.killed_at.take().map(|(at, wall)| (at, wall.elapsed()));
+            eprintln!("\nlaunch: {} exited with {status}", end.sidecar.what());
+            let kept = end
+                .stats
+                .with_extension(format!("{}.json", end.earlier.len() + 1));
+            let counted = std::fs::rename(&end.stats, &kept)
+                .ok()
+                .and_then(|()| std::fs::read_to_string(&kept).ok())
+                .and_then(|t| serde_json::from_str::<Value>(&t).ok());
+            end.earlier.push(counted.unwrap_or(Value::Null));
+            let restarted = match end.sidecar.restart() {
+                Ok(()) => true,
+                Err(e) => {
+                    eprintln!("launch: cannot restart {}: {e:#}", end.sidecar.what());
+                    false
+                }
+            };
+            exits.push(TunnelExit {
+                process: format!("{KILL_PREFIX}{}", end.domain),
+                status,
+                restarted,
+                killed,
+            });
+        }
+        exits
+    }
+
     /// Stops every tunnel and returns what crossed each, by domain (`null` for one whose
-    /// statistics could not be read, with the reason printed).
+    /// statistics could not be read, with the reason printed); a tunnel that was restarted
+    /// adds `restarts` and `earlier`, what its instances before the last one counted.
     pub(super) fn stop(self) -> Value {
         let mut by_domain = serde_json::Map::new();
         for end in self.ends {
@@ -84,10 +157,16 @@ impl Tunnels {
             let stats = std::fs::read_to_string(&end.stats)
                 .with_context(|| end.stats.display().to_string())
                 .and_then(|t| serde_json::from_str::<Value>(&t).map_err(Into::into));
-            let value = stats.unwrap_or_else(|e| {
+            let mut value = stats.unwrap_or_else(|e| {
                 eprintln!("launch: the tunnel of domain {}: {e:#}", end.domain);
                 Value::Null
             });
+            if !end.earlier.is_empty() {
+                if let Some(v) = value.as_object_mut() {
+                    v.insert("restarts".into(), json!(end.earlier.len()));
+                    v.insert("earlier".into(), json!(end.earlier));
+                }
+            }
             by_domain.insert(end.domain, value);
         }
         json!(by_domain)

@@ -7,6 +7,10 @@
 //! hands history to a subscriber only when its publisher next sends, and the mirror's
 //! publisher on the far side sends only what crosses: without the resend, a local planner
 //! that starts after the map crossed would wait for a map that never comes.
+//!
+//! A stream given a rate limit ([`Traffic::limit_rate`]) crosses at most that often, each time
+//! its newest message: the frames the link hands over in between replace one another, and
+//! the newest goes at the first propagation after the period.
 
 use iceoryx2_bb_elementary::generation::Generation;
 use iceoryx2_link_backend::service_description::{ServiceDescriptor, ServiceTypes};
@@ -17,6 +21,7 @@ use shared_types::messages::PlanHeader;
 use shared_types::topics::{read_from_bytes, PlanTopic, Topic};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
 
 /// What crossed one direction of one topic.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -48,6 +53,31 @@ pub struct ServiceTraffic {
     resend: bool,
     /// How many times the last frame was sent again for a late joiner.
     pub resent: u64,
+    /// A stream that crosses at a limited rate.
+    limit: Option<RateLimit>,
+    /// Messages replaced by a newer one before they could cross (a rate-limited stream).
+    pub coalesced: u64,
+}
+
+/// A stream's rate limit: the least time between two frames sent, the newest frame not yet
+/// sent (its header's length and its bytes), and when the last one went.
+#[derive(Debug)]
+struct RateLimit {
+    period: Duration,
+    pending: Option<(usize, Vec<u8>)>,
+    last_sent: Option<Instant>,
+}
+
+impl RateLimit {
+    /// The pending frame, taken, when the period since the last one has passed.
+    fn take_due(&mut self, now: Instant) -> Option<(usize, Vec<u8>)> {
+        if self.last_sent.is_some_and(|t| now < t + self.period) {
+            return None;
+        }
+        let due = self.pending.take()?;
+        self.last_sent = Some(now);
+        Some(due)
+    }
 }
 
 /// Everything the tunnel counted, shared between the carrier and the tunnel's loop.
@@ -87,6 +117,43 @@ impl Traffic {
             .entry(service.to_string())
             .or_default()
             .keeps_last = true;
+    }
+
+    /// Lets `service` cross at most once per `period`, its newest message each time.
+    pub fn limit_rate(&self, service: &str, period: Duration) {
+        self.lock()
+            .services
+            .entry(service.to_string())
+            .or_default()
+            .limit = Some(RateLimit {
+            period,
+            pending: None,
+            last_sent: None,
+        });
+    }
+
+    /// When the tunnel, which is not woken by the rate-limited streams' messages, next looks
+    /// for them: when one may next cross, or (none sent within its period: a stream that
+    /// only arrives here, or one whose publisher is quiet) a period from `now`. Always after
+    /// `now`; `None` without rate-limited streams.
+    pub fn next_crossing(&self, now: Instant) -> Option<Instant> {
+        self.lock()
+            .services
+            .values()
+            .filter_map(|s| s.limit.as_ref())
+            .map(|l| match l.last_sent {
+                Some(t) if t + l.period > now => t + l.period,
+                _ => now + l.period,
+            })
+            .min()
+    }
+
+    /// Whether `service` crosses at a limited rate.
+    pub fn is_rate_limited(&self, service: &str) -> bool {
+        self.lock()
+            .services
+            .get(service)
+            .is_some_and(|s| s.limit.is_some())
     }
 
     /// Sends `service`'s last frame again at the next propagation, if one was sent.
@@ -199,6 +266,29 @@ impl<H: Channel> CountingChannel<H> {
         s.resend = false;
         s.last.clone()
     }
+
+    /// A rate-limited stream's newest frame, taken from the log, when its period has passed.
+    fn due_limited(&self) -> Option<(usize, Vec<u8>)> {
+        let mut log = self.traffic.lock();
+        let s = log.services.get_mut(&self.service)?;
+        s.limit.as_mut()?.take_due(Instant::now())
+    }
+
+    /// Sends a frame kept in the log (`header_len` bytes of header, then the payload) and
+    /// counts it.
+    fn send_kept(&mut self, header_len: usize, frame: &[u8], resent: bool) -> Result<(), H::Error> {
+        let (header, payload) = frame.split_at(header_len);
+        self.inner.send(Frame { header, payload })?;
+        let mut log = self.traffic.lock();
+        let s = log.services.entry(self.service.clone()).or_default();
+        s.sent.add(frame.len());
+        if resent {
+            s.resent += 1;
+        } else if s.keeps_last {
+            s.last = Some((header_len, frame.to_vec()));
+        }
+        Ok(())
+    }
 }
 
 impl<H: Channel> Channel for CountingChannel<H> {
@@ -207,6 +297,20 @@ impl<H: Channel> Channel for CountingChannel<H> {
     fn send(&mut self, frame: Frame<'_>) -> Result<(), Self::Error> {
         let bytes = frame.header.len() + frame.payload.len();
         let (header, payload) = (frame.header, frame.payload);
+        if self.kind != Kind::Event {
+            // a rate-limited stream's frame waits (replacing an older one) for `receive`,
+            // which the link calls right after handing over what it had
+            let mut log = self.traffic.lock();
+            if let Some(s) = log.services.get_mut(&self.service) {
+                if let Some(limit) = s.limit.as_mut() {
+                    let replaced = limit
+                        .pending
+                        .replace((header.len(), [header, payload].concat()));
+                    s.coalesced += u64::from(replaced.is_some());
+                    return Ok(());
+                }
+            }
+        }
         self.inner.send(Frame { header, payload })?;
         let mut log = self.traffic.lock();
         match self.kind {
@@ -224,12 +328,10 @@ impl<H: Channel> Channel for CountingChannel<H> {
 
     fn receive<R>(&mut self, on_frame: impl FnOnce(&[u8]) -> R) -> Result<Option<R>, Self::Error> {
         if let Some((header_len, last)) = self.due_resend() {
-            let (header, payload) = last.split_at(header_len);
-            self.inner.send(Frame { header, payload })?;
-            let mut log = self.traffic.lock();
-            let s = log.services.entry(self.service.clone()).or_default();
-            s.sent.add(last.len());
-            s.resent += 1;
+            self.send_kept(header_len, &last, true)?;
+        }
+        if let Some((header_len, newest)) = self.due_limited() {
+            self.send_kept(header_len, &newest, false)?;
         }
         let (kind, traffic, service) = (self.kind, &self.traffic, &self.service);
         self.inner.receive(|bytes| {
@@ -260,4 +362,115 @@ fn plan_header_of(frame: &[u8], header_len: usize) -> Option<PlanHeader> {
         return None;
     }
     read_from_bytes::<PlanHeader>(&frame[..header_len])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A channel that keeps what it is asked to send.
+    #[derive(Default)]
+    struct Recorder {
+        sent: Vec<Vec<u8>>,
+    }
+
+    impl Channel for Recorder {
+        type Error = std::io::Error;
+        fn send(&mut self, frame: Frame<'_>) -> Result<(), Self::Error> {
+            self.sent.push(frame.to_bytes());
+            Ok(())
+        }
+        fn receive<R>(&mut self, _: impl FnOnce(&[u8]) -> R) -> Result<Option<R>, Self::Error> {
+            Ok(None)
+        }
+    }
+
+    fn channel(traffic: &Traffic, service: &str) -> CountingChannel<Recorder> {
+        traffic.lock().services.entry(service.into()).or_default();
+        CountingChannel {
+            inner: Recorder::default(),
+            service: service.into(),
+            kind: Kind::Data { plan_header: None },
+            traffic: traffic.clone(),
+        }
+    }
+
+    fn send(c: &mut CountingChannel<Recorder>, byte: u8) {
+        c.send(Frame {
+            header: &[],
+            payload: &[byte; 3],
+        })
+        .unwrap();
+    }
+
+    fn propagate_end(c: &mut CountingChannel<Recorder>) {
+        assert!(c.receive(|_| ()).unwrap().is_none());
+    }
+
+    #[test]
+    fn a_rate_limited_stream_sends_its_newest_frame_once_per_period() {
+        let traffic = Traffic::default();
+        traffic.limit_rate("odom", Duration::from_secs(3600));
+        let mut c = channel(&traffic, "odom");
+        assert!(traffic.is_rate_limited("odom"));
+        // nothing sent yet (or only received here): a look a period later, never a busy loop
+        let now = Instant::now();
+        assert_eq!(
+            traffic.next_crossing(now),
+            Some(now + Duration::from_secs(3600))
+        );
+        // what one propagation hands over: only the newest crosses, after the last
+        for b in [1, 2, 3] {
+            send(&mut c, b);
+        }
+        assert!(
+            c.inner.sent.is_empty(),
+            "nothing crosses before the link is done"
+        );
+        propagate_end(&mut c);
+        assert_eq!(c.inner.sent, vec![vec![3; 3]]);
+        // within the period the next one waits, however often the link propagates
+        send(&mut c, 4);
+        propagate_end(&mut c);
+        propagate_end(&mut c);
+        assert_eq!(c.inner.sent.len(), 1);
+        let now = Instant::now();
+        let next = traffic.next_crossing(now).expect("a rate-limited stream");
+        assert!(
+            next > now && next < now + Duration::from_secs(3600),
+            "{next:?}"
+        );
+        let log = traffic.lock();
+        let s = &log.services["odom"];
+        assert_eq!((s.sent.messages, s.sent.bytes, s.coalesced), (1, 3, 2));
+    }
+
+    #[test]
+    fn a_rate_limit_lets_the_pending_frame_go_once_its_period_passed() {
+        let t0 = Instant::now();
+        let mut limit = RateLimit {
+            period: Duration::from_millis(100),
+            pending: Some((0, vec![7])),
+            last_sent: Some(t0),
+        };
+        assert_eq!(limit.take_due(t0 + Duration::from_millis(99)), None);
+        assert_eq!(
+            limit.take_due(t0 + Duration::from_millis(100)),
+            Some((0, vec![7]))
+        );
+        assert_eq!(limit.last_sent, Some(t0 + Duration::from_millis(100)));
+        assert_eq!(limit.take_due(t0 + Duration::from_secs(5)), None, "sent");
+    }
+
+    #[test]
+    fn streams_without_a_limit_cross_at_once() {
+        let traffic = Traffic::default();
+        let mut c = channel(&traffic, "status");
+        send(&mut c, 1);
+        send(&mut c, 2);
+        assert_eq!(c.inner.sent.len(), 2);
+        assert_eq!(traffic.lock().services["status"].coalesced, 0);
+        assert!(!traffic.is_rate_limited("status"));
+        assert_eq!(traffic.next_crossing(Instant::now()), None);
+    }
 }

@@ -36,6 +36,11 @@ struct Args {
     /// A topic that crosses (repeatable): map, goal, plan, status, odom, ...
     #[arg(long = "topic", value_name = "TOPIC", required = true)]
     topics: Vec<String>,
+    /// Send a stream at most HZ times a second, each time its newest message
+    /// (repeatable), e.g. odom=10: the far side gets the latest pose without the tunnel
+    /// waking for every tick. Only streams (odom, scan, truth, obstacles, trajectories).
+    #[arg(long = "max-rate", value_name = "TOPIC=HZ", value_parser = topic_rate)]
+    max_rates: Vec<(String, f64)>,
     /// Write what crossed (JSON) to this file, every second and at the end.
     #[arg(long, value_name = "FILE")]
     stats: Option<PathBuf>,
@@ -133,6 +138,17 @@ fn main() {
     shared_types::cli::exit("zeronav-tunnel", options(args).and_then(|o| run(&o)));
 }
 
+/// `TOPIC=HZ`.
+fn topic_rate(s: &str) -> Result<(String, f64), String> {
+    let (topic, hz) = s
+        .split_once('=')
+        .ok_or_else(|| format!("{s:?}: expected TOPIC=HZ, e.g. odom=10"))?;
+    let hz: f64 = hz
+        .parse()
+        .map_err(|_| format!("{s:?}: {hz:?} is not a number of Hz"))?;
+    Ok((topic.to_string(), hz))
+}
+
 fn options(args: Args) -> anyhow::Result<TunnelOptions> {
     let domain = match args.domain.as_deref() {
         Some(name) if !name.is_empty() => Domain::named(name)?,
@@ -146,6 +162,7 @@ fn options(args: Args) -> anyhow::Result<TunnelOptions> {
             connect: args.connect,
         },
         topics: args.topics,
+        max_rates: args.max_rates,
         stats: args.stats,
         discovery_period: Duration::from_millis(args.discovery_ms.max(1)),
     })

@@ -28,6 +28,9 @@ pub struct TunnelOptions {
     pub endpoints: Endpoints,
     /// The topics that cross, by name (`map`, `plan`, ...).
     pub topics: Vec<String>,
+    /// Streams this side sends at most this often, each time its newest message
+    /// (topic, Hz): the tunnel is then not woken by their every message.
+    pub max_rates: Vec<(String, f64)>,
     /// Where to write what crossed (JSON), every second and at the end.
     pub stats: Option<PathBuf>,
     /// How often the link looks for services that appeared or went on either side, once
@@ -65,15 +68,36 @@ pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
             );
         }
     }
+    for (t, hz) in &opts.max_rates {
+        if !opts.topics.contains(t) {
+            bail!("--max-rate {t}={hz}: {t} does not cross (give it with --topic)");
+        }
+        if !topics::STREAMS.contains(&t.as_str()) {
+            bail!(
+                "--max-rate {t}={hz}: only a stream whose newest message supersedes the \
+                 others may cross at a limited rate ({})",
+                topics::STREAMS.join(", ")
+            );
+        }
+        if !(hz.is_finite() && *hz > 0.0) {
+            bail!("--max-rate {t}={hz}: the rate must be a number of Hz > 0");
+        }
+    }
     let node = Node::in_domain(&opts.domain, &opts.namespace, "tunnel")?;
-    let held: Vec<HeldTopic> = opts
+    let mut held: Vec<HeldTopic> = opts
         .topics
         .iter()
         .map(|t| node.hold_topic(t))
         .collect::<Result<_, _>>()?;
     let traffic = Traffic::default();
     let mut admitted = Vec::new();
-    for h in &held {
+    for (h, t) in held.iter_mut().zip(&opts.topics) {
+        if let Some((_, hz)) = opts.max_rates.iter().find(|(r, _)| r == t) {
+            traffic.limit_rate(h.service(), Duration::from_secs_f64(1.0 / hz));
+            // the link's subscriber is taken from at the limit's pace: its publisher (the
+            // base, for odometry) need not notify it of every message
+            h.sample_only();
+        }
         admitted.push(h.service().to_string());
         if h.has_history() {
             traffic.keep_last(h.service());
@@ -97,7 +121,16 @@ pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
 
     // SAFETY: polled only while `wake` lives (this function); nothing closes it.
     let wake_fd = Fd(unsafe { wake.file_descriptor().native_handle() });
-    let topic_fds: Vec<Fd> = held.iter().flat_map(|h| h.fds()).map(Fd).collect();
+    // A rate-limited stream's messages do not wake the tunnel (nor is its listener drained:
+    // a publisher whose notification is still pending sends no other): it crosses when
+    // its time comes.
+    let woken_by = |h: &HeldTopic| !traffic.is_rate_limited(h.service());
+    let topic_fds: Vec<Fd> = held
+        .iter()
+        .filter(|h| woken_by(h))
+        .flat_map(|h| h.fds())
+        .map(Fd)
+        .collect();
     let mut bridged = vec![false; held.len()];
     let mut next_discovery = Instant::now();
     let mut next_stats = Instant::now();
@@ -111,11 +144,12 @@ pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
         let next = history_requests
             .iter()
             .copied()
+            .chain(traffic.next_crossing(Instant::now()))
             .fold(next_discovery, Instant::min);
         wait_any(&sources, next.saturating_duration_since(Instant::now()))?;
         wake.try_wait(|_| {})
             .map_err(|e| anyhow::anyhow!("the link's listener: {e:?}"))?;
-        for h in &held {
+        for h in held.iter().filter(|h| woken_by(h)) {
             if h.drain()? {
                 // a late joiner here, or one on the far side (its join crossed): the last
                 // message this side sent goes again
@@ -225,6 +259,7 @@ pub fn stats_json(opts: &TunnelOptions, traffic: &Traffic) -> Value {
                 "sent": {"messages": t.sent.messages, "bytes": t.sent.bytes},
                 "received": {"messages": t.received.messages, "bytes": t.received.bytes},
                 "resent_for_late_joiners": t.resent,
+                "coalesced": t.coalesced,
             }),
         );
     }

@@ -2,6 +2,7 @@
 //! opened, each with its topic's quality of service.
 
 use super::error::{create_err, send_err, wait_err};
+use super::pollers::{PollSlot, Pollers};
 use super::publisher::{Announcer, Publisher, SlicePublisher};
 use super::subscriber::{SliceSubscriber, Subscriber, Wakeup};
 use super::{Domain, IpcError, Svc};
@@ -73,6 +74,9 @@ pub struct HeldTopic {
     service: String,
     listener: Listener<Svc>,
     joins: Option<(Listener<Svc>, iceoryx2::port::notifier::Notifier<Svc>)>,
+    /// The topic's polling registry, and the slot claimed by [`HeldTopic::sample_only`].
+    registry: String,
+    sampling: Option<PollSlot>,
     _data: Box<dyn Debug>,
 }
 
@@ -131,6 +135,21 @@ impl HeldTopic {
     /// Whether this is a history topic (map, goal, plan, parameter).
     pub fn has_history(&self) -> bool {
         self.joins.is_some()
+    }
+
+    /// Stands for one raw iceoryx2 subscriber of this process on the topic (an iceoryx2
+    /// link's, which knows nothing of the polling registry) as a subscriber that only samples:
+    /// publishers then skip the notification whenever the stack's own subscribers poll, and
+    /// neither that subscriber nor this topic's listener is woken again. For a process that
+    /// takes the topic at its own pace. Without the shared-memory registry it has no effect
+    /// (publishers keep notifying).
+    pub fn sample_only(&mut self) {
+        if self.sampling.is_none() {
+            self.sampling = Pollers::open(&self.registry).and_then(PollSlot::claim);
+            if let Some(s) = &self.sampling {
+                s.hold_lease_forever();
+            }
+        }
     }
 }
 
@@ -324,6 +343,8 @@ impl Node {
             service: name.clone(),
             listener: self.listener(&name)?,
             joins,
+            registry: self.domain.registry_key(&name),
+            sampling: None,
             _data: data,
         })
     }
