@@ -12,6 +12,7 @@
 //! - [`geometry`]: angle arithmetic and where a scan's beams go.
 //! - [`config`]: the checks and the loading every component's configuration shares.
 //! - [`cli`]: what every binary does alike (logging, exit codes, reporting refusals).
+//! - [`ping`]: the round trip the benchmark's other-middleware cases (DDS, Zenoh) measure.
 //!
 //! Design decision: nothing else in the tree calls iceoryx2. The process libraries are pure
 //! (no IPC), their binaries wire them to this crate, and a change of transport stays here.
@@ -38,6 +39,7 @@ pub mod config;
 pub mod geometry;
 pub mod ipc;
 pub mod messages;
+pub mod ping;
 pub mod topics;
 pub mod validate;
 

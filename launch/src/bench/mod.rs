@@ -185,7 +185,7 @@ fn isolated_ping(
     if !out.status.success() {
         bail!("the {case} case failed ({})", out.status);
     }
-    let r: peer_result::Ping =
+    let r: shared_types::ping::PingResult =
         serde_json::from_slice(&out.stdout).context("reading bench-ping's JSON")?;
     for ns in r.round_trips_ns {
         let _ = tally.round_trips.record(ns);
@@ -195,17 +195,8 @@ fn isolated_ping(
     Ok(())
 }
 
-/// What the ROS 2 and Zenoh sides print (the `bench` modules of ros2-bridge and tunnel; the
-/// launcher links neither).
+/// What ros2-bridge's bench robot prints (the launcher does not link the bridge).
 mod peer_result {
-    /// `bench-ping`'s result.
-    #[derive(serde::Deserialize)]
-    pub(super) struct Ping {
-        pub(super) round_trips_ns: Vec<u64>,
-        pub(super) cpu_s: f64,
-        pub(super) wall_s: f64,
-    }
-
     /// `bench-robot`'s result.
     #[derive(serde::Deserialize)]
     pub(super) struct Robot {

@@ -11,12 +11,14 @@
 use crate::config::Reliability;
 use crate::dds;
 use crate::ros_msgs::{self, type_names, Header, LaserScan, Odometry, Time, Twist, TwistStamped};
-use anyhow::{bail, Context as _};
+use anyhow::bail;
 use ros2_client::{Publisher, Subscription};
 use rustdds::mio1::{Events, Interest, Poll, Token};
 use serde::{Deserialize, Serialize};
-use shared_types::clock::{monotonic_ns, process_cpu_seconds};
+use shared_types::clock::monotonic_ns;
 use shared_types::ipc::Node as ZeronavNode;
+use shared_types::ping::PingLink;
+use shared_types::ping::PingResult;
 use std::net::IpAddr;
 use std::time::{Duration, Instant};
 
@@ -26,8 +28,6 @@ const BENCH_CMD: &str = "/zeronav_bench/cmd_vel";
 
 /// How long the planner-like side waits for odometry before it decides the run is over.
 const ECHO_IDLE: Duration = Duration::from_secs(3);
-/// How long the base-like side waits for the first answer (discovery and matching).
-const MATCH_TIMEOUT: Duration = Duration::from_secs(20);
 
 /// DDS on loopback only: these run inside a namespace that has nothing else.
 fn loopback() -> Option<Vec<IpAddr>> {
@@ -97,18 +97,6 @@ fn odometry_at(stamp: Time, x: f64, y: f64, yaw: f64, v: f64, w: f64) -> Odometr
     }
 }
 
-/// What the base-like side measured: every counted round trip, and the CPU both processes
-/// used over the wall time that counted them.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct PingResult {
-    /// Round trips \[ns\], in order.
-    pub round_trips_ns: Vec<u64>,
-    /// CPU time of both processes while counting \[s\].
-    pub cpu_s: f64,
-    /// Wall time while counting \[s\].
-    pub wall_s: f64,
-}
-
 /// The planner-like side: answers every odometry message with a twist carrying its stamp,
 /// until SIGTERM or [`ECHO_IDLE`] without odometry.
 pub fn echo() -> anyhow::Result<()> {
@@ -141,80 +129,44 @@ pub fn ping(
     rate: f64,
     warmup: u64,
 ) -> anyhow::Result<PingResult> {
-    let mut peer = std::process::Command::new(echo_exe)
-        .arg("bench-echo")
-        .stdin(std::process::Stdio::null())
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .with_context(|| format!("starting {} bench-echo", echo_exe.display()))?;
-    let result = ping_peer(peer.id(), ticks, rate, warmup);
-    // SAFETY: kill(2) on our own child's pid.
-    unsafe { libc::kill(peer.id() as i32, libc::SIGTERM) };
-    let _ = peer.wait();
-    result
+    shared_types::ping::ping(echo_exe, ticks, rate, warmup, || {
+        let context = dds::context(loopback())?;
+        let mut node = dds::node(&context, "zeronav_bench_base")?;
+        let qos = dds::qos(Reliability::Reliable);
+        let odom_topic = dds::topic(&mut node, BENCH_ODOM, type_names::odometry(), &qos)?;
+        let cmd_topic = dds::topic(&mut node, BENCH_CMD, type_names::twist_stamped(), &qos)?;
+        Ok(DdsPing {
+            odom: node.create_publisher(&odom_topic, None)?,
+            cmd: Waiting::new(node.create_subscription(&cmd_topic, None)?)?,
+            _node: node,
+            _context: context,
+        })
+    })
 }
 
-fn ping_peer(peer: u32, ticks: u64, rate: f64, warmup: u64) -> anyhow::Result<PingResult> {
-    let context = dds::context(loopback())?;
-    let mut node = dds::node(&context, "zeronav_bench_base")?;
-    let qos = dds::qos(Reliability::Reliable);
-    let odom_topic = dds::topic(&mut node, BENCH_ODOM, type_names::odometry(), &qos)?;
-    let cmd_topic = dds::topic(&mut node, BENCH_CMD, type_names::twist_stamped(), &qos)?;
-    let odom: Publisher<Odometry> = node.create_publisher(&odom_topic, None)?;
-    let mut cmd: Waiting<TwistStamped> = Waiting::new(node.create_subscription(&cmd_topic, None)?)?;
-    let period = Duration::from_secs_f64(1.0 / rate);
-    // discovery: odometry until the first answer comes back
-    let matched = Instant::now() + MATCH_TIMEOUT;
-    let mut seq = 0i64;
-    loop {
-        seq += 1;
-        publish(&odom, seq)?;
-        if cmd.next_until(Instant::now() + period)?.is_some() {
-            break;
-        }
-        if Instant::now() > matched {
-            bail!("no answer from the planner-like side within {MATCH_TIMEOUT:?}");
-        }
-    }
-    let both_cpu = || process_cpu_seconds(std::process::id()) + process_cpu_seconds(peer);
-    let mut out = PingResult {
-        round_trips_ns: Vec::with_capacity(ticks as usize),
-        cpu_s: 0.0,
-        wall_s: 0.0,
-    };
-    let mut next = Instant::now();
-    let (mut t0, mut cpu0) = (Instant::now(), both_cpu());
-    for i in 0..warmup + ticks {
-        if i == warmup {
-            (t0, cpu0) = (Instant::now(), both_cpu());
-        }
-        next += period;
-        seq += 1;
-        let sent = monotonic_ns();
-        publish(&odom, seq)?;
-        // the answer to this odometry message (an older one's, late, is skipped)
-        let round_trip = loop {
-            match cmd.next_until(Instant::now() + MATCH_TIMEOUT)? {
-                Some(a) if a.header.stamp.to_nanos() == seq => break monotonic_ns() - sent,
-                Some(_) => continue,
-                None => bail!("odometry {seq} got no answer within {MATCH_TIMEOUT:?}"),
-            }
-        };
-        if i >= warmup {
-            out.round_trips_ns.push(round_trip);
-        }
-        if let Some(left) = next.checked_duration_since(Instant::now()) {
-            std::thread::sleep(left);
-        }
-    }
-    out.wall_s = t0.elapsed().as_secs_f64();
-    out.cpu_s = both_cpu() - cpu0;
-    Ok(out)
+/// The base-like side's DDS writer and reader: odometry out, each message's number as its
+/// stamp, which the twist answering it carries back.
+struct DdsPing {
+    odom: Publisher<Odometry>,
+    cmd: Waiting<TwistStamped>,
+    _node: ros2_client::Node,
+    _context: ros2_client::Context,
 }
 
-fn publish(odom: &Publisher<Odometry>, seq: i64) -> anyhow::Result<()> {
-    odom.publish(odometry_at(Time::from_nanos(seq), 0.0, 0.0, 0.0, 0.0, 0.0))
-        .map_err(|e| anyhow::anyhow!("{e:?}"))
+impl PingLink for DdsPing {
+    fn send(&mut self, seq: u64) -> anyhow::Result<()> {
+        let stamp = Time::from_nanos(seq as i64);
+        self.odom
+            .publish(odometry_at(stamp, 0.0, 0.0, 0.0, 0.0, 0.0))
+            .map_err(|e| anyhow::anyhow!("{e:?}"))
+    }
+
+    fn answer_until(&mut self, deadline: Instant) -> anyhow::Result<Option<u64>> {
+        Ok(self
+            .cmd
+            .next_until(deadline)?
+            .map(|a| a.header.stamp.to_nanos() as u64))
+    }
 }
 
 /// What the bench robot measured.

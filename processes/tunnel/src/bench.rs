@@ -5,11 +5,10 @@
 //! on a loopback endpoint, scouting off: the round trip `adaptive`, `block`, `spin` and `uds`
 //! measure over shared memory and a socket.
 
-use anyhow::{bail, Context};
-use serde::{Deserialize, Serialize};
-use shared_types::clock::{monotonic_ns, process_cpu_seconds};
 use shared_types::ipc::{Endpoints, Node};
 use shared_types::messages::{CmdVel, Odometry};
+use shared_types::ping::PingLink;
+use shared_types::ping::PingResult;
 use std::time::{Duration, Instant};
 use zenoh::Wait;
 
@@ -20,20 +19,6 @@ const CMD_KEY: &str = "zeronav_bench/cmd_vel";
 const ENDPOINT: &str = "tcp/127.0.0.1:7451";
 /// How long the planner-like side waits for odometry before it decides the run is over.
 const ECHO_IDLE: Duration = Duration::from_secs(3);
-/// How long the base-like side waits for the first answer (connection and declarations).
-const MATCH_TIMEOUT: Duration = Duration::from_secs(20);
-
-/// What the base-like side measured: every counted round trip, and the CPU both processes
-/// used over the wall time that counted them.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct PingResult {
-    /// Round trips \[ns\], in order.
-    pub round_trips_ns: Vec<u64>,
-    /// CPU time of both processes while counting \[s\].
-    pub cpu_s: f64,
-    /// Wall time while counting \[s\].
-    pub wall_s: f64,
-}
 
 fn open_zenoh(endpoints: Endpoints) -> anyhow::Result<zenoh::Session> {
     let config = crate::endpoints::zenoh_config(&endpoints, 100).map_err(anyhow::Error::msg)?;
@@ -80,93 +65,54 @@ pub fn echo() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The base-like side: starts `echo_exe bench-echo`, then `warmup + ticks` round trips at
-/// `rate`, the last `ticks` counted.
+/// The base-like side: listens, starts `echo_exe bench-echo`, then `warmup + ticks` round
+/// trips at `rate`, the last `ticks` counted.
 pub fn ping(
     echo_exe: &std::path::Path,
     ticks: u64,
     rate: f64,
     warmup: u64,
 ) -> anyhow::Result<PingResult> {
-    let session = open_zenoh(Endpoints {
-        listen: vec![ENDPOINT.into()],
-        connect: Vec::new(),
-    })?;
-    let mut peer = std::process::Command::new(echo_exe)
-        .arg("bench-echo")
-        .stdin(std::process::Stdio::null())
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .with_context(|| format!("starting {} bench-echo", echo_exe.display()))?;
-    let result = ping_peer(&session, peer.id(), ticks, rate, warmup);
-    // SAFETY: kill(2) on our own child's pid.
-    unsafe { libc::kill(peer.id() as i32, libc::SIGTERM) };
-    let _ = peer.wait();
-    result
+    shared_types::ping::ping(echo_exe, ticks, rate, warmup, || {
+        let session = open_zenoh(Endpoints {
+            listen: vec![ENDPOINT.into()],
+            connect: Vec::new(),
+        })?;
+        let odom = session.declare_publisher(ODOM_KEY).wait().map_err(zerr)?;
+        let cmd = session.declare_subscriber(CMD_KEY).wait().map_err(zerr)?;
+        Ok(ZenohPing {
+            _session: session,
+            odom,
+            cmd,
+        })
+    })
 }
 
-fn ping_peer(
-    session: &zenoh::Session,
-    peer: u32,
-    ticks: u64,
-    rate: f64,
-    warmup: u64,
-) -> anyhow::Result<PingResult> {
-    let odom = session.declare_publisher(ODOM_KEY).wait().map_err(zerr)?;
-    let cmd = session.declare_subscriber(CMD_KEY).wait().map_err(zerr)?;
-    let period = Duration::from_secs_f64(1.0 / rate);
-    let send = |seq: u64| {
-        odom.put(message(seq, size_of::<Odometry>()))
+/// The base-like side's Zenoh publisher and subscriber.
+struct ZenohPing {
+    _session: zenoh::Session,
+    odom: zenoh::pubsub::Publisher<'static>,
+    cmd: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+}
+
+impl PingLink for ZenohPing {
+    fn send(&mut self, seq: u64) -> anyhow::Result<()> {
+        self.odom
+            .put(message(seq, size_of::<Odometry>()))
             .wait()
             .map_err(zerr)
-    };
-    // connection and declarations: odometry until the first answer comes back
-    let matched = Instant::now() + MATCH_TIMEOUT;
-    let mut seq = 0u64;
-    loop {
-        seq += 1;
-        send(seq)?;
-        if cmd.recv_timeout(period).map_err(zerr)?.is_some() {
-            break;
-        }
-        if Instant::now() > matched {
-            bail!("no answer from the planner-like side within {MATCH_TIMEOUT:?}");
-        }
     }
-    let both_cpu = || process_cpu_seconds(std::process::id()) + process_cpu_seconds(peer);
-    let mut out = PingResult {
-        round_trips_ns: Vec::with_capacity(ticks as usize),
-        cpu_s: 0.0,
-        wall_s: 0.0,
-    };
-    let mut next = Instant::now();
-    let (mut t0, mut cpu0) = (Instant::now(), both_cpu());
-    for i in 0..warmup + ticks {
-        if i == warmup {
-            (t0, cpu0) = (Instant::now(), both_cpu());
-        }
-        next += period;
-        seq += 1;
-        let sent = monotonic_ns();
-        send(seq)?;
-        // the answer to this message (an older one's, late, is skipped)
-        let round_trip = loop {
-            match cmd.recv_timeout(MATCH_TIMEOUT).map_err(zerr)? {
-                Some(a) if seq_of(&a.payload().to_bytes()) == Some(seq) => {
-                    break monotonic_ns() - sent
-                }
-                Some(_) => continue,
-                None => bail!("message {seq} got no answer within {MATCH_TIMEOUT:?}"),
+
+    fn answer_until(&mut self, deadline: Instant) -> anyhow::Result<Option<u64>> {
+        let left = deadline.saturating_duration_since(Instant::now());
+        loop {
+            let Some(answer) = self.cmd.recv_timeout(left).map_err(zerr)? else {
+                return Ok(None);
+            };
+            // a malformed answer is not one
+            if let Some(seq) = seq_of(&answer.payload().to_bytes()) {
+                return Ok(Some(seq));
             }
-        };
-        if i >= warmup {
-            out.round_trips_ns.push(round_trip);
-        }
-        if let Some(left) = next.checked_duration_since(Instant::now()) {
-            std::thread::sleep(left);
         }
     }
-    out.wall_s = t0.elapsed().as_secs_f64();
-    out.cpu_s = both_cpu() - cpu0;
-    Ok(out)
 }
