@@ -199,6 +199,32 @@ fn in_one_namespace(script: &str) -> String {
 }
 
 #[test]
+fn a_tunnel_without_a_peer_sleeps_between_its_looks_at_a_rate_limited_stream() {
+    // the end that only receives a rate-limited stream, or that waits for its peer, looks for
+    // the stream once a period: it must not spin (at SCHED_IDLE a spinning tunnel takes
+    // whatever CPU the loop leaves, here all of it for 3 s)
+    let ns = namespace("split-idle-tunnel");
+    let script = format!(
+        "{tunnel} --namespace {ns} --domain idle --listen tcp/127.0.0.1:7461 --topic odom \
+         --topic status --max-rate odom=10 >/dev/null 2>&1 & P=$!; sleep 3; \
+         getconf CLK_TCK; cat /proc/$P/stat; kill -INT $P; wait $P",
+        tunnel = bin("zeronav-tunnel").display()
+    );
+    let out = in_one_namespace(&script);
+    let mut lines = out.lines();
+    let ticks_per_s: f64 = lines.next().unwrap().trim().parse().unwrap();
+    let stat = lines.next().unwrap();
+    // after the command's ")": state is field 3, utime 14 and stime 15
+    let fields: Vec<&str> = stat.rsplit_once(") ").unwrap().1.split(' ').collect();
+    let cpu_ticks: f64 = fields[11].parse::<f64>().unwrap() + fields[12].parse::<f64>().unwrap();
+    let cpu_s = cpu_ticks / ticks_per_s;
+    assert!(
+        cpu_s < 1.5,
+        "the tunnel used {cpu_s} s of CPU in 3 s with nothing to do"
+    );
+}
+
+#[test]
 fn two_launchers_with_only_robot_and_only_server_reach_the_goal_whoever_starts_first() {
     // the robot's side first: its goal and odometry go nowhere until the server is up
     let ns = namespace("split-only");

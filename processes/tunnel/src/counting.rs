@@ -98,6 +98,8 @@ pub struct TrafficLog {
     /// Every peer whose offers were ever listed: a new one (a peer that started, or
     /// restarted) has missed what crossed before it subscribed.
     pub peers: BTreeSet<PeerId>,
+    /// The services a message arrived on since the tunnel last took this set.
+    pub arrived: BTreeSet<String>,
 }
 
 /// The shared handle on a [`TrafficLog`].
@@ -348,6 +350,7 @@ impl<H: Channel> Channel for CountingChannel<H> {
                     }
                     let s = log.services.entry(service.clone()).or_default();
                     s.received.add(bytes.len());
+                    log.arrived.insert(service.clone());
                 }
             }
             drop(log);

@@ -202,6 +202,7 @@ pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
         if let Err(e) = link.propagate() {
             tracing::warn!("propagation: {e:?}");
         }
+        announce_arrivals(&held, &opts.topics, &traffic)?;
         if Instant::now() >= next_stats {
             write_stats(opts, &traffic, slowest_discovery)?;
             next_stats = Instant::now() + STATS_PERIOD;
@@ -214,6 +215,26 @@ pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
     write_stats(opts, &traffic, slowest_discovery)?;
     tracing::info!("stopped");
     Ok(0)
+}
+
+/// Notifies this domain of the messages that arrived from the peers, now that the link has
+/// put them in place. The notification that crossed with a message travels on a channel of
+/// its own and often comes first (a map's megabyte takes longer than its few bytes): a
+/// subscriber woken by it finds nothing, and sleeps past the message. Streams are left out:
+/// they are sampled, the next comes soon, and this notification crosses back to their
+/// origin, where it would wake the control loop's subscribers for nothing.
+fn announce_arrivals(
+    held: &[HeldTopic],
+    topics: &[String],
+    traffic: &Traffic,
+) -> anyhow::Result<()> {
+    let arrived = std::mem::take(&mut traffic.lock().arrived);
+    for (h, topic) in held.iter().zip(topics) {
+        if arrived.contains(h.service()) && !topics::STREAMS.contains(&topic.as_str()) {
+            h.announce()?;
+        }
+    }
+    Ok(())
 }
 
 /// The link over the counting Zenoh carrier, admitting the crossing services only.

@@ -73,6 +73,8 @@ pub struct HeldTopic {
     hash: ServiceHash,
     service: String,
     listener: Listener<Svc>,
+    /// For [`HeldTopic::announce`].
+    notifier: iceoryx2::port::notifier::Notifier<Svc>,
     joins: Option<(Listener<Svc>, iceoryx2::port::notifier::Notifier<Svc>)>,
     /// The topic's polling registry, and the slot claimed by [`HeldTopic::sample_only`].
     registry: String,
@@ -129,6 +131,15 @@ impl HeldTopic {
         if let Some((_, notifier)) = &self.joins {
             notifier.notify().map_err(|e| send_err(&self.service, e))?;
         }
+        Ok(())
+    }
+
+    /// Notifies the topic's listeners, as a publisher does after it sends: for a process
+    /// that puts messages in place by other means (a tunnel's link), once they are there.
+    pub fn announce(&self) -> Result<(), IpcError> {
+        self.notifier
+            .notify()
+            .map_err(|e| send_err(&self.service, e))?;
         Ok(())
     }
 
@@ -342,6 +353,7 @@ impl Node {
             hash,
             service: name.clone(),
             listener: self.listener(&name)?,
+            notifier: self.notifier(&name)?,
             joins,
             registry: self.domain.registry_key(&name),
             sampling: None,
