@@ -264,19 +264,28 @@ fn two_launchers_with_only_robot_and_only_server_reach_the_goal_whoever_starts_f
 fn a_tunnel_killed_mid_run_is_restarted_and_the_run_completes() {
     let (ns, out) = (namespace("split-tunnel-kill"), out_dir("split-tunnel-kill"));
     // the robot's tunnel (which connects) and later the server's (which listens): a run
-    // takes about 37 s of simulated time
+    // takes about 37 s of simulated time, here at 4x (9 s of wall time), so each tunnel has
+    // written its statistics (every second) with traffic in them before it is killed, and
+    // the restarted ones have seconds to carry odometry again
     let r = finish(
         start_split(
             &ns,
             &out,
-            &["--kill", "tunnel:robot@8", "--kill", "tunnel:server@18"],
+            &[
+                "--time-scale",
+                "4",
+                "--kill",
+                "tunnel:robot@12",
+                "--kill",
+                "tunnel:server@20",
+            ],
         ),
         &out,
     );
     assert_eq!(r["outcome"], "reached", "{r:#}");
     assert_eq!(r["collisions"], 0, "{r:#}");
     let faults = r["faults"].as_array().unwrap();
-    for (tunnel, at) in [("tunnel:robot", 8.0), ("tunnel:server", 18.0)] {
+    for (tunnel, at) in [("tunnel:robot", 12.0), ("tunnel:server", 20.0)] {
         let f = faults
             .iter()
             .find(|f| f["process"] == tunnel)

@@ -471,25 +471,9 @@ impl LaunchFile {
                 ));
             }
             for (t, hz) in &d.max_rates() {
-                let field = field(&format!(".max_rate_hz.{t}"));
-                if !d.topics.contains(t) {
-                    return Err(ConfigError::invalid(&field, "the topic does not cross"));
-                }
-                if !shared_types::topics::STREAMS.contains(&t.as_str()) {
-                    return Err(ConfigError::invalid(
-                        &field,
-                        format!(
-                            "only a stream whose newest message supersedes the others may \
-                             cross at a limited rate ({})",
-                            shared_types::topics::STREAMS.join(", ")
-                        ),
-                    ));
-                }
-                if !(hz.is_finite() && *hz > 0.0) {
-                    return Err(ConfigError::invalid(
-                        &field,
-                        format!("{hz} Hz: must be > 0"),
-                    ));
+                if let Some(why) = shared_types::topics::max_rate_refused(t, *hz, &d.topics) {
+                    let field = field(&format!(".max_rate_hz.{t}"));
+                    return Err(ConfigError::invalid(&field, why));
                 }
             }
         }

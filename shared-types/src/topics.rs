@@ -312,6 +312,25 @@ pub const STREAMS: [&str; 5] = [
     TrajectoriesTopic::NAME,
 ];
 
+/// Why `topic` may not cross a tunnel at most `hz` times a second, with `crossing` the
+/// topics that cross it; `None` when it may.
+pub fn max_rate_refused(topic: &str, hz: f64, crossing: &[String]) -> Option<String> {
+    if !crossing.iter().any(|t| t == topic) {
+        return Some(format!("{topic} does not cross"));
+    }
+    if !STREAMS.contains(&topic) {
+        return Some(format!(
+            "only a stream whose newest message supersedes the others may cross at a limited \
+             rate ({})",
+            STREAMS.join(", ")
+        ));
+    }
+    if !(hz.is_finite() && hz > 0.0) {
+        return Some(format!("{hz} Hz: the rate must be > 0"));
+    }
+    None
+}
+
 /// The prefix shared by every service of the stack.
 pub const PREFIX: &str = "zeronav";
 

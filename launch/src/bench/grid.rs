@@ -36,16 +36,24 @@ fn check_grid_size(h: &GridHeader, cells: &[i8]) -> Result<(), shared_types::Inv
     }
 }
 
+/// The header of the benchmark's grid: 1000 x 1000 cells of 5 cm.
+fn grid_header(seq: u64, stamp_ns: u64) -> GridHeader {
+    GridHeader {
+        seq,
+        stamp_ns,
+        width: 1000,
+        height: 1000,
+        resolution: 0.05,
+        ..GridHeader::default()
+    }
+}
+
 /// How often the delivery case sends a grid: on a fixed schedule, as a map or costmap
 /// publisher does, so a receiver can learn when the next one is due.
 const GRID_PERIOD: Duration = Duration::from_millis(2);
 
 pub(super) fn grid_ipc(count: u64) -> anyhow::Result<Value> {
-    let ns = format!(
-        "bench-grid-{}-{}",
-        std::process::id(),
-        monotonic_ns() % 1_000_000
-    );
+    let ns = crate::run::unique_namespace("bench-grid");
     let node = Node::new(&ns, "bench-grid")?;
     let map = node.slice_publisher::<BenchGridTopic>(GRID_CELLS)?;
     let ack = node.subscriber::<CmdVelTopic>()?;
@@ -75,16 +83,7 @@ pub(super) fn grid_ipc(count: u64) -> anyhow::Result<Value> {
         let sent = Instant::now();
         // the cells live in shared memory already (a planner or SLAM node writes them in
         // place): only the header is written per message, nothing is copied
-        map.send_with(GRID_CELLS, |hdr, _cells| {
-            *hdr = GridHeader {
-                seq,
-                stamp_ns: stamp,
-                width: 1000,
-                height: 1000,
-                resolution: 0.05,
-                ..GridHeader::default()
-            }
-        })?;
+        map.send_with(GRID_CELLS, |hdr, _cells| *hdr = grid_header(seq, stamp))?;
         let received = loop {
             match ack.wait_with(&mut waiter, Some(sent), sent + Duration::from_secs(2))? {
                 Some(a) if a.odom_seq == seq => break a.receive_stamp_ns,
@@ -154,11 +153,7 @@ const GRID_PATIENCE: Duration = Duration::from_secs(5);
 /// Zenoh over TCP on loopback, inside a network namespace of their own): the `map` topic
 /// published in one domain and received in the other, as a map crosses to a robot.
 pub(super) fn grid_tunnel(count: u64) -> anyhow::Result<Value> {
-    let ns = format!(
-        "bench-tunnel-{}-{}",
-        std::process::id(),
-        monotonic_ns() % 1_000_000
-    );
+    let ns = crate::run::unique_namespace("bench-tunnel");
     let (from, to) = (Domain::named("bench-from")?, Domain::named("bench-to")?);
     let tunnel = crate::run::resolve("zeronav-tunnel");
     let t = tunnel.display();
@@ -194,16 +189,7 @@ pub(super) fn grid_tunnel(count: u64) -> anyhow::Result<Value> {
         let send = |seq: u64| -> anyhow::Result<u64> {
             map.prepare(GRID_CELLS)?;
             let stamp = monotonic_ns();
-            map.send_with(GRID_CELLS, |hdr, _cells| {
-                *hdr = GridHeader {
-                    seq,
-                    stamp_ns: stamp,
-                    width: 1000,
-                    height: 1000,
-                    resolution: 0.05,
-                    ..GridHeader::default()
-                }
-            })?;
+            map.send_with(GRID_CELLS, |hdr, _cells| *hdr = grid_header(seq, stamp))?;
             Ok(stamp)
         };
         // Until the two ends have found each other, a grid goes nowhere: grid 0, uncounted,

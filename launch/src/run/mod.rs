@@ -165,11 +165,20 @@ fn prepare(file: &Path, overrides: &Overrides) -> anyhow::Result<(LaunchFile, St
         }
     }
     let namespace = if lf.namespace.is_empty() {
-        format!("run-{}-{}", std::process::id(), monotonic_ns() % 1_000_000)
+        unique_namespace("run")
     } else {
         lf.namespace.clone()
     };
     Ok((lf, namespace))
+}
+
+/// A namespace no other run on this machine uses: `PREFIX-PID-N`.
+pub fn unique_namespace(prefix: &str) -> String {
+    format!(
+        "{prefix}-{}-{}",
+        std::process::id(),
+        monotonic_ns() % 1_000_000
+    )
 }
 
 /// The domains whose processes this launcher starts: `--only`'s, or every one.

@@ -368,7 +368,9 @@ pub(super) fn supervise(
                 return true;
             }
             if let Some(domain) = role.strip_prefix(KILL_PREFIX) {
-                tunnels.kill(domain, sim_now);
+                if !tunnels.kill(domain, sim_now) {
+                    eprintln!("launch: --kill {role}: that tunnel does not run here");
+                }
             } else if let Some(p) = procs.iter_mut().find(|p| p.role == role) {
                 p.signal(libc::SIGKILL);
                 p.killed_at = Some((sim_now, Instant::now()));

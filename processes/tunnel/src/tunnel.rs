@@ -69,18 +69,8 @@ pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
         }
     }
     for (t, hz) in &opts.max_rates {
-        if !opts.topics.contains(t) {
-            bail!("--max-rate {t}={hz}: {t} does not cross (give it with --topic)");
-        }
-        if !topics::STREAMS.contains(&t.as_str()) {
-            bail!(
-                "--max-rate {t}={hz}: only a stream whose newest message supersedes the \
-                 others may cross at a limited rate ({})",
-                topics::STREAMS.join(", ")
-            );
-        }
-        if !(hz.is_finite() && *hz > 0.0) {
-            bail!("--max-rate {t}={hz}: the rate must be a number of Hz > 0");
+        if let Some(why) = topics::max_rate_refused(t, *hz, &opts.topics) {
+            bail!("--max-rate {t}={hz}: {why}");
         }
     }
     let node = Node::in_domain(&opts.domain, &opts.namespace, "tunnel")?;
@@ -124,13 +114,11 @@ pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
     // A rate-limited stream's messages do not wake the tunnel (nor is its listener drained:
     // a publisher whose notification is still pending sends no other): it crosses when
     // its time comes.
-    let woken_by = |h: &HeldTopic| !traffic.is_rate_limited(h.service());
-    let topic_fds: Vec<Fd> = held
+    let woken: Vec<&HeldTopic> = held
         .iter()
-        .filter(|h| woken_by(h))
-        .flat_map(|h| h.fds())
-        .map(Fd)
+        .filter(|h| !traffic.is_rate_limited(h.service()))
         .collect();
+    let topic_fds: Vec<Fd> = woken.iter().flat_map(|h| h.fds()).map(Fd).collect();
     let mut bridged = vec![false; held.len()];
     let mut next_discovery = Instant::now();
     let mut next_stats = Instant::now();
@@ -149,7 +137,7 @@ pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
         wait_any(&sources, next.saturating_duration_since(Instant::now()))?;
         wake.try_wait(|_| {})
             .map_err(|e| anyhow::anyhow!("the link's listener: {e:?}"))?;
-        for h in held.iter().filter(|h| woken_by(h)) {
+        for h in &woken {
             if h.drain()? {
                 // a late joiner here, or one on the far side (its join crossed): the last
                 // message this side sent goes again
