@@ -9,7 +9,7 @@
 //! Run: `cargo bench --bench transport`.
 
 use criterion::{criterion_group, Criterion};
-use launch::bench::{Exchange, IpcExchange, UdsExchange};
+use lab::bench::{Exchange, IpcExchange, UdsExchange};
 use shared_types::ipc::WaitStrategy;
 use std::time::{Duration, Instant};
 

@@ -108,7 +108,7 @@ fn the_latency_benchmark_reports_every_case_and_the_machine() {
         assert_eq!(wakes, per_cpu as u64 * cpus, "{when}: {h}");
     }
     // the human-readable table shows every case, the host line included
-    let table = launch::bench::table(&v);
+    let table = lab::bench::table(&v);
     for line in [
         "adaptive",
         "uds",

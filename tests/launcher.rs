@@ -339,11 +339,28 @@ fn the_paper_experiment_writes_its_tables_and_results() {
     assert_eq!(r["fig10"]["outcome"], "reached", "Fig. 10: {}", r["fig10"]);
     assert_eq!(r["fig10"]["collisions"], 0);
     // Table I and II are computed by the real global-planner: their direction must hold
-    assert!(
-        r["table1"]["improved"]["turning_points"].as_u64()
-            < r["table1"]["traditional"]["turning_points"].as_u64()
+    // (a count that is missing fails here: None would compare below every number)
+    let count = |table: &str, row: &str, field: &str| {
+        r[table][row][field]
+            .as_u64()
+            .unwrap_or_else(|| panic!("results.json {table}.{row}.{field} is not a count: {r}"))
+    };
+    let (improved, traditional) = (
+        count("table1", "improved", "turning_points"),
+        count("table1", "traditional", "turning_points"),
     );
-    assert!(r["table2"]["after"]["points"].as_u64() < r["table2"]["before"]["points"].as_u64());
+    assert!(
+        improved < traditional,
+        "Table I: improved {improved} turning points, traditional {traditional}"
+    );
+    let (after, before) = (
+        count("table2", "after", "points"),
+        count("table2", "before", "points"),
+    );
+    assert!(
+        after < before,
+        "Table II: {after} points after, {before} before"
+    );
     for svg in [
         "fig8-classic.svg",
         "fig8-adaptive.svg",

@@ -165,6 +165,10 @@ impl Default for RobotSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LaunchFile {
+    /// Where it was read from, for messages (`launch/paper.toml`); what an experiment made it
+    /// from when it was built in memory. Not part of the file.
+    #[serde(skip)]
+    pub origin: String,
     /// A name for reports.
     #[serde(default)]
     pub name: String,
@@ -337,6 +341,7 @@ impl LaunchFile {
                     .replace("{launch_file}", &file);
             }
         }
+        f.origin = path.display().to_string();
         f.apply_robot();
         f.validate().map_err(|source| LoadError::Invalid {
             path: path.to_path_buf(),

@@ -96,27 +96,6 @@ enum Cmd {
         #[arg(long, value_name = "FILE", requires = "check")]
         config: Option<PathBuf>,
     },
-    /// Benchmarks: `launch bench latency` measures the control loop's round trip through each
-    /// waiting strategy, a Unix socket, a 1M-cell grid, and the real stack (scheduled normally,
-    /// then with the base and the local planner at SCHED_FIFO 10 on CPUs 0 and 1), side by
-    /// side; and, beside the stack, the machine's own stalls and timer lateness on each CPU.
-    Bench {
-        /// Which benchmark (only `latency`).
-        which: String,
-        /// Round trips counted per case (the transport cases run in 4 interleaved rounds, each
-        /// after 20 uncounted warm-up ticks).
-        #[arg(long, default_value_t = 2000)]
-        ticks: u64,
-        /// Rate of the exchange [Hz].
-        #[arg(long, default_value_t = 200.0)]
-        rate: f64,
-        /// One JSON line.
-        #[arg(long)]
-        json: bool,
-        /// The folder with paper.toml.
-        #[arg(long, default_value = "launch")]
-        launch_dir: PathBuf,
-    },
     /// Run a program in a network namespace of its own with only loopback up (multicast on,
     /// 224.0.0.0/4 routed to it): whatever DDS or Zenoh it starts cannot reach another
     /// machine. `launch netns -- launch run launch/ros2-base.toml` with a robot simulator
@@ -126,63 +105,22 @@ enum Cmd {
         #[arg(required = true, trailing_var_arg = true, allow_hyphen_values = true)]
         command: Vec<String>,
     },
-    /// (internal) `bench latency`'s stack_ros2 case, inside its network namespace.
-    #[command(hide = true)]
-    BenchStackRos2 {
-        #[arg(long)]
-        ticks: u64,
-        #[arg(long)]
-        rate: f64,
-        #[arg(long)]
-        launch_dir: PathBuf,
-    },
-    /// (internal) the planner-like side of `bench latency`.
-    #[command(hide = true)]
-    BenchPeer {
-        #[arg(long)]
-        namespace: Option<String>,
-        #[arg(long, default_value = "block")]
-        strategy: shared_types::ipc::WaitStrategy,
-        #[arg(long, default_value_t = 0)]
-        ticks: u64,
-        #[arg(long)]
-        uds: Option<PathBuf>,
-        #[arg(long)]
-        grid: bool,
-    },
-    /// Reproduce the paper's results through the real processes (lockstep) and print them
-    /// beside the paper's numbers: Tables I, II, V, Fig. 8 and Fig. 10.
-    ///
-    /// `robustness` runs the paper scenario with a box parked every 1.5 m along its path in
-    /// turn, and on each map random start/goal pairs, with and without a box parked on each
-    /// path; it prints the reached rate of each set and how every other run ended.
-    ///
-    /// `sweep` puts Tables I and II to many problems on every shipped map (or --maps): per map
-    /// and pooled, the median improved/traditional ratios with 95 % bootstrap intervals, each
-    /// claim marked holds / does not hold / inconclusive; sweep.json and a box plot per ratio.
+    /// Experiments through the real processes: `paper` (Tables I, II, V, Fig. 8, Fig. 10),
+    /// `robustness`, `sweep`. Forwards to `lab experiment` (`launch experiment --help`).
+    #[command(disable_help_flag = true)]
     Experiment {
-        /// Which experiment: `paper`, `robustness` or `sweep`.
-        which: String,
-        /// Where results.json and the SVGs go.
-        #[arg(long, default_value = "out/experiment")]
-        out: PathBuf,
-        /// The folder with paper.toml and paper-dynamic.toml.
-        #[arg(long, default_value = "launch")]
-        launch_dir: PathBuf,
-        /// robustness: the ROS maps to draw pairs on (default: depot and tb3_sandbox);
-        /// sweep: MovingAI .map files (their .map.scen beside them) and ROS .yaml maps
-        /// (default: every map under tests/data).
-        #[arg(long, num_args = 1..)]
-        maps: Vec<PathBuf>,
-        /// robustness and sweep: start/goal pairs (problems) per map.
-        #[arg(long, default_value_t = 20)]
-        pairs: usize,
-        /// robustness and sweep: the seed the pairs are drawn with.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// sweep: 3 problems per map, for a check that it runs.
-        #[arg(long)]
-        quick: bool,
+        /// `lab experiment`'s arguments.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+    /// Benchmarks: `latency`, the control loop's round trip through each waiting strategy,
+    /// a Unix socket, a 1M-cell grid, DDS, Zenoh and the real stack, side by side. Forwards to
+    /// `lab bench` (`launch bench --help`).
+    #[command(disable_help_flag = true)]
+    Bench {
+        /// `lab bench`'s arguments.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
     },
 }
 
@@ -204,54 +142,30 @@ fn numbers(text: &str, what: &str, n: &[usize]) -> anyhow::Result<Vec<f64>> {
     Ok(v)
 }
 
+/// Runs `lab SUBCOMMAND ARGS` (the lab binary beside this one) and exits with its status: the
+/// experiments and benchmarks live in the lab, which links every planner's library.
+fn forward_to_lab(subcommand: &str, args: &[String]) -> anyhow::Result<i32> {
+    let lab = run::resolve("lab");
+    let status = std::process::Command::new(&lab)
+        .arg(subcommand)
+        .args(args)
+        .status()
+        .with_context(|| {
+            format!(
+                "starting {} (built with the stack: cargo build --release --workspace --bins)",
+                lab.display()
+            )
+        })?;
+    Ok(status.code().unwrap_or(1))
+}
+
 fn run(args: Args) -> anyhow::Result<i32> {
     match args.command {
-        Cmd::Bench {
-            which,
-            ticks,
-            rate,
-            json,
-            launch_dir,
-        } => {
-            if which != "latency" {
-                bail!("unknown benchmark {which:?}; the benchmarks are: latency");
-            }
-            let v = launch::bench::latency(&launch_dir, ticks, rate)?;
-            if json {
-                println!("{v}");
-            } else {
-                print!("{}", launch::bench::table(&v));
-            }
-            Ok(0)
-        }
         Cmd::Netns { command } => {
             let status = launch::netns::isolated(&command[0], &command[1..])
                 .status()
                 .context("starting unshare (util-linux) to make the network namespace")?;
             Ok(status.code().unwrap_or(1))
-        }
-        Cmd::BenchStackRos2 {
-            ticks,
-            rate,
-            launch_dir,
-        } => {
-            let v = launch::bench::stack_ros2_inside(&launch_dir, ticks, rate)?;
-            println!("{v}");
-            Ok(0)
-        }
-        Cmd::BenchPeer {
-            namespace,
-            strategy,
-            ticks,
-            uds,
-            grid,
-        } => {
-            match (uds, namespace) {
-                (Some(path), _) => launch::bench::peer_uds(&path, grid)?,
-                (None, Some(ns)) => launch::bench::peer_ipc(&ns, strategy, ticks, grid)?,
-                (None, None) => bail!("bench-peer needs --uds or --namespace"),
-            }
-            Ok(0)
         }
         Cmd::Replay {
             file,
@@ -277,52 +191,8 @@ fn run(args: Args) -> anyhow::Result<i32> {
             let status = viewer.status().context("starting the viewer")?;
             Ok(status.code().unwrap_or(1))
         }
-        Cmd::Experiment {
-            which,
-            out,
-            launch_dir,
-            maps,
-            pairs,
-            seed,
-            quick,
-        } => {
-            match which.as_str() {
-                "paper" => print!("{}", launch::experiment::paper(&launch_dir, &out)?),
-                "robustness" => {
-                    let maps = if maps.is_empty() {
-                        ["depot/depot.yaml", "tb3_sandbox/tb3_sandbox.yaml"]
-                            .map(|m| PathBuf::from("tests/data/ros-maps").join(m))
-                            .to_vec()
-                    } else {
-                        maps
-                    };
-                    let sets =
-                        launch::experiment::robustness(&launch_dir, &maps, pairs, seed, &out)?;
-                    print!("{}", launch::experiment::robustness_table(&sets));
-                }
-                "sweep" => {
-                    let maps = if maps.is_empty() {
-                        launch::sweep::default_maps(std::path::Path::new("tests/data"))?
-                    } else {
-                        maps
-                    };
-                    let pairs = if quick { 3 } else { pairs };
-                    let started = std::time::Instant::now();
-                    let opts = launch::sweep::SweepOptions {
-                        maps,
-                        pairs,
-                        seed,
-                        quick,
-                    };
-                    print!("{}", launch::sweep::sweep(&launch_dir, &opts, &out)?);
-                    println!("  ({:.1} s)", started.elapsed().as_secs_f64());
-                }
-                _ => bail!(
-                    "unknown experiment {which:?}; the experiments are: paper, robustness, sweep"
-                ),
-            }
-            Ok(0)
-        }
+        Cmd::Experiment { args } => forward_to_lab("experiment", &args),
+        Cmd::Bench { args } => forward_to_lab("bench", &args),
         Cmd::Run {
             file,
             clock,
@@ -371,8 +241,9 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     .with_context(|| format!("--kill {k}: SECONDS must be a number >= 0"))?;
                 o.kills.push((p.to_string(), s));
             }
-            if !run::holds_the_base(&file, &o)? {
-                let served = run::serve(&file, &o, &out)?;
+            let lf = launch::launch_file::LaunchFile::load(&file)?;
+            if !run::holds_the_base(&lf, &o) {
+                let served = run::serve(&lf, &o, &out)?;
                 let outcome = served
                     .outcome
                     .as_deref()
@@ -386,7 +257,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     3
                 });
             }
-            let result = run::run(&file, &o, &out)?;
+            let result = run::run_launch_file(&lf, &o, &out)?;
             print!("{}", run::summary(&result.report, &result.svg));
             if let Some(r) = &o.viewer.record {
                 println!("  recording  {}", r.display());

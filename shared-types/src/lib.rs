@@ -3,6 +3,7 @@
 //! - [`messages`]: the `#[repr(C)]` payloads (grid, goal, odometry, scan, plan, cmd_vel,
 //!   status), each with an explicit iceoryx2 type name, so a base in C, C++ or Python can
 //!   declare the same layout and connect.
+//! - [`contract`]: the contract's version, and what a process built for another one is told.
 //! - [`topics`]: which payload travels on which topic, with its quality of service, declared
 //!   once; service names are `zeronav/<namespace>/<topic>`.
 //! - [`validate`]: the checks every received message passes before anyone reads it.
@@ -10,6 +11,7 @@
 //!   so a process sleeps until data arrives.
 //! - [`clock`]: the system-wide monotonic clock the stamps come from.
 //! - [`geometry`]: angle arithmetic and where a scan's beams go.
+//! - [`grid`]: the occupancy grid every process uses, and the built-in map `paper`.
 //! - [`config`]: the checks and the loading every component's configuration shares.
 //! - [`cli`]: what every binary does alike (logging, exit codes, reporting refusals).
 //! - [`ping`]: the round trip the benchmark's other-middleware cases (DDS, Zenoh) measure.
@@ -36,13 +38,16 @@
 pub mod cli;
 pub mod clock;
 pub mod config;
+pub mod contract;
 pub mod geometry;
+pub mod grid;
 pub mod ipc;
 pub mod messages;
 pub mod ping;
 pub mod topics;
 pub mod validate;
 
+pub use contract::CONTRACT_VERSION;
 pub use ipc::{IpcError, Node};
 pub use messages::*;
 pub use validate::{InvalidMessage, TwistLimits, Validate};

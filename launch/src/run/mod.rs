@@ -20,8 +20,8 @@ use crate::preflight::{self, ScenarioPoint};
 use anyhow::{bail, Context};
 use global_planner::{Planner, Point};
 use serde_json::Value;
-use shared_types::clock::monotonic_ns;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 use supervise::{supervise, Ports};
 
@@ -100,8 +100,8 @@ pub struct RunResult {
 }
 
 /// The launch file with the command line's overrides, checked, and the run's namespace.
-fn prepare(file: &Path, overrides: &Overrides) -> anyhow::Result<(LaunchFile, String)> {
-    let mut lf = LaunchFile::load(file)?;
+fn prepare(lf: &LaunchFile, overrides: &Overrides) -> anyhow::Result<(LaunchFile, String)> {
+    let mut lf = lf.clone();
     if let Some(c) = overrides.clock {
         lf.clock = c;
     }
@@ -123,7 +123,7 @@ fn prepare(file: &Path, overrides: &Overrides) -> anyhow::Result<(LaunchFile, St
     if let Some(ns) = &overrides.namespace {
         lf.namespace = ns.clone();
     }
-    lf.validate().with_context(|| file.display().to_string())?;
+    lf.validate().with_context(|| lf.origin.clone())?;
     for (p, _) in &overrides.kills {
         let tunnel_of = p.strip_prefix(tunnels::KILL_PREFIX);
         if !ROLES.contains(&p.as_str()) && !tunnel_of.is_some_and(|d| lf.domains.contains_key(d)) {
@@ -148,7 +148,7 @@ fn prepare(file: &Path, overrides: &Overrides) -> anyhow::Result<(LaunchFile, St
             let known: Vec<&str> = lf.domains.keys().map(String::as_str).collect();
             bail!(
                 "--only {d}: {} has no such domain (its domains: {})",
-                file.display(),
+                lf.origin,
                 if known.is_empty() {
                     "none".to_string()
                 } else {
@@ -160,7 +160,7 @@ fn prepare(file: &Path, overrides: &Overrides) -> anyhow::Result<(LaunchFile, St
             bail!(
                 "--only {d}: the launchers of the domains must agree on the namespace: give \
                  --namespace NS (the same on every host) or `namespace` in {}",
-                file.display()
+                lf.origin
             );
         }
     }
@@ -172,13 +172,12 @@ fn prepare(file: &Path, overrides: &Overrides) -> anyhow::Result<(LaunchFile, St
     Ok((lf, namespace))
 }
 
-/// A namespace no other run on this machine uses: `PREFIX-PID-N`.
+/// A namespace no other run on this machine uses: `PREFIX-PID-N`, N counting this process's
+/// namespaces (runs of one process, on parallel threads too, never share one).
 pub fn unique_namespace(prefix: &str) -> String {
-    format!(
-        "{prefix}-{}-{}",
-        std::process::id(),
-        monotonic_ns() % 1_000_000
-    )
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, Ordering::Relaxed);
+    format!("{prefix}-{}-{n}", std::process::id())
 }
 
 /// The domains whose processes this launcher starts: `--only`'s, or every one.
@@ -191,14 +190,23 @@ fn domains_here<'a>(lf: &'a LaunchFile, overrides: &'a Overrides) -> Vec<&'a str
 
 /// Whether this launcher holds the base (and so sends the goal and writes the run's report):
 /// always, unless `--only` names another domain.
-pub fn holds_the_base(file: &Path, overrides: &Overrides) -> anyhow::Result<bool> {
-    let (lf, _) = prepare(file, overrides)?;
-    Ok(overrides.only.is_none() || overrides.only.as_deref() == lf.base_domain())
+pub fn holds_the_base(lf: &LaunchFile, overrides: &Overrides) -> bool {
+    overrides.only.is_none() || overrides.only.as_deref() == lf.base_domain()
 }
 
-/// Runs a launch file to its end.
+/// Runs the launch file `file` to its end.
 pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<RunResult> {
-    let (lf, namespace) = prepare(file, overrides)?;
+    run_launch_file(&LaunchFile::load(file)?, overrides, out)
+}
+
+/// Runs a launch file (read, or built by an experiment) to its end, with the command line's
+/// overrides, writing the report, the picture, the configs and the logs into `out`.
+pub fn run_launch_file(
+    lf: &LaunchFile,
+    overrides: &Overrides,
+    out: &Path,
+) -> anyhow::Result<RunResult> {
+    let (lf, namespace) = prepare(lf, overrides)?;
     // The map and the global path of the report come from the same libraries the processes
     // use; a scenario they would refuse is refused before anything starts.
     let grid = map_server::load(&lf.map)?;
@@ -210,7 +218,7 @@ pub fn run(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Run
             format!("--{flag} {}", numbers.join(","))
         } else {
             let xy = &numbers[..2];
-            format!("{key} ({}) in {}", xy.join(", "), file.display())
+            format!("{key} ({}) in {}", xy.join(", "), lf.origin)
         }
     };
     let base = &lf.processes["base"];
@@ -312,8 +320,8 @@ pub struct Served {
 /// Starts the processes and the tunnel of `--only`'s domain, which does not hold the base,
 /// keeps them running (restarting what dies when asked) until the base's launcher announces
 /// the end of the run, then stops them and writes `out/report.json`.
-pub fn serve(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<Served> {
-    let (lf, namespace) = prepare(file, overrides)?;
+pub fn serve(lf: &LaunchFile, overrides: &Overrides, out: &Path) -> anyhow::Result<Served> {
+    let (lf, namespace) = prepare(lf, overrides)?;
     let domain = overrides
         .only
         .clone()
@@ -342,4 +350,25 @@ pub fn serve(file: &Path, overrides: &Overrides, out: &Path) -> anyhow::Result<S
         out,
     )?;
     Ok(Served { outcome, report })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::unique_namespace;
+    use std::collections::HashSet;
+
+    #[test]
+    fn namespaces_taken_on_parallel_threads_never_collide() {
+        let threads: Vec<_> = (0..8)
+            .map(|_| std::thread::spawn(|| (0..1000).map(|_| unique_namespace("t")).collect()))
+            .collect();
+        let mut seen = HashSet::new();
+        for t in threads {
+            let names: Vec<String> = t.join().unwrap();
+            for n in names {
+                assert!(seen.insert(n.clone()), "{n} handed out twice");
+            }
+        }
+        assert_eq!(seen.len(), 8000);
+    }
 }

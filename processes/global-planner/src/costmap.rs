@@ -5,7 +5,7 @@
 //! needs no bounds checks: every neighbour of an interior cell is a valid index.
 
 use crate::config::GlobalPlannerConfig;
-use map_server::{GridInfo, OccupancyGrid};
+use shared_types::grid::{GridInfo, OccupancyGrid};
 
 /// Width of the blocked border around the grid, in cells (the longest step is 2 cells).
 pub const PAD: usize = 2;

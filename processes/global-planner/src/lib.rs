@@ -14,7 +14,7 @@
 //!
 //! ```
 //! use global_planner::{GlobalPlannerConfig, Planner, Point};
-//! let grid = map_server::load("paper")?;
+//! let grid = shared_types::grid::paper();
 //! let mut planner = Planner::new(&grid, GlobalPlannerConfig::traditional())?;
 //! let plan = planner.plan(Point::new(3.0, 3.0), Point::new(28.0, 20.0))?;
 //! assert!((plan.raw_metrics().length_m - 34.971).abs() < 1e-3);
@@ -35,7 +35,7 @@ pub use path::{metrics, PathMetrics, Point};
 
 use astar::{Search, SearchFailure, Weights};
 use costmap::Costmap;
-use map_server::OccupancyGrid;
+use shared_types::grid::OccupancyGrid;
 
 /// Why no plan came back (Nav2's planner error kinds).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -291,7 +291,7 @@ impl Planner {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use map_server::GridInfo;
+    use shared_types::grid::GridInfo;
     use shared_types::messages::Pose2D;
 
     /// A grid drawn as text, top row first; `#` is occupied.
@@ -319,18 +319,37 @@ mod tests {
         Point::new(c as f64 + 0.5, r as f64 + 0.5)
     }
 
+    /// `grid` with each cell split into `k` x `k` cells of the same value.
+    fn upsampled(grid: &OccupancyGrid, k: usize) -> OccupancyGrid {
+        let mut info = grid.info;
+        info.width *= k;
+        info.height *= k;
+        info.resolution /= k as f64;
+        let cells = (0..info.height)
+            .flat_map(|r| (0..info.width).map(move |c| grid.get(c / k, r / k)))
+            .collect();
+        OccupancyGrid { info, cells }
+    }
+
     #[test]
     fn obstacles_added_to_a_planner_are_as_if_they_were_on_the_map() {
-        let depot = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../tests/data/ros-maps/depot/depot.yaml"
-        );
-        // the paper's 1 m cells, and depot's 5 cm ones (wide inflation, a 41-cell window)
-        for (map, start, goal) in [
-            ("paper", Point::new(3.0, 3.0), Point::new(28.0, 20.0)),
-            (depot, Point::new(3.8, 3.0), Point::new(26.0, 14.4)),
+        // the paper's 1 m cells, and the same map in 5 cm cells (an inflation many cells wide)
+        let coarse = shared_types::grid::paper();
+        let fine = upsampled(&coarse, 20);
+        for (map, grid, start, goal) in [
+            (
+                "paper",
+                coarse,
+                Point::new(3.0, 3.0),
+                Point::new(28.0, 20.0),
+            ),
+            (
+                "paper at 5 cm",
+                fine,
+                Point::new(3.0, 3.0),
+                Point::new(28.0, 20.0),
+            ),
         ] {
-            let grid = map_server::load(map).unwrap();
             let (w, h) = (grid.info.width, grid.info.height);
             // a box a third of the way in, a few scattered cells (some twice, some on the
             // edges, some on obstacles already)
@@ -347,7 +366,7 @@ mod tests {
             ]);
             let mut marked = grid.clone();
             for &(c, r) in &cells {
-                marked.cells[r * w + c] = map_server::grid::OCCUPIED;
+                marked.cells[r * w + c] = shared_types::grid::OCCUPIED;
             }
             for algorithm in [Algorithm::Traditional, Algorithm::Improved] {
                 let config = GlobalPlannerConfig {

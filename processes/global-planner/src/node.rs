@@ -11,10 +11,10 @@ use global_planner::obstacle_layer::LayerChange;
 use global_planner::{
     Exclusion, GlobalPlannerConfig, ObstacleLayer, Plan, PlanError, Planner, Point,
 };
-use map_server::OccupancyGrid;
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
 use shared_types::geometry::ScanGeometry;
+use shared_types::grid::OccupancyGrid;
 use shared_types::ipc::{wait_any, Fd, Node, Publisher, SlicePublisher, SliceSubscriber};
 use shared_types::messages::*;
 use shared_types::topics::*;

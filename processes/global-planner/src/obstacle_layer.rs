@@ -11,10 +11,10 @@
 //! stays is marked once it has stood still for `settle_s`.
 
 use crate::path::Point;
-use map_server::{GridInfo, OccupancyGrid};
 use serde::{Deserialize, Serialize};
 use shared_types::config::{self, ConfigError};
 use shared_types::geometry::ScanGeometry;
+use shared_types::grid::{GridInfo, OccupancyGrid};
 
 /// How far beyond a return its mark lies, in cells.
 const NUDGE: f64 = 0.1;
@@ -345,7 +345,7 @@ impl ObstacleLayer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use map_server::grid::{FREE, OCCUPIED};
+    use shared_types::grid::{FREE, OCCUPIED};
     use shared_types::messages::Pose2D;
 
     /// A 10 m x 10 m map of 0.1 m cells with a wall along x = 8 m.

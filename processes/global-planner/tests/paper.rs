@@ -3,7 +3,7 @@
 use global_planner::{GlobalPlannerConfig, Planner, Point};
 
 fn plan(config: GlobalPlannerConfig) -> global_planner::Plan {
-    let grid = map_server::load("paper").unwrap();
+    let grid = shared_types::grid::paper();
     Planner::new(&grid, config)
         .unwrap()
         .plan(Point::new(3.0, 3.0), Point::new(28.0, 20.0))
@@ -43,7 +43,7 @@ fn optimisation_reduces_points_table_2() {
 }
 
 /// Distance from a point to the nearest obstacle cell square of the paper map \[m\].
-fn clearance(grid: &map_server::OccupancyGrid, x: f64, y: f64) -> f64 {
+fn clearance(grid: &shared_types::grid::OccupancyGrid, x: f64, y: f64) -> f64 {
     let mut best = f64::INFINITY;
     for r in 0..grid.info.height {
         for c in 0..grid.info.width {
@@ -61,7 +61,7 @@ fn clearance(grid: &map_server::OccupancyGrid, x: f64, y: f64) -> f64 {
 #[test]
 fn safety_cost_keeps_to_the_middle_of_the_narrow_passage_fig_5() {
     // The wall at x = 13..15 is open at y = 10..12: a 3-cell passage, middle row y = 11.
-    let grid = map_server::load("paper").unwrap();
+    let grid = shared_types::grid::paper();
     let in_passage = |p: &Point| (13.0..=15.0).contains(&p.x) && (10.0..=12.0).contains(&p.y);
     let raw = |c: f64| {
         plan(GlobalPlannerConfig {

@@ -10,7 +10,7 @@ use local_planner::TickTimes;
 use std::time::Duration;
 
 fn cycles(c: &mut Criterion) {
-    let grid = map_server::load("paper").unwrap();
+    let grid = shared_types::grid::paper();
     let mut group = c.benchmark_group("dwa_cycle");
     for size in Size::ALL {
         let (mut planner, robot) = setup(&grid, size);
@@ -31,7 +31,7 @@ type TickPart = fn(&TickTimes) -> f64;
 /// starts it again (set up outside the timing). `{size}` times the whole tick, `{size}_cycle`
 /// and `{size}_scan_ingest` its parts within the same ticks.
 fn ticks(c: &mut Criterion) {
-    let grid = map_server::load("paper").unwrap();
+    let grid = shared_types::grid::paper();
     let recording = Recording::paper_dynamic();
     let mut group = c.benchmark_group("local_planner_tick");
     let parts: [(&str, TickPart); 3] = [

@@ -17,7 +17,7 @@
 //!
 //! ```
 //! use local_planner::{LocalPlanner, LocalPlannerConfig, RobotState};
-//! let grid = map_server::load("paper")?;
+//! let grid = shared_types::grid::paper();
 //! let mut planner = LocalPlanner::new(LocalPlannerConfig::default())?;
 //! planner.set_map(&grid);
 //! planner.set_path(&[(3.0, 3.0), (9.0, 6.0), (12.0, 10.0)]);

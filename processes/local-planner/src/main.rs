@@ -35,11 +35,8 @@ enum Cmd {
     /// Time the local planner's tick (scan ingest, DWA cycle, recoveries) at three sizes
     /// (Table IV; Nav2 DWB's 20 x 20 over 1.7 s; MPPI's 2000 x 56), replaying 250 ticks
     /// recorded along the paper's dynamic scenario; the cycle and the scan ingest apart.
+    /// The recording is replayed on the built-in map `paper`, where it was recorded.
     Bench {
-        /// Map the recording is replayed on (the paper's; the trajectories count comes from
-        /// the robot at (3.5, 3.25) heading along the paper's first path segment).
-        #[arg(long, default_value = "paper")]
-        map: String,
         /// One JSON line.
         #[arg(long)]
         json: bool,
@@ -62,9 +59,9 @@ fn main() {
     shared_types::cli::exit("local-planner", run(args));
 }
 
-fn bench(map: &str, json: bool) -> anyhow::Result<i32> {
+fn bench(json: bool) -> anyhow::Result<i32> {
     use local_planner::bench::{recording::Recording, replay, setup, Size};
-    let grid = map_server::load(map)?;
+    let grid = shared_types::grid::paper();
     let recording = Recording::paper_dynamic();
     let mut out = serde_json::Map::new();
     for size in Size::ALL {
@@ -184,7 +181,7 @@ fn record(namespace: &str, ticks: usize, out: &std::path::Path) -> anyhow::Resul
 
 fn run(args: Args) -> anyhow::Result<i32> {
     match &args.command {
-        Some(Cmd::Bench { map, json }) => return bench(map, *json),
+        Some(Cmd::Bench { json }) => return bench(*json),
         Some(Cmd::Record { ticks, out }) => return record(&args.namespace, *ticks, out),
         None => {}
     }

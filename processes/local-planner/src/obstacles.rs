@@ -2,8 +2,8 @@
 //! map, and the latest laser scan's points through a bucket grid rebuilt per scan. A clearance
 //! query looks at a handful of cells and buckets, never at every obstacle.
 
-use map_server::{GridInfo, OccupancyGrid};
 use shared_types::geometry::ScanGeometry;
+use shared_types::grid::{GridInfo, OccupancyGrid};
 
 const NONE: u32 = u32::MAX;
 

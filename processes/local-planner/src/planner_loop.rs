@@ -5,9 +5,9 @@
 
 use crate::tick::{tick, TickInput, TickOutcome, TickScan};
 use crate::{LocalPlanner, LocalPlannerConfig, ParameterError, Recoveries, RobotState};
-use map_server::OccupancyGrid;
 use shared_types::config::ConfigError;
 use shared_types::geometry::ScanGeometry;
+use shared_types::grid::OccupancyGrid;
 use shared_types::messages::{GridHeader, Odometry, PlanHeader, PlanStatus, Pose2D, ScanHeader};
 
 /// The local planner between ticks.

@@ -445,17 +445,17 @@ mod tests {
     /// across x = `wall_x` when given.
     fn planner(wall_x: Option<f64>) -> LocalPlanner {
         let (w, h) = (200, 100);
-        let mut cells = vec![map_server::grid::FREE; w * h];
+        let mut cells = vec![shared_types::grid::FREE; w * h];
         for r in 0..h {
             for c in 0..w {
                 let across = wall_x.is_some_and(|x| c == (x * 10.0) as usize);
                 if r == 0 || c == 0 || r == h - 1 || c == w - 1 || across {
-                    cells[r * w + c] = map_server::grid::OCCUPIED;
+                    cells[r * w + c] = shared_types::grid::OCCUPIED;
                 }
             }
         }
-        let grid = map_server::OccupancyGrid {
-            info: map_server::grid::GridInfo {
+        let grid = shared_types::grid::OccupancyGrid {
+            info: shared_types::grid::GridInfo {
                 width: w,
                 height: h,
                 resolution: 0.1,

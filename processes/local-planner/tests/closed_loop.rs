@@ -3,8 +3,8 @@
 
 use global_planner::{GlobalPlannerConfig, Planner, Point};
 use local_planner::{LocalPlanner, LocalPlannerConfig, RobotState, Variant};
-use map_server::OccupancyGrid;
 use shared_types::geometry::ScanGeometry;
+use shared_types::grid::OccupancyGrid;
 use shared_types::messages::{PlannerState, Pose2D};
 
 const DT: f64 = 0.1;
@@ -88,7 +88,7 @@ fn run_from(
     blocks: &[((f64, f64), f64)],
     max_time: f64,
 ) -> Run {
-    let grid: OccupancyGrid = map_server::load("paper").unwrap();
+    let grid: OccupancyGrid = shared_types::grid::paper();
     let plan = Planner::new(
         &grid,
         GlobalPlannerConfig {

@@ -1,6 +1,7 @@
-//! Occupancy grids for zeronav: loading them from files, and the grid type every process uses.
+//! Occupancy grids for zeronav: loading them from files. The grid type itself
+//! ([`OccupancyGrid`], cells + [`GridInfo`] geometry) is part of the contract, in
+//! `shared_types::grid`, so the planners need no map loader.
 //!
-//! - [`grid`]: [`OccupancyGrid`] (cells + [`GridInfo`] geometry) with cell/metre conversions.
 //! - [`ros`]: ROS map_server YAML + PGM/PNG/BMP, read exactly as Nav2's map_server reads it.
 //! - [`movingai`]: MovingAI `.map` grids and their `.scen` benchmark problems.
 //! - [`load`]: one entry point that picks the loader from the name: `paper` is the built-in
@@ -18,32 +19,22 @@
 #![deny(missing_docs)]
 
 pub mod error;
-pub mod grid;
 pub mod movingai;
 pub mod ros;
 
 pub use error::MapError;
-pub use grid::{CellCounts, GridInfo, OccupancyGrid};
+pub use shared_types::grid::{self, CellCounts, GridInfo, OccupancyGrid};
 
 use std::path::Path;
 
 /// Names of the built-in maps, usable wherever a map file is expected.
 pub const BUILTIN_MAPS: [&str; 1] = ["paper"];
 
-const PAPER_YAML: &str = include_str!("../data/paper/paper.yaml");
-const PAPER_PGM: &[u8] = include_bytes!("../data/paper/paper.pgm");
-
 /// The built-in map `name`, if there is one: `paper` is the reconstruction of the paper's
-/// Fig. 1 (32 x 24 cells of 1 m, cell (i, j) centred at (i, j) m, start (3, 3), goal (28, 20)).
+/// Fig. 1 ([`shared_types::grid::paper`]; `data/paper/` holds the same map as a ROS map).
 pub fn builtin(name: &str) -> Option<Result<OccupancyGrid, MapError>> {
     match name {
-        "paper" => {
-            let path = Path::new("<built-in>/paper.yaml");
-            Some(
-                ros::parse_yaml(PAPER_YAML, path)
-                    .and_then(|yaml| ros::grid_from_image_bytes(&yaml, PAPER_PGM)),
-            )
-        }
+        "paper" => Some(Ok(shared_types::grid::paper())),
         _ => None,
     }
 }
@@ -57,5 +48,15 @@ pub fn load(spec: &str) -> Result<OccupancyGrid, MapError> {
     match path.extension().and_then(|e| e.to_str()) {
         Some("map") => movingai::load_map(path),
         _ => ros::load(path),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_ros_map_of_the_paper_is_the_built_in_one() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/paper/paper.yaml");
+        let from_file = crate::ros::load(&dir).unwrap();
+        assert_eq!(from_file, shared_types::grid::paper());
     }
 }

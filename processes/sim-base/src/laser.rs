@@ -246,7 +246,7 @@ mod tests {
 
     fn paper() -> World {
         World {
-            grid: map_server::load("paper").unwrap(),
+            grid: shared_types::grid::paper(),
             obstacles: Vec::new(),
         }
     }

@@ -208,7 +208,7 @@ mod tests {
     #[test]
     fn driving_into_a_wall_is_a_collision_and_the_robot_stops() {
         let world = World {
-            grid: map_server::load("paper").unwrap(),
+            grid: shared_types::grid::paper(),
             obstacles: vec![],
         };
         // heading -y from (3, 2): the wall row y = 0 has its surface at y = 0.5
@@ -246,7 +246,7 @@ mod tests {
 
     #[test]
     fn an_obstacle_taken_away_is_neither_seen_nor_touched() {
-        let grid = map_server::load("paper").unwrap();
+        let grid = shared_types::grid::paper();
         let mut parked = ObstacleSpec::circle(0.3, [5.0, 3.0], None);
         parked.until = Some(1.0);
         let world = World {

@@ -2,9 +2,9 @@
 //! planner's map does not show and moving ones (circles or axis-aligned boxes with a start and
 //! a velocity, or waypoints at a speed).
 
-use map_server::OccupancyGrid;
 use serde::{Deserialize, Serialize};
 use shared_types::config::{self, ConfigError};
+use shared_types::grid::OccupancyGrid;
 
 /// An obstacle's shape kind, as a scenario names it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

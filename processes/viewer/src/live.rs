@@ -15,8 +15,8 @@ use foxglove::websocket::{
 };
 use foxglove::SinkId;
 use local_planner::LocalPlannerConfig;
-use map_server::{grid::FREE, OccupancyGrid};
 use serde_json::Value;
+use shared_types::grid::{OccupancyGrid, FREE};
 use shared_types::messages::Pose2D;
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Mutex;
@@ -320,7 +320,7 @@ mod tests {
             .unwrap_err()
             .contains("no position"));
         assert!(parse_goal("protobuf", b"").unwrap_err().contains("json"));
-        let grid = map_server::load("paper").unwrap();
+        let grid = shared_types::grid::paper();
         let outside = parse_goal("json", br#"{"x": 100, "y": 100}"#).unwrap();
         assert!(check_on_map(&outside, Some(&grid))
             .unwrap_err()

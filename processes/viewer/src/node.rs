@@ -14,8 +14,8 @@ use foxglove::messages::{
     log, FrameTransforms, Grid, LaserScan, Log, PoseInFrame, PosesInFrame, SceneUpdate,
 };
 use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema, SinkId};
-use map_server::OccupancyGrid;
 use shared_types::clock::monotonic_ns;
+use shared_types::grid::OccupancyGrid;
 use shared_types::ipc::Publisher;
 use shared_types::ipc::{Node, SliceSubscriber, Subscriber};
 use shared_types::messages::{Goal, ParameterSet};

@@ -49,27 +49,27 @@ impl RecordedTopic {
 
 /// Every recorded topic.
 pub const TOPICS: [RecordedTopic; 13] = [
-    slice("map", "zeronav::GridHeader", "i8"),
-    fixed("goal", "zeronav::Goal"),
-    fixed("odom", "zeronav::Odometry"),
-    slice("scan", "zeronav::ScanHeader", "f32"),
-    slice("plan", "zeronav::PlanHeader", "zeronav::Pose2D"),
-    slice("raw_plan", "zeronav::PlanHeader", "zeronav::Pose2D"),
-    fixed("cmd_vel", "zeronav::CmdVel"),
-    fixed("cmd_receipt", "zeronav::CmdReceipt"),
-    fixed("status", "zeronav::Status"),
-    fixed("truth", "zeronav::SimTruth"),
+    slice("map", "zeronav::v5::GridHeader", "i8"),
+    fixed("goal", "zeronav::v5::Goal"),
+    fixed("odom", "zeronav::v5::Odometry"),
+    slice("scan", "zeronav::v5::ScanHeader", "f32"),
+    slice("plan", "zeronav::v5::PlanHeader", "zeronav::v5::Pose2D"),
+    slice("raw_plan", "zeronav::v5::PlanHeader", "zeronav::v5::Pose2D"),
+    fixed("cmd_vel", "zeronav::v5::CmdVel"),
+    fixed("cmd_receipt", "zeronav::v5::CmdReceipt"),
+    fixed("status", "zeronav::v5::Status"),
+    fixed("truth", "zeronav::v5::SimTruth"),
     slice(
         "obstacles",
-        "zeronav::ObstaclesHeader",
-        "zeronav::TrackedObstacle",
+        "zeronav::v5::ObstaclesHeader",
+        "zeronav::v5::TrackedObstacle",
     ),
     slice(
         "trajectories",
-        "zeronav::TrajectoriesHeader",
-        "zeronav::Rollout",
+        "zeronav::v5::TrajectoriesHeader",
+        "zeronav::v5::Rollout",
     ),
-    fixed("parameter", "zeronav::ParameterSet"),
+    fixed("parameter", "zeronav::v5::ParameterSet"),
 ];
 
 const fn fixed(topic: &'static str, type_name: &'static str) -> RecordedTopic {

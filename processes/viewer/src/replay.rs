@@ -33,6 +33,25 @@ pub struct Recording {
     pub attachments: Vec<(String, Vec<u8>)>,
 }
 
+/// Refuses a channel recorded with another version of the contract than this build's (its
+/// bytes would be read with the wrong layout).
+fn same_contract(file: &Path, channel: &str, recorded: &str, ours: &str) -> anyhow::Result<()> {
+    use shared_types::contract::{version_of, CHANGELOG, CONTRACT_VERSION};
+    if recorded == ours {
+        return Ok(());
+    }
+    let theirs = match version_of(recorded) {
+        Some(v) => format!("contract v{v}"),
+        None => "a contract of v4 or earlier".to_string(),
+    };
+    bail!(
+        "{}: {channel} was recorded with {theirs} ({recorded}); this build speaks contract \
+         v{CONTRACT_VERSION} ({ours}): replay it with the build that recorded it ({CHANGELOG} \
+         lists what changed)",
+        file.display()
+    )
+}
+
 impl Recording {
     /// Reads `file`; the viewer's own channels are skipped.
     pub fn read(file: &Path) -> anyhow::Result<Self> {
@@ -50,6 +69,9 @@ impl Recording {
             match m {
                 Ok(m) => {
                     if let Some(topic) = recording::topic_of_channel(&m.channel.topic) {
+                        if let Some(schema) = &m.channel.schema {
+                            same_contract(file, &m.channel.topic, &schema.name, topic.type_name)?;
+                        }
                         messages.push(Recorded {
                             topic,
                             log_time_ns: m.log_time,
@@ -527,6 +549,51 @@ mod tests {
         std::mem::forget(writer); // killed: never finishes the file
         std::fs::remove_file(&path).unwrap();
         (bytes, flushed)
+    }
+
+    #[test]
+    fn a_recording_of_another_contract_version_is_refused_with_both_versions() {
+        let path = std::env::temp_dir().join(format!("zeronav-v4-{}.mcap", std::process::id()));
+        let mut writer = mcap::WriteOptions::new()
+            .create(std::fs::File::create(&path).unwrap())
+            .unwrap();
+        let schema = writer
+            .add_schema(
+                "zeronav::CmdVel",
+                recording::SCHEMA_ENCODING,
+                b"one zeronav::CmdVel",
+            )
+            .unwrap();
+        let channel = writer
+            .add_channel(
+                schema,
+                "/zeronav/cmd_vel",
+                recording::ENCODING,
+                &BTreeMap::new(),
+            )
+            .unwrap();
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: 0,
+            log_time: 0,
+            publish_time: 0,
+        };
+        writer.write_to_known_channel(&header, &[0; 80]).unwrap();
+        writer.finish().unwrap();
+        drop(writer);
+        let Err(err) = Recording::read(&path) else {
+            panic!("a recording of another contract version was read");
+        };
+        std::fs::remove_file(&path).unwrap();
+        let text = format!("{err:#}");
+        for part in [
+            "/zeronav/cmd_vel",
+            "v4 or earlier (zeronav::CmdVel)",
+            "contract v5 (zeronav::v5::CmdVel)",
+            "shared-types/CHANGELOG.md",
+        ] {
+            assert!(text.contains(part), "{text:?} does not say {part:?}");
+        }
     }
 
     #[test]

@@ -39,6 +39,9 @@ pub enum IpcError {
     /// A domain name (`ZERONAV_DOMAIN`, `--domain`) that is not one.
     #[error("domain {0:?} must be 1 to 32 characters of lowercase ASCII letters, digits or '-'")]
     InvalidDomain(String),
+    /// A service speaks another version of the contract than this process.
+    #[error(transparent)]
+    Contract(#[from] crate::contract::ContractMismatch),
     /// Waiting for events failed.
     #[error("cannot wait for events: {0}")]
     Wait(String),

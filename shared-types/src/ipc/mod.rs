@@ -20,6 +20,8 @@
 //! - [`discovery`]: the live services of the stack ([`list_services`]).
 //! - [`domain`]: [`Domain`], the iceoryx2 system a process belongs to (one per host, joined
 //!   by tunnels).
+//! - `versions`: which contract version a refused service speaks; the version on event
+//!   services.
 //! - `pollers`: the shared-memory registry of polling subscribers, which lets a publisher skip
 //!   the notification when nobody sleeps.
 //!
@@ -61,6 +63,7 @@ pub mod publisher;
 pub mod subscriber;
 pub mod timer;
 pub mod tracking;
+mod versions;
 pub mod waiter;
 
 pub use discovery::{list_services, ServiceEntry};

@@ -5,6 +5,7 @@ use super::error::{create_err, send_err, wait_err};
 use super::pollers::{PollSlot, Pollers};
 use super::publisher::{Announcer, Publisher, SlicePublisher};
 use super::subscriber::{SliceSubscriber, Subscriber, Wakeup};
+use super::versions;
 use super::{Domain, IpcError, Svc};
 use crate::topics::{self, FixedTopic, SliceTopic, Topic};
 use crate::topics::{
@@ -15,6 +16,7 @@ use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
+use iceoryx2::service::builder::event::EventOpenError;
 use iceoryx2::service::builder::publish_subscribe::Builder as PubSubBuilder;
 use iceoryx2::service::port_factory::PortFactory;
 use iceoryx2::service::service_hash::ServiceHash;
@@ -373,7 +375,11 @@ impl Node {
             )
             .open_or_create()
         })
-        .map_err(|e| create_err("service", &name, e))?;
+        .map_err(|e| {
+            let ours = versions::ours::<T::Payload, ()>(false);
+            versions::mismatch(self.node.config(), &service, &name, &ours, false)
+                .unwrap_or_else(|| create_err("service", &name, e))
+        })?;
         Ok((name, factory))
     }
 
@@ -389,7 +395,11 @@ impl Node {
             )
             .open_or_create()
         })
-        .map_err(|e| create_err("service", &name, e))?;
+        .map_err(|e| {
+            let ours = versions::ours::<T::Element, T::Header>(true);
+            versions::mismatch(self.node.config(), &service, &name, &ours, true)
+                .unwrap_or_else(|| create_err("service", &name, e))
+        })?;
         Ok((name, factory))
     }
 
@@ -421,14 +431,21 @@ impl Node {
     /// The event service of a topic (or of its `joins`), sized for the stack.
     fn event(&self, name: &str) -> Result<EventFactory, IpcError> {
         let service = ServiceName::new(name).map_err(|e| create_err("service name", name, e))?;
-        retry(|| {
+        let builder = || {
             self.node
                 .service_builder(&service)
                 .event()
                 .max_nodes(topics::MAX_NODES)
                 .max_listeners(topics::MAX_SUBSCRIBERS + 1)
                 .max_notifiers(topics::MAX_PUBLISHERS + topics::MAX_SUBSCRIBERS)
-                .open_or_create()
+        };
+        // opened whatever its attributes (a base of any language may have made it first),
+        // created with the contract's version for any base to read
+        retry(|| match builder().open() {
+            Err(EventOpenError::DoesNotExist) => builder()
+                .create_with_attributes(&versions::event_attributes())
+                .map_err(|e| format!("{e:?}")),
+            opened => opened.map_err(|e| format!("{e:?}")),
         })
         .map_err(|e| create_err("event service", name, e))
     }

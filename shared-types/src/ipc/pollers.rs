@@ -74,21 +74,80 @@ impl Page {
     }
 }
 
-/// The shared registry of one service's polling subscribers.
+/// One registry file, open and mapped: unmapped and closed when it drops.
 #[derive(Debug)]
-pub(crate) struct Pollers {
+struct Mapping {
     file: File,
-    path: PathBuf,
     page: *const Page,
 }
 
 // SAFETY: `page` points into a shared mapping that this value owns (unmapped only when it
 // drops) and that holds only atomics: moving the value to another thread moves nothing the
 // mapping depends on.
-unsafe impl Send for Pollers {}
-// SAFETY: every access through `&Pollers` is an atomic load or store on the mapping, so
+unsafe impl Send for Mapping {}
+// SAFETY: every access through `&Mapping` is an atomic load or store on the mapping, so
 // concurrent use from several threads is as sound as from several processes.
-unsafe impl Sync for Pollers {}
+unsafe impl Sync for Mapping {}
+
+impl Mapping {
+    /// Maps an open registry file, growing it to `MAP_LEN` when shorter; `None` when it was
+    /// unlinked meanwhile or cannot be mapped.
+    fn new(file: File) -> Option<Self> {
+        // SAFETY: `libc::stat` is a C struct of integers, for which all zeroes is a value.
+        let mut st: libc::stat = unsafe { std::mem::zeroed() };
+        // SAFETY: `st` is a valid, writable stat and the descriptor is open (owned by `file`).
+        let failed = unsafe { libc::fstat(file.as_raw_fd(), &mut st) } != 0;
+        if failed || st.st_nlink == 0 {
+            return None;
+        }
+        if (st.st_size as usize) < MAP_LEN {
+            file.set_len(MAP_LEN as u64).ok()?;
+        }
+        // SAFETY: a new shared mapping of MAP_LEN bytes of a file at least that long (set
+        // above) and open for reading and writing; it aliases no memory of ours. Bytes the file
+        // grew by are 0, which is a valid Page (atomics only).
+        let map = unsafe {
+            libc::mmap(
+                std::ptr::null_mut(),
+                MAP_LEN,
+                libc::PROT_READ | libc::PROT_WRITE,
+                libc::MAP_SHARED,
+                file.as_raw_fd(),
+                0,
+            )
+        };
+        if map == libc::MAP_FAILED {
+            return None;
+        }
+        Some(Mapping {
+            page: map.cast(),
+            file,
+        })
+    }
+
+    fn page(&self) -> &Page {
+        // SAFETY: `page` points at the start of a live, page-aligned mapping of MAP_LEN >=
+        // size_of::<Page>() bytes (the const assertion above) that lives as long as `self`; a
+        // Page is atomics only, valid for any bytes, and only ever accessed through them.
+        unsafe { &*self.page }
+    }
+}
+
+impl Drop for Mapping {
+    fn drop(&mut self) {
+        // SAFETY: `page` is this value's own mapping of MAP_LEN bytes, unmapped once, as the
+        // value goes; no reference into it outlives `self`. The file closes after this.
+        unsafe { libc::munmap(self.page as *mut libc::c_void, MAP_LEN) };
+    }
+}
+
+/// The shared registry of one service's polling subscribers, with this process registered as
+/// one of its users until it drops.
+#[derive(Debug)]
+pub(crate) struct Pollers {
+    map: Mapping,
+    path: PathBuf,
+}
 
 /// Holds an exclusive flock on `file` while alive.
 struct Locked<'a>(&'a File);
@@ -136,64 +195,16 @@ pub(crate) fn sweep() {
         let Ok(_lock) = Locked::new(&file) else {
             continue;
         };
-        let Some(p) = file
-            .try_clone()
-            .ok()
-            .and_then(|f| Pollers::map(f, path.clone()))
-        else {
+        let Some(map) = file.try_clone().ok().and_then(Mapping::new) else {
             continue;
         };
-        if !p.page().has_live_user() {
+        if !map.page().has_live_user() {
             let _ = std::fs::remove_file(&path);
         }
-        p.unmap();
     }
 }
 
 impl Pollers {
-    /// Maps an open registry file (at least `MAP_LEN` long).
-    fn map(file: File, path: PathBuf) -> Option<Self> {
-        // SAFETY: `libc::stat` is a C struct of integers, for which all zeroes is a value.
-        let mut st: libc::stat = unsafe { std::mem::zeroed() };
-        // SAFETY: `st` is a valid, writable stat and the descriptor is open (owned by `file`).
-        let failed = unsafe { libc::fstat(file.as_raw_fd(), &mut st) } != 0;
-        if failed || st.st_nlink == 0 {
-            return None;
-        }
-        if (st.st_size as usize) < MAP_LEN {
-            file.set_len(MAP_LEN as u64).ok()?;
-        }
-        // SAFETY: a new shared mapping of MAP_LEN bytes of a file at least that long (set
-        // above) and open for reading and writing; it aliases no memory of ours. Bytes the file
-        // grew by are 0, which is a valid Page (atomics only).
-        let map = unsafe {
-            libc::mmap(
-                std::ptr::null_mut(),
-                MAP_LEN,
-                libc::PROT_READ | libc::PROT_WRITE,
-                libc::MAP_SHARED,
-                file.as_raw_fd(),
-                0,
-            )
-        };
-        if map == libc::MAP_FAILED {
-            return None;
-        }
-        Some(Pollers {
-            page: map.cast(),
-            path,
-            file,
-        })
-    }
-
-    /// Unmaps without unregistering (for [`sweep`], which never registered).
-    fn unmap(self) {
-        // SAFETY: `page` is this value's own mapping of MAP_LEN bytes, unmapped once: `forget`
-        // skips Drop, and nothing refers into the mapping after this.
-        unsafe { libc::munmap(self.page as *mut libc::c_void, MAP_LEN) };
-        std::mem::forget(self);
-    }
-
     /// Opens (or creates) the registry of `service` and registers this port as a user.
     /// `None` when shared memory is not available: publishers then always notify.
     pub(crate) fn open(service: &str) -> Option<Self> {
@@ -213,32 +224,25 @@ impl Pollers {
                 .open(&path)
                 .ok()?;
             let lock = Locked::new(&file).ok()?;
-            let Some(p) = Pollers::map(file.try_clone().ok()?, path.clone()) else {
+            let Some(map) = Mapping::new(file.try_clone().ok()?) else {
                 drop(lock);
                 continue;
             };
             // a free entry, or one of a dead process
-            let users = &p.page().users;
+            let users = &map.page().users;
             let entry = users.iter().find(|u| {
                 let pid = u.load(Ordering::SeqCst);
                 pid == 0 || !alive(pid)
-            });
-            let Some(entry) = entry else {
-                p.unmap();
-                return None;
-            };
+            })?;
             entry.store(me, Ordering::SeqCst);
             drop(lock);
-            return Some(p);
+            return Some(Pollers { map, path });
         }
         None
     }
 
     fn page(&self) -> &Page {
-        // SAFETY: `page` points at the start of a live, page-aligned mapping of MAP_LEN >=
-        // size_of::<Page>() bytes (the const assertion above) that lives as long as `self`; a
-        // Page is atomics only, valid for any bytes, and only ever accessed through them.
-        unsafe { &*self.page }
+        self.map.page()
     }
 
     /// Subscriber: claims a free slot (or one left by a dead process) for this process.
@@ -304,7 +308,7 @@ impl Pollers {
 
 impl Drop for Pollers {
     fn drop(&mut self) {
-        if let Ok(_lock) = Locked::new(&self.file) {
+        if let Ok(_lock) = Locked::new(&self.map.file) {
             let me = std::process::id();
             let users = &self.page().users;
             if let Some(entry) = users.iter().find(|u| u.load(Ordering::SeqCst) == me) {
@@ -314,9 +318,7 @@ impl Drop for Pollers {
                 let _ = std::fs::remove_file(&self.path);
             }
         }
-        // SAFETY: `page` is this value's own mapping of MAP_LEN bytes, unmapped once, as the
-        // value goes; no reference into it outlives `self`.
-        unsafe { libc::munmap(self.page as *mut libc::c_void, MAP_LEN) };
+        // the mapping is unmapped and the file closed as the fields drop
     }
 }
 
@@ -448,7 +450,8 @@ mod tests {
                 u.store(0x3fff_fff0, Ordering::SeqCst);
             }
         }
-        p.unmap();
+        // as if killed: neither unregistered nor left mapped
+        std::mem::forget(p);
         assert!(path.exists());
         sweep();
         assert!(!path.exists(), "swept");

@@ -11,9 +11,9 @@ use crate::dwa::{LocalPlanner, RobotState};
 use crate::obstacles::DistanceField;
 use crate::recovery::Recoveries;
 use crate::tick::{tick, TickInput, TickScan, TickTimes};
-use map_server::OccupancyGrid;
 use recording::Recording;
 use shared_types::geometry::ScanGeometry;
+use shared_types::grid::OccupancyGrid;
 
 /// A workload size.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

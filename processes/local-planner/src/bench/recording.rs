@@ -212,7 +212,7 @@ mod tests {
             rec.ticks.len()
         );
         assert!(rec.ticks.windows(2).all(|w| w[1].now > w[0].now));
-        let grid = map_server::load("paper").unwrap();
+        let grid = shared_types::grid::paper();
         let (mut planner, mut recoveries) =
             crate::bench::replay_planner(&grid, crate::bench::Size::Paper, &rec);
         let seen: Vec<bool> = (0..rec.ticks.len())

@@ -169,7 +169,7 @@ impl LocalPlanner {
     }
 
     /// Sets the static map (builds its distance field).
-    pub fn set_map(&mut self, grid: &map_server::OccupancyGrid) {
+    pub fn set_map(&mut self, grid: &shared_types::grid::OccupancyGrid) {
         let mut field = DistanceField::new(grid, self.config.occupied_threshold);
         // exact wherever admissibility is decided: within the radius plus a cell
         field.set_exact_within(self.config.robot_radius + grid.info.resolution);
@@ -446,16 +446,16 @@ mod tests {
     /// path along y = 5 from x = 2 to x = 18.
     fn planner_in_a_room() -> LocalPlanner {
         let (w, h) = (200, 100);
-        let mut cells = vec![map_server::grid::FREE; w * h];
+        let mut cells = vec![shared_types::grid::FREE; w * h];
         for r in 0..h {
             for c in 0..w {
                 if r == 0 || c == 0 || r == h - 1 || c == w - 1 {
-                    cells[r * w + c] = map_server::grid::OCCUPIED;
+                    cells[r * w + c] = shared_types::grid::OCCUPIED;
                 }
             }
         }
-        let grid = map_server::OccupancyGrid {
-            info: map_server::grid::GridInfo {
+        let grid = shared_types::grid::OccupancyGrid {
+            info: shared_types::grid::GridInfo {
                 width: w,
                 height: h,
                 resolution: 0.1,

@@ -97,7 +97,7 @@ fn spin(duration: Duration) -> Stalls {
 /// Sleeps to each tick of `period` for `duration` on the calling thread; how late each sleep
 /// ended \[ns\].
 fn wake_lateness(duration: Duration, period: Duration) -> Histogram<u64> {
-    let mut late = crate::stats::histogram();
+    let mut late = launch::stats::histogram();
     // as the stack's processes sleep (shared_types::ipc::Node::new)
     shared_types::ipc::without_timer_slack();
     let start = Instant::now();
@@ -116,19 +116,19 @@ fn wake_lateness(duration: Duration, period: Duration) -> Histogram<u64> {
 /// Returns `{cpus, seconds, lost_percent, per_cpu_second, longest_us, wake_late_us: {p50,
 /// p99, max, count}}`.
 pub fn probe(duration: Duration, period: Duration) -> Value {
-    let cpus = crate::sched::allowed_cpus();
+    let cpus = launch::sched::allowed_cpus();
     let threads: Vec<_> = cpus
         .iter()
         .map(|&cpu| {
             std::thread::spawn(move || {
                 // unpinned, the thread still runs on some CPU: a stall is a stall
-                let _ = crate::sched::pin_this_thread(cpu);
+                let _ = launch::sched::pin_this_thread(cpu);
                 (spin(duration), wake_lateness(duration, period))
             })
         })
         .collect();
     let mut stalls = Stalls::default();
-    let mut late = crate::stats::histogram();
+    let mut late = launch::stats::histogram();
     for t in threads {
         if let Ok((s, l)) = t.join() {
             stalls.merge(&s);

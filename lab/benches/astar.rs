@@ -2,19 +2,19 @@
 //! 8-connected problems (no corner cutting, Euclidean heuristic), measured side by side.
 //!
 //! Problems: every 10th problem of the MovingAI scenario files of Berlin_0_512 and den602d.
-//! Run: `cargo bench -p global-planner --bench astar`. After each map's criterion group, the
+//! Run: `cargo bench -p lab --bench astar`. After each map's criterion group, the
 //! three are also run in turn for a few rounds and the two ratios printed.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use global_planner::{GlobalPlannerConfig, Planner};
 use map_server::movingai::{load_map, load_scen, ScenProblem};
-use map_server::OccupancyGrid;
+use shared_types::grid::OccupancyGrid;
 use std::path::PathBuf;
 use std::time::Instant;
 
 fn data(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data/movingai")
+        .join("../tests/data/movingai")
         .join(rel)
 }
 

@@ -7,7 +7,7 @@
 //!   in interleaved rounds, each with a fresh peer whose first ticks are not counted.
 //!   `ros2_dds` is the same round trip over ROS 2 (`nav_msgs/Odometry` out, a
 //!   `TwistStamped` back, reliable QoS, RustDDS through ros2-client) between two ros2-bridge
-//!   processes inside a network namespace with only loopback ([`crate::netns`]); `zenoh` the
+//!   processes inside a network namespace with only loopback ([`launch::netns`]); `zenoh` the
 //!   same over Zenoh pub/sub (the `zenoh` crate's defaults, TCP on loopback, scouting off)
 //!   between two zeronav-tunnel processes, in a namespace of its own too.
 //! - `grid_1m`: a 1,000,000-cell grid every 2 ms (on a fixed schedule), through the IPC layer
@@ -20,7 +20,7 @@
 //! - `stack`: the real four processes on the paper map at the rate, scheduled as
 //!   `launch/paper.toml` leaves them (normally); `stack_rt`: the same with the base and the
 //!   local planner at SCHED_FIFO priority [`STACK_RT_PRIORITY`] on CPUs of their own (see
-//!   [`crate::sched`]), where the machine allows it. Each reports the scheduling it got.
+//!   [`launch::sched`]), where the machine allows it. Each reports the scheduling it got.
 //! - `stack_viewer`: `stack` with the viewer beside it, recording the run to MCAP (and so the
 //!   local planner publishing its rollouts every cycle): what watching a run costs the loop.
 //! - `stack_observed`: `stack` with the launcher also observing `cmd_vel` (as it does for a
@@ -47,9 +47,9 @@ pub use peer::{peer_ipc, peer_uds};
 pub use stack::{stack_ros2_inside, STACK_RT_PRIORITY};
 
 use crate::host;
-use crate::stats::{histogram, summary_us};
 use anyhow::{bail, Context};
 use hdrhistogram::Histogram;
+use launch::stats::{histogram, summary_us};
 use peer::this_exe;
 use serde_json::{json, Value};
 use shared_types::clock::process_cpu_seconds;
@@ -151,7 +151,7 @@ fn transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
 }
 
 /// One round of a case run by `program bench-ping` inside a network namespace of its own
-/// ([`crate::netns`]), each round after [`WARMUP_TICKS`] uncounted ones: `ros2_dds` (two
+/// ([`launch::netns`]), each round after [`WARMUP_TICKS`] uncounted ones: `ros2_dds` (two
 /// ros2-bridge processes over DDS, RustDDS, reliable) and `zenoh` (two zeronav-tunnel
 /// processes over Zenoh pub/sub, TCP), both on loopback.
 fn isolated_ping(
@@ -161,8 +161,8 @@ fn isolated_ping(
     ticks: u64,
     rate: f64,
 ) -> anyhow::Result<()> {
-    let exe = crate::run::resolve(program);
-    let out = crate::netns::isolated(
+    let exe = launch::run::resolve(program);
+    let out = launch::netns::isolated(
         &exe,
         &[
             "bench-ping",

@@ -10,11 +10,11 @@
 //! The searches run the global planner's library, the code its process runs (the process adds
 //! only the topics). Nothing is tuned: the planners have the paper's defaults.
 
-use crate::launch_file::LaunchFile;
-use crate::stats::quantile;
 use crate::trials::{random_pairs, Clearances, SplitMix64};
 use anyhow::Context;
 use global_planner::{GlobalPlannerConfig, PathMetrics, Planner, Point};
+use launch::launch_file::LaunchFile;
+use launch::stats::quantile;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 

@@ -2,8 +2,8 @@
 //! normally, and with the control loop's two ends at a real-time priority on CPUs of their
 //! own.
 
-use crate::run::{self, Overrides};
 use anyhow::Context;
+use launch::run::{self, Overrides};
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -28,7 +28,7 @@ pub(super) fn stack(
     let recording = out.join("stack.mcap");
     let _ = std::fs::remove_file(&recording);
     let o = Overrides {
-        clock: Some(crate::launch_file::Clock::Realtime),
+        clock: Some(launch::launch_file::Clock::Realtime),
         time_scale: Some(1.0),
         timeout: Some(ticks as f64 / rate),
         quiet: true,
@@ -39,7 +39,7 @@ pub(super) fn stack(
         },
         ..Overrides::default()
     };
-    let mut lf = crate::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))?;
+    let mut lf = launch::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))?;
     lf.rate = rate;
     if realtime {
         let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -52,10 +52,7 @@ pub(super) fn stack(
             p.cpus = if cpus >= 2 { vec![cpu] } else { Vec::new() };
         }
     }
-    std::fs::create_dir_all(&out)?;
-    let file = out.join("launch.toml");
-    std::fs::write(&file, toml::to_string(&lf)?)?;
-    let r = run::run(&file, &o, &out)?.report;
+    let r = run::run_launch_file(&lf, &o, &out)?.report;
     let _ = std::fs::remove_file(&recording);
     let l = &r["latency_us"];
     Ok(json!({
@@ -79,7 +76,7 @@ const ROS2_STARTUP_S: f64 = 2.0;
 /// process's own copy inside runs [`stack_ros2_inside`].
 pub(super) fn stack_ros2(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
     let exe = super::peer::this_exe()?;
-    let out = crate::netns::isolated(
+    let out = launch::netns::isolated(
         &exe,
         &[
             "bench-stack-ros2",
@@ -105,10 +102,8 @@ pub(super) fn stack_ros2(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Re
 pub fn stack_ros2_inside(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
     let out = std::env::temp_dir().join(format!("zeronav-bench-ros2-{}", std::process::id()));
     std::fs::create_dir_all(&out)?;
-    let mut lf = crate::launch_file::LaunchFile::load(&launch_dir.join("ros2-base.toml"))?;
+    let mut lf = launch::launch_file::LaunchFile::load(&launch_dir.join("ros2-base.toml"))?;
     lf.rate = rate;
-    let file = out.join("launch.toml");
-    std::fs::write(&file, toml::to_string(&lf)?)?;
     let [x, y, yaw] = lf.scenario.start;
     let robot = std::process::Command::new(run::resolve("ros2-bridge"))
         .args(["bench-robot", "--rate", &rate.to_string()])
@@ -120,13 +115,13 @@ pub fn stack_ros2_inside(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Re
         .spawn()
         .context("starting ros2-bridge bench-robot")?;
     let o = Overrides {
-        clock: Some(crate::launch_file::Clock::Realtime),
+        clock: Some(launch::launch_file::Clock::Realtime),
         time_scale: Some(1.0),
         timeout: Some((ticks + super::WARMUP_TICKS) as f64 / rate + ROS2_STARTUP_S),
         quiet: true,
         ..Overrides::default()
     };
-    let report = run::run(&file, &o, &out).map(|r| r.report);
+    let report = run::run_launch_file(&lf, &o, &out).map(|r| r.report);
     // SAFETY: kill(2) on our own child's pid.
     unsafe { libc::kill(robot.id() as i32, libc::SIGTERM) };
     let robot = robot
@@ -135,13 +130,13 @@ pub fn stack_ros2_inside(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Re
     let r = report?;
     let measured: super::peer_result::Robot = serde_json::from_slice(&robot.stdout)
         .with_context(|| format!("reading the bench robot's JSON ({})", robot.status))?;
-    let mut h = crate::stats::histogram();
+    let mut h = launch::stats::histogram();
     for ns in &measured.round_trips_ns {
         let _ = h.record(*ns);
     }
     let l = &r["latency_us"];
     Ok(json!({
-        "ros_side": crate::stats::summary_us(&h),
+        "ros_side": launch::stats::summary_us(&h),
         "ticks": measured.ticks,
         "unanswered": measured.unanswered,
         "zeronav_side": {"p50": l["p50"], "p99": l["p99"], "p999": l["p999"], "max": l["max"], "count": l["count"]},

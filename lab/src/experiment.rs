@@ -1,10 +1,12 @@
-//! `launch experiment paper`: the paper's results reproduced through the real processes
+//! `lab experiment paper`: the paper's results reproduced through the real processes
 //! (lockstep), printed beside the paper's own numbers. Where the reproduction does not
 //! confirm the paper, the table says so; nothing is tuned to make a claim hold.
 
-use crate::launch_file::{Clock, LaunchFile};
-use crate::run::{self, Overrides};
+use crate::planner::SearchOptions;
 use anyhow::{bail, Context};
+use global_planner::{Algorithm, Point};
+use launch::launch_file::{Clock, LaunchFile};
+use launch::run::{self, Overrides};
 use local_planner::Variant;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -22,22 +24,14 @@ mod paper {
     pub const TABLE5_SMOOTHED: f64 = 31.89;
 }
 
-fn plan_metrics(args: &[&str]) -> anyhow::Result<Value> {
-    let exe = run::resolve("global-planner");
-    let out = std::process::Command::new(&exe)
-        .args([
-            "plan", "--map", "paper", "--start", "3,3", "--goal", "28,20", "--json",
-        ])
-        .args(args)
-        .output()
-        .with_context(|| format!("running {}", exe.display()))?;
-    if !out.status.success() {
-        bail!(
-            "global-planner plan {args:?} failed: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+/// Tables I and II's path on the paper map, from the global planner's library with the
+/// process's defaults and the given search options, without the path itself.
+fn plan_metrics(search: SearchOptions) -> anyhow::Result<Value> {
+    let (start, goal) = (Point::new(3.0, 3.0), Point::new(28.0, 20.0));
+    let (mut v, found) = crate::planner::plan_value("paper", start, goal, &search)?;
+    if !found {
+        bail!("the paper's problem has no path with {search:?}: {v}");
     }
-    let mut v: Value = serde_json::from_slice(&out.stdout)?;
     if let Some(o) = v.as_object_mut() {
         o.remove("path");
     }
@@ -53,12 +47,10 @@ fn drive(base: &LaunchFile, variant: Variant, name: &str, out: &Path) -> anyhow:
     if !variant.uses_path() {
         lf.local_planner.recovery.enabled = false;
     }
+    lf.origin = format!("{} ({name})", base.origin);
     let dir = out.join(name);
-    std::fs::create_dir_all(&dir)?;
-    let file = dir.join("launch.toml");
-    std::fs::write(&file, toml::to_string(&lf)?)?;
-    let result = run::run(
-        &file,
+    let result = run::run_launch_file(
+        &lf,
         &Overrides {
             quiet: true,
             ..Overrides::default()
@@ -90,9 +82,16 @@ pub fn paper(launch_dir: &Path, out: &Path) -> anyhow::Result<String> {
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
     let base = LaunchFile::load(&launch_dir.join("paper.toml"))?;
     let dynamic = LaunchFile::load(&launch_dir.join("paper-dynamic.toml"))?;
-    let traditional = plan_metrics(&["--planner", "traditional"])?;
-    let improved_raw = plan_metrics(&["--no-optimize"])?;
-    let improved = plan_metrics(&[])?;
+    let improved_search = SearchOptions::default();
+    let traditional = plan_metrics(SearchOptions {
+        planner: Algorithm::Traditional,
+        ..improved_search.clone()
+    })?;
+    let improved_raw = plan_metrics(SearchOptions {
+        no_optimize: true,
+        ..improved_search.clone()
+    })?;
+    let improved = plan_metrics(improved_search)?;
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
 
     let classic = drive(&base, Variant::Classic, "fig8-classic", out)?;

@@ -1,6 +1,8 @@
-//! The occupancy grid: cells, geometry, and the conversions between cells and metres.
+//! The occupancy grid every process uses (the `map` topic's cells with their geometry), the
+//! conversions between cells and metres, and the built-in map `paper`. Reading map files is
+//! map-server's.
 
-use shared_types::messages::{GridHeader, Pose2D};
+use crate::messages::{GridHeader, Pose2D};
 
 /// Occupancy of a free cell.
 pub const FREE: i8 = 0;
@@ -242,6 +244,81 @@ pub fn map_id(info: &GridInfo, cells: &[i8]) -> u64 {
     // SAFETY: i8 and u8 have the same size and alignment.
     feed(unsafe { core::slice::from_raw_parts(cells.as_ptr().cast::<u8>(), cells.len()) });
     h
+}
+
+/// The built-in map `paper`: the reconstruction of the paper's Fig. 1, 32 x 24 cells of 1 m,
+/// cell (i, j) centred at (i, j) m, start (3, 3), goal (28, 20). Drawn as the map image
+/// shows it (top row first): `#` occupied, `.` free.
+pub const PAPER: &str = "
+    ################################
+    #............###...............#
+    #............###...............#
+    #............###..........##...#
+    #............###..........##...#
+    #............###...............#
+    #..##........###...............#
+    #..##........###....######.....#
+    #..##........###.........#.....#
+    #............###.........#.....#
+    #.....###....###.........#.....#
+    #.....###................#.....#
+    #.....###................#.....#
+    #.....###...........######.....#
+    #.....###....###...............#
+    #.....###....###...............#
+    #.....###....###...........###.#
+    #............###...........###.#
+    #............###.##........###.#
+    #........##..###.##............#
+    #........##..###.##............#
+    #........##..###.##............#
+    #............###...............#
+    ################################
+";
+
+/// The built-in map `paper` ([`PAPER`]) as a grid: the map every crate's tests, benchmarks and
+/// the paper's scenarios use, with no map file to read.
+pub fn paper() -> OccupancyGrid {
+    OccupancyGrid::from_text(PAPER, 1.0, Pose2D::new(-0.5, -0.5, 0.0))
+        .expect("the built-in drawing is a rectangle of known symbols")
+}
+
+impl OccupancyGrid {
+    /// A grid drawn as text, top row first (as a map image shows it): `#` occupied, `.` free,
+    /// `?` unknown; blank lines around it are ignored. For built-in maps and tests.
+    pub fn from_text(text: &str, resolution: f64, origin: Pose2D) -> Result<Self, String> {
+        let rows: Vec<&str> = text.trim_matches('\n').lines().map(str::trim).collect();
+        let width = rows.first().map_or(0, |r| r.len());
+        if width == 0 {
+            return Err("an empty drawing".into());
+        }
+        let info = GridInfo {
+            width,
+            height: rows.len(),
+            resolution,
+            origin,
+        };
+        let mut cells = vec![UNKNOWN; info.len()];
+        // row 0 of the grid is the bottom line of the drawing
+        for (row, line) in rows.iter().rev().enumerate() {
+            if line.len() != width {
+                return Err(format!(
+                    "line {} has {} cells, the first {width}",
+                    rows.len() - row,
+                    line.len()
+                ));
+            }
+            for (col, symbol) in line.chars().enumerate() {
+                cells[info.index(col, row)] = match symbol {
+                    '#' => OCCUPIED,
+                    '.' => FREE,
+                    '?' => UNKNOWN,
+                    other => return Err(format!("unknown cell symbol {other:?}")),
+                };
+            }
+        }
+        Ok(OccupancyGrid { info, cells })
+    }
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
-//! The planner's offline commands: `plan` one path, run a MovingAI `scen` file against its
-//! optimal lengths, `compare` the paper's Tables I and II for one problem.
+//! The global planner's offline commands, on map files: `lab plan` one path, `lab scen` a
+//! MovingAI scenario file against its optimal lengths, `lab compare` the paper's Tables I and
+//! II for one problem. The planner library is the process's; only the map comes from a file.
 
 use anyhow::bail;
 use global_planner::{
@@ -23,6 +24,19 @@ pub struct SearchOptions {
     /// Inflation radius: cells closer than this to an obstacle are not traversable [m].
     #[arg(long, default_value_t = 0.0)]
     pub inflation: f64,
+}
+
+impl Default for SearchOptions {
+    /// The improved planner with the configuration's weights, optimised, no inflation: what
+    /// `lab plan` does without options.
+    fn default() -> Self {
+        SearchOptions {
+            planner: Algorithm::Improved,
+            safety_weight: None,
+            no_optimize: false,
+            inflation: 0.0,
+        }
+    }
 }
 
 impl SearchOptions {
@@ -74,6 +88,8 @@ fn plan_json(found: Option<(&Plan, u128)>, reason: Option<&str>) -> serde_json::
     }
 }
 
+/// `lab plan`: one path, printed as JSON (pretty unless `one_line`); exit 0 found, 2 when the
+/// goal is unreachable.
 pub fn plan(
     map: &str,
     start: &str,
@@ -82,31 +98,36 @@ pub fn plan(
     one_line: bool,
 ) -> anyhow::Result<i32> {
     let (start, goal) = (point(start, "start")?, point(goal, "goal")?);
+    let (v, found) = plan_value(map, start, goal, search)?;
+    if one_line {
+        println!("{v}");
+    } else {
+        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    }
+    Ok(if found { 0 } else { 2 })
+}
+
+/// One path on `map` as `lab plan` prints it, and whether one was found.
+pub fn plan_value(
+    map: &str,
+    start: Point,
+    goal: Point,
+    search: &SearchOptions,
+) -> anyhow::Result<(serde_json::Value, bool)> {
     let grid = map_server::load(map)?;
     let mut planner = Planner::new(&grid, search.config())?;
     let t = Instant::now();
     let result = planner.plan(start, goal);
     let time_us = t.elapsed().as_micros();
-    let print = |v: serde_json::Value| {
-        if one_line {
-            println!("{v}");
-        } else {
-            println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
-        }
-    };
     match result {
-        Ok(plan) => {
-            print(plan_json(Some((&plan, time_us)), None));
-            Ok(0)
-        }
-        Err(e) if e.is_unreachable() => {
-            print(plan_json(None, Some(&e.to_string())));
-            Ok(2)
-        }
+        Ok(plan) => Ok((plan_json(Some((&plan, time_us)), None), true)),
+        Err(e) if e.is_unreachable() => Ok((plan_json(None, Some(&e.to_string())), false)),
         Err(e) => Err(e.into()),
     }
 }
 
+/// `lab scen`: every problem of a MovingAI scenario file (a bucket range, every K-th), with
+/// the found length against the file's optimal one; exit 0.
 pub fn run_scen(
     map: &std::path::Path,
     scen: &std::path::Path,
@@ -197,6 +218,8 @@ fn decline(before: f64, after: f64) -> String {
     }
 }
 
+/// `lab compare`: the paper's Table I (traditional vs improved A*) and Table II (before vs
+/// after path optimisation) for one problem; exit 0.
 pub fn compare(map: &str, start: &str, goal: &str, inflation: f64) -> anyhow::Result<i32> {
     let (start, goal) = (point(start, "start")?, point(goal, "goal")?);
     let grid = map_server::load(map)?;

@@ -72,7 +72,7 @@ impl IpcExchange {
     /// Starts `peer_exe bench-peer` with `strategy` for up to `ticks` answers and waits until
     /// it is ready.
     pub fn start(peer_exe: &Path, strategy: WaitStrategy, ticks: u64) -> anyhow::Result<Self> {
-        let ns = crate::run::unique_namespace("bench");
+        let ns = launch::run::unique_namespace("bench");
         let node = Node::new(&ns, "bench-base")?;
         let odom = node.publisher::<OdomTopic>()?;
         let cmd = node.subscriber::<CmdVelTopic>()?;

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 fn data(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data/movingai")
+        .join("../tests/data/movingai")
         .join(rel)
 }
 

@@ -2,14 +2,14 @@
 //! boxes parked on their global paths, run in lockstep through the real processes a few at a
 //! time. What `launch experiment robustness` reports, and what the tests hold the stack to.
 
-use crate::launch_file::{Clock, LaunchFile};
-use crate::run::{self, Overrides};
 use global_planner::{Planner, Point};
+use launch::launch_file::{Clock, LaunchFile};
+use launch::run::{self, Overrides};
 use local_planner::obstacles::DistanceField;
 use map_server::OccupancyGrid;
 use serde_json::Value;
 use sim_base::ObstacleSpec;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A small deterministic generator (SplitMix64): the same seed gives the same scenarios on
 /// every machine.
@@ -304,14 +304,12 @@ fn run_one(lf: &LaunchFile, trial: &Trial, dir: &Path) -> anyhow::Result<TrialRe
     f.scenario.start = trial.start;
     f.scenario.goal = trial.goal;
     f.scenario.obstacles = trial.obstacles.clone();
-    std::fs::create_dir_all(dir)?;
-    let file: PathBuf = dir.join("launch.toml");
-    std::fs::write(&file, toml::to_string(&f)?)?;
+    f.origin = format!("{} (trial {})", lf.origin, trial.name);
     let overrides = Overrides {
         quiet: true,
         ..Overrides::default()
     };
-    let result = run::run(&file, &overrides, dir)?;
+    let result = run::run_launch_file(&f, &overrides, dir)?;
     Ok(TrialResult {
         trial: trial.clone(),
         report: result.report,

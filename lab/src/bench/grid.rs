@@ -4,9 +4,9 @@
 
 use super::exchange::{connect, reap, uds_exchange, uds_path};
 use super::peer::{spawn_peer, this_exe};
-use crate::stats::histogram;
 use anyhow::{bail, Context};
 use hdrhistogram::Histogram;
+use launch::stats::histogram;
 use serde_json::{json, Value};
 use shared_types::clock::monotonic_ns;
 use shared_types::ipc::{Domain, Node, WaitStrategy, Waiter};
@@ -53,7 +53,7 @@ fn grid_header(seq: u64, stamp_ns: u64) -> GridHeader {
 const GRID_PERIOD: Duration = Duration::from_millis(2);
 
 pub(super) fn grid_ipc(count: u64) -> anyhow::Result<Value> {
-    let ns = crate::run::unique_namespace("bench-grid");
+    let ns = launch::run::unique_namespace("bench-grid");
     let node = Node::new(&ns, "bench-grid")?;
     let map = node.slice_publisher::<BenchGridTopic>(GRID_CELLS)?;
     let ack = node.subscriber::<CmdVelTopic>()?;
@@ -153,9 +153,9 @@ const GRID_PATIENCE: Duration = Duration::from_secs(5);
 /// Zenoh over TCP on loopback, inside a network namespace of their own): the `map` topic
 /// published in one domain and received in the other, as a map crosses to a robot.
 pub(super) fn grid_tunnel(count: u64) -> anyhow::Result<Value> {
-    let ns = crate::run::unique_namespace("bench-tunnel");
+    let ns = launch::run::unique_namespace("bench-tunnel");
     let (from, to) = (Domain::named("bench-from")?, Domain::named("bench-to")?);
-    let tunnel = crate::run::resolve("zeronav-tunnel");
+    let tunnel = launch::run::resolve("zeronav-tunnel");
     let t = tunnel.display();
     // both ends in one namespace (its loopback joins them), stopped together; at the normal
     // scheduler (niceness 10), not SCHED_IDLE, which a machine busy with anything else
@@ -168,7 +168,7 @@ pub(super) fn grid_tunnel(count: u64) -> anyhow::Result<Value> {
          --connect tcp/127.0.0.1:7452 & B=$!; \
          wait"
     );
-    let mut ends = crate::netns::isolated("sh", &["-c", &script])
+    let mut ends = launch::netns::isolated("sh", &["-c", &script])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::null())
         .spawn()

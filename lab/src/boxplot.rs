@@ -2,7 +2,7 @@
 //! values within 1.5 interquartile ranges, the values beyond as dots), with a reference line,
 //! for the sweep's ratios.
 
-use crate::stats::quantile;
+use launch::stats::quantile;
 use std::fmt::Write;
 
 /// An SVG of one box per `(name, values)` group, titled `title`, with a dashed line at

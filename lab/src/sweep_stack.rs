@@ -14,10 +14,10 @@
 //! Nothing is tuned: every parameter is the launch file's (Tables III and IV).
 
 use crate::boxplot;
-use crate::launch_file::LaunchFile;
 use crate::sweep::{median_ci, verdict_at};
 use crate::trials::{self, Clearances, SplitMix64, Trial, TrialResult};
 use anyhow::Context;
+use launch::launch_file::LaunchFile;
 use local_planner::Variant;
 use map_server::grid::{FREE, OCCUPIED};
 use map_server::{GridInfo, OccupancyGrid};
@@ -56,7 +56,7 @@ fn reached(r: &TrialResult) -> bool {
 fn median_of(v: &[f64]) -> Option<f64> {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
-    (!s.is_empty()).then(|| crate::stats::quantile(&s, 0.5))
+    (!s.is_empty()).then(|| launch::stats::quantile(&s, 0.5))
 }
 
 /// The paired differences `b - a` of `key` over the pairs both reached: median, its 95 %
@@ -83,7 +83,7 @@ fn paired(
     let (lo, hi) = median_ci(&d, rng);
     let lower = d.iter().filter(|x| **x < 0.0).count() as f64 / d.len() as f64;
     (
-        json!({"n": d.len(), "median": crate::stats::quantile(&d, 0.5), "ci95": [lo, hi], "lower_share": lower}),
+        json!({"n": d.len(), "median": launch::stats::quantile(&d, 0.5), "ci95": [lo, hi], "lower_share": lower}),
         d,
     )
 }

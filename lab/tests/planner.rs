@@ -1,12 +1,13 @@
-//! The `global-planner` command line: outputs, exit codes and errors.
+//! The global planner on map files (`lab plan`, `scen`, `compare`): outputs, exit codes and
+//! errors.
 
 use std::process::Command;
 
 fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_global-planner"))
+    let out = Command::new(env!("CARGO_BIN_EXE_lab"))
         .args(args)
         .output()
-        .expect("run global-planner");
+        .expect("run lab");
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -15,7 +16,7 @@ fn run(args: &[&str]) -> (i32, String, String) {
 }
 
 fn data(rel: &str) -> String {
-    format!("{}/../../tests/data/{rel}", env!("CARGO_MANIFEST_DIR"))
+    format!("{}/../tests/data/{rel}", env!("CARGO_MANIFEST_DIR"))
 }
 
 #[test]

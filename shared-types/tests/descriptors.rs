@@ -1,0 +1,36 @@
+//! Creating and dropping nodes leaks no descriptor. Every `Node::new` sweeps the polling
+//! registries in /dev/shm (`shared-types/src/ipc/pollers.rs`), opening each file it finds; a
+//! long experiment creates a node per trial, so a descriptor kept per file and node would
+//! reach the usual soft limit of 1024 within seconds.
+//!
+//! Its own test binary: it counts this process's descriptors, which a test running beside it
+//! would change.
+
+use shared_types::ipc::Node;
+use shared_types::topics::OdomTopic;
+
+fn open_descriptors() -> usize {
+    std::fs::read_dir("/proc/self/fd")
+        .expect("/proc/self/fd lists this process's descriptors")
+        .count()
+}
+
+#[test]
+fn ten_thousand_nodes_created_and_dropped_leave_the_descriptor_count_unchanged() {
+    let ns = format!("descriptors-{}", std::process::id());
+    // a live registry for every sweep to open: one subscriber's, held throughout
+    let holder = Node::new(&ns, "holder").expect("node");
+    let _odom = holder.subscriber::<OdomTopic>().expect("odom subscriber");
+    // the first node pays for what is opened once per process (iceoryx2's own files)
+    drop(Node::new(&ns, "warm-up").expect("node"));
+    let before = open_descriptors();
+    for k in 0..10_000 {
+        let node = Node::new(&ns, &format!("n{k}")).expect("node");
+        drop(node);
+    }
+    let after = open_descriptors();
+    assert_eq!(
+        after, before,
+        "open descriptors: {before} before 10,000 nodes, {after} after"
+    );
+}
