@@ -1,7 +1,7 @@
-//! The transport cases of `launch bench latency` as criterion benchmarks, so a regression
+//! The transport cases of `lab bench latency` as criterion benchmarks, so a regression
 //! shows in `cargo bench`: an odometry-sized message answered by a command-sized one between
 //! two processes, through the IPC layer with each waiting strategy and over a blocking Unix
-//! socket with serde. The same `launch::bench` code as the latency benchmark drives them.
+//! socket with serde. The same `lab::bench` code as the latency benchmark drives them.
 //!
 //! Round trips are paced at 200 Hz, as the control loop is (back to back, every strategy would
 //! look like spinning); only the round trips are timed. `spin` keeps a core busy while it runs.
@@ -30,7 +30,7 @@ fn paced(ex: &mut impl Exchange, iters: u64) -> Duration {
 }
 
 fn transports(c: &mut Criterion) {
-    let launch = zeronav::bin("launch");
+    let lab = zeronav::bin("lab");
     let mut group = c.benchmark_group("transport_200hz");
     group
         .sample_size(20)
@@ -41,13 +41,13 @@ fn transports(c: &mut Criterion) {
         WaitStrategy::Adaptive,
         WaitStrategy::Spin,
     ] {
-        let mut ex = IpcExchange::start(&launch, strategy, PEER_TICKS).expect("ipc peer");
+        let mut ex = IpcExchange::start(&lab, strategy, PEER_TICKS).expect("ipc peer");
         group.bench_function(format!("iceoryx2_{strategy:?}").to_lowercase(), |b| {
             b.iter_custom(|iters| paced(&mut ex, iters))
         });
         ex.finish();
     }
-    let mut ex = UdsExchange::start(&launch).expect("uds peer");
+    let mut ex = UdsExchange::start(&lab).expect("uds peer");
     group.bench_function("uds_serde", |b| {
         b.iter_custom(|iters| paced(&mut ex, iters))
     });

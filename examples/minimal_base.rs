@@ -24,7 +24,19 @@ fn arg(flag: &str) -> Option<String> {
     std::env::args().skip_while(|a| a != flag).nth(1)
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() -> std::process::ExitCode {
+    // a stack of another contract version is refused here with both versions named
+    // (shared-types/CHANGELOG.md): say it as it is, not as a debug dump
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("minimal_base: {e}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let namespace = arg("--namespace").unwrap_or_else(|| "default".into());
     let start: Vec<f64> = arg("--start")
         .unwrap_or("3,3,0".into())

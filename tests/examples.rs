@@ -170,3 +170,56 @@ fn a_base_without_receipts_is_measured_by_the_launcher_observing_cmd_vel() {
     );
     assert_clean(&ns);
 }
+
+#[test]
+fn the_python_base_refuses_a_stack_of_another_contract_version_naming_both() {
+    let python = python_env(
+        "base",
+        &root().join("examples/python-base/requirements.txt"),
+    );
+    let ns = namespace("python-base-contract");
+    // a stack of contract v4 as the base finds it: `scan`'s event service, made first and
+    // marked with its version, held until the base has looked
+    let holder = format!(
+        "import iceoryx2 as iox2, sys, time\n\
+         iox2.set_log_level_from_env_or(iox2.LogLevel.Error)\n\
+         node = iox2.NodeBuilder.new().create(iox2.ServiceType.Ipc)\n\
+         v4 = iox2.AttributeSpecifier.new().define(iox2.AttributeKey.new('zeronav.contract'), \
+         iox2.AttributeValue.new('4'))\n\
+         e = node.service_builder(iox2.ServiceName.new('zeronav/{ns}/scan')).event()\
+         .max_listeners(17).max_notifiers(24).max_nodes(32).create_with_attributes(v4)\n\
+         print('held', flush=True)\n\
+         sys.stdin.read()\n"
+    );
+    let mut stack = Command::new(python.join("python"))
+        .args(["-c", &holder])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("starting the Python holder");
+    let mut line = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(stack.stdout.take().unwrap()),
+        &mut line,
+    )
+    .unwrap();
+    assert_eq!(line.trim(), "held");
+    let base = Command::new(python.join("python"))
+        .arg(root().join("examples/python-base/base.py"))
+        .args(["--namespace", &ns, "--start", "3,3,0", "--map"])
+        .arg(root().join("tests/data/paper/paper.yaml"))
+        .stdin(Stdio::null())
+        .output()
+        .expect("running base.py");
+    drop(stack.stdin.take()); // the holder ends
+    let _ = stack.wait();
+    let err = String::from_utf8_lossy(&base.stderr);
+    assert_eq!(base.status.code(), Some(1), "stderr {err}");
+    for part in [
+        &format!("zeronav/{ns}/scan speaks contract v4"),
+        "this base speaks contract v5",
+        "shared-types/CHANGELOG.md",
+    ] {
+        assert!(err.contains(part), "{err:?} does not say {part:?}");
+    }
+}

@@ -29,3 +29,5 @@ mod ros2;
 // A run split across two domains joined by iceoryx2's tunnel over Zenoh, inside a loopback-only
 // namespace.
 mod split;
+// The commands of the README and docs/ work as written.
+mod docs_commands;

@@ -1,5 +1,5 @@
 //! The adaptive waiting strategy still delivers every message when the period changes or a
-//! tick is late: the planner-like peer of `launch bench latency`, waiting adaptively, must
+//! tick is late: the planner-like peer of `lab bench latency`, waiting adaptively, must
 //! answer each odometry message of an irregular sequence.
 
 use shared_types::ipc::{Node, WaitStrategy, Waiter};
@@ -20,7 +20,7 @@ fn exchange(peer_strategy: &str, base_strategy: WaitStrategy) {
     gaps.push(80);
     gaps.extend(vec![20; 20]);
     let _peer = Proc::start(
-        "launch",
+        "lab",
         &[
             "bench-peer",
             "--namespace",

@@ -22,12 +22,18 @@ import iceoryx2 as iox2
 
 # --- the contract's layouts (shared-types/README.md, "Layouts") -------------------------
 
+# The version of the contract this base speaks (shared-types/CHANGELOG.md lists every one): it
+# is in every type name, and the stack's event services carry it as an attribute.
+CONTRACT_VERSION = 5
+VERSION_KEY = iox2.AttributeKey.new("zeronav.contract")
+CHANGELOG = "shared-types/CHANGELOG.md"
+
 
 def message(name, fields):
     """A ctypes structure with the contract's type name."""
     return type(name, (ctypes.Structure,), {
         "_fields_": fields,
-        "type_name": staticmethod(lambda: "zeronav::" + name),
+        "type_name": staticmethod(lambda: f"zeronav::v{CONTRACT_VERSION}::{name}"),
     })
 
 
@@ -160,20 +166,60 @@ class Laser:
 # --- the services (shared-types/README.md, "Services") ----------------------------------
 
 
+class ContractMismatch(Exception):
+    """The stack on this namespace speaks another version of the contract."""
+
+
+def event_service(node, service_name):
+    """A topic's event service: opened as it is, or created with the contract's version."""
+    def builder():
+        return (node.service_builder(service_name).event().max_listeners(17)
+                .max_notifiers(24).max_nodes(32))
+    version = iox2.AttributeSpecifier.new().define(
+        VERSION_KEY, iox2.AttributeValue.new(str(CONTRACT_VERSION)))
+    for _ in range(50):  # another process may be creating it at this moment
+        try:
+            return builder().open()
+        except Exception:  # noqa: BLE001 (does not exist yet, or is being created)
+            pass
+        try:
+            return builder().create_with_attributes(version)
+        except Exception:  # noqa: BLE001 (created by another process meanwhile)
+            time.sleep(0.01)
+    return builder().open()
+
+
 class Topic:
     """One topic: its publish-subscribe service and its event service, same name."""
 
     def __init__(self, node, namespace, name, payload, buffer, header=None):
-        service_name = iox2.ServiceName.new(f"zeronav/{namespace}/{name}")
+        full_name = f"zeronav/{namespace}/{name}"
+        service_name = iox2.ServiceName.new(full_name)
+        # the event service first: it has no payload type, so it opens whatever version
+        # made it, and says which
+        self.event = event_service(node, service_name)
+        theirs = [v.to_string() for v in self.event.attributes.key_values(VERSION_KEY)]
+        if theirs and theirs != [str(CONTRACT_VERSION)]:
+            raise ContractMismatch(
+                f"{full_name} speaks contract v{theirs[0]}; this base speaks contract "
+                f"v{CONTRACT_VERSION}: build both against the same contract ({CHANGELOG} "
+                f"lists what changed between versions)")
         builder = node.service_builder(service_name).publish_subscribe(payload)
         if header is not None:
             builder = builder.user_header(header)
-        self.service = (builder.history_size(0).subscriber_max_buffer_size(buffer)
-                        .subscriber_max_borrowed_samples(4).max_publishers(8)
-                        .max_subscribers(16).max_nodes(32).enable_safe_overflow(True)
-                        .open_or_create())
-        self.event = (node.service_builder(service_name).event().max_listeners(17)
-                      .max_notifiers(24).max_nodes(32).open_or_create())
+        try:
+            self.service = (builder.history_size(0).subscriber_max_buffer_size(buffer)
+                            .subscriber_max_borrowed_samples(4).max_publishers(8)
+                            .max_subscribers(16).max_nodes(32).enable_safe_overflow(True)
+                            .open_or_create())
+        except Exception as e:
+            if "IncompatibleTypes" not in str(e):
+                raise
+            raise ContractMismatch(
+                f"{full_name} speaks another contract than this base's v{CONTRACT_VERSION} "
+                f"(its type is not {(header or payload).type_name()}: a contract of v4 or "
+                f"earlier, whose event services carry no version): build both against the "
+                f"same contract ({CHANGELOG} lists what changed between versions)") from e
 
     def publisher(self, slice_len=None):
         builder = self.service.publisher_builder()
@@ -219,11 +265,15 @@ def main():
     node = iox2.NodeBuilder.new().name(iox2.NodeName.new(f"python-base@{args.namespace}")) \
         .signal_handling_mode(iox2.SignalHandlingMode.Disabled).create(iox2.ServiceType.Ipc)
     topic = lambda *a, **k: Topic(node, args.namespace, *a, **k)  # noqa: E731
-    scan_pub = topic("scan", iox2.Slice[F32], 1024, header=ScanHeader).publisher(BEAMS)
-    odom_pub = topic("odom", Odometry, 1024).publisher()
-    receipt_pub = topic("cmd_receipt", CmdReceipt, 1024).publisher()
-    status_pub = topic("status", Status, 64).publisher()
-    cmd_sub, cmd_wakeup = topic("cmd_vel", CmdVel, 1024).subscriber()
+    try:
+        scan_pub = topic("scan", iox2.Slice[F32], 1024, header=ScanHeader).publisher(BEAMS)
+        odom_pub = topic("odom", Odometry, 1024).publisher()
+        receipt_pub = topic("cmd_receipt", CmdReceipt, 1024).publisher()
+        status_pub = topic("status", Status, 64).publisher()
+        cmd_sub, cmd_wakeup = topic("cmd_vel", CmdVel, 1024).subscriber()
+    except ContractMismatch as e:
+        print(f"base.py: {e}", file=sys.stderr, flush=True)
+        return 1
     status_seq, rejected = 0, 0
 
     def status(event, value, text):

@@ -204,7 +204,7 @@ pub fn paper(launch_dir: &Path, out: &Path) -> anyhow::Result<String> {
     Ok(s)
 }
 
-/// The sets of `launch experiment robustness`: what was run, and how each run ended.
+/// The sets of `lab experiment robustness`: what was run, and how each run ended.
 pub struct RobustnessSet {
     /// What the set is ("paper path, a box every 1.5 m", "depot, random pairs", ...).
     pub name: String,
@@ -235,7 +235,7 @@ pub const BOX_SIZE: f64 = 0.6;
 /// Spacing of the boxes along the paper's path \[m\].
 pub const BOX_SPACING: f64 = 1.5;
 
-/// `launch experiment robustness`: the paper scenario with a box parked every 1.5 m along its
+/// `lab experiment robustness`: the paper scenario with a box parked every 1.5 m along its
 /// path in turn, then on each of `maps` `pairs` random start/goal pairs, with no added
 /// obstacle and with a box parked on each path. Lockstep, real processes.
 pub fn robustness(
@@ -362,7 +362,7 @@ pub fn robustness_json(sets: &[RobustnessSet]) -> Value {
     json!({ "sets": sets })
 }
 
-/// The table `launch experiment robustness` prints.
+/// The table `lab experiment robustness` prints.
 pub fn robustness_table(sets: &[RobustnessSet]) -> String {
     let mut s = String::new();
     for set in sets {

@@ -9,7 +9,7 @@
 //!   jump between two reads;
 //! - a thread that sleeps to each tick of the loop's period sees how late its timer wakes it.
 //!
-//! `launch bench latency` runs them beside the stack cases, so a missed latency goal can be
+//! `lab bench latency` runs them beside the stack cases, so a missed latency goal can be
 //! told apart from a noisy machine. The first probe spins on purpose: one thread per CPU, for
 //! a second or two, in a benchmark only.
 

@@ -1,4 +1,4 @@
-//! `launch experiment sweep`: the paper's claims on many maps instead of one problem. Table I
+//! `lab experiment sweep`: the paper's claims on many maps instead of one problem. Table I
 //! (improved vs traditional A*) and Table II (before vs after the path-point optimisation) on
 //! sampled problems of every MovingAI scenario file and on random start/goal pairs of every ROS
 //! map: per map and pooled, the distribution of improved/traditional (after/before) ratios,

@@ -1,6 +1,6 @@
 //! Many runs of one launch file on generated scenarios: random start/goal pairs on a map, and
 //! boxes parked on their global paths, run in lockstep through the real processes a few at a
-//! time. What `launch experiment robustness` reports, and what the tests hold the stack to.
+//! time. What `lab experiment robustness` reports, and what the tests hold the stack to.
 
 use global_planner::{Planner, Point};
 use launch::launch_file::{Clock, LaunchFile};

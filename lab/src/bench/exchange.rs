@@ -41,7 +41,7 @@ pub(super) fn reap(mut child: Child) {
 }
 
 /// The base-like side of one transport case, connected to its planner-like peer process.
-/// `launch bench latency` drives it at a rate; the criterion benchmark `transport` drives the
+/// `lab bench latency` drives it at a rate; the criterion benchmark `transport` drives the
 /// same code, so the two measure one thing.
 pub trait Exchange {
     /// Sends one odometry-sized message and waits for the command that answers it; returns

@@ -1,4 +1,4 @@
-//! `launch bench latency`: the control loop's round trip measured side by side in one run.
+//! `lab bench latency`: the control loop's round trip measured side by side in one run.
 //!
 //! - `transport`: a base-like process (this one) sends odometry-sized messages at the rate and
 //!   waits for a cmd_vel-sized answer from a planner-like process that computes nothing:

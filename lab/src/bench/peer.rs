@@ -1,4 +1,4 @@
-//! The planner-like side of the benchmark cases, run as `launch bench-peer`: it answers
+//! The planner-like side of the benchmark cases, run as `lab bench-peer`: it answers
 //! every odometry message (or grid) at once, computing nothing.
 
 use super::exchange::{CmdWire, OdomWire};
@@ -14,7 +14,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// Starts `exe bench-peer ARGS` (`launch` is its own bench peer).
+/// Starts `exe bench-peer ARGS` (`lab` is its own bench peer).
 pub(super) fn spawn_peer(exe: &Path, args: &[&str]) -> anyhow::Result<Child> {
     Command::new(exe)
         .arg("bench-peer")
@@ -26,9 +26,9 @@ pub(super) fn spawn_peer(exe: &Path, args: &[&str]) -> anyhow::Result<Child> {
         .with_context(|| format!("starting the bench peer {}", exe.display()))
 }
 
-/// This executable: `launch` is its own bench peer.
+/// This executable: `lab` is its own bench peer.
 pub(super) fn this_exe() -> anyhow::Result<std::path::PathBuf> {
-    std::env::current_exe().context("finding the launch executable")
+    std::env::current_exe().context("finding the lab executable")
 }
 
 /// The planner-like side over the IPC layer: answers every odometry message at once.

@@ -10,6 +10,7 @@ mod sidecar;
 mod supervise;
 mod tunnels;
 mod viewer;
+mod watch;
 
 pub use process::resolve;
 pub use report::summary;

@@ -1,0 +1,487 @@
+//! Watching a run once it is going: each look at the topics, the children and the clocks is
+//! a step of one job ([`Watch`]); [`super::supervise::supervise`] runs the steps until a
+//! verdict ends the run.
+
+use super::measure::{CommandArrival, LatencySource, LoopLatency};
+use super::process::Managed;
+use super::supervise::{Ports, Supervised};
+use super::tunnels::{Tunnels, KILL_PREFIX};
+use super::{Outcome, Overrides};
+use crate::launch_file::{Clock, LaunchFile};
+use serde_json::{json, Value};
+use shared_types::messages::*;
+use std::io::IsTerminal;
+use std::time::{Duration, Instant};
+
+/// The simulated time without 0.5 m of progress after which a run is `stuck` \[s\].
+const STUCK_AFTER_S: f64 = 60.0;
+/// A stop of the robot counts as caused by a fault only this soon after it [simulated s]
+/// (command timeout 0.5 s + a tick + emergency braking from full speed 0.5 s, with margin).
+const STOP_WINDOW_S: f64 = 3.0;
+/// After the goal is reached, how long the base may take to come to rest [simulated s].
+const REST_WAIT_S: f64 = 10.0;
+/// Progress is at least 0.5 m of driving \[m\].
+const PROGRESS_M: f64 = 0.5;
+
+/// One tick of the robot: the base's time, pose and velocity.
+#[derive(Debug, Clone, Copy)]
+struct Tick {
+    sim_s: f64,
+    pose: Pose2D,
+    twist: Twist2D,
+}
+
+/// What the processes said on `status` since the last look.
+#[derive(Debug, Default)]
+pub(super) struct Said {
+    /// The local planner reached the goal.
+    pub(super) reached: bool,
+    /// The global planner found no path, and why.
+    no_path: Option<String>,
+    /// The local planner gave up after its recoveries, and why.
+    gave_up: Option<String>,
+}
+
+/// What the launcher keeps from look to look while a run goes.
+pub(super) struct Watch<'a> {
+    lf: &'a LaunchFile,
+    ports: &'a Ports,
+    pub(super) sup: Supervised,
+    /// Whether the launcher still takes the commands' arrivals from its own observer.
+    observing: bool,
+    /// Observe `cmd_vel` even when the base reports receipts (`--observe-commands`).
+    keep_observing: bool,
+    /// The base is sim-base (its truth gives the ticks), not one measured from its odometry.
+    simulated: bool,
+    /// Ticks read since the last look, not yet followed.
+    ticks: Vec<Tick>,
+    /// The newest tick.
+    robot: Option<Tick>,
+    /// The totals of the simulated base's earlier instances (it counts from zero on restart).
+    base_offset: SimTruth,
+    /// Where and when (simulated s) the robot last made progress.
+    progress_anchor: (f64, f64, f64),
+    /// `--kill`s still to carry out.
+    pending_kills: Vec<(String, f64)>,
+    /// A process that died and was not restarted, for the reason of what follows.
+    dead: Option<String>,
+    /// When the goal was reached [simulated s].
+    pub(super) reached_at: Option<f64>,
+    wall_start: Instant,
+    wall_limit: Duration,
+}
+
+impl<'a> Watch<'a> {
+    /// Watching `lf`'s run through `ports`, carrying on `sup`.
+    pub(super) fn new(
+        lf: &'a LaunchFile,
+        ports: &'a Ports,
+        mut sup: Supervised,
+        overrides: &Overrides,
+    ) -> Self {
+        let moving = lf.scenario.obstacles.iter().filter(|o| o.moves()).count();
+        sup.obstacle_tracks = vec![Vec::new(); moving.min(TRUTH_OBSTACLES)];
+        // a run whose base stops advancing ends this long after it started, whatever its clock
+        let wall_speed = if lf.clock == Clock::Realtime {
+            lf.time_scale
+        } else {
+            50.0
+        };
+        Watch {
+            lf,
+            ports,
+            sup,
+            observing: true,
+            keep_observing: overrides.observe_commands,
+            simulated: lf.processes["base"].is_simulated(),
+            ticks: Vec::new(),
+            robot: None,
+            base_offset: SimTruth::default(),
+            progress_anchor: (lf.scenario.start[0], lf.scenario.start[1], 0.0),
+            pending_kills: overrides.kills.clone(),
+            dead: None,
+            reached_at: None,
+            wall_start: Instant::now(),
+            wall_limit: Duration::from_secs_f64(lf.time_limit_s / wall_speed * 3.0 + 60.0),
+        }
+    }
+
+    /// The base's time of the newest tick \[s\].
+    pub(super) fn sim_now(&self) -> f64 {
+        self.robot.map_or(0.0, |t| t.sim_s)
+    }
+
+    /// Reads `status`: refusals, replans and recoveries into the record, and what ends a run.
+    pub(super) fn read_status(&mut self) -> anyhow::Result<Said> {
+        let mut said = Said::default();
+        let at_s = self.sim_now();
+        while let Some(s) = self.ports.status_sub.receive()? {
+            match StatusEvent::from_wire(s.event) {
+                Some(StatusEvent::GoalReached) => said.reached = true,
+                Some(StatusEvent::NoPath) => said.no_path = Some(s.text()),
+                Some(StatusEvent::GaveUp) => said.gave_up = Some(s.text()),
+                Some(StatusEvent::Rejected) => {
+                    self.sup.rejected.insert(s.pid, s.value);
+                }
+                Some(StatusEvent::Replanning) => {
+                    self.sup
+                        .replans
+                        .push(json!({"at_s": at_s, "reason": s.text()}));
+                }
+                Some(StatusEvent::Recovery) => self.sup.recoveries.push(json!({
+                    "kind": RecoveryKind::from_wire(s.code).map_or("?", RecoveryKind::name),
+                    "at_s": at_s,
+                    "blocked_by": s.text(),
+                })),
+                _ => {}
+            }
+        }
+        Ok(said)
+    }
+
+    /// Keeps the first valid plan: the report's global path is the one from the start
+    /// (replans after a fault or a blockage start wherever the robot is).
+    pub(super) fn keep_first_plan(&mut self) -> anyhow::Result<()> {
+        if let Some(p) = self.ports.plan_sub.latest()? {
+            if p.user_header().status == PlanStatus::Valid as u32 && self.sup.plan.is_none() {
+                self.sup.plan = Some(p.payload().iter().map(|q| (q.x, q.y)).collect());
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads the base's odometry (a base that is not simulated is followed by it) and its
+    /// receipts of commands.
+    pub(super) fn read_odometry_and_receipts(&mut self) -> anyhow::Result<()> {
+        while let Some(o) = self.ports.odom_sub.receive()? {
+            self.sup.odometry.push(&o);
+            if !self.simulated {
+                self.ticks.push(Tick {
+                    sim_s: self.sup.odometry.time_s(),
+                    pose: o.pose,
+                    twist: o.twist,
+                });
+            }
+        }
+        while let Some(r) = self.ports.receipt_sub.receive()? {
+            self.sup.reported.push(CommandArrival::reported(&r));
+        }
+        Ok(())
+    }
+
+    /// Takes the commands' arrivals the launcher observed itself, until the base shows that
+    /// it reports its receipts (unless asked to keep observing).
+    pub(super) fn take_observed_commands(&mut self) {
+        if !self.observing {
+            return;
+        }
+        let Some(o) = &self.sup.observer else {
+            return;
+        };
+        let seen = self
+            .sup
+            .observed
+            .get_or_insert_with(|| LoopLatency::new(LatencySource::Launcher));
+        for c in o.arrivals() {
+            seen.push(c);
+        }
+        if self.sup.reported.count() > 0 && !self.keep_observing {
+            o.request_stop();
+            self.observing = false;
+            self.sup.observed = None;
+        }
+    }
+
+    /// Reads the simulator's ground truth: the totals carried across a restart of the base,
+    /// the moving obstacles' tracks, and the ticks.
+    pub(super) fn read_truth(&mut self) -> anyhow::Result<()> {
+        while let Some(t) = self.ports.truth_sub.receive()? {
+            let mut t = *t;
+            // a restarted base counts from zero again: carry the earlier instance's totals
+            if let Some(prev) = self.sup.truth {
+                if t.seq + self.base_offset.seq < prev.seq {
+                    self.base_offset = prev;
+                }
+            }
+            carry_totals(&mut t, &self.base_offset);
+            for (track, o) in self
+                .sup
+                .obstacle_tracks
+                .iter_mut()
+                .zip(&t.obstacles[..t.obstacle_count as usize])
+            {
+                track.push((o.x, o.y));
+            }
+            self.ticks.push(Tick {
+                sim_s: t.sim_time_ns as f64 * 1e-9,
+                pose: t.pose,
+                twist: t.twist,
+            });
+            self.sup.truth = Some(t);
+        }
+        Ok(())
+    }
+
+    /// Follows the robot through the ticks read: its trajectory, whether it stopped after a
+    /// fault, and its progress.
+    pub(super) fn follow_ticks(&mut self) {
+        for tick in std::mem::take(&mut self.ticks) {
+            let (sim_s, pose) = (tick.sim_s, tick.pose);
+            self.sup
+                .trajectory
+                .push((pose.x, pose.y, tick.twist.v_x.abs()));
+            // did the robot have to stop after a kill? (only a stop soon after it counts; the
+            // stop at the goal is not one)
+            for f in self.sup.faults.iter_mut() {
+                if f["_waiting_stop"] != true {
+                    continue;
+                }
+                let at = f["at_s"].as_f64().unwrap_or(0.0);
+                if sim_s - at > STOP_WINDOW_S {
+                    f["_waiting_stop"] = json!(false);
+                } else if tick.twist.v_x.abs() < 1e-9 {
+                    f["robot_stopped_after_s"] = json!(sim_s - at);
+                    f["_waiting_stop"] = json!(false);
+                }
+            }
+            let (ax, ay, _) = self.progress_anchor;
+            if (pose.x - ax).hypot(pose.y - ay) >= PROGRESS_M {
+                self.progress_anchor = (pose.x, pose.y, sim_s);
+            }
+            self.robot = Some(tick);
+        }
+    }
+
+    /// Carries out the `--kill`s that are due.
+    pub(super) fn inject_faults(&mut self, procs: &mut [Managed], tunnels: &mut Tunnels) {
+        let now = self.sim_now();
+        self.pending_kills.retain(|(role, at)| {
+            if now < *at {
+                return true;
+            }
+            if let Some(domain) = role.strip_prefix(KILL_PREFIX) {
+                if !tunnels.kill(domain, now) {
+                    eprintln!("launch: --kill {role}: that tunnel does not run here");
+                }
+            } else if let Some(p) = procs.iter_mut().find(|p| p.role == role) {
+                p.signal(libc::SIGKILL);
+                p.killed_at = Some((now, Instant::now()));
+            }
+            false
+        });
+    }
+
+    /// Restarts the children and tunnels that ended (a base where the robot is), recording
+    /// each as a fault; one that is not restarted is remembered for the run's reason.
+    pub(super) fn restart_exited(&mut self, procs: &mut [Managed], tunnels: &mut Tunnels) {
+        let now = self.sim_now();
+        for p in procs.iter_mut() {
+            let Some(Ok(Some(status))) = p.child.as_mut().map(std::process::Child::try_wait) else {
+                continue;
+            };
+            p.child = None;
+            p.exits += 1;
+            eprintln!("\nlaunch: {} exited with {status}", p.role);
+            let killed = p.killed_at.take().map(|(at, wall)| (at, wall.elapsed()));
+            let mut fault = fault_record(p.role, now, killed);
+            if !p.spec.respawn {
+                self.dead = Some(format!("{} exited ({status}) and is not restarted", p.role));
+                self.sup.faults.push(fault);
+                continue;
+            }
+            if p.role == "base" && (p.spec.is_simulated() || p.spec.takes_start()) {
+                // resume where the robot is, not at the scenario's start
+                if let (Some(t), Some(i)) = (self.robot, p.args.iter().position(|a| a == "--start"))
+                {
+                    p.args[i + 1] = format!("{},{},{}", t.pose.x, t.pose.y, t.pose.yaw);
+                }
+            }
+            match p.spawn() {
+                Ok(()) => {
+                    p.restarts += 1;
+                    fault["restarted"] = json!(true);
+                }
+                Err(e) => eprintln!("launch: cannot restart {}: {e:#}", p.role),
+            }
+            self.sup.faults.push(fault);
+        }
+        for exit in tunnels.restart_exited() {
+            let mut fault = fault_record(&exit.process, now, exit.killed);
+            fault["restarted"] = json!(exit.restarted);
+            if !exit.restarted {
+                self.dead = Some(format!(
+                    "{} exited ({}) and could not be restarted",
+                    exit.process, exit.status
+                ));
+            }
+            self.sup.faults.push(fault);
+        }
+    }
+
+    /// Once the goal is reached: whether the base has come to rest (or had long enough), so
+    /// the report's final state does not depend on when the launcher happened to look.
+    pub(super) fn at_rest_after_goal(&self, reached_at: f64) -> bool {
+        let resting = self
+            .robot
+            .is_none_or(|t| t.twist.v_x.abs() < 1e-9 && t.twist.w.abs() < 1e-9);
+        resting || self.sim_now() - reached_at > REST_WAIT_S
+    }
+
+    /// How the run ends now, if it does: a collision, the time limit, no progress, a robot
+    /// that gave up, no path, or a base whose time stopped advancing.
+    pub(super) fn verdict(&self, said: Said) -> Option<(Outcome, String)> {
+        let now = self.sim_now();
+        let because = |what: String| match &self.dead {
+            Some(d) => format!("{what}; {d}"),
+            None => what,
+        };
+        if let Some(t) = self.sup.truth.filter(|t| t.collisions > 0) {
+            let c = t.collision_pose;
+            let why = format!("collided at ({:.2}, {:.2}) after {now:.1} s", c.x, c.y);
+            return Some((Outcome::Collision, why));
+        }
+        if let Some(t) = self.robot {
+            if now >= self.lf.time_limit_s {
+                let why = format!("the time limit of {} s passed", self.lf.time_limit_s);
+                return Some((Outcome::Timeout, because(why)));
+            }
+            if now - self.progress_anchor.2 > STUCK_AFTER_S {
+                let why = format!(
+                    "no progress of {PROGRESS_M} m for {STUCK_AFTER_S} s (at ({:.2}, {:.2}))",
+                    t.pose.x, t.pose.y
+                );
+                return Some((Outcome::Stuck, because(why)));
+            }
+        }
+        if let Some(why) = said.gave_up {
+            return Some((Outcome::Blocked, why));
+        }
+        if let Some(why) = said.no_path {
+            return Some((Outcome::NoPath, why));
+        }
+        if self.wall_start.elapsed() > self.wall_limit {
+            let why = format!(
+                "the wall-clock limit of {:.0} s passed (the base's time did not advance)",
+                self.wall_limit.as_secs_f64()
+            );
+            return Some((Outcome::Timeout, because(why)));
+        }
+        None
+    }
+
+    /// The distance to the goal and the newest velocity, for the progress line.
+    fn progress(&self) -> Option<(f64, f64)> {
+        let [gx, gy] = self.lf.scenario.goal;
+        self.robot
+            .map(|t| ((gx - t.pose.x).hypot(gy - t.pose.y), t.twist.v_x))
+    }
+
+    /// After the last look: the arrivals and odometry still unread, and the faults' records
+    /// closed.
+    pub(super) fn finish(mut self) -> anyhow::Result<Supervised> {
+        if let Some(o) = self.sup.observer.as_ref().filter(|_| self.observing) {
+            let seen = self
+                .sup
+                .observed
+                .get_or_insert_with(|| LoopLatency::new(LatencySource::Launcher));
+            for c in o.arrivals() {
+                seen.push(c);
+            }
+            o.request_stop();
+        }
+        while let Some(r) = self.ports.receipt_sub.receive()? {
+            self.sup.reported.push(CommandArrival::reported(&r));
+        }
+        while let Some(o) = self.ports.odom_sub.receive()? {
+            self.sup.odometry.push(&o);
+        }
+        let reached = self.sup.outcome == Outcome::Reached;
+        for f in self.sup.faults.iter_mut() {
+            f["recovered"] = json!(reached);
+            if let Some(o) = f.as_object_mut() {
+                o.remove("_waiting_stop");
+            }
+        }
+        Ok(self.sup)
+    }
+}
+
+/// Adds the totals of a simulated base's earlier instances to its newest truth.
+fn carry_totals(t: &mut SimTruth, earlier: &SimTruth) {
+    if earlier.seq == 0 {
+        return;
+    }
+    t.seq += earlier.seq;
+    t.sim_time_ns += earlier.sim_time_ns;
+    t.driven_m += earlier.driven_m;
+    t.turning_rad += earlier.turning_rad;
+    t.collisions += earlier.collisions;
+    t.rejected_commands += earlier.rejected_commands;
+    t.missed_deadlines += earlier.missed_deadlines;
+    t.stale_command_ticks += earlier.stale_command_ticks;
+    t.min_clearance_m = t.min_clearance_m.min(earlier.min_clearance_m);
+    t.min_obstacle_gap_m = t.min_obstacle_gap_m.min(earlier.min_obstacle_gap_m);
+}
+
+/// A fault's record in the report: `process` ended at simulated time `now_s` (or was killed
+/// at simulated time `at`, its end seen `detected` later), not yet restarted; the robot's
+/// stop after it is filled in as it comes.
+fn fault_record(process: &str, now_s: f64, killed: Option<(f64, Duration)>) -> Value {
+    let mut fault = json!({"process": process, "at_s": now_s, "detected_after_s": Value::Null,
+        "robot_stopped_after_s": Value::Null, "restarted": false, "recovered": false,
+        "_waiting_stop": true});
+    if let Some((at, detected)) = killed {
+        fault["at_s"] = json!(at);
+        fault["detected_after_s"] = json!(detected.as_secs_f64());
+    }
+    fault
+}
+
+/// The live progress line: redrawn four times a second on a terminal, every 5 s in a log,
+/// never with `--quiet`.
+pub(super) struct ProgressLine {
+    tty: bool,
+    quiet: bool,
+    last: Instant,
+}
+
+impl ProgressLine {
+    pub(super) fn new(quiet: bool) -> Self {
+        ProgressLine {
+            tty: std::io::stderr().is_terminal() && !quiet,
+            quiet,
+            last: Instant::now(),
+        }
+    }
+
+    /// Shows where the run is, when it is time to.
+    pub(super) fn show(&mut self, namespace: &str, watch: &Watch) {
+        let every = Duration::from_millis(if self.tty { 250 } else { 5000 });
+        if self.quiet || self.last.elapsed() < every {
+            return;
+        }
+        self.last = Instant::now();
+        let Some((to_goal, v)) = watch.progress() else {
+            return;
+        };
+        let latency = watch.sup.latency().summary_us();
+        let line = format!(
+            "[{namespace}] t {:6.1} s  to goal {to_goal:5.2} m  v {v:4.2} m/s  loop p50 {:.0} us  p99 {:.0} us",
+            watch.sim_now(),
+            latency["p50"].as_f64().unwrap_or(0.0),
+            latency["p99"].as_f64().unwrap_or(0.0)
+        );
+        if self.tty {
+            eprint!("\r{line}   ");
+        } else {
+            eprintln!("{line}");
+        }
+    }
+
+    /// Ends the redrawn line.
+    pub(super) fn close(self) {
+        if self.tty {
+            eprintln!();
+        }
+    }
+}
