@@ -101,15 +101,8 @@ enum Cmd {
     // the global planner's offline commands
     /// Plan one path; prints one JSON line (exit 0 found, 2 unreachable, 1 bad input).
     Plan {
-        /// Map: ROS YAML, MovingAI .map, or `paper`.
-        #[arg(long)]
-        map: String,
-        /// Start X,Y in the map frame [m].
-        #[arg(long, allow_hyphen_values = true)]
-        start: String,
-        /// Goal X,Y in the map frame [m].
-        #[arg(long, allow_hyphen_values = true)]
-        goal: String,
+        #[command(flatten)]
+        problem: Problem,
         #[command(flatten)]
         search: SearchOptions,
         /// One JSON line (the default output is the same JSON, pretty-printed).
@@ -142,19 +135,26 @@ enum Cmd {
     /// Print the paper's Table I (traditional vs improved A*) and Table II (before vs after
     /// path optimisation) for one problem.
     Compare {
-        /// Map: ROS YAML, MovingAI .map, or `paper`.
-        #[arg(long)]
-        map: String,
-        /// Start X,Y [m].
-        #[arg(long, allow_hyphen_values = true)]
-        start: String,
-        /// Goal X,Y [m].
-        #[arg(long, allow_hyphen_values = true)]
-        goal: String,
+        #[command(flatten)]
+        problem: Problem,
         /// Inflation radius [m].
         #[arg(long, default_value_t = 0.0)]
         inflation: f64,
     },
+}
+
+/// One planning problem on a map file.
+#[derive(clap::Args, Debug)]
+struct Problem {
+    /// Map: ROS YAML, MovingAI .map, or `paper`.
+    #[arg(long)]
+    map: String,
+    /// Start X,Y in the map frame [m].
+    #[arg(long, allow_hyphen_values = true)]
+    start: String,
+    /// Goal X,Y in the map frame [m].
+    #[arg(long, allow_hyphen_values = true)]
+    goal: String,
 }
 
 fn main() {
@@ -252,12 +252,10 @@ fn run(args: Args) -> anyhow::Result<i32> {
             Ok(0)
         }
         Cmd::Plan {
-            map,
-            start,
-            goal,
+            problem: p,
             search,
             json,
-        } => planner::plan(&map, &start, &goal, &search, json),
+        } => planner::plan(&p.map, &p.start, &p.goal, &search, json),
         Cmd::Scen {
             map,
             scen,
@@ -268,10 +266,8 @@ fn run(args: Args) -> anyhow::Result<i32> {
             json,
         } => planner::run_scen(&map, &scen, &search, min_bucket, max_bucket, every, json),
         Cmd::Compare {
-            map,
-            start,
-            goal,
+            problem: p,
             inflation,
-        } => planner::compare(&map, &start, &goal, inflation),
+        } => planner::compare(&p.map, &p.start, &p.goal, inflation),
     }
 }

@@ -19,9 +19,9 @@ use crate::trials::{self, Clearances, SplitMix64, Trial, TrialResult};
 use anyhow::Context;
 use launch::launch_file::LaunchFile;
 use local_planner::Variant;
-use map_server::grid::{FREE, OCCUPIED};
-use map_server::{GridInfo, OccupancyGrid};
 use serde_json::{json, Value};
+use shared_types::grid::{GridInfo, OccupancyGrid};
+use shared_types::grid::{FREE, OCCUPIED};
 use shared_types::messages::Pose2D;
 use std::path::{Path, PathBuf};
 

@@ -6,8 +6,8 @@ use global_planner::{Planner, Point};
 use launch::launch_file::{Clock, LaunchFile};
 use launch::run::{self, Overrides};
 use local_planner::obstacles::DistanceField;
-use map_server::OccupancyGrid;
 use serde_json::Value;
+use shared_types::grid::OccupancyGrid;
 use sim_base::ObstacleSpec;
 use std::path::Path;
 
@@ -80,7 +80,7 @@ pub fn grid_with_box(grid: &OccupancyGrid, centre: (f64, f64), size: f64) -> Occ
         for c in 0..info.width {
             let (x, y) = info.cell_center(c, r);
             if (x - centre.0).abs() < half && (y - centre.1).abs() < half {
-                out.cells[info.index(c, r)] = map_server::grid::OCCUPIED;
+                out.cells[info.index(c, r)] = shared_types::grid::OCCUPIED;
             }
         }
     }

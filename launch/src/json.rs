@@ -7,7 +7,7 @@ use shared_types::messages::*;
 /// A map as the summary `map-server --check --json` prints, plus `seq`, `stamp_ns` and
 /// `map_id` (hex); the cells themselves are left out.
 pub fn grid(header: &GridHeader, cells: &[i8]) -> Value {
-    let counts = map_server::grid::count_cells(cells);
+    let counts = shared_types::grid::count_cells(cells);
     json!({
         "width": header.width,
         "height": header.height,

@@ -727,14 +727,12 @@ mod tests {
     }
 
     #[test]
-    fn the_readme_parameter_block_copies_the_defaults() {
-        let readme =
-            std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md"))
-                .unwrap();
-        let section = &readme[readme.find("## Parameters").expect("a Parameters section")..];
+    fn the_documented_parameter_block_copies_the_defaults() {
+        let doc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/parameters.md");
+        let section = std::fs::read_to_string(doc).unwrap();
         let start = section.find("```toml\n").expect("a TOML block") + "```toml\n".len();
         let block = &section[start..start + section[start..].find("```").unwrap()];
-        let f = LaunchFile::parse(&format!("{MINIMAL}{block}"), Path::new("README.md"))
+        let f = LaunchFile::parse(&format!("{MINIMAL}{block}"), Path::new("parameters.md"))
             .unwrap_or_else(|e| panic!("{e}"));
         let defaults = LaunchFile::parse(MINIMAL, Path::new("m.toml")).unwrap();
         assert_eq!(f.local_planner, defaults.local_planner);

@@ -207,14 +207,14 @@ mod tests {
     fn a_free_goal_in_an_enclosed_room_is_refused_as_unreachable() {
         // 6 m x 6 m of 0.1 m cells, a room walled all round in the middle
         let (w, h) = (60, 60);
-        let mut cells = vec![map_server::grid::FREE; w * h];
+        let mut cells = vec![shared_types::grid::FREE; w * h];
         for i in 20..=40 {
             for (c, r) in [(i, 20), (i, 40), (20, i), (40, i)] {
-                cells[r * w + c] = map_server::grid::OCCUPIED;
+                cells[r * w + c] = shared_types::grid::OCCUPIED;
             }
         }
-        let grid = map_server::OccupancyGrid {
-            info: map_server::grid::GridInfo {
+        let grid = shared_types::grid::OccupancyGrid {
+            info: shared_types::grid::GridInfo {
                 width: w,
                 height: h,
                 resolution: 0.1,

@@ -2,7 +2,7 @@
 //! optimisation, the driven trajectory coloured by speed, moving obstacles' tracks, start,
 //! goal, a scale bar and a legend. Plain SVG text, no dependency.
 
-use map_server::OccupancyGrid;
+use shared_types::grid::OccupancyGrid;
 use std::fmt::Write;
 
 /// What to draw.

@@ -7,8 +7,8 @@ use crate::launch_file::LaunchFile;
 use crate::stats::latency_summary_us;
 use crate::svg;
 use global_planner::Plan;
-use map_server::OccupancyGrid;
 use serde_json::{json, Value};
+use shared_types::grid::OccupancyGrid;
 use std::collections::BTreeMap;
 use std::path::Path;
 

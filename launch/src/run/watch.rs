@@ -175,20 +175,26 @@ impl<'a> Watch<'a> {
         if !self.observing {
             return;
         }
-        let Some(o) = &self.sup.observer else {
-            return;
-        };
-        let seen = self
-            .sup
-            .observed
-            .get_or_insert_with(|| LoopLatency::new(LatencySource::Launcher));
-        for c in o.arrivals() {
-            seen.push(c);
-        }
+        self.take_arrivals();
         if self.sup.reported.count() > 0 && !self.keep_observing {
-            o.request_stop();
+            if let Some(o) = &self.sup.observer {
+                o.request_stop();
+            }
             self.observing = false;
             self.sup.observed = None;
+        }
+    }
+
+    /// The commands' arrivals the observer saw since the last look.
+    fn take_arrivals(&mut self) {
+        if let Some(o) = &self.sup.observer {
+            let seen = self
+                .sup
+                .observed
+                .get_or_insert_with(|| LoopLatency::new(LatencySource::Launcher));
+            for c in o.arrivals() {
+                seen.push(c);
+            }
         }
     }
 
@@ -379,15 +385,11 @@ impl<'a> Watch<'a> {
     /// After the last look: the arrivals and odometry still unread, and the faults' records
     /// closed.
     pub(super) fn finish(mut self) -> anyhow::Result<Supervised> {
-        if let Some(o) = self.sup.observer.as_ref().filter(|_| self.observing) {
-            let seen = self
-                .sup
-                .observed
-                .get_or_insert_with(|| LoopLatency::new(LatencySource::Launcher));
-            for c in o.arrivals() {
-                seen.push(c);
+        if self.observing {
+            self.take_arrivals();
+            if let Some(o) = &self.sup.observer {
+                o.request_stop();
             }
-            o.request_stop();
         }
         while let Some(r) = self.ports.receipt_sub.receive()? {
             self.sup.reported.push(CommandArrival::reported(&r));
