@@ -235,3 +235,56 @@ fn lockstep_runs_are_deterministic() {
         "two lockstep runs drove differently"
     );
 }
+
+#[test]
+fn the_world_is_the_served_map_or_the_built_in_one_and_a_map_file_is_refused_naming_map_server() {
+    let ns = namespace("sim-world");
+    let file = "tests/data/ros-maps/depot/depot.yaml";
+    let (code, _, err) = run(
+        "sim-base",
+        &["--namespace", &ns, "--world", file],
+        Duration::from_secs(30),
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains(&format!("map-server --map {file}")), "{err}");
+    // no map-server on the namespace: said, not waited for forever
+    let (code, _, err) = run(
+        "sim-base",
+        &[
+            "--namespace",
+            &ns,
+            "--world",
+            "map",
+            "--world-timeout",
+            "0.5",
+        ],
+        Duration::from_secs(30),
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains(&format!("no map on zeronav/{ns}/map within 0.5 s")),
+        "{err}"
+    );
+    // with map-server serving a ROS map, sim-base takes it as its world and runs
+    let _server = Proc::start("map-server", &["--namespace", &ns, "--map", file]);
+    let node = Node::new(&ns, "test-sim-world").unwrap();
+    let odom = node.subscriber::<OdomTopic>().unwrap();
+    let _sim = Proc::start(
+        "sim-base",
+        &[
+            "--namespace",
+            &ns,
+            "--world",
+            "map",
+            "--start",
+            "3.8,3.0,0",
+            "--max-ticks",
+            "50",
+        ],
+    );
+    let first = odom
+        .wait(Duration::from_secs(30))
+        .unwrap()
+        .expect("odometry once the served map is the world");
+    assert_eq!((first.pose.x, first.pose.y), (3.8, 3.0));
+}

@@ -168,8 +168,9 @@ pub(super) fn processes(
                     wait.clone(),
                 ]),
                 _ if spec.is_simulated() => args.extend([
+                    // the world is the map map-server serves, read from its topic
                     "--world".into(),
-                    lf.map.clone(),
+                    "map".into(),
                     "--start".into(),
                     format!("{},{},{}", start[0], start[1], start[2]),
                     "--scenario".into(),

@@ -23,9 +23,14 @@ struct Args {
     /// Namespace of the topics.
     #[arg(long, default_value = "default")]
     namespace: String,
-    /// The world's static map: ROS YAML, MovingAI .map, or `paper`.
+    /// The world's static map: `map`, the one map-server serves on the namespace's `map`
+    /// topic (awaited up to --world-timeout), or the built-in `paper`. Map files are
+    /// map-server's to read (`map-server --map FILE`); the launcher passes `map`.
     #[arg(long, default_value = "paper")]
     world: String,
+    /// How long to wait for the served map with `--world map` [s].
+    #[arg(long, default_value_t = 30.0)]
+    world_timeout: f64,
     /// Start pose X,Y,YAW [m, m, rad].
     #[arg(long, default_value = "3,3,0", allow_hyphen_values = true)]
     start: String,
@@ -90,7 +95,15 @@ fn run(args: Args) -> anyhow::Result<i32> {
         bail!("--time-scale must be > 0, got {}", args.time_scale);
     }
     let start = parse_pose(&args.start)?;
-    let grid = map_server::load(&args.world)?;
+    let grid = match args.world.as_str() {
+        "paper" => shared_types::grid::paper(),
+        "map" => node::served_map(&args.namespace, args.world_timeout)?,
+        other => bail!(
+            "--world {other}: sim-base's world is the served map (`--world map`, what map-server \
+             serves on the namespace) or the built-in `paper`; map files are map-server's to \
+             read (`map-server --map {other}`)"
+        ),
+    };
     let file: SimConfig = match &args.config {
         Some(p) => shared_types::config::load(p)?,
         None => SimConfig::default(),

@@ -7,6 +7,7 @@ use clap::ValueEnum;
 use hdrhistogram::Histogram;
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
+use shared_types::grid::OccupancyGrid;
 use shared_types::ipc::{Node, WaitStrategy, Waiter};
 use shared_types::messages::*;
 use shared_types::topics::*;
@@ -49,6 +50,23 @@ pub struct Options {
 }
 
 /// Runs `sim` until SIGINT/SIGTERM (or `max_ticks`), with `limits` on the commands it takes.
+/// The map the namespace's map-server serves (the `map` topic keeps it for late joiners),
+/// awaited up to `timeout_s`: the simulated world's static part.
+pub fn served_map(namespace: &str, timeout_s: f64) -> anyhow::Result<OccupancyGrid> {
+    if !(timeout_s.is_finite() && timeout_s > 0.0) {
+        anyhow::bail!("--world-timeout must be > 0, got {timeout_s}");
+    }
+    let node = Node::new(namespace, "sim-base-world").context("starting sim-base")?;
+    let maps = node.slice_subscriber::<MapTopic>()?;
+    match maps.wait(Duration::from_secs_f64(timeout_s))? {
+        Some(m) => Ok(OccupancyGrid::from_wire(m.user_header(), m.payload())),
+        None => anyhow::bail!(
+            "--world map: no map on zeronav/{namespace}/map within {timeout_s} s (is map-server \
+             running on that namespace?)"
+        ),
+    }
+}
+
 pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<()> {
     let start = sim.base.pose;
     let node = Node::new(&opts.namespace, "sim-base").context("starting sim-base")?;
