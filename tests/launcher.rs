@@ -38,6 +38,9 @@ fn paper_scenario_reaches_the_goal_in_lockstep() {
     assert_eq!(r["reached_goal"], true);
     assert_eq!(r["collisions"], 0);
     assert!(r["min_clearance_m"].as_f64().unwrap() > 0.0);
+    // sim-base's odometry is perfect unless told otherwise: it ends where the robot is
+    let odometry_error = r["odometry_error_m"].as_f64().expect("odometry_error_m");
+    assert!(odometry_error < 1e-9, "{odometry_error}");
     let driven = r["driven_length_m"].as_f64().unwrap();
     let global = r["global_path_length_m"].as_f64().unwrap();
     assert!(

@@ -31,3 +31,5 @@ mod ros2;
 mod split;
 // The commands of the README and docs/ work as written.
 mod docs_commands;
+// Odometry that drifts as a real base's does, and the robot on the map.
+mod localization;

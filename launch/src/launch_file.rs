@@ -743,6 +743,26 @@ mod tests {
     }
 
     #[test]
+    fn the_documented_imperfect_base_block_parses_and_is_checked() {
+        let doc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/parameters.md");
+        let text = std::fs::read_to_string(doc).unwrap();
+        let opening = "```toml\n[base.odometry_error]";
+        let section = &text[text.find(opening).expect("the block") + "```toml\n".len()..];
+        let block = &section[..section.find("```").unwrap()];
+        let f = LaunchFile::parse(&format!("{MINIMAL}{block}"), Path::new("parameters.md"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        f.validate().unwrap();
+        let e = f.base.odometry_error.expect("the odometry error");
+        assert_eq!((e.v_scale, e.w_scale, e.yaw_rate_bias), (0.02, 0.05, 0.005));
+        assert_eq!(f.laser.dropout_rate, 0.01);
+        let bad = block.replace("w_scale = 0.05", "w_scale = 0.9");
+        let err = LaunchFile::parse(&format!("{MINIMAL}{bad}"), Path::new("parameters.md"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("base.odometry_error.w_scale"), "{err}");
+    }
+
+    #[test]
     fn shipped_launch_files_parse() {
         for name in [
             "paper.toml",

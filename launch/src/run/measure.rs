@@ -9,7 +9,7 @@
 use crate::stats::{histogram, quantile, summary_us};
 use hdrhistogram::Histogram;
 use serde_json::{json, Value};
-use shared_types::messages::{CmdReceipt, CmdVel, Odometry};
+use shared_types::messages::{CmdReceipt, CmdVel, Odometry, Pose2D};
 
 /// Who said when a command reached the base.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -112,6 +112,11 @@ impl OdometryTrack {
     /// Ticks the base made, lost ones included.
     pub fn ticks(&self) -> u64 {
         self.earlier_ticks + self.last.map_or(0, |o| o.seq - self.first_seq + 1)
+    }
+
+    /// The pose of the newest odometry message.
+    pub fn last_pose(&self) -> Option<Pose2D> {
+        self.last.map(|o| o.pose)
     }
 
     /// The base's time \[s\], over all its instances.

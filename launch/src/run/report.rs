@@ -97,7 +97,7 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         ),
         None => (latency.summary_us(), latency.breakdown_us()),
     };
-    let report = json!({
+    let mut report = json!({
         "name": lf.name,
         "namespace": namespace,
         "outcome": sup.outcome.name(),
@@ -144,6 +144,13 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
             _ => Value::Null,
         },
     });
+    // where the base's odometry ends, and how far that is from where the robot truly is
+    let odometry_end = odometry.last_pose();
+    report["final_odometry_pose"] = odometry_end.map_or(Value::Null, |p| json!([p.x, p.y, p.yaw]));
+    report["odometry_error_m"] = match (truth, odometry_end) {
+        (Some(t), Some(p)) => json!((t.pose.x - p.x).hypot(t.pose.y - p.y)),
+        _ => Value::Null,
+    };
     std::fs::write(
         out.join("report.json"),
         serde_json::to_string_pretty(&report)? + "\n",

@@ -3,6 +3,7 @@
 //! base's controller enforces them, an emergency deceleration for stale commands, and
 //! collision detection of its circular footprint.
 
+use crate::odometry::OdometryError;
 use serde::{Deserialize, Serialize};
 use shared_types::config::{self, ConfigError};
 use shared_types::messages::{Pose2D, Twist2D};
@@ -27,6 +28,10 @@ pub struct BaseConfig {
     pub cmd_timeout: f64,
     /// Footprint radius \[m\]. Default 0.2.
     pub robot_radius: f64,
+    /// How the published odometry errs, as a real wheel base's does; none (the default):
+    /// the odometry is the true pose.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub odometry_error: Option<OdometryError>,
 }
 
 impl Default for BaseConfig {
@@ -39,6 +44,7 @@ impl Default for BaseConfig {
             emergency_decel: 2.0,
             cmd_timeout: 0.5,
             robot_radius: 0.2,
+            odometry_error: None,
         }
     }
 }
@@ -54,7 +60,11 @@ impl BaseConfig {
             ("emergency_decel", self.emergency_decel),
             ("cmd_timeout", self.cmd_timeout),
         ])?;
-        config::non_negative(&[("robot_radius", self.robot_radius)])
+        config::non_negative(&[("robot_radius", self.robot_radius)])?;
+        match &self.odometry_error {
+            Some(e) => e.validate().map_err(|e| e.within("odometry_error")),
+            None => Ok(()),
+        }
     }
 }
 

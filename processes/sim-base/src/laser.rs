@@ -2,6 +2,7 @@
 //! stops at the first solid cell's boundary) and the scenario's shapes (analytic ray-circle
 //! and ray-box intersection). Beams that hit nothing within range_max read +inf.
 
+use crate::noise::Noise;
 use crate::world::{Shape, World};
 use serde::{Deserialize, Serialize};
 use shared_types::config::{self, ConfigError};
@@ -20,6 +21,12 @@ pub struct LaserConfig {
     pub range_max: f64,
     /// Standard deviation of Gaussian range noise \[m\]; 0 turns it off. Default 0.
     pub noise_std: f64,
+    /// Share of beams that read no return (+inf) although something is in range, as a
+    /// dark or specular surface gives. Default 0.
+    pub dropout_rate: f64,
+    /// Share of beams that read a spurious short return (dust, rain, the robot's own
+    /// cables), uniform between range_min and what the beam would have read. Default 0.
+    pub spurious_rate: f64,
     /// Seed of the noise. Default 1.
     pub seed: u64,
 }
@@ -32,6 +39,8 @@ impl Default for LaserConfig {
             range_min: 0.05,
             range_max: 30.0,
             noise_std: 0.0,
+            dropout_rate: 0.0,
+            spurious_rate: 0.0,
             seed: 1,
         }
     }
@@ -58,6 +67,14 @@ impl LaserConfig {
             ));
         }
         config::non_negative(&[("range_min", self.range_min), ("noise_std", self.noise_std)])?;
+        for (field, rate) in [
+            ("dropout_rate", self.dropout_rate),
+            ("spurious_rate", self.spurious_rate),
+        ] {
+            if !(0.0..=1.0).contains(&rate) {
+                return Err(ConfigError::out_of_range(field, "within [0, 1]", rate));
+            }
+        }
         config::positive(&[("range_max", self.range_max)])?;
         if self.range_min >= self.range_max {
             return Err(ConfigError::invalid(
@@ -176,32 +193,18 @@ pub fn cast_shape(shape: &Shape, cx: f64, cy: f64, x: f64, y: f64, angle: f64) -
     }
 }
 
-/// A small deterministic Gaussian source (xorshift64* and Box-Muller), so a seeded run is
-/// reproducible without a dependency.
-#[derive(Debug, Clone)]
-pub struct Noise {
-    state: u64,
-}
-
-impl Noise {
-    /// A source with `seed` (0 is replaced by 1).
-    pub fn new(seed: u64) -> Self {
-        Noise { state: seed.max(1) }
+/// A beam's reading as an imperfect laser gives it: now and then no return, now and then a
+/// spurious short one (each drawn only when its rate is set, so a perfect laser's noise
+/// sequence is unchanged).
+fn imperfect(laser: &LaserConfig, noise: &mut Noise, range: f64) -> f64 {
+    if laser.dropout_rate > 0.0 && noise.uniform() < laser.dropout_rate {
+        return f64::INFINITY;
     }
-
-    fn uniform(&mut self) -> f64 {
-        self.state ^= self.state >> 12;
-        self.state ^= self.state << 25;
-        self.state ^= self.state >> 27;
-        let v = self.state.wrapping_mul(0x2545_F491_4F6C_DD1D);
-        ((v >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    if laser.spurious_rate > 0.0 && noise.uniform() < laser.spurious_rate {
+        let far = range.min(laser.range_max);
+        return laser.range_min + noise.uniform() * (far - laser.range_min).max(0.0);
     }
-
-    /// A standard normal sample.
-    pub fn gaussian(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
+    range
 }
 
 /// One full scan from pose (x, y, yaw) at simulated time `t`, into `out` (resized).
@@ -231,6 +234,7 @@ pub fn scan(
         if best.is_finite() && laser.noise_std > 0.0 {
             best = (best + laser.noise_std * noise.gaussian()).max(0.0);
         }
+        best = imperfect(laser, noise, best);
         out.push(if best <= laser.range_max {
             best as f32
         } else {
@@ -324,6 +328,62 @@ mod tests {
         assert!((d - 2f64.sqrt() * 2.0).abs() < 1e-12);
         let o = ObstacleSpec::circle(1.0, [0.0, 0.0], Some([1.0, 0.0]));
         assert_eq!(o.position(2.0), (2.0, 0.0));
+    }
+
+    #[test]
+    fn an_imperfect_laser_drops_and_invents_returns_at_its_rates() {
+        let w = paper();
+        let laser = LaserConfig {
+            dropout_rate: 0.1,
+            spurious_rate: 0.05,
+            ..LaserConfig::default()
+        };
+        let mut perfect = Vec::new();
+        scan(
+            &w,
+            &LaserConfig::default(),
+            &mut Noise::new(1),
+            0.0,
+            (3.0, 3.0, 0.0),
+            &mut perfect,
+        );
+        let (mut dropped, mut spurious, mut total) = (0, 0, 0);
+        let mut noise = Noise::new(3);
+        let mut out = Vec::new();
+        for _ in 0..100 {
+            scan(&w, &laser, &mut noise, 0.0, (3.0, 3.0, 0.0), &mut out);
+            for (&r, &truth) in out.iter().zip(&perfect) {
+                total += 1;
+                if r.is_infinite() {
+                    dropped += 1;
+                } else if r < truth - 1e-4 {
+                    spurious += 1;
+                    assert!(r as f64 >= laser.range_min, "{r} below range_min");
+                }
+            }
+        }
+        // every beam of the paper map from (3, 3) hits a wall
+        assert!(perfect.iter().all(|r| r.is_finite()));
+        let (dropped, spurious) = (
+            dropped as f64 / total as f64,
+            spurious as f64 / total as f64,
+        );
+        assert!((dropped - 0.1).abs() < 0.01, "dropped {dropped}");
+        // a spurious return is drawn only for beams that were not dropped
+        assert!((spurious - 0.9 * 0.05).abs() < 0.01, "spurious {spurious}");
+    }
+
+    #[test]
+    fn rates_outside_zero_to_one_are_refused_naming_the_field() {
+        let bad = LaserConfig {
+            dropout_rate: 1.5,
+            ..LaserConfig::default()
+        };
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("dropout_rate"));
     }
 
     #[test]

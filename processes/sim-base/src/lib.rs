@@ -3,6 +3,8 @@
 //! - [`world`]: the static map plus a scenario's static and moving obstacles.
 //! - [`laser`]: exact ray casting against cells and shapes.
 //! - [`base`]: unicycle kinematics with acceleration limits and emergency braking.
+//! - [`odometry`]: what the base reports of its motion, with a real wheel base's errors.
+//! - [`noise`]: the seeded noise source of the laser and the odometry.
 //! - [`Sim`]: one tick at a time: apply the command, move the obstacles, detect collisions,
 //!   keep the ground truth (trajectory, clearance, closest approach to moving obstacles).
 //!
@@ -13,10 +15,13 @@
 
 pub mod base;
 pub mod laser;
+pub mod noise;
+pub mod odometry;
 pub mod world;
 
 pub use base::{Base, BaseConfig};
 pub use laser::LaserConfig;
+pub use odometry::{OdometryError, WheelOdometry};
 pub use world::{ObstacleSpec, Shape, ShapeKind, World};
 
 use serde::{Deserialize, Serialize};
@@ -88,7 +93,9 @@ pub struct Sim {
     pub config: BaseConfig,
     /// Laser parameters.
     pub laser: LaserConfig,
-    noise: laser::Noise,
+    noise: noise::Noise,
+    /// The odometry the base reports (the true pose unless `config.odometry_error`).
+    pub odometry: WheelOdometry,
     /// Simulated time \[s\].
     pub t: f64,
     /// The driven trajectory, one pose per tick (the start included).
@@ -109,7 +116,8 @@ impl Sim {
     /// A simulation starting at `start`.
     pub fn new(world: World, start: Pose2D, config: BaseConfig, laser: LaserConfig) -> Self {
         let n = world.obstacles.len();
-        let noise = laser::Noise::new(laser.seed);
+        let noise = noise::Noise::new(laser.seed);
+        let odometry = WheelOdometry::new(config.odometry_error.clone(), start);
         let mut sim = Sim {
             world,
             base: Base {
@@ -119,6 +127,7 @@ impl Sim {
             config,
             laser,
             noise,
+            odometry,
             t: 0.0,
             trajectory: vec![(0.0, start, 0.0)],
             collisions: Vec::new(),
@@ -170,6 +179,7 @@ impl Sim {
         }
         self.t += dt;
         let after = self.base.pose;
+        self.odometry.follow(before, after, self.base.twist, dt);
         self.driven_m += (after.x - before.x).hypot(after.y - before.y);
         self.turning_rad += (self.base.twist.w * dt).abs();
         self.trajectory.push((self.t, after, self.base.twist.v_x));

@@ -119,8 +119,10 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
     // tick and the odometry, for a varying time).
     sim.scan(&mut ranges);
     while !Node::termination_requested() && (opts.max_ticks == 0 || tick < opts.max_ticks) {
-        // scan first: the planner wakes on odometry and then uses the newest scan
-        let pose = sim.base.pose;
+        // scan first: the planner wakes on odometry and then uses the newest scan. Both carry
+        // the odometry's pose (a real driver stamps its scan in the odometry frame); the
+        // laser sees the world from the true pose.
+        let pose = sim.odometry.pose();
         let laser = &sim.laser;
         scan_pub.send_with(ranges.len(), |h, out| {
             *h = ScanHeader {
@@ -146,7 +148,7 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
             stamp_ns: odom_stamp,
             sim_time_ns: (tick as f64 * dt * 1e9).round() as u64,
             pose,
-            twist: sim.base.twist,
+            twist: sim.odometry.twist(),
         })?;
 
         let odom_sent = Instant::now();
@@ -221,8 +223,8 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
                             seq: tick,
                             stamp_ns: monotonic_ns(),
                             sim_time_ns: 0,
-                            pose: sim.base.pose,
-                            twist: sim.base.twist,
+                            pose: sim.odometry.pose(),
+                            twist: sim.odometry.twist(),
                         })?;
                     }
                 }
