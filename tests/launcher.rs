@@ -566,3 +566,83 @@ fn a_base_that_dies_before_it_is_ready_has_its_last_error_line_shown() {
     );
     assert_clean(&ns);
 }
+
+#[test]
+fn a_lockstep_base_that_refuses_the_commands_ends_the_run_saying_why() {
+    // a base of its own, slower than the robot the launch file describes (sim-base with a
+    // configuration of its own, not the launcher's): it refuses nearly every command
+    let out = out_dir("refusing-base");
+    std::fs::create_dir_all(&out).unwrap();
+    let slow = out.join("slow-base.toml");
+    std::fs::write(&slow, "[base]\nmax_v = 0.01\n").unwrap();
+    let file = out.join("refusing-base.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "name = \"refusing-base\"\nmap = \"paper\"\nclock = \"lockstep\"\n\n[scenario]\n\
+             start = [3.0, 3.0, 0.0]\ngoal = [28.0, 20.0]\n\n[processes.base]\n\
+             command = \"sim-base\"\nsimulated = false\nargs = [\"--world\", \"map\", \
+             \"--start\", \"{{start}}\", \"--clock\", \"lockstep\", \"--hold-until-plan\", \
+             \"--config\", \"{}\"]\n",
+            slow.display()
+        ),
+    )
+    .unwrap();
+    let ns = namespace("refusing-base");
+    let run_out = out.join("run");
+    let (code, stdout, stderr) = launch_run(file.to_str().unwrap(), &ns, &run_out, &[]);
+    assert_eq!(code, 3, "{stdout} {stderr}");
+    let r = report(&run_out);
+    assert_eq!(r["outcome"], "refused", "{r}");
+    let reason = r["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("while it refused commands") && reason.contains("twist.v_x"),
+        "{reason}"
+    );
+    let base = r["refusals"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["process"] == "base")
+        .unwrap_or_else(|| panic!("the base's refusals: {r}"));
+    assert!(base["count"].as_u64().unwrap() > 0, "{r}");
+    assert!(
+        stdout.contains("rejected messages") && stdout.contains("base "),
+        "{stdout}"
+    );
+    assert_clean(&ns);
+}
+
+#[test]
+fn a_faster_turning_robot_is_driven_by_base_and_planner_alike() {
+    // the robot's limits are written once, in [robot]: the base turns as fast as the local
+    // planner is allowed to ask (before, the base kept Table III's and refused the commands)
+    let out = out_dir("fast-turning");
+    std::fs::create_dir_all(&out).unwrap();
+    let paper = std::fs::read_to_string(launch_file("paper.toml")).unwrap();
+    let faster = paper
+        .replace(
+            "max_w = 0.3490658503988659  # [rad/s] 20 deg/s   and",
+            "max_w = 0.7  # [rad/s] and",
+        )
+        .replace(
+            "max_w = 0.3490658503988659  # [rad/s] 20 deg/s, Table III",
+            "max_w = 0.7",
+        );
+    assert_eq!(faster.matches("max_w = 0.7").count(), 2, "{faster}");
+    let file = out.join("fast-turning.toml");
+    std::fs::write(&file, faster).unwrap();
+    let ns = namespace("fast-turning");
+    let run_out = out.join("run");
+    let (code, stdout, stderr) = launch_run(
+        file.to_str().unwrap(),
+        &ns,
+        &run_out,
+        &["--clock", "lockstep"],
+    );
+    assert_eq!(code, 0, "{stdout} {stderr}");
+    let r = report(&run_out);
+    assert_eq!(r["outcome"], "reached", "{r}");
+    assert_eq!(r["rejected_messages"], 0, "{r}");
+    assert_eq!(r["collisions"], 0, "{r}");
+}

@@ -150,14 +150,45 @@ pub struct RobotSpec {
     /// through) is one it can only crawl along. Default 0.05 (room to drive such a gap at
     /// 0.14 m/s at its acceleration limit of 0.2 m/s^2).
     pub path_margin: f64,
+    /// The hardware's fastest forward speed \[m/s\]: the base's limit, and the most the local
+    /// planner may use. Table III: 1.0.
+    pub max_v: f64,
+    /// The hardware's largest yaw rate \[rad/s\]. Table III: 20 deg/s.
+    pub max_w: f64,
+    /// The hardware's linear acceleration limit \[m/s^2\]. Table III: 0.2.
+    pub acc_v: f64,
+    /// The hardware's angular acceleration limit \[rad/s^2\]. Table III: 50 deg/s^2.
+    pub acc_w: f64,
+    /// How hard the base brakes when commands stop \[m/s^2\]. Default 2.0.
+    pub emergency_decel: f64,
 }
 
 impl Default for RobotSpec {
     fn default() -> Self {
+        let base = BaseConfig::default();
         Self {
             radius: 0.2,
             path_margin: 0.05,
+            max_v: base.max_v,
+            max_w: base.max_w,
+            acc_v: base.acc_v,
+            acc_w: base.acc_w,
+            emergency_decel: base.emergency_decel,
         }
+    }
+}
+
+impl RobotSpec {
+    /// The hardware limits by name: `robot.NAME`, and the field of the same name in
+    /// `[base]` (sim-base's) and in `[local_planner]` (which may use less).
+    fn limits(&self) -> [(&'static str, f64); 5] {
+        [
+            ("max_v", self.max_v),
+            ("max_w", self.max_w),
+            ("acc_v", self.acc_v),
+            ("acc_w", self.acc_w),
+            ("emergency_decel", self.emergency_decel),
+        ]
     }
 }
 
@@ -342,6 +373,11 @@ impl LaunchFile {
             }
         }
         f.origin = path.display().to_string();
+        f.refuse_base_limits()
+            .map_err(|source| LoadError::Invalid {
+                path: path.to_path_buf(),
+                source,
+            })?;
         f.apply_robot();
         f.validate().map_err(|source| LoadError::Invalid {
             path: path.to_path_buf(),
@@ -364,7 +400,13 @@ impl LaunchFile {
     /// robot's `path_margin`: a path closer to an obstacle than radius plus margin is one the
     /// local planner cannot follow (its rollouts keep the margin), and one just outside it is
     /// one the local planner can only crawl along.
+    ///
+    /// The robot's hardware limits are the base's: sim-base drives with exactly them.
     pub fn apply_robot(&mut self) {
+        let r = &self.robot;
+        (self.base.max_v, self.base.max_w) = (r.max_v, r.max_w);
+        (self.base.acc_v, self.base.acc_w) = (r.acc_v, r.acc_w);
+        self.base.emergency_decel = r.emergency_decel;
         let keep_off = self.robot.radius + self.local_planner.safety_margin;
         self.global_planner.inflation_radius_m = keep_off + self.robot.path_margin;
         self.global_planner.obstacle_layer.blocking_clearance_m = keep_off;
@@ -380,6 +422,7 @@ impl LaunchFile {
             ("time_limit_s", self.time_limit_s),
         ])?;
         config::non_negative(&[("robot.radius", self.robot.radius)])?;
+        self.validate_limits()?;
         for role in self.processes.keys() {
             if !ROLES.contains(&role.as_str()) {
                 return Err(ConfigError::invalid(
@@ -437,6 +480,69 @@ impl LaunchFile {
         ] {
             if !p.iter().all(|v| v.is_finite()) {
                 return Err(ConfigError::out_of_range(field, "finite", format!("{p:?}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// A hardware limit written in `[base]` (sim-base's table) instead of `[robot]` is refused
+    /// naming both: the limits live in one place, or the base and the planner disagree.
+    fn refuse_base_limits(&self) -> Result<(), ConfigError> {
+        let d = BaseConfig::default();
+        let b = &self.base;
+        let written = [
+            ("max_v", b.max_v, d.max_v),
+            ("max_w", b.max_w, d.max_w),
+            ("acc_v", b.acc_v, d.acc_v),
+            ("acc_w", b.acc_w, d.acc_w),
+            ("emergency_decel", b.emergency_decel, d.emergency_decel),
+        ];
+        match written.into_iter().find(|&(_, v, default)| v != default) {
+            Some((name, v, _)) => Err(ConfigError::invalid(
+                &format!("base.{name}"),
+                format!(
+                    "the robot's hardware limits live in [robot]: write robot.{name} = {v} \
+                     (the base drives with them, and the local planner may use less)"
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// The robot's limits are positive, the base has exactly them, and the local planner
+    /// asks for no more than they allow (a planner may use lower limits, never higher).
+    fn validate_limits(&self) -> Result<(), ConfigError> {
+        let limits = self.robot.limits();
+        let named: Vec<(String, f64)> = limits
+            .iter()
+            .map(|&(name, v)| (format!("robot.{name}"), v))
+            .collect();
+        let named: Vec<(&str, f64)> = named.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+        config::positive(&named)?;
+        let b = &self.base;
+        let base = [b.max_v, b.max_w, b.acc_v, b.acc_w, b.emergency_decel];
+        for (&(name, robot), base) in limits.iter().zip(base) {
+            if base != robot {
+                return Err(ConfigError::invalid(
+                    &format!("base.{name}"),
+                    format!(
+                        "{base} differs from robot.{name} {robot}: the robot's hardware limits \
+                         live in [robot] alone (write robot.{name} = {base})"
+                    ),
+                ));
+            }
+        }
+        let lp = &self.local_planner;
+        let planner = [lp.max_v, lp.max_w, lp.acc_v, lp.acc_w];
+        for (&(name, robot), planned) in limits.iter().zip(planner) {
+            if planned > robot * (1.0 + 1e-9) {
+                return Err(ConfigError::invalid(
+                    &format!("local_planner.{name}"),
+                    format!(
+                        "{planned} is above robot.{name} {robot}: the local planner may use \
+                         lower limits than the robot's, never higher"
+                    ),
+                ));
             }
         }
         Ok(())
@@ -560,6 +666,39 @@ mod tests {
 
     const MINIMAL: &str =
         "map = \"paper\"\n[scenario]\nstart = [3.0, 3.0, 0.0]\ngoal = [28.0, 20.0]\n";
+
+    #[test]
+    fn the_robots_limits_are_the_bases_and_bound_the_local_planners() {
+        let parse = |extra: &str| {
+            LaunchFile::parse(&format!("{MINIMAL}{extra}"), Path::new("robot.toml"))
+                .map_err(|e| e.to_string())
+        };
+        // a faster-turning robot: the base turns as fast, the planner may use it all
+        let f = parse("[robot]\nmax_w = 0.7\nacc_v = 0.5\n[local_planner]\nmax_w = 0.7\n").unwrap();
+        assert_eq!((f.base.max_w, f.base.acc_v), (0.7, 0.5));
+        // or less
+        let f = parse("[robot]\nmax_w = 0.7\n[local_planner]\nmax_w = 0.5\n").unwrap();
+        assert_eq!((f.base.max_w, f.local_planner.max_w), (0.7, 0.5));
+        // never more, refused naming both fields
+        let err = parse("[local_planner]\nmax_w = 0.6\n").unwrap_err();
+        assert!(
+            err.contains("local_planner.max_w") && err.contains("robot.max_w 0.349"),
+            "{err}"
+        );
+        let err = parse("[robot]\nacc_v = 0.1\n").unwrap_err();
+        assert!(
+            err.contains("local_planner.acc_v") && err.contains("robot.acc_v 0.1"),
+            "{err}"
+        );
+        // limits in sim-base's table are the robot's, written in the wrong place
+        let err = parse("[base]\nmax_w = 0.6\n").unwrap_err();
+        assert!(
+            err.contains("base.max_w") && err.contains("robot.max_w = 0.6"),
+            "{err}"
+        );
+        let err = parse("[robot]\nmax_v = 0\n").unwrap_err();
+        assert!(err.contains("robot.max_v"), "{err}");
+    }
 
     #[test]
     fn minimal_file_gets_the_defaults() {

@@ -73,6 +73,9 @@ pub enum Outcome {
     Blocked,
     /// The global planner found no path to the goal.
     NoPath,
+    /// The base refused the local planner's commands and its time stopped advancing
+    /// (lockstep).
+    Refused,
 }
 
 impl Outcome {
@@ -86,6 +89,7 @@ impl Outcome {
             Outcome::Stuck => "stuck",
             Outcome::Blocked => "blocked",
             Outcome::NoPath => "no_path",
+            Outcome::Refused => "refused",
         }
     }
 }

@@ -119,7 +119,7 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         "clock": lf.clock.name(),
         "time_scale": lf.time_scale,
         "rate_hz": lf.rate,
-        "rejected_messages": sup.rejected.values().sum::<f64>() as u64,
+        "rejected_messages": sup.refusals.values().map(|r| r.count).sum::<u64>(),
         "missed_deadlines": truth.map_or(Value::Null, |t| json!(t.missed_deadlines)),
         "lost_odometry": odometry.lost,
         "late_commands": if has_latency { json!(latency.late(odometry)) } else { Value::Null },
@@ -144,6 +144,11 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
             _ => Value::Null,
         },
     });
+    report["refusals"] = sup
+        .refusals
+        .values()
+        .map(|r| json!({"process": r.process, "count": r.count, "first_reason": r.first}))
+        .collect();
     // where the base's odometry ends, and how far that is from where the robot truly is
     let odometry_end = odometry.last_pose();
     report["final_odometry_pose"] = odometry_end.map_or(Value::Null, |p| json!([p.x, p.y, p.yaw]));
@@ -210,6 +215,27 @@ pub fn summary(report: &Value, svg: &Path) -> String {
     } else {
         "base time     "
     };
+    // who refused what, first: a base that refuses the planner's commands is the story
+    let refused: Vec<String> = report["refusals"]
+        .as_array()
+        .map(|all| {
+            all.iter()
+                .map(|r| {
+                    format!(
+                        "{} {}, first: {}",
+                        r["process"].as_str().unwrap_or("?"),
+                        r["count"],
+                        r["first_reason"].as_str().unwrap_or("")
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let refused = if refused.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", refused.join("; "))
+    };
     let measured_by = match report["latency_source"].as_str() {
         Some("base") => ", reported by the base",
         Some("launcher") => ", observed by the launcher on cmd_vel",
@@ -223,7 +249,7 @@ pub fn summary(report: &Value, svg: &Path) -> String {
          total turning     {} deg\n\
          {truth}\
          {time}    {} s (wall {} s, {} ticks, {} clock)\n\
-         rejected messages {}\n\
+         rejected messages {}{refused}\n\
          loop latency      p50 {} us  p90 {} us  p99 {} us  p99.9 {} us  max {} us  (n = {}{measured_by})\n\
          picture           {}\n",
         outcome,

@@ -97,7 +97,8 @@ pub(super) struct Supervised {
     pub(super) trajectory: Vec<(f64, f64, f64)>,
     pub(super) obstacle_tracks: Vec<Vec<(f64, f64)>>,
     pub(super) plan: Option<Vec<(f64, f64)>>,
-    pub(super) rejected: BTreeMap<u32, f64>,
+    /// What each process (by pid) refused: how many messages, and why the first was.
+    pub(super) refusals: BTreeMap<u32, Refusals>,
     pub(super) faults: Vec<Value>,
     /// Why the run ended as it did, when it did not reach the goal.
     pub(super) reason: Option<String>,
@@ -107,7 +108,25 @@ pub(super) struct Supervised {
     pub(super) recoveries: Vec<Value>,
 }
 
+/// The messages one process refused.
+#[derive(Debug, Clone)]
+pub(super) struct Refusals {
+    /// The process's role, as its status says (`base`, `local-planner`, ...).
+    pub(super) process: &'static str,
+    /// How many, so far.
+    pub(super) count: u64,
+    /// What its first refusal said (`cmd_vel: twist.w must be within ...`).
+    pub(super) first: String,
+}
+
 impl Supervised {
+    /// What the base refused, if it refused anything.
+    pub(super) fn base_refusals(&self) -> Option<&Refusals> {
+        self.refusals
+            .values()
+            .find(|r| r.process == ProcessKind::Base.name())
+    }
+
     /// Nothing yet: a run that ends before it started is `aborted`.
     fn new() -> Self {
         Supervised {
@@ -120,7 +139,7 @@ impl Supervised {
             trajectory: Vec::new(),
             obstacle_tracks: Vec::new(),
             plan: None,
-            rejected: BTreeMap::new(),
+            refusals: BTreeMap::new(),
             faults: Vec::new(),
             reason: None,
             replans: Vec::new(),
@@ -205,6 +224,7 @@ pub(super) fn supervise(
             watch.sup.end(outcome, why);
             break;
         }
+        watch.next_stall_window();
         progress.show(namespace, &watch);
     }
     progress.close();

@@ -4,7 +4,7 @@
 
 use super::measure::{CommandArrival, LatencySource, LoopLatency};
 use super::process::Managed;
-use super::supervise::{Ports, Supervised};
+use super::supervise::{Ports, Refusals, Supervised};
 use super::tunnels::{Tunnels, KILL_PREFIX};
 use super::{Outcome, Overrides};
 use crate::launch_file::{Clock, LaunchFile};
@@ -20,6 +20,11 @@ const STUCK_AFTER_S: f64 = 60.0;
 const STOP_WINDOW_S: f64 = 3.0;
 /// After the goal is reached, how long the base may take to come to rest [simulated s].
 const REST_WAIT_S: f64 = 10.0;
+/// How long a lockstep base is watched for crawling while it refuses commands (wall time).
+const LOCKSTEP_STALL: Duration = Duration::from_secs(10);
+/// A lockstep base whose time advances less than this over [`LOCKSTEP_STALL`] crawls
+/// [simulated s] (a lockstep run advances tens of simulated seconds per wall second).
+const STALLED_SIM_S: f64 = 2.0;
 /// Progress is at least 0.5 m of driving \[m\].
 const PROGRESS_M: f64 = 0.5;
 
@@ -69,6 +74,9 @@ pub(super) struct Watch<'a> {
     pub(super) reached_at: Option<f64>,
     wall_start: Instant,
     wall_limit: Duration,
+    /// The last look at whether a lockstep base still advances: when (wall clock), its time
+    /// then, and how many commands it had refused.
+    stall_check: (Instant, f64, u64),
 }
 
 impl<'a> Watch<'a> {
@@ -103,6 +111,7 @@ impl<'a> Watch<'a> {
             reached_at: None,
             wall_start: Instant::now(),
             wall_limit: Duration::from_secs_f64(lf.time_limit_s / wall_speed * 3.0 + 60.0),
+            stall_check: (Instant::now(), 0.0, 0),
         }
     }
 
@@ -121,7 +130,13 @@ impl<'a> Watch<'a> {
                 Some(StatusEvent::NoPath) => said.no_path = Some(s.text()),
                 Some(StatusEvent::GaveUp) => said.gave_up = Some(s.text()),
                 Some(StatusEvent::Rejected) => {
-                    self.sup.rejected.insert(s.pid, s.value);
+                    let process = ProcessKind::from_wire(s.process).unwrap_or(ProcessKind::Other);
+                    let r = self.sup.refusals.entry(s.pid).or_insert_with(|| Refusals {
+                        process: process.name(),
+                        count: 0,
+                        first: s.text(),
+                    });
+                    r.count = s.value as u64;
                 }
                 Some(StatusEvent::Replanning) => {
                     self.sup
@@ -337,9 +352,16 @@ impl<'a> Watch<'a> {
     /// that gave up, no path, or a base whose time stopped advancing.
     pub(super) fn verdict(&self, said: Said) -> Option<(Outcome, String)> {
         let now = self.sim_now();
-        let because = |what: String| match &self.dead {
-            Some(d) => format!("{what}; {d}"),
-            None => what,
+        let refused = self.sup.base_refusals().map(|r| {
+            format!(
+                "the base refused {} of the local planner's commands, the first: {}",
+                r.count, r.first
+            )
+        });
+        let because = |what: String| match (&self.dead, &refused) {
+            (Some(d), _) => format!("{what}; {d}"),
+            (None, Some(r)) => format!("{what}; {r}"),
+            (None, None) => what,
         };
         if let Some(t) = self.sup.truth.filter(|t| t.collisions > 0) {
             let c = t.collision_pose;
@@ -365,6 +387,15 @@ impl<'a> Watch<'a> {
         if let Some(why) = said.no_path {
             return Some((Outcome::NoPath, why));
         }
+        if let Some(r) = refused.as_ref().filter(|_| self.stalled_by_refusals()) {
+            let why = format!(
+                "the base's time all but stopped ({:.1} s in {} s of wall time) while it refused \
+                 commands: {r}",
+                self.sim_now() - self.stall_check.1,
+                LOCKSTEP_STALL.as_secs()
+            );
+            return Some((Outcome::Refused, why));
+        }
         if self.wall_start.elapsed() > self.wall_limit {
             let why = format!(
                 "the wall-clock limit of {:.0} s passed (the base's time did not advance)",
@@ -373,6 +404,29 @@ impl<'a> Watch<'a> {
             return Some((Outcome::Timeout, because(why)));
         }
         None
+    }
+
+    /// A lockstep base waits for an answer it accepts and steps only when its wait runs out:
+    /// one that refuses the commands crawls (a tick per wait). True when, over the last
+    /// [`LOCKSTEP_STALL`] of wall time, its time advanced less than [`STALLED_SIM_S`] while
+    /// it refused more commands.
+    fn stalled_by_refusals(&self) -> bool {
+        let (since, sim_then, refused_then) = self.stall_check;
+        self.lf.clock == Clock::Lockstep
+            && since.elapsed() >= LOCKSTEP_STALL
+            && self.sim_now() - sim_then < STALLED_SIM_S
+            && self
+                .sup
+                .base_refusals()
+                .is_some_and(|r| r.count > refused_then)
+    }
+
+    /// Starts a new window of [`Watch::stalled_by_refusals`] once one has passed.
+    pub(super) fn next_stall_window(&mut self) {
+        if self.stall_check.0.elapsed() >= LOCKSTEP_STALL {
+            let refused = self.sup.base_refusals().map_or(0, |r| r.count);
+            self.stall_check = (Instant::now(), self.sim_now(), refused);
+        }
     }
 
     /// The distance to the goal and the newest velocity, for the progress line.
