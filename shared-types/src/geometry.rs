@@ -16,6 +16,29 @@ pub fn angle_diff(a: f64, b: f64) -> f64 {
     d
 }
 
+/// A translation below this has no direction of travel \[m\].
+const STILL_M: f64 = 1e-9;
+
+/// A motion from `before` to `after` as the odometry motion model sees it (Probabilistic
+/// Robotics, 5.4): a turn toward the direction of travel, a straight translation (negative
+/// when driving backwards), a turn to the final heading: (rot1 \[rad\], trans \[m\], rot2 \[rad\]).
+pub fn odometry_motion(before: Pose2D, after: Pose2D) -> (f64, f64, f64) {
+    let (dx, dy) = (after.x - before.x, after.y - before.y);
+    let mut trans = dx.hypot(dy);
+    let mut rot1 = if trans < STILL_M {
+        0.0
+    } else {
+        angle_diff(dy.atan2(dx), before.yaw)
+    };
+    // backing up: the direction of travel is behind the robot
+    if rot1.abs() > std::f64::consts::FRAC_PI_2 {
+        trans = -trans;
+        rot1 = angle_diff(rot1, std::f64::consts::PI);
+    }
+    let rot2 = angle_diff(after.yaw - before.yaw, rot1);
+    (rot1, trans, rot2)
+}
+
 /// Where a scan's beams go: the laser's pose in the map frame when the scan was taken (the
 /// laser at the robot's centre), the first beam's angle and the angle between beams in the
 /// laser frame, and the range of valid readings.
@@ -69,6 +92,17 @@ impl ScanGeometry {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_motion_is_decomposed_and_backing_up_is_a_negative_translation() {
+        let before = Pose2D::new(0.0, 0.0, 0.0);
+        let (r1, t, r2) = odometry_motion(before, Pose2D::new(1.0, 1.0, 1.0));
+        assert!((r1 - std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+        assert!((t - 2f64.sqrt()).abs() < 1e-12);
+        assert!((r1 + r2 - 1.0).abs() < 1e-12);
+        let (r1, t, r2) = odometry_motion(before, Pose2D::new(-0.5, 0.0, 0.0));
+        assert_eq!((r1, t, r2), (0.0, -0.5, 0.0));
+    }
 
     #[test]
     fn angle_diff_wraps_into_minus_pi_to_pi() {

@@ -285,9 +285,13 @@ pub fn paper() -> OccupancyGrid {
 
 impl OccupancyGrid {
     /// A grid drawn as text, top row first (as a map image shows it): `#` occupied, `.` free,
-    /// `?` unknown; blank lines around it are ignored. For built-in maps and tests.
+    /// `?` unknown; blank lines and indentation are ignored. For built-in maps and tests.
     pub fn from_text(text: &str, resolution: f64, origin: Pose2D) -> Result<Self, String> {
-        let rows: Vec<&str> = text.trim_matches('\n').lines().map(str::trim).collect();
+        let rows: Vec<&str> = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect();
         let width = rows.first().map_or(0, |r| r.len());
         if width == 0 {
             return Err("an empty drawing".into());

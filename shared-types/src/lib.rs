@@ -14,6 +14,7 @@
 //! - [`grid`]: the occupancy grid every process uses, and the built-in map `paper`.
 //! - [`config`]: the checks and the loading every component's configuration shares.
 //! - [`cli`]: what every binary does alike (logging, exit codes, reporting refusals).
+//! - [`random`]: seeded random numbers, the same on every machine.
 //! - [`ping`]: the round trip the benchmark's other-middleware cases (DDS, Zenoh) measure.
 //!
 //! Design decision: nothing else in the tree calls iceoryx2. The process libraries are pure
@@ -44,6 +45,7 @@ pub mod grid;
 pub mod ipc;
 pub mod messages;
 pub mod ping;
+pub mod random;
 pub mod topics;
 pub mod validate;
 

@@ -2,10 +2,10 @@
 //! stops at the first solid cell's boundary) and the scenario's shapes (analytic ray-circle
 //! and ray-box intersection). Beams that hit nothing within range_max read +inf.
 
-use crate::noise::Noise;
 use crate::world::{Shape, World};
 use serde::{Deserialize, Serialize};
 use shared_types::config::{self, ConfigError};
+use shared_types::random::Noise;
 
 /// The laser's parameters (defaults as a common 360-degree lidar).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -4,7 +4,6 @@
 //! - [`laser`]: exact ray casting against cells and shapes.
 //! - [`base`]: unicycle kinematics with acceleration limits and emergency braking.
 //! - [`odometry`]: what the base reports of its motion, with a real wheel base's errors.
-//! - [`noise`]: the seeded noise source of the laser and the odometry.
 //! - [`Sim`]: one tick at a time: apply the command, move the obstacles, detect collisions,
 //!   keep the ground truth (trajectory, clearance, closest approach to moving obstacles).
 //!
@@ -15,7 +14,6 @@
 
 pub mod base;
 pub mod laser;
-pub mod noise;
 pub mod odometry;
 pub mod world;
 
@@ -93,7 +91,7 @@ pub struct Sim {
     pub config: BaseConfig,
     /// Laser parameters.
     pub laser: LaserConfig,
-    noise: noise::Noise,
+    noise: shared_types::random::Noise,
     /// The odometry the base reports (the true pose unless `config.odometry_error`).
     pub odometry: WheelOdometry,
     /// Simulated time \[s\].
@@ -116,7 +114,7 @@ impl Sim {
     /// A simulation starting at `start`.
     pub fn new(world: World, start: Pose2D, config: BaseConfig, laser: LaserConfig) -> Self {
         let n = world.obstacles.len();
-        let noise = noise::Noise::new(laser.seed);
+        let noise = shared_types::random::Noise::new(laser.seed);
         let odometry = WheelOdometry::new(config.odometry_error.clone(), start);
         let mut sim = Sim {
             world,

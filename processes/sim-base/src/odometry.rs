@@ -4,11 +4,11 @@
 //! with Nav2 AMCL's reading of alpha1..4 as variances). Off by default: the published
 //! odometry is then the true pose, the ideal a simulator alone can promise.
 
-use crate::noise::Noise;
 use serde::{Deserialize, Serialize};
 use shared_types::config::{self, ConfigError};
-use shared_types::geometry::angle_diff;
+use shared_types::geometry::{angle_diff, odometry_motion};
 use shared_types::messages::{Pose2D, Twist2D};
+use shared_types::random::Noise;
 
 /// How a base's odometry errs (the `[base.odometry_error]` table).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -46,8 +46,6 @@ impl Default for OdometryError {
 const MAX_SCALE_ERROR: f64 = 0.5;
 /// A heading drift beyond this \[rad/s\] (about 29 deg/s) is a broken base.
 const MAX_YAW_RATE_BIAS: f64 = 0.5;
-/// Motion below this counts as none for the direction of travel \[m\].
-const STILL_M: f64 = 1e-9;
 
 impl OdometryError {
     /// Checks every value; the error names the field and the value.
@@ -110,7 +108,7 @@ impl WheelOdometry {
             self.twist = twist;
             return;
         };
-        let (rot1, trans, rot2) = decompose(before, after);
+        let (rot1, trans, rot2) = odometry_motion(before, after);
         let alpha = e.alpha;
         let mut sample = |variance: f64| variance.max(0.0).sqrt() * self.noise.gaussian();
         // the wheels' systematic errors, then the tick's noise (Probabilistic Robotics,
@@ -125,7 +123,7 @@ impl WheelOdometry {
         self.pose = Pose2D::new(
             self.pose.x + trans_r * heading.cos(),
             self.pose.y + trans_r * heading.sin(),
-            wrap(heading + rot2_r),
+            angle_diff(heading + rot2_r, 0.0),
         );
         self.twist = Twist2D {
             v_x: twist.v_x * (1.0 + e.v_scale),
@@ -133,31 +131,6 @@ impl WheelOdometry {
             w: twist.w * (1.0 + e.w_scale) + e.yaw_rate_bias,
         };
     }
-}
-
-/// An angle wrapped to (-pi, pi] \[rad\].
-fn wrap(a: f64) -> f64 {
-    angle_diff(a, 0.0)
-}
-
-/// A motion from `before` to `after` as the odometry motion model sees it: a turn toward the
-/// direction of travel, a straight translation (negative when driving backwards), a turn to
-/// the final heading.
-pub fn decompose(before: Pose2D, after: Pose2D) -> (f64, f64, f64) {
-    let (dx, dy) = (after.x - before.x, after.y - before.y);
-    let mut trans = dx.hypot(dy);
-    let mut rot1 = if trans < STILL_M {
-        0.0
-    } else {
-        wrap(dy.atan2(dx) - before.yaw)
-    };
-    // backing up: the direction of travel is behind the robot
-    if rot1.abs() > std::f64::consts::FRAC_PI_2 {
-        trans = -trans;
-        rot1 = wrap(rot1 - std::f64::consts::PI);
-    }
-    let rot2 = wrap(after.yaw - before.yaw - rot1);
-    (rot1, trans, rot2)
 }
 
 #[cfg(test)]
@@ -190,17 +163,6 @@ mod tests {
     }
 
     #[test]
-    fn a_motion_is_decomposed_and_backing_up_is_a_negative_translation() {
-        let before = Pose2D::new(0.0, 0.0, 0.0);
-        let (r1, t, r2) = decompose(before, Pose2D::new(1.0, 1.0, 1.0));
-        assert!((r1 - std::f64::consts::FRAC_PI_4).abs() < 1e-12);
-        assert!((t - 2f64.sqrt()).abs() < 1e-12);
-        assert!((r1 + r2 - 1.0).abs() < 1e-12);
-        let (r1, t, r2) = decompose(before, Pose2D::new(-0.5, 0.0, 0.0));
-        assert_eq!((r1, t, r2), (0.0, -0.5, 0.0));
-    }
-
-    #[test]
     fn a_scale_error_stretches_a_straight_run_by_its_factor() {
         let error = OdometryError {
             v_scale: 0.02,
@@ -225,7 +187,7 @@ mod tests {
         };
         // 60 s standing still: 0.3 rad of heading the base never turned
         let (truth, odom) = drive(Some(error), 0.0, 0.0, 600);
-        let drift = wrap(odom.yaw - truth.yaw);
+        let drift = angle_diff(odom.yaw, truth.yaw);
         assert!((drift - 0.3).abs() < 1e-9, "{drift}");
         assert_eq!((odom.x, odom.y), (truth.x, truth.y));
     }

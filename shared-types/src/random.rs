@@ -1,5 +1,5 @@
-//! The simulator's deterministic noise source (xorshift64*): the same seed gives the same
-//! run on every machine.
+//! Seeded random numbers (xorshift64*): the same seed gives the same run on every machine,
+//! for the simulator's noise and the localizer's particles alike.
 
 /// A small deterministic Gaussian source (xorshift64* and Box-Muller), so a seeded run is
 /// reproducible without a dependency.

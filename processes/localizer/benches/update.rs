@@ -1,0 +1,65 @@
+//! One update of the particle filter (motion, the likelihood field over the scan's beams,
+//! KLD-sampled low-variance resampling) on the paper map, with a scan of sim-base's laser, at
+//! Nav2's sizes: 500 and 2000 particles, 60 beams.
+//!
+//! Run: `cargo bench -p localizer --bench update`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use localizer::{LikelihoodField, LocalizerConfig, ParticleFilter};
+use shared_types::geometry::ScanGeometry;
+use shared_types::messages::Pose2D;
+use shared_types::random::Noise;
+use sim_base::laser::{self, LaserConfig};
+use sim_base::World;
+use std::hint::black_box;
+
+fn update(c: &mut Criterion) {
+    let grid = shared_types::grid::paper();
+    let world = World {
+        grid: grid.clone(),
+        obstacles: Vec::new(),
+    };
+    let laser = LaserConfig::default();
+    let mut ranges = Vec::new();
+    let truth = Pose2D::new(3.0, 3.0, 0.0);
+    laser::scan(
+        &world,
+        &laser,
+        &mut Noise::new(1),
+        0.0,
+        (3.0, 3.0, 0.0),
+        &mut ranges,
+    );
+    let geometry = ScanGeometry {
+        pose: truth,
+        angle_min: laser.angle_min,
+        angle_increment: laser.angle_increment(),
+        range_min: laser.range_min,
+        range_max: laser.range_max,
+    };
+    let mut group = c.benchmark_group("localizer_update");
+    for particles in [500, 2000] {
+        // every particle kept: the bound KLD-sampling would lower is held at the size
+        let config = LocalizerConfig {
+            min_particles: particles,
+            max_particles: particles,
+            ..LocalizerConfig::default()
+        };
+        let mut field = LikelihoodField::new(&grid, &config);
+        field.prepare(geometry.range_max);
+        let mut filter = ParticleFilter::around(config, truth, [0.2, 0.2, 0.1]);
+        let moved = Pose2D::new(3.25, 3.0, 0.0);
+        group.bench_function(format!("{particles}_particles_60_beams"), |b| {
+            b.iter(|| {
+                filter.predict(truth, moved);
+                let w = filter.weigh(&field, &geometry, black_box(&ranges));
+                filter.resample(&field, w);
+                black_box(filter.estimate())
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, update);
+criterion_main!(benches);

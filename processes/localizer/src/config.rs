@@ -1,0 +1,128 @@
+//! The localizer's parameters, named as Nav2's nav2_amcl names them, with its defaults.
+
+use serde::{Deserialize, Serialize};
+use shared_types::config::{self, ConfigError};
+
+/// Adaptive Monte Carlo localization's parameters (the `[localizer]` table).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LocalizerConfig {
+    /// Fewest particles KLD-sampling keeps. Nav2: 500.
+    pub min_particles: usize,
+    /// Most particles. Nav2: 2000.
+    pub max_particles: usize,
+    /// The odometry motion model's noise, alpha1..4 (Probabilistic Robotics, Table 5.6):
+    /// rotation from rotation, rotation from translation, translation from translation,
+    /// translation from rotation. Nav2: 0.2 each.
+    pub alpha: [f64; 4],
+    /// Beams of a scan the sensor model weighs, evenly spread. Nav2: 60.
+    pub max_beams: usize,
+    /// Distance beyond which a beam's end point is as unlikely as anywhere far from an
+    /// obstacle \[m\]. Nav2: 2.0.
+    pub laser_likelihood_max_dist: f64,
+    /// Standard deviation of a beam end point's distance to the nearest obstacle \[m\].
+    /// Nav2: 0.2.
+    pub sigma_hit: f64,
+    /// Weight of the Gaussian around obstacles in the likelihood field. Nav2: 0.5.
+    pub z_hit: f64,
+    /// Weight of the uniform part (readings that fit nothing). Nav2: 0.5.
+    pub z_rand: f64,
+    /// How much of an independent measurement each beam counts as: the exponent of each
+    /// beam's likelihood. Neighbouring beams share their errors (the map's, the laser's), so
+    /// taking them as independent makes the filter overconfident and a first scan collapses
+    /// the particles onto a wrong place (Probabilistic Robotics, 6.3). Default 0.2.
+    pub beam_weight: f64,
+    /// Update after this much translation \[m\]. Nav2: 0.25.
+    pub update_min_d: f64,
+    /// Update after this much rotation \[rad\]. Nav2: 0.2.
+    pub update_min_a: f64,
+    /// KLD-sampling's bound on the error of the particle approximation. Nav2: 0.05.
+    pub pf_err: f64,
+    /// KLD-sampling's upper standard normal quantile (0.99: 2.326). Nav2: 0.99.
+    pub pf_z: f64,
+    /// KLD histogram cell size in x and y \[m\]. AMCL: 0.5.
+    pub kld_cell_m: f64,
+    /// KLD histogram cell size in yaw \[rad\]. AMCL: 10 deg.
+    pub kld_cell_rad: f64,
+    /// Decay of the slow average of the measurement likelihood (recovery). Nav2: 0.001.
+    pub recovery_alpha_slow: f64,
+    /// Decay of the fast average; random particles are added while the fast average falls
+    /// below the slow one. Nav2: 0.1.
+    pub recovery_alpha_fast: f64,
+    /// Seed of the filter's random numbers. Default 1.
+    pub seed: u64,
+}
+
+impl Default for LocalizerConfig {
+    fn default() -> Self {
+        LocalizerConfig {
+            min_particles: 500,
+            max_particles: 2000,
+            alpha: [0.2; 4],
+            max_beams: 60,
+            laser_likelihood_max_dist: 2.0,
+            sigma_hit: 0.2,
+            z_hit: 0.5,
+            z_rand: 0.5,
+            beam_weight: 0.2,
+            update_min_d: 0.25,
+            update_min_a: 0.2,
+            pf_err: 0.05,
+            pf_z: 0.99,
+            kld_cell_m: 0.5,
+            kld_cell_rad: 10f64.to_radians(),
+            recovery_alpha_slow: 0.001,
+            recovery_alpha_fast: 0.1,
+            seed: 1,
+        }
+    }
+}
+
+impl LocalizerConfig {
+    /// Checks every value; the error names the field and the value.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.min_particles == 0 || self.min_particles > self.max_particles {
+            return Err(ConfigError::invalid(
+                "min_particles",
+                format!(
+                    "{} must be at least 1 and at most max_particles {}",
+                    self.min_particles, self.max_particles
+                ),
+            ));
+        }
+        if self.max_beams == 0 {
+            return Err(ConfigError::out_of_range("max_beams", "at least 1", 0));
+        }
+        config::positive(&[
+            ("laser_likelihood_max_dist", self.laser_likelihood_max_dist),
+            ("sigma_hit", self.sigma_hit),
+            ("beam_weight", self.beam_weight),
+            ("pf_err", self.pf_err),
+            ("kld_cell_m", self.kld_cell_m),
+            ("kld_cell_rad", self.kld_cell_rad),
+        ])?;
+        config::non_negative(&[
+            ("alpha[0]", self.alpha[0]),
+            ("alpha[1]", self.alpha[1]),
+            ("alpha[2]", self.alpha[2]),
+            ("alpha[3]", self.alpha[3]),
+            ("z_hit", self.z_hit),
+            ("z_rand", self.z_rand),
+            ("update_min_d", self.update_min_d),
+            ("update_min_a", self.update_min_a),
+            ("recovery_alpha_slow", self.recovery_alpha_slow),
+            ("recovery_alpha_fast", self.recovery_alpha_fast),
+        ])?;
+        if !(self.pf_z > 0.5 && self.pf_z < 1.0) {
+            return Err(ConfigError::out_of_range(
+                "pf_z",
+                "within (0.5, 1)",
+                self.pf_z,
+            ));
+        }
+        if self.z_hit + self.z_rand <= 0.0 {
+            return Err(ConfigError::invalid("z_hit", "z_hit + z_rand must be > 0"));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,307 @@
+//! The likelihood field of a map (Probabilistic Robotics, 6.4): how likely a laser return is
+//! to end at a point, from the point's distance to the nearest obstacle. Each cell's nearest
+//! occupied cell is found once per map, so that weighing a beam is one look-up.
+
+use crate::config::LocalizerConfig;
+use shared_types::grid::{GridInfo, OccupancyGrid};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Cells at or above this occupancy are obstacles a beam can end on.
+const OCCUPIED_AT: i8 = 65;
+/// Distances are kept in tenths of a millimetre to order the propagation exactly.
+const DISTANCE_UNIT_M: f64 = 1e-4;
+
+/// For each cell its nearest occupied cell, so that a beam end point's distance to the
+/// nearest obstacle surface is one look-up and a few operations; and where the free cells
+/// are.
+#[derive(Debug, Clone)]
+pub struct LikelihoodField {
+    info: GridInfo,
+    /// The nearest occupied cell of each cell (index), `NONE` beyond the likelihood's reach.
+    nearest: Vec<u32>,
+    /// `laser_likelihood_max_dist` \[m\].
+    max_dist: f64,
+    /// `z_hit`, `2 sigma_hit^2` \[m^2\] and `z_rand`.
+    z_hit: f64,
+    two_sigma2: f64,
+    z_rand: f64,
+    /// The cells a robot can stand in (free), for particles drawn anywhere on the map.
+    free: Vec<u32>,
+    /// Whether each cell is free.
+    is_free: Vec<bool>,
+    /// The log-likelihood of a return ending at each point of a lattice over the map
+    /// ([`LATTICE_M`] or the map's cells when finer), for the `range_max` it was made for:
+    /// weighing a beam is then one look-up, with no exponential or logarithm.
+    table: LogTable,
+}
+
+/// The lattice the log-likelihoods are tabulated on, at most this fine \[m\].
+pub const LATTICE_M: f64 = 0.05;
+
+/// No occupied cell within reach.
+const NONE: u32 = u32::MAX;
+
+/// [`LikelihoodField`]'s table of log-likelihoods.
+#[derive(Debug, Clone, Default)]
+struct LogTable {
+    /// The scan's range_max it was made for \[m\] (its uniform part depends on it).
+    range_max: f64,
+    /// The map's origin and the sine and cosine of its yaw (per beam they would cost a
+    /// `sin_cos`).
+    origin: (f64, f64, f64, f64),
+    /// Lattice points per metre, and the lattice's size.
+    per_step: f64,
+    width: usize,
+    height: usize,
+    /// `ln(z_hit * gaussian(d) + z_rand / range_max)` at each lattice point, row-major.
+    log: Vec<f32>,
+    /// The same far from every obstacle (and off the map).
+    far: f32,
+}
+
+impl LikelihoodField {
+    /// The field of `grid` with the sensor model of `config`.
+    pub fn new(grid: &OccupancyGrid, config: &LocalizerConfig) -> Self {
+        let is_free: Vec<bool> = grid.cells.iter().map(|&c| c == 0).collect();
+        let free = (0..is_free.len() as u32)
+            .filter(|&i| is_free[i as usize])
+            .collect();
+        LikelihoodField {
+            info: grid.info,
+            nearest: nearest_occupied(grid, config.laser_likelihood_max_dist),
+            max_dist: config.laser_likelihood_max_dist,
+            z_hit: config.z_hit,
+            two_sigma2: 2.0 * config.sigma_hit * config.sigma_hit,
+            z_rand: config.z_rand,
+            free,
+            is_free,
+            table: LogTable::default(),
+        }
+    }
+
+    /// Tabulates the log-likelihoods for scans of `range_max` (once; again only when a scan
+    /// of another range_max comes).
+    pub fn prepare(&mut self, range_max: f64) {
+        if self.table.range_max == range_max && !self.table.log.is_empty() {
+            return;
+        }
+        let info = self.info;
+        let step = LATTICE_M.min(info.resolution);
+        let width = (info.width as f64 * info.resolution / step).round() as usize;
+        let height = (info.height as f64 * info.resolution / step).round() as usize;
+        let z_rand = self.z_rand / range_max;
+        let log_of = |d: f64| (self.gaussian(d) + z_rand).ln() as f32;
+        let mut log = Vec::with_capacity(width * height);
+        for r in 0..height {
+            for c in 0..width {
+                let (gx, gy) = ((c as f64 + 0.5) * step, (r as f64 + 0.5) * step);
+                let (x, y) = info.grid_to_world(gx, gy);
+                log.push(log_of(self.obstacle_distance(x, y)));
+            }
+        }
+        let (sin, cos) = info.origin.yaw.sin_cos();
+        self.table = LogTable {
+            range_max,
+            origin: (info.origin.x, info.origin.y, sin, cos),
+            per_step: 1.0 / step,
+            width,
+            height,
+            log,
+            far: log_of(self.max_dist),
+        };
+    }
+
+    /// The log-likelihood of a return ending at map-frame (x, y), from the table
+    /// ([`LikelihoodField::prepare`] first).
+    #[inline]
+    pub fn log_likelihood(&self, x: f64, y: f64) -> f32 {
+        let t = &self.table;
+        let (ox, oy, sin, cos) = t.origin;
+        let (dx, dy) = (x - ox, y - oy);
+        let (gx, gy) = (cos * dx + sin * dy, -sin * dx + cos * dy);
+        // in lattice steps; truncation is the floor of what is not negative (a floor call
+        // would cost more than the rest of the look-up)
+        let (c, r) = (gx * t.per_step, gy * t.per_step);
+        if c < 0.0 || r < 0.0 || c >= t.width as f64 || r >= t.height as f64 {
+            return t.far;
+        }
+        t.log[r as usize * t.width + c as usize]
+    }
+
+    /// The grid's geometry.
+    pub fn info(&self) -> &GridInfo {
+        &self.info
+    }
+
+    /// The Gaussian part of the likelihood of a return ending at map-frame (x, y): `z_hit`
+    /// times a Gaussian of its distance to the nearest obstacle's surface, that distance at
+    /// most `laser_likelihood_max_dist` (Probabilistic Robotics, Table 6.3).
+    #[inline]
+    pub fn hit(&self, x: f64, y: f64) -> f64 {
+        let d = self.obstacle_distance(x, y);
+        self.gaussian(d)
+    }
+
+    /// The likelihood field model's Gaussian part at distance `d` from an obstacle: `z_hit`
+    /// times a Gaussian of standard deviation `sigma_hit` (Probabilistic Robotics, Table 6.3).
+    fn gaussian(&self, d: f64) -> f64 {
+        self.z_hit * (-d * d / self.two_sigma2).exp()
+    }
+
+    /// Distance from map-frame (x, y) to the surface of the nearest occupied cell \[m\], at
+    /// most `laser_likelihood_max_dist` (also off the map).
+    pub fn obstacle_distance(&self, x: f64, y: f64) -> f64 {
+        let info = &self.info;
+        let Some((c, r)) = info.world_to_cell(x, y) else {
+            return self.max_dist;
+        };
+        let site = self.nearest[info.index(c, r)];
+        if site == NONE {
+            return self.max_dist;
+        }
+        let (gx, gy) = info.world_to_grid(x, y);
+        let (px, py) = (gx / info.resolution, gy / info.resolution);
+        let (sc, sr) = (
+            (site as usize % info.width) as f64,
+            (site as usize / info.width) as f64,
+        );
+        // to the site's square [sc, sc + 1] x [sr, sr + 1], in cells
+        let dx = (sc - px).max(0.0).max(px - (sc + 1.0));
+        let dy = (sr - py).max(0.0).max(py - (sr + 1.0));
+        (dx.hypot(dy) * info.resolution).min(self.max_dist)
+    }
+
+    /// The free cells (indices), where a robot may stand.
+    pub fn free_cells(&self) -> &[u32] {
+        &self.free
+    }
+
+    /// Whether map-frame (x, y) is in a free cell.
+    pub fn is_free(&self, x: f64, y: f64) -> bool {
+        self.info
+            .world_to_cell(x, y)
+            .is_some_and(|(c, r)| self.is_free[self.info.index(c, r)])
+    }
+}
+
+/// For every cell, its nearest occupied cell (by centre distance) within `cap` \[m\] of it,
+/// else `NONE`: a multi-source propagation of each cell's nearest obstacle over the 8
+/// neighbours in order of distance (exact but for rare ties, within a fraction of a cell).
+fn nearest_occupied(grid: &OccupancyGrid, cap: f64) -> Vec<u32> {
+    let info = grid.info;
+    let (w, h) = (info.width, info.height);
+    let mut nearest: Vec<u32> = vec![NONE; w * h];
+    let mut best: Vec<f64> = vec![f64::INFINITY; w * h];
+    let mut queue = BinaryHeap::new();
+    for (i, &c) in grid.cells.iter().enumerate() {
+        if c >= OCCUPIED_AT {
+            nearest[i] = i as u32;
+            best[i] = 0.0;
+            queue.push(Reverse((0u64, i as u32)));
+        }
+    }
+    let cap_cells = cap / info.resolution;
+    while let Some(Reverse((d, i))) = queue.pop() {
+        let i = i as usize;
+        if (d as f64) * DISTANCE_UNIT_M > best[i] + DISTANCE_UNIT_M {
+            continue; // a stale entry
+        }
+        let site = nearest[i] as usize;
+        let (sc, sr) = ((site % w) as f64, (site / w) as f64);
+        let (c, r) = (i % w, i / w);
+        for (dc, dr) in NEIGHBOURS {
+            let (nc, nr) = (c as i64 + dc, r as i64 + dr);
+            if nc < 0 || nr < 0 || nc >= w as i64 || nr >= h as i64 {
+                continue;
+            }
+            let n = nr as usize * w + nc as usize;
+            let to_site = (nc as f64 - sc).hypot(nr as f64 - sr);
+            if to_site < best[n] && to_site <= cap_cells + 1.0 {
+                best[n] = to_site;
+                nearest[n] = site as u32;
+                queue.push(Reverse(((to_site / DISTANCE_UNIT_M) as u64, n as u32)));
+            }
+        }
+    }
+    nearest
+}
+
+const NEIGHBOURS: [(i64, i64); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared_types::messages::Pose2D;
+
+    #[test]
+    fn distances_match_brute_force_on_the_paper_map() {
+        let grid = shared_types::grid::paper();
+        let nearest = nearest_occupied(&grid, 100.0);
+        let info = grid.info;
+        let w = info.width;
+        let d: Vec<f64> = (0..nearest.len())
+            .map(|i| {
+                let s = nearest[i] as usize;
+                ((s % w) as f64 - (i % w) as f64).hypot((s / w) as f64 - (i / w) as f64)
+            })
+            .collect();
+        let occupied: Vec<(usize, usize)> = (0..info.height)
+            .flat_map(|r| (0..info.width).map(move |c| (c, r)))
+            .filter(|&(c, r)| grid.get(c, r) >= OCCUPIED_AT)
+            .collect();
+        for r in 0..info.height {
+            for c in 0..info.width {
+                let exact = occupied
+                    .iter()
+                    .map(|&(oc, or)| (oc as f64 - c as f64).hypot(or as f64 - r as f64))
+                    .fold(f64::INFINITY, f64::min);
+                let got = d[info.index(c, r)];
+                assert!(
+                    (got - exact).abs() < 0.1,
+                    "cell ({c}, {r}): {got} vs {exact}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_field_peaks_on_walls_and_falls_to_its_floor_away_from_them() {
+        let grid = OccupancyGrid::from_text(
+            "
+            ##########
+            #........#
+            #........#
+            #........#
+            ##########
+            ",
+            0.5,
+            Pose2D::new(0.0, 0.0, 0.0),
+        )
+        .unwrap();
+        let config = LocalizerConfig::default();
+        let f = LikelihoodField::new(&grid, &config);
+        let on_wall = f.hit(0.25, 0.25);
+        let near = f.hit(0.75, 0.75);
+        let middle = f.hit(2.25, 1.25);
+        assert!((on_wall - config.z_hit).abs() < 1e-12);
+        assert!(on_wall > near && near > middle, "{on_wall} {near} {middle}");
+        // 0.25 m from the wall's surface (the wall cells end at y = 0.5)
+        assert!((f.obstacle_distance(2.25, 0.75) - 0.25).abs() < 1e-12);
+        assert_eq!(
+            f.obstacle_distance(-3.0, 1.0),
+            config.laser_likelihood_max_dist
+        );
+        assert_eq!(f.free_cells().len(), 8 * 3);
+        assert!(f.is_free(2.25, 1.25) && !f.is_free(0.25, 0.25));
+    }
+}

@@ -1,0 +1,383 @@
+//! The particle filter: adaptive Monte Carlo localization (Probabilistic Robotics, Table 8.3,
+//! with KLD-sampling, Table 8.4), as Nav2's nav2_amcl does it.
+
+use crate::config::LocalizerConfig;
+use crate::field::LikelihoodField;
+use nalgebra::Matrix3;
+use shared_types::geometry::{angle_diff, odometry_motion, ScanGeometry};
+use shared_types::messages::Pose2D;
+use shared_types::random::Noise;
+
+/// One hypothesis of the robot's pose in the map frame, and its weight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Particle {
+    /// The pose.
+    pub pose: Pose2D,
+    /// Its normalised weight.
+    pub weight: f64,
+}
+
+/// The filter's estimate: the weighted mean pose and its covariance (x, y, yaw).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// The mean pose (yaw as a circular mean).
+    pub pose: Pose2D,
+    /// The covariance of x \[m\], y \[m\], yaw \[rad\].
+    pub covariance: Matrix3<f64>,
+}
+
+/// The particles and what the filter keeps between updates.
+#[derive(Debug, Clone)]
+pub struct ParticleFilter {
+    config: LocalizerConfig,
+    particles: Vec<Particle>,
+    noise: Noise,
+    /// Slow and fast averages of the measurement likelihood (the recovery's, Table 8.3).
+    w_slow: f64,
+    w_fast: f64,
+}
+
+impl ParticleFilter {
+    /// `max_particles` particles drawn around `pose` with standard deviations `std` (x, y,
+    /// yaw).
+    pub fn around(config: LocalizerConfig, pose: Pose2D, std: [f64; 3]) -> Self {
+        let mut noise = Noise::new(config.seed);
+        let n = config.max_particles;
+        let particles = (0..n)
+            .map(|_| Particle {
+                pose: Pose2D::new(
+                    pose.x + std[0] * noise.gaussian(),
+                    pose.y + std[1] * noise.gaussian(),
+                    angle_diff(pose.yaw + std[2] * noise.gaussian(), 0.0),
+                ),
+                weight: 1.0 / n as f64,
+            })
+            .collect();
+        Self::with(config, particles, noise)
+    }
+
+    /// `max_particles` particles spread over the free cells of `field` (global
+    /// localization: the robot could be anywhere).
+    pub fn anywhere(config: LocalizerConfig, field: &LikelihoodField) -> Self {
+        let mut noise = Noise::new(config.seed);
+        let n = config.max_particles;
+        let particles = (0..n)
+            .map(|_| Particle {
+                pose: random_free_pose(field, &mut noise),
+                weight: 1.0 / n as f64,
+            })
+            .collect();
+        Self::with(config, particles, noise)
+    }
+
+    fn with(config: LocalizerConfig, particles: Vec<Particle>, noise: Noise) -> Self {
+        ParticleFilter {
+            config,
+            particles,
+            noise,
+            w_slow: 0.0,
+            w_fast: 0.0,
+        }
+    }
+
+    /// The particles.
+    pub fn particles(&self) -> &[Particle] {
+        &self.particles
+    }
+
+    /// The slow and the fast averages of the measurement likelihood: a fast one below the
+    /// slow one means the scans fit less well than they used to.
+    pub fn likelihood_averages(&self) -> (f64, f64) {
+        (self.w_slow, self.w_fast)
+    }
+
+    /// Moves every particle by the odometry's motion from `before` to `after`, each with its
+    /// own noise: `sample_motion_model_odometry` (Probabilistic Robotics, Table 5.6; alpha1..4
+    /// as variances, as Nav2 reads them).
+    pub fn predict(&mut self, before: Pose2D, after: Pose2D) {
+        let (rot1, trans, rot2) = odometry_motion(before, after);
+        let a = self.config.alpha;
+        let std_rot1 = (a[0] * rot1 * rot1 + a[1] * trans * trans).sqrt();
+        let std_trans = (a[2] * trans * trans + a[3] * (rot1 * rot1 + rot2 * rot2)).sqrt();
+        let std_rot2 = (a[0] * rot2 * rot2 + a[1] * trans * trans).sqrt();
+        for p in &mut self.particles {
+            let r1 = rot1 - std_rot1 * self.noise.gaussian();
+            let t = trans - std_trans * self.noise.gaussian();
+            let r2 = rot2 - std_rot2 * self.noise.gaussian();
+            let heading = p.pose.yaw + r1;
+            p.pose = Pose2D::new(
+                p.pose.x + t * heading.cos(),
+                p.pose.y + t * heading.sin(),
+                angle_diff(heading + r2, 0.0),
+            );
+        }
+    }
+
+    /// Weighs every particle by how well the scan fits the map from its pose: the likelihood
+    /// field model (Probabilistic Robotics, Table 6.3), the product over `max_beams` beams,
+    /// each raised to `beam_weight`,
+    /// evenly spread, of `z_hit * gaussian(distance to the nearest obstacle) + z_rand /
+    /// range_max`, taken as a sum of logarithms (readings that are NaN or out of range carry
+    /// nothing, REP-117); then normalised. Returns the measurement likelihood the recovery
+    /// follows: the weighted mean of each particle's likelihood per beam (the geometric mean
+    /// over its beams), which does not depend on how many beams or particles there are.
+    /// `field` must be prepared for the scan's range_max ([`LikelihoodField::prepare`]).
+    pub fn weigh(
+        &mut self,
+        field: &LikelihoodField,
+        geometry: &ScanGeometry,
+        ranges: &[f32],
+    ) -> f64 {
+        let beams = chosen_beams(geometry, ranges, self.config.max_beams);
+        if beams.is_empty() {
+            return 0.0;
+        }
+        let per_beam = 1.0 / beams.len() as f64;
+        let mut log_fit = Vec::with_capacity(self.particles.len());
+        let mut w_avg = 0.0;
+        for p in &self.particles {
+            let (sin, cos) = p.pose.yaw.sin_cos();
+            let mut log = 0.0;
+            for &(bc, bs, r) in &beams {
+                // the beam's end point: its direction in the robot frame, turned by the pose
+                let (dx, dy) = (r * (cos * bc - sin * bs), r * (sin * bc + cos * bs));
+                log += f64::from(field.log_likelihood(p.pose.x + dx, p.pose.y + dy));
+            }
+            w_avg += p.weight * (log * per_beam).exp();
+            log_fit.push(log);
+        }
+        let best = log_fit.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mut total = 0.0;
+        for (p, log) in self.particles.iter_mut().zip(&log_fit) {
+            // each beam counts as `beam_weight` of an independent measurement
+            p.weight *= ((log - best) * self.config.beam_weight).exp();
+            total += p.weight;
+        }
+        let n = self.particles.len() as f64;
+        for p in &mut self.particles {
+            p.weight = if total > 0.0 {
+                p.weight / total
+            } else {
+                1.0 / n
+            };
+        }
+        w_avg
+    }
+
+    /// Draws the next particle set: as many as KLD-sampling asks for the spread of the
+    /// current one (between min and max particles), by low-variance resampling (Table 4.4),
+    /// with random particles mixed in while the measurement likelihood `w_avg` falls short of
+    /// its long-run average (the recovery of Table 8.3, alpha_slow/alpha_fast).
+    pub fn resample(&mut self, field: &LikelihoodField, w_avg: f64) {
+        let c = &self.config;
+        if self.w_slow == 0.0 {
+            (self.w_slow, self.w_fast) = (w_avg, w_avg);
+        } else {
+            self.w_slow += c.recovery_alpha_slow * (w_avg - self.w_slow);
+            self.w_fast += c.recovery_alpha_fast * (w_avg - self.w_fast);
+        }
+        let random_share = if self.w_slow > 0.0 {
+            (1.0 - self.w_fast / self.w_slow).max(0.0)
+        } else {
+            0.0
+        };
+        let n = self.kld_count();
+        let step = 1.0 / n as f64;
+        let mut u = self.noise.uniform() * step;
+        let (mut i, mut cumulative) = (0, self.particles[0].weight);
+        let mut next = Vec::with_capacity(n);
+        for _ in 0..n {
+            while u > cumulative && i + 1 < self.particles.len() {
+                i += 1;
+                cumulative += self.particles[i].weight;
+            }
+            u += step;
+            let pose = if random_share > 0.0 && self.noise.uniform() < random_share {
+                random_free_pose(field, &mut self.noise)
+            } else {
+                self.particles[i].pose
+            };
+            next.push(Particle { pose, weight: step });
+        }
+        self.particles = next;
+    }
+
+    /// KLD-sampling's particle count for the current set (Fox 2003): the bins of the pose
+    /// histogram its weighted particles occupy give the count that keeps the approximation's
+    /// error below `pf_err` with probability `pf_z`.
+    fn kld_count(&self) -> usize {
+        let c = &self.config;
+        let negligible = 0.1 / self.particles.len() as f64;
+        // each particle's bin as one key (21 bits a coordinate), counted by sorting
+        let key = |v: f64, cell: f64| ((v / cell).floor() as i64 & 0x1f_ffff) as u64;
+        let mut bins: Vec<u64> = self
+            .particles
+            .iter()
+            .filter(|p| p.weight > negligible)
+            .map(|p| {
+                key(p.pose.x, c.kld_cell_m) << 42
+                    | key(p.pose.y, c.kld_cell_m) << 21
+                    | key(p.pose.yaw, c.kld_cell_rad)
+            })
+            .collect();
+        bins.sort_unstable();
+        bins.dedup();
+        let k = bins.len();
+        let count = if k <= 1 {
+            c.min_particles
+        } else {
+            // eq. of KLD-sampling: n = (k - 1) / 2e * (1 - 2/(9(k-1)) + sqrt(2/(9(k-1))) z)^3
+            let k1 = (k - 1) as f64;
+            let z = normal_quantile(c.pf_z);
+            let a = 2.0 / (9.0 * k1);
+            (k1 / (2.0 * c.pf_err) * (1.0 - a + a.sqrt() * z).powi(3)).ceil() as usize
+        };
+        count.clamp(c.min_particles, c.max_particles)
+    }
+
+    /// The weighted mean pose and its covariance.
+    pub fn estimate(&self) -> Estimate {
+        let (mut x, mut y, mut s, mut c) = (0.0, 0.0, 0.0, 0.0);
+        for p in &self.particles {
+            x += p.weight * p.pose.x;
+            y += p.weight * p.pose.y;
+            s += p.weight * p.pose.yaw.sin();
+            c += p.weight * p.pose.yaw.cos();
+        }
+        let yaw = s.atan2(c);
+        let mut cov = Matrix3::zeros();
+        for p in &self.particles {
+            let d = nalgebra::Vector3::new(p.pose.x - x, p.pose.y - y, angle_diff(p.pose.yaw, yaw));
+            cov += p.weight * d * d.transpose();
+        }
+        Estimate {
+            pose: Pose2D::new(x, y, yaw),
+            covariance: cov,
+        }
+    }
+}
+
+/// The beams the sensor model weighs: up to `max_beams` evenly spread over the scan, each as
+/// (cos, sin) of its angle in the robot frame and its range; readings that are NaN or
+/// outside [range_min, range_max) carry no obstacle (REP-117) and are left out.
+fn chosen_beams(geometry: &ScanGeometry, ranges: &[f32], max_beams: usize) -> Vec<(f64, f64, f64)> {
+    let stride = ranges.len().div_ceil(max_beams).max(1);
+    (0..ranges.len())
+        .step_by(stride)
+        .filter_map(|i| {
+            let r = f64::from(ranges[i]);
+            geometry.is_return(r).then(|| {
+                let a = geometry.angle_min + i as f64 * geometry.angle_increment;
+                (a.cos(), a.sin(), r)
+            })
+        })
+        .collect()
+}
+
+/// A pose in a random free cell, with a random heading.
+fn random_free_pose(field: &LikelihoodField, noise: &mut Noise) -> Pose2D {
+    let free = field.free_cells();
+    let info = field.info();
+    if free.is_empty() {
+        return Pose2D::default();
+    }
+    let cell = free[((noise.uniform() * free.len() as f64) as usize).min(free.len() - 1)] as usize;
+    let (c, r) = (cell % info.width, cell / info.width);
+    let (gx, gy) = (
+        (c as f64 + noise.uniform()) * info.resolution,
+        (r as f64 + noise.uniform()) * info.resolution,
+    );
+    let (x, y) = info.grid_to_world(gx, gy);
+    let yaw = (noise.uniform() * 2.0 - 1.0) * std::f64::consts::PI;
+    Pose2D::new(x, y, yaw)
+}
+
+/// The upper standard normal quantile of `p` (Acklam's rational approximation, within 1e-9
+/// for 0.5 < p < 1).
+fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] = [
+        7.784_695_709_041_462e-3,
+        3.224_671_290_700_398e-1,
+        2.445_134_137_142_996,
+        3.754_408_661_907_416,
+    ];
+    let q = (1.0 - p).min(p);
+    let z = if q < 0.02425 {
+        let t = (-2.0 * q.ln()).sqrt();
+        (((((C[0] * t + C[1]) * t + C[2]) * t + C[3]) * t + C[4]) * t + C[5])
+            / ((((D[0] * t + D[1]) * t + D[2]) * t + D[3]) * t + 1.0)
+    } else {
+        let t = q - 0.5;
+        let r = t * t;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * t
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    };
+    // z is the lower quantile of q; the upper quantile of p is its negative when q = 1 - p
+    if p > 0.5 {
+        -z
+    } else {
+        z
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_normal_quantile_is_the_tables() {
+        assert!((normal_quantile(0.99) - 2.326_347_874).abs() < 1e-6);
+        assert!((normal_quantile(0.975) - 1.959_963_985).abs() < 1e-6);
+        assert!((normal_quantile(0.999) - 3.090_232_306).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_tight_cloud_keeps_the_fewest_particles_and_a_spread_one_the_most() {
+        let config = LocalizerConfig::default();
+        let tight = ParticleFilter::around(config.clone(), Pose2D::new(5.0, 5.0, 0.0), [0.01; 3]);
+        assert_eq!(tight.kld_count(), config.min_particles);
+        let field = LikelihoodField::new(&shared_types::grid::paper(), &config);
+        let spread = ParticleFilter::anywhere(config.clone(), &field);
+        assert_eq!(spread.kld_count(), config.max_particles);
+    }
+
+    #[test]
+    fn the_estimate_of_a_cloud_is_its_mean_and_spread() {
+        let config = LocalizerConfig {
+            max_particles: 20_000,
+            ..LocalizerConfig::default()
+        };
+        let f = ParticleFilter::around(config, Pose2D::new(2.0, -1.0, 3.1), [0.3, 0.1, 0.2]);
+        let e = f.estimate();
+        assert!((e.pose.x - 2.0).abs() < 0.01 && (e.pose.y + 1.0).abs() < 0.01);
+        // around +-pi the circular mean holds
+        assert!(angle_diff(e.pose.yaw, 3.1).abs() < 0.01, "{}", e.pose.yaw);
+        let sd = |i: usize| e.covariance[(i, i)].sqrt();
+        assert!(
+            (sd(0) - 0.3).abs() < 0.01 && (sd(1) - 0.1).abs() < 0.005 && (sd(2) - 0.2).abs() < 0.01
+        );
+    }
+}

@@ -1,0 +1,183 @@
+//! The localizer on the paper map with sim-base's laser and a drifting odometry: from a rough
+//! start it tracks the robot while the odometry alone drifts away; from nowhere it finds it;
+//! a robot carried away is found again.
+
+use localizer::{apply, Localizer, LocalizerConfig};
+use shared_types::geometry::ScanGeometry;
+use shared_types::grid::OccupancyGrid;
+use shared_types::messages::{Pose2D, Twist2D};
+use shared_types::random::Noise;
+use sim_base::base::arc;
+use sim_base::laser::{self, LaserConfig};
+use sim_base::{OdometryError, WheelOdometry, World};
+
+/// The odometry of a real wheel base without a gyro (issue #38's figures).
+fn real_wheels() -> OdometryError {
+    OdometryError {
+        v_scale: 0.02,
+        w_scale: 0.05,
+        yaw_rate_bias: 0.005,
+        alpha: [0.02; 4],
+        seed: 1,
+    }
+}
+
+/// A drive through the paper map's free space from (3, 3) heading east: (v [m/s], w
+/// [rad/s], seconds) legs: east to x 4.5, north along it to y 14, east to x 11.7, a turn
+/// about and back west.
+const LEGS: [(f64, f64, f64); 7] = [
+    (0.5, 0.0, 3.0),
+    (0.0, 0.35, 4.5),
+    (0.8, 0.0, 13.7),
+    (0.0, -0.35, 4.5),
+    (0.8, 0.0, 9.0),
+    (0.0, 0.35, 9.0),
+    (0.8, 0.0, 6.0),
+];
+
+/// Each update's error (the corrected odometry against the truth) and its tick.
+struct Drive {
+    errors: Vec<(usize, f64)>,
+    /// The odometry's own error at the end \[m\].
+    odometry_error: f64,
+}
+
+/// Drives `LEGS` on the paper map from (3, 3) at 10 Hz, feeding the localizer each tick's
+/// odometry and scan; `kidnap` carries the robot by (dx, dy) at that tick without its
+/// odometry knowing.
+fn drive(mut localizer: Localizer, kidnap: Option<(usize, f64, f64)>) -> Drive {
+    let grid: OccupancyGrid = shared_types::grid::paper();
+    let start = Pose2D::new(3.0, 3.0, 0.0);
+    let world = World {
+        grid,
+        obstacles: Vec::new(),
+    };
+    let laser = LaserConfig {
+        noise_std: 0.02,
+        ..LaserConfig::default()
+    };
+    let mut noise = Noise::new(5);
+    let mut odometry = WheelOdometry::new(Some(real_wheels()), start);
+    let (mut truth, dt) = (start, 0.1);
+    let mut errors = Vec::new();
+    let mut ranges = Vec::new();
+    let mut tick = 0;
+    for &(v, w, seconds) in &LEGS {
+        for _ in 0..(seconds / dt).round() as usize {
+            let next = arc(truth, v, w, dt);
+            odometry.follow(
+                truth,
+                next,
+                Twist2D {
+                    v_x: v,
+                    v_y: 0.0,
+                    w,
+                },
+                dt,
+            );
+            truth = next;
+            if let Some((_, dx, dy)) = kidnap.filter(|k| k.0 == tick) {
+                truth = Pose2D::new(truth.x + dx, truth.y + dy, truth.yaw);
+            }
+            tick += 1;
+            let pose = (truth.x, truth.y, truth.yaw);
+            laser::scan(&world, &laser, &mut noise, 0.0, pose, &mut ranges);
+            let geometry = ScanGeometry {
+                pose: odometry.pose(),
+                angle_min: laser.angle_min,
+                angle_increment: laser.angle_increment(),
+                range_min: laser.range_min,
+                range_max: laser.range_max,
+            };
+            if localizer.step(odometry.pose(), &geometry, &ranges) {
+                let corrected = apply(localizer.map_to_odom().unwrap(), odometry.pose());
+                errors.push((tick, (corrected.x - truth.x).hypot(corrected.y - truth.y)));
+            }
+        }
+    }
+    let o = odometry.pose();
+    Drive {
+        errors,
+        odometry_error: (o.x - truth.x).hypot(o.y - truth.y),
+    }
+}
+
+fn percentile(values: &[f64], q: f64) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+#[test]
+fn from_a_rough_start_it_tracks_the_robot_while_the_odometry_drifts_away() {
+    let grid = shared_types::grid::paper();
+    // told the start 0.29 m and 0.1 rad off, with that uncertainty
+    let told = Pose2D::new(3.25, 2.85, 0.1);
+    let config = LocalizerConfig::default();
+    let d = drive(
+        Localizer::new(&grid, config, Some((told, [0.3, 0.3, 0.15]))),
+        None,
+    );
+    assert!(d.errors.len() > 50, "{} updates", d.errors.len());
+    let settled: Vec<f64> = d.errors[3..].iter().map(|e| e.1).collect();
+    let (p95, max) = (percentile(&settled, 0.95), percentile(&settled, 1.0));
+    eprintln!(
+        "tracking: p95 {p95:.3} m, max {max:.3} m; odometry {:.3} m off",
+        d.odometry_error
+    );
+    assert!(
+        p95 < 0.1 && max < 0.15,
+        "p95 {p95:.3} m, max {max:.3} m: {:?}",
+        d.errors
+    );
+    assert!(
+        d.odometry_error > 0.5,
+        "the odometry alone is only {} m off",
+        d.odometry_error
+    );
+}
+
+#[test]
+fn from_nowhere_it_finds_the_robot_on_the_paper_map() {
+    let grid = shared_types::grid::paper();
+    let config = LocalizerConfig {
+        max_particles: 5000,
+        ..LocalizerConfig::default()
+    };
+    let d = drive(Localizer::new(&grid, config, None), None);
+    let found = d.errors.iter().position(|e| e.1 < 0.1).expect("found");
+    let after: Vec<f64> = d.errors[found..].iter().map(|e| e.1).collect();
+    eprintln!(
+        "global: under 0.1 m after {:.1} s of driving, then max {:.3} m",
+        d.errors[found].0 as f64 * 0.1,
+        percentile(&after, 1.0)
+    );
+    // within 30 s of motion, and then it stays found
+    assert!(d.errors[found].0 as f64 * 0.1 < 30.0, "{:?}", d.errors);
+    assert!(percentile(&after, 1.0) < 0.2, "{:?}", d.errors);
+}
+
+#[test]
+fn a_robot_carried_two_metres_away_is_found_again() {
+    let grid = shared_types::grid::paper();
+    let start = (Pose2D::new(3.0, 3.0, 0.0), [0.1, 0.1, 0.05]);
+    // on the way north along x = 4.5, at y = 10: set down at x = 2.5
+    let kidnap_tick = 30 + 45 + 70;
+    let d = drive(
+        Localizer::new(&grid, LocalizerConfig::default(), Some(start)),
+        Some((kidnap_tick, -2.0, 0.0)),
+    );
+    let after: Vec<&(usize, f64)> = d.errors.iter().filter(|e| e.0 > kidnap_tick).collect();
+    assert!(
+        after[0].1 > 1.5,
+        "the kidnapping did not show: {:?}",
+        d.errors
+    );
+    let found = after.iter().position(|e| e.1 < 0.15).expect("found again");
+    eprintln!(
+        "kidnapped: found again after {:.1} s, {found} updates",
+        (after[found].0 - kidnap_tick) as f64 * 0.1
+    );
+    let last = &after[after.len() - 5..];
+    assert!(last.iter().all(|e| e.1 < 0.15), "{:?}", d.errors);
+}
