@@ -31,13 +31,17 @@ fn with_odometry_that_drifts_and_no_localizer_the_robot_ends_far_from_its_goal()
         .as_f64()
         .expect("a simulated base's odometry error");
     assert!(error > 0.5, "the odometry is only {error} m off: {r}");
+    // and the robot does not truly get there: the run ends without the goal (stuck, or no
+    // path once scans taken from the wrong pose mark obstacles around it), or reports the
+    // goal reached where the robot is not (lockstep with such obstacles does not repeat
+    // itself exactly, #42, so which of them varies)
     let [x, y] = [
         r["final_pose"][0].as_f64().unwrap(),
         r["final_pose"][1].as_f64().unwrap(),
     ];
     let from_goal = (x - 28.0).hypot(y - 20.0);
     assert!(
-        from_goal > 0.5,
-        "the robot ended {from_goal} m from the goal although its odometry is {error} m off: {r}"
+        r["outcome"] != "reached" || from_goal > 0.5,
+        "the robot reached the goal ({from_goal} m from it) on odometry {error} m off: {r}"
     );
 }

@@ -16,7 +16,7 @@ use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
-use iceoryx2::service::builder::event::EventOpenError;
+use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
 use iceoryx2::service::builder::publish_subscribe::Builder as PubSubBuilder;
 use iceoryx2::service::port_factory::PortFactory;
 use iceoryx2::service::service_hash::ServiceHash;
@@ -439,14 +439,17 @@ impl Node {
                 .max_listeners(topics::MAX_SUBSCRIBERS + 1)
                 .max_notifiers(topics::MAX_PUBLISHERS + topics::MAX_SUBSCRIBERS)
         };
-        // opened whatever its attributes (a base of any language may have made it first),
-        // created with the contract's version for any base to read
-        retry(|| match builder().open() {
-            Err(EventOpenError::DoesNotExist) => builder()
-                .create_with_attributes(&versions::event_attributes())
-                .map_err(|e| format!("{e:?}")),
-            opened => opened.map_err(|e| format!("{e:?}")),
-        })
+        // created with the contract's version for any base to read; one that a base of any
+        // language made first, without it (or a process of another version, whose data
+        // services will say so), is opened as it is
+        retry(
+            || match builder().open_or_create_with_attributes(&versions::event_attributes()) {
+                Err(EventOpenOrCreateError::EventOpenError(
+                    EventOpenError::IncompatibleAttributes,
+                )) => builder().open().map_err(|e| format!("{e:?}")),
+                made => made.map_err(|e| format!("{e:?}")),
+            },
+        )
         .map_err(|e| create_err("event service", name, e))
     }
 

@@ -5,7 +5,7 @@ use super::{IpcError, Svc};
 use crate::contract::{ContractMismatch, PayloadType, CONTRACT_VERSION, VERSION_ATTRIBUTE};
 use iceoryx2::config::Config;
 use iceoryx2::prelude::*;
-use iceoryx2::service::attribute::{AttributeKey, AttributeSpecifier, AttributeValue};
+use iceoryx2::service::attribute::{AttributeKey, AttributeValue, AttributeVerifier};
 use iceoryx2::service::static_config::message_type_details::TypeDetail;
 
 /// This process's payload type of a service: for a slice topic the header (its elements are
@@ -67,12 +67,14 @@ pub(super) fn mismatch(
     })
 }
 
-/// The attributes an event service of the stack is created with: the contract version.
-pub(super) fn event_attributes() -> AttributeSpecifier {
+/// What an event service of the stack is opened or created with: the contract version,
+/// required when opening and defined when creating (iceoryx2 makes the requirement the
+/// attributes of a service it creates).
+pub(super) fn event_attributes() -> AttributeVerifier {
     let key = AttributeKey::try_from(VERSION_ATTRIBUTE).expect("a short ASCII key");
     let value =
         AttributeValue::try_from(CONTRACT_VERSION.to_string().as_str()).expect("a short value");
-    AttributeSpecifier::new()
-        .define(&key, &value)
+    AttributeVerifier::new()
+        .require(&key, &value)
         .expect("one attribute fits")
 }
