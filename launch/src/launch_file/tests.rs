@@ -1,0 +1,254 @@
+//! What a launch file may say, and the errors for what it may not.
+
+use super::*;
+
+const MINIMAL: &str = "map = \"paper\"\n[scenario]\nstart = [3.0, 3.0, 0.0]\ngoal = [28.0, 20.0]\n";
+
+#[test]
+fn the_robots_limits_are_the_bases_and_bound_the_local_planners() {
+    let parse = |extra: &str| {
+        LaunchFile::parse(&format!("{MINIMAL}{extra}"), Path::new("robot.toml"))
+            .map_err(|e| e.to_string())
+    };
+    // a faster-turning robot: the base turns as fast, the planner may use it all
+    let f = parse("[robot]\nmax_w = 0.7\nacc_v = 0.5\n[local_planner]\nmax_w = 0.7\n").unwrap();
+    assert_eq!((f.base.max_w, f.base.acc_v), (0.7, 0.5));
+    // or less
+    let f = parse("[robot]\nmax_w = 0.7\n[local_planner]\nmax_w = 0.5\n").unwrap();
+    assert_eq!((f.base.max_w, f.local_planner.max_w), (0.7, 0.5));
+    // never more, refused naming both fields
+    let err = parse("[local_planner]\nmax_w = 0.6\n").unwrap_err();
+    assert!(
+        err.contains("local_planner.max_w") && err.contains("robot.max_w 0.349"),
+        "{err}"
+    );
+    let err = parse("[robot]\nacc_v = 0.1\n").unwrap_err();
+    assert!(
+        err.contains("local_planner.acc_v") && err.contains("robot.acc_v 0.1"),
+        "{err}"
+    );
+    // limits in sim-base's table are the robot's, written in the wrong place
+    let err = parse("[base]\nmax_w = 0.6\n").unwrap_err();
+    assert!(
+        err.contains("base.max_w") && err.contains("robot.max_w = 0.6"),
+        "{err}"
+    );
+    let err = parse("[robot]\nmax_v = 0\n").unwrap_err();
+    assert!(err.contains("robot.max_v"), "{err}");
+}
+
+#[test]
+fn minimal_file_gets_the_defaults() {
+    let f = LaunchFile::parse(MINIMAL, Path::new("m.toml")).unwrap();
+    assert_eq!(f.clock, Clock::Realtime);
+    assert_eq!(f.rate, 10.0);
+    assert_eq!(f.processes.len(), 4);
+    assert!(f.processes["base"].is_simulated());
+    // robot radius 0.2, the local planner's margin 0.1, the path margin 0.05
+    assert!((f.global_planner.inflation_radius_m - 0.35).abs() < 1e-12);
+}
+
+#[test]
+fn unknown_keys_name_the_key_and_the_file() {
+    let e = LaunchFile::parse(&format!("{MINIMAL}colour = 3\n"), Path::new("bad.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bad.toml") && e.contains("colour"), "{e}");
+    let e = LaunchFile::parse(
+        &format!("{MINIMAL}[local_planner]\nalpah = 0.3\n"),
+        Path::new("bad.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("alpah"), "{e}");
+    let e = LaunchFile::parse(
+        &format!("{MINIMAL}[processes.planner]\ncommand = \"x\"\n"),
+        Path::new("bad.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("processes.planner"), "{e}");
+}
+
+#[test]
+fn a_process_asks_for_cpus_and_a_real_time_priority_under_the_realtime_clock_only() {
+    let text = format!(
+        "{MINIMAL}[processes.base]\ncommand = \"sim-base\"\ncpus = [1]\nrealtime_priority = 20\n"
+    );
+    let f = LaunchFile::parse(&text, Path::new("rt.toml")).unwrap();
+    let base = &f.processes["base"];
+    assert_eq!(
+        base.scheduling(Clock::Realtime).to_string(),
+        "SCHED_FIFO 20, CPUs 1"
+    );
+    // a lockstep loop never sleeps: at a real-time priority it would starve the machine
+    assert_eq!(
+        base.scheduling(Clock::Lockstep).to_string(),
+        "normal, CPUs 1"
+    );
+    assert!(f.processes["local-planner"]
+        .scheduling(Clock::Realtime)
+        .is_default());
+    for (bad, field) in [
+        (
+            "realtime_priority = 100",
+            "processes.base.realtime_priority",
+        ),
+        ("cpus = [4096]", "processes.base.cpus"),
+    ] {
+        let text = format!("{MINIMAL}[processes.base]\ncommand = \"sim-base\"\n{bad}\n");
+        let e = LaunchFile::parse(&text, Path::new("rt.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(field), "{e}");
+    }
+}
+
+#[test]
+fn domains_are_checked_with_the_field_named() {
+    let split = |domains: &str| {
+        let mut text = MINIMAL.to_string();
+        for (role, d) in [
+            ("map-server", "server"),
+            ("global-planner", "server"),
+            ("local-planner", "robot"),
+            ("base", "robot"),
+        ] {
+            text += &format!("[processes.{role}]\ndomain = \"{d}\"\n");
+        }
+        text + domains
+    };
+    let good = "[domains.server]\nlisten = [\"tcp/127.0.0.1:7447\"]\n\
+                [domains.robot]\nconnect = [\"tcp/127.0.0.1:7447\"]\n\
+                max_rate_hz = { odom = 10.0 }\n";
+    let f = LaunchFile::parse(&split(good), Path::new("split.toml")).unwrap();
+    assert_eq!(f.base_domain(), Some("robot"));
+    assert_eq!(f.domains["robot"].max_rates()["odom"], 10.0);
+    assert_eq!(
+        f.domains["server"].topics,
+        CROSSING_BY_DEFAULT.map(String::from)
+    );
+    // by default the odometry crosses ten times a second, when it crosses
+    assert_eq!(
+        f.domains["server"].max_rates(),
+        BTreeMap::from([("odom".to_string(), 10.0)])
+    );
+    let every = split(&good.replace("{ odom = 10.0 }", "{}"));
+    let f = LaunchFile::parse(&every, Path::new("split.toml")).unwrap();
+    assert!(f.domains["robot"].max_rates().is_empty());
+    let no_odom = split(
+        &format!("{good}topics = [\"map\"]\n").replace("max_rate_hz = { odom = 10.0 }\n", ""),
+    );
+    let f = LaunchFile::parse(&no_odom, Path::new("split.toml")).unwrap();
+    assert!(f.domains["robot"].max_rates().is_empty());
+    let server = "[domains.server]\nlisten = [\"tcp/127.0.0.1:7447\"]\n";
+    for (robot, field, says) in [
+        (
+            "listen = [\"tcp/0.0.0.0:7447\"]",
+            "domains.robot",
+            "0.0.0.0",
+        ),
+        ("topics = []", "domains.robot.topics", "nothing would cross"),
+        (
+            "topics = [\"odometry\"]",
+            "domains.robot.topics",
+            "odometry",
+        ),
+        (
+            "topics = [\"map\"]\nmax_rate_hz = { odom = 10.0 }",
+            "domains.robot.max_rate_hz.odom",
+            "does not cross",
+        ),
+        (
+            "max_rate_hz = { status = 10.0 }",
+            "domains.robot.max_rate_hz.status",
+            "only a stream",
+        ),
+        (
+            "max_rate_hz = { odom = 0.0 }",
+            "domains.robot.max_rate_hz.odom",
+            "> 0",
+        ),
+    ] {
+        let connect = if robot.starts_with("listen") {
+            ""
+        } else {
+            "connect = [\"tcp/127.0.0.1:7447\"]\n"
+        };
+        let text = split(&format!("{server}[domains.robot]\n{connect}{robot}\n"));
+        let e = LaunchFile::parse(&text, Path::new("split.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(field) && e.contains(says), "{robot}: {e}");
+    }
+    // every process names a domain among [domains]
+    let e = LaunchFile::parse(&split(server), Path::new("split.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("processes.") && e.contains("\"robot\" is not among"),
+        "{e}"
+    );
+}
+
+#[test]
+fn paper_toml_copies_the_defaults() {
+    // paper.toml spells out the paper's parameters; they must be the code's defaults
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("paper.toml");
+    let f = LaunchFile::load(&path).unwrap();
+    let mut defaults = LaunchFile::parse(MINIMAL, Path::new("m.toml")).unwrap();
+    defaults.apply_robot();
+    assert_eq!(f.local_planner, defaults.local_planner);
+    assert_eq!(f.global_planner, defaults.global_planner);
+    assert_eq!(f.base, defaults.base);
+    assert_eq!(f.robot, defaults.robot);
+}
+
+#[test]
+fn the_documented_parameter_block_copies_the_defaults() {
+    let doc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/parameters.md");
+    let section = std::fs::read_to_string(doc).unwrap();
+    let start = section.find("```toml\n").expect("a TOML block") + "```toml\n".len();
+    let block = &section[start..start + section[start..].find("```").unwrap()];
+    let f = LaunchFile::parse(&format!("{MINIMAL}{block}"), Path::new("parameters.md"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let defaults = LaunchFile::parse(MINIMAL, Path::new("m.toml")).unwrap();
+    assert_eq!(f.local_planner, defaults.local_planner);
+    assert_eq!(f.global_planner, defaults.global_planner);
+    assert_eq!(f.base, defaults.base);
+    assert_eq!(f.robot, defaults.robot);
+    assert_eq!(f.processes["local-planner"].realtime_priority, 10);
+}
+
+#[test]
+fn the_documented_imperfect_base_block_parses_and_is_checked() {
+    let doc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/parameters.md");
+    let text = std::fs::read_to_string(doc).unwrap();
+    let opening = "```toml\n[base.odometry_error]";
+    let section = &text[text.find(opening).expect("the block") + "```toml\n".len()..];
+    let block = &section[..section.find("```").unwrap()];
+    let f = LaunchFile::parse(&format!("{MINIMAL}{block}"), Path::new("parameters.md"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    f.validate().unwrap();
+    let e = f.base.odometry_error.expect("the odometry error");
+    assert_eq!((e.v_scale, e.w_scale, e.yaw_rate_bias), (0.02, 0.05, 0.005));
+    assert_eq!(f.laser.dropout_rate, 0.01);
+    let bad = block.replace("w_scale = 0.05", "w_scale = 0.9");
+    let err = LaunchFile::parse(&format!("{MINIMAL}{bad}"), Path::new("parameters.md"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("base.odometry_error.w_scale"), "{err}");
+}
+
+#[test]
+fn shipped_launch_files_parse() {
+    for name in [
+        "paper.toml",
+        "paper-dynamic.toml",
+        "crowd.toml",
+        "../examples/minimal-base.toml",
+    ] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(name);
+        LaunchFile::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    }
+}
