@@ -38,16 +38,7 @@ fn pathfinding_length(grid: &OccupancyGrid, p: &ScenProblem) -> Option<u64> {
         &(p.start_x as i32, p.start_y as i32),
         |&(c, r)| {
             let mut out = Vec::with_capacity(8);
-            for (dc, dr) in [
-                (1, 0),
-                (-1, 0),
-                (0, 1),
-                (0, -1),
-                (1, 1),
-                (1, -1),
-                (-1, 1),
-                (-1, -1),
-            ] {
+            for (dc, dr) in shared_types::grid::NEIGHBOURS_8.map(|(c, r)| (c as i32, r as i32)) {
                 let (nc, nr) = (c + dc, r + dr);
                 if !free(nc, nr) {
                     continue;

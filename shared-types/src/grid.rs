@@ -11,6 +11,19 @@ pub const OCCUPIED: i8 = 100;
 /// Occupancy of an unknown cell.
 pub const UNKNOWN: i8 = -1;
 
+/// The offsets (columns, rows) of a cell's 8 neighbours: the 4 that share a side, then the 4
+/// that share a corner.
+pub const NEIGHBOURS_8: [(i64, i64); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
+
 /// Where a grid lies in the map frame and how big its cells are.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GridInfo {

@@ -3,7 +3,7 @@
 //! occupied cell is found once per map, so that weighing a beam is one look-up.
 
 use crate::config::LocalizerConfig;
-use shared_types::grid::{GridInfo, OccupancyGrid};
+use shared_types::grid::{GridInfo, OccupancyGrid, NEIGHBOURS_8};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -210,7 +210,7 @@ fn nearest_occupied(grid: &OccupancyGrid, cap: f64) -> Vec<u32> {
         let site = nearest[i] as usize;
         let (sc, sr) = ((site % w) as f64, (site / w) as f64);
         let (c, r) = (i % w, i / w);
-        for (dc, dr) in NEIGHBOURS {
+        for (dc, dr) in NEIGHBOURS_8 {
             let (nc, nr) = (c as i64 + dc, r as i64 + dr);
             if nc < 0 || nr < 0 || nc >= w as i64 || nr >= h as i64 {
                 continue;
@@ -226,17 +226,6 @@ fn nearest_occupied(grid: &OccupancyGrid, cap: f64) -> Vec<u32> {
     }
     nearest
 }
-
-const NEIGHBOURS: [(i64, i64); 8] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (1, -1),
-    (-1, 1),
-    (-1, -1),
-];
 
 #[cfg(test)]
 mod tests {
