@@ -171,22 +171,20 @@ class ContractMismatch(Exception):
 
 
 def event_service(node, service_name):
-    """A topic's event service: opened as it is, or created with the contract's version."""
+    """A topic's event service, made with the contract's version (iceoryx2's open_or_create
+    waits out another process making it); one that a base made without the version, or a
+    process of another version, is opened as it is, and its attributes tell which."""
     def builder():
         return (node.service_builder(service_name).event().max_listeners(17)
                 .max_notifiers(24).max_nodes(32))
-    version = iox2.AttributeSpecifier.new().define(
+    version = iox2.AttributeVerifier.new().require(
         VERSION_KEY, iox2.AttributeValue.new(str(CONTRACT_VERSION)))
-    for _ in range(50):  # another process may be creating it at this moment
-        try:
-            return builder().open()
-        except Exception:  # noqa: BLE001 (does not exist yet, or is being created)
-            pass
-        try:
-            return builder().create_with_attributes(version)
-        except Exception:  # noqa: BLE001 (created by another process meanwhile)
-            time.sleep(0.01)
-    return builder().open()
+    try:
+        return builder().open_or_create_with_attributes(version)
+    except Exception as e:  # noqa: BLE001 (the bindings raise one type for every reason)
+        if "IncompatibleAttributes" not in str(e):
+            raise
+        return builder().open()
 
 
 class Topic:

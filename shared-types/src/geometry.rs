@@ -16,6 +16,27 @@ pub fn angle_diff(a: f64, b: f64) -> f64 {
     d
 }
 
+/// `a` then `b`: the pose `b`, given in the frame whose pose is `a`, in `a`'s parent frame
+/// (REP-105's `map -> odom` composed with an odometry pose is that pose on the map).
+pub fn compose(a: Pose2D, b: Pose2D) -> Pose2D {
+    let (s, c) = a.yaw.sin_cos();
+    Pose2D::new(
+        a.x + c * b.x - s * b.y,
+        a.y + s * b.x + c * b.y,
+        angle_diff(a.yaw + b.yaw, 0.0),
+    )
+}
+
+/// The inverse transform of `a`: `compose(a, invert(a))` is the identity.
+pub fn invert(a: Pose2D) -> Pose2D {
+    let (s, c) = a.yaw.sin_cos();
+    Pose2D::new(
+        -c * a.x - s * a.y,
+        s * a.x - c * a.y,
+        angle_diff(-a.yaw, 0.0),
+    )
+}
+
 /// A translation below this has no direction of travel \[m\].
 const STILL_M: f64 = 1e-9;
 
@@ -92,6 +113,17 @@ impl ScanGeometry {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_transform_composed_with_its_inverse_is_the_identity() {
+        let a = Pose2D::new(1.5, -2.0, 2.9);
+        let b = Pose2D::new(-0.3, 0.7, -1.2);
+        let id = compose(a, invert(a));
+        assert!(id.x.abs() < 1e-12 && id.y.abs() < 1e-12 && id.yaw.abs() < 1e-12);
+        let back = compose(invert(a), compose(a, b));
+        assert!((back.x - b.x).abs() < 1e-12 && (back.y - b.y).abs() < 1e-12);
+        assert!(angle_diff(back.yaw, b.yaw).abs() < 1e-12);
+    }
 
     #[test]
     fn a_motion_is_decomposed_and_backing_up_is_a_negative_translation() {

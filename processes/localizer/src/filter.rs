@@ -85,12 +85,6 @@ impl ParticleFilter {
         &self.particles
     }
 
-    /// The slow and the fast averages of the measurement likelihood: a fast one below the
-    /// slow one means the scans fit less well than they used to.
-    pub fn likelihood_averages(&self) -> (f64, f64) {
-        (self.w_slow, self.w_fast)
-    }
-
     /// Moves every particle by the odometry's motion from `before` to `after`, each with its
     /// own noise: `sample_motion_model_odometry` (Probabilistic Robotics, Table 5.6; alpha1..4
     /// as variances, as Nav2 reads them).

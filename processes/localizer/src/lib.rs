@@ -20,7 +20,7 @@ pub use config::LocalizerConfig;
 pub use field::LikelihoodField;
 pub use filter::{Estimate, Particle, ParticleFilter};
 
-use shared_types::geometry::{angle_diff, ScanGeometry};
+use shared_types::geometry::{angle_diff, compose, invert, ScanGeometry};
 use shared_types::grid::OccupancyGrid;
 use shared_types::messages::Pose2D;
 
@@ -35,8 +35,6 @@ pub struct Localizer {
     /// The estimate of the last update, from the weighed particles (before resampling mixes
     /// in random ones).
     estimate: Estimate,
-    /// Updates so far.
-    updates: u64,
 }
 
 impl Localizer {
@@ -59,7 +57,6 @@ impl Localizer {
             filter,
             last_update: None,
             estimate,
-            updates: 0,
         }
     }
 
@@ -80,7 +77,6 @@ impl Localizer {
         self.estimate = self.filter.estimate();
         self.filter.resample(&self.field, w_avg);
         self.last_update = Some(odom);
-        self.updates += 1;
         true
     }
 
@@ -92,7 +88,7 @@ impl Localizer {
 
     /// The map -> odom transform: the estimate composed with the inverse of the odometry pose
     /// it was made at; `None` before the first update. A consumer corrects each odometry pose
-    /// with it at once ([`apply`]).
+    /// with it at once (`shared_types::geometry::compose(map_to_odom, odom)`).
     pub fn map_to_odom(&self) -> Option<Pose2D> {
         let odom = self.last_update?;
         let map = self.estimate.pose;
@@ -102,56 +98,5 @@ impl Localizer {
     /// The particles, for viewers.
     pub fn particles(&self) -> &[Particle] {
         self.filter.particles()
-    }
-
-    /// The filter.
-    pub fn filter(&self) -> &ParticleFilter {
-        &self.filter
-    }
-
-    /// Updates so far.
-    pub fn updates(&self) -> u64 {
-        self.updates
-    }
-}
-
-/// `a` then `b`: the pose `b`, given in frame `a`, in the frame `a` is given in.
-pub fn compose(a: Pose2D, b: Pose2D) -> Pose2D {
-    let (s, c) = a.yaw.sin_cos();
-    Pose2D::new(
-        a.x + c * b.x - s * b.y,
-        a.y + s * b.x + c * b.y,
-        angle_diff(a.yaw + b.yaw, 0.0),
-    )
-}
-
-/// The inverse transform of `a`.
-pub fn invert(a: Pose2D) -> Pose2D {
-    let (s, c) = a.yaw.sin_cos();
-    Pose2D::new(
-        -c * a.x - s * a.y,
-        s * a.x - c * a.y,
-        angle_diff(-a.yaw, 0.0),
-    )
-}
-
-/// An odometry pose in the map frame, through a map -> odom transform.
-pub fn apply(map_to_odom: Pose2D, odom: Pose2D) -> Pose2D {
-    compose(map_to_odom, odom)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_transform_composed_with_its_inverse_is_the_identity() {
-        let a = Pose2D::new(1.5, -2.0, 2.9);
-        let b = Pose2D::new(-0.3, 0.7, -1.2);
-        let id = compose(a, invert(a));
-        assert!(id.x.abs() < 1e-12 && id.y.abs() < 1e-12 && id.yaw.abs() < 1e-12);
-        let back = compose(invert(a), compose(a, b));
-        assert!((back.x - b.x).abs() < 1e-12 && (back.y - b.y).abs() < 1e-12);
-        assert!(angle_diff(back.yaw, b.yaw).abs() < 1e-12);
     }
 }

@@ -2,8 +2,8 @@
 //! start it tracks the robot while the odometry alone drifts away; from nowhere it finds it;
 //! a robot carried away is found again.
 
-use localizer::{apply, Localizer, LocalizerConfig};
-use shared_types::geometry::ScanGeometry;
+use localizer::{Localizer, LocalizerConfig};
+use shared_types::geometry::{compose, ScanGeometry};
 use shared_types::grid::OccupancyGrid;
 use shared_types::messages::{Pose2D, Twist2D};
 use shared_types::random::Noise;
@@ -90,7 +90,7 @@ fn drive(mut localizer: Localizer, kidnap: Option<(usize, f64, f64)>) -> Drive {
                 range_max: laser.range_max,
             };
             if localizer.step(odometry.pose(), &geometry, &ranges) {
-                let corrected = apply(localizer.map_to_odom().unwrap(), odometry.pose());
+                let corrected = compose(localizer.map_to_odom().unwrap(), odometry.pose());
                 errors.push((tick, (corrected.x - truth.x).hypot(corrected.y - truth.y)));
             }
         }

@@ -69,15 +69,7 @@ pub fn quaternion_of_yaw(yaw: f64) -> Quaternion {
     }
 }
 
-/// `a` then `b`: the pose `b`, given in the frame whose pose is `a`, in `a`'s parent frame.
-pub fn compose(a: Pose2D, b: Pose2D) -> Pose2D {
-    let (s, c) = a.yaw.sin_cos();
-    Pose2D::new(
-        a.x + c * b.x - s * b.y,
-        a.y + s * b.x + c * b.y,
-        wrap(a.yaw + b.yaw),
-    )
-}
+pub use shared_types::geometry::compose;
 
 /// An angle in (-pi, pi].
 pub fn wrap(a: f64) -> f64 {
