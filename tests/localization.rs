@@ -1,5 +1,6 @@
 //! The robot on the map when its base's odometry drifts as a real wheel base's does
-//! (`[base.odometry_error]` of sim-base): what the stack does without a localizer.
+//! (`[base.odometry_error]` of sim-base): with the localizer it reaches its goals; with the
+//! odometry taken as the map it does not.
 
 use zeronav::{launch_file, launch_run, namespace, out_dir, report};
 
@@ -14,18 +15,74 @@ alpha = [0.02, 0.02, 0.02, 0.02]
 seed = 1
 ";
 
-#[test]
-fn with_odometry_that_drifts_and_no_localizer_the_robot_ends_far_from_its_goal() {
-    let dir = out_dir("drifting-odometry-launch");
+/// Runs shipped launch file `name` in lockstep with [`REAL_WHEELS`] and `localization`
+/// (the shipped files say `localizer`); the report.
+fn run_drifting(name: &str, localization: &str) -> serde_json::Value {
+    let tag = format!("drifting-{}-{localization}", name.trim_end_matches(".toml"));
+    let dir = out_dir(&format!("{tag}-launch"));
     std::fs::create_dir_all(&dir).unwrap();
-    let paper = std::fs::read_to_string(launch_file("paper.toml")).unwrap();
-    let file = dir.join("drifting.toml");
-    std::fs::write(&file, format!("{paper}{REAL_WHEELS}")).unwrap();
-    let (ns, out) = (namespace("drifting-odometry"), out_dir("drifting-odometry"));
+    let shipped = std::fs::read_to_string(launch_file(name)).unwrap();
+    let line = "localization = \"localizer\"";
+    assert!(shipped.contains(line), "{name} does not say {line}");
+    let text = shipped.replace(line, &format!("localization = \"{localization}\""));
+    let file = dir.join(name);
+    std::fs::write(&file, format!("{text}{REAL_WHEELS}")).unwrap();
+    let (ns, out) = (namespace(&tag), out_dir(&tag));
     let (_, stdout, stderr) =
         launch_run(&file.to_string_lossy(), &ns, &out, &["--clock", "lockstep"]);
     let r = report(&out);
     assert!(r["outcome"].is_string(), "{stdout}\n{stderr}");
+    r
+}
+
+/// Checks that the robot truly reached the goal `(gx, gy)` on odometry that drifted, with no
+/// collision and the localization within issue #38's bounds (p95 <= 0.05 m, max <= 0.15 m).
+fn assert_localized_to_the_goal(r: &serde_json::Value, (gx, gy): (f64, f64)) {
+    assert_eq!(r["outcome"], "reached", "{r}");
+    assert_eq!(r["collisions"], 0, "{r}");
+    let [x, y] = [
+        r["final_pose"][0].as_f64().unwrap(),
+        r["final_pose"][1].as_f64().unwrap(),
+    ];
+    // the truth, within the goal tolerance (0.25 m) and the robot's braking
+    let from_goal = (x - gx).hypot(y - gy);
+    assert!(from_goal < 0.5, "truly {from_goal} m from the goal: {r}");
+    let l = &r["localization"];
+    assert_eq!(l["source"], "localizer");
+    let drift = l["odometry_error_m"].as_f64().unwrap();
+    assert!(drift > 0.5, "the odometry drifted only {drift} m: {l}");
+    let (p95, max) = (
+        l["error_m"]["p95"].as_f64().unwrap(),
+        l["error_m"]["max"].as_f64().unwrap(),
+    );
+    eprintln!("localization error p95 {p95:.3} m, max {max:.3} m; odometry {drift:.2} m off");
+    assert!(p95 <= 0.05 && max <= 0.15, "{l}");
+    assert_eq!(l["final_state"], "tracking", "{l}");
+}
+
+#[test]
+fn with_odometry_that_drifts_the_localizer_brings_the_robot_to_the_paper_goal() {
+    let r = run_drifting("paper.toml", "localizer");
+    assert_localized_to_the_goal(&r, (28.0, 20.0));
+}
+
+#[test]
+fn with_odometry_that_drifts_the_localizer_brings_the_robot_through_the_moving_obstacles() {
+    let r = run_drifting("paper-dynamic.toml", "localizer");
+    assert_localized_to_the_goal(&r, (28.0, 20.0));
+}
+
+#[test]
+fn with_odometry_that_drifts_taken_as_the_map_the_robot_ends_far_from_its_goal() {
+    let r = run_drifting("paper.toml", "odometry");
+    assert_eq!(r["localization"]["source"], "odometry");
+    assert_eq!(
+        r["localization"]["error_m"]["p95"]
+            .as_f64()
+            .map(|e| e > 0.5),
+        Some(true),
+        "{r}"
+    );
     // the base believed its odometry; the truth says where it went
     let error = r["odometry_error_m"]
         .as_f64()

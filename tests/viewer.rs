@@ -84,10 +84,10 @@ fn a_recorded_lockstep_run_reads_back_whole_with_an_independent_reader() {
         assert_eq!(ch[topic]["message_encoding"], "json", "{topic}");
         assert_eq!(ch[topic]["schema_encoding"], "jsonschema", "{topic}");
     }
-    // every topic of the run (nobody changed a parameter in it)
+    // every topic of the run (nobody changed a parameter or gave an initial pose in it)
     for topic in shared_types::topics::ALL
         .into_iter()
-        .filter(|t| *t != "parameter")
+        .filter(|t| !["parameter", "initial_pose"].contains(t))
     {
         let c = &ch[format!("/zeronav/{topic}")];
         assert_eq!(c["message_encoding"], "zeronav.repr_c", "{topic}: {c}");
@@ -413,6 +413,15 @@ fn a_recording_never_overwrites_a_file_and_an_interrupted_run_or_a_killed_viewer
         );
         std::thread::sleep(Duration::from_millis(100));
     }
+    // the base ticks (on a loaded machine its first odometry can take a while), then a
+    // second of the run
+    let probe = Node::new(&ns, "test-probe").unwrap();
+    let odom = probe.subscriber::<OdomTopic>().unwrap();
+    assert!(
+        odom.wait(Duration::from_secs(60)).unwrap().is_some(),
+        "no odometry within 60 s"
+    );
+    drop((odom, probe));
     std::thread::sleep(Duration::from_secs(1));
     signal(child.id(), 2);
     let status = child.wait().unwrap();

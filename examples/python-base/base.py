@@ -24,7 +24,7 @@ import iceoryx2 as iox2
 
 # The version of the contract this base speaks (shared-types/CHANGELOG.md lists every one): it
 # is in every type name, and the stack's event services carry it as an attribute.
-CONTRACT_VERSION = 5
+CONTRACT_VERSION = 6
 VERSION_KEY = iox2.AttributeKey.new("zeronav.contract")
 CHANGELOG = "shared-types/CHANGELOG.md"
 
@@ -313,7 +313,12 @@ def main():
             left = next_tick - now_ns()
             if left <= 0:
                 break
-            cmd_wakeup.timed_wait(iox2.Duration.from_nanos(left))
+            try:
+                cmd_wakeup.timed_wait(iox2.Duration.from_nanos(left))
+            except iox2.ListenerWaitError:
+                # a signal (the launcher's SIGINT at the end of the run) interrupted the wait;
+                # the handler has set `stop`, and the commands already there are still taken
+                pass
             received = now_ns()
             while (s := cmd_sub.receive()) is not None:
                 c = s.payload().contents

@@ -80,8 +80,8 @@ fn verdict(holds: bool) -> &'static str {
 /// Runs the experiment, writes `out/results.json` and one SVG per run, returns the tables.
 pub fn paper(launch_dir: &Path, out: &Path) -> anyhow::Result<String> {
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
-    let base = LaunchFile::load(&launch_dir.join("paper.toml"))?;
-    let dynamic = LaunchFile::load(&launch_dir.join("paper-dynamic.toml"))?;
+    let base = LaunchFile::load(&launch_dir.join("paper.toml"))?.with_odometry_as_map();
+    let dynamic = LaunchFile::load(&launch_dir.join("paper-dynamic.toml"))?.with_odometry_as_map();
     let improved_search = SearchOptions::default();
     let traditional = plan_metrics(SearchOptions {
         planner: Algorithm::Traditional,
@@ -247,7 +247,7 @@ pub fn robustness(
 ) -> anyhow::Result<Vec<RobustnessSet>> {
     use crate::trials::{self, Clearances, Trial};
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
-    let base = LaunchFile::load(&launch_dir.join("paper.toml"))?;
+    let base = LaunchFile::load(&launch_dir.join("paper.toml"))?.with_odometry_as_map();
     let parallel = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(2);

@@ -290,7 +290,7 @@ pub(crate) fn verdict_at(d: &Value, reference: f64, strict: bool) -> &'static st
 /// Runs the sweep; writes `out/sweep.json` and returns the table to print.
 pub fn sweep(launch_dir: &Path, opts: &SweepOptions, out: &Path) -> anyhow::Result<String> {
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
-    let base = LaunchFile::load(&launch_dir.join("paper.toml"))?;
+    let base = LaunchFile::load(&launch_dir.join("paper.toml"))?.with_odometry_as_map();
     let mut rng = SplitMix64::new(opts.seed);
     let mut pooled: Vec<Problem> = Vec::new();
     let mut per_map = Vec::new();

@@ -11,6 +11,7 @@
 //!   so a process sleeps until data arrives.
 //! - [`clock`]: the system-wide monotonic clock the stamps come from.
 //! - [`geometry`]: angle arithmetic and where a scan's beams go.
+//! - [`frames`]: the map frame from the odometry frame, by the newest map -> odom transform.
 //! - [`grid`]: the occupancy grid every process uses, and the built-in map `paper`.
 //! - [`config`]: the checks and the loading every component's configuration shares.
 //! - [`cli`]: what every binary does alike (logging, exit codes, reporting refusals).
@@ -40,6 +41,7 @@ pub mod cli;
 pub mod clock;
 pub mod config;
 pub mod contract;
+pub mod frames;
 pub mod geometry;
 pub mod grid;
 pub mod ipc;

@@ -89,6 +89,12 @@ unsafe impl AnyBitPattern for CmdReceipt {}
 unsafe impl AnyBitPattern for Status {}
 // SAFETY: as above.
 unsafe impl AnyBitPattern for SimTruth {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for PoseEstimate {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for InitialPose {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for ParticlesHeader {}
 
 /// A message's bytes as they lie in shared memory (`#[repr(C)]`, the machine's byte order):
 /// what a recording keeps so a replay republishes exactly what crossed.
@@ -242,6 +248,26 @@ slice_topic! {
     buffer = 2, max_buffer = OBSERVER_BUFFER, validate = validate::validate_obstacles
 }
 
+slice_topic! {
+    /// `particles`: the localizer's particles after each update, for viewers.
+    pub ParticlesTopic: [Pose2D] + ParticlesHeader, name = "particles", history = 0,
+    buffer = 2, max_buffer = EVENT_BUFFER, validate = validate::validate_particles
+}
+
+fixed_topic! {
+    /// `localization`: the robot's pose on the map and the map -> odom transform, from the
+    /// localizer after each update (or from a base that localizes itself). The latest is kept
+    /// for a process that starts (or restarts) after it.
+    pub LocalizationTopic: PoseEstimate, name = "localization", history = 1, buffer = 4,
+    max_buffer = OBSERVER_BUFFER
+}
+
+fixed_topic! {
+    /// `initial_pose`: where the robot is, given by hand (RViz's "2D Pose Estimate"); the
+    /// localizer starts over around it.
+    pub InitialPoseTopic: InitialPose, name = "initial_pose", history = 0, buffer = 4
+}
+
 fixed_topic! {
     /// `goal`: where to go, from the launcher or any tool.
     pub GoalTopic: Goal, name = "goal", history = 1, buffer = 4
@@ -284,7 +310,7 @@ fixed_topic! {
 }
 
 /// The names of all topics, for `topic list` and `topic echo`.
-pub const ALL: [&str; 13] = [
+pub const ALL: [&str; 16] = [
     MapTopic::NAME,
     GoalTopic::NAME,
     OdomTopic::NAME,
@@ -298,14 +324,19 @@ pub const ALL: [&str; 13] = [
     ObstaclesTopic::NAME,
     TrajectoriesTopic::NAME,
     ParameterTopic::NAME,
+    LocalizationTopic::NAME,
+    ParticlesTopic::NAME,
+    InitialPoseTopic::NAME,
 ];
 
 /// The topics whose newest message supersedes every earlier one (a state, published each
 /// tick or on change): a consumer far away that needs only the latest may take them at a
 /// lower rate ([`crate::ipc::Domain`]'s tunnels). Events (`status`), commands and their
 /// receipts, and the history topics are never among them.
-pub const STREAMS: [&str; 5] = [
+pub const STREAMS: [&str; 7] = [
     OdomTopic::NAME,
+    LocalizationTopic::NAME,
+    ParticlesTopic::NAME,
     ScanTopic::NAME,
     TruthTopic::NAME,
     ObstaclesTopic::NAME,
@@ -380,11 +411,12 @@ mod tests {
     }
 
     #[test]
-    fn history_topics_are_map_goal_plan_and_parameter() {
+    fn history_topics_are_map_goal_plan_parameter_and_localization() {
         assert_eq!(MapTopic::HISTORY, 1);
         assert_eq!(GoalTopic::HISTORY, 1);
         assert_eq!(PlanTopic::HISTORY, 1);
         assert_eq!(OdomTopic::HISTORY, 0);
         assert_eq!(ParameterTopic::HISTORY, 16);
+        assert_eq!(LocalizationTopic::HISTORY, 1);
     }
 }

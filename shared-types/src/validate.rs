@@ -177,6 +177,77 @@ impl Validate for Odometry {
     }
 }
 
+/// A covariance is finite, its diagonal >= 0 and it is symmetric (within rounding).
+fn covariance(c: &[f64; 9]) -> Result<(), InvalidMessage> {
+    const NAMES: [&str; 9] = [
+        "covariance[0]",
+        "covariance[1]",
+        "covariance[2]",
+        "covariance[3]",
+        "covariance[4]",
+        "covariance[5]",
+        "covariance[6]",
+        "covariance[7]",
+        "covariance[8]",
+    ];
+    for (name, &v) in NAMES.iter().zip(c) {
+        finite(name, v)?;
+    }
+    for i in [0, 4, 8] {
+        within(NAMES[i], c[i], 0.0, f64::MAX)?;
+    }
+    for (i, j) in [(1, 3), (2, 6), (5, 7)] {
+        let tolerance = 1e-9 * (c[i].abs() + c[j].abs()).max(1.0);
+        if (c[i] - c[j]).abs() > tolerance {
+            return Err(InvalidMessage::OutOfRange {
+                field: NAMES[j],
+                value: c[j],
+                min: c[i] - tolerance,
+                max: c[i] + tolerance,
+            });
+        }
+    }
+    Ok(())
+}
+
+impl Validate for PoseEstimate {
+    fn validate(&self) -> Result<(), InvalidMessage> {
+        pose(
+            ["map_to_odom.x", "map_to_odom.y", "map_to_odom.yaw"],
+            &self.map_to_odom,
+        )?;
+        pose(["pose.x", "pose.y", "pose.yaw"], &self.pose)?;
+        covariance(&self.covariance)?;
+        if LocalizationState::from_wire(self.state).is_none() {
+            return Err(InvalidMessage::BadEnum {
+                field: "state",
+                value: self.state,
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Validate for InitialPose {
+    fn validate(&self) -> Result<(), InvalidMessage> {
+        pose(["pose.x", "pose.y", "pose.yaw"], &self.pose)?;
+        covariance(&self.covariance)
+    }
+}
+
+/// Checks a `particles` header against its poses: the count, and every pose within the
+/// coordinate limit.
+pub fn validate_particles(
+    header: &ParticlesHeader,
+    poses: &[Pose2D],
+) -> Result<(), InvalidMessage> {
+    length("count", header.count as usize, poses.len())?;
+    for p in poses {
+        pose(["particles[i].x", "particles[i].y", "particles[i].yaw"], p)?;
+    }
+    Ok(())
+}
+
 impl Validate for CmdVel {
     fn validate(&self) -> Result<(), InvalidMessage> {
         twist(["twist.v_x", "twist.v_y", "twist.w"], &self.twist)?;

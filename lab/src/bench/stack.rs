@@ -39,7 +39,8 @@ pub(super) fn stack(
         },
         ..Overrides::default()
     };
-    let mut lf = launch::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))?;
+    let mut lf = launch::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))?
+        .with_odometry_as_map();
     lf.rate = rate;
     if realtime {
         let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());

@@ -3,6 +3,7 @@
 
 use global_planner::GlobalPlannerConfig;
 use local_planner::LocalPlannerConfig;
+use localizer::LocalizerConfig;
 use serde::{Deserialize, Serialize};
 use shared_types::config::{self, ConfigError, LoadError};
 use sim_base::{BaseConfig, LaserConfig, ObstacleSpec};
@@ -25,6 +26,34 @@ impl Clock {
         match self {
             Clock::Realtime => "realtime",
             Clock::Lockstep => "lockstep",
+        }
+    }
+}
+
+/// Where the robot's pose on the map comes from (REP-105's map -> odom).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Localization {
+    /// The stack's localizer process (adaptive Monte Carlo localization on the map): what a
+    /// base with a drifting odometry needs. Every shipped launch file says so.
+    Localizer,
+    /// The base localizes itself and publishes `localization` (a ROS 2 robot's own AMCL or
+    /// slam_toolbox through ros2-bridge).
+    Base,
+    /// The odometry is the pose on the map: a simulated base without odometry error, and the
+    /// experiments that reproduce the paper's tables. The default of a launch file that does
+    /// not say (the launcher warns when its base is not simulated).
+    #[default]
+    Odometry,
+}
+
+impl Localization {
+    /// The name in a launch file and a report.
+    pub fn name(self) -> &'static str {
+        match self {
+            Localization::Localizer => "localizer",
+            Localization::Base => "base",
+            Localization::Odometry => "odometry",
         }
     }
 }
@@ -229,8 +258,12 @@ pub struct LaunchFile {
     /// The robot.
     #[serde(default)]
     pub robot: RobotSpec,
-    /// The processes: keys `map-server`, `global-planner`, `local-planner`, `base`; those not
-    /// given run the stack's own binaries.
+    /// Where the pose on the map comes from: `localizer`, `base` or `odometry` (the default).
+    #[serde(default)]
+    pub localization: Localization,
+    /// The processes: keys `map-server`, `global-planner`, `local-planner`, `localizer` (run
+    /// with `localization = "localizer"`), `base`; those not given run the stack's own
+    /// binaries.
     #[serde(default)]
     pub processes: BTreeMap<String, ProcessSpec>,
     /// Global planner parameters.
@@ -239,6 +272,9 @@ pub struct LaunchFile {
     /// Local planner parameters.
     #[serde(default)]
     pub local_planner: LocalPlannerConfig,
+    /// Localizer parameters (`localization = "localizer"`).
+    #[serde(default)]
+    pub localizer: LocalizerConfig,
     /// Simulated base parameters.
     #[serde(default)]
     pub base: BaseConfig,
@@ -279,10 +315,19 @@ pub struct ComponentConfigs {
     pub base: PathBuf,
     /// The scenario's obstacles.
     pub scenario: PathBuf,
+    /// The localizer's.
+    pub localizer: PathBuf,
 }
 
-/// The four roles, in start order.
-pub const ROLES: [&str; 4] = ["map-server", "global-planner", "local-planner", "base"];
+/// Every role, in start order; the localizer runs only with `localization = "localizer"`
+/// ([`LaunchFile::roles`]).
+pub const ROLES: [&str; 5] = [
+    "map-server",
+    "global-planner",
+    "local-planner",
+    "localizer",
+    "base",
+];
 
 /// The default process table: the stack's own binaries, respawned when they die.
 pub fn default_processes() -> BTreeMap<String, ProcessSpec> {
@@ -299,6 +344,7 @@ pub fn default_processes() -> BTreeMap<String, ProcessSpec> {
         ("map-server".to_string(), command("map-server")),
         ("global-planner".to_string(), command("global-planner")),
         ("local-planner".to_string(), command("local-planner")),
+        ("localizer".to_string(), command("localizer")),
         ("base".to_string(), command("sim-base")),
     ])
 }
@@ -331,6 +377,13 @@ impl ProcessSpec {
 }
 
 impl LaunchFile {
+    /// The roles this run starts, in start order.
+    pub fn roles(&self) -> impl Iterator<Item = &'static str> + '_ {
+        ROLES
+            .into_iter()
+            .filter(|&r| r != "localizer" || self.localization == Localization::Localizer)
+    }
+
     /// Parses a launch file's text; `path` names it in errors and anchors relative map paths.
     pub fn parse(text: &str, path: &Path) -> Result<Self, LoadError> {
         let mut f: LaunchFile = toml::from_str(text).map_err(|e| LoadError::Parse {
@@ -384,6 +437,14 @@ impl LaunchFile {
             source,
         })?;
         Ok(f)
+    }
+
+    /// The file with the odometry as the pose on the map: how the paper's experiments run
+    /// (its tables measure planning on a robot that knows where it is; the simulated base's
+    /// odometry is exact unless `[base.odometry_error]` says otherwise).
+    pub fn with_odometry_as_map(mut self) -> Self {
+        self.localization = Localization::Odometry;
+        self
     }
 
     /// Reads and parses a launch file.
@@ -469,6 +530,9 @@ impl LaunchFile {
             .validate()
             .map_err(|e| e.within("local_planner"))?;
         self.base.validate().map_err(|e| e.within("base"))?;
+        self.localizer
+            .validate()
+            .map_err(|e| e.within("localizer"))?;
         self.laser.validate().map_err(|e| e.within("laser"))?;
         for (i, o) in self.scenario.obstacles.iter().enumerate() {
             o.validate()
@@ -588,7 +652,8 @@ impl LaunchFile {
                 }
             }
         }
-        for (role, p) in &self.processes {
+        for role in self.roles() {
+            let p = &self.processes[role];
             let field = format!("processes.{role}.domain");
             match (&p.domain, self.domains.is_empty()) {
                 (Some(d), _) if !self.domains.contains_key(d) => {
@@ -655,6 +720,10 @@ impl LaunchFile {
                     obstacles: &self.scenario.obstacles,
                 })
                 .unwrap_or_default(),
+            )?,
+            localizer: write(
+                "localizer.toml",
+                toml::to_string(&self.localizer).unwrap_or_default(),
             )?,
         })
     }

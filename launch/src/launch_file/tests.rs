@@ -42,7 +42,10 @@ fn minimal_file_gets_the_defaults() {
     let f = LaunchFile::parse(MINIMAL, Path::new("m.toml")).unwrap();
     assert_eq!(f.clock, Clock::Realtime);
     assert_eq!(f.rate, 10.0);
-    assert_eq!(f.processes.len(), 4);
+    assert_eq!(f.processes.len(), 5);
+    // the localizer is among the roles only when the file asks for it
+    assert_eq!(f.localization, Localization::Odometry);
+    assert!(!f.roles().any(|r| r == "localizer"));
     assert!(f.processes["base"].is_simulated());
     // robot radius 0.2, the local planner's margin 0.1, the path margin 0.05
     assert!((f.global_planner.inflation_radius_m - 0.35).abs() < 1e-12);

@@ -2,6 +2,7 @@
 //! (restart what dies when asked), stop on goal, collision, time limit or Ctrl-C, and write
 //! the report and the picture.
 
+mod localization;
 mod measure;
 mod observer;
 mod process;
@@ -76,6 +77,8 @@ pub enum Outcome {
     /// The base refused the local planner's commands and its time stopped advancing
     /// (lockstep).
     Refused,
+    /// The localization was lost and turning in place did not find the robot again.
+    Lost,
 }
 
 impl Outcome {
@@ -90,6 +93,7 @@ impl Outcome {
             Outcome::Blocked => "blocked",
             Outcome::NoPath => "no_path",
             Outcome::Refused => "refused",
+            Outcome::Lost => "lost",
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The stack's processes as the launcher manages them: started with the scheduling they ask
 //! for, signalled, stopped and always reaped.
 
-use crate::launch_file::{Clock, ComponentConfigs, LaunchFile, ProcessSpec, ROLES};
+use crate::launch_file::{Clock, ComponentConfigs, LaunchFile, Localization, ProcessSpec};
 use crate::sched::Scheduling;
 use anyhow::Context;
 use shared_types::ipc::DOMAIN_ENV;
@@ -137,13 +137,15 @@ pub(super) fn process_kind_role(kind: u32) -> Option<&'static str> {
         ProcessKind::GlobalPlanner => Some("global-planner"),
         ProcessKind::LocalPlanner => Some("local-planner"),
         ProcessKind::Base => Some("base"),
+        ProcessKind::Localizer => Some("localizer"),
         _ => None,
     }
 }
 
-/// The four processes of `lf` in start order, with the arguments the launcher passes each:
+/// The processes of `lf` in start order, with the arguments the launcher passes each:
 /// `--namespace` always; the map and the component configuration files written into the
-/// run's folder; sim-base's world, start, scenario, rate and clock. Logs go to `logs`.
+/// run's folder; the localizer's start; sim-base's world, start, scenario, rate and clock.
+/// In lockstep the localizer answers every tick and sim-base waits for it. Logs go to `logs`.
 pub(super) fn processes(
     lf: &LaunchFile,
     namespace: &str,
@@ -153,9 +155,10 @@ pub(super) fn processes(
     let start = lf.scenario.start;
     let path = |p: &Path| p.to_string_lossy().into_owned();
     let wait = lf.wait.name().to_string();
-    ROLES
-        .iter()
-        .map(|&role| {
+    let lockstep = lf.clock == Clock::Lockstep;
+    let localizing = lf.localization == Localization::Localizer;
+    lf.roles()
+        .map(|role| {
             let spec = lf.processes[role].clone();
             let mut args = vec!["--namespace".to_string(), namespace.to_string()];
             match role {
@@ -167,6 +170,17 @@ pub(super) fn processes(
                     "--wait".into(),
                     wait.clone(),
                 ]),
+                "localizer" => {
+                    args.extend([
+                        "--config".into(),
+                        path(&configs.localizer),
+                        "--start".into(),
+                        format!("{},{},{}", start[0], start[1], start[2]),
+                    ]);
+                    if lockstep {
+                        args.push("--every-tick".into());
+                    }
+                }
                 _ if spec.is_simulated() => args.extend([
                     // the world is the map map-server serves, read from its topic
                     "--world".into(),
@@ -188,9 +202,12 @@ pub(super) fn processes(
                 ]),
                 _ => {}
             }
-            if spec.is_simulated() && role == "base" && lf.clock == Clock::Lockstep {
+            if spec.is_simulated() && role == "base" && lockstep {
                 // the run starts when the stack has planned, not when this machine got to it
                 args.push("--hold-until-plan".into());
+                if localizing {
+                    args.push("--wait-for-localization".into());
+                }
             }
             let start_arg = format!("{},{},{}", start[0], start[1], start[2]);
             args.extend(spec.args.iter().map(|a| {
@@ -237,6 +254,7 @@ mod tests {
             local_planner: dir.join("lp.toml"),
             base: dir.join("base.toml"),
             scenario: dir.join("scenario.toml"),
+            localizer: dir.join("localizer.toml"),
         };
         let procs = processes(&lf, "ns1", &configs, &dir);
         let base = procs.iter().find(|p| p.role == "base").unwrap();

@@ -152,10 +152,12 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
     // where the base's odometry ends, and how far that is from where the robot truly is
     let odometry_end = odometry.last_pose();
     report["final_odometry_pose"] = odometry_end.map_or(Value::Null, |p| json!([p.x, p.y, p.yaw]));
-    report["odometry_error_m"] = match (truth, odometry_end) {
-        (Some(t), Some(p)) => json!((t.pose.x - p.x).hypot(t.pose.y - p.y)),
-        _ => Value::Null,
+    let odometry_error_m = match (truth, odometry_end) {
+        (Some(t), Some(p)) => Some((t.pose.x - p.x).hypot(t.pose.y - p.y)),
+        _ => None,
     };
+    report["odometry_error_m"] = json!(odometry_error_m);
+    report["localization"] = sup.localization.report(odometry_error_m);
     std::fs::write(
         out.join("report.json"),
         serde_json::to_string_pretty(&report)? + "\n",

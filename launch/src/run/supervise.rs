@@ -1,6 +1,7 @@
 //! Supervising a run: the processes started in order and each awaited until ready, the goal
 //! sent, and then the run watched until it ends.
 
+use super::localization::LocalizationRecord;
 use super::measure::{LatencySource, LoopLatency, OdometryTrack};
 use super::observer::CommandObserver;
 use super::process::{process_kind_role, Managed};
@@ -33,6 +34,7 @@ pub(super) struct Ports {
     pub(super) status_sub: Subscriber<StatusTopic>,
     pub(super) truth_sub: Subscriber<TruthTopic>,
     pub(super) odom_sub: Subscriber<OdomTopic>,
+    pub(super) localization_sub: Subscriber<LocalizationTopic>,
     pub(super) receipt_sub: Subscriber<CmdReceiptTopic>,
     pub(super) plan_sub: SliceSubscriber<PlanTopic>,
     pub(super) goal_pub: Publisher<GoalTopic>,
@@ -62,6 +64,7 @@ impl Ports {
             status_sub: node.subscriber::<StatusTopic>()?,
             truth_sub: node.subscriber::<TruthTopic>()?,
             odom_sub: node.subscriber_keeping::<OdomTopic>(OBSERVER_BUFFER)?,
+            localization_sub: node.subscriber_keeping::<LocalizationTopic>(OBSERVER_BUFFER)?,
             receipt_sub: node.subscriber_keeping::<CmdReceiptTopic>(OBSERVER_BUFFER)?,
             plan_sub: node.slice_subscriber::<PlanTopic>()?,
             goal_pub: node.publisher::<GoalTopic>()?,
@@ -88,6 +91,8 @@ pub(super) struct Supervised {
     pub(super) truth: Option<SimTruth>,
     /// What the base's odometry tells.
     pub(super) odometry: OdometryTrack,
+    /// What the localization did.
+    pub(super) localization: LocalizationRecord,
     /// The loop's latency from the base's receipts.
     pub(super) reported: LoopLatency,
     /// The loop's latency from the launcher's own observation of `cmd_vel`, when it observed.
@@ -128,11 +133,12 @@ impl Supervised {
     }
 
     /// Nothing yet: a run that ends before it started is `aborted`.
-    fn new() -> Self {
+    fn new(lf: &LaunchFile) -> Self {
         Supervised {
             outcome: Outcome::Aborted,
             truth: None,
             odometry: OdometryTrack::default(),
+            localization: LocalizationRecord::new(lf.localization),
             reported: LoopLatency::new(LatencySource::Base),
             observed: None,
             observer: None,
@@ -173,7 +179,7 @@ pub(super) fn supervise(
     overrides: &Overrides,
     ports: &Ports,
 ) -> anyhow::Result<Supervised> {
-    let mut sup = Supervised::new();
+    let mut sup = Supervised::new(lf);
     let mut statuses: Vec<&Subscriber<StatusTopic>> = vec![&ports.status_sub];
     statuses.extend(ports.others.iter().map(|(_, s)| s));
     if !start_in_order(procs, &statuses, Some((&ports.odom_sub, &mut sup.odometry)))? {
@@ -183,6 +189,7 @@ pub(super) fn supervise(
     // Odometry only told when the base was ready: from here on the launcher must not cost
     // every control tick a notification, and takes the messages every few ticks.
     ports.odom_sub.never_notify();
+    ports.localization_sub.never_notify();
     ports.receipt_sub.never_notify();
     // Until the base shows it reports receipts, the launcher observes the commands itself.
     sup.observer = Some(CommandObserver::start(namespace, &ports.domain, lf.wait)?);

@@ -168,12 +168,16 @@ impl<'a> Watch<'a> {
     /// Reads the base's odometry (a base that is not simulated is followed by it) and its
     /// receipts of commands.
     pub(super) fn read_odometry_and_receipts(&mut self) -> anyhow::Result<()> {
+        while let Some(e) = self.ports.localization_sub.receive()? {
+            self.sup.localization.take_estimate(&e);
+        }
         while let Some(o) = self.ports.odom_sub.receive()? {
             self.sup.odometry.push(&o);
+            let on_map = self.sup.localization.take_odometry(&o);
             if !self.simulated {
                 self.ticks.push(Tick {
                     sim_s: self.sup.odometry.time_s(),
-                    pose: o.pose,
+                    pose: on_map,
                     twist: o.twist,
                 });
             }
@@ -225,6 +229,7 @@ impl<'a> Watch<'a> {
                 }
             }
             carry_totals(&mut t, &self.base_offset);
+            self.sup.localization.take_truth(&t);
             for (track, o) in self
                 .sup
                 .obstacle_tracks
@@ -310,6 +315,14 @@ impl<'a> Watch<'a> {
                 self.sup.faults.push(fault);
                 continue;
             }
+            if p.role == "localizer" {
+                // start again where the robot was believed to be
+                let estimated = self.sup.localization.estimated_pose();
+                if let (Some(e), Some(i)) = (estimated, p.args.iter().position(|a| a == "--start"))
+                {
+                    p.args[i + 1] = format!("{},{},{}", e.x, e.y, e.yaw);
+                }
+            }
             if p.role == "base" && (p.spec.is_simulated() || p.spec.takes_start()) {
                 // resume where the robot is, not at the scenario's start
                 if let (Some(t), Some(i)) = (self.robot, p.args.iter().position(|a| a == "--start"))
@@ -382,6 +395,9 @@ impl<'a> Watch<'a> {
             }
         }
         if let Some(why) = said.gave_up {
+            if self.sup.localization.state() == Some(LocalizationState::Lost) {
+                return Some((Outcome::Lost, why));
+            }
             return Some((Outcome::Blocked, why));
         }
         if let Some(why) = said.no_path {

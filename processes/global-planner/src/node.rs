@@ -13,6 +13,7 @@ use global_planner::{
 };
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
+use shared_types::frames::{FrameHistory, MapFrame};
 use shared_types::geometry::ScanGeometry;
 use shared_types::grid::OccupancyGrid;
 use shared_types::ipc::{wait_any, Fd, Node, Publisher, SlicePublisher, SliceSubscriber};
@@ -114,6 +115,10 @@ struct State {
     pose: Option<Pose2D>,
     /// The robot's time of the latest odometry \[ns\].
     robot_time_ns: u64,
+    /// The map frame from the odometry's, by the newest localization.
+    map_frame: MapFrame,
+    /// ... and by the recent ones, for scans of earlier ticks.
+    frames: FrameHistory,
     /// A plan to make, and why.
     pending: Option<Reason>,
     plan_seq: u64,
@@ -133,6 +138,8 @@ impl State {
             goal: None,
             pose: None,
             robot_time_ns: 0,
+            map_frame: MapFrame::new(),
+            frames: FrameHistory::new(),
             pending: None,
             plan_seq: 0,
             last_plan_ns: None,
@@ -167,6 +174,7 @@ struct Ports {
     odom: shared_types::ipc::Subscriber<OdomTopic>,
     status: shared_types::ipc::Subscriber<StatusTopic>,
     scan: SliceSubscriber<ScanTopic>,
+    localization: shared_types::ipc::Subscriber<LocalizationTopic>,
     obstacles: SliceSubscriber<ObstaclesTopic>,
     plan_pub: SlicePublisher<PlanTopic>,
     raw_plan_pub: SlicePublisher<RawPlanTopic>,
@@ -183,6 +191,7 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         odom: node.subscriber::<OdomTopic>()?,
         status: node.subscriber::<StatusTopic>()?,
         scan: node.slice_subscriber::<ScanTopic>()?,
+        localization: node.subscriber_keeping::<LocalizationTopic>(FrameHistory::KEPT)?,
         obstacles: node.slice_subscriber::<ObstaclesTopic>()?,
         plan_pub: node.slice_publisher::<PlanTopic>(1024)?,
         raw_plan_pub: node.slice_publisher::<RawPlanTopic>(1024)?,
@@ -193,6 +202,7 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
     // context switch. The tracked obstacles, published when they change, wake it.
     ports.odom.never_notify();
     ports.scan.never_notify();
+    ports.localization.never_notify();
     let joins = Fd(ports.plan_pub.joins_fd().expect("plan is a history topic"));
     let mut rejections = RejectionReport::new(ProcessKind::GlobalPlanner);
     ports.status_pub.send(Status::new(
@@ -232,8 +242,12 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
                 goal.seq
             );
         }
+        while let Some(e) = ports.localization.receive()? {
+            s.frames.push(&e);
+        }
         if let Some(odom) = ports.odom.latest()? {
-            s.pose = Some(odom.pose);
+            s.map_frame = s.frames.at(odom.seq);
+            s.pose = Some(s.map_frame.to_map(odom.pose));
             s.robot_time_ns = odom.sim_time_ns;
         }
         while let Some(st) = ports.status.receive()? {
@@ -255,6 +269,7 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         rejections.check("goal", &ports.goal, &ports.status_pub);
         rejections.check("odom", &ports.odom, &ports.status_pub);
         rejections.check("scan", &ports.scan, &ports.status_pub);
+        rejections.check("localization", &ports.localization, &ports.status_pub);
         rejections.check("obstacles", &ports.obstacles, &ports.status_pub);
         let Some(reason) = s.pending.clone() else {
             continue;
@@ -324,14 +339,19 @@ fn take_map(s: &mut State, ports: &Ports) -> anyhow::Result<()> {
 }
 
 /// The newest scan, preferring the one of `seq` (the scan the tracked obstacles were seen in)
-/// while it is still queued.
-fn scan_of(ports: &Ports, seq: u64) -> anyhow::Result<Option<(ScanGeometry, Vec<f32>)>> {
+/// while it is still queued, with its pose on the map.
+fn scan_of(
+    ports: &Ports,
+    frames: &FrameHistory,
+    seq: u64,
+) -> anyhow::Result<Option<(ScanGeometry, Vec<f32>)>> {
     let mut chosen = None;
     while let Some(scan) = ports.scan.receive()? {
         let h = scan.user_header();
+        let h = frames.at(h.seq).scan(h);
         let matches = h.seq == seq;
         if chosen.is_none() || matches || h.seq > seq {
-            chosen = Some((ScanGeometry::from_header(h), scan.payload().to_vec()));
+            chosen = Some((ScanGeometry::from_header(&h), scan.payload().to_vec()));
         }
         if matches {
             break;
@@ -371,7 +391,7 @@ fn see(
     let Some(layer) = map.layer.as_mut() else {
         return Ok(());
     };
-    let Some((geometry, ranges)) = scan_of(ports, header.scan_seq)? else {
+    let Some((geometry, ranges)) = scan_of(ports, &s.frames, header.scan_seq)? else {
         return Ok(());
     };
     let change = layer.update(&geometry, &ranges, &exclusions(layer.config(), obstacles));
@@ -422,7 +442,7 @@ fn forget_around(s: &mut State, ports: &Ports, radius: f64) -> anyhow::Result<()
     if let Some(obstacles) = ports.obstacles.latest()? {
         let (h, o) = (*obstacles.user_header(), obstacles.payload().to_vec());
         drop(obstacles);
-        if let Some((geometry, ranges)) = scan_of(ports, h.scan_seq)? {
+        if let Some((geometry, ranges)) = scan_of(ports, &s.frames, h.scan_seq)? {
             let layer = map.layer.as_mut().expect("checked above");
             let change = layer.update(&geometry, &ranges, &exclusions(layer.config(), &o));
             note_change(map, change);

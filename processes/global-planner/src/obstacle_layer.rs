@@ -33,6 +33,10 @@ pub struct ObstacleLayerConfig {
     /// A return this close to an obstacle of the static map is the map's, not marked \[m\].
     /// Default 0.1.
     pub explained_m: f64,
+    /// A cell is marked once returns fall in it in this many updates in a row: one return
+    /// off the map is as often a scan put a few centimetres wrong on it (the pose on the map
+    /// is an estimate) as an obstacle. Default 2.
+    pub mark_after_updates: u32,
     /// Tracked obstacles faster than this move: their returns are not marked [m/s].
     /// Default 0.2.
     pub moving_speed: f64,
@@ -61,6 +65,7 @@ impl Default for ObstacleLayerConfig {
             obstacle_range_m: 5.0,
             raytrace_range_m: 6.0,
             explained_m: 0.1,
+            mark_after_updates: 2,
             moving_speed: 0.2,
             settle_s: 1.0,
             track_margin_m: 0.2,
@@ -124,6 +129,8 @@ pub struct ObstacleLayer {
     on_map: Vec<bool>,
     marked: Vec<bool>,
     count: usize,
+    /// Cells returns fell in but not yet marked, and in how many updates in a row.
+    candidates: std::collections::HashMap<usize, u32>,
 }
 
 impl ObstacleLayer {
@@ -152,6 +159,7 @@ impl ObstacleLayer {
             on_map,
             marked: vec![false; grid.info.len()],
             count: 0,
+            candidates: std::collections::HashMap::new(),
         }
     }
 
@@ -230,6 +238,7 @@ impl ObstacleLayer {
                 hits.push(scan.point(i, r + NUDGE * self.info.resolution));
             }
         }
+        let mut hit_now = std::collections::BTreeSet::new();
         for p in hits {
             if exclusions
                 .iter()
@@ -244,9 +253,19 @@ impl ObstacleLayer {
             if self.marked[k] || self.on_map[k] || self.explained(p) {
                 continue;
             }
-            self.marked[k] = true;
-            self.count += 1;
-            change.marked += 1;
+            hit_now.insert(k);
+        }
+        // a cell is marked once hit in `mark_after_updates` updates in a row
+        let before = std::mem::take(&mut self.candidates);
+        for k in hit_now {
+            let times = before.get(&k).copied().unwrap_or(0) + 1;
+            if times >= self.config.mark_after_updates.max(1) {
+                self.marked[k] = true;
+                self.count += 1;
+                change.marked += 1;
+            } else {
+                self.candidates.insert(k, times);
+            }
         }
         change
     }
@@ -366,8 +385,28 @@ mod tests {
         }
     }
 
+    /// A layer that marks on the first update (its other behaviours apart from the
+    /// persistence, which [`a_return_off_the_map_in_one_update_only_is_not_marked`] tests).
     fn layer() -> ObstacleLayer {
-        ObstacleLayer::new(&grid(), 65, true, ObstacleLayerConfig::default())
+        let config = ObstacleLayerConfig {
+            mark_after_updates: 1,
+            ..ObstacleLayerConfig::default()
+        };
+        ObstacleLayer::new(&grid(), 65, true, config)
+    }
+
+    #[test]
+    fn a_return_off_the_map_in_one_update_only_is_not_marked() {
+        let mut l = ObstacleLayer::new(&grid(), 65, true, ObstacleLayerConfig::default());
+        let (g, r) = scan((5.0, 5.0), Some(((6.0, 5.0), 0.3)));
+        let (empty, clear) = scan((5.0, 5.0), None);
+        // seen once, then gone (a scan put wrong on the map): nothing marked
+        assert_eq!(l.update(&g, &r, &[]).marked, 0);
+        assert_eq!(l.update(&empty, &clear, &[]).marked, 0);
+        assert_eq!(l.update(&g, &r, &[]).marked, 0);
+        // seen in two updates in a row: marked
+        let change = l.update(&g, &r, &[]);
+        assert!(change.marked > 0 && l.count() == change.marked);
     }
 
     /// Beams 1 deg apart from `at`, hitting the disc at `disc` (centre, radius) or the wall.

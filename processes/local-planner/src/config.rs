@@ -94,6 +94,13 @@ pub struct LocalPlannerConfig {
     pub progress_time: f64,
     /// Odometry or scan older than this means stop \[s\]. Default 0.5.
     pub stale_timeout: f64,
+    /// The dynamic window is centred on the last command while the odometry's speed and yaw
+    /// rate agree with it within this share of it plus one control period's acceleration;
+    /// on the odometry's otherwise (the base did not follow: refused, braked, restarted).
+    /// A wheel odometry that reads 2 % fast would otherwise have every braking window end
+    /// above the true speed, and the robot brake at a fraction of the rate the DWA plans
+    /// with. 0: always the odometry's. Default 0.1.
+    pub command_agreement: f64,
     /// Map cells with at least this occupancy (0..100) are obstacles; unknown cells (-1)
     /// are too. Default 65 (as ROS's occupied_thresh 0.65).
     pub occupied_threshold: i8,
@@ -132,6 +139,7 @@ impl Default for LocalPlannerConfig {
             progress_distance: 0.5,
             progress_time: 10.0,
             stale_timeout: 0.5,
+            command_agreement: 0.1,
             occupied_threshold: 65,
             recovery: crate::recovery::RecoveryConfig::default(),
         }
@@ -170,6 +178,7 @@ impl LocalPlannerConfig {
             ("obstacle_horizon", self.obstacle_horizon),
             ("clearance_memo_cell", self.clearance_memo_cell),
             ("progress_distance", self.progress_distance),
+            ("command_agreement", self.command_agreement),
         ])?;
         config::occupancy("occupied_threshold", self.occupied_threshold)?;
         self.recovery.validate().map_err(|e| e.within("recovery"))?;

@@ -5,6 +5,7 @@ use anyhow::Context;
 use local_planner::{LocalPlanner, LocalPlannerConfig, PlannerLoop, RobotState, TickOutcome};
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
+use shared_types::frames::{FrameHistory, LARGE_CORRECTION_M};
 use shared_types::ipc::{Node, SlicePublisher, WaitStrategy, Waiter};
 use shared_types::messages::*;
 use shared_types::topics::*;
@@ -111,6 +112,9 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
     let plan_sub = node.slice_subscriber::<PlanTopic>()?;
     let scan_sub = node.slice_subscriber::<ScanTopic>()?;
     let odom_sub = node.subscriber::<OdomTopic>()?;
+    // the newest map -> odom, taken at each tick
+    let localization_sub = node.subscriber_keeping::<LocalizationTopic>(FrameHistory::KEPT)?;
+    localization_sub.never_notify();
     // live parameter changes, taken between ticks
     let parameter_sub = node.subscriber::<ParameterTopic>()?;
     parameter_sub.never_notify();
@@ -130,6 +134,7 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
         rejections.check("plan", &plan_sub, &status_pub);
         rejections.check("scan", &scan_sub, &status_pub);
         rejections.check("odom", &odom_sub, &status_pub);
+        rejections.check("localization", &localization_sub, &status_pub);
         rejections.check("parameter", &parameter_sub, &status_pub);
     };
     status_pub.send(Status::new(
@@ -144,6 +149,9 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
     let mut waiter = Waiter::new(wait);
     let mut scan_seq = None;
     let mut obstacles_sent: Option<(usize, f64)> = None;
+    // the estimates received, and the one applied (seq, stamp)
+    let mut estimates = FrameHistory::new();
+    let mut applied: Option<(u64, u64)> = None;
     while !Node::termination_requested() {
         // The loop is paced by odometry; map, plan and scan are taken as they are when it
         // arrives (the base publishes the scan just before the odometry of the same tick).
@@ -185,6 +193,27 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
         };
         let o = *odom;
         drop(odom);
+        while let Some(e) = localization_sub.receive()? {
+            estimates.push(&e);
+        }
+        let due = estimates
+            .before(o.seq)
+            .filter(|e| applied != Some((e.seq, e.stamp_ns)))
+            .copied();
+        if let Some(e) = due {
+            applied = Some((e.seq, e.stamp_ns));
+            let c = planner_loop.take_localization(&e, o.pose);
+            if c.jump_m > LARGE_CORRECTION_M {
+                tracing::warn!(
+                    "localization {}: the robot's pose on the map moved {:.2} m",
+                    e.seq,
+                    c.jump_m
+                );
+            }
+            if c.was != Some(c.now) {
+                tracing::info!("localization {}", c.now.name());
+            }
+        }
         if let Some(s) = &scan {
             scan_seq = Some(s.user_header().seq);
         }
@@ -245,6 +274,8 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             status_pub.send(st)?;
         }
         let last_sim_s = planner_loop.last_sim_s();
+        // the robot on the map, for what is announced
+        let o = planner_loop.map_frame().odometry(&o);
         let planner = &planner_loop.planner;
         let robot = RobotState {
             x: o.pose.x,
@@ -292,6 +323,9 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
                         o.stamp_ns.saturating_sub(s) as f64 * 1e-9
                     ),
                 }
+            }
+            PlannerState::Lost if last_state != PlannerState::Lost => {
+                tracing::warn!("localization lost: turning in place to relocalize");
             }
             PlannerState::GoalReached if last_state != PlannerState::GoalReached => {
                 tracing::info!(

@@ -4,11 +4,18 @@
 //! this one type, so a replay decides as the process did.
 
 use crate::tick::{tick, TickInput, TickOutcome, TickScan};
-use crate::{LocalPlanner, LocalPlannerConfig, ParameterError, Recoveries, RobotState};
+use crate::{
+    Decision, LocalPlanner, LocalPlannerConfig, ParameterError, Recoveries, RecoveryUpdate,
+    RobotState,
+};
 use shared_types::config::ConfigError;
-use shared_types::geometry::ScanGeometry;
+use shared_types::frames::{Correction, MapFrame};
+use shared_types::geometry::{angle_diff, ScanGeometry};
 use shared_types::grid::OccupancyGrid;
-use shared_types::messages::{GridHeader, Odometry, PlanHeader, PlanStatus, Pose2D, ScanHeader};
+use shared_types::messages::{
+    GridHeader, Odometry, PlanHeader, PlanStatus, PlannerState, Pose2D, PoseEstimate, ScanHeader,
+    Twist2D,
+};
 
 /// The local planner between ticks.
 #[derive(Debug)]
@@ -24,6 +31,13 @@ pub struct PlannerLoop {
     plans_received: u64,
     scan_stamp_ns: Option<u64>,
     last_sim_s: f64,
+    /// Odometry poses on the map, by the newest localization.
+    map_frame: MapFrame,
+    /// While the localization is lost: the odometry's heading last tick and how far the
+    /// relocalization turn has turned \[rad\].
+    relocalizing: Option<(f64, f64)>,
+    /// The last command sent.
+    last_command: Option<Twist2D>,
 }
 
 impl PlannerLoop {
@@ -41,7 +55,16 @@ impl PlannerLoop {
             plans_received: 0,
             scan_stamp_ns: None,
             last_sim_s: 0.0,
+            map_frame: MapFrame::new(),
+            relocalizing: None,
+            last_command: None,
         })
+    }
+
+    /// Takes the newest localization in; `odom` is the newest odometry pose, at which the
+    /// correction is measured. Every later odometry and scan pose is put on the map with it.
+    pub fn take_localization(&mut self, estimate: &PoseEstimate, odom: Pose2D) -> Correction {
+        self.map_frame.take(estimate, odom)
     }
 
     /// Takes a map in; only a map with a new `map_id` is loaded (its distance field is
@@ -76,15 +99,20 @@ impl PlannerLoop {
     /// Takes in a scan that came without odometry (no tick): kept, at the last tick's time,
     /// for when the odometry comes.
     pub fn take_scan_between_ticks(&mut self, header: &ScanHeader, ranges: &[f32]) {
+        if !self.map_frame.may_drive() {
+            return;
+        }
+        let header = self.map_frame.scan(header);
         self.planner
-            .set_scan(&ScanGeometry::from_header(header), ranges, self.last_sim_s);
+            .set_scan(&ScanGeometry::from_header(&header), ranges, self.last_sim_s);
         self.scan_stamp_ns = Some(header.stamp_ns);
     }
 
     /// One tick for `odom`, received at `received_ns` (monotonic), with the scan that came
-    /// since the last tick, if one did. The command is zero (state `stale`) when the odometry
-    /// was older than the staleness timeout when it came, or the newest scan is that much
-    /// older than it.
+    /// since the last tick, if one did; both are put on the map by the newest localization.
+    /// The command is zero (state `stale`) when the odometry was older than the staleness
+    /// timeout when it came, or the newest scan is that much older than it; a turn in place
+    /// (state `lost`) while the localization is lost.
     pub fn tick(
         &mut self,
         odom: &Odometry,
@@ -99,14 +127,22 @@ impl PlannerLoop {
             || self
                 .scan_stamp_ns
                 .is_none_or(|s| odom.stamp_ns.saturating_sub(s) > self.stale_ns);
+        if !stale && !self.map_frame.may_drive() {
+            return self.relocalize(odom.pose.yaw);
+        }
+        self.relocalizing = None;
+        let odom = &self.map_frame.odometry(odom);
+        let scan_on_map = scan.map(|(h, r)| (self.map_frame.scan(h), r));
+        let scan = scan_on_map.as_ref().map(|(h, r)| (h, *r));
         let geometry = scan.map(|(h, _)| ScanGeometry::from_header(h));
+        let (v, w) = self.current_velocity(odom.twist);
         let robot = RobotState {
             x: odom.pose.x,
             y: odom.pose.y,
             yaw: odom.pose.yaw,
-            v: odom.twist.v_x,
+            v,
             vy: odom.twist.v_y,
-            w: odom.twist.w,
+            w,
         };
         // the scan of a tick is taken with its odometry: the base's clock, which the obstacle
         // velocity estimate needs (the wall clock runs faster when time-scaled)
@@ -122,7 +158,72 @@ impl PlannerLoop {
             stale,
             plans: self.plans_received,
         };
-        tick(&mut self.planner, &mut self.recoveries, input, None)
+        let outcome = tick(&mut self.planner, &mut self.recoveries, input, None);
+        self.last_command = Some(outcome.twist);
+        outcome
+    }
+
+    /// The speed and yaw rate the dynamic window is centred on: the last command's while the
+    /// odometry agrees with it (`command_agreement`), else the odometry's.
+    fn current_velocity(&self, measured: Twist2D) -> (f64, f64) {
+        let c = self.planner.config();
+        let (v, w) = (measured.v_x, measured.w);
+        let Some(last) = self.last_command.filter(|_| c.command_agreement > 0.0) else {
+            return (v, w);
+        };
+        let agrees = |measured: f64, commanded: f64, acc: f64| {
+            (measured - commanded).abs()
+                <= c.command_agreement * commanded.abs() + acc * c.control_period
+        };
+        if agrees(v, last.v_x, c.acc_v) && agrees(w, last.w, c.acc_w) {
+            (last.v_x, last.w)
+        } else {
+            (v, w)
+        }
+    }
+
+    /// A tick while the localization is lost: the robot turns in place so the localizer
+    /// sees the room from every side, at most `recovery.relocalize_rad`, then stands and
+    /// gives up (the scans and the plan are not used: where they lie on the map is unknown).
+    fn relocalize(&mut self, odom_yaw: f64) -> TickOutcome {
+        let (last_yaw, turned) = self.relocalizing.unwrap_or((odom_yaw, 0.0));
+        let turned = turned + angle_diff(odom_yaw, last_yaw).abs();
+        let limit = self.planner.config().recovery.relocalize_rad;
+        let gave_up =
+            turned >= limit && self.relocalizing.is_some_and(|(_, before)| before < limit);
+        self.relocalizing = Some((odom_yaw, turned));
+        let twist = if turned < limit {
+            Twist2D {
+                w: self.planner.config().max_w,
+                ..Twist2D::ZERO
+            }
+        } else {
+            Twist2D::ZERO
+        };
+        self.last_command = Some(twist);
+        TickOutcome {
+            decision: Decision {
+                twist,
+                weights: Default::default(),
+                state: PlannerState::Lost,
+                sub_target: 0,
+                admissible: 0,
+                samples: 0,
+            },
+            recovery: RecoveryUpdate {
+                twist: Some(twist),
+                started: None,
+                gave_up: gave_up.then(|| {
+                    format!(
+                        "localization lost: a turn in place of {:.0} deg did not find the robot \
+                         on the map",
+                        limit.to_degrees()
+                    )
+                }),
+            },
+            twist,
+            state: PlannerState::Lost,
+        }
     }
 
     /// Changes one numeric parameter for the next ticks, checked as a launch file's value is
@@ -147,6 +248,11 @@ impl PlannerLoop {
     /// The stamp of the newest scan taken in [ns, monotonic].
     pub fn scan_stamp_ns(&self) -> Option<u64> {
         self.scan_stamp_ns
+    }
+
+    /// The map frame the odometry is put on.
+    pub fn map_frame(&self) -> &MapFrame {
+        &self.map_frame
     }
 
     /// The base's time of the last tick [s].

@@ -50,6 +50,9 @@ pub struct RecoveryConfig {
     /// the robot drives up to the obstacle, the laser marks it again. Default 6 (Nav2's
     /// `number_of_retries`).
     pub max_recoveries: usize,
+    /// Relocalization: the most the robot turns in place while its localization is lost,
+    /// before it stands and gives up \[rad\]. Default 2 pi.
+    pub relocalize_rad: f64,
 }
 
 impl Default for RecoveryConfig {
@@ -65,6 +68,7 @@ impl Default for RecoveryConfig {
             spin_rad: std::f64::consts::TAU,
             freed_after_m: 1.0,
             max_recoveries: 6,
+            relocalize_rad: std::f64::consts::TAU,
         }
     }
 }
@@ -79,6 +83,7 @@ impl RecoveryConfig {
             ("replan_wait_s", self.replan_wait_s),
             ("backup_m", self.backup_m),
             ("spin_rad", self.spin_rad),
+            ("relocalize_rad", self.relocalize_rad),
         ])?;
         config::positive(&[
             ("backup_speed", self.backup_speed),

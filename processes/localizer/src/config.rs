@@ -49,6 +49,46 @@ pub struct LocalizerConfig {
     /// Decay of the fast average; random particles are added while the fast average falls
     /// below the slow one. Nav2: 0.1.
     pub recovery_alpha_fast: f64,
+    /// Standard deviations of the particles around a given start or initial pose: x and y
+    /// \[m\]. Default 0.25 (RViz's "2D Pose Estimate" sends a variance of 0.25 m², so 0.5;
+    /// a launch file's start is known better).
+    pub initial_std_xy: f64,
+    /// ... and yaw \[rad\]. Default 0.15.
+    pub initial_std_yaw: f64,
+    /// The estimate is confident (tracking) once the position's standard deviation is below
+    /// this \[m\]. Default 0.15.
+    pub tracking_std_m: f64,
+    /// ... and the heading's below this \[rad\]. Default 0.2.
+    pub tracking_std_rad: f64,
+    /// A confident estimate is lost when the position's standard deviation grows past this
+    /// \[m\]. Default 0.5.
+    pub lost_std_m: f64,
+    /// ... or when the scans stop fitting the map: the fast average of the measurement
+    /// likelihood falls below this share of the slow one. Default 0.3.
+    pub lost_fit_ratio: f64,
+    /// Update at least this often while the odometry stands still \[s\]; 0 never (Nav2's
+    /// behaviour: a still robot's repeated scans make the particles overconfident). Default 0.
+    pub update_max_interval_s: f64,
+    /// Refine the published pose by matching the scan against the map
+    /// ([`crate::refine`]) while tracking. Default true.
+    pub refine: bool,
+    /// Refine the pose against every scan between filter updates too (while tracking), and
+    /// publish it. Default true.
+    pub refine_every_scan: bool,
+    /// The refinement's beams, evenly spread. Default 180.
+    pub refine_max_beams: usize,
+    /// The refinement's standard deviation of an end point's distance to an obstacle
+    /// \[m\]. Default 0.05.
+    pub refine_sigma_m: f64,
+    /// The hill climb's first step in x and y \[m\]. Default 0.04.
+    pub refine_step_m: f64,
+    /// ... and in yaw \[rad\]. Default 0.02.
+    pub refine_step_rad: f64,
+    /// ... and its last (the refinement's resolution) \[m\]; the yaw step shrinks with it.
+    /// Default 0.0025.
+    pub refine_min_step_m: f64,
+    /// A refined pose farther than this from the filter's is not taken \[m\]. Default 0.3.
+    pub refine_max_shift_m: f64,
     /// Seed of the filter's random numbers. Default 1.
     pub seed: u64,
 }
@@ -73,6 +113,21 @@ impl Default for LocalizerConfig {
             kld_cell_rad: 10f64.to_radians(),
             recovery_alpha_slow: 0.001,
             recovery_alpha_fast: 0.1,
+            initial_std_xy: 0.25,
+            initial_std_yaw: 0.15,
+            tracking_std_m: 0.15,
+            tracking_std_rad: 0.2,
+            lost_std_m: 0.5,
+            lost_fit_ratio: 0.3,
+            update_max_interval_s: 0.0,
+            refine: true,
+            refine_every_scan: true,
+            refine_max_beams: 180,
+            refine_sigma_m: 0.05,
+            refine_step_m: 0.04,
+            refine_step_rad: 0.02,
+            refine_min_step_m: 0.0025,
+            refine_max_shift_m: 0.3,
             seed: 1,
         }
     }
@@ -100,7 +155,38 @@ impl LocalizerConfig {
             ("pf_err", self.pf_err),
             ("kld_cell_m", self.kld_cell_m),
             ("kld_cell_rad", self.kld_cell_rad),
+            ("initial_std_xy", self.initial_std_xy),
+            ("initial_std_yaw", self.initial_std_yaw),
+            ("tracking_std_m", self.tracking_std_m),
+            ("tracking_std_rad", self.tracking_std_rad),
+            ("refine_sigma_m", self.refine_sigma_m),
+            ("refine_step_m", self.refine_step_m),
+            ("refine_step_rad", self.refine_step_rad),
+            ("refine_min_step_m", self.refine_min_step_m),
         ])?;
+        if self.refine_max_beams == 0 {
+            return Err(ConfigError::out_of_range(
+                "refine_max_beams",
+                "at least 1",
+                0,
+            ));
+        }
+        if self.lost_std_m <= self.tracking_std_m {
+            return Err(ConfigError::invalid(
+                "lost_std_m",
+                format!(
+                    "{} must be above tracking_std_m {}",
+                    self.lost_std_m, self.tracking_std_m
+                ),
+            ));
+        }
+        if !(0.0..1.0).contains(&self.lost_fit_ratio) {
+            return Err(ConfigError::out_of_range(
+                "lost_fit_ratio",
+                "within [0, 1)",
+                self.lost_fit_ratio,
+            ));
+        }
         config::non_negative(&[
             ("alpha[0]", self.alpha[0]),
             ("alpha[1]", self.alpha[1]),
@@ -112,6 +198,8 @@ impl LocalizerConfig {
             ("update_min_a", self.update_min_a),
             ("recovery_alpha_slow", self.recovery_alpha_slow),
             ("recovery_alpha_fast", self.recovery_alpha_fast),
+            ("update_max_interval_s", self.update_max_interval_s),
+            ("refine_max_shift_m", self.refine_max_shift_m),
         ])?;
         if !(self.pf_z > 0.5 && self.pf_z < 1.0) {
             return Err(ConfigError::out_of_range(
@@ -124,5 +212,11 @@ impl LocalizerConfig {
             return Err(ConfigError::invalid("z_hit", "z_hit + z_rand must be > 0"));
         }
         Ok(())
+    }
+}
+
+impl config::Configuration for LocalizerConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        LocalizerConfig::validate(self)
     }
 }

@@ -183,6 +183,24 @@ impl LikelihoodField {
             .world_to_cell(x, y)
             .is_some_and(|(c, r)| self.is_free[self.info.index(c, r)])
     }
+
+    /// `Ok` when map-frame (x, y) is in a free cell; else the centre of the free cell nearest
+    /// to it (`None` when the map has no free cell).
+    pub fn check_free(&self, x: f64, y: f64) -> Result<(), Option<(f64, f64)>> {
+        if self.is_free(x, y) {
+            return Ok(());
+        }
+        let info = &self.info;
+        let centre = |cell: u32| {
+            let (c, r) = (cell as usize % info.width, cell as usize / info.width);
+            info.grid_to_world(c as f64 + 0.5, r as f64 + 0.5)
+        };
+        Err(self.free.iter().map(|&cell| centre(cell)).min_by(|a, b| {
+            let da = (a.0 - x).hypot(a.1 - y);
+            let db = (b.0 - x).hypot(b.1 - y);
+            da.total_cmp(&db)
+        }))
+    }
 }
 
 /// For every cell, its nearest occupied cell (by centre distance) within `cap` \[m\] of it,

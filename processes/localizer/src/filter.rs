@@ -80,6 +80,16 @@ impl ParticleFilter {
         }
     }
 
+    /// How well the scans fit the map lately: the fast average of the measurement likelihood
+    /// over the slow one (1 before the first update; below 1 while the fit falls).
+    pub fn fit(&self) -> f64 {
+        if self.w_slow > 0.0 {
+            self.w_fast / self.w_slow
+        } else {
+            1.0
+        }
+    }
+
     /// The particles.
     pub fn particles(&self) -> &[Particle] {
         &self.particles
@@ -170,11 +180,7 @@ impl ParticleFilter {
             self.w_slow += c.recovery_alpha_slow * (w_avg - self.w_slow);
             self.w_fast += c.recovery_alpha_fast * (w_avg - self.w_fast);
         }
-        let random_share = if self.w_slow > 0.0 {
-            (1.0 - self.w_fast / self.w_slow).max(0.0)
-        } else {
-            0.0
-        };
+        let random_share = (1.0 - self.fit()).max(0.0);
         let n = self.kld_count();
         let step = 1.0 / n as f64;
         let mut u = self.noise.uniform() * step;
@@ -254,7 +260,11 @@ impl ParticleFilter {
 /// The beams the sensor model weighs: up to `max_beams` evenly spread over the scan, each as
 /// (cos, sin) of its angle in the robot frame and its range; readings that are NaN or
 /// outside [range_min, range_max) carry no obstacle (REP-117) and are left out.
-fn chosen_beams(geometry: &ScanGeometry, ranges: &[f32], max_beams: usize) -> Vec<(f64, f64, f64)> {
+pub(crate) fn chosen_beams(
+    geometry: &ScanGeometry,
+    ranges: &[f32],
+    max_beams: usize,
+) -> Vec<(f64, f64, f64)> {
     let stride = ranges.len().div_ceil(max_beams).max(1);
     (0..ranges.len())
         .step_by(stride)

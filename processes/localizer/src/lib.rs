@@ -5,6 +5,7 @@
 //! - [`field`]: the map's likelihood field, computed once per map.
 //! - [`filter`]: the particle filter: the odometry motion model, the likelihood field
 //!   sensor model, KLD-sampling, low-variance resampling, recovery by random particles.
+//! - [`refine`]: the published pose sharpened by matching the scan against the map.
 //! - [`Localizer`]: the filter behind its update gates, and the map -> odom transform it
 //!   gives (REP-105).
 //!
@@ -15,6 +16,7 @@
 pub mod config;
 pub mod field;
 pub mod filter;
+pub mod refine;
 
 pub use config::LocalizerConfig;
 pub use field::LikelihoodField;
@@ -22,7 +24,18 @@ pub use filter::{Estimate, Particle, ParticleFilter};
 
 use shared_types::geometry::{angle_diff, compose, invert, ScanGeometry};
 use shared_types::grid::OccupancyGrid;
-use shared_types::messages::Pose2D;
+use shared_types::messages::{LocalizationState, Pose2D};
+
+/// What a [`Localizer::step`] did with a scan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Step {
+    /// The filter updated (and the pose was refined, while tracking).
+    Updated,
+    /// Between updates, the pose was refined against the scan.
+    Refined,
+    /// Nothing: no update was due, and no refinement.
+    Unchanged,
+}
 
 /// The filter behind its update gates.
 #[derive(Debug, Clone)]
@@ -30,11 +43,15 @@ pub struct Localizer {
     config: LocalizerConfig,
     field: LikelihoodField,
     filter: ParticleFilter,
-    /// The odometry pose of the last update; `None` before the first.
-    last_update: Option<Pose2D>,
+    /// The odometry pose and time \[s\] of the last update; `None` before the first.
+    last_update: Option<(Pose2D, f64)>,
     /// The estimate of the last update, from the weighed particles (before resampling mixes
-    /// in random ones).
+    /// in random ones), its pose refined by the latest scan match.
     estimate: Estimate,
+    /// The odometry pose the estimate's pose holds at (the last update's, or the last scan
+    /// match's).
+    fixed_at: Option<Pose2D>,
+    state: LocalizationState,
 }
 
 impl Localizer {
@@ -57,18 +74,50 @@ impl Localizer {
             filter,
             last_update: None,
             estimate,
+            fixed_at: None,
+            state: LocalizationState::Initializing,
         }
     }
 
-    /// Takes one tick: the odometry pose and the scan taken there. The filter updates on the
-    /// first scan and then whenever the odometry has moved `update_min_d` or turned
-    /// `update_min_a` since the last update; true when it updated.
-    pub fn step(&mut self, odom: Pose2D, geometry: &ScanGeometry, ranges: &[f32]) -> bool {
-        if let Some(last) = self.last_update {
+    /// Starts over around `pose`, with the configured initial spread (an initial pose given
+    /// by hand); the next step updates at once.
+    pub fn start_over_at(&mut self, pose: Pose2D) {
+        let c = &self.config;
+        let std = [c.initial_std_xy, c.initial_std_xy, c.initial_std_yaw];
+        self.filter = ParticleFilter::around(c.clone(), pose, std);
+        self.estimate = self.filter.estimate();
+        self.last_update = None;
+        self.fixed_at = None;
+        self.state = LocalizationState::Initializing;
+    }
+
+    /// Where `pose` falls on the map: `Ok` in a free cell, else the centre of the nearest
+    /// free cell (`None` when the map has none, or `pose` is off it and nothing is near).
+    pub fn check_pose(&self, pose: Pose2D) -> Result<(), Option<(f64, f64)>> {
+        self.field.check_free(pose.x, pose.y)
+    }
+
+    /// Takes one tick: the odometry pose, its time \[s\], and the scan taken there. The
+    /// filter updates on the first scan and then whenever the odometry has moved
+    /// `update_min_d` or turned `update_min_a` since the last update (or
+    /// `update_max_interval_s` passed, when set). Between updates, while tracking, the pose is
+    /// refined against every scan (`refine_every_scan`): a wheel odometry's heading wanders
+    /// within the update distance far enough to put a return 5 m away 0.1 m off.
+    pub fn step(
+        &mut self,
+        odom: Pose2D,
+        time_s: f64,
+        geometry: &ScanGeometry,
+        ranges: &[f32],
+    ) -> Step {
+        let c = &self.config;
+        if let Some((last, last_s)) = self.last_update {
             let moved = (odom.x - last.x).hypot(odom.y - last.y);
             let turned = angle_diff(odom.yaw, last.yaw).abs();
-            if moved < self.config.update_min_d && turned < self.config.update_min_a {
-                return false;
+            let overdue =
+                c.update_max_interval_s > 0.0 && time_s - last_s >= c.update_max_interval_s;
+            if moved < c.update_min_d && turned < c.update_min_a && !overdue {
+                return self.refine_between_updates(odom, geometry, ranges);
             }
             self.filter.predict(last, odom);
         }
@@ -76,12 +125,78 @@ impl Localizer {
         let w_avg = self.filter.weigh(&self.field, geometry, ranges);
         self.estimate = self.filter.estimate();
         self.filter.resample(&self.field, w_avg);
-        self.last_update = Some(odom);
-        true
+        self.last_update = Some((odom, time_s));
+        self.fixed_at = Some(odom);
+        self.state = self.next_state();
+        if self.config.refine && self.state == LocalizationState::Tracking {
+            self.estimate.pose = self.refined(self.estimate.pose, geometry, ranges);
+        }
+        Step::Updated
     }
 
-    /// The estimate of the robot's pose when the odometry was at its last update: the
-    /// weighted mean of the particles the last scan weighed, and their covariance.
+    /// Between filter updates: the pose the odometry now gives, matched against the scan.
+    fn refine_between_updates(
+        &mut self,
+        odom: Pose2D,
+        geometry: &ScanGeometry,
+        ranges: &[f32],
+    ) -> Step {
+        let c = &self.config;
+        if !(c.refine && c.refine_every_scan && self.state == LocalizationState::Tracking) {
+            return Step::Unchanged;
+        }
+        let Some(map_to_odom) = self.map_to_odom() else {
+            return Step::Unchanged;
+        };
+        self.field.prepare(geometry.range_max);
+        self.estimate.pose = self.refined(compose(map_to_odom, odom), geometry, ranges);
+        self.fixed_at = Some(odom);
+        Step::Refined
+    }
+
+    /// `pose` matched against the scan taken there ([`refine::refine`]).
+    fn refined(&self, pose: Pose2D, geometry: &ScanGeometry, ranges: &[f32]) -> Pose2D {
+        // the scan's own pose is the odometry's; it is matched from `pose`
+        let from = ScanGeometry { pose, ..*geometry };
+        refine::refine(&self.field, pose, &from, ranges, &self.config)
+    }
+
+    /// The state after an update: confident once the spread is small, lost when a confident
+    /// estimate spreads out or its scans stop fitting the map, confident again when it is
+    /// small and fits.
+    fn next_state(&self) -> LocalizationState {
+        let c = &self.config;
+        let (std_m, std_rad) = self.spread();
+        let fits = self.filter.fit() >= c.lost_fit_ratio;
+        let confident = std_m < c.tracking_std_m && std_rad < c.tracking_std_rad && fits;
+        match self.state {
+            LocalizationState::Tracking if std_m > c.lost_std_m || !fits => LocalizationState::Lost,
+            LocalizationState::Tracking => LocalizationState::Tracking,
+            _ if confident => LocalizationState::Tracking,
+            other => other,
+        }
+    }
+
+    /// The estimate's spread: the position's standard deviation (the root of the larger
+    /// eigenvalue of its covariance) \[m\] and the heading's \[rad\].
+    pub fn spread(&self) -> (f64, f64) {
+        let cov = &self.estimate.covariance;
+        let position = cov.fixed_view::<2, 2>(0, 0).symmetric_eigenvalues();
+        (position.max().max(0.0).sqrt(), cov[(2, 2)].max(0.0).sqrt())
+    }
+
+    /// The localization's state.
+    pub fn state(&self) -> LocalizationState {
+        self.state
+    }
+
+    /// The odometry pose and time \[s\] of the last update.
+    pub fn last_update(&self) -> Option<(Pose2D, f64)> {
+        self.last_update
+    }
+
+    /// The estimate of the robot's pose: the weighted mean of the particles the last update
+    /// weighed and their covariance, the pose refined by the latest scan match.
     pub fn estimate(&self) -> Estimate {
         self.estimate
     }
@@ -90,9 +205,8 @@ impl Localizer {
     /// it was made at; `None` before the first update. A consumer corrects each odometry pose
     /// with it at once (`shared_types::geometry::compose(map_to_odom, odom)`).
     pub fn map_to_odom(&self) -> Option<Pose2D> {
-        let odom = self.last_update?;
-        let map = self.estimate.pose;
-        Some(compose(map, invert(odom)))
+        let odom = self.fixed_at?;
+        Some(compose(self.estimate.pose, invert(odom)))
     }
 
     /// The particles, for viewers.

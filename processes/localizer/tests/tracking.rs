@@ -2,10 +2,10 @@
 //! start it tracks the robot while the odometry alone drifts away; from nowhere it finds it;
 //! a robot carried away is found again.
 
-use localizer::{Localizer, LocalizerConfig};
+use localizer::{Localizer, LocalizerConfig, Step};
 use shared_types::geometry::{compose, ScanGeometry};
 use shared_types::grid::OccupancyGrid;
-use shared_types::messages::{Pose2D, Twist2D};
+use shared_types::messages::{LocalizationState, Pose2D, Twist2D};
 use shared_types::random::Noise;
 use sim_base::base::arc;
 use sim_base::laser::{self, LaserConfig};
@@ -38,6 +38,8 @@ const LEGS: [(f64, f64, f64); 7] = [
 /// Each update's error (the corrected odometry against the truth) and its tick.
 struct Drive {
     errors: Vec<(usize, f64)>,
+    /// The state after each update, and its tick.
+    states: Vec<(usize, LocalizationState)>,
     /// The odometry's own error at the end \[m\].
     odometry_error: f64,
 }
@@ -60,6 +62,7 @@ fn drive(mut localizer: Localizer, kidnap: Option<(usize, f64, f64)>) -> Drive {
     let mut odometry = WheelOdometry::new(Some(real_wheels()), start);
     let (mut truth, dt) = (start, 0.1);
     let mut errors = Vec::new();
+    let mut states = Vec::new();
     let mut ranges = Vec::new();
     let mut tick = 0;
     for &(v, w, seconds) in &LEGS {
@@ -89,15 +92,18 @@ fn drive(mut localizer: Localizer, kidnap: Option<(usize, f64, f64)>) -> Drive {
                 range_min: laser.range_min,
                 range_max: laser.range_max,
             };
-            if localizer.step(odometry.pose(), &geometry, &ranges) {
+            let step = localizer.step(odometry.pose(), tick as f64 * dt, &geometry, &ranges);
+            if step == Step::Updated {
                 let corrected = compose(localizer.map_to_odom().unwrap(), odometry.pose());
                 errors.push((tick, (corrected.x - truth.x).hypot(corrected.y - truth.y)));
+                states.push((tick, localizer.state()));
             }
         }
     }
     let o = odometry.pose();
     Drive {
         errors,
+        states,
         odometry_error: (o.x - truth.x).hypot(o.y - truth.y),
     }
 }
@@ -125,8 +131,9 @@ fn from_a_rough_start_it_tracks_the_robot_while_the_odometry_drifts_away() {
         "tracking: p95 {p95:.3} m, max {max:.3} m; odometry {:.3} m off",
         d.odometry_error
     );
+    // issue #38's bound on the estimate: p95 <= 0.05 m, max <= 0.15 m
     assert!(
-        p95 < 0.1 && max < 0.15,
+        p95 <= 0.05 && max <= 0.15,
         "p95 {p95:.3} m, max {max:.3} m: {:?}",
         d.errors
     );
@@ -134,6 +141,19 @@ fn from_a_rough_start_it_tracks_the_robot_while_the_odometry_drifts_away() {
         d.odometry_error > 0.5,
         "the odometry alone is only {} m off",
         d.odometry_error
+    );
+    // confident after the first updates, and never lost
+    let first_tracking = d
+        .states
+        .iter()
+        .position(|s| s.1 == LocalizationState::Tracking);
+    assert!(first_tracking.is_some_and(|i| i < 5), "{:?}", d.states);
+    assert!(
+        d.states[first_tracking.unwrap()..]
+            .iter()
+            .all(|s| s.1 == LocalizationState::Tracking),
+        "{:?}",
+        d.states
     );
 }
 
@@ -155,6 +175,9 @@ fn from_nowhere_it_finds_the_robot_on_the_paper_map() {
     // within 30 s of motion, and then it stays found
     assert!(d.errors[found].0 as f64 * 0.1 < 30.0, "{:?}", d.errors);
     assert!(percentile(&after, 1.0) < 0.2, "{:?}", d.errors);
+    // not confident while spread over the map, confident at the end
+    assert_eq!(d.states[0].1, LocalizationState::Initializing);
+    assert_eq!(d.states.last().unwrap().1, LocalizationState::Tracking);
 }
 
 #[test]
@@ -180,4 +203,23 @@ fn a_robot_carried_two_metres_away_is_found_again() {
     );
     let last = &after[after.len() - 5..];
     assert!(last.iter().all(|e| e.1 < 0.15), "{:?}", d.errors);
+    // it knew: lost soon after the kidnapping, confident again at the end
+    let lost = d
+        .states
+        .iter()
+        .find(|s| s.0 > kidnap_tick && s.1 == LocalizationState::Lost)
+        .expect("never lost after the kidnapping");
+    eprintln!(
+        "kidnapped: lost after {:.1} s",
+        (lost.0 - kidnap_tick) as f64 * 0.1
+    );
+    assert!((lost.0 - kidnap_tick) as f64 * 0.1 <= 2.0, "{:?}", d.states);
+    assert!(
+        d.states
+            .iter()
+            .all(|s| s.0 > kidnap_tick || s.1 != LocalizationState::Lost),
+        "lost before the kidnapping: {:?}",
+        d.states
+    );
+    assert_eq!(d.states.last().unwrap().1, LocalizationState::Tracking);
 }

@@ -66,6 +66,11 @@ struct Args {
     /// run starts the same however long the global planner takes on this machine.
     #[arg(long)]
     hold_until_plan: bool,
+    /// Lockstep only: each step also waits for the localizer's answer to the tick (a
+    /// `localization` message for its odometry; the launcher passes it when it runs the
+    /// localizer), so every process sees the same estimate at the same tick.
+    #[arg(long)]
+    wait_for_localization: bool,
 }
 
 fn main() {
@@ -142,6 +147,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
         wait: args.wait,
         max_ticks: args.max_ticks,
         hold_until_plan: args.hold_until_plan,
+        wait_for_localization: args.wait_for_localization,
     };
     node::run(&opts, sim, limits)?;
     Ok(0)

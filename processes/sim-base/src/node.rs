@@ -47,6 +47,10 @@ pub struct Options {
     pub max_ticks: u64,
     /// Lockstep only: the first step waits for the first plan (any status).
     pub hold_until_plan: bool,
+    /// Lockstep only: each step also waits for the localizer's answer to the tick (a
+    /// `localization` message for its odometry), so every process sees the same estimate at
+    /// the same tick.
+    pub wait_for_localization: bool,
 }
 
 /// Runs `sim` until SIGINT/SIGTERM (or `max_ticks`), with `limits` on the commands it takes.
@@ -77,6 +81,9 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
     let receipt_pub = node.publisher::<CmdReceiptTopic>()?;
     let status_pub = node.publisher::<StatusTopic>()?;
     let cmd_sub = node.subscriber::<CmdVelTopic>()?;
+    let localization_sub = (opts.wait_for_localization && opts.clock == Clock::Lockstep)
+        .then(|| node.subscriber::<LocalizationTopic>())
+        .transpose()?;
     // in lockstep, the global planner's first plan takes wall time the simulation must not
     // spend: a loaded machine otherwise starts the robot seconds of simulated time late
     let hold = (opts.hold_until_plan && opts.clock == Clock::Lockstep)
@@ -193,6 +200,10 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
                 handle(&c);
             }
         }
+        if let Some(sub) = &localization_sub {
+            wait_for_localization(sub, tick, deadline)?;
+            rejections.check("localization", sub, &status_pub);
+        }
         rejections.check("cmd_vel", &cmd_sub, &status_pub);
         if opts.clock == Clock::Realtime && !answered {
             missed += 1;
@@ -278,6 +289,26 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
     ));
     tracing::info!("stopped after {tick} ticks ({:.1} s simulated)", sim.t);
     Ok(())
+}
+
+/// Waits until the localization answering tick `tick` (or a later one) is in, or `deadline`.
+fn wait_for_localization(
+    sub: &shared_types::ipc::Subscriber<LocalizationTopic>,
+    tick: u64,
+    deadline: Instant,
+) -> anyhow::Result<()> {
+    loop {
+        let now = Instant::now();
+        if now >= deadline || Node::termination_requested() {
+            return Ok(());
+        }
+        let Some(e) = sub.wait(deadline - now)? else {
+            return Ok(());
+        };
+        if e.odom_seq >= tick {
+            return Ok(());
+        }
+    }
 }
 
 fn summary(h: &Histogram<u64>) -> LatencySummary {

@@ -13,9 +13,11 @@ use crate::recording::{decode_fixed, decode_slice};
 use crate::replay::{Recorded, Recording};
 use anyhow::{bail, Context};
 use local_planner::{LocalPlannerConfig, PlannerLoop};
+use shared_types::frames::FrameHistory;
 use shared_types::messages::*;
 use shared_types::topics::{
-    AnyBitPattern, CmdVelTopic, FixedTopic, MapTopic, OdomTopic, PlanTopic, ScanTopic, SliceTopic,
+    AnyBitPattern, CmdVelTopic, FixedTopic, LocalizationTopic, MapTopic, OdomTopic, PlanTopic,
+    ScanTopic, SliceTopic,
 };
 use shared_types::Validate;
 use std::collections::BTreeMap;
@@ -115,6 +117,16 @@ impl<T> Feed<T> {
         }
         newest.map(|i| &self.items[i].1)
     }
+
+    /// The next message stamped at or before `t` not taken yet, one at a time (as
+    /// `receive()` takes them all).
+    fn next_by(&mut self, t: u64) -> Option<&T> {
+        let i = self.next;
+        (i < self.items.len() && self.items[i].0 <= t).then(|| {
+            self.next += 1;
+            &self.items[i].1
+        })
+    }
 }
 
 /// A slice topic's messages, each with its stamp.
@@ -191,6 +203,15 @@ pub fn check(file: &Path, config: Option<&Path>) -> anyhow::Result<CheckReport> 
     let mut plans = Feed::new(plan_list);
     let mut scans =
         Feed::new(slices::<ScanTopic>(&recording, |h| h.stamp_ns).with_context(refused)?);
+    let mut estimates = Feed::new(
+        fixed::<LocalizationTopic>(&recording)
+            .with_context(refused)?
+            .into_iter()
+            .map(|e| (e.stamp_ns, e))
+            .collect(),
+    );
+    let mut history = FrameHistory::new();
+    let mut applied: Option<(u64, u64)> = None;
     let mut odoms = fixed::<OdomTopic>(&recording).with_context(refused)?;
     odoms.sort_by_key(|o| o.seq);
     let mut commands = BTreeMap::new();
@@ -227,6 +248,15 @@ pub fn check(file: &Path, config: Option<&Path>) -> anyhow::Result<CheckReport> 
         };
         if let Some((h, poses)) = plan {
             planner_loop.take_plan(h, poses);
+        }
+        // as the process: every estimate received by then, the newest of an earlier tick
+        while let Some(e) = estimates.next_by(received).copied() {
+            history.push(&e);
+        }
+        let due = history.before(o.seq).copied();
+        if let Some(e) = due.filter(|e| applied != Some((e.seq, e.stamp_ns))) {
+            applied = Some((e.seq, e.stamp_ns));
+            planner_loop.take_localization(&e, o.pose);
         }
         let scan = scans.latest_by(received).map(|(h, r)| (h, r.as_slice()));
         let outcome = planner_loop.tick(o, received, scan);

@@ -165,6 +165,9 @@ struct Ports {
     obstacles: SliceSubscriber<ObstaclesTopic>,
     trajectories: SliceSubscriber<TrajectoriesTopic>,
     parameter: Subscriber<ParameterTopic>,
+    localization: Subscriber<LocalizationTopic>,
+    particles: SliceSubscriber<ParticlesTopic>,
+    initial_pose: Subscriber<InitialPoseTopic>,
 }
 
 impl Ports {
@@ -183,8 +186,14 @@ impl Ports {
             obstacles: node.slice_subscriber_keeping::<ObstaclesTopic>(OBSERVER_BUFFER)?,
             trajectories: node.slice_subscriber::<TrajectoriesTopic>()?,
             parameter: node.subscriber::<ParameterTopic>()?,
+            localization: node.subscriber_keeping::<LocalizationTopic>(OBSERVER_BUFFER)?,
+            particles: node.slice_subscriber::<ParticlesTopic>()?,
+            initial_pose: node.subscriber::<InitialPoseTopic>()?,
         };
         ports.parameter.never_notify();
+        ports.localization.never_notify();
+        ports.particles.never_notify();
+        ports.initial_pose.never_notify();
         ports.map.never_notify();
         ports.trajectories.never_notify();
         ports.scan.never_notify();
@@ -450,6 +459,31 @@ impl Viewer {
             let t = clock.unix_ns(st.stamp_ns);
             ch.log.log_with_time(&convert::status_log(&clock, st), t);
             ch.raw(StatusTopic::NAME, t, &recording::encode_fixed(st));
+            seen.messages += 1;
+        }
+        while let Some(s) = p.localization.receive()? {
+            let t = clock.unix_ns(s.payload().stamp_ns);
+            ch.raw(
+                LocalizationTopic::NAME,
+                t,
+                &recording::encode_fixed(s.payload()),
+            );
+            seen.messages += 1;
+        }
+        while let Some(s) = p.initial_pose.receive()? {
+            let t = clock.unix_ns(s.payload().stamp_ns);
+            ch.raw(
+                InitialPoseTopic::NAME,
+                t,
+                &recording::encode_fixed(s.payload()),
+            );
+            seen.messages += 1;
+        }
+        // the particles of the newest update only
+        if let Some(s) = p.particles.latest()? {
+            let (h, poses) = (s.user_header(), s.payload());
+            let t = clock.unix_ns(h.stamp_ns);
+            ch.raw(ParticlesTopic::NAME, t, &recording::encode_slice(h, poses));
             seen.messages += 1;
         }
         while let Some(s) = p.truth.receive()? {

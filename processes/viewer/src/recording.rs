@@ -48,28 +48,35 @@ impl RecordedTopic {
 }
 
 /// Every recorded topic.
-pub const TOPICS: [RecordedTopic; 13] = [
-    slice("map", "zeronav::v5::GridHeader", "i8"),
-    fixed("goal", "zeronav::v5::Goal"),
-    fixed("odom", "zeronav::v5::Odometry"),
-    slice("scan", "zeronav::v5::ScanHeader", "f32"),
-    slice("plan", "zeronav::v5::PlanHeader", "zeronav::v5::Pose2D"),
-    slice("raw_plan", "zeronav::v5::PlanHeader", "zeronav::v5::Pose2D"),
-    fixed("cmd_vel", "zeronav::v5::CmdVel"),
-    fixed("cmd_receipt", "zeronav::v5::CmdReceipt"),
-    fixed("status", "zeronav::v5::Status"),
-    fixed("truth", "zeronav::v5::SimTruth"),
+pub const TOPICS: [RecordedTopic; 16] = [
+    slice("map", "zeronav::v6::GridHeader", "i8"),
+    fixed("goal", "zeronav::v6::Goal"),
+    fixed("odom", "zeronav::v6::Odometry"),
+    slice("scan", "zeronav::v6::ScanHeader", "f32"),
+    slice("plan", "zeronav::v6::PlanHeader", "zeronav::v6::Pose2D"),
+    slice("raw_plan", "zeronav::v6::PlanHeader", "zeronav::v6::Pose2D"),
+    fixed("cmd_vel", "zeronav::v6::CmdVel"),
+    fixed("cmd_receipt", "zeronav::v6::CmdReceipt"),
+    fixed("status", "zeronav::v6::Status"),
+    fixed("truth", "zeronav::v6::SimTruth"),
     slice(
         "obstacles",
-        "zeronav::v5::ObstaclesHeader",
-        "zeronav::v5::TrackedObstacle",
+        "zeronav::v6::ObstaclesHeader",
+        "zeronav::v6::TrackedObstacle",
     ),
     slice(
         "trajectories",
-        "zeronav::v5::TrajectoriesHeader",
-        "zeronav::v5::Rollout",
+        "zeronav::v6::TrajectoriesHeader",
+        "zeronav::v6::Rollout",
     ),
-    fixed("parameter", "zeronav::v5::ParameterSet"),
+    fixed("parameter", "zeronav::v6::ParameterSet"),
+    fixed("localization", "zeronav::v6::PoseEstimate"),
+    slice(
+        "particles",
+        "zeronav::v6::ParticlesHeader",
+        "zeronav::v6::Pose2D",
+    ),
+    fixed("initial_pose", "zeronav::v6::InitialPose"),
 ];
 
 const fn fixed(topic: &'static str, type_name: &'static str) -> RecordedTopic {

@@ -333,6 +333,9 @@ struct Publishers {
     obstacles: SlicePublisher<ObstaclesTopic>,
     trajectories: SlicePublisher<TrajectoriesTopic>,
     parameter: Publisher<ParameterTopic>,
+    localization: Publisher<LocalizationTopic>,
+    particles: SlicePublisher<ParticlesTopic>,
+    initial_pose: Publisher<InitialPoseTopic>,
 }
 
 impl Publishers {
@@ -351,6 +354,9 @@ impl Publishers {
             obstacles: node.slice_publisher::<ObstaclesTopic>(64)?,
             trajectories: node.slice_publisher::<TrajectoriesTopic>(256)?,
             parameter: node.publisher::<ParameterTopic>()?,
+            localization: node.publisher::<LocalizationTopic>()?,
+            particles: node.slice_publisher::<ParticlesTopic>(4096)?,
+            initial_pose: node.publisher::<InitialPoseTopic>()?,
         })
     }
 
@@ -390,6 +396,12 @@ impl Publishers {
                 self.trajectories.send_slice(h, &rollouts)?
             }
             "parameter" => self.parameter.send(decode_fixed(&ch, b)?)?,
+            "localization" => self.localization.send(decode_fixed(&ch, b)?)?,
+            "particles" => {
+                let (h, poses) = decode_slice::<ParticlesHeader, Pose2D>(&ch, b)?;
+                self.particles.send_slice(h, &poses)?
+            }
+            "initial_pose" => self.initial_pose.send(decode_fixed(&ch, b)?)?,
             other => bail!("{ch}: no publisher for topic {other}"),
         }
         Ok(())
@@ -437,6 +449,9 @@ fn validate(m: &Recorded) -> anyhow::Result<()> {
         "status" => fixed::<StatusTopic>(&ch, b),
         "truth" => fixed::<TruthTopic>(&ch, b),
         "parameter" => fixed::<ParameterTopic>(&ch, b),
+        "localization" => fixed::<LocalizationTopic>(&ch, b),
+        "particles" => slice::<ParticlesTopic>(&ch, b),
+        "initial_pose" => fixed::<InitialPoseTopic>(&ch, b),
         other => bail!("{ch}: no topic {other}"),
     }
 }
@@ -589,7 +604,7 @@ mod tests {
         for part in [
             "/zeronav/cmd_vel",
             "v4 or earlier (zeronav::CmdVel)",
-            "contract v5 (zeronav::v5::CmdVel)",
+            "contract v6 (zeronav::v6::CmdVel)",
             "shared-types/CHANGELOG.md",
         ] {
             assert!(text.contains(part), "{text:?} does not say {part:?}");

@@ -1,7 +1,7 @@
 //! The payloads on the wire: `#[repr(C)]`, no pointers, no heap, no `Drop`.
 //!
 //! Every type carries an explicit `#[type_name]` with the contract's version in it
-//! (`zeronav::v5::CmdVel`, [`crate::contract`]), so a base written in C, C++ or Python that
+//! (`zeronav::v6::CmdVel`, [`crate::contract`]), so a base written in C, C++ or Python that
 //! declares the same layout and name connects to the same service (iceoryx2 compares both),
 //! and a base built for another version of the contract is refused by name, never read with
 //! the wrong layout. Fields are ordered 8-byte first and padded explicitly (`_reserved`), so
@@ -10,10 +10,12 @@
 //! compile-time assertion next to the type.
 //!
 //! Units and frames follow ROS REP-103/105: metres, radians, seconds, right-handed frames, yaw
-//! counter-clockwise from +x. Poses are in the map frame (the stack assumes perfect
-//! localisation: odom frame = map frame). Stamps are nanoseconds of the system-wide monotonic
+//! counter-clockwise from +x. Odometry and scan poses are in the base's odometry frame; goals,
+//! plans, obstacles and the ground truth are in the map frame; `localization` carries the
+//! map -> odom transform between the two ([`crate::frames`]). Stamps are nanoseconds of the system-wide monotonic
 //! clock ([`crate::clock::monotonic_ns`]), so stamps from different processes compare.
 
+mod localization;
 mod map;
 mod motion;
 mod obstacles;
@@ -22,6 +24,7 @@ mod pose;
 mod status;
 mod truth;
 
+pub use localization::*;
 pub use map::*;
 pub use motion::*;
 pub use obstacles::*;
@@ -81,6 +84,9 @@ mod tests {
             type_name::<ParameterSet>(),
             type_name::<LatencySummary>(),
             type_name::<SimTruth>(),
+            type_name::<PoseEstimate>(),
+            type_name::<InitialPose>(),
+            type_name::<ParticlesHeader>(),
         ];
         for name in names {
             assert!(name.starts_with(&prefix), "{name} lacks {prefix}");
@@ -118,18 +124,22 @@ mod tests {
             assert_eq!(PlanStatus::from_wire(v).unwrap() as u32, v);
         }
         assert_eq!(PlanStatus::from_wire(4), None);
-        for v in 0..5 {
+        for v in 0..6 {
             assert_eq!(PlannerState::from_wire(v).unwrap() as u32, v);
         }
-        assert_eq!(PlannerState::from_wire(5), None);
-        for v in 0..6 {
+        assert_eq!(PlannerState::from_wire(6), None);
+        for v in 0..7 {
             assert_eq!(ProcessKind::from_wire(v).unwrap() as u32, v);
         }
-        assert_eq!(ProcessKind::from_wire(6), None);
-        for v in 0..14 {
+        assert_eq!(ProcessKind::from_wire(7), None);
+        for v in 0..3 {
+            assert_eq!(LocalizationState::from_wire(v).unwrap() as u32, v);
+        }
+        assert_eq!(LocalizationState::from_wire(3), None);
+        for v in 0..15 {
             assert_eq!(StatusEvent::from_wire(v).unwrap() as u32, v);
         }
-        assert_eq!(StatusEvent::from_wire(14), None);
+        assert_eq!(StatusEvent::from_wire(15), None);
         for v in 0..4 {
             assert_eq!(RecoveryKind::from_wire(v).unwrap() as u32, v);
         }

@@ -7,7 +7,7 @@ use iceoryx2::prelude::ZeroCopySend;
 /// The `goal` topic: where the robot should go.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v5::Goal")]
+#[type_name("zeronav::v6::Goal")]
 pub struct Goal {
     /// Increments with every new goal from one sender.
     pub seq: u64,
@@ -24,7 +24,7 @@ pub struct Goal {
 /// The `odom` topic: the base's pose and velocity, once per control tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v5::Odometry")]
+#[type_name("zeronav::v6::Odometry")]
 pub struct Odometry {
     /// Tick number; the local planner echoes it in [`CmdVel::odom_seq`].
     pub seq: u64,
@@ -32,7 +32,8 @@ pub struct Odometry {
     pub stamp_ns: u64,
     /// Simulated (or robot) time of this tick [ns since the base started its run].
     pub sim_time_ns: u64,
-    /// Pose in the map frame.
+    /// Pose in the base's odometry frame (`odom`, REP-105); the stack puts it on the map
+    /// with the newest `localization` ([`crate::frames::MapFrame`]).
     pub pose: Pose2D,
     /// Velocity in the body frame.
     pub twist: Twist2D,
@@ -45,13 +46,14 @@ pub struct Odometry {
 /// nothing within `range_max` reads `+inf`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v5::ScanHeader")]
+#[type_name("zeronav::v6::ScanHeader")]
 pub struct ScanHeader {
     /// Tick number: the same as the odometry taken at the same tick.
     pub seq: u64,
     /// Taken immediately before sending [ns, monotonic].
     pub stamp_ns: u64,
-    /// The robot's pose when the scan was taken, in the map frame.
+    /// The robot's pose when the scan was taken, in the odometry frame (as the odometry of
+    /// the same tick).
     pub pose: Pose2D,
     /// Angle of the first beam \[rad\].
     pub angle_min: f32,
@@ -81,6 +83,8 @@ pub enum PlannerState {
     Blocked = 3,
     /// Odometry or scan older than the staleness timeout: standing still.
     Stale = 4,
+    /// The localization is lost: turning in place to relocalize, then standing still.
+    Lost = 5,
 }
 
 impl PlannerState {
@@ -92,6 +96,7 @@ impl PlannerState {
             2 => Self::GoalReached,
             3 => Self::Blocked,
             4 => Self::Stale,
+            5 => Self::Lost,
             _ => return None,
         })
     }
@@ -104,6 +109,7 @@ impl PlannerState {
             Self::GoalReached => "goal_reached",
             Self::Blocked => "blocked",
             Self::Stale => "stale",
+            Self::Lost => "lost",
         }
     }
 }
@@ -111,7 +117,7 @@ impl PlannerState {
 /// The DWA weights a command was chosen with (eq. 5 and 6), published so they can be plotted.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v5::DwaWeights")]
+#[type_name("zeronav::v6::DwaWeights")]
 pub struct DwaWeights {
     /// Heading toward the sub-target.
     pub alpha: f32,
@@ -126,7 +132,7 @@ pub struct DwaWeights {
 /// The `cmd_vel` topic: the local planner's answer to one odometry message.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v5::CmdVel")]
+#[type_name("zeronav::v6::CmdVel")]
 pub struct CmdVel {
     /// The commanded velocity in the body frame.
     pub twist: Twist2D,
@@ -154,7 +160,7 @@ pub struct CmdVel {
 /// launcher observes `cmd_vel` itself when a base does not report).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v5::CmdReceipt")]
+#[type_name("zeronav::v6::CmdReceipt")]
 pub struct CmdReceipt {
     /// The command's [`CmdVel::odom_seq`].
     pub odom_seq: u64,

@@ -19,6 +19,8 @@ pub enum ProcessKind {
     Base = 4,
     /// The launcher.
     Launcher = 5,
+    /// The localizer.
+    Localizer = 6,
 }
 
 impl ProcessKind {
@@ -31,6 +33,7 @@ impl ProcessKind {
             3 => Self::LocalPlanner,
             4 => Self::Base,
             5 => Self::Launcher,
+            6 => Self::Localizer,
             _ => return None,
         })
     }
@@ -44,6 +47,7 @@ impl ProcessKind {
             Self::LocalPlanner => "local-planner",
             Self::Base => "base",
             Self::Launcher => "launcher",
+            Self::Localizer => "localizer",
         }
     }
 }
@@ -88,6 +92,10 @@ pub enum StatusEvent {
     /// base (a bridge to a robot): odometry is back, commands go through again (`value` how
     /// long it was missing \[s\]).
     OdometryResumed = 13,
+    /// localizer: the localization's state changed (`code` the new
+    /// [`super::LocalizationState`], `value` the position's standard deviation \[m\], `text`
+    /// why).
+    Localization = 14,
 }
 
 impl StatusEvent {
@@ -108,6 +116,7 @@ impl StatusEvent {
             11 => Self::Parameter,
             12 => Self::OdometryStopped,
             13 => Self::OdometryResumed,
+            14 => Self::Localization,
             _ => return None,
         })
     }
@@ -129,6 +138,7 @@ impl StatusEvent {
             Self::Parameter => "parameter",
             Self::OdometryStopped => "odometry_stopped",
             Self::OdometryResumed => "odometry_resumed",
+            Self::Localization => "localization",
         }
     }
 }
@@ -175,7 +185,7 @@ pub const PARAMETER_NAME_LEN: usize = 48;
 /// while it runs (from a viewer); it answers on `status` (event `parameter`).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v5::ParameterSet")]
+#[type_name("zeronav::v6::ParameterSet")]
 pub struct ParameterSet {
     /// Increments with every request from one sender.
     pub seq: u64,
@@ -228,7 +238,7 @@ pub const STATUS_TEXT_LEN: usize = 192;
 /// The `status` topic: per-process state and events, for the launcher and `topic echo`.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v5::Status")]
+#[type_name("zeronav::v6::Status")]
 pub struct Status {
     /// Increments with every status message from one process.
     pub seq: u64,

@@ -31,9 +31,13 @@ pub struct VelocityWindow {
 }
 
 impl VelocityWindow {
-    /// The window around the current speed `v` and yaw rate `w`. A state outside the limits
-    /// (after a bad command, say) still gets a window, clamped into them.
+    /// The window around the current speed `v` and yaw rate `w`. A measured speed beyond the
+    /// limits is taken at the limit: a wheel odometry that reads 2 % fast reports a robot at
+    /// full speed above it, and a window around that reading would hold the robot at full
+    /// speed (it could not brake in one period from where it is not).
     pub fn new(c: &LocalPlannerConfig, v: f64, w: f64) -> Self {
+        let v = v.clamp(c.min_v, c.max_v);
+        let w = w.clamp(-c.max_w, c.max_w);
         let t = c.control_period;
         let v_lo = (v - c.acc_v * t).max(c.min_v);
         let v_hi = (v + c.acc_v * t).min(c.max_v);
@@ -139,6 +143,11 @@ mod tests {
         let w = VelocityWindow::new(&c, 1.0, c.max_w);
         assert_eq!(w.v_max, 1.0);
         assert_eq!(w.w_max, c.max_w);
+        // an odometry reading above the limits: the window is the one at the limits, so the
+        // robot can still brake and turn back
+        let over = VelocityWindow::new(&c, 1.02 * c.max_v, 1.05 * c.max_w);
+        assert_eq!(over, VelocityWindow::new(&c, c.max_v, c.max_w));
+        assert!(over.v_min < c.max_v && over.w_min < c.max_w);
     }
 
     #[test]
