@@ -165,9 +165,10 @@ fn a_way_closed_for_good_ends_blocked_with_a_reason_once_the_recoveries_are_spen
     let kinds = recovery_kinds(&r);
     assert_eq!(kinds.first().map(String::as_str), Some("wait"), "{kinds:?}");
     assert!(kinds.len() <= 6, "{kinds:?}");
-    // ended by the recoveries, not by the time limit
+    // ended by the recoveries, well before the time limit (300 s): six rounds of recoveries,
+    // each cleared cell marked again after two updates of the obstacle layer
     let t = r["sim_time_s"].as_f64().unwrap();
-    assert!(t < 200.0, "ended after {t} s");
+    assert!(t < 260.0, "ended after {t} s");
     assert_clean(&ns);
 }
 
