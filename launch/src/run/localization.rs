@@ -15,7 +15,8 @@ const PENDING: usize = 4096;
 pub(super) struct LocalizationRecord {
     source: Localization,
     /// The estimates received and not yet applied: one applies to the odometry after the
-    /// tick it was based on (no consumer can have had it sooner).
+    /// tick it was based on, as the consumers apply it (`FrameHistory::before`; a queue here,
+    /// since a look reads up to a thousand ticks of estimates before their odometry).
     queued: VecDeque<PoseEstimate>,
     frame: MapFrame,
     /// The odometry poses on the map by seq, waiting for the truth of their tick.
@@ -154,11 +155,11 @@ impl LocalizationRecord {
     }
 }
 
-/// The `q` quantile of `values` (nearest rank).
+/// The `q` quantile of `values`.
 fn percentile(values: &[f64], q: f64) -> f64 {
     let mut v = values.to_vec();
     v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * q).round() as usize]
+    crate::stats::quantile(&v, q)
 }
 
 #[cfg(test)]

@@ -13,7 +13,7 @@ use global_planner::{
 };
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
-use shared_types::frames::{FrameHistory, MapFrame};
+use shared_types::frames::FrameHistory;
 use shared_types::geometry::ScanGeometry;
 use shared_types::grid::OccupancyGrid;
 use shared_types::ipc::{wait_any, Fd, Node, Publisher, SlicePublisher, SliceSubscriber};
@@ -115,9 +115,8 @@ struct State {
     pose: Option<Pose2D>,
     /// The robot's time of the latest odometry \[ns\].
     robot_time_ns: u64,
-    /// The map frame from the odometry's, by the newest localization.
-    map_frame: MapFrame,
-    /// ... and by the recent ones, for scans of earlier ticks.
+    /// The map frame from the odometry's, by the recent localizations (a scan is put on the
+    /// map by the estimate of its own tick).
     frames: FrameHistory,
     /// A plan to make, and why.
     pending: Option<Reason>,
@@ -138,7 +137,6 @@ impl State {
             goal: None,
             pose: None,
             robot_time_ns: 0,
-            map_frame: MapFrame::new(),
             frames: FrameHistory::new(),
             pending: None,
             plan_seq: 0,
@@ -246,8 +244,7 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
             s.frames.push(&e);
         }
         if let Some(odom) = ports.odom.latest()? {
-            s.map_frame = s.frames.at(odom.seq);
-            s.pose = Some(s.map_frame.to_map(odom.pose));
+            s.pose = Some(s.frames.at(odom.seq).to_map(odom.pose));
             s.robot_time_ns = odom.sim_time_ns;
         }
         while let Some(st) = ports.status.receive()? {
