@@ -5,6 +5,8 @@ use hdrhistogram::Histogram;
 use serde_json::{json, Value};
 use shared_types::messages::LatencySummary;
 
+pub use shared_types::stats::quantile;
+
 /// A histogram of nanoseconds from 1 ns to 10 s, to 3 significant digits.
 pub fn histogram() -> Histogram<u64> {
     Histogram::new_with_bounds(1, 10_000_000_000, 3).expect("histogram bounds")
@@ -19,15 +21,4 @@ pub fn summary_us(h: &Histogram<u64>) -> Value {
 /// A [`LatencySummary`] of nanoseconds (as a base reports it) in the same form \[us\].
 pub fn latency_summary_us(l: &LatencySummary) -> Value {
     json!({"count": l.count, "p50": l.p50 as f64 / 1e3, "p90": l.p90 as f64 / 1e3, "p99": l.p99 as f64 / 1e3, "p999": l.p999 as f64 / 1e3, "max": l.max as f64 / 1e3})
-}
-
-/// The `q` quantile (0..=1) of sorted, non-empty `v`, linear between neighbours.
-pub fn quantile(v: &[f64], q: f64) -> f64 {
-    let x = q * (v.len() - 1) as f64;
-    let (i, f) = (x.floor() as usize, x.fract());
-    if i + 1 < v.len() {
-        v[i] * (1.0 - f) + v[i + 1] * f
-    } else {
-        v[i]
-    }
 }

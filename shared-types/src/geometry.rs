@@ -7,7 +7,11 @@ use crate::messages::{Pose2D, ScanHeader};
 #[inline]
 pub fn angle_diff(a: f64, b: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
-    let mut d = (a - b) % TAU;
+    let mut d = a - b;
+    if d > -PI && d <= PI {
+        return d; // as `%` would leave it (it is exact), without its cost
+    }
+    d %= TAU;
     if d > PI {
         d -= TAU;
     } else if d <= -PI {

@@ -16,6 +16,8 @@
 //! - [`config`]: the checks and the loading every component's configuration shares.
 //! - [`cli`]: what every binary does alike (logging, exit codes, reporting refusals).
 //! - [`random`]: seeded random numbers, the same on every machine.
+//! - [`stats`]: quantiles of measured samples.
+//! - [`ticks`]: recorded ticks of a run (odometry and scans), replayed by the benchmarks.
 //! - [`ping`]: the round trip the benchmark's other-middleware cases (DDS, Zenoh) measure.
 //!
 //! Design decision: nothing else in the tree calls iceoryx2. The process libraries are pure
@@ -48,6 +50,8 @@ pub mod ipc;
 pub mod messages;
 pub mod ping;
 pub mod random;
+pub mod stats;
+pub mod ticks;
 pub mod topics;
 pub mod validate;
 

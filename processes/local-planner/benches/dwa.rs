@@ -4,9 +4,9 @@
 //! Run: `cargo bench -p local-planner --bench dwa`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use local_planner::bench::recording::Recording;
 use local_planner::bench::{replay_planner, replay_tick, setup, Size};
 use local_planner::TickTimes;
+use shared_types::ticks::Recording;
 use std::time::Duration;
 
 fn cycles(c: &mut Criterion) {

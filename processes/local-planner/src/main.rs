@@ -60,7 +60,9 @@ fn main() {
 }
 
 fn bench(json: bool) -> anyhow::Result<i32> {
-    use local_planner::bench::{recording::Recording, replay, setup, Size};
+    use local_planner::bench::{replay, setup, Size};
+    use shared_types::stats::{quantile, sorted};
+    use shared_types::ticks::Recording;
     let grid = shared_types::grid::paper();
     let recording = Recording::paper_dynamic();
     let mut out = serde_json::Map::new();
@@ -74,10 +76,8 @@ fn bench(json: bool) -> anyhow::Result<i32> {
         };
         let times = replay(&grid, size, &recording, passes);
         let quantiles = |part: fn(&local_planner::TickTimes) -> f64| {
-            let mut us: Vec<f64> = times.iter().map(|t| part(t) * 1e6).collect();
-            us.sort_by(f64::total_cmp);
-            let q = |p: f64| us[((us.len() - 1) as f64 * p).round() as usize];
-            serde_json::json!({"p50_us": q(0.5), "p99_us": q(0.99)})
+            let us = sorted(times.iter().map(|t| part(t) * 1e6).collect());
+            serde_json::json!({"p50_us": quantile(&us, 0.5), "p99_us": quantile(&us, 0.99)})
         };
         let cycle = quantiles(|t| t.cycle);
         out.insert(
@@ -125,10 +125,9 @@ fn bench(json: bool) -> anyhow::Result<i32> {
 }
 
 fn record(namespace: &str, ticks: usize, out: &std::path::Path) -> anyhow::Result<i32> {
-    use local_planner::bench::recording::{RecordedTick, Recording};
-    use local_planner::RobotState;
     use shared_types::geometry::ScanGeometry;
     use shared_types::ipc::Node;
+    use shared_types::ticks::{RecordedTick, Recording};
     use shared_types::topics::{OdomTopic, PlanTopic, ScanTopic};
     use std::time::Duration;
     let node = Node::new(namespace, "local-planner-record")?;
@@ -154,17 +153,11 @@ fn record(namespace: &str, ticks: usize, out: &std::path::Path) -> anyhow::Resul
         if rec.plan.is_empty() {
             continue;
         }
-        let p = o.pose;
         rec.ticks.push(RecordedTick {
             now: o.sim_time_ns as f64 * 1e-9,
-            robot: RobotState {
-                x: p.x,
-                y: p.y,
-                yaw: p.yaw,
-                v: o.twist.v_x,
-                vy: o.twist.v_y,
-                w: o.twist.w,
-            },
+            pose: o.pose,
+            v: o.twist.v_x,
+            w: o.twist.w,
             geometry: ScanGeometry::from_header(s.user_header()),
             ranges: s.payload().to_vec(),
         });

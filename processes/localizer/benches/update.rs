@@ -4,7 +4,7 @@
 //!
 //! Run: `cargo bench -p localizer --bench update`.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use localizer::{LikelihoodField, LocalizerConfig, ParticleFilter};
 use shared_types::geometry::ScanGeometry;
 use shared_types::messages::Pose2D;
@@ -21,13 +21,14 @@ fn update(c: &mut Criterion) {
     };
     let laser = LaserConfig::default();
     let mut ranges = Vec::new();
-    let truth = Pose2D::new(3.0, 3.0, 0.0);
+    // the odometry moves 0.25 m (one update's gate); the scan is taken where it ends
+    let (before, truth) = (Pose2D::new(3.0, 3.0, 0.0), Pose2D::new(3.25, 3.0, 0.0));
     laser::scan(
         &world,
         &laser,
         &mut Noise::new(1),
         0.0,
-        (3.0, 3.0, 0.0),
+        (truth.x, truth.y, truth.yaw),
         &mut ranges,
     );
     let geometry = ScanGeometry {
@@ -47,15 +48,22 @@ fn update(c: &mut Criterion) {
         };
         let mut field = LikelihoodField::new(&grid, &config);
         field.prepare(geometry.range_max);
-        let mut filter = ParticleFilter::around(config, truth, [0.2, 0.2, 0.1]);
-        let moved = Pose2D::new(3.25, 3.0, 0.0);
+        // a cloud as the filter keeps it while tracking; every iteration updates the same one
+        let mut filter = ParticleFilter::around(config, before, [0.05, 0.05, 0.03]);
+        // one update first, so that the filter's buffers exist as in a running process
+        let w = filter.weigh(&field, &geometry, &ranges);
+        filter.resample(&field, w);
         group.bench_function(format!("{particles}_particles_60_beams"), |b| {
-            b.iter(|| {
-                filter.predict(truth, moved);
-                let w = filter.weigh(&field, &geometry, black_box(&ranges));
-                filter.resample(&field, w);
-                black_box(filter.estimate())
-            })
+            b.iter_batched(
+                || filter.clone(),
+                |mut filter| {
+                    filter.predict(before, truth);
+                    let w = filter.weigh(&field, &geometry, black_box(&ranges));
+                    filter.resample(&field, w);
+                    black_box(filter.estimate())
+                },
+                BatchSize::SmallInput,
+            )
         });
     }
     group.finish();

@@ -4,6 +4,7 @@
 
 use crate::config::LocalizerConfig;
 use shared_types::grid::{GridInfo, OccupancyGrid, NEIGHBOURS_8};
+use shared_types::messages::Pose2D;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -18,6 +19,9 @@ const DISTANCE_UNIT_M: f64 = 1e-4;
 #[derive(Debug, Clone)]
 pub struct LikelihoodField {
     info: GridInfo,
+    /// The map's origin and the sine and cosine of its yaw (per look-up they would cost a
+    /// `sin_cos`).
+    origin: (f64, f64, f64, f64),
     /// The nearest occupied cell of each cell (index), `NONE` beyond the likelihood's reach.
     nearest: Vec<u32>,
     /// `laser_likelihood_max_dist` \[m\].
@@ -47,17 +51,13 @@ const NONE: u32 = u32::MAX;
 struct LogTable {
     /// The scan's range_max it was made for \[m\] (its uniform part depends on it).
     range_max: f64,
-    /// The map's origin and the sine and cosine of its yaw (per beam they would cost a
-    /// `sin_cos`).
-    origin: (f64, f64, f64, f64),
-    /// Lattice points per metre, and the lattice's size.
+    /// Lattice points per metre, and the lattice's size with its border.
     per_step: f64,
     width: usize,
     height: usize,
-    /// `ln(z_hit * gaussian(d) + z_rand / range_max)` at each lattice point, row-major.
+    /// `ln(z_hit * gaussian(d) + z_rand / range_max)` at each lattice point, row-major,
+    /// inside a border of its value far from every obstacle (off the map).
     log: Vec<f32>,
-    /// The same far from every obstacle (and off the map).
-    far: f32,
 }
 
 impl LikelihoodField {
@@ -67,8 +67,10 @@ impl LikelihoodField {
         let free = (0..is_free.len() as u32)
             .filter(|&i| is_free[i as usize])
             .collect();
+        let (sin, cos) = grid.info.origin.yaw.sin_cos();
         LikelihoodField {
             info: grid.info,
+            origin: (grid.info.origin.x, grid.info.origin.y, sin, cos),
             nearest: nearest_occupied(grid, config.laser_likelihood_max_dist),
             max_dist: config.laser_likelihood_max_dist,
             z_hit: config.z_hit,
@@ -92,41 +94,82 @@ impl LikelihoodField {
         let height = (info.height as f64 * info.resolution / step).round() as usize;
         let z_rand = self.z_rand / range_max;
         let log_of = |d: f64| (self.gaussian(d) + z_rand).ln() as f32;
-        let mut log = Vec::with_capacity(width * height);
-        for r in 0..height {
-            for c in 0..width {
-                let (gx, gy) = ((c as f64 + 0.5) * step, (r as f64 + 0.5) * step);
+        let far = log_of(self.max_dist);
+        // a border of `far` all round: a clamped look-up off the map lands on it
+        let (bordered_w, bordered_h) = (width + 2, height + 2);
+        let mut log = Vec::with_capacity(bordered_w * bordered_h);
+        for r in 0..bordered_h {
+            for c in 0..bordered_w {
+                if c == 0 || r == 0 || c == bordered_w - 1 || r == bordered_h - 1 {
+                    log.push(far);
+                    continue;
+                }
+                let (gx, gy) = ((c as f64 - 0.5) * step, (r as f64 - 0.5) * step);
                 let (x, y) = info.grid_to_world(gx, gy);
                 log.push(log_of(self.obstacle_distance(x, y)));
             }
         }
-        let (sin, cos) = info.origin.yaw.sin_cos();
         self.table = LogTable {
             range_max,
-            origin: (info.origin.x, info.origin.y, sin, cos),
             per_step: 1.0 / step,
-            width,
-            height,
+            width: bordered_w,
+            height: bordered_h,
             log,
-            far: log_of(self.max_dist),
         };
     }
 
     /// The log-likelihood of a return ending at map-frame (x, y), from the table
     /// ([`LikelihoodField::prepare`] first).
-    #[inline]
     pub fn log_likelihood(&self, x: f64, y: f64) -> f32 {
+        let p = self.to_lattice(Pose2D::new(x, y, 0.0));
+        self.log_likelihood_on_lattice(p.x, p.y)
+    }
+
+    /// A map-frame pose in the table's lattice frame: its position in lattice steps from the
+    /// table's corner (one step of border beyond the map's origin) along the map's axes, its
+    /// yaw relative to the map's. Weighing a particle's beams there costs a multiply-add per
+    /// coordinate and no map transform per beam.
+    #[inline]
+    pub fn to_lattice(&self, pose: Pose2D) -> Pose2D {
         let t = &self.table;
-        let (ox, oy, sin, cos) = t.origin;
-        let (dx, dy) = (x - ox, y - oy);
-        let (gx, gy) = (cos * dx + sin * dy, -sin * dx + cos * dy);
-        // in lattice steps; truncation is the floor of what is not negative (a floor call
-        // would cost more than the rest of the look-up)
-        let (c, r) = (gx * t.per_step, gy * t.per_step);
-        if c < 0.0 || r < 0.0 || c >= t.width as f64 || r >= t.height as f64 {
-            return t.far;
-        }
-        t.log[r as usize * t.width + c as usize]
+        let (gx, gy) = self.to_grid(pose.x, pose.y);
+        Pose2D::new(
+            gx * t.per_step + 1.0,
+            gy * t.per_step + 1.0,
+            pose.yaw - self.info.origin.yaw,
+        )
+    }
+
+    /// Lattice steps per metre.
+    pub fn lattice_per_m(&self) -> f64 {
+        self.table.per_step
+    }
+
+    /// The log-likelihood of a return ending at lattice-frame (c, r) ([`Self::to_lattice`]).
+    #[inline]
+    pub fn log_likelihood_on_lattice(&self, c: f64, r: f64) -> f32 {
+        self.log_at(self.lattice_index(c as f32, r as f32))
+    }
+
+    /// The table entry of lattice-frame (c, r): its lattice point's, or one of the border's
+    /// off the map. Branch-free, so that a loop over many end points vectorises all but the
+    /// look-up.
+    #[inline(always)]
+    pub fn lattice_index(&self, c: f32, r: f32) -> u32 {
+        let t = &self.table;
+        // `max` first: it takes 0 for a NaN, so the clamped value is always in range
+        let c = c.max(0.0).min((t.width - 1) as f32);
+        let r = r.max(0.0).min((t.height - 1) as f32);
+        // SAFETY: both are in [0, side - 1], which an i32 holds (a table's sides are far
+        // below 2^24); the truncation is then the floor
+        let (c, r) = unsafe { (c.to_int_unchecked::<i32>(), r.to_int_unchecked::<i32>()) };
+        (r * t.width as i32 + c) as u32
+    }
+
+    /// The tabulated log-likelihood at `index` ([`Self::lattice_index`]).
+    #[inline(always)]
+    pub fn log_at(&self, index: u32) -> f32 {
+        self.table.log[index as usize]
     }
 
     /// The grid's geometry.
@@ -153,15 +196,18 @@ impl LikelihoodField {
     /// most `laser_likelihood_max_dist` (also off the map).
     pub fn obstacle_distance(&self, x: f64, y: f64) -> f64 {
         let info = &self.info;
-        let Some((c, r)) = info.world_to_cell(x, y) else {
+        let (gx, gy) = self.to_grid(x, y);
+        let (px, py) = (gx / info.resolution, gy / info.resolution);
+        // written so that a NaN is off the map too
+        let on_map = px >= 0.0 && py >= 0.0 && px < info.width as f64 && py < info.height as f64;
+        if !on_map {
             return self.max_dist;
-        };
-        let site = self.nearest[info.index(c, r)];
+        }
+        // truncation is the floor of what is not negative
+        let site = self.nearest[info.index(px as usize, py as usize)];
         if site == NONE {
             return self.max_dist;
         }
-        let (gx, gy) = info.world_to_grid(x, y);
-        let (px, py) = (gx / info.resolution, gy / info.resolution);
         let (sc, sr) = (
             (site as usize % info.width) as f64,
             (site as usize / info.width) as f64,
@@ -169,7 +215,15 @@ impl LikelihoodField {
         // to the site's square [sc, sc + 1] x [sr, sr + 1], in cells
         let dx = (sc - px).max(0.0).max(px - (sc + 1.0));
         let dy = (sr - py).max(0.0).max(py - (sr + 1.0));
-        (dx.hypot(dy) * info.resolution).min(self.max_dist)
+        ((dx * dx + dy * dy).sqrt() * info.resolution).min(self.max_dist)
+    }
+
+    /// Map-frame (x, y) in the grid's own frame (metres from its origin, along its axes).
+    #[inline]
+    fn to_grid(&self, x: f64, y: f64) -> (f64, f64) {
+        let (ox, oy, sin, cos) = self.origin;
+        let (dx, dy) = (x - ox, y - oy);
+        (cos * dx + sin * dy, -sin * dx + cos * dy)
     }
 
     /// The free cells (indices), where a robot may stand.
@@ -248,7 +302,6 @@ fn nearest_occupied(grid: &OccupancyGrid, cap: f64) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use shared_types::messages::Pose2D;
 
     #[test]
     fn distances_match_brute_force_on_the_paper_map() {

@@ -35,6 +35,16 @@ pub struct ParticleFilter {
     /// Slow and fast averages of the measurement likelihood (the recovery's, Table 8.3).
     w_slow: f64,
     w_fast: f64,
+    /// Buffers an update reuses (it would otherwise allocate them every time).
+    scratch: Scratch,
+}
+
+/// [`ParticleFilter`]'s working buffers.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    cloud: LatticeCloud,
+    log_fit: Vec<f32>,
+    next: Vec<Particle>,
 }
 
 impl ParticleFilter {
@@ -77,6 +87,7 @@ impl ParticleFilter {
             noise,
             w_slow: 0.0,
             w_fast: 0.0,
+            scratch: Scratch::default(),
         }
     }
 
@@ -104,14 +115,25 @@ impl ParticleFilter {
         let std_rot1 = (a[0] * rot1 * rot1 + a[1] * trans * trans).sqrt();
         let std_trans = (a[2] * trans * trans + a[3] * (rot1 * rot1 + rot2 * rot2)).sqrt();
         let std_rot2 = (a[0] * rot2 * rot2 + a[1] * trans * trans).sqrt();
+        // three draws a particle: a pair, and every other particle's third from a pair too
+        let mut spare = None;
         for p in &mut self.particles {
-            let r1 = rot1 - std_rot1 * self.noise.gaussian();
-            let t = trans - std_trans * self.noise.gaussian();
-            let r2 = rot2 - std_rot2 * self.noise.gaussian();
+            let (n1, n2) = self.noise.gaussian_pair();
+            let n3 = spare.take().unwrap_or_else(|| {
+                let (a, b) = self.noise.gaussian_pair();
+                spare = Some(b);
+                a
+            });
+            let r1 = rot1 - std_rot1 * n1;
+            let t = trans - std_trans * n2;
+            let r2 = rot2 - std_rot2 * n3;
             let heading = p.pose.yaw + r1;
+            // in f32: a step of at most an update's distance moves by well under a micrometre
+            // less than in f64, at a third of the cost
+            let (sin, cos) = (heading as f32).sin_cos();
             p.pose = Pose2D::new(
-                p.pose.x + t * heading.cos(),
-                p.pose.y + t * heading.sin(),
+                p.pose.x + t * f64::from(cos),
+                p.pose.y + t * f64::from(sin),
                 angle_diff(heading + r2, 0.0),
             );
         }
@@ -137,24 +159,34 @@ impl ParticleFilter {
             return 0.0;
         }
         let per_beam = 1.0 / beams.len() as f64;
-        let mut log_fit = Vec::with_capacity(self.particles.len());
-        let mut w_avg = 0.0;
-        for p in &self.particles {
-            let (sin, cos) = p.pose.yaw.sin_cos();
-            let mut log = 0.0;
-            for &(bc, bs, r) in &beams {
-                // the beam's end point: its direction in the robot frame, turned by the pose
-                let (dx, dy) = (r * (cos * bc - sin * bs), r * (sin * bc + cos * bs));
-                log += f64::from(field.log_likelihood(p.pose.x + dx, p.pose.y + dy));
-            }
-            w_avg += p.weight * (log * per_beam).exp();
-            log_fit.push(log);
+        // beam by beam over all particles: the particles of a cloud put one beam's end points
+        // close together, so its look-ups share the cache lines of the table
+        let scale = field.lattice_per_m();
+        let beams: Vec<(f64, f64)> = beams
+            .iter()
+            .map(|&(bc, bs, r)| (r * scale * bc, r * scale * bs))
+            .collect();
+        let Scratch { cloud, log_fit, .. } = &mut self.scratch;
+        cloud.fill(&self.particles, field);
+        log_fit.clear();
+        log_fit.resize(cloud.x.len(), 0.0);
+        for &(bx, by) in &beams {
+            cloud.add_beam(field, bx as f32, by as f32, log_fit);
         }
-        let best = log_fit.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let log_fit = &log_fit[..self.particles.len()];
+        let w_avg: f64 = self
+            .particles
+            .iter()
+            .zip(log_fit)
+            .map(|(p, &log)| p.weight * f64::from((log * per_beam as f32).exp()))
+            .sum();
+        // the exponentials in f32, as the sums they come from (a third of f64's cost)
+        let best = log_fit.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        let beam_weight = self.config.beam_weight as f32;
         let mut total = 0.0;
-        for (p, log) in self.particles.iter_mut().zip(&log_fit) {
+        for (p, &log) in self.particles.iter_mut().zip(log_fit) {
             // each beam counts as `beam_weight` of an independent measurement
-            p.weight *= ((log - best) * self.config.beam_weight).exp();
+            p.weight *= f64::from(((log - best) * beam_weight).exp());
             total += p.weight;
         }
         let n = self.particles.len() as f64;
@@ -185,7 +217,8 @@ impl ParticleFilter {
         let step = 1.0 / n as f64;
         let mut u = self.noise.uniform() * step;
         let (mut i, mut cumulative) = (0, self.particles[0].weight);
-        let mut next = Vec::with_capacity(n);
+        let mut next = std::mem::take(&mut self.scratch.next);
+        next.clear();
         for _ in 0..n {
             while u > cumulative && i + 1 < self.particles.len() {
                 i += 1;
@@ -199,7 +232,7 @@ impl ParticleFilter {
             };
             next.push(Particle { pose, weight: step });
         }
-        self.particles = next;
+        self.scratch.next = std::mem::replace(&mut self.particles, next);
     }
 
     /// KLD-sampling's particle count for the current set (Fox 2003): the bins of the pose
@@ -208,9 +241,9 @@ impl ParticleFilter {
     fn kld_count(&self) -> usize {
         let c = &self.config;
         let negligible = 0.1 / self.particles.len() as f64;
-        // each particle's bin as one key (21 bits a coordinate), counted by sorting
+        // each particle's bin as one key (21 bits a coordinate)
         let key = |v: f64, cell: f64| ((v / cell).floor() as i64 & 0x1f_ffff) as u64;
-        let mut bins: Vec<u64> = self
+        let keys = self
             .particles
             .iter()
             .filter(|p| p.weight > negligible)
@@ -218,11 +251,8 @@ impl ParticleFilter {
                 key(p.pose.x, c.kld_cell_m) << 42
                     | key(p.pose.y, c.kld_cell_m) << 21
                     | key(p.pose.yaw, c.kld_cell_rad)
-            })
-            .collect();
-        bins.sort_unstable();
-        bins.dedup();
-        let k = bins.len();
+            });
+        let k = distinct(keys, self.particles.len());
         let count = if k <= 1 {
             c.min_particles
         } else {
@@ -241,8 +271,10 @@ impl ParticleFilter {
         for p in &self.particles {
             x += p.weight * p.pose.x;
             y += p.weight * p.pose.y;
-            s += p.weight * p.pose.yaw.sin();
-            c += p.weight * p.pose.yaw.cos();
+            // in f32, as the motion model's: a mean heading within 1e-7 rad
+            let (sin, cos) = (p.pose.yaw as f32).sin_cos();
+            s += p.weight * f64::from(sin);
+            c += p.weight * f64::from(cos);
         }
         let yaw = s.atan2(c);
         let mut cov = Matrix3::zeros();
@@ -253,6 +285,65 @@ impl ParticleFilter {
         Estimate {
             pose: Pose2D::new(x, y, yaw),
             covariance: cov,
+        }
+    }
+}
+
+/// Particles weighed together.
+const LANES: usize = 8;
+
+/// The particles' poses in the likelihood table's lattice frame, as columns of `f32` padded
+/// to whole [`LANES`]: the layout in which a beam's end points for all particles compute in
+/// vector registers, and only the table look-ups are one at a time.
+#[derive(Debug, Clone, Default)]
+struct LatticeCloud {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    sin: Vec<f32>,
+    cos: Vec<f32>,
+}
+
+impl LatticeCloud {
+    /// The cloud of `particles`.
+    fn fill(&mut self, particles: &[Particle], field: &LikelihoodField) {
+        let n = particles.len().div_ceil(LANES) * LANES;
+        for column in [&mut self.x, &mut self.y, &mut self.sin, &mut self.cos] {
+            column.clear();
+        }
+        for p in particles {
+            let q = field.to_lattice(p.pose);
+            let (sin, cos) = (q.yaw as f32).sin_cos();
+            self.x.push(q.x as f32);
+            self.y.push(q.y as f32);
+            self.sin.push(sin);
+            self.cos.push(cos);
+        }
+        // the padding's end points fall on the border; their sums are dropped
+        for column in [&mut self.x, &mut self.y, &mut self.sin, &mut self.cos] {
+            column.resize(n, -1.0);
+        }
+    }
+
+    /// Adds to each particle's `log` the log-likelihood of the beam that ends at (bx, by)
+    /// lattice steps in the robot's frame.
+    fn add_beam(&self, field: &LikelihoodField, bx: f32, by: f32, log: &mut [f32]) {
+        let columns = self.x.chunks_exact(LANES).zip(self.y.chunks_exact(LANES));
+        let turns = self
+            .sin
+            .chunks_exact(LANES)
+            .zip(self.cos.chunks_exact(LANES));
+        for (((x, y), (sin, cos)), log) in columns.zip(turns).zip(log.chunks_exact_mut(LANES)) {
+            let mut index = [0u32; LANES];
+            for k in 0..LANES {
+                // the beam's end point: its offset in the robot frame, turned by the pose
+                let c = x[k] + cos[k] * bx - sin[k] * by;
+                let r = y[k] + sin[k] * bx + cos[k] * by;
+                index[k] = field.lattice_index(c, r);
+            }
+            let ends = index.map(|i| field.log_at(i));
+            for k in 0..LANES {
+                log[k] += ends[k];
+            }
         }
     }
 }
@@ -276,6 +367,32 @@ pub(crate) fn chosen_beams(
             })
         })
         .collect()
+}
+
+/// How many distinct values `keys` holds (at most `n` of them, none `u64::MAX`): an open
+/// addressing set, a few nanoseconds a key where sorting them takes ten times that.
+fn distinct(keys: impl Iterator<Item = u64>, n: usize) -> usize {
+    const EMPTY: u64 = u64::MAX;
+    let bits = (2 * n).max(2).next_power_of_two().trailing_zeros();
+    let mask = (1usize << bits) - 1;
+    let mut slots = vec![EMPTY; mask + 1];
+    let mut count = 0;
+    for key in keys {
+        // Fibonacci hashing: the top bits of the product spread neighbouring bins apart
+        let mut i = (key.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (64 - bits)) as usize;
+        loop {
+            if slots[i] == EMPTY {
+                slots[i] = key;
+                count += 1;
+                break;
+            }
+            if slots[i] == key {
+                break;
+            }
+            i = (i + 1) & mask;
+        }
+    }
+    count
 }
 
 /// A pose in a random free cell, with a random heading.
@@ -350,6 +467,15 @@ fn normal_quantile(p: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn distinct_counts_each_value_once() {
+        let keys = [5u64, 9, 5, 0, 1 << 62, 9, 5, 3];
+        assert_eq!(distinct(keys.iter().copied(), keys.len()), 5);
+        assert_eq!(distinct(std::iter::empty(), 0), 0);
+        // a full table's worth of collisions still counts right
+        assert_eq!(distinct((0..1000u64).map(|k| k << 40), 1000), 1000);
+    }
 
     #[test]
     fn the_normal_quantile_is_the_tables() {

@@ -6,6 +6,7 @@
 //! - [`filter`]: the particle filter: the odometry motion model, the likelihood field
 //!   sensor model, KLD-sampling, low-variance resampling, recovery by random particles.
 //! - [`refine`]: the published pose sharpened by matching the scan against the map.
+//! - [`bench`]: the workload `localizer bench` times.
 //! - [`Localizer`]: the filter behind its update gates, and the map -> odom transform it
 //!   gives (REP-105).
 //!
@@ -13,6 +14,7 @@
 //! caller, so the same code runs in the process, in tests and in benchmarks.
 #![deny(missing_docs)]
 
+pub mod bench;
 pub mod config;
 pub mod field;
 pub mod filter;
@@ -89,6 +91,12 @@ impl Localizer {
         self.last_update = None;
         self.fixed_at = None;
         self.state = LocalizationState::Initializing;
+    }
+
+    /// Tabulates the sensor model for scans of `range_max` now, rather than at the first
+    /// scan's update (a benchmark times the updates apart from it).
+    pub fn prepare(&mut self, range_max: f64) {
+        self.field.prepare(range_max);
     }
 
     /// Where `pose` falls on the map: `Ok` in a free cell, else the centre of the nearest

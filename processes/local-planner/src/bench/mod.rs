@@ -1,19 +1,17 @@
 //! The workloads `local-planner bench` and the criterion benchmarks time, at three sizes (the
 //! paper's Table IV sampling, Nav2 DWB's default size, an MPPI-sized batch): the whole tick as
 //! the process runs it, replayed over ticks recorded along the paper's dynamic scenario
-//! ([`recording`]), with its scan ingest and its DWA cycle timed apart; and one cycle on the
+//! (`shared_types::ticks`), with its scan ingest and its DWA cycle timed apart; and one cycle on the
 //! paper map's start area with a 360-beam scan synthesised from the map.
-
-pub mod recording;
 
 use crate::config::LocalPlannerConfig;
 use crate::dwa::{LocalPlanner, RobotState};
 use crate::obstacles::DistanceField;
 use crate::recovery::Recoveries;
 use crate::tick::{tick, TickInput, TickScan, TickTimes};
-use recording::Recording;
 use shared_types::geometry::ScanGeometry;
 use shared_types::grid::OccupancyGrid;
+use shared_types::ticks::Recording;
 
 /// A workload size.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -135,7 +133,14 @@ pub fn replay_tick(
 ) -> TickTimes {
     let t = &recording.ticks[i];
     let input = TickInput {
-        robot: t.robot,
+        robot: RobotState {
+            x: t.pose.x,
+            y: t.pose.y,
+            yaw: t.pose.yaw,
+            v: t.v,
+            vy: 0.0,
+            w: t.w,
+        },
         now: t.now,
         scan: Some(TickScan {
             geometry: &t.geometry,
@@ -165,4 +170,37 @@ pub fn replay(
         }
     }
     times
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_recording_sees_the_moving_obstacle_for_part_of_the_way() {
+        let rec = Recording::paper_dynamic();
+        assert!(
+            rec.ticks.len() >= 200 && rec.plan.len() >= 2,
+            "{}",
+            rec.ticks.len()
+        );
+        assert!(rec.ticks.windows(2).all(|w| w[1].now > w[0].now));
+        let grid = shared_types::grid::paper();
+        let (mut planner, mut recoveries) = replay_planner(&grid, Size::Paper, &rec);
+        let seen: Vec<bool> = (0..rec.ticks.len())
+            .map(|i| {
+                replay_tick(&mut planner, &mut recoveries, &rec, i);
+                planner
+                    .tracks()
+                    .iter()
+                    .any(|t| t.velocity.0.hypot(t.velocity.1) > 0.2)
+            })
+            .collect();
+        let moving = seen.iter().filter(|&&s| s).count();
+        assert!(
+            moving >= 10 && moving < seen.len(),
+            "a moving object in {moving} of {} ticks",
+            seen.len()
+        );
+    }
 }

@@ -1,26 +1,30 @@
-//! A recorded sequence of ticks: what a local planner received along a run (each tick's
-//! odometry and scan, and the plan it followed), replayed by the tick benchmark.
+//! A recorded sequence of ticks: what a run's planners and localizer received (each tick's
+//! odometry and scan, and the plan that was followed), replayed by the local planner's and the
+//! localizer's benchmarks.
 //!
 //! The file is little-endian: `ZNTICKS1`, then `u32` plan points, `u32` ticks, `u32` beams,
 //! `u32` 0; the plan as `f64` x, y pairs; then per tick `f64` base time \[s\], x, y, yaw \[m,
 //! rad\], forward speed, yaw rate; `f32` angle_min, angle_increment, range_min, range_max; and
 //! `beams` ranges as `u16` millimetres, [`NO_RETURN`] for a beam that hit nothing.
 
-use crate::dwa::RobotState;
-use shared_types::geometry::ScanGeometry;
-use shared_types::messages::Pose2D;
+use crate::geometry::ScanGeometry;
+use crate::messages::Pose2D;
 
 const MAGIC: &[u8; 8] = b"ZNTICKS1";
 /// A beam that hit nothing.
 pub const NO_RETURN: u16 = u16::MAX;
 
-/// One tick as the local planner received it.
+/// One tick as the base published it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecordedTick {
     /// The base's time \[s\].
     pub now: f64,
-    /// The robot as the odometry had it.
-    pub robot: RobotState,
+    /// The odometry's pose.
+    pub pose: Pose2D,
+    /// The odometry's forward speed \[m/s\] and yaw rate \[rad/s\].
+    pub v: f64,
+    /// See `v`.
+    pub w: f64,
     /// The scan's geometry (its pose is the robot's).
     pub geometry: ScanGeometry,
     /// The ranges \[m\], `+inf` for no return.
@@ -72,8 +76,8 @@ impl Recording {
             out.extend(y.to_le_bytes());
         }
         for t in &self.ticks {
-            let r = &t.robot;
-            for v in [t.now, r.x, r.y, r.yaw, r.v, r.w] {
+            let p = &t.pose;
+            for v in [t.now, p.x, p.y, p.yaw, t.v, t.w] {
                 out.extend(v.to_le_bytes());
             }
             let g = &t.geometry;
@@ -118,14 +122,6 @@ impl Recording {
                         })
                     })
                     .collect::<Result<_, String>>()?;
-                let robot = RobotState {
-                    x,
-                    y,
-                    yaw,
-                    v,
-                    vy: 0.0,
-                    w,
-                };
                 let geometry = ScanGeometry {
                     pose: Pose2D::new(x, y, yaw),
                     angle_min,
@@ -135,7 +131,9 @@ impl Recording {
                 };
                 Ok(RecordedTick {
                     now,
-                    robot,
+                    pose: Pose2D::new(x, y, yaw),
+                    v,
+                    w,
                     geometry,
                     ranges,
                 })
@@ -150,7 +148,7 @@ impl Recording {
     /// The ticks of the paper's dynamic scenario (`launch/paper-dynamic.toml`): the robot's
     /// first 25 s from the start, the obstacle driving at it in view for part of them.
     pub fn paper_dynamic() -> Self {
-        Self::decode(include_bytes!("../../data/paper-dynamic-ticks.bin"))
+        Self::decode(include_bytes!("../data/paper-dynamic-ticks.bin"))
             .expect("the recording shipped with the crate reads")
     }
 }
@@ -163,14 +161,9 @@ mod tests {
     fn a_recording_reads_back_as_written_to_the_millimetre() {
         let tick = |now: f64, ranges: Vec<f32>| RecordedTick {
             now,
-            robot: RobotState {
-                x: 3.0,
-                y: 3.5,
-                yaw: 0.25,
-                v: 0.4,
-                vy: 0.0,
-                w: -0.1,
-            },
+            pose: Pose2D::new(3.0, 3.5, 0.25),
+            v: 0.4,
+            w: -0.1,
             geometry: ScanGeometry {
                 pose: Pose2D::new(3.0, 3.5, 0.25),
                 angle_min: 0.0,
@@ -190,7 +183,8 @@ mod tests {
         let back = Recording::decode(&rec.encode()).unwrap();
         assert_eq!(back.plan, rec.plan);
         assert_eq!(back.ticks.len(), 2);
-        assert_eq!(back.ticks[0].robot, rec.ticks[0].robot);
+        assert_eq!(back.ticks[0].pose, rec.ticks[0].pose);
+        assert_eq!((back.ticks[0].v, back.ticks[0].w), (0.4, -0.1));
         assert_eq!(back.ticks[0].ranges[1], f32::INFINITY);
         assert!((back.ticks[0].ranges[0] - 1.235).abs() < 1e-6);
         assert!((back.ticks[0].ranges[2] - 29.999).abs() < 1e-4);
@@ -201,34 +195,5 @@ mod tests {
             "the recording ends early"
         );
         assert!(Recording::decode(b"nonsense").is_err());
-    }
-
-    #[test]
-    fn the_shipped_recording_sees_the_moving_obstacle_for_part_of_the_way() {
-        let rec = Recording::paper_dynamic();
-        assert!(
-            rec.ticks.len() >= 200 && rec.plan.len() >= 2,
-            "{}",
-            rec.ticks.len()
-        );
-        assert!(rec.ticks.windows(2).all(|w| w[1].now > w[0].now));
-        let grid = shared_types::grid::paper();
-        let (mut planner, mut recoveries) =
-            crate::bench::replay_planner(&grid, crate::bench::Size::Paper, &rec);
-        let seen: Vec<bool> = (0..rec.ticks.len())
-            .map(|i| {
-                crate::bench::replay_tick(&mut planner, &mut recoveries, &rec, i);
-                planner
-                    .tracks()
-                    .iter()
-                    .any(|t| t.velocity.0.hypot(t.velocity.1) > 0.2)
-            })
-            .collect();
-        let moving = seen.iter().filter(|&&s| s).count();
-        assert!(
-            moving >= 10 && moving < seen.len(),
-            "a moving object in {moving} of {} ticks",
-            seen.len()
-        );
     }
 }
