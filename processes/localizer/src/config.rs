@@ -11,6 +11,12 @@ pub struct LocalizerConfig {
     pub min_particles: usize,
     /// Most particles. Nav2: 2000.
     pub max_particles: usize,
+    /// Particles drawn over the free map for global localization (`--global`), and the
+    /// most KLD-sampling keeps until the estimate is confident: the first scans then weigh
+    /// enough hypotheses to hold one near the truth on a map whose places look alike, after
+    /// which the set shrinks to `max_particles`. Default 20,000 (nav2_amcl has one size for
+    /// both).
+    pub global_max_particles: usize,
     /// The odometry motion model's noise, alpha1..4 (Probabilistic Robotics, Table 5.6):
     /// rotation from rotation, rotation from translation, translation from translation,
     /// translation from rotation. Nav2: 0.2 each.
@@ -32,6 +38,11 @@ pub struct LocalizerConfig {
     /// taking them as independent makes the filter overconfident and a first scan collapses
     /// the particles onto a wrong place (Probabilistic Robotics, 6.3). Default 0.2.
     pub beam_weight: f64,
+    /// `beam_weight` while a global start has not settled (`global_max_particles` kept): the
+    /// softer weighing keeps the particles of places that look alike to a first scan (a
+    /// rectangular hall looks the same turned about) until the drive tells them apart.
+    /// Default 0.05.
+    pub global_beam_weight: f64,
     /// Update after this much translation \[m\]. Nav2: 0.25.
     pub update_min_d: f64,
     /// Update after this much rotation \[rad\]. Nav2: 0.2.
@@ -98,6 +109,7 @@ impl Default for LocalizerConfig {
         LocalizerConfig {
             min_particles: 500,
             max_particles: 2000,
+            global_max_particles: 20_000,
             alpha: [0.2; 4],
             max_beams: 60,
             laser_likelihood_max_dist: 2.0,
@@ -105,6 +117,7 @@ impl Default for LocalizerConfig {
             z_hit: 0.5,
             z_rand: 0.5,
             beam_weight: 0.2,
+            global_beam_weight: 0.05,
             update_min_d: 0.25,
             update_min_a: 0.2,
             pf_err: 0.05,
@@ -145,6 +158,15 @@ impl LocalizerConfig {
                 ),
             ));
         }
+        if self.global_max_particles < self.max_particles {
+            return Err(ConfigError::invalid(
+                "global_max_particles",
+                format!(
+                    "{} must be at least max_particles {}",
+                    self.global_max_particles, self.max_particles
+                ),
+            ));
+        }
         if self.max_beams == 0 {
             return Err(ConfigError::out_of_range("max_beams", "at least 1", 0));
         }
@@ -152,6 +174,7 @@ impl LocalizerConfig {
             ("laser_likelihood_max_dist", self.laser_likelihood_max_dist),
             ("sigma_hit", self.sigma_hit),
             ("beam_weight", self.beam_weight),
+            ("global_beam_weight", self.global_beam_weight),
             ("pf_err", self.pf_err),
             ("kld_cell_m", self.kld_cell_m),
             ("kld_cell_rad", self.kld_cell_rad),

@@ -35,6 +35,9 @@ pub struct ParticleFilter {
     /// Slow and fast averages of the measurement likelihood (the recovery's, Table 8.3).
     w_slow: f64,
     w_fast: f64,
+    /// The most particles KLD-sampling may keep now: `global_max_particles` from a global
+    /// start until [`ParticleFilter::settle`], `max_particles` otherwise.
+    most: usize,
     /// Buffers an update reuses (it would otherwise allocate them every time).
     scratch: Scratch,
 }
@@ -66,11 +69,12 @@ impl ParticleFilter {
         Self::with(config, particles, noise)
     }
 
-    /// `max_particles` particles spread over the free cells of `field` (global
-    /// localization: the robot could be anywhere).
+    /// `global_max_particles` particles spread over the free cells of `field` (global
+    /// localization: the robot could be anywhere), as many kept until
+    /// [`ParticleFilter::settle`].
     pub fn anywhere(config: LocalizerConfig, field: &LikelihoodField) -> Self {
         let mut noise = Noise::new(config.seed);
-        let n = config.max_particles;
+        let n = config.global_max_particles;
         let particles = (0..n)
             .map(|_| Particle {
                 pose: random_free_pose(field, &mut noise),
@@ -80,8 +84,28 @@ impl ParticleFilter {
         Self::with(config, particles, noise)
     }
 
+    /// Widens the search to the whole free map, as a global start (until
+    /// [`ParticleFilter::settle`]): the current particles stay, and random ones over the free
+    /// map fill the set up to `global_max_particles`, all weighed alike. Where the current
+    /// set was right its particles win the next updates again; where the robot was carried
+    /// off, the random ones near it do.
+    pub fn search_anywhere(&mut self, field: &LikelihoodField) {
+        let n = self.config.global_max_particles;
+        while self.particles.len() < n {
+            let pose = random_free_pose(field, &mut self.noise);
+            self.particles.push(Particle { pose, weight: 0.0 });
+        }
+        let weight = 1.0 / self.particles.len() as f64;
+        for p in &mut self.particles {
+            p.weight = weight;
+        }
+        (self.w_slow, self.w_fast) = (0.0, 0.0);
+        self.most = n;
+    }
+
     fn with(config: LocalizerConfig, particles: Vec<Particle>, noise: Noise) -> Self {
         ParticleFilter {
+            most: particles.len().max(config.max_particles),
             config,
             particles,
             noise,
@@ -89,6 +113,12 @@ impl ParticleFilter {
             w_fast: 0.0,
             scratch: Scratch::default(),
         }
+    }
+
+    /// From now on at most `max_particles`: the estimate is confident (a global start's
+    /// larger set has served).
+    pub fn settle(&mut self) {
+        self.most = self.config.max_particles;
     }
 
     /// How well the scans fit the map lately: the fast average of the measurement likelihood
@@ -182,7 +212,13 @@ impl ParticleFilter {
             .sum();
         // the exponentials in f32, as the sums they come from (a third of f64's cost)
         let best = log_fit.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-        let beam_weight = self.config.beam_weight as f32;
+        // a global start's set is weighed softer until it settles: a first scan that happens
+        // to fit a look-alike place better leaves the true place its particles
+        let beam_weight = if self.most > self.config.max_particles {
+            self.config.global_beam_weight
+        } else {
+            self.config.beam_weight
+        } as f32;
         let mut total = 0.0;
         for (p, &log) in self.particles.iter_mut().zip(log_fit) {
             // each beam counts as `beam_weight` of an independent measurement
@@ -213,7 +249,13 @@ impl ParticleFilter {
             self.w_fast += c.recovery_alpha_fast * (w_avg - self.w_fast);
         }
         let random_share = (1.0 - self.fit()).max(0.0);
-        let n = self.kld_count();
+        // a global start keeps its whole set until it settles: a place that looks like
+        // another keeps its particles until the scans tell the two apart
+        let n = if self.most > c.max_particles {
+            self.most
+        } else {
+            self.kld_count()
+        };
         let step = 1.0 / n as f64;
         let mut u = self.noise.uniform() * step;
         let (mut i, mut cumulative) = (0, self.particles[0].weight);
@@ -237,7 +279,8 @@ impl ParticleFilter {
 
     /// KLD-sampling's particle count for the current set (Fox 2003): the bins of the pose
     /// histogram its weighted particles occupy give the count that keeps the approximation's
-    /// error below `pf_err` with probability `pf_z`.
+    /// error below `pf_err` with probability `pf_z`, between `min_particles` and the most
+    /// allowed now.
     fn kld_count(&self) -> usize {
         let c = &self.config;
         let negligible = 0.1 / self.particles.len() as f64;
@@ -262,7 +305,7 @@ impl ParticleFilter {
             let a = 2.0 / (9.0 * k1);
             (k1 / (2.0 * c.pf_err) * (1.0 - a + a.sqrt() * z).powi(3)).ceil() as usize
         };
-        count.clamp(c.min_particles, c.max_particles)
+        count.clamp(c.min_particles, self.most)
     }
 
     /// The weighted mean pose and its covariance.
@@ -490,7 +533,10 @@ mod tests {
         let tight = ParticleFilter::around(config.clone(), Pose2D::new(5.0, 5.0, 0.0), [0.01; 3]);
         assert_eq!(tight.kld_count(), config.min_particles);
         let field = LikelihoodField::new(&shared_types::grid::paper(), &config);
-        let spread = ParticleFilter::anywhere(config.clone(), &field);
+        let mut spread = ParticleFilter::anywhere(config.clone(), &field);
+        assert_eq!(spread.particles().len(), config.global_max_particles);
+        assert_eq!(spread.kld_count(), config.global_max_particles);
+        spread.settle();
         assert_eq!(spread.kld_count(), config.max_particles);
     }
 

@@ -135,7 +135,16 @@ impl Localizer {
         self.filter.resample(&self.field, w_avg);
         self.last_update = Some((odom, time_s));
         self.fixed_at = Some(odom);
+        let was = self.state;
         self.state = self.next_state();
+        match self.state {
+            LocalizationState::Tracking => self.filter.settle(),
+            // lost: the search widens to the whole map (as Nav2's global relocalization)
+            LocalizationState::Lost if was != LocalizationState::Lost => {
+                self.filter.search_anywhere(&self.field)
+            }
+            _ => {}
+        }
         if self.config.refine && self.state == LocalizationState::Tracking {
             self.estimate.pose = self.refined(self.estimate.pose, geometry, ranges);
         }

@@ -160,34 +160,48 @@ fn from_a_rough_start_it_tracks_the_robot_while_the_odometry_drifts_away() {
 #[test]
 fn from_nowhere_it_finds_the_robot_on_the_paper_map() {
     let grid = shared_types::grid::paper();
-    let config = LocalizerConfig {
-        max_particles: 5000,
-        ..LocalizerConfig::default()
-    };
-    let d = drive(Localizer::new(&grid, config, None), None);
-    let found = d.errors.iter().position(|e| e.1 < 0.1).expect("found");
-    let after: Vec<f64> = d.errors[found..].iter().map(|e| e.1).collect();
-    eprintln!(
-        "global: under 0.1 m after {:.1} s of driving, then max {:.3} m",
-        d.errors[found].0 as f64 * 0.1,
-        percentile(&after, 1.0)
-    );
-    // within 30 s of motion, and then it stays found
-    assert!(d.errors[found].0 as f64 * 0.1 < 30.0, "{:?}", d.errors);
-    assert!(percentile(&after, 1.0) < 0.2, "{:?}", d.errors);
-    // not confident while spread over the map, confident at the end
-    assert_eq!(d.states[0].1, LocalizationState::Initializing);
-    assert_eq!(d.states.last().unwrap().1, LocalizationState::Tracking);
+    for seed in 1..=4 {
+        // global_max_particles spread over the free map
+        let config = LocalizerConfig {
+            seed,
+            ..LocalizerConfig::default()
+        };
+        let d = drive(Localizer::new(&grid, config, None), None);
+        let found = d.errors.iter().position(|e| e.1 < 0.1).expect("found");
+        let after: Vec<f64> = d.errors[found..].iter().map(|e| e.1).collect();
+        eprintln!(
+            "global, seed {seed}: under 0.1 m after {:.1} s of driving, then max {:.3} m",
+            d.errors[found].0 as f64 * 0.1,
+            percentile(&after, 1.0)
+        );
+        // within 30 s of motion, and then it stays found
+        assert!(d.errors[found].0 as f64 * 0.1 < 30.0, "{:?}", d.errors);
+        assert!(percentile(&after, 1.0) < 0.2, "{:?}", d.errors);
+        // not confident while spread over the map, confident at the end
+        assert_eq!(d.states[0].1, LocalizationState::Initializing);
+        assert_eq!(d.states.last().unwrap().1, LocalizationState::Tracking);
+    }
 }
 
 #[test]
 fn a_robot_carried_two_metres_away_is_found_again() {
+    for seed in 1..=4 {
+        carried_away(seed);
+    }
+}
+
+/// The kidnapping, with the filter's `seed`.
+fn carried_away(seed: u64) {
     let grid = shared_types::grid::paper();
     let start = (Pose2D::new(3.0, 3.0, 0.0), [0.1, 0.1, 0.05]);
     // on the way north along x = 4.5, at y = 10: set down at x = 2.5
     let kidnap_tick = 30 + 45 + 70;
+    let config = LocalizerConfig {
+        seed,
+        ..LocalizerConfig::default()
+    };
     let d = drive(
-        Localizer::new(&grid, LocalizerConfig::default(), Some(start)),
+        Localizer::new(&grid, config, Some(start)),
         Some((kidnap_tick, -2.0, 0.0)),
     );
     let after: Vec<&(usize, f64)> = d.errors.iter().filter(|e| e.0 > kidnap_tick).collect();
@@ -198,7 +212,7 @@ fn a_robot_carried_two_metres_away_is_found_again() {
     );
     let found = after.iter().position(|e| e.1 < 0.15).expect("found again");
     eprintln!(
-        "kidnapped: found again after {:.1} s, {found} updates",
+        "kidnapped, seed {seed}: found again after {:.1} s, {found} updates",
         (after[found].0 - kidnap_tick) as f64 * 0.1
     );
     let last = &after[after.len() - 5..];
@@ -210,7 +224,7 @@ fn a_robot_carried_two_metres_away_is_found_again() {
         .find(|s| s.0 > kidnap_tick && s.1 == LocalizationState::Lost)
         .expect("never lost after the kidnapping");
     eprintln!(
-        "kidnapped: lost after {:.1} s",
+        "kidnapped, seed {seed}: lost after {:.1} s",
         (lost.0 - kidnap_tick) as f64 * 0.1
     );
     assert!((lost.0 - kidnap_tick) as f64 * 0.1 <= 2.0, "{:?}", d.states);
