@@ -18,13 +18,27 @@ seed = 1
 /// Runs shipped launch file `name` in lockstep with [`REAL_WHEELS`] and `localization`
 /// (the shipped files say `localizer`); the report.
 fn run_drifting(name: &str, localization: &str) -> serde_json::Value {
-    let tag = format!("drifting-{}-{localization}", name.trim_end_matches(".toml"));
+    run_drifting_with(name, localization, &[])
+}
+
+/// [`run_drifting`], sim-base given `base_args` too.
+fn run_drifting_with(name: &str, localization: &str, base_args: &[&str]) -> serde_json::Value {
+    let tag = format!(
+        "drifting-{}-{localization}{}",
+        name.trim_end_matches(".toml"),
+        if base_args.is_empty() { "" } else { "-args" }
+    );
     let dir = out_dir(&format!("{tag}-launch"));
     std::fs::create_dir_all(&dir).unwrap();
     let shipped = std::fs::read_to_string(launch_file(name)).unwrap();
     let line = "localization = \"localizer\"";
     assert!(shipped.contains(line), "{name} does not say {line}");
-    let text = shipped.replace(line, &format!("localization = \"{localization}\""));
+    let mut text = shipped.replace(line, &format!("localization = \"{localization}\""));
+    if !base_args.is_empty() {
+        let base = "command = \"sim-base\"";
+        assert!(text.contains(base), "{name} does not run sim-base");
+        text = text.replacen(base, &format!("{base}\nargs = {base_args:?}"), 1);
+    }
     let file = dir.join(name);
     std::fs::write(&file, format!("{text}{REAL_WHEELS}")).unwrap();
     let (ns, out) = (namespace(&tag), out_dir(&tag));
@@ -101,4 +115,34 @@ fn with_odometry_that_drifts_taken_as_the_map_the_robot_ends_far_from_its_goal()
         r["outcome"] != "reached" || from_goal > 0.5,
         "the robot reached the goal ({from_goal} m from it) on odometry {error} m off: {r}"
     );
+}
+
+#[test]
+fn a_robot_carried_off_mid_run_is_noticed_found_again_and_brought_to_the_goal() {
+    // 20 s into the paper run the robot (near (11, 8.6)) is set down 2.9 m away, at
+    // (10.4, 5.8), its odometry unaware
+    let kidnap_s = 20.0;
+    let r = run_drifting_with("paper.toml", "localizer", &["--kidnap", "20,10.4,5.8,0.9"]);
+    let l = &r["localization"];
+    let lost_at = l["lost_at_s"][0]
+        .as_f64()
+        .unwrap_or_else(|| panic!("never lost: {l}"));
+    eprintln!(
+        "kidnapped at {kidnap_s} s: lost at {lost_at:.1} s; {}",
+        r["outcome"]
+    );
+    // issue #38: detected within 2 s
+    assert!(
+        lost_at > kidnap_s && lost_at - kidnap_s <= 2.0,
+        "lost at {lost_at} s: {l}"
+    );
+    // never driven into a wall; relocalized and on to the goal, which it truly reaches
+    assert_eq!(r["collisions"], 0, "{r}");
+    assert_eq!(r["outcome"], "reached", "{r}");
+    let [x, y] = [
+        r["final_pose"][0].as_f64().unwrap(),
+        r["final_pose"][1].as_f64().unwrap(),
+    ];
+    assert!((x - 28.0).hypot(y - 20.0) < 0.5, "truly at ({x}, {y}): {r}");
+    assert_eq!(l["final_state"], "tracking", "{l}");
 }

@@ -118,6 +118,8 @@ struct State {
     /// The map frame from the odometry's, by the recent localizations (a scan is put on the
     /// map by the estimate of its own tick).
     frames: FrameHistory,
+    /// The newest odometry's estimate is lost.
+    lost: bool,
     /// A plan to make, and why.
     pending: Option<Reason>,
     plan_seq: u64,
@@ -138,6 +140,7 @@ impl State {
             pose: None,
             robot_time_ns: 0,
             frames: FrameHistory::new(),
+            lost: false,
             pending: None,
             plan_seq: 0,
             last_plan_ns: None,
@@ -244,7 +247,9 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
             s.frames.push(&e);
         }
         if let Some(odom) = ports.odom.latest()? {
-            s.pose = Some(s.frames.at(odom.seq).to_map(odom.pose));
+            let frame = s.frames.at(odom.seq);
+            s.pose = Some(frame.to_map(odom.pose));
+            s.lost = !frame.may_drive();
             s.robot_time_ns = odom.sim_time_ns;
         }
         while let Some(st) = ports.status.receive()? {
@@ -259,7 +264,9 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
                 _ => {}
             }
         }
-        if let Some(obstacles) = ports.obstacles.latest()? {
+        // a lost robot's pose is not where it is: its scans would mark the map wrong, and a
+        // plan from it would lead nowhere (a request waits until it is found again)
+        if let Some(obstacles) = ports.obstacles.latest()?.filter(|_| !s.lost) {
             see(&mut s, &ports, obstacles.user_header(), obstacles.payload())?;
         }
         rejections.check("map", &ports.map, &ports.status_pub);
@@ -268,7 +275,7 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         rejections.check("scan", &ports.scan, &ports.status_pub);
         rejections.check("localization", &ports.localization, &ports.status_pub);
         rejections.check("obstacles", &ports.obstacles, &ports.status_pub);
-        let Some(reason) = s.pending.clone() else {
+        let Some(reason) = s.pending.clone().filter(|_| !s.lost) else {
             continue;
         };
         let period = if matches!(reason, Reason::Blocked(_)) {

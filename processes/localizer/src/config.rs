@@ -77,6 +77,12 @@ pub struct LocalizerConfig {
     /// ... or when the scans stop fitting the map: the fast average of the measurement
     /// likelihood falls below this share of the slow one. Default 0.3.
     pub lost_fit_ratio: f64,
+    /// ... or when, in five scans in a row, fewer than this share of the returns end within
+    /// `lost_match_m` of the map's obstacles from the estimate (the robot was carried off:
+    /// the averages above take many updates to see it). Default 0.5.
+    pub lost_match_ratio: f64,
+    /// A return ends on the map when it is this close to an obstacle \[m\]. Default 0.1.
+    pub lost_match_m: f64,
     /// Update at least this often while the odometry stands still \[s\]; 0 never (Nav2's
     /// behaviour: a still robot's repeated scans make the particles overconfident). Default 0.
     pub update_max_interval_s: f64,
@@ -132,6 +138,8 @@ impl Default for LocalizerConfig {
             tracking_std_rad: 0.2,
             lost_std_m: 0.5,
             lost_fit_ratio: 0.3,
+            lost_match_ratio: 0.5,
+            lost_match_m: 0.1,
             update_max_interval_s: 0.0,
             refine: true,
             refine_every_scan: true,
@@ -183,6 +191,7 @@ impl LocalizerConfig {
             ("tracking_std_m", self.tracking_std_m),
             ("tracking_std_rad", self.tracking_std_rad),
             ("refine_sigma_m", self.refine_sigma_m),
+            ("lost_match_m", self.lost_match_m),
             ("refine_step_m", self.refine_step_m),
             ("refine_step_rad", self.refine_step_rad),
             ("refine_min_step_m", self.refine_min_step_m),
@@ -201,6 +210,13 @@ impl LocalizerConfig {
                     "{} must be above tracking_std_m {}",
                     self.lost_std_m, self.tracking_std_m
                 ),
+            ));
+        }
+        if !(0.0..1.0).contains(&self.lost_match_ratio) {
+            return Err(ConfigError::out_of_range(
+                "lost_match_ratio",
+                "within [0, 1)",
+                self.lost_match_ratio,
             ));
         }
         if !(0.0..1.0).contains(&self.lost_fit_ratio) {

@@ -28,6 +28,11 @@ use shared_types::geometry::{angle_diff, compose, invert, ScanGeometry};
 use shared_types::grid::OccupancyGrid;
 use shared_types::messages::{LocalizationState, Pose2D};
 
+/// Scans in a row whose returns mostly miss the map that make a tracking estimate lost: one
+/// can be a crowd passing in front of the laser, half a second of them a robot not where it
+/// is thought to be.
+const MISMATCHES_LOST: usize = 5;
+
 /// What a [`Localizer::step`] did with a scan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Step {
@@ -54,6 +59,13 @@ pub struct Localizer {
     /// match's).
     fixed_at: Option<Pose2D>,
     state: LocalizationState,
+    /// The share of the last update's returns that ended on the map from the estimate
+    /// ([`refine::match_ratio`]), and how many updates in a row it was below
+    /// `lost_match_ratio`.
+    matched: Option<f64>,
+    mismatches: usize,
+    /// The next scan updates the filter whatever the odometry did (the search just widened).
+    update_now: bool,
 }
 
 impl Localizer {
@@ -78,6 +90,9 @@ impl Localizer {
             estimate,
             fixed_at: None,
             state: LocalizationState::Initializing,
+            matched: None,
+            mismatches: 0,
+            update_now: false,
         }
     }
 
@@ -91,6 +106,7 @@ impl Localizer {
         self.last_update = None;
         self.fixed_at = None;
         self.state = LocalizationState::Initializing;
+        self.mismatches = 0;
     }
 
     /// Tabulates the sensor model for scans of `range_max` now, rather than at the first
@@ -124,7 +140,7 @@ impl Localizer {
             let turned = angle_diff(odom.yaw, last.yaw).abs();
             let overdue =
                 c.update_max_interval_s > 0.0 && time_s - last_s >= c.update_max_interval_s;
-            if moved < c.update_min_d && turned < c.update_min_a && !overdue {
+            if moved < c.update_min_d && turned < c.update_min_a && !overdue && !self.update_now {
                 return self.refine_between_updates(odom, geometry, ranges);
             }
             self.filter.predict(last, odom);
@@ -134,19 +150,19 @@ impl Localizer {
         self.estimate = self.filter.estimate();
         self.filter.resample(&self.field, w_avg);
         self.last_update = Some((odom, time_s));
+        self.update_now = false;
         self.fixed_at = Some(odom);
-        let was = self.state;
-        self.state = self.next_state();
-        match self.state {
-            LocalizationState::Tracking => self.filter.settle(),
-            // lost: the search widens to the whole map (as Nav2's global relocalization)
-            LocalizationState::Lost if was != LocalizationState::Lost => {
-                self.filter.search_anywhere(&self.field)
-            }
-            _ => {}
-        }
         if self.config.refine && self.state == LocalizationState::Tracking {
             self.estimate.pose = self.refined(self.estimate.pose, geometry, ranges);
+        }
+        self.note_match(geometry, ranges);
+        match self.next_state() {
+            LocalizationState::Lost if self.state != LocalizationState::Lost => self.become_lost(),
+            LocalizationState::Tracking => {
+                self.state = LocalizationState::Tracking;
+                self.filter.settle();
+            }
+            next => self.state = next,
         }
         Step::Updated
     }
@@ -168,7 +184,33 @@ impl Localizer {
         self.field.prepare(geometry.range_max);
         self.estimate.pose = self.refined(compose(map_to_odom, odom), geometry, ranges);
         self.fixed_at = Some(odom);
+        self.note_match(geometry, ranges);
+        if self.mismatches >= MISMATCHES_LOST {
+            // carried off between updates: no need to wait for the odometry to move
+            self.become_lost();
+        }
         Step::Refined
+    }
+
+    /// Counts the scans in a row whose returns mostly miss the map from the estimate.
+    fn note_match(&mut self, geometry: &ScanGeometry, ranges: &[f32]) {
+        let from = ScanGeometry {
+            pose: self.estimate.pose,
+            ..*geometry
+        };
+        self.matched =
+            refine::match_ratio(&self.field, self.estimate.pose, &from, ranges, &self.config);
+        let mismatched = self
+            .matched
+            .is_some_and(|m| m < self.config.lost_match_ratio);
+        self.mismatches = if mismatched { self.mismatches + 1 } else { 0 };
+    }
+
+    /// Lost: the search widens to the whole map (as Nav2's global relocalization).
+    fn become_lost(&mut self) {
+        self.state = LocalizationState::Lost;
+        self.filter.search_anywhere(&self.field);
+        self.update_now = true;
     }
 
     /// `pose` matched against the scan taken there ([`refine::refine`]).
@@ -184,7 +226,7 @@ impl Localizer {
     fn next_state(&self) -> LocalizationState {
         let c = &self.config;
         let (std_m, std_rad) = self.spread();
-        let fits = self.filter.fit() >= c.lost_fit_ratio;
+        let fits = self.filter.fit() >= c.lost_fit_ratio && self.mismatches < MISMATCHES_LOST;
         let confident = std_m < c.tracking_std_m && std_rad < c.tracking_std_rad && fits;
         match self.state {
             LocalizationState::Tracking if std_m > c.lost_std_m || !fits => LocalizationState::Lost,
@@ -200,6 +242,12 @@ impl Localizer {
         let cov = &self.estimate.covariance;
         let position = cov.fixed_view::<2, 2>(0, 0).symmetric_eigenvalues();
         (position.max().max(0.0).sqrt(), cov[(2, 2)].max(0.0).sqrt())
+    }
+
+    /// The share of the last update's returns that ended on the map from the estimate
+    /// (`None` before the first update, or for a scan without returns).
+    pub fn matched(&self) -> Option<f64> {
+        self.matched
     }
 
     /// The localization's state.

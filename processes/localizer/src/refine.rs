@@ -68,3 +68,30 @@ pub fn refine(
     }
     best
 }
+
+/// The share of the scan's returns (of `refine_max_beams`, evenly spread) that end within
+/// `lost_match_m` of an obstacle of the map from `pose`: near 1 where the robot is where
+/// `pose` says (less what the map does not hold: people, boxes), low where it is not. `None`
+/// for a scan without returns.
+pub fn match_ratio(
+    field: &LikelihoodField,
+    pose: Pose2D,
+    geometry: &ScanGeometry,
+    ranges: &[f32],
+    c: &LocalizerConfig,
+) -> Option<f64> {
+    let beams = chosen_beams(geometry, ranges, c.refine_max_beams);
+    if beams.is_empty() {
+        return None;
+    }
+    let (sin, cos) = pose.yaw.sin_cos();
+    let matched = beams
+        .iter()
+        .filter(|&&(bc, bs, r)| {
+            let x = pose.x + r * (cos * bc - sin * bs);
+            let y = pose.y + r * (sin * bc + cos * bs);
+            field.obstacle_distance(x, y) <= c.lost_match_m
+        })
+        .count();
+    Some(matched as f64 / beams.len() as f64)
+}

@@ -187,6 +187,16 @@ impl Sim {
         }
     }
 
+    /// Carries the robot to `to` (a kidnapping): the truth moves, the odometry does not know.
+    /// The robot stands where it is set down.
+    pub fn kidnap(&mut self, to: Pose2D) {
+        self.odometry.carried_to(to);
+        self.base.pose = to;
+        self.base.twist = Twist2D::ZERO;
+        self.trajectory.push((self.t, to, 0.0));
+        self.update_truth();
+    }
+
     /// The current scan into `out`.
     pub fn scan(&mut self, out: &mut Vec<f32>) {
         let p = self.base.pose;
@@ -212,6 +222,39 @@ impl Sim {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_kidnapping_moves_the_truth_and_not_the_odometry() {
+        let world = World {
+            grid: shared_types::grid::paper(),
+            obstacles: vec![],
+        };
+        let mut sim = Sim::new(
+            world,
+            Pose2D::new(3.0, 3.0, 0.0),
+            BaseConfig::default(),
+            LaserConfig::default(),
+        );
+        let drive = Twist2D {
+            v_x: 0.3,
+            v_y: 0.0,
+            w: 0.0,
+        };
+        for _ in 0..10 {
+            sim.step(Some(drive), 0.1);
+        }
+        let (before, driven) = (sim.odometry.pose(), sim.driven_m);
+        sim.kidnap(Pose2D::new(3.0, 5.0, 1.0));
+        assert_eq!(sim.base.pose, Pose2D::new(3.0, 5.0, 1.0));
+        assert_eq!(sim.odometry.pose(), before);
+        // the next step moves the odometry by the motion from where the robot was set down
+        sim.step(Some(drive), 0.1);
+        let moved = sim.odometry.pose();
+        assert!(
+            ((moved.x - before.x).hypot(moved.y - before.y) - (sim.driven_m - driven)).abs() < 1e-9
+        );
+        assert!(sim.collisions.is_empty());
+    }
 
     #[test]
     fn driving_into_a_wall_is_a_collision_and_the_robot_stops() {

@@ -71,6 +71,11 @@ struct Args {
     /// localizer), so every process sees the same estimate at the same tick.
     #[arg(long)]
     wait_for_localization: bool,
+    /// Kidnap the robot: at simulated time T [s] carry it to X,Y,YAW [m, m, rad] without its
+    /// odometry knowing (a test of localization: the stack must notice, and relocalize or
+    /// stop).
+    #[arg(long, value_name = "T,X,Y,YAW", allow_hyphen_values = true)]
+    kidnap: Option<String>,
 }
 
 fn main() {
@@ -90,6 +95,26 @@ fn parse_pose(text: &str) -> anyhow::Result<Pose2D> {
         [x, y] if v.iter().all(|f| f.is_finite()) => Ok(Pose2D::new(x, y, 0.0)),
         _ => bail!("--start must be X,Y,YAW with finite numbers, got {text:?}"),
     }
+}
+
+/// `--kidnap T,X,Y,YAW`: a time not negative, a pose where the robot fits in the static map.
+fn parse_kidnap(text: &str, sim: &Sim) -> anyhow::Result<(f64, Pose2D)> {
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|s| s.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("--kidnap must be T,X,Y,YAW, got {text:?}"))?;
+    let [t, x, y, yaw] = v[..] else {
+        bail!("--kidnap must be T,X,Y,YAW (four numbers), got {text:?}");
+    };
+    if !v.iter().all(|f| f.is_finite()) || t < 0.0 {
+        bail!("--kidnap {text:?}: T must be >= 0 s and every value finite");
+    }
+    let clearance = sim.world.grid_clearance(x, y, 5.0) - sim.config.robot_radius;
+    if clearance < 0.0 {
+        bail!("--kidnap {text:?}: ({x}, {y}) puts the robot inside an obstacle of the map");
+    }
+    Ok((t, Pose2D::new(x, y, yaw)))
 }
 
 fn run(args: Args) -> anyhow::Result<i32> {
@@ -138,6 +163,10 @@ fn run(args: Args) -> anyhow::Result<i32> {
             start.y
         );
     }
+    let kidnap = match &args.kidnap {
+        Some(text) => Some(parse_kidnap(text, &sim)?),
+        None => None,
+    };
     let opts = node::Options {
         namespace: args.namespace.clone(),
         rate: args.rate,
@@ -148,6 +177,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
         max_ticks: args.max_ticks,
         hold_until_plan: args.hold_until_plan,
         wait_for_localization: args.wait_for_localization,
+        kidnap,
     };
     node::run(&opts, sim, limits)?;
     Ok(0)

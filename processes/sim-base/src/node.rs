@@ -51,6 +51,9 @@ pub struct Options {
     /// `localization` message for its odometry), so every process sees the same estimate at
     /// the same tick.
     pub wait_for_localization: bool,
+    /// At this simulated time \[s\] the robot is carried to this pose, its odometry unaware
+    /// (a kidnapping, to test the localizer).
+    pub kidnap: Option<(f64, Pose2D)>,
 }
 
 /// Runs `sim` until SIGINT/SIGTERM (or `max_ticks`), with `limits` on the commands it takes.
@@ -117,6 +120,7 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
     let mut rejected_commands = 0u32;
     let mut next_tick = Instant::now();
     let mut tick: u64 = 0;
+    let mut kidnap = opts.kidnap;
     let mut waiter = Waiter::new(opts.wait);
     // the tick's odometry goes out on the tick, not up to the timer's lateness after it
     let mut ticker = shared_types::ipc::Ticker::new();
@@ -240,6 +244,20 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
                     }
                 }
             }
+        }
+        if let Some((at_s, to)) = kidnap.filter(|k| sim.t + 1e-9 >= k.0) {
+            let from = sim.base.pose;
+            tracing::warn!(
+                "kidnapping: the robot is carried from ({:.2}, {:.2}) to ({:.2}, {:.2}, {:.2} rad) \
+                 at {at_s:.1} s, its odometry unaware",
+                from.x,
+                from.y,
+                to.x,
+                to.y,
+                to.yaw
+            );
+            sim.kidnap(to);
+            kidnap = None;
         }
         sim.step(fresh, dt);
         tick += 1;

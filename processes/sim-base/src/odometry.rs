@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 use shared_types::config::{self, ConfigError};
-use shared_types::geometry::{angle_diff, odometry_motion};
+use shared_types::geometry::{angle_diff, compose, invert, odometry_motion};
 use shared_types::messages::{Pose2D, Twist2D};
 use shared_types::random::Noise;
 
@@ -77,6 +77,9 @@ pub struct WheelOdometry {
     noise: Noise,
     pose: Pose2D,
     twist: Twist2D,
+    /// Exact odometry of a robot that was carried: the odometry pose of the true pose (the
+    /// truth moved, the odometry did not).
+    carried: Option<Pose2D>,
 }
 
 impl WheelOdometry {
@@ -88,6 +91,7 @@ impl WheelOdometry {
             noise: Noise::new(seed),
             pose: start,
             twist: Twist2D::ZERO,
+            carried: None,
         }
     }
 
@@ -101,10 +105,20 @@ impl WheelOdometry {
         self.twist
     }
 
+    /// The robot was carried to `to` without its wheels turning: the odometry stays where it
+    /// is and goes on from there.
+    pub fn carried_to(&mut self, to: Pose2D) {
+        // an erring odometry integrates the motion already; an exact one copies the truth,
+        // and now copies it through the offset the carrying made
+        if self.error.is_none() {
+            self.carried = Some(compose(self.pose, invert(to)));
+        }
+    }
+
     /// Follows the base from `before` to `after` over `dt` at `twist` (the true motion).
     pub fn follow(&mut self, before: Pose2D, after: Pose2D, twist: Twist2D, dt: f64) {
         let Some(e) = &self.error else {
-            self.pose = after;
+            self.pose = self.carried.map_or(after, |c| compose(c, after));
             self.twist = twist;
             return;
         };
