@@ -306,7 +306,8 @@ fixed_topic! {
 
 fixed_topic! {
     /// `truth`: a simulated base's ground truth, for the launcher's report.
-    pub TruthTopic: SimTruth, name = "truth", history = 0, buffer = 4
+    pub TruthTopic: SimTruth, name = "truth", history = 0, buffer = 4,
+    max_buffer = OBSERVER_BUFFER
 }
 
 /// The names of all topics, for `topic list` and `topic echo`.

@@ -27,7 +27,7 @@ struct CmdVelBeforePlanSeq {
 /// `Odometry` as a later version of the contract would name it.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v7::Odometry")]
+#[type_name("zeronav::v8::Odometry")]
 struct OdometryV7 {
     seq: u64,
     stamp_ns: u64,
@@ -55,7 +55,7 @@ shared_types::fixed_topic! {
 }
 
 shared_types::fixed_topic! {
-    /// `odom` as a base of v7 publishes it.
+    /// `odom` as a base of v8 publishes it.
     NewerOdomTopic: OdometryV7, name = "odom", history = 0, buffer = 4,
     max_buffer = shared_types::topics::OBSERVER_BUFFER
 }
@@ -79,12 +79,12 @@ fn a_base_opening_cmd_vel_with_the_layout_before_plan_seq_is_told_both_versions(
         &err.to_string(),
         &[
             &format!("zeronav/{ns}/cmd_vel"),
-            "contract v6 (zeronav::v6::CmdVel, 88 bytes)",
+            "contract v7 (zeronav::v7::CmdVel, 88 bytes)",
             "v4 or earlier",
             "zeronav::CmdVel, 80 bytes",
         ],
     );
-    assert_eq!(CONTRACT_VERSION, 6);
+    assert_eq!(CONTRACT_VERSION, 7);
 }
 
 #[test]
@@ -100,8 +100,8 @@ fn the_stack_opening_odom_that_a_newer_base_created_is_told_both_versions() {
         &err.to_string(),
         &[
             &format!("zeronav/{ns}/odom"),
-            "contract v7 (zeronav::v7::Odometry, 72 bytes)",
-            "this process speaks contract v6 (zeronav::v6::Odometry, 72 bytes)",
+            "contract v8 (zeronav::v8::Odometry, 72 bytes)",
+            "this process speaks contract v7 (zeronav::v7::Odometry, 72 bytes)",
         ],
     );
 }

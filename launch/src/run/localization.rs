@@ -21,6 +21,9 @@ pub(super) struct LocalizationRecord {
     frame: MapFrame,
     /// The odometry poses on the map by seq, waiting for the truth of their tick.
     pending: VecDeque<(u64, Pose2D)>,
+    /// The truths by seq, waiting for the odometry of their tick (a look can read a tick's
+    /// truth, which the base sends first, before its odometry).
+    truths: VecDeque<(u64, Pose2D)>,
     /// Each tick's distance from the corrected odometry to the truth \[m\].
     errors_m: Vec<f64>,
     /// Each filter update's compute time \[us\].
@@ -45,6 +48,7 @@ impl LocalizationRecord {
             queued: VecDeque::new(),
             frame: MapFrame::new(),
             pending: VecDeque::new(),
+            truths: VecDeque::new(),
             errors_m: Vec::new(),
             update_us: Vec::new(),
             particles: None,
@@ -91,10 +95,8 @@ impl LocalizationRecord {
         }
         let on_map = self.frame.to_map(o.pose);
         self.odom = Some(o.pose);
-        self.pending.push_back((o.seq, on_map));
-        if self.pending.len() > PENDING {
-            self.pending.pop_front();
-        }
+        push_bounded(&mut self.pending, (o.seq, on_map));
+        self.compare();
         on_map
     }
 
@@ -102,14 +104,25 @@ impl LocalizationRecord {
     /// after stepping from odometry `seq - 1`): compares the corrected odometry of that
     /// tick with it.
     pub(super) fn take_truth(&mut self, t: &SimTruth) {
-        while let Some(&(seq, pose)) = self.pending.front() {
-            if seq > t.seq {
-                break;
+        push_bounded(&mut self.truths, (t.seq, t.pose));
+        self.compare();
+    }
+
+    /// Compares the corrected odometry and the truth of every tick both have arrived for;
+    /// what can no longer find its other half (both come in seq order) is dropped.
+    fn compare(&mut self) {
+        while let (Some(&(odom_seq, pose)), Some(&(truth_seq, truth))) =
+            (self.pending.front(), self.truths.front())
+        {
+            if odom_seq <= truth_seq {
+                self.pending.pop_front();
             }
-            self.pending.pop_front();
-            if seq == t.seq {
+            if truth_seq <= odom_seq {
+                self.truths.pop_front();
+            }
+            if odom_seq == truth_seq {
                 self.errors_m
-                    .push((pose.x - t.pose.x).hypot(pose.y - t.pose.y));
+                    .push((pose.x - truth.x).hypot(pose.y - truth.y));
             }
         }
     }
@@ -152,6 +165,14 @@ impl LocalizationRecord {
             "final_state": self.state().map(LocalizationState::name),
             "odometry_error_m": odometry_error_m,
         })
+    }
+}
+
+/// Appends `item`, dropping the oldest beyond [`PENDING`].
+fn push_bounded(queue: &mut VecDeque<(u64, Pose2D)>, item: (u64, Pose2D)) {
+    queue.push_back(item);
+    if queue.len() > PENDING {
+        queue.pop_front();
     }
 }
 
@@ -203,6 +224,27 @@ mod tests {
         assert_eq!(report["update_us"]["p50"], 300.0);
         assert_eq!(report["final_state"], "tracking");
         assert_eq!(report["source"], "localizer");
+    }
+
+    #[test]
+    fn a_truth_read_before_its_odometry_is_compared_all_the_same() {
+        let mut r = LocalizationRecord::new(Localization::Odometry);
+        let truth = |seq, x| SimTruth {
+            seq,
+            pose: Pose2D::new(x, 0.0, 0.0),
+            ..SimTruth::default()
+        };
+        r.take_odometry(&odom(1, 1.0));
+        r.take_truth(&truth(1, 1.0));
+        // tick 2's truth first, then its odometry; tick 3's truth never came
+        r.take_truth(&truth(2, 2.25));
+        r.take_odometry(&odom(2, 2.0));
+        r.take_odometry(&odom(3, 3.0));
+        r.take_odometry(&odom(4, 4.0));
+        r.take_truth(&truth(4, 4.5));
+        let report = r.report(None);
+        assert_eq!(report["error_m"]["ticks"], 3);
+        assert_eq!(report["error_m"]["max"], 0.5);
     }
 
     #[test]

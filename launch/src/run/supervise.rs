@@ -62,7 +62,7 @@ impl Ports {
             domain,
             others,
             status_sub: node.subscriber::<StatusTopic>()?,
-            truth_sub: node.subscriber::<TruthTopic>()?,
+            truth_sub: node.subscriber_keeping::<TruthTopic>(OBSERVER_BUFFER)?,
             odom_sub: node.subscriber_keeping::<OdomTopic>(OBSERVER_BUFFER)?,
             localization_sub: node.subscriber_keeping::<LocalizationTopic>(OBSERVER_BUFFER)?,
             receipt_sub: node.subscriber_keeping::<CmdReceiptTopic>(OBSERVER_BUFFER)?,

@@ -49,34 +49,34 @@ impl RecordedTopic {
 
 /// Every recorded topic.
 pub const TOPICS: [RecordedTopic; 16] = [
-    slice("map", "zeronav::v6::GridHeader", "i8"),
-    fixed("goal", "zeronav::v6::Goal"),
-    fixed("odom", "zeronav::v6::Odometry"),
-    slice("scan", "zeronav::v6::ScanHeader", "f32"),
-    slice("plan", "zeronav::v6::PlanHeader", "zeronav::v6::Pose2D"),
-    slice("raw_plan", "zeronav::v6::PlanHeader", "zeronav::v6::Pose2D"),
-    fixed("cmd_vel", "zeronav::v6::CmdVel"),
-    fixed("cmd_receipt", "zeronav::v6::CmdReceipt"),
-    fixed("status", "zeronav::v6::Status"),
-    fixed("truth", "zeronav::v6::SimTruth"),
+    slice("map", "zeronav::v7::GridHeader", "i8"),
+    fixed("goal", "zeronav::v7::Goal"),
+    fixed("odom", "zeronav::v7::Odometry"),
+    slice("scan", "zeronav::v7::ScanHeader", "f32"),
+    slice("plan", "zeronav::v7::PlanHeader", "zeronav::v7::Pose2D"),
+    slice("raw_plan", "zeronav::v7::PlanHeader", "zeronav::v7::Pose2D"),
+    fixed("cmd_vel", "zeronav::v7::CmdVel"),
+    fixed("cmd_receipt", "zeronav::v7::CmdReceipt"),
+    fixed("status", "zeronav::v7::Status"),
+    fixed("truth", "zeronav::v7::SimTruth"),
     slice(
         "obstacles",
-        "zeronav::v6::ObstaclesHeader",
-        "zeronav::v6::TrackedObstacle",
+        "zeronav::v7::ObstaclesHeader",
+        "zeronav::v7::TrackedObstacle",
     ),
     slice(
         "trajectories",
-        "zeronav::v6::TrajectoriesHeader",
-        "zeronav::v6::Rollout",
+        "zeronav::v7::TrajectoriesHeader",
+        "zeronav::v7::Rollout",
     ),
-    fixed("parameter", "zeronav::v6::ParameterSet"),
-    fixed("localization", "zeronav::v6::PoseEstimate"),
+    fixed("parameter", "zeronav::v7::ParameterSet"),
+    fixed("localization", "zeronav::v7::PoseEstimate"),
     slice(
         "particles",
-        "zeronav::v6::ParticlesHeader",
-        "zeronav::v6::Pose2D",
+        "zeronav::v7::ParticlesHeader",
+        "zeronav::v7::Pose2D",
     ),
-    fixed("initial_pose", "zeronav::v6::InitialPose"),
+    fixed("initial_pose", "zeronav::v7::InitialPose"),
 ];
 
 const fn fixed(topic: &'static str, type_name: &'static str) -> RecordedTopic {

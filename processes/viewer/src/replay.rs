@@ -604,7 +604,7 @@ mod tests {
         for part in [
             "/zeronav/cmd_vel",
             "v4 or earlier (zeronav::CmdVel)",
-            "contract v6 (zeronav::v6::CmdVel)",
+            "contract v7 (zeronav::v7::CmdVel)",
             "shared-types/CHANGELOG.md",
         ] {
             assert!(text.contains(part), "{text:?} does not say {part:?}");

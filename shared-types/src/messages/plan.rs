@@ -42,7 +42,7 @@ impl PlanStatus {
 /// Header of the `plan` topic; the path follows as a `[Pose2D]` slice of `count` points.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v6::PlanHeader")]
+#[type_name("zeronav::v7::PlanHeader")]
 pub struct PlanHeader {
     /// Increments with every plan.
     pub seq: u64,
