@@ -93,7 +93,10 @@ fn with_odometry_that_drifts_the_localizer_brings_the_robot_through_the_crowd() 
     // every tick's estimate was compared with the truth of its tick
     let ticks = r["ticks"].as_u64().unwrap();
     let compared = r["localization"]["error_m"]["ticks"].as_u64().unwrap();
-    assert!(compared + 2 >= ticks, "{compared} of {ticks} ticks compared");
+    assert!(
+        compared + 2 >= ticks,
+        "{compared} of {ticks} ticks compared"
+    );
 }
 
 #[test]

@@ -16,6 +16,10 @@ pub struct Picture<'a> {
     pub path: &'a [(f64, f64)],
     /// Driven trajectory: (x, y, speed).
     pub trajectory: &'a [(f64, f64, f64)],
+    /// Where the stack believed the robot was (a localized odometry), beside the truth.
+    pub estimated: &'a [(f64, f64)],
+    /// The base's odometry alone, where it drifted from the truth.
+    pub odometry_alone: &'a [(f64, f64)],
     /// Tracks of moving obstacles.
     pub obstacle_tracks: &'a [Vec<(f64, f64)>],
     /// The scenario's obstacles (the static ones are drawn where they stand).
@@ -39,6 +43,47 @@ fn speed_colour(v: f64, max: f64) -> String {
     format!("hsl({hue:.0},90%,45%)")
 }
 
+/// The legend's lines for what `pic` shows: (line style, label).
+fn legend(pic: &Picture) -> Vec<(&'static str, &'static str)> {
+    let entries = [
+        (
+            pic.raw_path.len() >= 2,
+            r##"stroke="#888" stroke-width="3" stroke-dasharray="6 4""##,
+            "global path (search)",
+        ),
+        (
+            pic.path.len() >= 2,
+            r##"stroke="#1f5fd6" stroke-width="3""##,
+            "global path (optimised)",
+        ),
+        (
+            pic.estimated.len() >= 2,
+            r##"stroke="#111" stroke-width="1.5""##,
+            "where the stack believed it was",
+        ),
+        (
+            pic.odometry_alone.len() >= 2,
+            r##"stroke="#7a4fb5" stroke-width="2" stroke-dasharray="2 3""##,
+            "the odometry alone",
+        ),
+        (
+            !pic.obstacle_tracks.is_empty(),
+            r##"stroke="#e07b00" stroke-width="3" stroke-dasharray="5 4""##,
+            "moving obstacle",
+        ),
+        (
+            pic.scenario_obstacles.iter().any(|o| !o.moves()),
+            r##"stroke="#e07b00" stroke-opacity="0.45" stroke-width="8""##,
+            "obstacle not on the map",
+        ),
+    ];
+    entries
+        .into_iter()
+        .filter(|e| e.0)
+        .map(|e| (e.1, e.2))
+        .collect()
+}
+
 /// Renders the picture of `grid` (axis-aligned maps; a rotated origin is drawn unrotated).
 pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
     let info = &grid.info;
@@ -47,7 +92,9 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
         info.height as f64 * info.resolution,
     );
     let scale = 900.0 / w_m.max(h_m); // px per metre
-    let (margin, legend_h) = (20.0, 110.0);
+    let legend = legend(pic);
+    // four lines fit beside the speed scale; more lengthen the legend
+    let (margin, legend_h) = (20.0, 110.0 + 18.0 * legend.len().saturating_sub(4) as f64);
     let (width, height) = (
         w_m * scale + 2.0 * margin,
         h_m * scale + 2.0 * margin + legend_h,
@@ -135,6 +182,16 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
             speed_colour(b.2, pic.max_speed)
         );
     }
+    polyline(
+        &mut s,
+        pic.odometry_alone,
+        r##"stroke="#7a4fb5" stroke-width="1.5" stroke-dasharray="2 3""##,
+    );
+    polyline(
+        &mut s,
+        pic.estimated,
+        r##"stroke="#111" stroke-width="1.2""##,
+    );
     // the scenario's static obstacles (not on the map: the planners see them only by laser)
     for o in pic.scenario_obstacles.iter().filter(|o| !o.moves()) {
         let style = r##"fill="#e07b00" fill-opacity="0.35" stroke="#e07b00" stroke-width="2""##;
@@ -200,30 +257,7 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
     );
     // legend: what the picture shows, nothing else
     let lx = margin + bar * scale + 40.0;
-    let entries = [
-        (
-            pic.raw_path.len() >= 2,
-            r##"stroke="#888" stroke-width="3" stroke-dasharray="6 4""##,
-            "global path (search)",
-        ),
-        (
-            pic.path.len() >= 2,
-            r##"stroke="#1f5fd6" stroke-width="3""##,
-            "global path (optimised)",
-        ),
-        (
-            !pic.obstacle_tracks.is_empty(),
-            r##"stroke="#e07b00" stroke-width="3" stroke-dasharray="5 4""##,
-            "moving obstacle",
-        ),
-        (
-            pic.scenario_obstacles.iter().any(|o| !o.moves()),
-            r##"stroke="#e07b00" stroke-opacity="0.45" stroke-width="8""##,
-            "obstacle not on the map",
-        ),
-    ];
-    let shown = entries.iter().filter(|e| e.0).map(|e| (e.1, e.2));
-    for (i, (style, label)) in shown.enumerate() {
+    for (i, (style, label)) in legend.iter().enumerate() {
         let y = by + i as f64 * 18.0;
         let _ = writeln!(
             s,
@@ -336,5 +370,25 @@ mod tests {
         ] {
             assert!(svg.contains(present), "{present} missing");
         }
+        assert!(!svg.contains("where the stack believed it was"));
+        // a localized run: the estimate and the odometry alone beside the truth, the legend
+        // lengthened to hold six lines
+        let believed = [(3.0, 3.0), (4.0, 3.4), (5.0, 4.1)];
+        let odometry = [(3.0, 3.0), (4.1, 3.6), (5.3, 4.6)];
+        let localized = Picture {
+            estimated: &believed,
+            odometry_alone: &odometry,
+            ..busy
+        };
+        let tall = render(&grid, &localized);
+        for present in ["where the stack believed it was", "the odometry alone"] {
+            assert!(tall.contains(present), "{present} missing");
+        }
+        assert!(tall.contains(r##"stroke="#7a4fb5" stroke-width="1.5""##));
+        let height = |svg: &str| -> f64 {
+            let h = svg.split("height=\"").nth(1).unwrap();
+            h[..h.find('"').unwrap()].parse().unwrap()
+        };
+        assert_eq!(height(&tall), height(&svg) + 2.0 * 18.0);
     }
 }

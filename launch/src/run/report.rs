@@ -3,13 +3,16 @@
 use super::process::Managed;
 use super::supervise::Supervised;
 use super::{Outcome, RunResult};
-use crate::launch_file::LaunchFile;
+use crate::launch_file::{LaunchFile, Localization};
 use crate::stats::latency_summary_us;
 use crate::svg;
 use global_planner::Plan;
 use serde_json::{json, Value};
 use shared_types::grid::OccupancyGrid;
 use std::collections::BTreeMap;
+
+/// The picture draws the odometry alone beside the truth once it ends this far off \[m\].
+const DRIFT_SHOWN_M: f64 = 0.1;
 use std::path::Path;
 
 /// What the report is written from.
@@ -178,6 +181,18 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         raw_path: &raw_path,
         path: &opt_path,
         trajectory: &sup.trajectory,
+        // beside the truth: the estimate where the stack localized the odometry, the
+        // odometry alone where it drifted
+        estimated: if lf.localization == Localization::Odometry {
+            &[]
+        } else {
+            &sup.estimated
+        },
+        odometry_alone: if odometry_error_m.is_some_and(|e| e > DRIFT_SHOWN_M) {
+            &sup.odometry_alone
+        } else {
+            &[]
+        },
         obstacle_tracks: &sup.obstacle_tracks,
         scenario_obstacles: &lf.scenario.obstacles,
         start: (start[0], start[1]),

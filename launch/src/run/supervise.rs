@@ -100,6 +100,10 @@ pub(super) struct Supervised {
     /// The observer's thread, asked to stop; joined once the run's processes are stopped.
     pub(super) observer: Option<CommandObserver>,
     pub(super) trajectory: Vec<(f64, f64, f64)>,
+    /// A simulated base's odometry as the stack put it on the map (the estimate), and as it
+    /// came (the odometry alone), each tick, beside the true trajectory.
+    pub(super) estimated: Vec<(f64, f64)>,
+    pub(super) odometry_alone: Vec<(f64, f64)>,
     pub(super) obstacle_tracks: Vec<Vec<(f64, f64)>>,
     pub(super) plan: Option<Vec<(f64, f64)>>,
     /// What each process (by pid) refused: how many messages, and why the first was.
@@ -143,6 +147,8 @@ impl Supervised {
             observed: None,
             observer: None,
             trajectory: Vec::new(),
+            estimated: Vec::new(),
+            odometry_alone: Vec::new(),
             obstacle_tracks: Vec::new(),
             plan: None,
             refusals: BTreeMap::new(),

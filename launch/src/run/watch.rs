@@ -174,7 +174,10 @@ impl<'a> Watch<'a> {
         while let Some(o) = self.ports.odom_sub.receive()? {
             self.sup.odometry.push(&o);
             let on_map = self.sup.localization.take_odometry(&o);
-            if !self.simulated {
+            if self.simulated {
+                self.sup.estimated.push((on_map.x, on_map.y));
+                self.sup.odometry_alone.push((o.pose.x, o.pose.y));
+            } else {
                 self.ticks.push(Tick {
                     sim_s: self.sup.odometry.time_s(),
                     pose: on_map,
