@@ -76,6 +76,7 @@ fn a_recorded_lockstep_run_reads_back_whole_with_an_independent_reader() {
         ("/obstacles", "foxglove.SceneUpdate"),
         ("/local_planner/trajectories", "foxglove.SceneUpdate"),
         ("/log", "foxglove.Log"),
+        ("/particles", "foxglove.PosesInFrame"),
     ] {
         assert_eq!(ch[topic]["schema"], schema, "{topic}: {}", ch[topic]);
         assert_eq!(ch[topic]["message_encoding"], "protobuf", "{topic}");
@@ -111,9 +112,19 @@ fn a_recorded_lockstep_run_reads_back_whole_with_an_independent_reader() {
     assert_eq!(odom, (0..n).collect::<Vec<_>>(), "odometry");
     let scans: Vec<u64> = serde_json::from_value(v["seqs"]["/zeronav/scan"].clone()).unwrap();
     assert_eq!(scans, odom, "a scan per odometry, with its seq");
-    for topic in ["/odom", "/tf", "/scan"] {
+    for topic in ["/odom", "/scan"] {
         assert_eq!(ch[topic]["count"], n, "{topic}");
     }
+    // odom -> base_link each tick, map -> odom with each estimate (the localizer answers
+    // every tick in lockstep), and the identity once, with the first odometry, when it came
+    // before the first estimate
+    let estimates = ch["/zeronav/localization"]["count"].as_u64().unwrap();
+    assert!(estimates + 2 >= n, "{estimates} estimates for {n} ticks");
+    let tf = ch["/tf"]["count"].as_u64().unwrap();
+    assert!(
+        tf == n + estimates || tf == n + estimates + 1,
+        "/tf: {tf} for {n} ticks and {estimates} estimates"
+    );
     for topic in ["/cmd_vel", "/latency"] {
         let count = ch[topic]["count"].as_u64().unwrap();
         assert!(
@@ -152,15 +163,18 @@ fn a_recorded_lockstep_run_reads_back_whole_with_an_independent_reader() {
     assert!(
         v["raw_plan"].as_array().unwrap().len() >= plans.last().unwrap().as_array().unwrap().len()
     );
-    // every view in the map frame, the robot as map -> base_link
+    // the frames of REP-105: the odometry and the scan in odom, the robot as odom ->
+    // base_link, the localization's map -> odom, everything else on the map
     for (topic, frame) in v["frames"].as_object().unwrap() {
         let expected = match topic.as_str() {
-            "/tf" => serde_json::json!(["map", "base_link"]),
+            "/tf" => serde_json::json!([["map", "odom"], ["odom", "base_link"]]),
+            "/odom" | "/scan" => serde_json::json!("odom"),
             "/obstacles" => serde_json::json!(["map"]),
             _ => serde_json::json!("map"),
         };
         assert_eq!(frame, &expected, "{topic}");
     }
+    assert!(v["frames"]["/particles"].is_string(), "no particles: {v}");
     assert!(
         v["frames"]["/obstacles"].is_array(),
         "no obstacle was tracked: {v}"

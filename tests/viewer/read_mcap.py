@@ -12,7 +12,7 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 PROTOBUF_TOPICS = ["/map", "/scan", "/odom", "/tf", "/goal", "/plan", "/plan/raw", "/log",
-                   "/obstacles"]
+                   "/obstacles", "/particles"]
 
 
 def main(path):
@@ -38,8 +38,12 @@ def main(path):
         for _, ch, _, m in reader.iter_decoded_messages(topics=PROTOBUF_TOPICS):
             frame = getattr(m, "frame_id", None)
             if ch.topic == "/tf":
-                t = m.transforms[0]
-                frame = [t.parent_frame_id, t.child_frame_id]
+                # every parent -> child pair the tree had
+                pairs = out["frames"].get("/tf", [])
+                for t in m.transforms:
+                    if [t.parent_frame_id, t.child_frame_id] not in pairs:
+                        pairs.append([t.parent_frame_id, t.child_frame_id])
+                frame = sorted(pairs)
             if ch.topic == "/obstacles":
                 frame = sorted({e.frame_id for e in m.entities}) or None
             if frame is not None:

@@ -227,10 +227,44 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
     });
     let period = Duration::from_secs_f64(1.0 / rate);
     let host_before = host::probe(HOST_PROBE, period);
-    let stack_normal = stack::stack(launch_dir, ticks, rate, false, false, false)?;
-    let stack_viewer = stack::stack(launch_dir, ticks, rate, false, false, true)?;
-    let stack_observed = stack::stack(launch_dir, ticks, rate, false, true, false)?;
-    let stack_rt = stack::stack(launch_dir, ticks, rate, true, false, false)?;
+    let case = stack::StackCase::default();
+    let stack_normal = stack::stack(launch_dir, ticks, rate, case)?;
+    let stack_localized = stack::stack(
+        launch_dir,
+        ticks,
+        rate,
+        stack::StackCase {
+            localizer: true,
+            ..case
+        },
+    )?;
+    let stack_viewer = stack::stack(
+        launch_dir,
+        ticks,
+        rate,
+        stack::StackCase {
+            viewer: true,
+            ..case
+        },
+    )?;
+    let stack_observed = stack::stack(
+        launch_dir,
+        ticks,
+        rate,
+        stack::StackCase {
+            observe: true,
+            ..case
+        },
+    )?;
+    let stack_rt = stack::stack(
+        launch_dir,
+        ticks,
+        rate,
+        stack::StackCase {
+            realtime: true,
+            ..case
+        },
+    )?;
     let stack_ros2 = stack::stack_ros2(launch_dir, ticks, rate)?;
     let host_after = host::probe(HOST_PROBE, period);
     Ok(json!({
@@ -241,6 +275,7 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
         "warmup_ticks": WARMUP_TICKS,
         "grid_1m": grid_1m,
         "stack": stack_normal,
+        "stack_localized": stack_localized,
         "stack_viewer": stack_viewer,
         "stack_observed": stack_observed,
         "stack_rt": stack_rt,
@@ -294,16 +329,33 @@ pub fn table(v: &Value) -> String {
         f(&g["tunnel"]["p50"]),
         f(&g["tunnel"]["p99"])
     );
-    for key in ["stack", "stack_viewer", "stack_observed", "stack_rt"] {
+    for key in [
+        "stack",
+        "stack_localized",
+        "stack_viewer",
+        "stack_observed",
+        "stack_rt",
+    ] {
         let st = &v[key];
         let b = &st["breakdown"];
         let sched = &st["scheduling"];
         s += &format!(
-            "\n{key} (4 processes, paper map, DWA)  p50 {} p99 {} p99.9 {} max {}\n  odom delivery p50 {} p90 {} p99 {} | compute p50 {} p99 {} | cmd delivery p50 {} p90 {} p99 {}\n  base {} | local planner {}\n",
+            "\n{key} ({}, paper map, DWA)  p50 {} p99 {} p99.9 {} max {}\n  odom delivery p50 {} p90 {} p99 {} | compute p50 {} p99 {} | cmd delivery p50 {} p90 {} p99 {}\n  base {} | local planner {}\n",
+            if st["localizer_cpu_percent"].is_number() {
+                "5 processes, the localizer too"
+            } else {
+                "4 processes"
+            },
             f(&st["p50"]), f(&st["p99"]), f(&st["p999"]), f(&st["max"]),
             f(&b["odom_delivery"]["p50"]), f(&b["odom_delivery"]["p90"]), f(&b["odom_delivery"]["p99"]), f(&b["compute"]["p50"]), f(&b["compute"]["p99"]), f(&b["cmd_delivery"]["p50"]), f(&b["cmd_delivery"]["p90"]), f(&b["cmd_delivery"]["p99"]),
             sched["base"].as_str().unwrap_or("-"), sched["local_planner"].as_str().unwrap_or("-"),
         );
+        if st["localizer_cpu_percent"].is_number() {
+            s += &format!(
+                "  the localizer used {} % of a core\n",
+                f(&st["localizer_cpu_percent"])
+            );
+        }
         let lag = &st["observer_lag"];
         if lag.is_object() {
             s += &format!(

@@ -11,19 +11,35 @@ use std::path::Path;
 /// process, below the kernel's own real-time threads.
 pub const STACK_RT_PRIORITY: u8 = 10;
 
-/// The stack on the paper map; with `realtime`, the base on CPU 0 and the local planner on
-/// CPU 1 (on a machine with two or more) at [`STACK_RT_PRIORITY`]; with `observe`, the
-/// launcher observing `cmd_vel` beside the base's receipts (what it costs the loop, and how
-/// much later than the base it has each command: `observer_lag`); with `viewer`, the viewer
-/// beside it recording the run (what watching and recording cost the loop).
+/// What runs beside the stack, and how it is scheduled.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct StackCase {
+    /// The base on CPU 0 and the local planner on CPU 1 (on a machine with two or more) at
+    /// [`STACK_RT_PRIORITY`].
+    pub realtime: bool,
+    /// The launcher observing `cmd_vel` beside the base's receipts (what it costs the loop,
+    /// and how much later than the base it has each command: `observer_lag`).
+    pub observe: bool,
+    /// The viewer beside it recording the run (what watching and recording cost the loop).
+    pub viewer: bool,
+    /// The localizer running, the planners putting each odometry on the map by its estimate
+    /// (what localizing costs the loop); without it the odometry is taken as the map.
+    pub localizer: bool,
+}
+
+/// The stack on the paper map, as `case` says.
 pub(super) fn stack(
     launch_dir: &Path,
     ticks: u64,
     rate: f64,
-    realtime: bool,
-    observe: bool,
-    viewer: bool,
+    case: StackCase,
 ) -> anyhow::Result<Value> {
+    let StackCase {
+        realtime,
+        observe,
+        viewer,
+        localizer,
+    } = case;
     let out = std::env::temp_dir().join(format!("zeronav-bench-stack-{}", std::process::id()));
     let recording = out.join("stack.mcap");
     let _ = std::fs::remove_file(&recording);
@@ -39,8 +55,10 @@ pub(super) fn stack(
         },
         ..Overrides::default()
     };
-    let mut lf = launch::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))?
-        .with_odometry_as_map();
+    let mut lf = launch::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))?;
+    if !localizer {
+        lf = lf.with_odometry_as_map();
+    }
     lf.rate = rate;
     if realtime {
         let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -64,6 +82,7 @@ pub(super) fn stack(
             "base": r["processes"]["base"]["scheduling"],
             "local_planner": r["processes"]["local-planner"]["scheduling"],
         },
+        "localizer_cpu_percent": r["processes"]["localizer"]["cpu_percent"],
     }))
 }
 

@@ -23,6 +23,35 @@ pub(super) struct Managed {
     pub(super) restarts: u32,
     pub(super) log: PathBuf,
     pub(super) killed_at: Option<(f64, Instant)>,
+    /// CPU time its instances used \[s\] and how long they ran \[s\], read when each was
+    /// stopped (an instance that died on its own is not counted).
+    pub(super) cpu: CpuUse,
+}
+
+/// A process's CPU time over its running time.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct CpuUse {
+    pub(super) cpu_s: f64,
+    pub(super) running_s: f64,
+    started: Option<Instant>,
+}
+
+impl CpuUse {
+    /// The share of one core it used \[%\]; `None` before an instance was stopped.
+    pub(super) fn percent(&self) -> Option<f64> {
+        (self.running_s > 0.0).then(|| 100.0 * self.cpu_s / self.running_s)
+    }
+}
+
+/// The CPU time (user and system) process `pid` has used so far \[s\], from `/proc`.
+fn cpu_time_s(pid: u32) -> Option<f64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // the fields after the command's closing parenthesis, from the third (state)
+    let fields: Vec<&str> = stat[stat.rfind(')')? + 1..].split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    // SAFETY: sysconf has no preconditions.
+    let per_s = unsafe { libc::sysconf(libc::_SC_CLK_TCK) };
+    (per_s > 0).then(|| ticks / per_s as f64)
 }
 
 /// Finds a program: an absolute path as given; a relative path that exists from the working
@@ -87,6 +116,7 @@ impl Managed {
                     }
                     self.scheduling = sched;
                     self.child = Some(child);
+                    self.cpu.started = Some(Instant::now());
                     return Ok(());
                 }
                 Err(e) if !sched.is_default() => refused = refused.or(Some(e)),
@@ -115,6 +145,10 @@ impl Managed {
         let Some(mut child) = self.child.take() else {
             return;
         };
+        if let (Some(cpu_s), Some(started)) = (cpu_time_s(child.id()), self.cpu.started.take()) {
+            self.cpu.cpu_s += cpu_s;
+            self.cpu.running_s += started.elapsed().as_secs_f64();
+        }
         if let Ok(None) = child.try_wait() {
             // SAFETY: as above.
             unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
@@ -227,6 +261,7 @@ pub(super) fn processes(
                 restarts: 0,
                 log: logs.join(format!("{role}.log")),
                 killed_at: None,
+                cpu: CpuUse::default(),
             }
         })
         .collect()

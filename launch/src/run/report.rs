@@ -317,7 +317,7 @@ fn domains_report(lf: &LaunchFile, crossed: Option<Value>) -> Value {
     Value::Object(out)
 }
 
-/// Each process's exits, restarts and scheduling, by role.
+/// Each process's exits, restarts, scheduling and share of a core, by role.
 fn processes_report(procs: &[Managed]) -> BTreeMap<&str, Value> {
     procs
         .iter()
@@ -325,7 +325,8 @@ fn processes_report(procs: &[Managed]) -> BTreeMap<&str, Value> {
             let sched = p.scheduling.to_string();
             (
                 p.role,
-                json!({"exits": p.exits, "restarts": p.restarts, "scheduling": sched}),
+                json!({"exits": p.exits, "restarts": p.restarts, "scheduling": sched,
+                       "cpu_percent": p.cpu.percent()}),
             )
         })
         .collect()

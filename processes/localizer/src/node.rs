@@ -15,6 +15,35 @@ use std::time::{Duration, Instant};
 
 /// Without odometry, how often the loop still looks at the map and the initial pose.
 const IDLE_WAKE: Duration = Duration::from_millis(200);
+/// How long a tick's work waits for the tick's command before it starts anyway (a stack
+/// whose local planner is not up, or not ours).
+const YIELD_MAX: Duration = Duration::from_millis(50);
+
+/// Waits until the command answering odometry `seq` is out (at most [`YIELD_MAX`]): the
+/// estimate is not on the control loop's path (every consumer applies the newest it has), so
+/// on a machine of two cores its work starts once the loop's tick is done rather than taking
+/// a core from the base that is waking for the command.
+fn yield_to_the_control_loop(
+    cmd_sub: &shared_types::ipc::Subscriber<CmdVelTopic>,
+    seq: u64,
+) -> anyhow::Result<()> {
+    let deadline = Instant::now() + YIELD_MAX;
+    loop {
+        while let Some(c) = cmd_sub.receive()? {
+            if c.odom_seq >= seq {
+                return Ok(());
+            }
+        }
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() || Node::termination_requested() {
+            return Ok(());
+        }
+        match cmd_sub.wait(left)? {
+            Some(c) if c.odom_seq >= seq => return Ok(()),
+            _ => {}
+        }
+    }
+}
 
 /// Where the filter starts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,6 +78,7 @@ pub fn run(
     let scan_sub = node.slice_subscriber::<ScanTopic>()?;
     let odom_sub = node.subscriber::<OdomTopic>()?;
     let initial_sub = node.subscriber::<InitialPoseTopic>()?;
+    let cmd_sub = node.subscriber::<CmdVelTopic>()?;
     // the scan and an initial pose are taken when the odometry comes (the map too, once
     // there is one)
     scan_sub.never_notify();
@@ -105,6 +135,7 @@ pub fn run(
         let (Some(f), Some(odom)) = (filter.as_mut(), odom) else {
             continue;
         };
+        yield_to_the_control_loop(&cmd_sub, odom.seq)?;
         let Some(scan) = scan_sub.latest()? else {
             continue;
         };

@@ -15,8 +15,10 @@ use schemars::JsonSchema;
 use serde::Serialize;
 use shared_types::messages::*;
 
-/// The fixed frame every pose is expressed in.
+/// The fixed frame of the map, the goal, the plans, the obstacles and the particles (REP-105).
 pub const MAP_FRAME: &str = "map";
+/// The odometry's frame: the odometry's and the scan's poses (REP-105).
+pub const ODOM_FRAME: &str = "odom";
 /// The robot's body frame (REP-105).
 pub const BASE_FRAME: &str = "base_link";
 
@@ -105,13 +107,14 @@ pub fn grid(clock: &Clock, header: &GridHeader, cells: &[i8]) -> Grid {
     }
 }
 
-/// The scan as `foxglove.LaserScan`, placed at the pose it was taken from (in the map frame,
-/// so it is drawn where the robot was, whatever the transform's latest value).
+/// The scan as `foxglove.LaserScan`, placed at the pose it was taken from (in the odometry
+/// frame, as the base stamps it, so it is drawn where the robot was whatever the latest
+/// odom -> base_link; map -> odom puts it on the map).
 pub fn laser_scan(clock: &Clock, header: &ScanHeader, ranges: &[f32]) -> LaserScan {
     let last = ranges.len().saturating_sub(1) as f64;
     LaserScan {
         timestamp: Some(clock.timestamp(header.stamp_ns)),
-        frame_id: MAP_FRAME.into(),
+        frame_id: ODOM_FRAME.into(),
         pose: Some(pose(&header.pose)),
         start_angle: header.angle_min as f64,
         end_angle: header.angle_min as f64 + header.angle_increment as f64 * last,
@@ -120,7 +123,7 @@ pub fn laser_scan(clock: &Clock, header: &ScanHeader, ranges: &[f32]) -> LaserSc
     }
 }
 
-/// A stamped pose in the map frame (odometry, goal).
+/// A stamped pose in the map frame (the goal).
 pub fn pose_in_map(clock: &Clock, stamp_ns: u64, p: &Pose2D) -> PoseInFrame {
     PoseInFrame {
         timestamp: Some(clock.timestamp(stamp_ns)),
@@ -129,20 +132,58 @@ pub fn pose_in_map(clock: &Clock, stamp_ns: u64, p: &Pose2D) -> PoseInFrame {
     }
 }
 
-/// The `map` -> `base_link` transform of an odometry message.
-pub fn base_transform(clock: &Clock, odom: &Odometry) -> FrameTransforms {
+/// The odometry's pose, in its frame.
+pub fn odometry(clock: &Clock, odom: &Odometry) -> PoseInFrame {
+    PoseInFrame {
+        timestamp: Some(clock.timestamp(odom.stamp_ns)),
+        frame_id: ODOM_FRAME.into(),
+        pose: Some(pose(&odom.pose)),
+    }
+}
+
+/// `parent` -> `child` at `stamp_ns`, the transform `t`.
+fn transform(
+    clock: &Clock,
+    stamp_ns: u64,
+    parent: &str,
+    child: &str,
+    t: &Pose2D,
+) -> FrameTransforms {
     FrameTransforms {
         transforms: vec![FrameTransform {
-            timestamp: Some(clock.timestamp(odom.stamp_ns)),
-            parent_frame_id: MAP_FRAME.into(),
-            child_frame_id: BASE_FRAME.into(),
+            timestamp: Some(clock.timestamp(stamp_ns)),
+            parent_frame_id: parent.into(),
+            child_frame_id: child.into(),
             translation: Some(Vector3 {
-                x: odom.pose.x,
-                y: odom.pose.y,
+                x: t.x,
+                y: t.y,
                 z: 0.0,
             }),
-            rotation: Some(yaw_quaternion(odom.pose.yaw)),
+            rotation: Some(yaw_quaternion(t.yaw)),
         }],
+    }
+}
+
+/// The `odom` -> `base_link` transform of an odometry message.
+pub fn base_transform(clock: &Clock, odom: &Odometry) -> FrameTransforms {
+    transform(clock, odom.stamp_ns, ODOM_FRAME, BASE_FRAME, &odom.pose)
+}
+
+/// The `map` -> `odom` transform of an estimate; of `None`, the identity at `stamp_ns` (the
+/// odometry taken as the map, until an estimate says otherwise).
+pub fn odometry_on_map(clock: &Clock, stamp_ns: u64, e: Option<&PoseEstimate>) -> FrameTransforms {
+    let (stamp_ns, map_to_odom) = e.map_or((stamp_ns, Pose2D::default()), |e| {
+        (e.stamp_ns, e.map_to_odom)
+    });
+    transform(clock, stamp_ns, MAP_FRAME, ODOM_FRAME, &map_to_odom)
+}
+
+/// The localizer's particles as poses on the map.
+pub fn particles(clock: &Clock, header: &ParticlesHeader, poses: &[Pose2D]) -> PosesInFrame {
+    PosesInFrame {
+        timestamp: Some(clock.timestamp(header.stamp_ns)),
+        frame_id: MAP_FRAME.into(),
+        poses: poses.iter().map(pose).collect(),
     }
 }
 

@@ -13,8 +13,8 @@ use std::time::Duration;
 /// Samples map, goal, odom, scan, plan, raw_plan, cmd_vel, cmd_receipt, status, truth and
 /// obstacles of zeronav/<namespace>/... every --period-ms, never asking to be notified, and
 /// logs each as Foxglove's well-known schemas (/map foxglove.Grid, /scan foxglove.LaserScan,
-/// /odom and /goal foxglove.PoseInFrame, /tf map -> base_link, /plan and /plan/raw
-/// foxglove.PosesInFrame, /obstacles foxglove.SceneUpdate, /log foxglove.Log, /cmd_vel and
+/// /odom and /goal foxglove.PoseInFrame, /tf map -> odom -> base_link (REP-105; map -> odom
+/// the localization's), /plan, /plan/raw and /particles foxglove.PosesInFrame, /obstacles foxglove.SceneUpdate, /log foxglove.Log, /cmd_vel and
 /// /latency as JSON) and, in a recording, as its own bytes on /zeronav/<topic>. Prints
 /// `ready` on stdout once subscribed. SIGINT or SIGTERM finishes the recording.
 #[derive(Parser, Debug)]

@@ -49,11 +49,12 @@ pub struct Channels {
     latency: Channel<LatencyView>,
     log: Channel<Log>,
     trajectories: Channel<SceneUpdate>,
+    particles: Channel<PosesInFrame>,
     raw: BTreeMap<&'static str, Arc<RawChannel>>,
 }
 
 /// The Foxglove topics of the views, for the launcher, the layout and the tests.
-pub const VIEW_TOPICS: [&str; 12] = [
+pub const VIEW_TOPICS: [&str; 13] = [
     "/map",
     "/scan",
     "/odom",
@@ -66,6 +67,7 @@ pub const VIEW_TOPICS: [&str; 12] = [
     "/latency",
     "/log",
     "/local_planner/trajectories",
+    "/particles",
 ];
 
 impl Channels {
@@ -88,6 +90,7 @@ impl Channels {
             latency: ctx.channel_builder("/latency").build(),
             log: ctx.channel_builder("/log").build(),
             trajectories: ctx.channel_builder("/local_planner/trajectories").build(),
+            particles: ctx.channel_builder("/particles").build(),
             raw,
         })
     }
@@ -236,6 +239,20 @@ pub struct Viewer {
     latched: Latched,
     /// What it saw so far.
     pub seen: Seen,
+    /// What map -> odom the views have had.
+    localized: MapToOdom,
+}
+
+/// The map -> odom transform the viewer has logged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum MapToOdom {
+    /// None yet.
+    Unknown,
+    /// The identity, once, with the first odometry: the odometry is the map until an
+    /// estimate says otherwise.
+    Identity,
+    /// The localization's, with each estimate.
+    Estimated,
 }
 
 /// The views of the topics published once (with history), as last logged, with their log
@@ -317,6 +334,7 @@ impl Viewer {
             clients,
             latched: Latched::default(),
             seen: Seen::default(),
+            localized: MapToOdom::Unknown,
         })
     }
 
@@ -327,6 +345,7 @@ impl Viewer {
         let goals = &mut self.clients;
         let latched = &mut self.latched;
         let seen = &mut self.seen;
+        let localized = &mut self.localized;
         let mut most = 0;
         while let Some(s) = p.map.receive()? {
             let (h, cells) = (s.user_header(), s.payload());
@@ -385,9 +404,14 @@ impl Viewer {
         while let Some(s) = p.odom.receive()? {
             let o = s.payload();
             let t = clock.unix_ns(o.stamp_ns);
-            ch.odom
-                .log_with_time(&convert::pose_in_map(&clock, o.stamp_ns, &o.pose), t);
+            ch.odom.log_with_time(&convert::odometry(&clock, o), t);
             ch.tf.log_with_time(&convert::base_transform(&clock, o), t);
+            if *localized == MapToOdom::Unknown {
+                // the odometry is the map until an estimate says otherwise
+                let identity = convert::odometry_on_map(&clock, o.stamp_ns, None);
+                ch.tf.log_with_time(&identity, t);
+                *localized = MapToOdom::Identity;
+            }
             ch.raw(OdomTopic::NAME, t, &recording::encode_fixed(o));
             seen.odom.note(o.seq);
             n += 1;
@@ -463,6 +487,9 @@ impl Viewer {
         }
         while let Some(s) = p.localization.receive()? {
             let t = clock.unix_ns(s.payload().stamp_ns);
+            let map_to_odom = convert::odometry_on_map(&clock, 0, Some(s.payload()));
+            ch.tf.log_with_time(&map_to_odom, t);
+            *localized = MapToOdom::Estimated;
             ch.raw(
                 LocalizationTopic::NAME,
                 t,
@@ -483,6 +510,8 @@ impl Viewer {
         if let Some(s) = p.particles.latest()? {
             let (h, poses) = (s.user_header(), s.payload());
             let t = clock.unix_ns(h.stamp_ns);
+            ch.particles
+                .log_with_time(&convert::particles(&clock, h, poses), t);
             ch.raw(ParticlesTopic::NAME, t, &recording::encode_slice(h, poses));
             seen.messages += 1;
         }
