@@ -221,6 +221,25 @@ impl RobustnessSet {
             .count()
     }
 
+    /// The largest localization error p95 and max over the runs \[m\]; `None` when the
+    /// odometry was taken as the map.
+    pub fn localization_error_m(&self) -> Option<(f64, f64)> {
+        let errors: Vec<(f64, f64)> = self
+            .results
+            .iter()
+            .filter(|r| r.report["localization"]["source"] != "odometry")
+            .filter_map(|r| {
+                let e = &r.report["localization"]["error_m"];
+                Some((e["p95"].as_f64()?, e["max"].as_f64()?))
+            })
+            .collect();
+        (!errors.is_empty()).then(|| {
+            errors.iter().fold((0.0, 0.0), |(p, m), &(a, b)| {
+                (f64::max(p, a), f64::max(m, b))
+            })
+        })
+    }
+
     /// How many runs collided.
     pub fn collisions(&self) -> usize {
         self.results
@@ -237,17 +256,26 @@ pub const BOX_SPACING: f64 = 1.5;
 
 /// `lab experiment robustness`: the paper scenario with a box parked every 1.5 m along its
 /// path in turn, then on each of `maps` `pairs` random start/goal pairs, with no added
-/// obstacle and with a box parked on each path. Lockstep, real processes.
+/// obstacle and with a box parked on each path. Lockstep, real processes. The odometry is
+/// taken as the map; with `drifting`, it drifts as a real wheel base's
+/// (`OdometryError::real_wheels`) and the localizer puts the robot on the map.
 pub fn robustness(
     launch_dir: &Path,
     maps: &[PathBuf],
     pairs: usize,
     seed: u64,
+    drifting: bool,
     out: &Path,
 ) -> anyhow::Result<Vec<RobustnessSet>> {
     use crate::trials::{self, Clearances, Trial};
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
-    let base = LaunchFile::load(&launch_dir.join("paper.toml"))?.with_odometry_as_map();
+    let mut base = LaunchFile::load(&launch_dir.join("paper.toml"))?;
+    if drifting {
+        base.localization = launch::launch_file::Localization::Localizer;
+        base.base.odometry_error = Some(sim_base::OdometryError::real_wheels());
+    } else {
+        base = base.with_odometry_as_map();
+    }
     let parallel = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(2);
@@ -344,6 +372,8 @@ pub fn robustness_json(sets: &[RobustnessSet]) -> Value {
                     "sim_time_s": r.report["sim_time_s"],
                     "replans": r.report["replans"]["count"],
                     "recoveries": r.report["recoveries"],
+                    "localization_error_m": r.report["localization"]["error_m"],
+                    "odometry_error_m": r.report["odometry_error_m"],
                 })
             })
             .collect()
@@ -374,6 +404,11 @@ pub fn robustness_table(sets: &[RobustnessSet]) -> String {
             100.0 * set.reached() as f64 / set.results.len().max(1) as f64,
             set.collisions()
         );
+        if let Some((p95, max)) = set.localization_error_m() {
+            s += &format!(
+                "    localized: error p95 at most {p95:.3} m, max at most {max:.3} m over the runs\n"
+            );
+        }
         for r in set.results.iter().filter(|r| r.outcome() != "reached") {
             let t = &r.trial;
             s += &format!(

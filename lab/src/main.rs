@@ -97,6 +97,12 @@ enum Cmd {
         /// sweep: 3 problems per map, for a check that it runs.
         #[arg(long)]
         quick: bool,
+        /// robustness: the base's odometry drifts as a real wheel base's (2 % on the
+        /// wheels' travel, 5 % on their rotation, 0.005 rad/s of heading drift, per-tick
+        /// noise) and the localizer puts the robot on the map; without it the odometry is
+        /// taken as the map.
+        #[arg(long)]
+        drifting_odometry: bool,
     },
     // the global planner's offline commands
     /// Plan one path; prints one JSON line (exit 0 found, 2 unreachable, 1 bad input).
@@ -214,6 +220,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
             pairs,
             seed,
             quick,
+            drifting_odometry,
         } => {
             match which.as_str() {
                 "paper" => print!("{}", lab::experiment::paper(&launch_dir, &out)?),
@@ -225,7 +232,14 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     } else {
                         maps
                     };
-                    let sets = lab::experiment::robustness(&launch_dir, &maps, pairs, seed, &out)?;
+                    let sets = lab::experiment::robustness(
+                        &launch_dir,
+                        &maps,
+                        pairs,
+                        seed,
+                        drifting_odometry,
+                        &out,
+                    )?;
                     print!("{}", lab::experiment::robustness_table(&sets));
                 }
                 "sweep" => {

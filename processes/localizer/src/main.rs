@@ -29,7 +29,7 @@ struct Args {
     config: Option<PathBuf>,
     /// Where the robot starts: x,y,yaw [m, m, rad] on the map; the particles are drawn around
     /// it with the configured initial spread.
-    #[arg(long, value_parser = parse_pose, conflicts_with = "global")]
+    #[arg(long, value_parser = parse_pose, conflicts_with = "global", allow_hyphen_values = true)]
     start: Option<Pose2D>,
     /// Start with the particles spread over the whole free map (global localization).
     #[arg(long)]
@@ -153,4 +153,16 @@ fn run(args: Args) -> anyhow::Result<i32> {
     };
     node::run(&args.namespace, config, start, args.every_tick)?;
     Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_start_west_and_south_of_the_origin_is_a_pose_not_a_flag() {
+        let args = Args::try_parse_from(["localizer", "--start", "-0.5,-2.25,-3.1"]).unwrap();
+        assert_eq!(args.start, Some(Pose2D::new(-0.5, -2.25, -3.1)));
+        assert!(Args::try_parse_from(["localizer", "--start", "1,2"]).is_err());
+    }
 }

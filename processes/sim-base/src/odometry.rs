@@ -42,6 +42,21 @@ impl Default for OdometryError {
     }
 }
 
+impl OdometryError {
+    /// The odometry of an ordinary wheel base without a gyro: the wheels' travel 2 % off,
+    /// their rotation 5 %, a heading drift of 0.005 rad/s (0.29 deg/s), per-tick noise of
+    /// alpha 0.02 (issue #38's figures).
+    pub fn real_wheels() -> Self {
+        OdometryError {
+            v_scale: 0.02,
+            w_scale: 0.05,
+            yaw_rate_bias: 0.005,
+            alpha: [0.02; 4],
+            seed: 1,
+        }
+    }
+}
+
 /// Scale errors beyond this are a broken base, not odometry error.
 const MAX_SCALE_ERROR: f64 = 0.5;
 /// A heading drift beyond this \[rad/s\] (about 29 deg/s) is a broken base.
