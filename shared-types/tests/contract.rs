@@ -105,3 +105,15 @@ fn the_stack_opening_odom_that_a_newer_base_created_is_told_both_versions() {
         ],
     );
 }
+
+#[test]
+fn a_tunnel_can_hold_every_topic_of_the_contract() {
+    // a tunnel opens each crossing topic's services with the stack's QoS before it mirrors
+    // them: every topic of the contract must be one it can open
+    let ns = format!("hold-every-topic-{}", std::process::id());
+    let node = Node::new(&ns, "tunnel").unwrap();
+    for topic in shared_types::topics::ALL {
+        node.hold_topic(topic)
+            .unwrap_or_else(|e| panic!("{topic}: {e}"));
+    }
+}

@@ -105,8 +105,8 @@ pub struct DomainSpec {
     /// Zenoh endpoints of peers its tunnel reaches out to (retrying until they are up).
     #[serde(default)]
     pub connect: Vec<String>,
-    /// The topics that cross its tunnel. Default: map, goal, plan, status, odom (scan and
-    /// cmd_vel, the tight loop, stay where they are unless listed).
+    /// The topics that cross its tunnel. Default: map, goal, plan, status, odom,
+    /// localization (scan and cmd_vel, the tight loop, stay where they are unless listed).
     #[serde(default = "crossing_by_default")]
     pub topics: Vec<String>,
     /// Streams its tunnel sends at most this often [Hz], each time the newest message: the
@@ -139,7 +139,8 @@ impl DomainSpec {
 pub const RATE_LIMITED_BY_DEFAULT: [(&str, f64); 1] = [("odom", 10.0)];
 
 /// The topics that cross a tunnel unless a domain lists its own.
-pub const CROSSING_BY_DEFAULT: [&str; 5] = ["map", "goal", "plan", "status", "odom"];
+pub const CROSSING_BY_DEFAULT: [&str; 6] =
+    ["map", "goal", "plan", "status", "odom", "localization"];
 
 fn crossing_by_default() -> Vec<String> {
     CROSSING_BY_DEFAULT.iter().map(|t| t.to_string()).collect()

@@ -9,8 +9,9 @@ use super::versions;
 use super::{Domain, IpcError, Svc};
 use crate::topics::{self, FixedTopic, SliceTopic, Topic};
 use crate::topics::{
-    CmdReceiptTopic, CmdVelTopic, GoalTopic, MapTopic, ObstaclesTopic, OdomTopic, ParameterTopic,
-    PlanTopic, RawPlanTopic, ScanTopic, StatusTopic, TrajectoriesTopic, TruthTopic,
+    CmdReceiptTopic, CmdVelTopic, GoalTopic, InitialPoseTopic, LocalizationTopic, MapTopic,
+    ObstaclesTopic, OdomTopic, ParameterTopic, ParticlesTopic, PlanTopic, RawPlanTopic, ScanTopic,
+    StatusTopic, TrajectoriesTopic, TruthTopic,
 };
 use core::fmt::Debug;
 use core::time::Duration;
@@ -334,6 +335,15 @@ impl Node {
                 held::<ParameterTopic, _>(self.fixed_service::<ParameterTopic>()?.1)
             }
             TruthTopic::NAME => held::<TruthTopic, _>(self.fixed_service::<TruthTopic>()?.1),
+            LocalizationTopic::NAME => {
+                held::<LocalizationTopic, _>(self.fixed_service::<LocalizationTopic>()?.1)
+            }
+            ParticlesTopic::NAME => {
+                held::<ParticlesTopic, _>(self.slice_service::<ParticlesTopic>()?.1)
+            }
+            InitialPoseTopic::NAME => {
+                held::<InitialPoseTopic, _>(self.fixed_service::<InitialPoseTopic>()?.1)
+            }
             _ => {
                 return Err(create_err(
                     "service",
