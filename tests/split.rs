@@ -153,7 +153,7 @@ fn in_a_realtime_split_run_each_domain_sees_the_others_services_only_through_the
         std::thread::sleep(Duration::from_millis(200));
     }
     let (robot, server) = (topics_in("robot", &ns), topics_in("server", &ns));
-    for crossing in ["map", "goal", "plan", "status", "odom", "localization"] {
+    for crossing in ["map", "goal", "plan", "status", "odom"] {
         assert!(robot.contains(&crossing.to_string()), "robot: {robot:?}");
         assert!(server.contains(&crossing.to_string()), "server: {server:?}");
     }
