@@ -2,8 +2,7 @@
 //! (`[base.odometry_error]` of sim-base): with the localizer it reaches its goals; with the
 //! odometry taken as the map it does not.
 
-use std::time::Duration;
-use zeronav::{data, launch_file, launch_run, namespace, out_dir, report, root, run};
+use zeronav::{launch_file, launch_run, namespace, out_dir, report, robustness};
 
 /// The odometry error of a real wheel base without a gyro: 2 % on the wheels' travel, 5 % on
 /// their rotation, a heading drift of 0.29 deg/s, and per-tick noise.
@@ -166,33 +165,7 @@ fn with_odometry_that_drifts_parked_boxes_and_random_pairs_on_two_ros_maps_are_r
     // `launch experiment robustness --drifting-odometry`: the paper path with a box every
     // 1.5 m in turn, and on depot and tb3_sandbox random pairs with and without a box on the
     // path, every run with a real wheel base's odometry and the localizer
-    let out = out_dir("robustness-drifting");
-    let launch_dir = root().join("launch");
-    let (depot, sandbox) = (
-        data("ros-maps/depot/depot.yaml"),
-        data("ros-maps/tb3_sandbox/tb3_sandbox.yaml"),
-    );
-    let args = [
-        "experiment",
-        "robustness",
-        "--pairs",
-        "4",
-        "--seed",
-        "1",
-        "--drifting-odometry",
-        "--out",
-        out.to_str().unwrap(),
-        "--launch-dir",
-        launch_dir.to_str().unwrap(),
-        "--maps",
-        depot.to_str().unwrap(),
-        sandbox.to_str().unwrap(),
-    ];
-    let (code, stdout, stderr) = run("launch", &args, Duration::from_secs(900));
-    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
-    eprintln!("{stdout}");
-    let text = std::fs::read_to_string(out.join("robustness.json")).expect("robustness.json");
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let v = robustness("robustness-drifting", 4, 1, &["--drifting-odometry"]);
     let sets = v["sets"].as_array().unwrap();
     assert_eq!(sets.len(), 5, "{v}");
     for set in sets {

@@ -5,47 +5,14 @@
 
 use serde_json::Value;
 use std::path::Path;
-use std::time::Duration;
-use zeronav::{assert_clean, data, launch_run, namespace, out_dir, report, root, run};
+use zeronav::{assert_clean, data, launch_run, namespace, out_dir, report, robustness};
 
 /// At least this share of the runs of each set reaches its goal.
 const REACHED_SHARE: f64 = 0.95;
 
-/// `launch experiment robustness` with `pairs` pairs per map, its `robustness.json`.
-fn robustness(pairs: usize, seed: u64) -> Value {
-    let out = out_dir("robustness");
-    let out_s = out.to_string_lossy().into_owned();
-    let launch_dir = root().join("launch");
-    let (depot, sandbox) = (
-        data("ros-maps/depot/depot.yaml"),
-        data("ros-maps/tb3_sandbox/tb3_sandbox.yaml"),
-    );
-    let (pairs, seed) = (pairs.to_string(), seed.to_string());
-    let args = [
-        "experiment",
-        "robustness",
-        "--pairs",
-        &pairs,
-        "--seed",
-        &seed,
-        "--out",
-        &out_s,
-        "--launch-dir",
-        launch_dir.to_str().unwrap(),
-        "--maps",
-        depot.to_str().unwrap(),
-        sandbox.to_str().unwrap(),
-    ];
-    let (code, stdout, stderr) = run("launch", &args, Duration::from_secs(900));
-    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
-    eprintln!("{stdout}");
-    let text = std::fs::read_to_string(out.join("robustness.json")).expect("robustness.json");
-    serde_json::from_str(&text).expect("robustness.json is JSON")
-}
-
 #[test]
 fn parked_boxes_and_random_starts_are_driven_around_on_the_paper_map_and_two_ros_maps() {
-    let v = robustness(20, 1);
+    let v = robustness("robustness", 20, 1, &[]);
     let sets = v["sets"].as_array().expect("sets");
     assert_eq!(sets.len(), 5, "{v}");
     // the paper's path with a box every 1.5 m: every placement that leaves a way around

@@ -255,6 +255,41 @@ pub fn assert_clean(ns: &str) {
     );
 }
 
+/// `launch experiment robustness` with `pairs` pairs per map on depot and tb3_sandbox, drawn
+/// with `seed`, and `extra` arguments, into a fresh directory named after `name`: its
+/// `robustness.json`.
+pub fn robustness(name: &str, pairs: usize, seed: u64, extra: &[&str]) -> serde_json::Value {
+    let out = out_dir(name);
+    let out_s = out.to_string_lossy().into_owned();
+    let launch_dir = root().join("launch");
+    let (depot, sandbox) = (
+        data("ros-maps/depot/depot.yaml"),
+        data("ros-maps/tb3_sandbox/tb3_sandbox.yaml"),
+    );
+    let (pairs, seed) = (pairs.to_string(), seed.to_string());
+    let mut args = vec![
+        "experiment",
+        "robustness",
+        "--pairs",
+        &pairs,
+        "--seed",
+        &seed,
+        "--out",
+        &out_s,
+        "--launch-dir",
+        launch_dir.to_str().unwrap(),
+        "--maps",
+        depot.to_str().unwrap(),
+        sandbox.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let (code, stdout, stderr) = run("launch", &args, Duration::from_secs(900));
+    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
+    eprintln!("{stdout}");
+    let text = std::fs::read_to_string(out.join("robustness.json")).expect("robustness.json");
+    serde_json::from_str(&text).expect("robustness.json is JSON")
+}
+
 /// `launch run FILE --namespace NS --out DIR --quiet EXTRA...` to completion (with a watchdog):
 /// (exit code, stdout, stderr).
 pub fn launch_run(file: &str, ns: &str, out: &Path, extra: &[&str]) -> (i32, String, String) {

@@ -178,9 +178,7 @@ fn push_bounded(queue: &mut VecDeque<(u64, Pose2D)>, item: (u64, Pose2D)) {
 
 /// The `q` quantile of `values`.
 fn percentile(values: &[f64], q: f64) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    crate::stats::quantile(&v, q)
+    crate::stats::quantile(&shared_types::stats::sorted(values.to_vec()), q)
 }
 
 #[cfg(test)]

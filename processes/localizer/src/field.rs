@@ -118,13 +118,6 @@ impl LikelihoodField {
         };
     }
 
-    /// The log-likelihood of a return ending at map-frame (x, y), from the table
-    /// ([`LikelihoodField::prepare`] first).
-    pub fn log_likelihood(&self, x: f64, y: f64) -> f32 {
-        let p = self.to_lattice(Pose2D::new(x, y, 0.0));
-        self.log_likelihood_on_lattice(p.x, p.y)
-    }
-
     /// A map-frame pose in the table's lattice frame: its position in lattice steps from the
     /// table's corner (one step of border beyond the map's origin) along the map's axes, its
     /// yaw relative to the map's. Weighing a particle's beams there costs a multiply-add per
@@ -143,12 +136,6 @@ impl LikelihoodField {
     /// Lattice steps per metre.
     pub fn lattice_per_m(&self) -> f64 {
         self.table.per_step
-    }
-
-    /// The log-likelihood of a return ending at lattice-frame (c, r) ([`Self::to_lattice`]).
-    #[inline]
-    pub fn log_likelihood_on_lattice(&self, c: f64, r: f64) -> f32 {
-        self.log_at(self.lattice_index(c as f32, r as f32))
     }
 
     /// The table entry of lattice-frame (c, r): its lattice point's, or one of the border's

@@ -2,14 +2,13 @@
 //! estimate: in an empty square room every quarter turn of the truth fits the scans as well,
 //! and in a hall wider than the laser reaches nothing fits at all.
 
+mod support;
+
 use localizer::{Localizer, LocalizerConfig};
-use shared_types::geometry::ScanGeometry;
 use shared_types::grid::OccupancyGrid;
 use shared_types::messages::{LocalizationState, Pose2D};
-use shared_types::random::Noise;
 use sim_base::base::arc;
-use sim_base::laser::{self, LaserConfig};
-use sim_base::World;
+use support::Laser;
 
 /// An empty room of `side` cells of 0.25 m, walled all round.
 fn room(side: usize) -> OccupancyGrid {
@@ -24,35 +23,14 @@ fn room(side: usize) -> OccupancyGrid {
 /// Drives a slow circle for 40 s from `start` (exact odometry: the ambiguity is the map's),
 /// the localizer started with no idea where the robot is; the states after each update.
 fn drive(grid: &OccupancyGrid, start: Pose2D) -> (Vec<LocalizationState>, Localizer) {
-    let world = World {
-        grid: grid.clone(),
-        obstacles: Vec::new(),
-    };
-    let laser = LaserConfig {
-        noise_std: 0.02,
-        ..LaserConfig::default()
-    };
+    let mut laser = Laser::on(grid);
     let mut localizer = Localizer::new(grid, LocalizerConfig::default(), None);
-    let (mut noise, mut ranges, mut states) = (Noise::new(5), Vec::new(), Vec::new());
+    let mut states = Vec::new();
     let mut pose = start;
     for tick in 1..=400 {
         pose = arc(pose, 0.3, 0.15, 0.1);
-        laser::scan(
-            &world,
-            &laser,
-            &mut noise,
-            0.0,
-            (pose.x, pose.y, pose.yaw),
-            &mut ranges,
-        );
-        let geometry = ScanGeometry {
-            pose,
-            angle_min: laser.angle_min,
-            angle_increment: laser.angle_increment(),
-            range_min: laser.range_min,
-            range_max: laser.range_max,
-        };
-        if localizer.step(pose, tick as f64 * 0.1, &geometry, &ranges) == localizer::Step::Updated {
+        let (geometry, ranges) = laser.scan(pose, pose);
+        if localizer.step(pose, tick as f64 * 0.1, &geometry, ranges) == localizer::Step::Updated {
             states.push(localizer.state());
         }
     }

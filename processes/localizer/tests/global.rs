@@ -4,13 +4,14 @@
 
 use global_planner::{GlobalPlannerConfig, Planner, Point};
 use localizer::{Localizer, LocalizerConfig, Step};
-use shared_types::geometry::{angle_diff, compose, ScanGeometry};
+mod support;
+
+use shared_types::geometry::{angle_diff, compose};
 use shared_types::grid::OccupancyGrid;
 use shared_types::messages::{Pose2D, Twist2D};
-use shared_types::random::Noise;
 use sim_base::base::arc;
-use sim_base::laser::{self, LaserConfig};
-use sim_base::{OdometryError, WheelOdometry, World};
+use sim_base::{OdometryError, WheelOdometry};
+use support::Laser;
 
 fn ros_map(name: &str) -> OccupancyGrid {
     let yaml = format!(
@@ -60,24 +61,9 @@ impl Drive {
 fn drive(grid: &OccupancyGrid, path: &[(f64, f64)], config: LocalizerConfig) -> Drive {
     let heading = (path[1].1 - path[0].1).atan2(path[1].0 - path[0].0);
     let start = Pose2D::new(path[0].0, path[0].1, heading);
-    let world = World {
-        grid: grid.clone(),
-        obstacles: Vec::new(),
-    };
-    let laser = LaserConfig {
-        noise_std: 0.02,
-        ..LaserConfig::default()
-    };
-    let wheels = OdometryError {
-        v_scale: 0.02,
-        w_scale: 0.05,
-        yaw_rate_bias: 0.005,
-        alpha: [0.02; 4],
-        seed: 1,
-    };
+    let mut laser = Laser::on(grid);
     let mut localizer = Localizer::new(grid, config, None);
-    let mut odometry = WheelOdometry::new(Some(wheels), start);
-    let (mut noise, mut ranges) = (Noise::new(5), Vec::new());
+    let mut odometry = WheelOdometry::new(Some(OdometryError::real_wheels()), start);
     let (mut truth, dt) = (start, 0.1);
     let (mut next_point, mut errors) = (1, Vec::new());
     let mut tick = 0;
@@ -108,22 +94,8 @@ fn drive(grid: &OccupancyGrid, path: &[(f64, f64)], config: LocalizerConfig) -> 
         );
         truth = next;
         tick += 1;
-        laser::scan(
-            &world,
-            &laser,
-            &mut noise,
-            0.0,
-            (truth.x, truth.y, truth.yaw),
-            &mut ranges,
-        );
-        let geometry = ScanGeometry {
-            pose: odometry.pose(),
-            angle_min: laser.angle_min,
-            angle_increment: laser.angle_increment(),
-            range_min: laser.range_min,
-            range_max: laser.range_max,
-        };
-        if localizer.step(odometry.pose(), tick as f64 * dt, &geometry, &ranges) != Step::Updated {
+        let (geometry, ranges) = laser.scan(truth, odometry.pose());
+        if localizer.step(odometry.pose(), tick as f64 * dt, &geometry, ranges) != Step::Updated {
             continue;
         }
         let corrected = compose(localizer.map_to_odom().unwrap(), odometry.pose());

@@ -3,24 +3,15 @@
 //! a robot carried away is found again.
 
 use localizer::{Localizer, LocalizerConfig, Step};
-use shared_types::geometry::{compose, ScanGeometry};
+mod support;
+
+use shared_types::geometry::compose;
 use shared_types::grid::OccupancyGrid;
 use shared_types::messages::{LocalizationState, Pose2D, Twist2D};
-use shared_types::random::Noise;
+use shared_types::stats::{quantile, sorted};
 use sim_base::base::arc;
-use sim_base::laser::{self, LaserConfig};
-use sim_base::{OdometryError, WheelOdometry, World};
-
-/// The odometry of a real wheel base without a gyro (issue #38's figures).
-fn real_wheels() -> OdometryError {
-    OdometryError {
-        v_scale: 0.02,
-        w_scale: 0.05,
-        yaw_rate_bias: 0.005,
-        alpha: [0.02; 4],
-        seed: 1,
-    }
-}
+use sim_base::{OdometryError, WheelOdometry};
+use support::Laser;
 
 /// A drive through the paper map's free space from (3, 3) heading east: (v [m/s], w
 /// [rad/s], seconds) legs: east to x 4.5, north along it to y 14, east to x 11.7, a turn
@@ -50,20 +41,11 @@ struct Drive {
 fn drive(mut localizer: Localizer, kidnap: Option<(usize, f64, f64)>) -> Drive {
     let grid: OccupancyGrid = shared_types::grid::paper();
     let start = Pose2D::new(3.0, 3.0, 0.0);
-    let world = World {
-        grid,
-        obstacles: Vec::new(),
-    };
-    let laser = LaserConfig {
-        noise_std: 0.02,
-        ..LaserConfig::default()
-    };
-    let mut noise = Noise::new(5);
-    let mut odometry = WheelOdometry::new(Some(real_wheels()), start);
+    let mut laser = Laser::on(&grid);
+    let mut odometry = WheelOdometry::new(Some(OdometryError::real_wheels()), start);
     let (mut truth, dt) = (start, 0.1);
     let mut errors = Vec::new();
     let mut states = Vec::new();
-    let mut ranges = Vec::new();
     let mut tick = 0;
     for &(v, w, seconds) in &LEGS {
         for _ in 0..(seconds / dt).round() as usize {
@@ -83,16 +65,8 @@ fn drive(mut localizer: Localizer, kidnap: Option<(usize, f64, f64)>) -> Drive {
                 truth = Pose2D::new(truth.x + dx, truth.y + dy, truth.yaw);
             }
             tick += 1;
-            let pose = (truth.x, truth.y, truth.yaw);
-            laser::scan(&world, &laser, &mut noise, 0.0, pose, &mut ranges);
-            let geometry = ScanGeometry {
-                pose: odometry.pose(),
-                angle_min: laser.angle_min,
-                angle_increment: laser.angle_increment(),
-                range_min: laser.range_min,
-                range_max: laser.range_max,
-            };
-            let step = localizer.step(odometry.pose(), tick as f64 * dt, &geometry, &ranges);
+            let (geometry, ranges) = laser.scan(truth, odometry.pose());
+            let step = localizer.step(odometry.pose(), tick as f64 * dt, &geometry, ranges);
             if step == Step::Updated {
                 let corrected = compose(localizer.map_to_odom().unwrap(), odometry.pose());
                 errors.push((tick, (corrected.x - truth.x).hypot(corrected.y - truth.y)));
@@ -109,9 +83,7 @@ fn drive(mut localizer: Localizer, kidnap: Option<(usize, f64, f64)>) -> Drive {
 }
 
 fn percentile(values: &[f64], q: f64) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * q).round() as usize]
+    quantile(&sorted(values.to_vec()), q)
 }
 
 #[test]
