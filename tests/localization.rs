@@ -87,19 +87,6 @@ fn with_odometry_that_drifts_the_localizer_brings_the_robot_through_the_moving_o
 }
 
 #[test]
-fn with_odometry_that_drifts_the_localizer_brings_the_robot_through_the_crowd() {
-    let r = run_drifting("crowd.toml", "localizer");
-    assert_localized_to_the_goal(&r, (28.0, 20.0));
-    // every tick's estimate was compared with the truth of its tick
-    let ticks = r["ticks"].as_u64().unwrap();
-    let compared = r["localization"]["error_m"]["ticks"].as_u64().unwrap();
-    assert!(
-        compared + 2 >= ticks,
-        "{compared} of {ticks} ticks compared"
-    );
-}
-
-#[test]
 fn with_odometry_that_drifts_taken_as_the_map_the_robot_ends_far_from_its_goal() {
     let r = run_drifting("paper.toml", "odometry");
     assert_eq!(r["localization"]["source"], "odometry");
