@@ -57,6 +57,7 @@ pub mod discovery;
 pub mod domain;
 mod error;
 pub mod node;
+mod orphans;
 pub mod poll;
 mod pollers;
 pub mod publisher;

@@ -2,6 +2,7 @@
 //! opened, each with its topic's quality of service.
 
 use super::error::{create_err, send_err, wait_err};
+use super::orphans;
 use super::pollers::{PollSlot, Pollers};
 use super::publisher::{Announcer, Publisher, SlicePublisher};
 use super::subscriber::{SliceSubscriber, Subscriber, Wakeup};
@@ -19,6 +20,8 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
 use iceoryx2::service::builder::publish_subscribe::Builder as PubSubBuilder;
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::messaging_pattern::MessagingPattern;
 use iceoryx2::service::port_factory::PortFactory;
 use iceoryx2::service::service_hash::ServiceHash;
 
@@ -384,6 +387,7 @@ impl Node {
                     .publish_subscribe::<T::Payload>(),
             )
             .open_or_create()
+            .inspect_err(|e| self.remove_if_half_created(e, &service))
         })
         .map_err(|e| {
             let ours = versions::ours::<T::Payload, ()>(false);
@@ -404,6 +408,7 @@ impl Node {
                     .user_header::<T::Header>(),
             )
             .open_or_create()
+            .inspect_err(|e| self.remove_if_half_created(e, &service))
         })
         .map_err(|e| {
             let ours = versions::ours::<T::Element, T::Header>(true);
@@ -432,6 +437,15 @@ impl Node {
         Ok((port, wakeup))
     }
 
+    /// After `e`, removes the publish-subscribe `service` if a killed creator left it
+    /// half-made ([`orphans`]), so the next attempt creates it.
+    fn remove_if_half_created(&self, e: &PublishSubscribeOpenOrCreateError, service: &ServiceName) {
+        if orphans::pubsub_hangs(e) {
+            let pubsub = MessagingPattern::PublishSubscribe;
+            orphans::remove_half_created(self.node.config(), service, pubsub);
+        }
+    }
+
     fn service_name(&self, topic: &str) -> Result<(String, ServiceName), IpcError> {
         let name = topics::service_name(&self.namespace, topic);
         let service = ServiceName::new(&name).map_err(|e| create_err("service name", &name, e))?;
@@ -457,6 +471,11 @@ impl Node {
                 Err(EventOpenOrCreateError::EventOpenError(
                     EventOpenError::IncompatibleAttributes,
                 )) => builder().open().map_err(|e| format!("{e:?}")),
+                Err(e) if orphans::event_hangs(&e) => {
+                    let event = MessagingPattern::Event;
+                    orphans::remove_half_created(self.node.config(), &service, event);
+                    Err(format!("{e:?}"))
+                }
                 made => made.map_err(|e| format!("{e:?}")),
             },
         )
