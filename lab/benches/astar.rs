@@ -106,9 +106,37 @@ fn bench(c: &mut Criterion) {
                 }
             })
         });
+        // the improved search as the stack runs it (safety cost), without and with an
+        // inflation cost band three cells wide
+        let stack_cfg = GlobalPlannerConfig {
+            optimize: false,
+            ..GlobalPlannerConfig::default()
+        };
+        let mut safety_only = Planner::new(&grid, stack_cfg.clone()).unwrap();
+        let inflated_cfg = GlobalPlannerConfig {
+            inflation_radius_m: 3.0 * grid.info.resolution,
+            cost_scaling_factor: 1.0 / grid.info.resolution,
+            ..stack_cfg
+        };
+        let mut inflated = Planner::new(&grid, inflated_cfg).unwrap();
+        for (label, planner) in [
+            ("improved_safety", &mut safety_only),
+            ("improved_safety_inflation", &mut inflated),
+        ] {
+            group.bench_function(BenchmarkId::new(label, probs.len()), |b| {
+                b.iter(|| {
+                    for p in &probs {
+                        planner
+                            .plan_cells((p.start_x, p.start_y), (p.goal_x, p.goal_y))
+                            .unwrap();
+                    }
+                })
+            });
+        }
         group.finish();
         if selected(&format!("astar_{name}")) {
             side_by_side(name, &probs, &mut traditional, &mut improved, &grid);
+            inflation_side_by_side(name, &probs, &mut safety_only, &mut inflated);
         }
     }
 }
@@ -172,6 +200,45 @@ fn side_by_side(
          (goal: at most 3x)",
         pathfinding_ms / traditional_ms,
         improved_ms / traditional_ms,
+    );
+}
+
+/// The inflation cost's price: the stack's improved search with and without it, in turn,
+/// medians of rounds (goal: at most 1.2x).
+fn inflation_side_by_side(
+    name: &str,
+    probs: &[ScenProblem],
+    safety_only: &mut Planner,
+    inflated: &mut Planner,
+) {
+    const ROUNDS: usize = 5;
+    let mut times: [Vec<f64>; 2] = Default::default();
+    let mut expansions = [0u64; 2];
+    for _ in 0..ROUNDS {
+        for (k, planner) in [&mut *safety_only, &mut *inflated].into_iter().enumerate() {
+            let start = Instant::now();
+            expansions[k] = 0;
+            for p in probs {
+                let plan = planner
+                    .plan_cells((p.start_x, p.start_y), (p.goal_x, p.goal_y))
+                    .unwrap();
+                expansions[k] += plan.expansions;
+            }
+            times[k].push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    let [safety_ms, inflated_ms] = times.map(|mut t| {
+        t.sort_by(f64::total_cmp);
+        t[ROUNDS / 2]
+    });
+    println!(
+        "{name}, {ROUNDS} rounds in turn (median ms): improved with the safety cost \
+         {safety_ms:.1}, with the inflation cost too {inflated_ms:.1}: {:.2}x (goal: at most \
+         1.2x); expansions {} -> {} ({:.2}x)",
+        inflated_ms / safety_ms,
+        expansions[0],
+        expansions[1],
+        expansions[1] as f64 / expansions[0] as f64,
     );
 }
 

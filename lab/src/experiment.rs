@@ -279,7 +279,7 @@ pub fn robustness(
     let parallel = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(2);
-    let inflation = base.global_planner.inflation_radius_m;
+    let inflation = base.global_planner.keep_off_m();
     let clear = Clearances::for_robot(inflation, BOX_SIZE);
     let mut sets = Vec::new();
 

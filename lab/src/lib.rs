@@ -7,6 +7,7 @@
 //! - [`sweep`] and [`sweep_stack`]: `lab experiment sweep`, the paper's claims over many maps,
 //!   with intervals; [`boxplot`]: its box plots.
 //! - [`trials`]: many lockstep runs of one launch file (random pairs, parked boxes), in parallel.
+//! - [`clutter`]: `lab experiment clutter`, BARN-style cluttered fields and BARN's metric.
 //! - [`bench`]: `lab bench latency`, the control loop's round trip side by side with other
 //!   transports and middlewares; [`host`]: what the machine itself does to a thread.
 //! - [`planner`]: `lab plan`, `scen` and `compare`, the global planner on map files.
@@ -14,6 +15,7 @@
 
 pub mod bench;
 pub mod boxplot;
+pub mod clutter;
 pub mod experiment;
 pub mod host;
 pub mod planner;

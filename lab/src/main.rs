@@ -71,11 +71,16 @@ enum Cmd {
     /// turn, and on each map random start/goal pairs, with and without a box parked on each
     /// path; it prints the reached rate of each set and how every other run ended.
     ///
+    /// `clutter` drives a round robot the size of a small AMR (0.27 m, 2 m/s) through
+    /// cluttered fields made as the BARN benchmark makes them (--pairs worlds, from --seed),
+    /// each kept only when the global planner finds a way through, and scores each run with
+    /// BARN's metric; clutter.json, the maps and a box plot.
+    ///
     /// `sweep` puts Tables I and II to many problems on every shipped map (or --maps): per map
     /// and pooled, the median improved/traditional ratios with 95 % bootstrap intervals, each
     /// claim marked holds / does not hold / inconclusive; sweep.json and a box plot per ratio.
     Experiment {
-        /// Which experiment: `paper`, `robustness` or `sweep`.
+        /// Which experiment: `paper`, `robustness`, `clutter` or `sweep`.
         which: String,
         /// Where results.json and the SVGs go.
         #[arg(long, default_value = "out/experiment")]
@@ -88,10 +93,10 @@ enum Cmd {
         /// (default: every map under tests/data).
         #[arg(long, num_args = 1..)]
         maps: Vec<PathBuf>,
-        /// robustness and sweep: start/goal pairs (problems) per map.
+        /// robustness and sweep: start/goal pairs (problems) per map; clutter: worlds.
         #[arg(long, default_value_t = 20)]
         pairs: usize,
-        /// robustness and sweep: the seed the pairs are drawn with.
+        /// robustness, clutter and sweep: the seed the pairs (worlds) are drawn with.
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// sweep: 3 problems per map, for a check that it runs.
@@ -242,6 +247,14 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     )?;
                     print!("{}", lab::experiment::robustness_table(&sets));
                 }
+                "clutter" => {
+                    let base = launch::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))?
+                        .with_odometry_as_map();
+                    let robots = [lab::clutter::ClutterRobot::jackal_circle()];
+                    let runs = lab::clutter::experiment(&base, &robots, pairs, seed, &out)?;
+                    print!("{}", lab::clutter::clutter_table(&runs));
+                    println!("results: {}", out.join("clutter.json").display());
+                }
                 "sweep" => {
                     let maps = if maps.is_empty() {
                         lab::sweep::default_maps(std::path::Path::new("tests/data"))?
@@ -260,7 +273,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     println!("  ({:.1} s)", started.elapsed().as_secs_f64());
                 }
                 _ => bail!(
-                    "unknown experiment {which:?}; the experiments are: paper, robustness, sweep"
+                    "unknown experiment {which:?}; the experiments are: paper, robustness, clutter, sweep"
                 ),
             }
             Ok(0)

@@ -51,7 +51,7 @@ impl SearchOptions {
         if self.no_optimize {
             config.optimize = false;
         }
-        config.inflation_radius_m = self.inflation;
+        config.lethal_radius_m = self.inflation;
         config
     }
 }
@@ -225,7 +225,7 @@ pub fn compare(map: &str, start: &str, goal: &str, inflation: f64) -> anyhow::Re
     let grid = map_server::load(map)?;
     let run = |config: GlobalPlannerConfig| -> anyhow::Result<Plan> {
         let config = GlobalPlannerConfig {
-            inflation_radius_m: inflation,
+            lethal_radius_m: inflation,
             ..config
         };
         Ok(Planner::new(&grid, config)?.plan(start, goal)?)

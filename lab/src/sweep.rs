@@ -117,13 +117,15 @@ fn problems(
 ) -> anyhow::Result<(Vec<Problem>, usize)> {
     let grid = map_server::load(&map.to_string_lossy())?;
     let movingai = map.extension().is_some_and(|e| e == "map");
+    // the paper's comparison of the searches, on obstacles inflated as lethal by the clearance
+    // the stack's paths keep where they can (no inflation cost: not part of either search)
     let inflation = if movingai {
         0.0
     } else {
-        base.global_planner.inflation_radius_m
+        base.global_planner.keep_off_m()
     };
     let config = |c: GlobalPlannerConfig| GlobalPlannerConfig {
-        inflation_radius_m: inflation,
+        lethal_radius_m: inflation,
         ..c
     };
     let mut traditional = Planner::new(&grid, config(GlobalPlannerConfig::traditional()))?;

@@ -152,7 +152,7 @@ pub fn table5(
         );
         maps.push((name, path.to_string_lossy().into_owned()));
     }
-    let clear = Clearances::for_robot(base.global_planner.inflation_radius_m, 0.0);
+    let clear = Clearances::for_robot(base.global_planner.keep_off_m(), 0.0);
     let mut per_map = Vec::new();
     let (mut all_fusion, mut all_smoothed) = (Vec::new(), Vec::new());
     let mut plotted: Vec<Vec<(String, Vec<f64>)>> = vec![Vec::new(); 2];

@@ -276,15 +276,28 @@ pub fn run_all(
     out: &Path,
     parallel: usize,
 ) -> anyhow::Result<Vec<TrialResult>> {
+    let drives: Vec<(LaunchFile, Trial)> = trials.iter().map(|t| (lf.clone(), t.clone())).collect();
+    run_each(&drives, out, parallel)
+}
+
+/// Runs each trial with its own launch file (a map of its own) in lockstep, `parallel` at a
+/// time, each in `out/<name>`.
+pub fn run_each(
+    drives: &[(LaunchFile, Trial)],
+    out: &Path,
+    parallel: usize,
+) -> anyhow::Result<Vec<TrialResult>> {
     let mut results: Vec<Option<anyhow::Result<TrialResult>>> =
-        (0..trials.len()).map(|_| None).collect();
+        (0..drives.len()).map(|_| None).collect();
     let next = std::sync::atomic::AtomicUsize::new(0);
     let slots = std::sync::Mutex::new(&mut results);
     std::thread::scope(|scope| {
         for _ in 0..parallel.max(1) {
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(trial) = trials.get(i) else { break };
+                let Some((lf, trial)) = drives.get(i) else {
+                    break;
+                };
                 let r = run_one(lf, trial, &out.join(&trial.name));
                 slots.lock().expect("no thread panics holding it")[i] = Some(r);
             });

@@ -1,6 +1,6 @@
 //! The checks a scenario passes before anything starts, on the map the launcher loads anyway:
-//! start and goal on the map and clear of obstacles by the global planner's inflation, and the
-//! goal reachable from the start with the configured planner. A scenario that fails is refused
+//! start and goal on the map and where the robot fits (clear of obstacles by the global
+//! planner's lethal radius), and the goal reachable from the start with the configured planner. A scenario that fails is refused
 //! with the point, the reason and the nearest free cell, instead of four processes started to
 //! find out.
 
@@ -23,9 +23,10 @@ pub enum Problem {
     OutsideMap,
     /// The point lies in an obstacle cell.
     InObstacle,
-    /// The point lies within the global planner's inflation radius of an obstacle.
-    WithinInflation {
-        /// The inflation radius \[m\].
+    /// The point lies within the global planner's lethal radius of an obstacle: the robot
+    /// does not fit there.
+    DoesNotFit {
+        /// The lethal radius \[m\].
         radius_m: f64,
     },
     /// The goal cannot be reached from the start.
@@ -54,9 +55,9 @@ impl fmt::Display for Refusal {
         match &self.problem {
             Problem::OutsideMap => write!(f, "outside the map")?,
             Problem::InObstacle => write!(f, "in an obstacle")?,
-            Problem::WithinInflation { radius_m } => write!(
+            Problem::DoesNotFit { radius_m } => write!(
                 f,
-                "within {radius_m:.2} m of an obstacle (the global planner's inflation radius)"
+                "within {radius_m:.2} m of an obstacle (the robot does not fit: the global planner's lethal radius)"
             )?,
             Problem::Unreachable { from, why } => {
                 return write!(
@@ -112,8 +113,8 @@ fn placement(planner: &Planner, p: Point) -> Option<Problem> {
     if costmap.is_obstacle(col, row) {
         Some(Problem::InObstacle)
     } else if !planner.is_free(p.x, p.y) {
-        Some(Problem::WithinInflation {
-            radius_m: planner.config().inflation_radius_m,
+        Some(Problem::DoesNotFit {
+            radius_m: planner.config().lethal_radius_m,
         })
     } else {
         None
@@ -142,7 +143,7 @@ mod tests {
 
     fn paper_planner() -> Planner {
         let config = GlobalPlannerConfig {
-            inflation_radius_m: 0.35,
+            lethal_radius_m: 0.35,
             ..GlobalPlannerConfig::default()
         };
         Planner::new(&map_server::load("paper").unwrap(), config).unwrap()
@@ -223,16 +224,16 @@ mod tests {
             cells,
         };
         let config = GlobalPlannerConfig {
-            inflation_radius_m: 0.35,
+            lethal_radius_m: 0.35,
             ..GlobalPlannerConfig::default()
         };
         let mut p = Planner::new(&grid, config).unwrap();
         // a free cell 0.2 m from the wall's face
         let e = check(&mut p, None, &point("goal", 1.85, 3.0)).unwrap_err();
-        assert_eq!(e.problem, Problem::WithinInflation { radius_m: 0.35 });
+        assert_eq!(e.problem, Problem::DoesNotFit { radius_m: 0.35 });
         assert!(
             e.to_string().starts_with(
-                "goal: within 0.35 m of an obstacle (the global planner's inflation radius); \
+                "goal: within 0.35 m of an obstacle (the robot does not fit: the global planner's lethal radius); \
              nearest free cell (1.6"
             ),
             "{e}"

@@ -172,13 +172,14 @@ pub struct ScenarioSpec {
 #[serde(default, deny_unknown_fields)]
 pub struct RobotSpec {
     /// Footprint radius \[m\]; sets the DWA's radius, the base's footprint and, with the DWA's
-    /// safety margin and `path_margin`, the global planner's inflation. Default 0.2.
+    /// margins and `path_margin`, the global planner's lethal radius and inflation cost
+    /// (`LaunchFile::apply_robot`). Default 0.2.
     pub radius: f64,
-    /// Clearance the global path keeps beyond the local planner's safety margin \[m\]. The
+    /// Clearance the global path keeps, where the map leaves room, beyond the local planner's
+    /// full safety margin \[m\]: the global planner's inflation cost reaches that far. The
     /// local planner may only drive as fast as it can stop within the clearance it has beyond
-    /// that margin, so a path at the margin itself (a gap the global planner just fits
-    /// through) is one it can only crawl along. Default 0.05 (room to drive such a gap at
-    /// 0.14 m/s at its acceleration limit of 0.2 m/s^2).
+    /// its margin, so a path at the margin itself is one it can only crawl along. Default
+    /// 0.05 (room to drive at 0.14 m/s at its acceleration limit of 0.2 m/s^2).
     pub path_margin: f64,
     /// The hardware's fastest forward speed \[m/s\]: the base's limit, and the most the local
     /// planner may use. Table III: 1.0.
@@ -458,10 +459,12 @@ impl LaunchFile {
     }
 
     /// The robot's radius is the one source of the inflation, the DWA radius and the footprint.
-    /// The global planner inflates by the radius, the local planner's safety margin and the
-    /// robot's `path_margin`: a path closer to an obstacle than radius plus margin is one the
-    /// local planner cannot follow (its rollouts keep the margin), and one just outside it is
-    /// one the local planner can only crawl along.
+    /// The global planner's lethal radius is the closest the local planner ever drives to an
+    /// obstacle (the radius plus its margin at a crawl): a gap wider than twice that is
+    /// plannable. Its inflation cost reaches out to the radius plus the full margin and the
+    /// robot's `path_margin`, where the local planner drives at full speed, so the path keeps
+    /// that clearance wherever the map leaves room. A mark closer to the path than the lethal
+    /// radius blocks it.
     ///
     /// The robot's hardware limits are the base's: sim-base drives with exactly them.
     pub fn apply_robot(&mut self) {
@@ -469,9 +472,11 @@ impl LaunchFile {
         (self.base.max_v, self.base.max_w) = (r.max_v, r.max_w);
         (self.base.acc_v, self.base.acc_w) = (r.acc_v, r.acc_w);
         self.base.emergency_decel = r.emergency_decel;
-        let keep_off = self.robot.radius + self.local_planner.safety_margin;
-        self.global_planner.inflation_radius_m = keep_off + self.robot.path_margin;
-        self.global_planner.obstacle_layer.blocking_clearance_m = keep_off;
+        let lp = &self.local_planner;
+        let lethal = r.radius + lp.min_safety_margin;
+        self.global_planner.lethal_radius_m = lethal;
+        self.global_planner.inflation_radius_m = r.radius + lp.safety_margin + r.path_margin;
+        self.global_planner.obstacle_layer.blocking_clearance_m = lethal;
         self.local_planner.robot_radius = self.robot.radius;
         self.base.robot_radius = self.robot.radius;
     }

@@ -47,8 +47,11 @@ fn minimal_file_gets_the_defaults() {
     assert_eq!(f.localization, Localization::Odometry);
     assert!(!f.roles().any(|r| r == "localizer"));
     assert!(f.processes["base"].is_simulated());
-    // robot radius 0.2, the local planner's margin 0.1, the path margin 0.05
-    assert!((f.global_planner.inflation_radius_m - 0.35).abs() < 1e-12);
+    // robot radius 0.2, the local planner's margin 0.1 (0.03 at a crawl), the path margin 0.05
+    let g = &f.global_planner;
+    assert!((g.lethal_radius_m - 0.23).abs() < 1e-12);
+    assert!((g.inflation_radius_m - 0.35).abs() < 1e-12);
+    assert!((g.obstacle_layer.blocking_clearance_m - 0.23).abs() < 1e-12);
 }
 
 #[test]

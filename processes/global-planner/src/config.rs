@@ -54,8 +54,21 @@ pub struct GlobalPlannerConfig {
     /// Default 0.5 (half a cell of the paper's grid).
     pub safety_threshold_m: f64,
     /// Cells whose centre is closer than this to an occupied cell's square are not traversable
-    /// \[m\]; the process sets it to the robot radius. Default 0.
+    /// \[m\]: the robot's inscribed radius, which a launch file sets from its robot. Default 0.
+    pub lethal_radius_m: f64,
+    /// Out to this distance from an obstacle cell's square \[m\], beyond the lethal radius, a
+    /// cell carries the inflation cost (as Nav2's inflation layer's `inflation_radius`): the
+    /// search prefers clearance and still finds a gap the robot just fits through. A launch
+    /// file sets it to the robot's radius plus the local planner's margin and `path_margin`.
+    /// Default 0 (no inflation cost).
     pub inflation_radius_m: f64,
+    /// How fast the inflation cost falls with the distance beyond the lethal radius
+    /// \[1/m\] (Nav2's `cost_scaling_factor`). Default 10.
+    pub cost_scaling_factor: f64,
+    /// Weight of the inflation cost per metre in eq. 3's sum, beside a and c: a cell at the
+    /// lethal radius costs `1 + inflation_weight` times its length. Default 4 (Nav2's cost
+    /// just outside the inscribed radius is about five times a free cell's).
+    pub inflation_weight: f64,
     /// Treat unknown cells (-1) as occupied. Default true.
     pub unknown_is_occupied: bool,
     /// Cells with at least this occupancy (0..100) are obstacles. Default 65 (as ROS's
@@ -77,7 +90,10 @@ impl Default for GlobalPlannerConfig {
             safety_window_m: 1.0,
             optimize: true,
             safety_threshold_m: 0.5,
+            lethal_radius_m: 0.0,
             inflation_radius_m: 0.0,
+            cost_scaling_factor: 10.0,
+            inflation_weight: 4.0,
             unknown_is_occupied: true,
             occupied_threshold: 65,
             max_expansions: 50_000_000,
@@ -97,6 +113,12 @@ impl GlobalPlannerConfig {
         }
     }
 
+    /// The clearance from obstacles that a path keeps wherever the map leaves room: the
+    /// inflation radius, or the lethal radius when that is larger \[m\].
+    pub fn keep_off_m(&self) -> f64 {
+        self.inflation_radius_m.max(self.lethal_radius_m)
+    }
+
     /// Checks every value; the error names the field and the value.
     pub fn validate(&self) -> Result<(), ConfigError> {
         config::positive(&[("length_weight", self.length_weight)])?;
@@ -105,7 +127,10 @@ impl GlobalPlannerConfig {
             ("safety_weight", self.safety_weight),
             ("safety_window_m", self.safety_window_m),
             ("safety_threshold_m", self.safety_threshold_m),
+            ("lethal_radius_m", self.lethal_radius_m),
             ("inflation_radius_m", self.inflation_radius_m),
+            ("cost_scaling_factor", self.cost_scaling_factor),
+            ("inflation_weight", self.inflation_weight),
         ])?;
         config::occupancy("occupied_threshold", self.occupied_threshold)?;
         self.obstacle_layer

@@ -1,5 +1,6 @@
 //! What the search sees of a map: which cells are obstacles, which are traversable after
-//! inflation, and each cell's safety cost s(n) (eq. 3).
+//! inflation by the robot's inscribed radius, each cell's inflation cost beyond it, and each
+//! cell's safety cost s(n) (eq. 3).
 //!
 //! The arrays are padded with a 2-cell border of blocked cells, so the 24-direction expansion
 //! needs no bounds checks: every neighbour of an interior cell is a valid index.
@@ -19,8 +20,12 @@ pub struct Costmap {
     pub stride: usize,
     /// Obstacle cells (occupied, or unknown when so configured), unpadded, row-major.
     pub obstacle: Vec<bool>,
-    /// Not traversable: obstacles, inflated cells and the border; padded.
+    /// Not traversable: obstacles, cells within the lethal radius and the border; padded.
     pub blocked: Vec<bool>,
+    /// The inflation cost (0..1): exp(-cost_scaling_factor (d - lethal radius)) for a cell
+    /// whose centre is d from the nearest obstacle square, out to the inflation radius, and 0
+    /// beyond it; padded.
+    pub inflation_cost: Vec<f32>,
     /// s(n): the fraction of cells in the safety window that are obstacles (0..1); padded.
     pub safety: Vec<f32>,
     /// The obstacles each cell's safety window counts (s(n) times the window's cells); padded.
@@ -29,6 +34,8 @@ pub struct Costmap {
     safety_window: (usize, f32),
     /// The cells an obstacle blocks, as (column, row) offsets from it.
     inflation: Vec<(isize, isize)>,
+    /// The cells an obstacle gives an inflation cost, as (column, row) offsets and the cost.
+    cost_band: Vec<(isize, isize, f32)>,
 }
 
 impl Costmap {
@@ -54,8 +61,18 @@ impl Costmap {
                 blocked[(row + PAD) * stride + col + PAD] = obstacle[row * w + col];
             }
         }
-        let inflation = inflation_offsets(&info, config.inflation_radius_m);
+        let inflation = inflation_offsets(&info, config.lethal_radius_m);
         inflate(&info, &obstacle, &inflation, stride, &mut blocked);
+        let cost_band = cost_band_offsets(&info, config);
+        let mut inflation_cost = vec![0.0; blocked.len()];
+        spread_cost(
+            &info,
+            &obstacle,
+            &cost_band,
+            stride,
+            &blocked,
+            &mut inflation_cost,
+        );
         let k = (config.safety_window_m / info.resolution).round() as usize;
         let window_cells = ((2 * k + 1) * (2 * k + 1) - 1) as f32;
         let safety_count = safety_counts(&info, &obstacle, k, stride);
@@ -68,10 +85,12 @@ impl Costmap {
             stride,
             obstacle,
             blocked,
+            inflation_cost,
             safety,
             safety_count,
             safety_window: (k, window_cells),
             inflation,
+            cost_band,
         }
     }
 
@@ -97,6 +116,13 @@ impl Costmap {
                     newly.push(pad(c, r));
                 }
             }
+            for &(dc, dr, cost) in &self.cost_band {
+                let (c, r) = (col + dc, row + dr);
+                if c >= 0 && r >= 0 && c < w && r < h && !self.blocked[pad(c, r)] {
+                    let i = pad(c, r);
+                    self.inflation_cost[i] = self.inflation_cost[i].max(cost);
+                }
+            }
             if k == 0 {
                 continue;
             }
@@ -110,6 +136,9 @@ impl Costmap {
                     }
                 }
             }
+        }
+        for &i in &newly {
+            self.inflation_cost[i] = 0.0;
         }
         newly
     }
@@ -156,6 +185,76 @@ fn inflation_offsets(info: &GridInfo, radius: f64) -> Vec<(isize, isize)> {
     offsets
 }
 
+/// The offsets (column, row) of the cells whose centres are at least the lethal radius and
+/// less than the inflation radius from an obstacle cell's square, each with its inflation
+/// cost (none without an inflation radius beyond the lethal one).
+fn cost_band_offsets(info: &GridInfo, config: &GlobalPlannerConfig) -> Vec<(isize, isize, f32)> {
+    let (lethal, reach) = (config.lethal_radius_m, config.inflation_radius_m);
+    if reach <= lethal {
+        return Vec::new();
+    }
+    let res = info.resolution;
+    let k = (reach / res + 0.5).ceil() as isize;
+    let mut offsets = Vec::new();
+    for dr in -k..=k {
+        for dc in -k..=k {
+            let ex = (dc.abs() as f64 - 0.5).max(0.0);
+            let ey = (dr.abs() as f64 - 0.5).max(0.0);
+            let d = (ex * ex + ey * ey).sqrt() * res;
+            if d >= lethal && d < reach {
+                let cost = (-config.cost_scaling_factor * (d - lethal)).exp();
+                offsets.push((dc, dr, cost as f32));
+            }
+        }
+    }
+    offsets
+}
+
+/// Gives every traversable cell the largest cost that an obstacle's band (`offsets`) lends
+/// it (blocked cells keep 0: the search never enters them).
+fn spread_cost(
+    info: &GridInfo,
+    obstacle: &[bool],
+    offsets: &[(isize, isize, f32)],
+    stride: usize,
+    blocked: &[bool],
+    cost: &mut [f32],
+) {
+    if offsets.is_empty() {
+        return;
+    }
+    let (w, h) = (info.width as isize, info.height as isize);
+    for row in 0..h {
+        for col in 0..w {
+            if !obstacle[(row * w + col) as usize] || is_interior(obstacle, w, h, col, row) {
+                continue;
+            }
+            for &(dc, dr, c) in offsets {
+                let (cc, rr) = (col + dc, row + dr);
+                if cc >= 0 && rr >= 0 && cc < w && rr < h {
+                    let i = (rr as usize + PAD) * stride + cc as usize + PAD;
+                    if !blocked[i] {
+                        cost[i] = cost[i].max(c);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// True when the obstacle at (col, row) has obstacles on all four sides: it spreads nothing
+/// its neighbours do not (the nearest obstacle square to any free cell is on the boundary).
+fn is_interior(obstacle: &[bool], w: isize, h: isize, col: isize, row: isize) -> bool {
+    col > 0
+        && row > 0
+        && col < w - 1
+        && row < h - 1
+        && obstacle[(row * w + col - 1) as usize]
+        && obstacle[(row * w + col + 1) as usize]
+        && obstacle[((row - 1) * w + col) as usize]
+        && obstacle[((row + 1) * w + col) as usize]
+}
+
 /// Blocks the cells at `offsets` from every obstacle.
 fn inflate(
     info: &GridInfo,
@@ -173,16 +272,7 @@ fn inflate(
             if !obstacle[(row * w + col) as usize] {
                 continue;
             }
-            // Obstacles whose four neighbours are all obstacles spread nothing new.
-            let interior = col > 0
-                && row > 0
-                && col < w - 1
-                && row < h - 1
-                && obstacle[(row * w + col - 1) as usize]
-                && obstacle[(row * w + col + 1) as usize]
-                && obstacle[((row - 1) * w + col) as usize]
-                && obstacle[((row + 1) * w + col) as usize];
-            if interior {
+            if is_interior(obstacle, w, h, col, row) {
                 continue;
             }
             for &(dc, dr) in offsets {
@@ -250,18 +340,18 @@ mod tests {
     fn inflation_uses_distance_to_the_square() {
         let g = grid(&[".....", ".....", "..#..", ".....", "....."]);
         let mut cfg = GlobalPlannerConfig {
-            inflation_radius_m: 0.5,
+            lethal_radius_m: 0.5,
             ..GlobalPlannerConfig::default()
         };
         let cm = Costmap::new(&g, &cfg);
         // orthogonal neighbour centres are exactly 0.5 from the square: not closer, not blocked
         assert!(!cm.blocked[cm.index(3, 2)]);
-        cfg.inflation_radius_m = 0.51;
+        cfg.lethal_radius_m = 0.51;
         let cm = Costmap::new(&g, &cfg);
         assert!(cm.blocked[cm.index(3, 2)]);
         // diagonal centre is sqrt(0.5) = 0.707 away
         assert!(!cm.blocked[cm.index(3, 3)]);
-        cfg.inflation_radius_m = 0.71;
+        cfg.lethal_radius_m = 0.71;
         assert!(Costmap::new(&g, &cfg).blocked[cm.index(3, 3)]);
     }
 

@@ -133,7 +133,7 @@ impl Planner {
     pub fn new(grid: &OccupancyGrid, config: GlobalPlannerConfig) -> Result<Self, PlanError> {
         config.validate().map_err(PlanError::InvalidConfig)?;
         let costmap = Costmap::new(grid, &config);
-        let search = Search::new(config.algorithm, &costmap, config.inflation_radius_m);
+        let search = Search::new(config.algorithm, &costmap, config.lethal_radius_m);
         Ok(Planner {
             config,
             costmap,
@@ -243,6 +243,7 @@ impl Planner {
                 Algorithm::Traditional => 0.0,
                 Algorithm::Improved => self.config.safety_weight,
             },
+            inflation: self.config.inflation_weight,
         };
         let result = self
             .search
@@ -271,9 +272,11 @@ impl Planner {
             .collect();
         let path = if self.config.optimize {
             // Shortcuts must also respect the inflation: a robot with a body follows them.
+            // Nor may they cut through the inflation band the search paid to stay out of.
             let threshold = self
                 .config
                 .safety_threshold_m
+                .max(self.config.lethal_radius_m)
                 .max(self.config.inflation_radius_m);
             let key = optimize::remove_collinear(&raw);
             optimize::prune_line_of_sight(&key, cm, threshold)
@@ -371,7 +374,8 @@ mod tests {
             for algorithm in [Algorithm::Traditional, Algorithm::Improved] {
                 let config = GlobalPlannerConfig {
                     algorithm,
-                    inflation_radius_m: 0.35,
+                    lethal_radius_m: 0.2,
+                    inflation_radius_m: 0.6,
                     ..GlobalPlannerConfig::default()
                 };
                 let base = Planner::new(&grid, config.clone()).unwrap();
@@ -380,6 +384,8 @@ mod tests {
                 assert_eq!(added.costmap.blocked, fresh.costmap.blocked, "{map}");
                 assert_eq!(added.costmap.obstacle, fresh.costmap.obstacle, "{map}");
                 assert_eq!(added.costmap.safety, fresh.costmap.safety, "{map}");
+                let cost = (&added.costmap.inflation_cost, &fresh.costmap.inflation_cost);
+                assert!(cost.0 == cost.1, "{map}: the inflation costs differ");
                 assert_eq!(
                     added.search.free_moves(),
                     fresh.search.free_moves(),
@@ -520,7 +526,7 @@ mod tests {
         };
         let closest = |inflation: f64| {
             let config = GlobalPlannerConfig {
-                inflation_radius_m: inflation,
+                lethal_radius_m: inflation,
                 optimize: false,
                 ..GlobalPlannerConfig::default()
             };
@@ -532,5 +538,124 @@ mod tests {
         };
         assert!(closest(0.0) < 0.6);
         assert!(closest(0.6) >= 0.6);
+    }
+
+    /// A 6 x 4 m room in 5 cm cells, split by a wall across its middle (x = 3 m) with an
+    /// opening of `narrow` \[m\] near its bottom and, when given, one of `wide` near its top.
+    fn walled_room(narrow: f64, wide: Option<f64>) -> OccupancyGrid {
+        let res = 0.05;
+        let (w, h) = (120, 80);
+        let open = |y: f64| {
+            (0.5..0.5 + narrow).contains(&y) || wide.is_some_and(|d| (3.0..3.0 + d).contains(&y))
+        };
+        let cells = (0..h)
+            .flat_map(|r| {
+                (0..w).map(move |c| {
+                    let y = (r as f64 + 0.5) * res;
+                    let wall = (58..62).contains(&c) && !open(y);
+                    if wall {
+                        shared_types::grid::OCCUPIED
+                    } else {
+                        0
+                    }
+                })
+            })
+            .collect();
+        let info = GridInfo {
+            width: w,
+            height: h,
+            resolution: res,
+            origin: Pose2D::default(),
+        };
+        OccupancyGrid { info, cells }
+    }
+
+    /// The paper's robot (radius 0.2 m) with the launch file's margins: lethal at its radius,
+    /// the inflation cost out to radius + safety margin + path margin (0.35 m).
+    fn robot_planner(grid: &OccupancyGrid, lethal: f64) -> Planner {
+        let config = GlobalPlannerConfig {
+            lethal_radius_m: lethal,
+            inflation_radius_m: 0.35,
+            ..GlobalPlannerConfig::default()
+        };
+        Planner::new(grid, config).unwrap()
+    }
+
+    #[test]
+    fn a_gap_the_robot_fits_through_is_planned_though_it_is_narrower_than_the_inflation() {
+        // 0.5 m: the robot's 0.4 m fits; twice the old lethal inflation (0.7 m) does not
+        let room = walled_room(0.5, None);
+        let (start, goal) = (Point::new(1.0, 1.0), Point::new(5.0, 1.0));
+        let plan = robot_planner(&room, 0.2).plan(start, goal).unwrap();
+        let through = plan.raw.iter().find(|p| (p.x - 3.0).abs() < 0.05).unwrap();
+        assert!((0.5..1.0).contains(&through.y), "{through:?}");
+        // inflated as lethal all the way out, it is refused
+        let refused = robot_planner(&room, 0.35).plan(start, goal);
+        assert!(
+            matches!(refused, Err(PlanError::NoPath { .. })),
+            "{refused:?}"
+        );
+        // too narrow for the robot's body: no plan either
+        let closed = walled_room(0.35, None);
+        let refused = robot_planner(&closed, 0.2).plan(start, goal);
+        assert!(
+            matches!(refused, Err(PlanError::NoPath { .. })),
+            "{refused:?}"
+        );
+    }
+
+    #[test]
+    fn the_inflation_cost_keeps_the_path_off_obstacles_where_it_can_and_prefers_a_wide_way() {
+        let room = walled_room(0.5, Some(1.0));
+        // the narrow opening is on the straight line, the wide one 2.5 m up the wall
+        let (start, goal) = (Point::new(1.0, 1.5), Point::new(5.0, 1.5));
+        let mut planner = robot_planner(&room, 0.2);
+        let plan = planner.plan(start, goal).unwrap();
+        let through = plan.raw.iter().find(|p| (p.x - 3.0).abs() < 0.05).unwrap();
+        assert!(
+            through.y > 3.0,
+            "the wide way, not the tight one: {through:?}"
+        );
+        // no cost, the shorter tight way
+        let mut uncosted = Planner::new(
+            &room,
+            GlobalPlannerConfig {
+                lethal_radius_m: 0.2,
+                ..GlobalPlannerConfig::default()
+            },
+        )
+        .unwrap();
+        let plan = uncosted.plan(start, goal).unwrap();
+        let through = plan.raw.iter().find(|p| (p.x - 3.0).abs() < 0.05).unwrap();
+        assert!(through.y < 1.0, "{through:?}");
+        // in the open room, the costed path keeps out of the band everywhere
+        let plan = planner
+            .plan(Point::new(0.5, 3.5), Point::new(2.5, 0.5))
+            .unwrap();
+        let cm = planner.costmap();
+        for p in &plan.raw {
+            let (c, r) = cm.info.world_to_cell(p.x, p.y).unwrap();
+            assert_eq!(cm.inflation_cost[cm.index(c, r)], 0.0, "{p:?}");
+        }
+    }
+
+    #[test]
+    fn the_inflation_cost_falls_from_the_lethal_radius_to_the_inflation_radius() {
+        let room = walled_room(0.5, None);
+        let planner = robot_planner(&room, 0.2);
+        let cm = planner.costmap();
+        // along a row in the open part of the wall (y = 2 m): the wall's squares end at x = 2.9
+        let row = 40;
+        let cost = |col: usize| cm.inflation_cost[cm.index(col, row)];
+        let blocked = |col: usize| cm.blocked[cm.index(col, row)];
+        // centre 0.175 m from the wall: lethal
+        assert!(blocked(54));
+        // 0.225 m: the band's first cell, exp(-10 * 0.025)
+        assert!(!blocked(53));
+        assert!((cost(53) - (-0.25f32).exp()).abs() < 1e-5, "{}", cost(53));
+        // 0.325 m: still in the band, cheaper
+        assert!(cost(51) > 0.0 && cost(51) < cost(52) && cost(52) < cost(53));
+        // 0.375 m: beyond the inflation radius
+        assert_eq!(cost(50), 0.0);
     }
 }

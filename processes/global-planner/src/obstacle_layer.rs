@@ -535,7 +535,7 @@ mod tests {
         assert!(l.blocks(&passing(top + 0.25)).is_some());
         // planned with the marked cells, the path keeps the inflation from them
         let config = crate::GlobalPlannerConfig {
-            inflation_radius_m: 0.35,
+            lethal_radius_m: 0.35,
             ..crate::GlobalPlannerConfig::default()
         };
         let plan = crate::Planner::new(&grid(), config)

@@ -69,9 +69,16 @@ pub struct LocalPlannerConfig {
     pub adaptive_gain: f64,
     /// Robot radius: trajectories never come closer to an obstacle \[m\]. Default 0.2.
     pub robot_radius: f64,
-    /// Trajectories keep at least this much more than the robot radius from obstacles, so
-    /// the body does not skim walls \[m\]. Default 0.1.
+    /// Trajectories at full speed keep at least this much more than the robot radius from
+    /// obstacles, so the body does not skim walls \[m\]. Default 0.1.
     pub safety_margin: f64,
+    /// The margin at a crawl: where the global path ahead passes closer to the map's
+    /// obstacles than the radius plus the full margin, a rollout at speed v keeps
+    /// `margin_at(v)`, from this at standstill to `safety_margin` at max_v, so the robot slows
+    /// through a gap narrower than the full margin instead of refusing it (the paper, Sec.
+    /// III.A: "reduces the speed in advance ... when passing through narrow passages") \[m\].
+    /// Default 0.03.
+    pub min_safety_margin: f64,
     /// Moving obstacles: each rollout's end state is carried on, straight at its speed, for
     /// this long against the obstacle's estimated velocity, and the closest approach counts in
     /// the clearance term. A rollout only sees `predict_time` ahead, too short to turn aside in
@@ -132,6 +139,7 @@ impl Default for LocalPlannerConfig {
             adaptive_gain: 0.5,
             robot_radius: 0.2,
             safety_margin: 0.1,
+            min_safety_margin: 0.03,
             obstacle_horizon: 4.0,
             clearance_memo_cell: 0.02,
             sub_target_radius: 0.6,
@@ -147,6 +155,13 @@ impl Default for LocalPlannerConfig {
 }
 
 impl LocalPlannerConfig {
+    /// The margin a rollout at forward speed `v` keeps beyond the robot radius: from
+    /// `min_safety_margin` at standstill, linear in |v|, to `safety_margin` at `max_v`.
+    pub fn margin_at(&self, v: f64) -> f64 {
+        let share = (v.abs() / self.max_v).min(1.0);
+        self.min_safety_margin + (self.safety_margin - self.min_safety_margin) * share
+    }
+
     /// Checks every value; the error names the field and the value.
     pub fn validate(&self) -> Result<(), ConfigError> {
         config::positive(&[
@@ -175,6 +190,7 @@ impl LocalPlannerConfig {
             ("smooth_weight", self.smooth_weight),
             ("robot_radius", self.robot_radius),
             ("safety_margin", self.safety_margin),
+            ("min_safety_margin", self.min_safety_margin),
             ("obstacle_horizon", self.obstacle_horizon),
             ("clearance_memo_cell", self.clearance_memo_cell),
             ("progress_distance", self.progress_distance),
@@ -182,6 +198,15 @@ impl LocalPlannerConfig {
         ])?;
         config::occupancy("occupied_threshold", self.occupied_threshold)?;
         self.recovery.validate().map_err(|e| e.within("recovery"))?;
+        if self.min_safety_margin > self.safety_margin {
+            return Err(ConfigError::invalid(
+                "min_safety_margin",
+                format!(
+                    "{} must not exceed safety_margin {}",
+                    self.min_safety_margin, self.safety_margin
+                ),
+            ));
+        }
         if self.min_v > self.max_v {
             return Err(ConfigError::invalid(
                 "min_v",

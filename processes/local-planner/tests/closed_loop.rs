@@ -92,7 +92,7 @@ fn run_from(
     let plan = Planner::new(
         &grid,
         GlobalPlannerConfig {
-            inflation_radius_m: inflation,
+            lethal_radius_m: inflation,
             ..GlobalPlannerConfig::default()
         },
     )

@@ -49,6 +49,8 @@ pub struct Weights {
     pub heuristic: f64,
     /// c: safety cost.
     pub safety: f64,
+    /// The inflation cost's weight (the costmap's band beyond the lethal radius).
+    pub inflation: f64,
 }
 
 /// What one search found.
@@ -275,7 +277,10 @@ impl Search {
         }
         self.next_generation();
         self.expansions = 0;
-        let found = match (weights.safety == 0.0, self.moves.len()) {
+        let found = match (
+            weights.safety == 0.0 && weights.inflation == 0.0,
+            self.moves.len(),
+        ) {
             (true, 8) => {
                 self.expand::<false, 8, { vias(8) }>(costmap, start, goal, weights, max_expansions)
             }
@@ -299,8 +304,8 @@ impl Search {
         })
     }
 
-    /// The search loop; `SAFETY` compiles the safety term in or out.
-    fn expand<const SAFETY: bool, const MOVES: usize, const VIAS: usize>(
+    /// The search loop; `CELL_COST` compiles the safety and inflation terms in or out.
+    fn expand<const CELL_COST: bool, const MOVES: usize, const VIAS: usize>(
         &mut self,
         costmap: &Costmap,
         start: usize,
@@ -327,6 +332,7 @@ impl Search {
             |c: f64, r: f64| -> f64 { hw * ((gc - c) * (gc - c) + (gr - r) * (gr - r)).sqrt() };
         let h = |i: usize| -> f64 { h_at((i % stride) as f64, (i / stride) as f64) };
         let safety = &costmap.safety[..];
+        let inflation = &costmap.inflation_cost[..];
         let state = &mut self.state[..];
         let cost = &mut self.cost[..];
         state[start].word = seen;
@@ -335,7 +341,8 @@ impl Search {
         // is what makes them stale
         let prune = self.prune_dominated && weights.heuristic <= weights.length;
         let longest = self.moves.iter().map(|m| m.length_m).fold(0.0, f64::max);
-        let span = (weights.length + weights.safety + weights.heuristic) * longest;
+        let span =
+            (weights.length + weights.safety + weights.inflation + weights.heuristic) * longest;
         self.open.reset(span, h(start));
         self.open.push(h(start), start);
         // counted here, not in the field: the compiler cannot keep a field in a register
@@ -345,7 +352,7 @@ impl Search {
         // start, checked traversable by `run`, and targets of moves open from a traversable
         // cell, which are traversable (`Cell::free_moves`). So a popped `i` is a traversable
         // cell, and every index the loop touches is `i` or within `reach` rows and columns of
-        // it: inside `state`, `cost` and `safety` (one entry per padded cell each), whose
+        // it: inside `state`, `cost`, `safety` and `inflation` (one entry per padded cell each), whose
         // blocked border is `costmap::PAD` >= `reach` cells wide.
         while let Some(i) = self.open.pop() {
             // SAFETY: i is traversable (the invariant above), so in bounds.
@@ -397,10 +404,14 @@ impl Search {
                             break 'neighbour;
                         }
                         // eq. 3 without the heuristic: a * g + c * s, accumulated along the
-                        // path; the weight per metre into cell j
-                        let weight = if SAFETY {
+                        // path, with the inflation cost beside s; the weight per metre into
+                        // cell j
+                        let weight = if CELL_COST {
                             // SAFETY: j is traversable, so in bounds.
-                            weights.length + weights.safety * unsafe { at(safety, j) } as f64
+                            let (s, inflated) = unsafe { (at(safety, j), at(inflation, j)) };
+                            weights.length
+                                + weights.safety * s as f64
+                                + weights.inflation * inflated as f64
                         } else {
                             weights.length
                         };
@@ -480,7 +491,7 @@ mod tests {
             (Algorithm::Improved, 2.0, 0.3),
         ] {
             let config = crate::GlobalPlannerConfig {
-                inflation_radius_m: inflation,
+                lethal_radius_m: inflation,
                 ..crate::GlobalPlannerConfig::default()
             };
             let cm = Costmap::new(&grid, &config);
@@ -492,6 +503,7 @@ mod tests {
                 length: 1.0,
                 heuristic: 1.0,
                 safety,
+                inflation: 0.0,
             };
             let mut found = 0;
             for n in 0..150 {

@@ -95,6 +95,9 @@ pub struct LocalPlanner {
     /// The last cycle that rolled out, for [`LocalPlanner::rollouts`].
     last_cycle: Option<Cycle>,
     memo: std::cell::RefCell<ClearanceMemo>,
+    /// This cycle's global path ahead leaves less room than the full safety margin: the
+    /// margin shrinks with the speed ([`LocalPlanner::margin`]).
+    tight: bool,
 }
 
 /// What a cycle that rolled out decided with: enough to list its rollouts afterwards.
@@ -146,6 +149,7 @@ impl LocalPlanner {
             samples: Vec::with_capacity(n),
             last_cycle: None,
             memo: Default::default(),
+            tight: false,
         })
     }
 
@@ -246,6 +250,54 @@ impl LocalPlanner {
         )
     }
 
+    /// True when the global path ahead, as far as a rollout reaches from the robot's place
+    /// on it, passes closer to the map's obstacles than the robot radius plus the full safety
+    /// margin: the global planner took a gap narrower than that on purpose (its lethal radius
+    /// is the crawl margin's), and the robot must slow down to follow it.
+    fn path_is_tight(&self, robot: RobotState) -> bool {
+        const STEP: f64 = 0.05;
+        let c = &self.config;
+        let room = c.robot_radius + c.safety_margin;
+        let mut left = c.max_v * c.predict_time + c.robot_radius;
+        let from = self.sub_target.saturating_sub(1);
+        let mut start = progress::nearest_on_segment(&self.path, from, (robot.x, robot.y));
+        for &next in &self.path[from + 1..] {
+            let len = (next.0 - start.0).hypot(next.1 - start.1);
+            let n = (len.min(left) / STEP).ceil() as usize;
+            for k in 0..=n {
+                let f = if len > 0.0 {
+                    (k as f64 * STEP).min(len.min(left)) / len
+                } else {
+                    0.0
+                };
+                let (x, y) = (
+                    start.0 + f * (next.0 - start.0),
+                    start.1 + f * (next.1 - start.1),
+                );
+                if self.static_clearance(x, y) < room {
+                    return true;
+                }
+            }
+            left -= len;
+            if left <= 0.0 {
+                break;
+            }
+            start = next;
+        }
+        false
+    }
+
+    /// The margin a rollout at forward speed `v` keeps beyond the robot radius this cycle:
+    /// the full safety margin, or where the path is tight ([`LocalPlanner::path_is_tight`])
+    /// the speed-dependent one ([`LocalPlannerConfig::margin_at`]).
+    pub(super) fn margin(&self, v: f64) -> f64 {
+        if self.tight {
+            self.config.margin_at(v)
+        } else {
+            self.config.safety_margin
+        }
+    }
+
     /// What the scan sees that is not on the map, as tracked objects.
     pub fn tracks(&self) -> &[Track] {
         self.tracker.tracks()
@@ -327,6 +379,7 @@ impl LocalPlanner {
             return stand(PlannerState::GoalReached, fixed, self.sub_target);
         }
         self.update_sub_target(robot.x, robot.y);
+        self.tight = self.path_is_tight(robot);
         let targets = Targets {
             sub_target: self.path[self.sub_target],
             smooth_point: if c.variant == Variant::Smoothed {
@@ -616,5 +669,90 @@ mod tests {
                 "too low at ({x}, {y}): {memo} vs {exact}"
             );
         }
+    }
+
+    /// A 10 m x 4 m room (5 cm cells) split at x = 5 m by a wall with a `gap` \[m\] wide
+    /// opening centred on y = 2, the path straight through it; the planner under `config`.
+    fn planner_before_a_gap(gap: f64, config: LocalPlannerConfig) -> LocalPlanner {
+        let (w, h, res) = (200, 80, 0.05);
+        let mut cells = vec![shared_types::grid::FREE; w * h];
+        for r in 0..h {
+            let y = (r as f64 + 0.5) * res;
+            for c in 0..w {
+                let border = r == 0 || c == 0 || r == h - 1 || c == w - 1;
+                let wall = (100..102).contains(&c) && (y - 2.0).abs() > gap / 2.0;
+                if border || wall {
+                    cells[r * w + c] = shared_types::grid::OCCUPIED;
+                }
+            }
+        }
+        let grid = shared_types::grid::OccupancyGrid {
+            info: shared_types::grid::GridInfo {
+                width: w,
+                height: h,
+                resolution: res,
+                origin: Default::default(),
+            },
+            cells,
+        };
+        let mut lp = LocalPlanner::new(config).unwrap();
+        lp.set_map(&grid);
+        lp.set_path(&[(1.0, 2.0), (9.0, 2.0)]);
+        lp
+    }
+
+    /// Drives `lp` from (1, 2) with its own motion model for up to 60 s; the furthest x, the
+    /// least clearance and the fastest speed within 0.3 m of the wall.
+    fn drive_through(lp: &mut LocalPlanner) -> (f64, f64, f64) {
+        let mut robot = RobotState {
+            x: 1.0,
+            y: 2.0,
+            ..RobotState::default()
+        };
+        let (mut furthest, mut least, mut in_gap) = (robot.x, f64::INFINITY, 0.0f64);
+        for k in 0..600 {
+            let d = lp.step(robot, k as f64 * 0.1);
+            let pose = motion_step(robot.pose(), d.twist, 0.1);
+            robot = RobotState {
+                x: pose.x,
+                y: pose.y,
+                yaw: pose.yaw,
+                v: d.twist.v_x,
+                vy: 0.0,
+                w: d.twist.w,
+            };
+            furthest = furthest.max(robot.x);
+            least = least.min(lp.clearance_at(robot.x, robot.y, 0.0));
+            if (robot.x - 5.05).abs() < 0.3 {
+                in_gap = in_gap.max(robot.v);
+            }
+            if d.state == PlannerState::GoalReached {
+                break;
+            }
+        }
+        (furthest, least, in_gap)
+    }
+
+    #[test]
+    fn a_gap_narrower_than_the_full_margin_is_driven_through_slowly() {
+        // 0.5 m: 0.05 m either side of the 0.4 m robot, half the full margin of 0.1 m
+        let c = LocalPlannerConfig::default();
+        let (furthest, least, in_gap) = drive_through(&mut planner_before_a_gap(0.5, c.clone()));
+        assert!(furthest > 8.5, "stopped at x = {furthest}");
+        assert!(least > c.robot_radius, "touched the wall: {least}");
+        // the margin it keeps there (0.05 m at most) allows no more than
+        let allowed =
+            c.max_v * (0.05 - c.min_safety_margin) / (c.safety_margin - c.min_safety_margin);
+        assert!(in_gap <= allowed + 1e-9, "{in_gap} m/s in the gap");
+        // with the full margin at every speed, the same gap is refused
+        let fixed = LocalPlannerConfig {
+            min_safety_margin: c.safety_margin,
+            ..c
+        };
+        let (furthest, _, _) = drive_through(&mut planner_before_a_gap(0.5, fixed));
+        assert!(
+            furthest < 5.0,
+            "drove through with the full margin: x = {furthest}"
+        );
     }
 }

@@ -20,12 +20,7 @@ pub fn remaining_along(path: &[Point], from: usize, p: Point) -> f64 {
     for s in path.windows(2).skip(from) {
         let (a, b) = (s[0], s[1]);
         let len = length(a, b);
-        let t = if len > 0.0 {
-            (((p.0 - a.0) * (b.0 - a.0) + (p.1 - a.1) * (b.1 - a.1)) / (len * len)).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let q = (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+        let (q, t) = project(a, b, p);
         let offset = (q.0 - p.0).powi(2) + (q.1 - p.1).powi(2);
         if offset < best.0 {
             best = (offset, left - t * len);
@@ -33,6 +28,26 @@ pub fn remaining_along(path: &[Point], from: usize, p: Point) -> f64 {
         left -= len;
     }
     best.1.max(0.0)
+}
+
+/// The point of segment `from` of `path` (from point `from` to the next) nearest `p`; the
+/// path's only point when it has one.
+pub fn nearest_on_segment(path: &[Point], from: usize, p: Point) -> Point {
+    let (Some(&a), Some(&b)) = (path.get(from), path.get(from + 1)) else {
+        return path.first().copied().unwrap_or(p);
+    };
+    project(a, b, p).0
+}
+
+/// The point of segment a-b nearest `p`, and how far along the segment it lies (0..1).
+fn project(a: Point, b: Point, p: Point) -> (Point, f64) {
+    let len = length(a, b);
+    let t = if len > 0.0 {
+        (((p.0 - a.0) * (b.0 - a.0) + (p.1 - a.1) * (b.1 - a.1)) / (len * len)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)), t)
 }
 
 fn length(a: Point, b: Point) -> f64 {

@@ -1,6 +1,7 @@
 //! Rolling a velocity out (eq. 4) and deciding whether it is admissible: it never comes within
-//! the robot radius plus the safety margin of an obstacle, and the robot braking at acc_v can
-//! still stop within the clearance it keeps. Also the two fallbacks of a cycle with nothing to
+//! the robot radius plus the safety margin of an obstacle (where the global path is tight, the
+//! margin at its speed: the full one at max_v, the minimum at a crawl), and the robot braking
+//! at acc_v can still stop within the clearance it keeps. Also the two fallbacks of a cycle with nothing to
 //! score: the braking arc of a blocked robot, and the turn in place of a cornered one.
 
 use super::score::{heading_score, Sample};
@@ -33,7 +34,8 @@ impl LocalPlanner {
         let (dsin, dcos) = (w * c.sim_step).sin_cos();
         let step = v * c.sim_step;
         let mut min_clear = self.rollout_clearance(x, y, 0.0);
-        let floor = clearance_floor(c, min_clear);
+        let margin = self.margin(v);
+        let floor = clearance_floor(c, margin, min_clear);
         for k in 0..steps {
             x += step * cos;
             y += step * sin;
@@ -52,10 +54,10 @@ impl LocalPlanner {
         // the margin for its whole horizon, so nothing is nearer on its way. Without that
         // floor, a gap that leaves just the margin (one the global path fits through) could
         // only be crawled through.
-        let free = if floor < c.robot_radius + c.safety_margin {
+        let free = if floor < c.robot_radius + margin {
             min_clear - c.robot_radius
         } else {
-            (min_clear - floor).max(c.safety_margin)
+            (min_clear - floor).max(margin)
         };
         if v * v / (2.0 * c.acc_v) > free {
             return None;
@@ -209,13 +211,13 @@ impl LocalPlanner {
     }
 }
 
-/// The clearance a rollout must stay above: the robot radius plus the safety margin, or,
-/// when the robot already is inside the margin (pushed there by something that moved), just
-/// below where it is, so that rollouts that do not go deeper stay admissible and the robot
-/// can back out instead of freezing. Never the radius itself: that is a collision.
-fn clearance_floor(c: &LocalPlannerConfig, start_clearance: f64) -> f64 {
+/// The clearance a rollout must stay above: the robot radius plus its `margin`, or, when the
+/// robot already is inside the margin (pushed there by something that moved), just below
+/// where it is, so that rollouts that do not go deeper stay admissible and the robot can back
+/// out instead of freezing. Never the radius itself: that is a collision.
+fn clearance_floor(c: &LocalPlannerConfig, margin: f64, start_clearance: f64) -> f64 {
     const SLACK: f64 = 1e-6;
-    (c.robot_radius + c.safety_margin)
+    (c.robot_radius + margin)
         .min(start_clearance - SLACK)
         .max(c.robot_radius)
 }
