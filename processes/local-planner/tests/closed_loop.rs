@@ -63,15 +63,17 @@ fn scan(robot: &RobotState, circles: &[((f64, f64), f64)]) -> Vec<f32> {
         .collect()
 }
 
-/// The global planner's inflation in the stack: the robot's radius, the local planner's
-/// safety margin and the path margin (`launch_file::RobotSpec`) \[m\].
+/// The global planner's lethal radius in the stack: the robot's radius and the local
+/// planner's crawl margin (`LaunchFile::apply_robot`) \[m\].
+const STACK_LETHAL: f64 = 0.23;
+/// Its inflation cost's reach: the radius, the full margin and the path margin \[m\].
 const STACK_INFLATION: f64 = 0.35;
 
 /// The paper scenario from (3, 3), its path inflated as the stack inflates it.
 fn run(variant: Variant, movers: &[Mover], blocks: &[((f64, f64), f64)], max_time: f64) -> Run {
     run_from(
         (3.0, 3.0, 0.0),
-        STACK_INFLATION,
+        STACK_LETHAL,
         variant,
         movers,
         blocks,
@@ -79,10 +81,11 @@ fn run(variant: Variant, movers: &[Mover], blocks: &[((f64, f64), f64)], max_tim
     )
 }
 
-/// A run to the paper's goal from `start` (x, y, yaw), on a path inflated by `inflation` [m].
+/// A run to the paper's goal from `start` (x, y, yaw), on a path planned lethal within
+/// `lethal` \[m\] of obstacles with the stack's inflation cost beyond.
 fn run_from(
     start: (f64, f64, f64),
-    inflation: f64,
+    lethal: f64,
     variant: Variant,
     movers: &[Mover],
     blocks: &[((f64, f64), f64)],
@@ -92,7 +95,8 @@ fn run_from(
     let plan = Planner::new(
         &grid,
         GlobalPlannerConfig {
-            lethal_radius_m: inflation,
+            lethal_radius_m: lethal,
+            inflation_radius_m: STACK_INFLATION,
             ..GlobalPlannerConfig::default()
         },
     )
@@ -272,7 +276,7 @@ fn a_robot_left_facing_a_corner_it_cannot_drive_past_turns_away_and_goes_on() {
     // facing its sub-target, so it turned a hair either way for minutes. The path is inflated
     // as the launcher does it (radius plus the DWA's margin).
     let start = (5.33, 6.25, -0.04);
-    let r = run_from(start, STACK_INFLATION, Variant::Smoothed, &[], &[], 60.0);
+    let r = run_from(start, STACK_LETHAL, Variant::Smoothed, &[], &[], 60.0);
     assert!(!r.collided);
     let moved = (r.end.0 - start.0).hypot(r.end.1 - start.1);
     assert!(
