@@ -22,6 +22,8 @@ mod examples;
 mod parked;
 // `launch experiment sweep`: the paper's claims over every shipped map.
 mod sweep;
+// `launch experiment clutter`: BARN-style cluttered fields and BARN's metric.
+mod clutter;
 // The viewer: recorded runs read back with an independent reader, replay and rerun.
 mod viewer;
 // ros2-bridge with a fake ROS 2 robot on Cyclone DDS, inside a loopback-only namespace.

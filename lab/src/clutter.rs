@@ -71,6 +71,11 @@ pub struct World {
     pub goal: [f64; 2],
     /// The global planner's path length for the robot \[m\].
     pub path_length_m: f64,
+    /// The least clearance of that path from the field's obstacles \[m\].
+    pub path_clearance_m: f64,
+    /// No path exists with obstacles inflated as lethal by the whole inflation radius (the
+    /// robot's radius and every margin): a world a planner without the inflation cost refuses.
+    pub closed_to_full_inflation: bool,
     /// How hard the world is: the mean over the path's points of the robot's radius over the
     /// point's clearance (1 when touching), times the path's tortuosity (its length over the
     /// straight line). Two of BARN's five difficulty measures, combined.
@@ -276,12 +281,20 @@ pub fn worlds(
             continue;
         };
         let m = plan.metrics();
+        let full = GlobalPlannerConfig {
+            lethal_radius_m: planner.keep_off_m(),
+            ..planner.clone()
+        };
+        let closed_to_full_inflation = Planner::new(&grid, full)?
+            .plan(Point::new(start[0], start[1]), Point::new(goal[0], goal[1]))
+            .is_err();
         let field_of = local_planner::obstacles::DistanceField::new(&grid, 65);
-        let inverse: Vec<f64> = densified(&plan.path, spec.resolution)
+        let clearances: Vec<f64> = densified(&plan.path, spec.resolution)
             .iter()
-            .map(|q| radius / field_of.clearance(q.x, q.y).max(1e-3))
+            .map(|q| field_of.clearance(q.x, q.y))
             .collect();
-        let mean_inverse = inverse.iter().sum::<f64>() / inverse.len().max(1) as f64;
+        let inverse = clearances.iter().map(|&d| radius / d.max(1e-3));
+        let mean_inverse = inverse.sum::<f64>() / clearances.len().max(1) as f64;
         let straight = (goal[0] - start[0]).hypot(goal[1] - start[1]);
         out.push(World {
             index: draw,
@@ -291,6 +304,8 @@ pub fn worlds(
             start,
             goal,
             path_length_m: m.length_m,
+            path_clearance_m: clearances.iter().copied().fold(f64::INFINITY, f64::min),
+            closed_to_full_inflation,
             difficulty: mean_inverse * m.length_m / straight,
         });
     }
@@ -474,6 +489,8 @@ pub fn clutter_json(runs: &[ClutterRun]) -> Value {
                 "smoothing": w.smoothing,
                 "difficulty": w.difficulty,
                 "path_length_m": w.path_length_m,
+                "path_clearance_m": w.path_clearance_m,
+                "closed_to_full_inflation": w.closed_to_full_inflation,
                 "outcome": c.report["outcome"],
                 "reason": c.report["reason"],
                 "collisions": c.report["collisions"],
@@ -499,9 +516,13 @@ pub fn clutter_table(runs: &[ClutterRun]) -> String {
         let collided = count(&|c| c.report["collisions"].as_u64().unwrap_or(0) > 0);
         let timeouts = count(&|c| c.report["outcome"] == "timeout");
         let mean = mine.iter().map(|c| c.metric).sum::<f64>() / n;
+        let closed = count(&|c| c.world.closed_to_full_inflation);
+        let closed_ok = count(&|c| c.world.closed_to_full_inflation && c.success());
         s += &format!(
             "{robot}: {} worlds, success {success} ({:.1} %), collisions {collided}, \
-             timeouts {timeouts}, mean BARN metric {mean:.3}\n",
+             timeouts {timeouts}, mean BARN metric {mean:.3}\n    {closed} worlds have no \
+             way through for a planner inflating by the radius and every margin as lethal; \
+             {closed_ok} of them crossed\n",
             mine.len(),
             100.0 * success as f64 / n
         );
