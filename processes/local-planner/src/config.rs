@@ -79,6 +79,11 @@ pub struct LocalPlannerConfig {
     /// III.A: "reduces the speed in advance ... when passing through narrow passages") \[m\].
     /// Default 0.03.
     pub min_safety_margin: f64,
+    /// The path counts as tight where it leaves less room than the full margin plus this: how
+    /// far the robot may stray from a path it tracks \[m\]. Default 0.05 (the global
+    /// planner's path margin: a path with less room is one it took through its inflation
+    /// band).
+    pub tight_path_slack: f64,
     /// Moving obstacles: each rollout's end state is carried on, straight at its speed, for
     /// this long against the obstacle's estimated velocity, and the closest approach counts in
     /// the clearance term. A rollout only sees `predict_time` ahead, too short to turn aside in
@@ -140,6 +145,7 @@ impl Default for LocalPlannerConfig {
             robot_radius: 0.2,
             safety_margin: 0.1,
             min_safety_margin: 0.03,
+            tight_path_slack: 0.05,
             obstacle_horizon: 4.0,
             clearance_memo_cell: 0.02,
             sub_target_radius: 0.6,
@@ -191,6 +197,7 @@ impl LocalPlannerConfig {
             ("robot_radius", self.robot_radius),
             ("safety_margin", self.safety_margin),
             ("min_safety_margin", self.min_safety_margin),
+            ("tight_path_slack", self.tight_path_slack),
             ("obstacle_horizon", self.obstacle_horizon),
             ("clearance_memo_cell", self.clearance_memo_cell),
             ("progress_distance", self.progress_distance),

@@ -252,12 +252,13 @@ impl LocalPlanner {
 
     /// True when the global path ahead, as far as a rollout reaches from the robot's place
     /// on it, passes closer to the map's obstacles than the robot radius plus the full safety
-    /// margin: the global planner took a gap narrower than that on purpose (its lethal radius
-    /// is the crawl margin's), and the robot must slow down to follow it.
+    /// margin and `tight_path_slack` (the robot strays that far from a path it tracks): the
+    /// global planner took a gap that narrow on purpose (its lethal radius is the crawl
+    /// margin's), and the robot must slow down to follow it.
     fn path_is_tight(&self, robot: RobotState) -> bool {
         const STEP: f64 = 0.05;
         let c = &self.config;
-        let room = c.robot_radius + c.safety_margin;
+        let room = c.robot_radius + c.safety_margin + c.tight_path_slack;
         let mut left = c.max_v * c.predict_time + c.robot_radius;
         let from = self.sub_target.saturating_sub(1);
         let mut start = progress::nearest_on_segment(&self.path, from, (robot.x, robot.y));
