@@ -169,17 +169,20 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
         }
         if let Some(p) = plan_sub.latest()? {
             let h = p.user_header();
-            planner_loop.take_plan(h, p.payload());
-            if h.status == PlanStatus::Valid as u32 {
-                tracing::info!("plan {}: {} points, {:.2} m", h.seq, h.count, h.length_m);
+            if !planner_loop.take_plan(h, p.payload()) {
+                tracing::debug!("plan {} again: already followed", h.seq);
             } else {
-                tracing::warn!(
-                    "plan {} has no path ({}): standing still",
-                    h.seq,
-                    PlanStatus::from_wire(h.status).map_or("?", |s| s.name())
-                );
+                if h.status == PlanStatus::Valid as u32 {
+                    tracing::info!("plan {}: {} points, {:.2} m", h.seq, h.count, h.length_m);
+                } else {
+                    tracing::warn!(
+                        "plan {} has no path ({}): standing still",
+                        h.seq,
+                        PlanStatus::from_wire(h.status).map_or("?", |s| s.name())
+                    );
+                }
+                last_state = PlannerState::Idle;
             }
-            last_state = PlannerState::Idle;
         }
         let scan = scan_sub.latest()?;
         let Some(odom) = odom_sample else {

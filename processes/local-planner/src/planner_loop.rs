@@ -29,6 +29,8 @@ pub struct PlannerLoop {
     plan_goal_seq: Option<u64>,
     plan_seq: u64,
     plans_received: u64,
+    /// The plan being followed: (seq, goal_seq, stamp_ns) of its message.
+    plan_message: Option<(u64, u64, u64)>,
     scan_stamp_ns: Option<u64>,
     last_sim_s: f64,
     /// Odometry poses on the map, by the newest localization.
@@ -53,6 +55,7 @@ impl PlannerLoop {
             plan_goal_seq: None,
             plan_seq: 0,
             plans_received: 0,
+            plan_message: None,
             scan_stamp_ns: None,
             last_sim_s: 0.0,
             map_frame: MapFrame::new(),
@@ -80,8 +83,16 @@ impl PlannerLoop {
     }
 
     /// Takes a plan in: its path is followed (none: standing still); a plan for another goal
-    /// ends what the recoveries were doing.
-    pub fn take_plan(&mut self, header: &PlanHeader, poses: &[Pose2D]) {
+    /// ends what the recoveries were doing. The plan being followed, delivered again (a
+    /// history topic hands its latest message to each subscriber that joins, and a tunnel
+    /// joins late), changes nothing: following it anew would send the robot back to its
+    /// first sub-target. Returns whether the plan was new.
+    pub fn take_plan(&mut self, header: &PlanHeader, poses: &[Pose2D]) -> bool {
+        let message = (header.seq, header.goal_seq, header.stamp_ns);
+        if self.plan_message == Some(message) {
+            return false;
+        }
+        self.plan_message = Some(message);
         if header.status == PlanStatus::Valid as u32 {
             let points: Vec<(f64, f64)> = poses.iter().map(|q| (q.x, q.y)).collect();
             self.planner.set_path(&points);
@@ -94,6 +105,7 @@ impl PlannerLoop {
         self.plan_goal_seq = Some(header.goal_seq);
         self.plan_seq = header.seq;
         self.plans_received += 1;
+        true
     }
 
     /// Takes in a scan that came without odometry (no tick): kept, at the last tick's time,
@@ -258,5 +270,40 @@ impl PlannerLoop {
     /// The base's time of the last tick [s].
     pub fn last_sim_s(&self) -> f64 {
         self.last_sim_s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(seq: u64, stamp_ns: u64) -> PlanHeader {
+        PlanHeader {
+            seq,
+            stamp_ns,
+            goal_seq: 1,
+            length_m: 10.0,
+            raw_length_m: 10.0,
+            status: PlanStatus::Valid as u32,
+            count: 2,
+            raw_count: 2,
+            _reserved: 0,
+        }
+    }
+
+    #[test]
+    fn the_plan_being_followed_delivered_again_changes_nothing() {
+        let mut l = PlannerLoop::new(LocalPlannerConfig::default()).unwrap();
+        let poses = [Pose2D::new(0.0, 0.0, 0.0), Pose2D::new(10.0, 0.0, 0.0)];
+        assert!(l.take_plan(&plan(1, 100), &poses));
+        assert!(
+            !l.take_plan(&plan(1, 100), &poses),
+            "the same message again"
+        );
+        assert_eq!(l.plans_received, 1);
+        // a new plan (or the same seq from a restarted planner) is followed from its start
+        assert!(l.take_plan(&plan(1, 200), &poses));
+        assert!(l.take_plan(&plan(2, 300), &poses));
+        assert_eq!(l.plans_received, 3);
     }
 }
