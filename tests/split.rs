@@ -86,7 +86,7 @@ fn assert_split_run(r: &Value) {
     let server = &r["domains"]["server"];
     assert_eq!(
         robot["processes"],
-        serde_json::json!(["base", "local-planner"])
+        serde_json::json!(["base", "local-planner", "localizer"])
     );
     assert_eq!(
         server["processes"],
@@ -242,7 +242,7 @@ fn two_launchers_with_only_robot_and_only_server_reach_the_goal_whoever_starts_f
     assert_eq!(r["outcome"], "reached", "{r:#}");
     assert_eq!(
         r["domains"]["robot"]["processes"],
-        serde_json::json!(["base", "local-planner"])
+        serde_json::json!(["base", "local-planner", "localizer"])
     );
     assert!(
         r["domains"]["server"]["tunnel"].is_null(),
