@@ -53,9 +53,12 @@ pub struct Ros2BridgeConfig {
     /// Odometry missing for longer than this \[s\]: the robot is commanded zero and commands
     /// are held back until it returns (as ROS's diff_drive_controller times out commands).
     pub cmd_timeout: f64,
-    /// Commands faster than this are refused \[m/s\] (Table III).
+    /// Commands faster than this are refused \[m/s\]: the launch file's `robot.max_v` (the
+    /// robot's limits live in `[robot]` alone; Table III by default).
+    #[serde(skip)]
     pub max_v: f64,
-    /// Commands turning faster than this are refused \[rad/s\] (Table III).
+    /// Commands turning faster than this are refused \[rad/s\]: `robot.max_w`.
+    #[serde(skip)]
     pub max_w: f64,
     /// The local addresses DDS may use; `[]`: every interface. Loopback by default, for a
     /// robot whose driver runs on the same computer: a bridge talks to the network only when
@@ -83,11 +86,21 @@ impl Default for Ros2BridgeConfig {
             map_to_odom: [0.0; 3],
             laser_pose: [0.0; 3],
             cmd_timeout: 0.5,
-            max_v: 1.0,
-            max_w: 20f64.to_radians(),
+            max_v: table_iii_max_v(),
+            max_w: table_iii_max_w(),
             networks: vec!["127.0.0.1".into()],
         }
     }
+}
+
+/// Table III's fastest forward speed \[m/s\], `robot.max_v`'s default.
+fn table_iii_max_v() -> f64 {
+    1.0
+}
+
+/// Table III's largest yaw rate (20 deg/s) \[rad/s\], `robot.max_w`'s default.
+fn table_iii_max_w() -> f64 {
+    20f64.to_radians()
 }
 
 /// A parameter the bridge cannot run with.
@@ -118,17 +131,45 @@ impl Ros2BridgeConfig {
             path: name.clone(),
             message: e.to_string(),
         })?;
+        /// The robot's limits, as the launcher reads `[robot]` (its other keys are the
+        /// launcher's).
+        #[derive(Deserialize)]
+        struct Robot {
+            #[serde(default = "table_iii_max_v")]
+            max_v: f64,
+            #[serde(default = "table_iii_max_w")]
+            max_w: f64,
+        }
         #[derive(Deserialize)]
         struct File {
             #[serde(default)]
-            ros2_bridge: Ros2BridgeConfig,
+            ros2_bridge: Option<toml::Table>,
+            robot: Option<Robot>,
         }
-        let f: File = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+        let parse = |message: String| ConfigError::Parse {
             path: name.clone(),
-            message: e.to_string(),
-        })?;
-        f.ros2_bridge.check(&name)?;
-        Ok(f.ros2_bridge)
+            message,
+        };
+        let f: File = toml::from_str(&text).map_err(|e| parse(e.to_string()))?;
+        let table = f.ros2_bridge.unwrap_or_default();
+        for limit in ["max_v", "max_w"] {
+            if let Some(v) = table.get(limit) {
+                return Err(parse(format!(
+                    "ros2_bridge.{limit} = {v}: the robot's limits live in [robot] alone \
+                     (write robot.{limit} = {v})"
+                )));
+            }
+        }
+        let mut config: Ros2BridgeConfig = table
+            .try_into()
+            .map_err(|e: toml::de::Error| parse(format!("[ros2_bridge]: {e}")))?;
+        let robot = f.robot.unwrap_or(Robot {
+            max_v: table_iii_max_v(),
+            max_w: table_iii_max_w(),
+        });
+        (config.max_v, config.max_w) = (robot.max_v, robot.max_w);
+        config.check(&name)?;
+        Ok(config)
     }
 
     /// Checks every field; `path` names the file in errors.
@@ -268,5 +309,19 @@ mod tests {
         assert!(e.to_string().contains("odom_qos"), "{e}");
         let e = load("[ros2_bridge]\nlaser_offset = [0.1, 0.0, 0.0]\n").unwrap_err();
         assert!(e.to_string().contains("laser_offset"), "{e}");
+    }
+
+    #[test]
+    fn the_limits_commands_are_held_to_are_the_robot_s() {
+        let c = load("[robot]\nradius = 0.3\nmax_v = 0.22\nmax_w = 2.84\n").unwrap();
+        assert_eq!((c.max_v, c.max_w), (0.22, 2.84));
+        // in the bridge's own table they are refused, naming where they belong
+        let e = load("[ros2_bridge]\nmax_v = 2.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("ros2_bridge.max_v = 2.0") && e.contains("robot.max_v"),
+            "{e}"
+        );
     }
 }
