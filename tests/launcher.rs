@@ -491,6 +491,33 @@ fn a_goal_made_unreachable_during_a_run_ends_it_promptly_as_no_path_with_the_rea
 }
 
 #[test]
+fn another_robot_drives_the_paper_scenario_from_its_profile() {
+    let (ns, out) = (namespace("robot-jackal"), out_dir("robot-jackal"));
+    let (code, stdout, stderr) = launch_run(
+        &launch_file("paper.toml"),
+        &ns,
+        &out,
+        &["--clock", "lockstep", "--robot", "jackal"],
+    );
+    assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
+    let r = report(&out);
+    assert_eq!(r["outcome"], "reached", "{r}");
+    assert_eq!(r["collisions"], 0);
+    // the Jackal's body and limits drove, the paper's local planner at its own 1 m/s
+    assert_eq!(r["robot"]["radius"], 0.33);
+    assert_eq!(r["robot"]["max_v"], 2.0);
+    assert!(r["min_clearance_m"].as_f64().unwrap() > 0.0);
+    let (code, _, stderr) = launch_run(
+        &launch_file("paper.toml"),
+        &ns,
+        &out_dir("robot-unknown"),
+        &["--robot", "r2d2"],
+    );
+    assert_eq!(code, 1);
+    assert!(stderr.contains("--robot r2d2: no such profile"), "{stderr}");
+}
+
+#[test]
 fn after_kill_9_of_the_launcher_and_its_children_a_new_launch_in_the_same_namespace_works() {
     let (ns, out) = (namespace("kill-9"), out_dir("kill-9"));
     let mut child = start_realtime_run(&ns, &out);

@@ -31,6 +31,12 @@ enum Cmd {
         /// Override the map.
         #[arg(long)]
         map: Option<String>,
+        /// Drive another robot: a profile of launch/robots/ by name (turtlebot3_burger,
+        /// turtlebot3_waffle, jackal) or a profile file; its [robot] (footprint, hardware
+        /// limits) and [laser] replace the launch file's, the local planner's limits lowered
+        /// to the robot's where they are higher.
+        #[arg(long, value_name = "NAME|FILE")]
+        robot: Option<String>,
         /// Override the start X,Y,YAW [m, m, rad].
         #[arg(long, allow_hyphen_values = true)]
         start: Option<String>,
@@ -198,6 +204,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
             clock,
             time_scale,
             map,
+            robot,
             start,
             goal,
             namespace,
@@ -241,7 +248,12 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     .with_context(|| format!("--kill {k}: SECONDS must be a number >= 0"))?;
                 o.kills.push((p.to_string(), s));
             }
-            let lf = launch::launch_file::LaunchFile::load(&file)?;
+            let mut lf = launch::launch_file::LaunchFile::load(&file)?;
+            if let Some(name) = robot {
+                let profile = launch::launch_file::LaunchFile::robot_profile_path(&name, &file)
+                    .map_err(anyhow::Error::msg)?;
+                lf = lf.with_robot_profile(&profile)?;
+            }
             if !run::holds_the_base(&lf, &o) {
                 let served = run::serve(&lf, &o, &out)?;
                 let outcome = served

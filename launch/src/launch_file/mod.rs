@@ -449,6 +449,81 @@ impl LaunchFile {
         self
     }
 
+    /// This file driving the robot of the profile at `path` (`launch/robots/*.toml`: a
+    /// `[robot]` table and optionally a `[laser]`): its footprint, hardware limits and laser
+    /// replace the file's, and the local planner's limits are lowered to the robot's where
+    /// they are higher (a profile serves any launch file). Checked as a launch file is.
+    pub fn with_robot_profile(mut self, path: &Path) -> Result<Self, LoadError> {
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Profile {
+            robot: RobotSpec,
+            laser: Option<LaserConfig>,
+        }
+        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let profile: Profile = toml::from_str(&text).map_err(|e| LoadError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        self.robot = profile.robot;
+        if let Some(laser) = profile.laser {
+            self.laser = laser;
+        }
+        let (r, lp) = (&self.robot, &mut self.local_planner);
+        lp.max_v = lp.max_v.min(r.max_v);
+        lp.max_w = lp.max_w.min(r.max_w);
+        lp.acc_v = lp.acc_v.min(r.acc_v);
+        lp.acc_w = lp.acc_w.min(r.acc_w);
+        self.apply_robot();
+        self.validate().map_err(|source| LoadError::Invalid {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        self.origin = format!("{} with the robot of {}", self.origin, path.display());
+        Ok(self)
+    }
+
+    /// Where `--robot NAME` finds a profile: `NAME` itself when it is a file, otherwise
+    /// `robots/NAME.toml` beside the launch file at `launch_file`; the error lists the
+    /// profiles there.
+    pub fn robot_profile_path(name: &str, launch_file: &Path) -> Result<PathBuf, String> {
+        let direct = Path::new(name);
+        if direct.is_file() {
+            return Ok(direct.to_path_buf());
+        }
+        let dir = launch_file
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join("robots");
+        let path = dir.join(format!("{name}.toml"));
+        if path.is_file() {
+            return Ok(path);
+        }
+        let mut known: Vec<String> = std::fs::read_dir(&dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter_map(|e| {
+                let p = e.path();
+                let stem = p.file_stem()?.to_string_lossy().into_owned();
+                (p.extension()? == "toml").then_some(stem)
+            })
+            .collect();
+        known.sort();
+        Err(format!(
+            "--robot {name}: no such profile: neither a file nor {} (the profiles there: {})",
+            path.display(),
+            if known.is_empty() {
+                "none".to_string()
+            } else {
+                known.join(", ")
+            }
+        ))
+    }
+
     /// Reads and parses a launch file.
     pub fn load(path: &Path) -> Result<Self, LoadError> {
         let text = std::fs::read_to_string(path).map_err(|source| LoadError::Read {

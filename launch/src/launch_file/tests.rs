@@ -258,3 +258,62 @@ fn shipped_launch_files_parse() {
         LaunchFile::load(&path).unwrap_or_else(|e| panic!("{e}"));
     }
 }
+
+#[test]
+fn every_robot_profile_drives_every_shipped_launch_file_within_its_limits() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let profiles = ["turtlebot3_burger", "turtlebot3_waffle", "jackal"];
+    for launch in [
+        "paper.toml",
+        "paper-dynamic.toml",
+        "crowd.toml",
+        "split.toml",
+    ] {
+        let file = dir.join(launch);
+        for name in profiles {
+            let path = LaunchFile::robot_profile_path(name, &file).unwrap();
+            let f = LaunchFile::load(&file)
+                .unwrap()
+                .with_robot_profile(&path)
+                .unwrap_or_else(|e| panic!("{launch} with {name}: {e}"));
+            let (r, lp) = (&f.robot, &f.local_planner);
+            // the robot's limits are the base's; the local planner's are at most them
+            assert_eq!((f.base.max_v, f.base.max_w), (r.max_v, r.max_w), "{name}");
+            assert!(lp.max_v <= r.max_v && lp.max_w <= r.max_w, "{name}");
+            assert!(lp.acc_v <= r.acc_v && lp.acc_w <= r.acc_w, "{name}");
+            // and its radius the footprint everywhere
+            assert_eq!(lp.robot_radius, r.radius);
+            assert_eq!(f.base.robot_radius, r.radius);
+            assert!(f.global_planner.lethal_radius_m > r.radius);
+        }
+    }
+    let f = LaunchFile::load(&dir.join("paper.toml")).unwrap();
+    let burger = f
+        .clone()
+        .with_robot_profile(&dir.join("robots/turtlebot3_burger.toml"))
+        .unwrap();
+    assert_eq!(burger.robot.max_v, 0.22);
+    // the paper's 1 m/s lowered to the burger's 0.22; its yaw rate (20 deg/s) kept
+    assert_eq!(burger.local_planner.max_v, 0.22);
+    assert_eq!(burger.local_planner.max_w, f.local_planner.max_w);
+    assert_eq!(burger.laser.range_max, 3.5);
+}
+
+#[test]
+fn a_robot_profile_that_is_missing_or_wrong_is_refused_saying_why() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let e = LaunchFile::robot_profile_path("hal9000", &dir.join("paper.toml")).unwrap_err();
+    assert!(
+        e.contains("hal9000") && e.contains("jackal, turtlebot3_burger, turtlebot3_waffle"),
+        "{e}"
+    );
+    let bad = std::env::temp_dir().join(format!("zeronav-profile-{}.toml", std::process::id()));
+    let f = LaunchFile::load(&dir.join("paper.toml")).unwrap();
+    std::fs::write(&bad, "[robot]\nradius = 0.2\nwheels = 4\n").unwrap();
+    let e = f.clone().with_robot_profile(&bad).unwrap_err().to_string();
+    assert!(e.contains("wheels"), "{e}");
+    std::fs::write(&bad, "[robot]\nmax_v = -1.0\n").unwrap();
+    let e = f.with_robot_profile(&bad).unwrap_err().to_string();
+    assert!(e.contains("robot.max_v"), "{e}");
+    let _ = std::fs::remove_file(&bad);
+}

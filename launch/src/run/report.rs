@@ -147,6 +147,8 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
             _ => Value::Null,
         },
     });
+    // which robot drove: its footprint and hardware limits
+    report["robot"] = json!(lf.robot);
     report["refusals"] = sup
         .refusals
         .values()
