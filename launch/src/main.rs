@@ -15,6 +15,8 @@ struct Args {
     command: Cmd,
 }
 
+// parsed once at start-up: the size of its largest variant costs nothing
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand, Debug)]
 enum Cmd {
     /// Run a launch file to its end; writes DIR/report.json and DIR/run.svg.
