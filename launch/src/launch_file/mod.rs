@@ -2,7 +2,7 @@
 //! and component parameters. Unknown keys are errors naming the key and the file.
 
 use global_planner::GlobalPlannerConfig;
-use local_planner::LocalPlannerConfig;
+use local_planner::{LocalPlannerConfig, RobotLimits};
 use localizer::LocalizerConfig;
 use serde::{Deserialize, Serialize};
 use shared_types::config::{self, ConfigError, LoadError};
@@ -553,6 +553,12 @@ impl LaunchFile {
         self.global_planner.inflation_radius_m = r.radius + lp.safety_margin + r.path_margin;
         self.global_planner.obstacle_layer.blocking_clearance_m = lethal;
         self.local_planner.robot_radius = self.robot.radius;
+        self.local_planner.robot_limits = Some(RobotLimits {
+            max_v: r.max_v,
+            max_w: r.max_w,
+            acc_v: r.acc_v,
+            acc_w: r.acc_w,
+        });
         self.base.robot_radius = self.robot.radius;
     }
 
@@ -654,8 +660,7 @@ impl LaunchFile {
         }
     }
 
-    /// The robot's limits are positive, the base has exactly them, and the local planner
-    /// asks for no more than they allow (a planner may use lower limits, never higher).
+    /// The robot's limits are positive and the base has exactly them.
     fn validate_limits(&self) -> Result<(), ConfigError> {
         let limits = self.robot.limits();
         let named: Vec<(String, f64)> = limits
@@ -677,19 +682,8 @@ impl LaunchFile {
                 ));
             }
         }
-        let lp = &self.local_planner;
-        let planner = [lp.max_v, lp.max_w, lp.acc_v, lp.acc_w];
-        for (&(name, robot), planned) in limits.iter().zip(planner) {
-            if planned > robot * (1.0 + 1e-9) {
-                return Err(ConfigError::invalid(
-                    &format!("local_planner.{name}"),
-                    format!(
-                        "{planned} is above robot.{name} {robot}: the local planner may use \
-                         lower limits than the robot's, never higher"
-                    ),
-                ));
-            }
-        }
+        // the local planner's own are checked against them by its configuration
+        // (`LocalPlannerConfig::robot_limits`, set by `apply_robot`), also when changed live
         Ok(())
     }
 

@@ -69,6 +69,11 @@ pub struct LocalPlannerConfig {
     pub adaptive_gain: f64,
     /// Robot radius: trajectories never come closer to an obstacle \[m\]. Default 0.2.
     pub robot_radius: f64,
+    /// The robot's hardware limits (a launch file's `[robot]`, which the launcher copies
+    /// here): this table's `max_v`, `max_w`, `acc_v` and `acc_w` may be lower, never higher,
+    /// also when changed while the planner runs. None: unchecked. Default none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_limits: Option<RobotLimits>,
     /// Trajectories at full speed keep at least this much more than the robot radius from
     /// obstacles, so the body does not skim walls \[m\]. Default 0.1.
     pub safety_margin: f64,
@@ -142,6 +147,7 @@ impl Default for LocalPlannerConfig {
             dist_cap: 2.0,
             dist_safe: 1.0,
             adaptive_gain: 0.5,
+            robot_limits: None,
             robot_radius: 0.2,
             safety_margin: 0.1,
             min_safety_margin: 0.03,
@@ -158,6 +164,20 @@ impl Default for LocalPlannerConfig {
             recovery: crate::recovery::RecoveryConfig::default(),
         }
     }
+}
+
+/// The robot's hardware limits, as a launch file's `[robot]` has them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotLimits {
+    /// Fastest forward speed \[m/s\].
+    pub max_v: f64,
+    /// Largest yaw rate \[rad/s\].
+    pub max_w: f64,
+    /// Linear acceleration limit \[m/s^2\].
+    pub acc_v: f64,
+    /// Angular acceleration limit \[rad/s^2\].
+    pub acc_w: f64,
 }
 
 impl LocalPlannerConfig {
@@ -205,6 +225,25 @@ impl LocalPlannerConfig {
         ])?;
         config::occupancy("occupied_threshold", self.occupied_threshold)?;
         self.recovery.validate().map_err(|e| e.within("recovery"))?;
+        if let Some(r) = &self.robot_limits {
+            let pairs = [
+                ("max_v", self.max_v, r.max_v),
+                ("max_w", self.max_w, r.max_w),
+                ("acc_v", self.acc_v, r.acc_v),
+                ("acc_w", self.acc_w, r.acc_w),
+            ];
+            for (name, planned, robot) in pairs {
+                if planned > robot * (1.0 + 1e-9) {
+                    return Err(ConfigError::invalid(
+                        name,
+                        format!(
+                            "{planned} is above robot.{name} {robot}: the local planner may \
+                             use lower limits than the robot's, never higher"
+                        ),
+                    ));
+                }
+            }
+        }
         if self.min_safety_margin > self.safety_margin {
             return Err(ConfigError::invalid(
                 "min_safety_margin",
@@ -324,6 +363,31 @@ impl Configuration for LocalPlannerConfig {
 #[cfg(test)]
 mod parameter_tests {
     use super::*;
+
+    #[test]
+    fn a_limit_above_the_robot_s_is_refused_also_live() {
+        let robot = RobotLimits {
+            max_v: 1.0,
+            max_w: 0.5,
+            acc_v: 0.2,
+            acc_w: 1.0,
+        };
+        let c = LocalPlannerConfig {
+            robot_limits: Some(robot),
+            ..LocalPlannerConfig::default()
+        };
+        assert!(c.validate().is_ok());
+        assert_eq!(c.with_live_parameter("max_v", 0.8).unwrap().max_v, 0.8);
+        let e = c.with_live_parameter("max_v", 1.5).unwrap_err().to_string();
+        assert!(e.contains("max_v") && e.contains("robot.max_v 1"), "{e}");
+        let e = c.with_live_parameter("acc_w", 2.0).unwrap_err().to_string();
+        assert!(e.contains("robot.acc_w 1"), "{e}");
+        // the limits themselves are not a live parameter
+        assert!(!c
+            .numeric_parameters()
+            .iter()
+            .any(|(n, _)| n.contains("robot_limits")));
+    }
 
     #[test]
     fn a_parameter_changes_alone_and_only_to_a_value_a_launch_file_may_hold() {

@@ -36,7 +36,7 @@ pub mod recovery;
 pub mod tick;
 pub mod tracks;
 
-pub use config::{LocalPlannerConfig, ParameterError, Variant};
+pub use config::{LocalPlannerConfig, ParameterError, RobotLimits, Variant};
 pub use dwa::{Decision, LocalPlanner, RobotState, RolloutView, Rollouts};
 pub use planner_loop::PlannerLoop;
 pub use recovery::{Recoveries, RecoveryConfig, RecoveryState, RecoveryUpdate};
