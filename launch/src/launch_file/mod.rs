@@ -534,12 +534,13 @@ impl LaunchFile {
     }
 
     /// The robot's radius is the one source of the inflation, the DWA radius and the footprint.
-    /// The global planner's lethal radius is the closest the local planner ever drives to an
-    /// obstacle (the radius plus its margin at a crawl): a gap wider than twice that is
+    /// The global planner's lethal radius is the closest the local planner ever drives to the
+    /// map's obstacles (the radius plus its margin at a crawl): a gap wider than twice that is
     /// plannable. Its inflation cost reaches out to the radius plus the full margin and the
     /// robot's `path_margin`, where the local planner drives at full speed, so the path keeps
-    /// that clearance wherever the map leaves room. A mark closer to the path than the lethal
-    /// radius blocks it.
+    /// that clearance wherever the map leaves room. What the laser sees and the map does not
+    /// have (the obstacle layer's marks) is lethal out to that whole clearance, and a mark
+    /// closer to the path than the radius plus the full margin blocks it.
     ///
     /// The robot's hardware limits are the base's: sim-base drives with exactly them.
     pub fn apply_robot(&mut self) {
@@ -548,10 +549,12 @@ impl LaunchFile {
         (self.base.acc_v, self.base.acc_w) = (r.acc_v, r.acc_w);
         self.base.emergency_decel = r.emergency_decel;
         let lp = &self.local_planner;
-        let lethal = r.radius + lp.min_safety_margin;
-        self.global_planner.lethal_radius_m = lethal;
-        self.global_planner.inflation_radius_m = r.radius + lp.safety_margin + r.path_margin;
-        self.global_planner.obstacle_layer.blocking_clearance_m = lethal;
+        let keep_off = r.radius + lp.safety_margin + r.path_margin;
+        let g = &mut self.global_planner;
+        g.lethal_radius_m = r.radius + lp.min_safety_margin;
+        g.inflation_radius_m = keep_off;
+        g.obstacle_layer.lethal_radius_m = keep_off;
+        g.obstacle_layer.blocking_clearance_m = r.radius + lp.safety_margin;
         self.local_planner.robot_radius = self.robot.radius;
         self.local_planner.robot_limits = Some(RobotLimits {
             max_v: r.max_v,

@@ -51,7 +51,8 @@ fn minimal_file_gets_the_defaults() {
     let g = &f.global_planner;
     assert!((g.lethal_radius_m - 0.23).abs() < 1e-12);
     assert!((g.inflation_radius_m - 0.35).abs() < 1e-12);
-    assert!((g.obstacle_layer.blocking_clearance_m - 0.23).abs() < 1e-12);
+    assert!((g.obstacle_layer.lethal_radius_m - 0.35).abs() < 1e-12);
+    assert!((g.obstacle_layer.blocking_clearance_m - 0.3).abs() < 1e-12);
 }
 
 #[test]

@@ -66,8 +66,10 @@ pub struct GlobalPlannerConfig {
     /// \[1/m\] (Nav2's `cost_scaling_factor`). Default 10.
     pub cost_scaling_factor: f64,
     /// Weight of the inflation cost per metre in eq. 3's sum, beside a and c: a cell at the
-    /// lethal radius costs `1 + inflation_weight` times its length. Default 4 (Nav2's cost
-    /// just outside the inscribed radius is about five times a free cell's).
+    /// lethal radius costs `1 + inflation_weight` times its length. Default 100: the band is
+    /// all but lethal, taken only where a detour would be tens of metres longer, so a tight
+    /// gap is the way only when there is no other (with 4, near Nav2's ratio, the robot took
+    /// the pillar gaps of tb3_sandbox beside a parked box and was blocked in 3 of 20 runs).
     pub inflation_weight: f64,
     /// Treat unknown cells (-1) as occupied. Default true.
     pub unknown_is_occupied: bool,
@@ -93,7 +95,7 @@ impl Default for GlobalPlannerConfig {
             lethal_radius_m: 0.0,
             inflation_radius_m: 0.0,
             cost_scaling_factor: 10.0,
-            inflation_weight: 4.0,
+            inflation_weight: 100.0,
             unknown_is_occupied: true,
             occupied_threshold: 65,
             max_expansions: 50_000_000,

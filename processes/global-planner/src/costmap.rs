@@ -32,10 +32,10 @@ pub struct Costmap {
     safety_count: Vec<u32>,
     /// The window's half side in cells, and its cells other than the centre.
     safety_window: (usize, f32),
-    /// The cells an obstacle blocks, as (column, row) offsets from it.
-    inflation: Vec<(isize, isize)>,
-    /// The cells an obstacle gives an inflation cost, as (column, row) offsets and the cost.
-    cost_band: Vec<(isize, isize, f32)>,
+    /// The cells an obstacle added later ([`Costmap::add_obstacles`]: the obstacle layer's
+    /// marks) blocks, and those it gives an inflation cost, with the cost.
+    mark_inflation: Vec<(isize, isize)>,
+    mark_cost_band: Vec<(isize, isize, f32)>,
 }
 
 impl Costmap {
@@ -63,7 +63,12 @@ impl Costmap {
         }
         let inflation = inflation_offsets(&info, config.lethal_radius_m);
         inflate(&info, &obstacle, &inflation, stride, &mut blocked);
-        let cost_band = cost_band_offsets(&info, config);
+        let cost_band = cost_band_offsets(&info, config, config.lethal_radius_m);
+        let mark_lethal = config
+            .lethal_radius_m
+            .max(config.obstacle_layer.lethal_radius_m);
+        let mark_inflation = inflation_offsets(&info, mark_lethal);
+        let mark_cost_band = cost_band_offsets(&info, config, mark_lethal);
         let mut inflation_cost = vec![0.0; blocked.len()];
         spread_cost(
             &info,
@@ -89,13 +94,15 @@ impl Costmap {
             safety,
             safety_count,
             safety_window: (k, window_cells),
-            inflation,
-            cost_band,
+            mark_inflation,
+            mark_cost_band,
         }
     }
 
-    /// Adds obstacles at `cells` (column, row): they block, inflate and count in the safety
-    /// windows exactly as they would in a costmap made with them. Returns the padded indices
+    /// Adds obstacles at `cells` (column, row), the obstacle layer's marks: they block and
+    /// inflate by the marks' lethal radius (`obstacle_layer.lethal_radius_m` where larger than
+    /// the map's), and count in the safety windows, exactly as they would in a costmap made
+    /// with them inflated so. Returns the padded indices
     /// of the cells that became blocked. Far cheaper than a new costmap for a few cells (the
     /// obstacle layer's marks on a large map).
     pub fn add_obstacles(&mut self, cells: &[(usize, usize)]) -> Vec<usize> {
@@ -109,14 +116,14 @@ impl Costmap {
             self.obstacle[row * w as usize + col] = true;
             let (col, row) = (col as isize, row as isize);
             let pad = |c: isize, r: isize| (r as usize + PAD) * self.stride + c as usize + PAD;
-            for (dc, dr) in std::iter::once(&(0, 0)).chain(&self.inflation) {
+            for (dc, dr) in std::iter::once(&(0, 0)).chain(&self.mark_inflation) {
                 let (c, r) = (col + dc, row + dr);
                 if c >= 0 && r >= 0 && c < w && r < h && !self.blocked[pad(c, r)] {
                     self.blocked[pad(c, r)] = true;
                     newly.push(pad(c, r));
                 }
             }
-            for &(dc, dr, cost) in &self.cost_band {
+            for &(dc, dr, cost) in &self.mark_cost_band {
                 let (c, r) = (col + dc, row + dr);
                 if c >= 0 && r >= 0 && c < w && r < h && !self.blocked[pad(c, r)] {
                     let i = pad(c, r);
@@ -185,11 +192,15 @@ fn inflation_offsets(info: &GridInfo, radius: f64) -> Vec<(isize, isize)> {
     offsets
 }
 
-/// The offsets (column, row) of the cells whose centres are at least the lethal radius and
-/// less than the inflation radius from an obstacle cell's square, each with its inflation
-/// cost (none without an inflation radius beyond the lethal one).
-fn cost_band_offsets(info: &GridInfo, config: &GlobalPlannerConfig) -> Vec<(isize, isize, f32)> {
-    let (lethal, reach) = (config.lethal_radius_m, config.inflation_radius_m);
+/// The offsets (column, row) of the cells whose centres are at least `lethal` and less than
+/// the inflation radius from an obstacle cell's square, each with its inflation cost (none
+/// without an inflation radius beyond `lethal`).
+fn cost_band_offsets(
+    info: &GridInfo,
+    config: &GlobalPlannerConfig,
+    lethal: f64,
+) -> Vec<(isize, isize, f32)> {
+    let reach = config.inflation_radius_m;
     if reach <= lethal {
         return Vec::new();
     }

@@ -640,6 +640,28 @@ mod tests {
     }
 
     #[test]
+    fn the_obstacle_layer_s_marks_keep_the_whole_inflation_radius_the_map_s_obstacles_less() {
+        let room = walled_room(0.5, None);
+        let mut config = GlobalPlannerConfig {
+            lethal_radius_m: 0.2,
+            inflation_radius_m: 0.35,
+            ..GlobalPlannerConfig::default()
+        };
+        config.obstacle_layer.lethal_radius_m = 0.35;
+        let planner = Planner::new(&room, config).unwrap();
+        // a mark in the open left half, at cell (20, 60)
+        let marked = planner.with_obstacles(&[(20, 60)]);
+        let cm = marked.costmap();
+        // 0.275 m from the mark's square: blocked; the same distance from the wall is not
+        assert!(cm.blocked[cm.index(26, 60)]);
+        assert!(!cm.blocked[cm.index(52, 40)]);
+        assert!(cm.inflation_cost[cm.index(52, 40)] > 0.0);
+        // beyond the inflation radius of the mark: free and costless
+        assert!(!cm.blocked[cm.index(28, 60)]);
+        assert_eq!(cm.inflation_cost[cm.index(28, 60)], 0.0);
+    }
+
+    #[test]
     fn the_inflation_cost_falls_from_the_lethal_radius_to_the_inflation_radius() {
         let room = walled_room(0.5, None);
         let planner = robot_planner(&room, 0.2);

@@ -56,6 +56,12 @@ pub struct ObstacleLayerConfig {
     /// \[m\]: the robot's radius plus the local planner's safety margin, which a launch file
     /// sets from its robot. Default 0.3.
     pub blocking_clearance_m: f64,
+    /// Marked cells are inflated as lethal by this, when it is larger than the planner's own
+    /// lethal radius \[m\]: what the laser sees and the map does not have may move or be
+    /// misplaced, so a path keeps from it the clearance the local planner keeps at speed (a
+    /// launch file sets the robot's radius plus the full margin and `path_margin`), while it
+    /// may pass the map's own obstacles as close as the robot fits. Default 0.
+    pub lethal_radius_m: f64,
 }
 
 impl Default for ObstacleLayerConfig {
@@ -72,6 +78,7 @@ impl Default for ObstacleLayerConfig {
             replan_period_s: 1.0,
             shorter_by: 0.1,
             blocking_clearance_m: 0.3,
+            lethal_radius_m: 0.0,
         }
     }
 }
@@ -89,6 +96,7 @@ impl ObstacleLayerConfig {
             ("replan_period_s", self.replan_period_s),
             ("shorter_by", self.shorter_by),
             ("blocking_clearance_m", self.blocking_clearance_m),
+            ("lethal_radius_m", self.lethal_radius_m),
         ])
     }
 }

@@ -88,6 +88,12 @@ impl LocalPlanner {
     }
 
     /// `nearer` or the tracked objects, each moved by its velocity for `tau`, when nearer.
+    /// The distance from (x, y) to what the laser sees that the map does not have, now
+    /// (infinite when nothing is).
+    pub(super) fn unmapped_clearance(&self, x: f64, y: f64) -> f64 {
+        self.moving_clearance(x, y, 0.0, f64::INFINITY)
+    }
+
     fn moving_clearance(&self, x: f64, y: f64, tau: f64, nearer: f64) -> f64 {
         self.tracker.clearance(x, y, tau, nearer)
     }

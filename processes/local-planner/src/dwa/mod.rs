@@ -380,7 +380,15 @@ impl LocalPlanner {
             return stand(PlannerState::GoalReached, fixed, self.sub_target);
         }
         self.update_sub_target(robot.x, robot.y);
-        self.tight = self.path_is_tight(robot);
+        // and while the robot is still within the full margin of the map's obstacles (it
+        // went in on a tight path, or was pushed there): with the full margin back, every
+        // way out of where it stands would be inadmissible. Never near what the map does not
+        // have (a box, a person): that keeps the full margin.
+        let c = &self.config;
+        let room = c.robot_radius + c.safety_margin;
+        let inside = self.static_clearance(robot.x, robot.y) < room;
+        let unmapped_near = self.unmapped_clearance(robot.x, robot.y) < room + c.tight_path_slack;
+        self.tight = !unmapped_near && (inside || self.path_is_tight(robot));
         let targets = Targets {
             sub_target: self.path[self.sub_target],
             smooth_point: if c.variant == Variant::Smoothed {
