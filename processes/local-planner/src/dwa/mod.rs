@@ -384,7 +384,6 @@ impl LocalPlanner {
         // went in on a tight path, or was pushed there): with the full margin back, every
         // way out of where it stands would be inadmissible. Never near what the map does not
         // have (a box, a person): that keeps the full margin.
-        let c = &self.config;
         let room = c.robot_radius + c.safety_margin;
         let inside = self.static_clearance(robot.x, robot.y) < room;
         let unmapped_near = self.unmapped_clearance(robot.x, robot.y) < room + c.tight_path_slack;
