@@ -235,26 +235,34 @@ fn spread_cost(
         return;
     }
     let (w, h) = (info.width as isize, info.height as isize);
-    for row in 0..h {
-        for col in 0..w {
-            if !obstacle[(row * w + col) as usize] || is_interior(obstacle, w, h, col, row) {
-                continue;
-            }
-            for &(dc, dr, c) in offsets {
-                let (cc, rr) = (col + dc, row + dr);
-                if cc >= 0 && rr >= 0 && cc < w && rr < h {
-                    let i = (rr as usize + PAD) * stride + cc as usize + PAD;
-                    if !blocked[i] {
-                        cost[i] = cost[i].max(c);
-                    }
+    for (col, row) in boundary_obstacles(info, obstacle) {
+        for &(dc, dr, c) in offsets {
+            let (cc, rr) = (col + dc, row + dr);
+            if cc >= 0 && rr >= 0 && cc < w && rr < h {
+                let i = (rr as usize + PAD) * stride + cc as usize + PAD;
+                if !blocked[i] {
+                    cost[i] = cost[i].max(c);
                 }
             }
         }
     }
 }
 
-/// True when the obstacle at (col, row) has obstacles on all four sides: it spreads nothing
-/// its neighbours do not (the nearest obstacle square to any free cell is on the boundary).
+/// The obstacle cells (column, row) with a free cell on some side: only they spread
+/// inflation, as the nearest obstacle square to any free cell is one of theirs.
+fn boundary_obstacles<'a>(
+    info: &GridInfo,
+    obstacle: &'a [bool],
+) -> impl Iterator<Item = (isize, isize)> + 'a {
+    let (w, h) = (info.width as isize, info.height as isize);
+    (0..h)
+        .flat_map(move |row| (0..w).map(move |col| (col, row)))
+        .filter(move |&(col, row)| {
+            obstacle[(row * w + col) as usize] && !is_interior(obstacle, w, h, col, row)
+        })
+}
+
+/// True when the obstacle at (col, row) has obstacles on all four sides.
 fn is_interior(obstacle: &[bool], w: isize, h: isize, col: isize, row: isize) -> bool {
     col > 0
         && row > 0
@@ -278,19 +286,11 @@ fn inflate(
         return;
     }
     let (w, h) = (info.width as isize, info.height as isize);
-    for row in 0..h {
-        for col in 0..w {
-            if !obstacle[(row * w + col) as usize] {
-                continue;
-            }
-            if is_interior(obstacle, w, h, col, row) {
-                continue;
-            }
-            for &(dc, dr) in offsets {
-                let (c, rr) = (col + dc, row + dr);
-                if c >= 0 && rr >= 0 && c < w && rr < h {
-                    blocked[(rr as usize + PAD) * stride + c as usize + PAD] = true;
-                }
+    for (col, row) in boundary_obstacles(info, obstacle) {
+        for &(dc, dr) in offsets {
+            let (c, rr) = (col + dc, row + dr);
+            if c >= 0 && rr >= 0 && c < w && rr < h {
+                blocked[(rr as usize + PAD) * stride + c as usize + PAD] = true;
             }
         }
     }

@@ -503,6 +503,20 @@ mod tests {
         }
     }
 
+    /// Where `twist` takes `robot` in one 0.1 s control period, by the planner's own motion
+    /// model, and its velocity then.
+    fn driven(robot: RobotState, twist: Twist2D) -> RobotState {
+        let pose = motion_step(robot.pose(), twist, 0.1);
+        RobotState {
+            x: pose.x,
+            y: pose.y,
+            yaw: pose.yaw,
+            v: twist.v_x,
+            vy: 0.0,
+            w: twist.w,
+        }
+    }
+
     /// A planner on an empty 20 m x 10 m room (0.1 m cells, walls around) with a straight
     /// path along y = 5 from x = 2 to x = 18.
     fn planner_in_a_room() -> LocalPlanner {
@@ -618,15 +632,7 @@ mod tests {
             let d = lp.step(robot, k as f64 * 0.1);
             assert_eq!(d.state, PlannerState::Tracking, "{d:?}");
             slowest = slowest.min(d.twist.v_x);
-            let pose = motion_step(robot.pose(), d.twist, 0.1);
-            robot = RobotState {
-                x: pose.x,
-                y: pose.y,
-                yaw: pose.yaw,
-                v: d.twist.v_x,
-                vy: 0.0,
-                w: d.twist.w,
-            };
+            robot = driven(robot, d.twist);
         }
         // never below what two cycles of braking leave
         let c = LocalPlannerConfig::default();
@@ -720,15 +726,7 @@ mod tests {
         let (mut furthest, mut least, mut in_gap) = (robot.x, f64::INFINITY, 0.0f64);
         for k in 0..600 {
             let d = lp.step(robot, k as f64 * 0.1);
-            let pose = motion_step(robot.pose(), d.twist, 0.1);
-            robot = RobotState {
-                x: pose.x,
-                y: pose.y,
-                yaw: pose.yaw,
-                v: d.twist.v_x,
-                vy: 0.0,
-                w: d.twist.w,
-            };
+            robot = driven(robot, d.twist);
             furthest = furthest.max(robot.x);
             least = least.min(lp.clearance_at(robot.x, robot.y, 0.0));
             if (robot.x - 5.05).abs() < 0.3 {
