@@ -16,6 +16,7 @@ use crate::trials::{self, SplitMix64, Trial};
 use anyhow::Context;
 use global_planner::{GlobalPlannerConfig, Planner, Point};
 use launch::launch_file::LaunchFile;
+use local_planner::obstacles::DistanceField;
 use serde_json::{json, Value};
 use shared_types::grid::{GridInfo, OccupancyGrid, FREE, OCCUPIED};
 use std::path::Path;
@@ -288,7 +289,7 @@ pub fn worlds(
         let closed_to_full_inflation = Planner::new(&grid, full)?
             .plan(Point::new(start[0], start[1]), Point::new(goal[0], goal[1]))
             .is_err();
-        let field_of = local_planner::obstacles::DistanceField::new(&grid, 65);
+        let field_of = DistanceField::new(&grid, planner.occupied_threshold);
         let clearances: Vec<f64> = densified(&plan.path, spec.resolution)
             .iter()
             .map(|q| field_of.clearance(q.x, q.y))
@@ -394,8 +395,13 @@ pub struct ClutterRun {
 impl ClutterRun {
     /// Reached with no collision.
     pub fn success(&self) -> bool {
-        self.report["outcome"] == "reached" && self.report["collisions"].as_u64() == Some(0)
+        succeeded(&self.report)
     }
+}
+
+/// BARN's success: a run whose `report` says it reached the goal and touched nothing.
+fn succeeded(report: &Value) -> bool {
+    report["outcome"] == "reached" && report["collisions"].as_u64() == Some(0)
 }
 
 /// Simulated time a drive through a world may take (BARN: 100 s).
@@ -442,7 +448,7 @@ pub fn experiment(
         }
         let results = trials::run_each(&drives, &dir, parallel)?;
         for (w, r) in worlds.into_iter().zip(results) {
-            let success = r.outcome() == "reached" && r.report["collisions"].as_u64() == Some(0);
+            let success = succeeded(&r.report);
             let time = r.report["sim_time_s"].as_f64().unwrap_or(f64::INFINITY);
             let metric = barn_metric(success, time, w.path_length_m, REFERENCE_SPEED);
             let world = World {

@@ -460,14 +460,15 @@ impl LaunchFile {
             robot: RobotSpec,
             laser: Option<LaserConfig>,
         }
-        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let profile: Profile = toml::from_str(&text).map_err(|e| LoadError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        // the robot's table is checked with the launch file it joins
+        impl config::Configuration for Profile {
+            fn validate(&self) -> Result<(), ConfigError> {
+                self.laser
+                    .as_ref()
+                    .map_or(Ok(()), |l| l.validate().map_err(|e| e.within("laser")))
+            }
+        }
+        let profile: Profile = config::load(path)?;
         self.robot = profile.robot;
         if let Some(laser) = profile.laser {
             self.laser = laser;

@@ -95,8 +95,9 @@ pub struct LocalPlanner {
     /// The last cycle that rolled out, for [`LocalPlanner::rollouts`].
     last_cycle: Option<Cycle>,
     memo: std::cell::RefCell<ClearanceMemo>,
-    /// This cycle's global path ahead leaves less room than the full safety margin: the
-    /// margin shrinks with the speed ([`LocalPlanner::margin`]).
+    /// This cycle the margin shrinks with the speed ([`LocalPlanner::margin`]): the global
+    /// path ahead is tight, or the robot is inside the full margin of the map's obstacles,
+    /// and nothing the map does not have is near.
     tight: bool,
 }
 
@@ -289,8 +290,8 @@ impl LocalPlanner {
     }
 
     /// The margin a rollout at forward speed `v` keeps beyond the robot radius this cycle:
-    /// the full safety margin, or where the path is tight ([`LocalPlanner::path_is_tight`])
-    /// the speed-dependent one ([`LocalPlannerConfig::margin_at`]).
+    /// the full safety margin, or when this cycle is tight (see `tight`) the speed-dependent
+    /// one ([`LocalPlannerConfig::margin_at`]).
     pub(super) fn margin(&self, v: f64) -> f64 {
         if self.tight {
             self.config.margin_at(v)
@@ -380,10 +381,11 @@ impl LocalPlanner {
             return stand(PlannerState::GoalReached, fixed, self.sub_target);
         }
         self.update_sub_target(robot.x, robot.y);
-        // and while the robot is still within the full margin of the map's obstacles (it
-        // went in on a tight path, or was pushed there): with the full margin back, every
-        // way out of where it stands would be inadmissible. Never near what the map does not
-        // have (a box, a person): that keeps the full margin.
+        // The margin shrinks with the speed where the path ahead is tight, and while the
+        // robot is still within the full margin of the map's obstacles (it went in on a tight
+        // path, or was pushed there): with the full margin back, every way out of where it
+        // stands would be inadmissible. Never near what the map does not have (a box, a
+        // person): that keeps the full margin.
         let room = c.robot_radius + c.safety_margin;
         let inside = self.static_clearance(robot.x, robot.y) < room;
         let unmapped_near = self.unmapped_clearance(robot.x, robot.y) < room + c.tight_path_slack;
@@ -760,5 +762,31 @@ mod tests {
             furthest < 5.0,
             "drove through with the full margin: x = {furthest}"
         );
+    }
+
+    #[test]
+    fn inside_the_full_margin_of_a_wall_the_margin_shrinks_but_never_beside_a_box() {
+        let c = LocalPlannerConfig::default();
+        // 0.25 m from the bottom wall's face, the path along the room's middle far away
+        let pose = (6.0, 0.1 + 0.25, 0.0);
+        let robot = RobotState {
+            x: pose.0,
+            y: pose.1,
+            ..RobotState::default()
+        };
+        let mut lp = planner_in_a_room();
+        lp.step(robot, 0.0);
+        assert_eq!(lp.margin(0.0), c.min_safety_margin);
+        assert_eq!(lp.margin(c.max_v), c.safety_margin);
+        // the same place with a box 0.1 m beside the robot's body: the full margin at any speed
+        let mut lp = planner_in_a_room();
+        let ranges = scan_of_disc(pose, (6.0, pose.1 + 0.5), 0.2);
+        lp.set_scan(&scan_geometry(pose), &ranges, 0.0);
+        lp.step(robot, 0.1);
+        assert_eq!(lp.margin(0.0), c.safety_margin);
+        // in the open, on a path with room: the full margin too
+        let mut lp = planner_in_a_room();
+        lp.step(RobotState { y: 5.0, ..robot }, 0.0);
+        assert_eq!(lp.margin(0.0), c.safety_margin);
     }
 }
