@@ -165,6 +165,8 @@ pub fn truth(t: &SimTruth) -> Value {
         "compute_us": latency(&t.compute),
         "cmd_delivery_us": latency(&t.cmd_delivery),
         "obstacles": obstacles,
+        "planner_state": PlannerState::from_wire(t.planner_state).map(PlannerState::name),
+        "run_digest": format!("{:016x}", t.run_digest),
     })
 }
 

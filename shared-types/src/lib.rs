@@ -4,6 +4,7 @@
 //!   status), each with an explicit iceoryx2 type name, so a base in C, C++ or Python can
 //!   declare the same layout and connect.
 //! - [`contract`]: the contract's version, and what a process built for another one is told.
+//! - [`digest`]: a digest of what a run computed, the same on every machine.
 //! - [`topics`]: which payload travels on which topic, with its quality of service, declared
 //!   once; service names are `zeronav/<namespace>/<topic>`.
 //! - [`validate`]: the checks every received message passes before anyone reads it.
@@ -43,6 +44,7 @@ pub mod cli;
 pub mod clock;
 pub mod config;
 pub mod contract;
+pub mod digest;
 pub mod frames;
 pub mod geometry;
 pub mod grid;

@@ -310,8 +310,14 @@ fixed_topic! {
     max_buffer = OBSERVER_BUFFER
 }
 
+fixed_topic! {
+    /// `planned_tick`: lockstep only, from the global planner, one per tick: that tick is taken
+    /// in and its plan, if any, is out (the base waits for it before its next tick).
+    pub PlannedTickTopic: PlannedTick, name = "planned_tick", history = 0, buffer = 4
+}
+
 /// The names of all topics, for `topic list` and `topic echo`.
-pub const ALL: [&str; 16] = [
+pub const ALL: [&str; 17] = [
     MapTopic::NAME,
     GoalTopic::NAME,
     OdomTopic::NAME,
@@ -328,6 +334,7 @@ pub const ALL: [&str; 16] = [
     LocalizationTopic::NAME,
     ParticlesTopic::NAME,
     InitialPoseTopic::NAME,
+    PlannedTickTopic::NAME,
 ];
 
 /// The topics whose newest message supersedes every earlier one (a state, published each

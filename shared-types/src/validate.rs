@@ -334,6 +334,13 @@ impl Validate for SimTruth {
     }
 }
 
+impl Validate for PlannedTick {
+    fn validate(&self) -> Result<(), InvalidMessage> {
+        // a digest is any 64 bits, and so is a seq: nothing to refuse
+        Ok(())
+    }
+}
+
 /// Checks a grid header against its cells: sizes, geometry, and every cell's value.
 pub fn validate_grid(header: &GridHeader, cells: &[i8]) -> Result<(), InvalidMessage> {
     let count = header.width as usize * header.height as usize;

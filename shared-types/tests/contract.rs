@@ -79,7 +79,7 @@ fn a_base_opening_cmd_vel_with_the_layout_before_plan_seq_is_told_both_versions(
         &err.to_string(),
         &[
             &format!("zeronav/{ns}/cmd_vel"),
-            "contract v7 (zeronav::v7::CmdVel, 88 bytes)",
+            "contract v8 (zeronav::v8::CmdVel, 88 bytes)",
             "v4 or earlier",
             "zeronav::CmdVel, 80 bytes",
         ],
@@ -101,7 +101,7 @@ fn the_stack_opening_odom_that_a_newer_base_created_is_told_both_versions() {
         &[
             &format!("zeronav/{ns}/odom"),
             "contract v8 (zeronav::v8::Odometry, 72 bytes)",
-            "this process speaks contract v7 (zeronav::v7::Odometry, 72 bytes)",
+            "this process speaks contract v8 (zeronav::v8::Odometry, 72 bytes)",
         ],
     );
 }

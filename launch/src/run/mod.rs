@@ -266,6 +266,12 @@ pub fn run_launch_file(
             );
         }
     }
+    if lf.clock == Clock::Lockstep && !process::planner_beside_base(&lf) {
+        eprintln!(
+            "launch: the global planner runs in another domain than the base: in lockstep its \
+             plans land at the tick they arrive, and the run does not repeat bit for bit"
+        );
+    }
     let viewer = if overrides.viewer.wanted() {
         let attach = [
             configs.global_planner.as_path(),

@@ -176,10 +176,18 @@ pub(super) fn process_kind_role(kind: u32) -> Option<&'static str> {
     }
 }
 
+/// Whether the global planner runs in the base's domain: only there does it answer every tick
+/// in lockstep (across a tunnel each tick would wait a network round trip; a split run's plans
+/// land at the tick they arrive).
+pub(super) fn planner_beside_base(lf: &LaunchFile) -> bool {
+    lf.processes["global-planner"].domain == lf.processes["base"].domain
+}
+
 /// The processes of `lf` in start order, with the arguments the launcher passes each:
 /// `--namespace` always; the map and the component configuration files written into the
 /// run's folder; the localizer's start; sim-base's world, start, scenario, rate and clock.
-/// In lockstep the localizer answers every tick and sim-base waits for it. Logs go to `logs`.
+/// In lockstep the localizer answers every tick, and so does the global planner when it runs
+/// in the base's domain; sim-base waits for both. Logs go to `logs`.
 pub(super) fn processes(
     lf: &LaunchFile,
     namespace: &str,
@@ -191,19 +199,30 @@ pub(super) fn processes(
     let wait = lf.wait.name().to_string();
     let lockstep = lf.clock == Clock::Lockstep;
     let localizing = lf.localization == Localization::Localizer;
+    let tick_by_tick = lockstep && planner_beside_base(lf);
     lf.roles()
         .map(|role| {
             let spec = lf.processes[role].clone();
             let mut args = vec!["--namespace".to_string(), namespace.to_string()];
             match role {
                 "map-server" => args.extend(["--map".into(), lf.map.clone()]),
-                "global-planner" => args.extend(["--config".into(), path(&configs.global_planner)]),
-                "local-planner" => args.extend([
-                    "--config".into(),
-                    path(&configs.local_planner),
-                    "--wait".into(),
-                    wait.clone(),
-                ]),
+                "global-planner" => {
+                    args.extend(["--config".into(), path(&configs.global_planner)]);
+                    if tick_by_tick {
+                        args.push("--lockstep".into());
+                    }
+                }
+                "local-planner" => {
+                    args.extend([
+                        "--config".into(),
+                        path(&configs.local_planner),
+                        "--wait".into(),
+                        wait.clone(),
+                    ]);
+                    if lockstep {
+                        args.push("--lockstep".into());
+                    }
+                }
                 "localizer" => {
                     args.extend([
                         "--config".into(),
@@ -241,6 +260,9 @@ pub(super) fn processes(
                 args.push("--hold-until-plan".into());
                 if localizing {
                     args.push("--wait-for-localization".into());
+                }
+                if tick_by_tick {
+                    args.push("--wait-for-planner".into());
                 }
             }
             let start_arg = format!("{},{},{}", start[0], start[1], start[2]);

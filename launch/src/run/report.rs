@@ -3,7 +3,7 @@
 use super::process::Managed;
 use super::supervise::Supervised;
 use super::{Outcome, RunResult};
-use crate::launch_file::{LaunchFile, Localization};
+use crate::launch_file::{Clock, LaunchFile, Localization};
 use crate::stats::latency_summary_us;
 use crate::svg;
 use global_planner::Plan;
@@ -100,6 +100,11 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         ),
         None => (latency.summary_us(), latency.breakdown_us()),
     };
+    // what a lockstep run computed, to compare runs by (under the realtime clock the machine's
+    // timing is part of it: not reported)
+    let run_digest = truth
+        .filter(|_| lf.clock == Clock::Lockstep)
+        .map_or(Value::Null, |t| json!(format!("{:016x}", t.run_digest)));
     let mut report = json!({
         "name": lf.name,
         "namespace": namespace,
@@ -147,6 +152,7 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
             _ => Value::Null,
         },
     });
+    report["run_digest"] = run_digest;
     // which robot drove: its footprint and hardware limits
     report["robot"] = json!(lf.robot);
     report["refusals"] = sup

@@ -223,9 +223,10 @@ pub(super) fn supervise(
         watch.follow_ticks();
         watch.inject_faults(procs, tunnels);
         watch.restart_exited(procs, tunnels);
-        if said.reached {
+        if said.reached || watch.truth_reached_at.is_some() {
             watch.sup.outcome = Outcome::Reached;
-            watch.reached_at.get_or_insert(watch.sim_now());
+            let at = watch.truth_reached_at.unwrap_or(watch.sim_now());
+            watch.reached_at.get_or_insert(at);
         }
         if let Some(at) = watch.reached_at {
             if watch.at_rest_after_goal(at) {

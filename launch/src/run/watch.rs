@@ -72,6 +72,12 @@ pub(super) struct Watch<'a> {
     dead: Option<String>,
     /// When the goal was reached [simulated s].
     pub(super) reached_at: Option<f64>,
+    /// When the truth first showed the local planner's command saying "reached" [simulated
+    /// s]: the tick itself, however late the launcher looks.
+    pub(super) truth_reached_at: Option<f64>,
+    /// The truth's tick that ends the run is in (the first at rest after the goal, or of the
+    /// first collision): later ones are not taken, so the report is of that tick.
+    truth_final: bool,
     wall_start: Instant,
     wall_limit: Duration,
     /// The last look at whether a lockstep base still advances: when (wall clock), its time
@@ -109,6 +115,8 @@ impl<'a> Watch<'a> {
             pending_kills: overrides.kills.clone(),
             dead: None,
             reached_at: None,
+            truth_reached_at: None,
+            truth_final: false,
             wall_start: Instant::now(),
             wall_limit: Duration::from_secs_f64(lf.time_limit_s / wall_speed * 3.0 + 60.0),
             stall_check: (Instant::now(), 0.0, 0),
@@ -224,6 +232,9 @@ impl<'a> Watch<'a> {
     /// the moving obstacles' tracks, and the ticks.
     pub(super) fn read_truth(&mut self) -> anyhow::Result<()> {
         while let Some(t) = self.ports.truth_sub.receive()? {
+            if self.truth_final {
+                continue;
+            }
             let mut t = *t;
             // a restarted base counts from zero again: carry the earlier instance's totals
             if let Some(prev) = self.sup.truth {
@@ -247,8 +258,23 @@ impl<'a> Watch<'a> {
                 twist: t.twist,
             });
             self.sup.truth = Some(t);
+            self.truth_final = self.ends_the_run(&t);
         }
         Ok(())
+    }
+
+    /// Whether the truth `t` is of the tick that ends the run: the first at rest (or
+    /// [`REST_WAIT_S`] on) after the tick whose command said "reached", or the first collision.
+    fn ends_the_run(&mut self, t: &SimTruth) -> bool {
+        let sim_s = t.sim_time_ns as f64 * 1e-9;
+        if t.planner_state == PlannerState::GoalReached as u32 {
+            self.truth_reached_at.get_or_insert(sim_s);
+        }
+        let resting = t.twist.v_x.abs() < 1e-9 && t.twist.w.abs() < 1e-9;
+        let at_rest = self
+            .truth_reached_at
+            .is_some_and(|at| resting || sim_s - at > REST_WAIT_S);
+        at_rest || t.collisions > 0
     }
 
     /// Follows the robot through the ticks read: its trajectory, whether it stopped after a
@@ -358,6 +384,10 @@ impl<'a> Watch<'a> {
     /// Once the goal is reached: whether the base has come to rest (or had long enough), so
     /// the report's final state does not depend on when the launcher happened to look.
     pub(super) fn at_rest_after_goal(&self, reached_at: f64) -> bool {
+        if self.simulated {
+            // the truth's own tick, not the newest the launcher happened to read
+            return self.truth_final || self.sim_now() - reached_at > REST_WAIT_S;
+        }
         let resting = self
             .robot
             .is_none_or(|t| t.twist.v_x.abs() < 1e-9 && t.twist.w.abs() < 1e-9);

@@ -23,6 +23,12 @@ struct Args {
     /// file); defaults from the paper otherwise.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Take the inputs in tick by tick, each once the local planner's command for it is out,
+    /// and answer every tick on `planned_tick` (a lockstep base waits for the answer before
+    /// its next tick, so every plan lands at the same tick in every run). The launcher passes
+    /// it under the lockstep clock.
+    #[arg(long)]
+    lockstep: bool,
 }
 
 fn main() {
@@ -36,6 +42,12 @@ fn run(args: Args) -> anyhow::Result<i32> {
         Some(path) => shared_types::config::load(path)?,
         None => GlobalPlannerConfig::default(),
     };
-    node::run(&args.namespace, config)?;
+    node::run(
+        &args.namespace,
+        config,
+        node::Options {
+            lockstep: args.lockstep,
+        },
+    )?;
     Ok(0)
 }

@@ -5,6 +5,13 @@
 //! planner reports `blocked`, when a recovery asks it to clear its obstacle layer, when what
 //! the laser sees (the layer) blocks the current path, and when cells the layer had marked
 //! clear and a way at least `shorter_by` shorter opens.
+//!
+//! Under the lockstep clock it takes the inputs in tick by tick instead: when the local
+//! planner's command for a tick is out (everything the local planner announces for a tick goes
+//! out before its command), it takes that tick's odometry, events and tracked obstacles,
+//! decides and plans, and answers on `planned_tick`; the base publishes its next tick only
+//! after that answer, so a plan lands at the tick the run's inputs decide, whatever the
+//! machine's load.
 
 use anyhow::Context;
 use global_planner::obstacle_layer::LayerChange;
@@ -16,9 +23,12 @@ use shared_types::clock::monotonic_ns;
 use shared_types::frames::FrameHistory;
 use shared_types::geometry::ScanGeometry;
 use shared_types::grid::OccupancyGrid;
-use shared_types::ipc::{wait_any, Fd, Node, Publisher, SlicePublisher, SliceSubscriber};
+use shared_types::ipc::{
+    wait_any, Fd, Node, Publisher, SlicePublisher, SliceSubscriber, Subscriber, Wakeable,
+};
 use shared_types::messages::*;
 use shared_types::topics::*;
+use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
 /// How far the planner looks for a free cell when the robot's own cell is blocked (e.g. it
@@ -171,19 +181,43 @@ impl State {
 /// The ports of the process.
 struct Ports {
     map: SliceSubscriber<MapTopic>,
-    goal: shared_types::ipc::Subscriber<GoalTopic>,
-    odom: shared_types::ipc::Subscriber<OdomTopic>,
-    status: shared_types::ipc::Subscriber<StatusTopic>,
+    goal: Subscriber<GoalTopic>,
+    odom: Subscriber<OdomTopic>,
+    status: Subscriber<StatusTopic>,
     scan: SliceSubscriber<ScanTopic>,
-    localization: shared_types::ipc::Subscriber<LocalizationTopic>,
+    localization: Subscriber<LocalizationTopic>,
     obstacles: SliceSubscriber<ObstaclesTopic>,
     plan_pub: SlicePublisher<PlanTopic>,
     raw_plan_pub: SlicePublisher<RawPlanTopic>,
     status_pub: Publisher<StatusTopic>,
 }
 
+/// Lockstep only: answering every tick.
+struct Ticks {
+    /// The local planner's commands: one marks the end of what it announced for its tick.
+    cmd: Subscriber<CmdVelTopic>,
+    planned_pub: Publisher<PlannedTickTopic>,
+}
+
+/// Lockstep only: where the taking in of ticks stands.
+#[derive(Debug, Default)]
+struct TickBook {
+    /// Estimates of ticks not taken in yet: a tick applies those of earlier ticks only (as the
+    /// local planner does), whichever of the localizer and this process is quicker.
+    early: VecDeque<PoseEstimate>,
+    /// The last tick taken in.
+    taken: Option<u64>,
+}
+
+/// How the process runs.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Options {
+    /// Take the inputs in tick by tick and answer each on `planned_tick` (the lockstep clock).
+    pub lockstep: bool,
+}
+
 /// Runs until SIGINT/SIGTERM.
-pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
+pub fn run(namespace: &str, config: GlobalPlannerConfig, opts: Options) -> anyhow::Result<()> {
     config.validate()?;
     let node = Node::new(namespace, "global-planner").context("starting global-planner")?;
     let ports = Ports {
@@ -198,102 +232,80 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         raw_plan_pub: node.slice_publisher::<RawPlanTopic>(1024)?,
         status_pub: node.publisher::<StatusTopic>()?,
     };
+    let ticks = opts
+        .lockstep
+        .then(|| -> anyhow::Result<Ticks> {
+            Ok(Ticks {
+                cmd: node.subscriber::<CmdVelTopic>()?,
+                planned_pub: node.publisher::<PlannedTickTopic>()?,
+            })
+        })
+        .transpose()?;
+    let mut book = TickBook::default();
     // The pose and the scan are sampled when they are needed; being woken by every odometry
     // message (200 Hz in the latency benchmark) cost the control loop a notification and a
-    // context switch. The tracked obstacles, published when they change, wake it.
+    // context switch. The tracked obstacles, published when they change, wake it; in
+    // lockstep the command ending each tick does, and the tick's events and obstacles are
+    // taken then.
     ports.odom.never_notify();
     ports.scan.never_notify();
     ports.localization.never_notify();
+    if ticks.is_some() {
+        ports.status.never_notify();
+        ports.obstacles.never_notify();
+    }
     let joins = Fd(ports.plan_pub.joins_fd().expect("plan is a history topic"));
+    let mut wakers: Vec<&dyn Wakeable> = vec![&ports.map, &ports.goal, &joins];
+    match &ticks {
+        Some(t) => wakers.push(&t.cmd),
+        None => wakers.extend([&ports.status as &dyn Wakeable, &ports.obstacles]),
+    }
     let mut rejections = RejectionReport::new(ProcessKind::GlobalPlanner);
     ports.status_pub.send(Status::new(
         ProcessKind::GlobalPlanner,
         StatusEvent::Ready,
         "waiting for map and goal",
     ))?;
-    tracing::info!("ready on zeronav/{namespace}");
+    tracing::info!(
+        "ready on zeronav/{namespace}{}",
+        if opts.lockstep {
+            ", answering every tick (lockstep)"
+        } else {
+            ""
+        }
+    );
     let mut s = State::new(config);
     while !Node::termination_requested() {
-        let timeout = if s.pending.is_some() { POSE_POLL } else { POLL };
-        wait_any(
-            &[
-                &ports.map,
-                &ports.goal,
-                &ports.status,
-                &joins,
-                &ports.obstacles,
-            ],
-            timeout,
-        )?;
+        let timeout = if s.pending.is_some() && ticks.is_none() {
+            POSE_POLL
+        } else {
+            POLL
+        };
+        wait_any(&wakers, timeout)?;
         ports.plan_pub.serve_late_joiners()?;
         take_map(&mut s, &ports)?;
-        // the same goal message again (a tunnel's answer to a peer that joined late) is nothing
-        // new: only a goal not yet planned for is
-        let fresh_goal = ports.goal.latest()?.filter(|g| {
-            s.goal
-                .is_none_or(|known| (known.seq, known.stamp_ns) != (g.seq, g.stamp_ns))
-        });
-        if let Some(goal) = fresh_goal {
-            s.goal = Some(*goal);
-            s.pending = Some(Reason::Goal);
-            tracing::info!(
-                "goal ({:.2}, {:.2}) seq {}",
-                goal.pose.x,
-                goal.pose.y,
-                goal.seq
-            );
-        }
-        while let Some(e) = ports.localization.receive()? {
-            s.frames.push(&e);
-        }
-        if let Some(odom) = ports.odom.latest()? {
-            let frame = s.frames.at(odom.seq);
-            s.pose = Some(frame.to_map(odom.pose));
-            s.lost = !frame.may_drive();
-            s.robot_time_ns = odom.sim_time_ns;
-        }
-        while let Some(st) = ports.status.receive()? {
-            if st.process != ProcessKind::LocalPlanner as u32 || s.goal.is_none() {
-                continue;
+        take_goal(&mut s, &ports)?;
+        let Some(t) = &ticks else {
+            while let Some(e) = ports.localization.receive()? {
+                s.frames.push(&e);
             }
-            match StatusEvent::from_wire(st.event) {
-                Some(StatusEvent::Blocked) => s.ask(Reason::Blocked(st.text())),
-                Some(StatusEvent::Recovery) if st.code == RecoveryKind::ClearAndReplan as u32 => {
-                    s.ask(Reason::Recovery(st.value.max(0.0)));
-                }
-                _ => {}
+            if let Some(odom) = ports.odom.latest()? {
+                take_odometry(&mut s, &odom);
             }
-        }
-        // a lost robot's pose is not where it is: its scans would mark the map wrong, and a
-        // plan from it would lead nowhere (a request waits until it is found again)
-        if let Some(obstacles) = ports.obstacles.latest()?.filter(|_| !s.lost) {
-            see(&mut s, &ports, obstacles.user_header(), obstacles.payload())?;
-        }
-        rejections.check("map", &ports.map, &ports.status_pub);
-        rejections.check("goal", &ports.goal, &ports.status_pub);
-        rejections.check("odom", &ports.odom, &ports.status_pub);
-        rejections.check("scan", &ports.scan, &ports.status_pub);
-        rejections.check("localization", &ports.localization, &ports.status_pub);
-        rejections.check("obstacles", &ports.obstacles, &ports.status_pub);
-        let Some(reason) = s.pending.clone().filter(|_| !s.lost) else {
+            take_events(&mut s, &ports)?;
+            report_rejections(&mut rejections, &ports);
+            consider(&mut s, &ports, &mut rejections)?;
             continue;
         };
-        let period = if matches!(reason, Reason::Blocked(_)) {
-            REPLAN_MIN_PERIOD_NS
-        } else {
-            (s.config.obstacle_layer.replan_period_s * 1e9) as u64
-        };
-        // a replan asked for too soon after the last plan waits for its turn (the loop wakes
-        // at least every POSE_POLL while one is pending), it is not dropped
-        if reason.rate_limited() && !s.replan_due(period) {
-            continue;
+        while let Some(cmd) = t.cmd.receive()? {
+            let tick = cmd.odom_seq;
+            drop(cmd);
+            take_tick(&mut s, &ports, (t, &mut book), tick, &mut rejections)?;
         }
-        if s.map.is_some() && s.pose.is_some() && s.goal.is_some() {
-            s.pending = None;
-            if let Reason::Recovery(radius) = reason {
-                forget_around(&mut s, &ports, radius)?;
-            }
-            plan_and_publish(&mut s, &ports, &reason, &mut rejections)?;
+        // a goal (or map) that came between ticks is planned from the last tick taken in, as
+        // if it had come with it: at the start of a run the base holds its time until then
+        if book.taken.is_some() && s.pending == Some(Reason::Goal) {
+            consider(&mut s, &ports, &mut rejections)?;
         }
     }
     let _ = ports.status_pub.send(Status::new(
@@ -301,6 +313,133 @@ pub fn run(namespace: &str, config: GlobalPlannerConfig) -> anyhow::Result<()> {
         StatusEvent::Stopping,
         "signal",
     ));
+    Ok(())
+}
+
+/// Takes a goal not yet planned for: the same goal message again (a tunnel's answer to a peer
+/// that joined late) is nothing new.
+fn take_goal(s: &mut State, ports: &Ports) -> anyhow::Result<()> {
+    let fresh_goal = ports.goal.latest()?.filter(|g| {
+        s.goal
+            .is_none_or(|known| (known.seq, known.stamp_ns) != (g.seq, g.stamp_ns))
+    });
+    if let Some(goal) = fresh_goal {
+        s.goal = Some(*goal);
+        s.pending = Some(Reason::Goal);
+        tracing::info!(
+            "goal ({:.2}, {:.2}) seq {}",
+            goal.pose.x,
+            goal.pose.y,
+            goal.seq
+        );
+    }
+    Ok(())
+}
+
+/// The robot's pose on the map and its time, from an odometry message.
+fn take_odometry(s: &mut State, odom: &Odometry) {
+    let frame = s.frames.at(odom.seq);
+    s.pose = Some(frame.to_map(odom.pose));
+    s.lost = !frame.may_drive();
+    s.robot_time_ns = odom.sim_time_ns;
+}
+
+/// Takes the local planner's requests (blocked, a recovery clearing the layer) and the newest
+/// tracked obstacles (the obstacle layer's update).
+fn take_events(s: &mut State, ports: &Ports) -> anyhow::Result<()> {
+    while let Some(st) = ports.status.receive()? {
+        if st.process != ProcessKind::LocalPlanner as u32 || s.goal.is_none() {
+            continue;
+        }
+        match StatusEvent::from_wire(st.event) {
+            Some(StatusEvent::Blocked) => s.ask(Reason::Blocked(st.text())),
+            Some(StatusEvent::Recovery) if st.code == RecoveryKind::ClearAndReplan as u32 => {
+                s.ask(Reason::Recovery(st.value.max(0.0)));
+            }
+            _ => {}
+        }
+    }
+    // a lost robot's pose is not where it is: its scans would mark the map wrong, and a
+    // plan from it would lead nowhere (a request waits until it is found again)
+    if let Some(obstacles) = ports.obstacles.latest()?.filter(|_| !s.lost) {
+        see(s, ports, obstacles.user_header(), obstacles.payload())?;
+    }
+    Ok(())
+}
+
+fn report_rejections(rejections: &mut RejectionReport, ports: &Ports) {
+    rejections.check("map", &ports.map, &ports.status_pub);
+    rejections.check("goal", &ports.goal, &ports.status_pub);
+    rejections.check("odom", &ports.odom, &ports.status_pub);
+    rejections.check("scan", &ports.scan, &ports.status_pub);
+    rejections.check("localization", &ports.localization, &ports.status_pub);
+    rejections.check("obstacles", &ports.obstacles, &ports.status_pub);
+}
+
+/// Lockstep: takes in the tick `tick`, whose command is out, plans if anything asks for it,
+/// and answers on `planned_tick`.
+fn take_tick(
+    s: &mut State,
+    ports: &Ports,
+    (t, book): (&Ticks, &mut TickBook),
+    tick: u64,
+    rejections: &mut RejectionReport,
+) -> anyhow::Result<()> {
+    while let Some(e) = ports.localization.receive()? {
+        book.early.push_back(*e);
+    }
+    // a restarted base counts its ticks from 0 again: what came before is all older
+    let restarted = book.taken.is_some_and(|last| tick <= last);
+    while let Some(e) = book
+        .early
+        .front()
+        .filter(|e| restarted || e.odom_seq < tick)
+    {
+        s.frames.push(e);
+        book.early.pop_front();
+    }
+    if let Some(odom) = ports.odom.latest()? {
+        if odom.seq != tick {
+            tracing::warn!(
+                "tick {tick}: the newest odometry is of tick {} (was one lost?)",
+                odom.seq
+            );
+        }
+        take_odometry(s, &odom);
+    }
+    take_events(s, ports)?;
+    report_rejections(rejections, ports);
+    consider(s, ports, rejections)?;
+    book.taken = Some(tick);
+    t.planned_pub.send(PlannedTick {
+        odom_seq: tick,
+        stamp_ns: monotonic_ns(),
+        plan_seq: s.plan_seq,
+    })?;
+    Ok(())
+}
+
+/// Plans when a plan is pending and due (a rate-limited replan waits for its turn, it is not
+/// dropped), and map, pose and goal are known.
+fn consider(s: &mut State, ports: &Ports, rejections: &mut RejectionReport) -> anyhow::Result<()> {
+    let Some(reason) = s.pending.clone().filter(|_| !s.lost) else {
+        return Ok(());
+    };
+    let period = if matches!(reason, Reason::Blocked(_)) {
+        REPLAN_MIN_PERIOD_NS
+    } else {
+        (s.config.obstacle_layer.replan_period_s * 1e9) as u64
+    };
+    if reason.rate_limited() && !s.replan_due(period) {
+        return Ok(());
+    }
+    if s.map.is_some() && s.pose.is_some() && s.goal.is_some() {
+        s.pending = None;
+        if let Reason::Recovery(radius) = reason {
+            forget_around(s, ports, radius)?;
+        }
+        plan_and_publish(s, ports, &reason, rejections)?;
+    }
     Ok(())
 }
 

@@ -28,6 +28,11 @@ struct Args {
     /// only) or adaptive (sleep until shortly before the next tick, then poll briefly).
     #[arg(long, default_value = "adaptive")]
     wait: WaitStrategy,
+    /// The lockstep clock: what a tick announces (events, tracked obstacles) goes out before
+    /// its command, so the command ends the tick for the global planner too, and the
+    /// odometry's age when received is not judged. The launcher passes it in lockstep.
+    #[arg(long)]
+    lockstep: bool,
 }
 
 #[derive(clap::Subcommand, Debug)]
@@ -182,6 +187,6 @@ fn run(args: Args) -> anyhow::Result<i32> {
         Some(p) => shared_types::config::load(p)?,
         None => LocalPlannerConfig::default(),
     };
-    node::run(&args.namespace, args.wait, config)?;
+    node::run(&args.namespace, args.wait, args.lockstep, config)?;
     Ok(0)
 }

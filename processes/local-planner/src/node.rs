@@ -104,9 +104,18 @@ fn publish_rollouts(
     Ok(())
 }
 
-/// Runs until SIGINT/SIGTERM.
-pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> anyhow::Result<()> {
+/// Runs until SIGINT/SIGTERM. With `lockstep`, each tick's command is its last word: what the
+/// tick announces goes out first (the global planner takes a tick in when its command is out).
+pub fn run(
+    namespace: &str,
+    wait: WaitStrategy,
+    lockstep: bool,
+    config: LocalPlannerConfig,
+) -> anyhow::Result<()> {
     let mut planner_loop = PlannerLoop::new(config)?;
+    if lockstep {
+        planner_loop.lockstep();
+    }
     let node = Node::new(namespace, "local-planner").context("starting local-planner")?;
     let map_sub = node.slice_subscriber::<MapTopic>()?;
     let plan_sub = node.slice_subscriber::<PlanTopic>()?;
@@ -231,18 +240,25 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             scan.as_ref().map(|s| (s.user_header(), s.payload())),
         );
         drop(scan);
-        cmd_pub.send(CmdVel {
+        let command = CmdVel {
             twist,
             odom_seq: o.seq,
             odom_stamp_ns: o.stamp_ns,
             receive_stamp_ns: received,
-            send_stamp_ns: monotonic_ns(),
+            send_stamp_ns: 0,
             weights: decision.weights,
             state: state as u32,
             sub_target: decision.sub_target as u32,
             plan_seq: planner_loop.plan_seq(),
-        })?;
-        // off the loop's critical path: after the command
+        };
+        let send = |mut c: CmdVel| {
+            c.send_stamp_ns = monotonic_ns();
+            cmd_pub.send(c)
+        };
+        if !lockstep {
+            send(command)?;
+        }
+        // off the loop's critical path: after the command (in lockstep, before it)
         report_rejections();
         if decision.samples > 0 && trajectories_pub.has_subscribers() {
             publish_rollouts(&trajectories_pub, &planner_loop.planner, o.seq)?;
@@ -359,6 +375,9 @@ pub fn run(namespace: &str, wait: WaitStrategy, config: LocalPlannerConfig) -> a
             _ => {}
         }
         last_state = state;
+        if lockstep {
+            send(command)?;
+        }
     }
     let _ = status_pub.send(Status::new(
         ProcessKind::LocalPlanner,

@@ -25,6 +25,9 @@ pub struct PlannerLoop {
     /// What it tries when blocked.
     pub recoveries: Recoveries,
     stale_ns: u64,
+    /// Whether the odometry's age when it came counts (not under the lockstep clock, where the
+    /// base waits for the answer and the age is the machine's load, not the robot's).
+    judge_delivery: bool,
     map_id: Option<u64>,
     plan_goal_seq: Option<u64>,
     plan_seq: u64,
@@ -51,6 +54,7 @@ impl PlannerLoop {
             planner: LocalPlanner::new(config)?,
             recoveries,
             stale_ns,
+            judge_delivery: true,
             map_id: None,
             plan_goal_seq: None,
             plan_seq: 0,
@@ -62,6 +66,12 @@ impl PlannerLoop {
             relocalizing: None,
             last_command: None,
         })
+    }
+
+    /// Under the lockstep clock: the odometry's age when it came is not judged (the command
+    /// then depends on the run's inputs alone).
+    pub fn lockstep(&mut self) {
+        self.judge_delivery = false;
     }
 
     /// Takes the newest localization in; `odom` is the newest odometry pose, at which the
@@ -135,7 +145,8 @@ impl PlannerLoop {
         if let Some((h, _)) = scan {
             self.scan_stamp_ns = Some(h.stamp_ns);
         }
-        let stale = received_ns.saturating_sub(odom.stamp_ns) > self.stale_ns
+        let stale = (self.judge_delivery
+            && received_ns.saturating_sub(odom.stamp_ns) > self.stale_ns)
             || self
                 .scan_stamp_ns
                 .is_none_or(|s| odom.stamp_ns.saturating_sub(s) > self.stale_ns);

@@ -71,6 +71,16 @@ struct Args {
     /// localizer), so every process sees the same estimate at the same tick.
     #[arg(long)]
     wait_for_localization: bool,
+    /// Lockstep only: publish each tick only once the global planner has taken the one before
+    /// in (its `planned_tick`; the launcher passes it when that planner runs with
+    /// `--lockstep`), so its plans land at the same tick in every run.
+    #[arg(long)]
+    wait_for_planner: bool,
+    /// Lockstep only: how long a tick waits for the global planner [s] (a plan on a large map
+    /// takes seconds); after a wait runs out, the base steps on without it until it answers
+    /// again.
+    #[arg(long, default_value_t = 10.0)]
+    planner_timeout: f64,
     /// Kidnap the robot: at simulated time T [s] carry it to X,Y,YAW [m, m, rad] without its
     /// odometry knowing (a test of localization: the stack must notice, and relocalize or
     /// stop).
@@ -123,6 +133,14 @@ fn run(args: Args) -> anyhow::Result<i32> {
     }
     if !(args.time_scale.is_finite() && args.time_scale > 0.0) {
         bail!("--time-scale must be > 0, got {}", args.time_scale);
+    }
+    for (flag, value) in [
+        ("--lockstep-timeout", args.lockstep_timeout),
+        ("--planner-timeout", args.planner_timeout),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            bail!("{flag} must be > 0 s, got {value}");
+        }
     }
     let start = parse_pose(&args.start)?;
     let grid = match args.world.as_str() {
@@ -177,6 +195,8 @@ fn run(args: Args) -> anyhow::Result<i32> {
         max_ticks: args.max_ticks,
         hold_until_plan: args.hold_until_plan,
         wait_for_localization: args.wait_for_localization,
+        wait_for_planner: args.wait_for_planner,
+        planner_timeout: args.planner_timeout,
         kidnap,
     };
     node::run(&opts, sim, limits)?;

@@ -7,6 +7,7 @@ use clap::ValueEnum;
 use hdrhistogram::Histogram;
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
+use shared_types::digest::Digest;
 use shared_types::grid::OccupancyGrid;
 use shared_types::ipc::{Node, WaitStrategy, Waiter};
 use shared_types::messages::*;
@@ -51,6 +52,12 @@ pub struct Options {
     /// `localization` message for its odometry), so every process sees the same estimate at
     /// the same tick.
     pub wait_for_localization: bool,
+    /// Lockstep only: each tick is published only once the global planner has taken the one
+    /// before in (`planned_tick`), so its plans land at the ticks the run's inputs decide.
+    pub wait_for_planner: bool,
+    /// Lockstep only: how long a tick waits for the global planner \[s\] (a plan on a large map
+    /// takes seconds); after one wait runs out the base stops waiting until it answers again.
+    pub planner_timeout: f64,
     /// At this simulated time \[s\] the robot is carried to this pose, its odometry unaware
     /// (a kidnapping, to test the localizer).
     pub kidnap: Option<(f64, Pose2D)>,
@@ -89,9 +96,16 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
         .transpose()?;
     // in lockstep, the global planner's first plan takes wall time the simulation must not
     // spend: a loaded machine otherwise starts the robot seconds of simulated time late
-    let hold = (opts.hold_until_plan && opts.clock == Clock::Lockstep)
+    let lockstep = opts.clock == Clock::Lockstep;
+    // the plans, folded into the run's digest at the tick they reach the local planner
+    let plans = lockstep
         .then(|| node.slice_subscriber::<PlanTopic>())
         .transpose()?;
+    let hold = opts.hold_until_plan && lockstep;
+    let planned_sub = (opts.wait_for_planner && opts.clock == Clock::Lockstep)
+        .then(|| node.subscriber::<PlannedTickTopic>())
+        .transpose()?;
+    let mut planner = PlannerWait::default();
     let mut rejections = RejectionReport::new(ProcessKind::Base);
     status_pub.send(Status::new(
         ProcessKind::Base,
@@ -121,6 +135,7 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
     let mut next_tick = Instant::now();
     let mut tick: u64 = 0;
     let mut kidnap = opts.kidnap;
+    let mut digest = Digest::new();
     let mut waiter = Waiter::new(opts.wait);
     // the tick's odometry goes out on the tick, not up to the timer's lateness after it
     let mut ticker = shared_types::ipc::Ticker::new();
@@ -172,8 +187,8 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
             Clock::Lockstep => Instant::now() + Duration::from_secs_f64(opts.lockstep_timeout),
         };
         // wait for the answer (a later command, answering nothing, is taken next tick)
-        let mut answered = false;
-        while !answered && Instant::now() < deadline && !Node::termination_requested() {
+        let mut answer: Option<CmdVel> = None;
+        while answer.is_none() && Instant::now() < deadline && !Node::termination_requested() {
             let next = cmd_sub.wait_with(&mut waiter, Some(odom_sent), deadline)?;
             let Some(first) = next else {
                 continue;
@@ -189,7 +204,7 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
                 // the launcher measures the loop from these; a lost one costs only a sample
                 let _ = receipt_pub.send(CmdReceipt::of(c, received));
                 if c.odom_seq == tick && c.odom_stamp_ns == odom_stamp {
-                    answered = true;
+                    answer = Some(*c);
                     let total = received.saturating_sub(odom_stamp).max(1);
                     let _ = hist[0].record(total);
                     let _ = hist[1].record(c.receive_stamp_ns.saturating_sub(odom_stamp).max(1));
@@ -209,9 +224,16 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
             rejections.check("localization", sub, &status_pub);
         }
         rejections.check("cmd_vel", &cmd_sub, &status_pub);
-        if opts.clock == Clock::Realtime && !answered {
+        if opts.clock == Clock::Realtime && answer.is_none() {
             missed += 1;
         }
+        fold_tick(
+            &mut digest,
+            tick,
+            &pose,
+            &sim.odometry.twist(),
+            answer.as_ref(),
+        );
         if opts.clock == Clock::Realtime && Instant::now() > next_tick + period {
             // far behind (the machine stalled): do not try to catch up in a burst
             next_tick = Instant::now();
@@ -224,25 +246,19 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
         {
             stale_ticks += 1;
         }
-        if let Some(plans) = &hold {
-            if tick == 0 {
-                tracing::info!("holding simulated time until the first plan");
-                let mut waited = Duration::ZERO;
-                while !Node::termination_requested() && plans.wait(HOLD_LOOK)?.is_none() {
-                    waited += HOLD_LOOK;
-                    if waited >= HOLD_REPEAT {
-                        // the start pose again, for a planner that was not there to hear it
-                        // (one on another host, whose tunnel came up later)
-                        waited = Duration::ZERO;
-                        odom_pub.send(Odometry {
-                            seq: tick,
-                            stamp_ns: monotonic_ns(),
-                            sim_time_ns: 0,
-                            pose: sim.odometry.pose(),
-                            twist: sim.odometry.twist(),
-                        })?;
-                    }
-                }
+        if let Some(plans) = plans.as_ref().filter(|_| hold && tick == 0) {
+            tracing::info!("holding simulated time until the first plan");
+            // a planner beside the base heard the start pose; one on another host may not have
+            // been there to hear it (its tunnel came up later): it is said again
+            let repeat = (!opts.wait_for_planner).then(|| Odometry {
+                seq: tick,
+                stamp_ns: 0,
+                sim_time_ns: 0,
+                pose: sim.odometry.pose(),
+                twist: sim.odometry.twist(),
+            });
+            if let Some(p) = hold_until_plan(plans, &odom_pub, repeat)? {
+                digest.add_plan(p.user_header(), p.payload());
             }
         }
         if let Some((at_s, to)) = kidnap.filter(|k| sim.t + 1e-9 >= k.0) {
@@ -261,6 +277,18 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
         }
         sim.step(fresh, dt);
         tick += 1;
+        sim.scan(&mut ranges);
+        if let Some(sub) = &planned_sub {
+            if !planner.wait(sub, tick - 1, opts)? {
+                digest.add_u64(u64::MAX);
+            }
+        }
+        // every plan made up to the tick just stepped (the global planner's answer is in)
+        if let Some(plans) = &plans {
+            while let Some(p) = plans.receive()? {
+                digest.add_plan(p.user_header(), p.payload());
+            }
+        }
 
         let mut truth = SimTruth {
             seq: tick,
@@ -280,6 +308,8 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
             rejected_commands: rejected_commands + cmd_sub.rejected() as u32,
             missed_deadlines: missed,
             stale_command_ticks: stale_ticks,
+            planner_state: answer.map_or(u32::MAX, |c| c.state),
+            run_digest: digest.value(),
             ..SimTruth::default()
         };
         let moving: Vec<(f64, f64)> = sim
@@ -295,7 +325,6 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
             *slot = Pose2D::new(x, y, 0.0);
         }
         truth_pub.send(truth)?;
-        sim.scan(&mut ranges);
         if opts.clock == Clock::Realtime {
             ticker.sleep_until(next_tick);
         }
@@ -307,6 +336,110 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
     ));
     tracing::info!("stopped after {tick} ticks ({:.1} s simulated)", sim.t);
     Ok(())
+}
+
+/// Waits for the first plan, saying `repeat` (the start's odometry) again every
+/// [`HOLD_REPEAT`]; `None` when the process is asked to stop first.
+fn hold_until_plan(
+    plans: &shared_types::ipc::SliceSubscriber<PlanTopic>,
+    odom_pub: &shared_types::ipc::Publisher<OdomTopic>,
+    repeat: Option<Odometry>,
+) -> anyhow::Result<Option<shared_types::ipc::SliceSample<PlanTopic>>> {
+    let mut waited = Duration::ZERO;
+    while !Node::termination_requested() {
+        if let Some(p) = plans.wait(HOLD_LOOK)? {
+            return Ok(Some(p));
+        }
+        waited += HOLD_LOOK;
+        if let Some(o) = repeat.filter(|_| waited >= HOLD_REPEAT) {
+            waited = Duration::ZERO;
+            odom_pub.send(Odometry {
+                stamp_ns: monotonic_ns(),
+                ..o
+            })?;
+        }
+    }
+    Ok(None)
+}
+
+/// Folds one tick into the run's digest: its odometry and the command answering it.
+fn fold_tick(digest: &mut Digest, tick: u64, pose: &Pose2D, twist: &Twist2D, cmd: Option<&CmdVel>) {
+    digest.add_u64(tick);
+    digest.add_pose(pose);
+    digest.add_twist(twist);
+    match cmd {
+        Some(c) => {
+            digest.add_twist(&c.twist);
+            digest.add_u64(c.state as u64);
+            digest.add_u64(c.sub_target as u64);
+            digest.add_u64(c.plan_seq);
+        }
+        None => digest.add_u64(u64::MAX),
+    }
+}
+
+/// Lockstep: waiting for the global planner's answer to each tick.
+#[derive(Debug)]
+struct PlannerWait {
+    /// False once a wait ran out, until the planner answers again (a restarted planner
+    /// misses the tick it started in; a gone one would otherwise cost every tick the timeout).
+    answering: bool,
+    timeouts: u64,
+}
+
+impl Default for PlannerWait {
+    fn default() -> Self {
+        PlannerWait {
+            answering: true,
+            timeouts: 0,
+        }
+    }
+}
+
+impl PlannerWait {
+    /// Waits until the global planner has taken tick `tick` in; false when it did not answer
+    /// in time.
+    fn wait(
+        &mut self,
+        sub: &shared_types::ipc::Subscriber<PlannedTickTopic>,
+        tick: u64,
+        opts: &Options,
+    ) -> anyhow::Result<bool> {
+        let timeout = if self.answering {
+            opts.planner_timeout
+        } else {
+            0.0
+        };
+        let deadline = Instant::now() + Duration::from_secs_f64(timeout);
+        loop {
+            while let Some(p) = sub.receive()? {
+                if p.odom_seq == tick {
+                    self.answering = true;
+                    return Ok(true);
+                }
+            }
+            let now = Instant::now();
+            if now >= deadline || Node::termination_requested() {
+                break;
+            }
+            if let Some(p) = sub.wait(deadline - now)? {
+                if p.odom_seq == tick {
+                    self.answering = true;
+                    return Ok(true);
+                }
+            }
+        }
+        if self.answering {
+            self.timeouts += 1;
+            tracing::warn!(
+                "the global planner did not answer tick {tick} within {} s: stepping on without \
+                 it until it answers again (this run does not repeat bit for bit)",
+                opts.planner_timeout
+            );
+        }
+        self.answering = false;
+        Ok(false)
+    }
 }
 
 /// Waits until the localization answering tick `tick` (or a later one) is in, or `deadline`.

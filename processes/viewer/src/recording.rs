@@ -48,35 +48,36 @@ impl RecordedTopic {
 }
 
 /// Every recorded topic.
-pub const TOPICS: [RecordedTopic; 16] = [
-    slice("map", "zeronav::v7::GridHeader", "i8"),
-    fixed("goal", "zeronav::v7::Goal"),
-    fixed("odom", "zeronav::v7::Odometry"),
-    slice("scan", "zeronav::v7::ScanHeader", "f32"),
-    slice("plan", "zeronav::v7::PlanHeader", "zeronav::v7::Pose2D"),
-    slice("raw_plan", "zeronav::v7::PlanHeader", "zeronav::v7::Pose2D"),
-    fixed("cmd_vel", "zeronav::v7::CmdVel"),
-    fixed("cmd_receipt", "zeronav::v7::CmdReceipt"),
-    fixed("status", "zeronav::v7::Status"),
-    fixed("truth", "zeronav::v7::SimTruth"),
+pub const TOPICS: [RecordedTopic; 17] = [
+    slice("map", "zeronav::v8::GridHeader", "i8"),
+    fixed("goal", "zeronav::v8::Goal"),
+    fixed("odom", "zeronav::v8::Odometry"),
+    slice("scan", "zeronav::v8::ScanHeader", "f32"),
+    slice("plan", "zeronav::v8::PlanHeader", "zeronav::v8::Pose2D"),
+    slice("raw_plan", "zeronav::v8::PlanHeader", "zeronav::v8::Pose2D"),
+    fixed("cmd_vel", "zeronav::v8::CmdVel"),
+    fixed("cmd_receipt", "zeronav::v8::CmdReceipt"),
+    fixed("status", "zeronav::v8::Status"),
+    fixed("truth", "zeronav::v8::SimTruth"),
     slice(
         "obstacles",
-        "zeronav::v7::ObstaclesHeader",
-        "zeronav::v7::TrackedObstacle",
+        "zeronav::v8::ObstaclesHeader",
+        "zeronav::v8::TrackedObstacle",
     ),
     slice(
         "trajectories",
-        "zeronav::v7::TrajectoriesHeader",
-        "zeronav::v7::Rollout",
+        "zeronav::v8::TrajectoriesHeader",
+        "zeronav::v8::Rollout",
     ),
-    fixed("parameter", "zeronav::v7::ParameterSet"),
-    fixed("localization", "zeronav::v7::PoseEstimate"),
+    fixed("parameter", "zeronav::v8::ParameterSet"),
+    fixed("localization", "zeronav::v8::PoseEstimate"),
     slice(
         "particles",
-        "zeronav::v7::ParticlesHeader",
-        "zeronav::v7::Pose2D",
+        "zeronav::v8::ParticlesHeader",
+        "zeronav::v8::Pose2D",
     ),
-    fixed("initial_pose", "zeronav::v7::InitialPose"),
+    fixed("initial_pose", "zeronav::v8::InitialPose"),
+    fixed("planned_tick", "zeronav::v8::PlannedTick"),
 ];
 
 const fn fixed(topic: &'static str, type_name: &'static str) -> RecordedTopic {

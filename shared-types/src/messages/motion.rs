@@ -7,7 +7,7 @@ use iceoryx2::prelude::ZeroCopySend;
 /// The `goal` topic: where the robot should go.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v7::Goal")]
+#[type_name("zeronav::v8::Goal")]
 pub struct Goal {
     /// Increments with every new goal from one sender.
     pub seq: u64,
@@ -24,7 +24,7 @@ pub struct Goal {
 /// The `odom` topic: the base's pose and velocity, once per control tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v7::Odometry")]
+#[type_name("zeronav::v8::Odometry")]
 pub struct Odometry {
     /// Tick number; the local planner echoes it in [`CmdVel::odom_seq`].
     pub seq: u64,
@@ -46,7 +46,7 @@ pub struct Odometry {
 /// nothing within `range_max` reads `+inf`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v7::ScanHeader")]
+#[type_name("zeronav::v8::ScanHeader")]
 pub struct ScanHeader {
     /// Tick number: the same as the odometry taken at the same tick.
     pub seq: u64,
@@ -117,7 +117,7 @@ impl PlannerState {
 /// The DWA weights a command was chosen with (eq. 5 and 6), published so they can be plotted.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v7::DwaWeights")]
+#[type_name("zeronav::v8::DwaWeights")]
 pub struct DwaWeights {
     /// Heading toward the sub-target.
     pub alpha: f32,
@@ -132,7 +132,7 @@ pub struct DwaWeights {
 /// The `cmd_vel` topic: the local planner's answer to one odometry message.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v7::CmdVel")]
+#[type_name("zeronav::v8::CmdVel")]
 pub struct CmdVel {
     /// The commanded velocity in the body frame.
     pub twist: Twist2D,
@@ -160,7 +160,7 @@ pub struct CmdVel {
 /// launcher observes `cmd_vel` itself when a base does not report).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v7::CmdReceipt")]
+#[type_name("zeronav::v8::CmdReceipt")]
 pub struct CmdReceipt {
     /// The command's [`CmdVel::odom_seq`].
     pub odom_seq: u64,

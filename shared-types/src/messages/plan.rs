@@ -42,7 +42,7 @@ impl PlanStatus {
 /// Header of the `plan` topic; the path follows as a `[Pose2D]` slice of `count` points.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v7::PlanHeader")]
+#[type_name("zeronav::v8::PlanHeader")]
 pub struct PlanHeader {
     /// Increments with every plan.
     pub seq: u64,
@@ -65,3 +65,22 @@ pub struct PlanHeader {
 }
 
 super::layout!(PlanHeader, size = 56);
+
+/// The `planned_tick` topic, lockstep only: the global planner has taken in everything the
+/// tick `odom_seq` brought (its odometry and estimate, the local planner's events and tracked
+/// obstacles of that tick), and the plan it made from them, if any, is out. A lockstep base
+/// does not publish the next tick before it, so every plan reaches the local planner at a tick
+/// the launch file and its seeds decide, not the machine's load.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("zeronav::v8::PlannedTick")]
+pub struct PlannedTick {
+    /// The tick (odometry seq) taken in.
+    pub odom_seq: u64,
+    /// When it was published [ns, monotonic].
+    pub stamp_ns: u64,
+    /// The `seq` of the newest plan published (0: none yet).
+    pub plan_seq: u64,
+}
+
+super::layout!(PlannedTick, size = 24);

@@ -185,7 +185,7 @@ pub const PARAMETER_NAME_LEN: usize = 48;
 /// while it runs (from a viewer); it answers on `status` (event `parameter`).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v7::ParameterSet")]
+#[type_name("zeronav::v8::ParameterSet")]
 pub struct ParameterSet {
     /// Increments with every request from one sender.
     pub seq: u64,
@@ -238,7 +238,7 @@ pub const STATUS_TEXT_LEN: usize = 192;
 /// The `status` topic: per-process state and events, for the launcher and `topic echo`.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v7::Status")]
+#[type_name("zeronav::v8::Status")]
 pub struct Status {
     /// Increments with every status message from one process.
     pub seq: u64,

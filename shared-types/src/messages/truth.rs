@@ -9,7 +9,7 @@ pub const TRUTH_OBSTACLES: usize = 8;
 /// Percentiles of one latency distribution \[ns\].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v7::LatencySummary")]
+#[type_name("zeronav::v8::LatencySummary")]
 pub struct LatencySummary {
     /// Samples recorded.
     pub count: u64,
@@ -29,7 +29,7 @@ pub struct LatencySummary {
 /// report (a real base does not publish it).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v7::SimTruth")]
+#[type_name("zeronav::v8::SimTruth")]
 pub struct SimTruth {
     /// Tick number (the odometry's seq).
     pub seq: u64,
@@ -69,9 +69,14 @@ pub struct SimTruth {
     pub missed_deadlines: u32,
     /// Ticks in which the command was older than the command timeout (the base braked).
     pub stale_command_ticks: u32,
-    /// Zero; keeps the layout explicit.
-    pub _reserved: u32,
+    /// The [`super::PlannerState`] of the command answering this tick's odometry, as `u32`
+    /// (`u32::MAX`: none answered it): the tick at which the local planner said "reached".
+    pub planner_state: u32,
+    /// A digest of the run so far ([`crate::digest`]): every tick's odometry, the command
+    /// applied and the global planner's plan. Two lockstep runs of one launch file give the
+    /// same; under the realtime clock it is a record, not a promise (0: not computed).
+    pub run_digest: u64,
 }
 
 super::layout!(LatencySummary, size = 48);
-super::layout!(SimTruth, size = 528);
+super::layout!(SimTruth, size = 536, planner_state @ 524, run_digest @ 528);
