@@ -87,6 +87,15 @@ fn with_odometry_that_drifts_the_localizer_brings_the_robot_through_the_moving_o
 }
 
 #[test]
+fn with_odometry_that_drifts_the_localizer_brings_the_robot_through_the_crowd() {
+    // a walker, a parked box and one pacing across the way: the box is marked and planned
+    // around on the map the estimate puts the scans on
+    let r = run_drifting("crowd.toml", "localizer");
+    assert_localized_to_the_goal(&r, (28.0, 20.0));
+    assert!(r["replans"]["count"].as_u64().unwrap() > 0, "{r}");
+}
+
+#[test]
 fn with_odometry_that_drifts_taken_as_the_map_the_robot_ends_far_from_its_goal() {
     let r = run_drifting("paper.toml", "odometry");
     assert_eq!(r["localization"]["source"], "odometry");
@@ -104,8 +113,7 @@ fn with_odometry_that_drifts_taken_as_the_map_the_robot_ends_far_from_its_goal()
     assert!(error > 0.5, "the odometry is only {error} m off: {r}");
     // and the robot does not truly get there: the run ends without the goal (stuck, or no
     // path once scans taken from the wrong pose mark obstacles around it), or reports the
-    // goal reached where the robot is not (lockstep with such obstacles does not repeat
-    // itself exactly, #42, so which of them varies)
+    // goal reached where the robot is not
     let [x, y] = [
         r["final_pose"][0].as_f64().unwrap(),
         r["final_pose"][1].as_f64().unwrap(),

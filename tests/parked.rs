@@ -44,18 +44,16 @@ fn parked_boxes_and_random_starts_are_driven_around_on_the_paper_map_and_two_ros
 
 /// A launch file for `map` (`two-ways`: a short way through a 1 m corridor and a long way
 /// over the block; `one-way`: the corridor alone) from the west to the east, with
-/// `obstacles` (TOML tables) not on the map. Realtime at 8x, not lockstep: the global
-/// planner answers asynchronously, and in lockstep its replans land after however much
-/// simulated time the loop runs through meanwhile, which depends on the machine's load (the
-/// box-taken-away run passed or failed by it).
-fn corridor(map: &str, out: &Path, name: &str, obstacles: &str) -> String {
+/// `obstacles` (TOML tables) not on the map, in lockstep (every replan lands at the tick the
+/// run's inputs decide, so each of these runs is the same on every machine).
+pub(crate) fn corridor(map: &str, out: &Path, name: &str, obstacles: &str) -> String {
     std::fs::create_dir_all(out).unwrap();
     let file = out.join(format!("{name}.toml"));
     let map = data(&format!("zeronav/{map}.yaml"));
     std::fs::write(
         &file,
         format!(
-            "name = \"{name}\"\nmap = \"{}\"\nclock = \"realtime\"\ntime_scale = 8.0\nrate = 10.0\n\
+            "name = \"{name}\"\nmap = \"{}\"\nclock = \"lockstep\"\nrate = 10.0\n\
              time_limit_s = 300.0\n\n[scenario]\nstart = [2.0, 5.0, 0.0]\n\
              goal = [18.0, 5.0]\n{obstacles}",
             map.display()
@@ -66,7 +64,7 @@ fn corridor(map: &str, out: &Path, name: &str, obstacles: &str) -> String {
 }
 
 /// A box closing the 1 m corridor.
-const CORRIDOR_BOX: &str =
+pub(crate) const CORRIDOR_BOX: &str =
     "\n[[scenario.obstacles]]\nshape = \"box\"\nsize = [0.6, 1.2]\nstart = [10.0, 5.0]\n";
 /// A box closing the passage over the block.
 const PASSAGE_BOX: &str =

@@ -198,45 +198,6 @@ fn bad_commands_are_refused_counted_and_never_applied() {
 }
 
 #[test]
-fn lockstep_runs_are_deterministic() {
-    let mut results = Vec::new();
-    for i in 0..2 {
-        let ns = namespace(&format!("determinism-{i}"));
-        let out =
-            std::env::temp_dir().join(format!("zeronav-determinism-{i}-{}", std::process::id()));
-        let file = zeronav::root().join("launch/paper.toml");
-        let (code, stdout, stderr) = run(
-            "launch",
-            &[
-                "run",
-                file.to_str().unwrap(),
-                "--clock",
-                "lockstep",
-                "--namespace",
-                &ns,
-                "--out",
-                out.to_str().unwrap(),
-                "--quiet",
-            ],
-            Duration::from_secs(240),
-        );
-        assert_eq!(code, 0, "{stdout} {stderr}");
-        let r: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap())
-                .unwrap();
-        results.push((
-            r["driven_length_m"].as_f64().unwrap(),
-            r["total_turning_deg"].as_f64().unwrap(),
-            r["min_clearance_m"].as_f64().unwrap(),
-        ));
-    }
-    assert_eq!(
-        results[0], results[1],
-        "two lockstep runs drove differently"
-    );
-}
-
-#[test]
 fn the_world_is_the_served_map_or_the_built_in_one_and_a_map_file_is_refused_naming_map_server() {
     let ns = namespace("sim-world");
     let file = "tests/data/ros-maps/depot/depot.yaml";

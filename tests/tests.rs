@@ -10,7 +10,7 @@ mod global_planner;
 mod launcher;
 // Realtime faults: a dead planner stops the robot in time; a saturated CPU.
 mod reliability;
-// sim-base as a process: rate, laser ranges, refused commands, lockstep determinism.
+// sim-base as a process: rate, laser ranges, refused commands.
 mod sim_base;
 // `launch bench latency` runs and reports every case.
 mod bench;
@@ -20,6 +20,8 @@ mod waiting;
 mod examples;
 // Obstacles left on the way: driven around, planned around, forgotten, or blocked with a reason.
 mod parked;
+// Lockstep runs that repeat themselves bit for bit, under load and in parallel.
+mod lockstep;
 // `launch experiment sweep`: the paper's claims over every shipped map.
 mod sweep;
 // `launch experiment clutter`: BARN-style cluttered fields and BARN's metric.

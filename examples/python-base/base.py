@@ -55,9 +55,9 @@ CmdReceipt = message("CmdReceipt", [("odom_seq", U64), ("odom_stamp_ns", U64),
                                     ("base_receive_stamp_ns", U64)])
 Status = message("Status", [("seq", U64), ("stamp_ns", U64), ("value", F64), ("pid", U32),
                             ("process", U32), ("event", U32), ("code", U32),
-                            ("text", ctypes.c_char * 192)])
+                            ("text", ctypes.c_char * 192), ("sim_time_ns", U64)])
 for layout, size in [(Pose2D, 24), (Twist2D, 24), (Odometry, 72), (ScanHeader, 64),
-                     (CmdVel, 88), (CmdReceipt, 40), (Status, 232)]:
+                     (CmdVel, 88), (CmdReceipt, 40), (Status, 240)]:
     assert ctypes.sizeof(layout) == size, f"{layout.__name__}: {ctypes.sizeof(layout)} bytes"
 
 BASE, READY, REJECTED = 4, 0, 3  # Status.process and Status.event values

@@ -95,6 +95,8 @@ unsafe impl AnyBitPattern for PoseEstimate {}
 unsafe impl AnyBitPattern for InitialPose {}
 // SAFETY: as above.
 unsafe impl AnyBitPattern for ParticlesHeader {}
+// SAFETY: as above.
+unsafe impl AnyBitPattern for PlannedTick {}
 
 /// A message's bytes as they lie in shared memory (`#[repr(C)]`, the machine's byte order):
 /// what a recording keeps so a replay republishes exactly what crossed.
@@ -313,7 +315,8 @@ fixed_topic! {
 fixed_topic! {
     /// `planned_tick`: lockstep only, from the global planner, one per tick: that tick is taken
     /// in and its plan, if any, is out (the base waits for it before its next tick).
-    pub PlannedTickTopic: PlannedTick, name = "planned_tick", history = 0, buffer = 4
+    pub PlannedTickTopic: PlannedTick, name = "planned_tick", history = 0, buffer = 4,
+    max_buffer = OBSERVER_BUFFER
 }
 
 /// The names of all topics, for `topic list` and `topic echo`.

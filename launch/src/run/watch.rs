@@ -131,8 +131,15 @@ impl<'a> Watch<'a> {
     /// Reads `status`: refusals, replans and recoveries into the record, and what ends a run.
     pub(super) fn read_status(&mut self) -> anyhow::Result<Said> {
         let mut said = Said::default();
-        let at_s = self.sim_now();
+        let now = self.sim_now();
         while let Some(s) = self.ports.status_sub.receive()? {
+            // the tick the event happened at, where the sender says (the stack's planners
+            // do), else the newest the launcher has seen
+            let at_s = if s.sim_time_ns > 0 {
+                s.sim_time_ns as f64 * 1e-9
+            } else {
+                now
+            };
             match StatusEvent::from_wire(s.event) {
                 Some(StatusEvent::GoalReached) => said.reached = true,
                 Some(StatusEvent::NoPath) => said.no_path = Some(s.text()),

@@ -701,11 +701,14 @@ fn plan_and_publish(
     s.last_plan_ns = Some(s.robot_time_ns);
     if *reason != Reason::Goal {
         tracing::info!("replanning: {}", reason.text());
-        ports.status_pub.send(Status::new(
-            ProcessKind::GlobalPlanner,
-            StatusEvent::Replanning,
-            &reason.text(),
-        ))?;
+        ports.status_pub.send(
+            Status::new(
+                ProcessKind::GlobalPlanner,
+                StatusEvent::Replanning,
+                &reason.text(),
+            )
+            .at(s.robot_time_ns),
+        )?;
     }
     let mut header = PlanHeader {
         seq: s.plan_seq,
@@ -745,7 +748,8 @@ fn plan_and_publish(
             );
             s.path = plan.path;
             s.basis = basis;
-            let mut st = Status::new(ProcessKind::GlobalPlanner, StatusEvent::Planned, "");
+            let mut st = Status::new(ProcessKind::GlobalPlanner, StatusEvent::Planned, "")
+                .at(s.robot_time_ns);
             st.value = m.length_m;
             ports.status_pub.send(st)?;
         }
@@ -767,11 +771,14 @@ fn plan_and_publish(
             ports.plan_pub.send_slice(header, &[])?;
             s.path.clear();
             tracing::warn!("no plan: {e}");
-            ports.status_pub.send(Status::new(
-                ProcessKind::GlobalPlanner,
-                StatusEvent::NoPath,
-                &e.to_string(),
-            ))?;
+            ports.status_pub.send(
+                Status::new(
+                    ProcessKind::GlobalPlanner,
+                    StatusEvent::NoPath,
+                    &e.to_string(),
+                )
+                .at(s.robot_time_ns),
+            )?;
         }
     }
     Ok(())

@@ -318,18 +318,18 @@ pub fn run(
                 o.pose.y,
                 kind.name()
             );
-            let mut st = Status::new(ProcessKind::LocalPlanner, StatusEvent::Recovery, &what);
+            let mut st = Status::new(ProcessKind::LocalPlanner, StatusEvent::Recovery, &what)
+                .at(o.sim_time_ns);
             st.code = kind as u32;
             st.value = planner.config().recovery.clear_radius_m;
             status_pub.send(st)?;
         }
         if let Some(reason) = &recovery.gave_up {
             tracing::error!("gave up: {reason}");
-            status_pub.send(Status::new(
-                ProcessKind::LocalPlanner,
-                StatusEvent::GaveUp,
-                reason,
-            ))?;
+            status_pub.send(
+                Status::new(ProcessKind::LocalPlanner, StatusEvent::GaveUp, reason)
+                    .at(o.sim_time_ns),
+            )?;
         }
         match state {
             PlannerState::Stale if last_state != PlannerState::Stale => {
@@ -351,11 +351,10 @@ pub fn run(
                     "goal reached (plan for goal {:?})",
                     planner_loop.plan_goal_seq()
                 );
-                status_pub.send(Status::new(
-                    ProcessKind::LocalPlanner,
-                    StatusEvent::GoalReached,
-                    "",
-                ))?;
+                status_pub.send(
+                    Status::new(ProcessKind::LocalPlanner, StatusEvent::GoalReached, "")
+                        .at(o.sim_time_ns),
+                )?;
             }
             PlannerState::Blocked
                 if blocked_report_due(last_state, last_blocked_report_s, last_sim_s) =>
@@ -365,11 +364,14 @@ pub fn run(
                     o.pose.x,
                     o.pose.y
                 );
-                status_pub.send(Status::new(
-                    ProcessKind::LocalPlanner,
-                    StatusEvent::Blocked,
-                    "no admissible velocity or no progress",
-                ))?;
+                status_pub.send(
+                    Status::new(
+                        ProcessKind::LocalPlanner,
+                        StatusEvent::Blocked,
+                        "no admissible velocity or no progress",
+                    )
+                    .at(o.sim_time_ns),
+                )?;
                 last_blocked_report_s = Some(last_sim_s);
             }
             _ => {}

@@ -188,7 +188,8 @@ pub fn run(
                 LocalizationState::Lost => tracing::warn!("{why}"),
                 _ => tracing::info!("{why}"),
             }
-            let mut st = Status::new(ProcessKind::Localizer, StatusEvent::Localization, &why);
+            let mut st = Status::new(ProcessKind::Localizer, StatusEvent::Localization, &why)
+                .at(odom.sim_time_ns);
             st.code = now as u32;
             st.value = std_m;
             status_pub.send(st)?;

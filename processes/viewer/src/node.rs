@@ -171,6 +171,7 @@ struct Ports {
     localization: Subscriber<LocalizationTopic>,
     particles: SliceSubscriber<ParticlesTopic>,
     initial_pose: Subscriber<InitialPoseTopic>,
+    planned_tick: Subscriber<PlannedTickTopic>,
 }
 
 impl Ports {
@@ -192,6 +193,7 @@ impl Ports {
             localization: node.subscriber_keeping::<LocalizationTopic>(OBSERVER_BUFFER)?,
             particles: node.slice_subscriber::<ParticlesTopic>()?,
             initial_pose: node.subscriber::<InitialPoseTopic>()?,
+            planned_tick: node.subscriber_keeping::<PlannedTickTopic>(OBSERVER_BUFFER)?,
         };
         ports.parameter.never_notify();
         ports.localization.never_notify();
@@ -209,6 +211,7 @@ impl Ports {
         ports.status.never_notify();
         ports.truth.never_notify();
         ports.obstacles.never_notify();
+        ports.planned_tick.never_notify();
         Ok(ports)
     }
 }
@@ -513,6 +516,15 @@ impl Viewer {
             ch.particles
                 .log_with_time(&convert::particles(&clock, h, poses), t);
             ch.raw(ParticlesTopic::NAME, t, &recording::encode_slice(h, poses));
+            seen.messages += 1;
+        }
+        while let Some(s) = p.planned_tick.receive()? {
+            let t = clock.unix_ns(s.stamp_ns);
+            ch.raw(
+                PlannedTickTopic::NAME,
+                t,
+                &recording::encode_fixed(s.payload()),
+            );
             seen.messages += 1;
         }
         while let Some(s) = p.truth.receive()? {

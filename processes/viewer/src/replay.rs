@@ -336,6 +336,7 @@ struct Publishers {
     localization: Publisher<LocalizationTopic>,
     particles: SlicePublisher<ParticlesTopic>,
     initial_pose: Publisher<InitialPoseTopic>,
+    planned_tick: Publisher<PlannedTickTopic>,
 }
 
 impl Publishers {
@@ -357,6 +358,7 @@ impl Publishers {
             localization: node.publisher::<LocalizationTopic>()?,
             particles: node.slice_publisher::<ParticlesTopic>(4096)?,
             initial_pose: node.publisher::<InitialPoseTopic>()?,
+            planned_tick: node.publisher::<PlannedTickTopic>()?,
         })
     }
 
@@ -402,6 +404,7 @@ impl Publishers {
                 self.particles.send_slice(h, &poses)?
             }
             "initial_pose" => self.initial_pose.send(decode_fixed(&ch, b)?)?,
+            "planned_tick" => self.planned_tick.send(decode_fixed(&ch, b)?)?,
             other => bail!("{ch}: no publisher for topic {other}"),
         }
         Ok(())
@@ -452,6 +455,7 @@ fn validate(m: &Recorded) -> anyhow::Result<()> {
         "localization" => fixed::<LocalizationTopic>(&ch, b),
         "particles" => slice::<ParticlesTopic>(&ch, b),
         "initial_pose" => fixed::<InitialPoseTopic>(&ch, b),
+        "planned_tick" => fixed::<PlannedTickTopic>(&ch, b),
         other => bail!("{ch}: no topic {other}"),
     }
 }

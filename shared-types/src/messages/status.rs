@@ -256,6 +256,9 @@ pub struct Status {
     pub code: u32,
     /// UTF-8 text, NUL-padded; [`Status::text`] reads it.
     pub text: [u8; STATUS_TEXT_LEN],
+    /// The base's time of the tick the event happened at \[ns\] (the odometry's
+    /// `sim_time_ns`), so a report places it on the run's own clock; 0 when not known.
+    pub sim_time_ns: u64,
 }
 
 impl Default for Status {
@@ -269,6 +272,7 @@ impl Default for Status {
             event: 0,
             code: 0,
             text: [0; STATUS_TEXT_LEN],
+            sim_time_ns: 0,
         }
     }
 }
@@ -291,6 +295,14 @@ impl Status {
         status
     }
 
+    /// The same, happened at the tick of the base's time `sim_time_ns` \[ns\].
+    pub fn at(self, sim_time_ns: u64) -> Self {
+        Status {
+            sim_time_ns,
+            ..self
+        }
+    }
+
     /// The text up to the first NUL; invalid UTF-8 is replaced.
     pub fn text(&self) -> String {
         let end = self
@@ -303,4 +315,4 @@ impl Status {
 }
 
 super::layout!(ParameterSet, size = 72);
-super::layout!(Status, size = 232, value @ 16, process @ 28, text @ 40);
+super::layout!(Status, size = 240, value @ 16, process @ 28, text @ 40, sim_time_ns @ 232);
