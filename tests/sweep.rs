@@ -1,6 +1,7 @@
 //! `launch experiment sweep --quick` runs on every shipped map and writes a sweep.json whose
 //! every number is finite, with a verdict for each claim, pooled and per map: Tables I and II
-//! through the planner, Table V and Fig. 8 through the whole stack.
+//! through the planner, Table V and Fig. 8 through the whole stack; a second sweep with the
+//! same seed gives the same Table V and Fig. 8.
 
 use serde_json::Value;
 use std::time::Duration;
@@ -23,9 +24,10 @@ fn numbers(v: &Value, path: &str, nulls: &mut Vec<String>) {
     }
 }
 
-#[test]
-fn the_quick_sweep_covers_every_map_with_finite_figures_and_a_verdict_per_claim() {
-    let out = out_dir("sweep");
+/// `launch experiment sweep --quick` into a fresh directory named after `name`: its folder,
+/// its sweep.json and what it printed.
+fn quick_sweep(name: &str) -> (std::path::PathBuf, Value, String) {
+    let out = out_dir(name);
     let launch_dir = root().join("launch");
     let (code, stdout, stderr) = run(
         "launch",
@@ -43,6 +45,12 @@ fn the_quick_sweep_covers_every_map_with_finite_figures_and_a_verdict_per_claim(
     assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
     let v: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    (out, v, stdout)
+}
+
+#[test]
+fn the_quick_sweep_covers_every_map_with_finite_figures_a_verdict_per_claim_and_repeats() {
+    let (out, v, stdout) = quick_sweep("sweep");
     let maps = v["maps"].as_array().unwrap();
     // the MovingAI maps with a scenario file and the four ROS maps of obstacles
     assert_eq!(maps.len(), 14, "{maps:?}");
@@ -162,4 +170,9 @@ fn the_quick_sweep_covers_every_map_with_finite_figures_and_a_verdict_per_claim(
         );
         assert!(stdout.contains(c["claim"].as_str().unwrap()), "{stdout}");
     }
+    // Table V and Fig. 8 drive the whole stack in lockstep: every run repeats bit for bit, so
+    // a second sweep with the same seed gives the same runs and the same intervals
+    let (_, again, _) = quick_sweep("sweep-again");
+    assert_eq!(v["table5"], again["table5"]);
+    assert_eq!(v["fig8"], again["fig8"]);
 }

@@ -224,6 +224,13 @@ fn a_lockstep_recording_reruns_to_identical_commands_and_a_changed_parameter_sho
         compared >= ticks && odometry - compared <= 1,
         "{ticks} ticks: {stdout}"
     );
+    // and the whole run again, every process, from the launch file and map the recording
+    // carries: the same digest at the same tick
+    let whole = format!(
+        "whole run: rerun identical to the recording (run digest {} at tick {ticks})",
+        r["run_digest"].as_str().unwrap()
+    );
+    assert!(stdout.contains(&whole), "{stdout}");
     // the same inputs with a lower top speed: the commands that went faster now differ
     let config = mcap.with_file_name("config/local_planner.toml");
     let slower = std::fs::read_to_string(&config)

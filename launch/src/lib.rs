@@ -4,6 +4,7 @@
 //! - [`launch_file`]: what a launch file says (processes, map, scenario, clock, parameters).
 //! - [`run`]: `launch run`: start, supervise, stop, report.
 //! - [`preflight`]: a scenario the planners would refuse, refused before anything starts.
+//! - [`rerun`]: a lockstep recording's whole run again, its digest compared.
 //! - [`netns`]: a network namespace with only loopback, for whatever starts DDS or Zenoh.
 //! - [`sched`]: CPUs and real-time priorities for the processes.
 //! - [`stats`]: latency histograms and their summaries.
@@ -20,6 +21,7 @@ pub mod json;
 pub mod launch_file;
 pub mod netns;
 pub mod preflight;
+pub mod rerun;
 pub mod run;
 pub mod sched;
 pub mod stats;

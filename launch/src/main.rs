@@ -86,7 +86,9 @@ enum Cmd {
     /// Replay a recording (`launch run --record`): republish its zeronav messages into
     /// --namespace at their recorded pace, as `ros2 bag play` does. With --check, rerun the
     /// local planner on the recorded inputs instead and compare its commands with the
-    /// recorded ones (exit 3 when any differs).
+    /// recorded ones; on a lockstep recording, then rerun the whole run (every process, from
+    /// the launch file and map it carries) and compare its run digest with the recorded one
+    /// (exit 3 when anything differs).
     Replay {
         /// The recording.
         file: PathBuf,
@@ -197,7 +199,36 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     .args(["--time-scale", &time_scale.to_string()]);
             }
             let status = viewer.status().context("starting the viewer")?;
-            Ok(status.code().unwrap_or(1))
+            let code = status.code().unwrap_or(1);
+            if !check || config.is_some() || code == 1 {
+                return Ok(code);
+            }
+            // a lockstep recording: the whole run again, every process, digests compared
+            let work = std::env::temp_dir().join(format!(
+                "zeronav-rerun-{}-{}",
+                std::process::id(),
+                file.file_stem()
+                    .map_or_else(String::new, |s| s.to_string_lossy().into())
+            ));
+            let _ = std::fs::remove_dir_all(&work);
+            let whole = launch::rerun::rerun(&file, &run::resolve("viewer"), &work)?;
+            match whole {
+                Some(w) if w.identical() => {
+                    println!("{w}");
+                    let _ = std::fs::remove_dir_all(&work);
+                    Ok(code)
+                }
+                Some(w) => {
+                    println!("{w}\n  the rerun's report and logs: {}", work.display());
+                    Ok(3)
+                }
+                None => {
+                    println!(
+                        "whole run: not rerun (the recording carries no lockstep launch file)"
+                    );
+                    Ok(code)
+                }
+            }
         }
         Cmd::Experiment { args } => forward_to_lab("experiment", &args),
         Cmd::Bench { args } => forward_to_lab("bench", &args),

@@ -759,6 +759,55 @@ impl LaunchFile {
         self.processes["base"].domain.as_deref()
     }
 
+    /// Writes into `dir` what reruns this run on another machine: `launch.toml` (this launch
+    /// file as it runs, overrides and robot profile applied, a fresh namespace, its map file
+    /// copied beside it: the YAML and its image, or a MovingAI .map) and the map's files. The
+    /// launcher attaches them to a recording, and `launch replay --check` reruns from them.
+    pub fn write_rerun(&self, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+        use anyhow::Context;
+        std::fs::create_dir_all(dir)?;
+        let mut lf = self.clone();
+        lf.namespace.clear();
+        let mut files = Vec::new();
+        if map_server::builtin(&self.map).is_none() {
+            let map = Path::new(&self.map);
+            let copy = |from: &Path| -> anyhow::Result<PathBuf> {
+                let name = from.file_name().context("a map file has a name")?;
+                let to = dir.join(name);
+                std::fs::copy(from, &to)
+                    .with_context(|| format!("copying {} for a rerun", from.display()))?;
+                Ok(to)
+            };
+            let yaml = copy(map)?;
+            if map.extension().is_some_and(|e| e == "yaml" || e == "yml") {
+                let text = std::fs::read_to_string(map)?;
+                let parsed = map_server::ros::parse_yaml(&text, map)?;
+                let image = copy(&parsed.image)?;
+                // the copied YAML must name the copied image, wherever the original's was
+                let original = text
+                    .lines()
+                    .map(|l| {
+                        if l.trim_start().starts_with("image:") {
+                            format!("image: {}", image.file_name().unwrap().to_string_lossy())
+                        } else {
+                            l.to_string()
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join("\n");
+                std::fs::write(&yaml, original + "\n")?;
+                files.push(image);
+            }
+            lf.map = yaml.file_name().unwrap().to_string_lossy().into_owned();
+            files.push(yaml);
+        }
+        let text = toml::to_string(&lf).context("writing the launch file for a rerun")?;
+        let launch = dir.join("launch.toml");
+        std::fs::write(&launch, text)?;
+        files.insert(0, launch);
+        Ok(files)
+    }
+
     /// Writes each component's configuration file into `dir`, returning their paths.
     pub fn write_component_configs(&self, dir: &Path) -> std::io::Result<ComponentConfigs> {
         std::fs::create_dir_all(dir)?;

@@ -245,6 +245,7 @@ pub fn run_launch_file(
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
     let config_dir = out.join("config");
     let configs = lf.write_component_configs(&config_dir)?;
+    let rerun_files = lf.write_rerun(&config_dir)?;
     let logs = out.join("logs");
     std::fs::create_dir_all(&logs)?;
 
@@ -273,12 +274,14 @@ pub fn run_launch_file(
         );
     }
     let viewer = if overrides.viewer.wanted() {
-        let attach = [
+        let mut attach = vec![
             configs.global_planner.as_path(),
             &configs.local_planner,
             &configs.base,
             &configs.scenario,
         ];
+        // what `launch replay --check` reruns the whole run from
+        attach.extend(rerun_files.iter().map(PathBuf::as_path));
         Some(viewer::Viewer::start(
             &namespace,
             lf.base_domain(),

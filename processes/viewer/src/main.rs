@@ -59,6 +59,16 @@ enum Cmd {
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
     },
+    /// Write a recording's attachments (the run's configurations, its launch file and map)
+    /// into a folder, and `truth.json`: the recorded ground truth's tick and run digest, one
+    /// per recorded tick, what `launch replay --check` compares a whole rerun with.
+    Unpack {
+        /// The recording.
+        file: PathBuf,
+        /// The folder to write into (made when missing).
+        #[arg(long)]
+        into: PathBuf,
+    },
     /// Republish a recording's zeronav messages into --namespace at their recorded pace.
     Replay {
         /// The recording.
@@ -79,6 +89,11 @@ fn run(args: Args) -> anyhow::Result<i32> {
     match args.command {
         Some(Cmd::Replay { file, time_scale }) => {
             viewer::replay::replay(&file, &args.namespace, time_scale)?;
+            Ok(0)
+        }
+        Some(Cmd::Unpack { file, into }) => {
+            let n = viewer::replay::unpack(&file, &into)?;
+            println!("{n} attachments and truth.json in {}", into.display());
             Ok(0)
         }
         Some(Cmd::Check { file, config }) => {

@@ -186,7 +186,7 @@ impl Ports {
             cmd_vel: node.subscriber_keeping::<CmdVelTopic>(OBSERVER_BUFFER)?,
             cmd_receipt: node.subscriber_keeping::<CmdReceiptTopic>(OBSERVER_BUFFER)?,
             status: node.subscriber::<StatusTopic>()?,
-            truth: node.subscriber::<TruthTopic>()?,
+            truth: node.subscriber_keeping::<TruthTopic>(OBSERVER_BUFFER)?,
             obstacles: node.slice_subscriber_keeping::<ObstaclesTopic>(OBSERVER_BUFFER)?,
             trajectories: node.slice_subscriber::<TrajectoriesTopic>()?,
             parameter: node.subscriber::<ParameterTopic>()?,

@@ -136,6 +136,36 @@ impl Recording {
     }
 }
 
+/// Writes `file`'s attachments into `dir` (each under its own name, refusing a name that is
+/// not a plain file name) and `truth.json`, `[[seq, "run_digest"], ...]` of the recorded
+/// ground truth in order; the number of attachments.
+pub fn unpack(file: &Path, dir: &Path) -> anyhow::Result<usize> {
+    let recording = Recording::read(file)?;
+    std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+    for (name, data) in &recording.attachments {
+        let plain = Path::new(name)
+            .file_name()
+            .is_some_and(|n| n == name.as_str());
+        if !plain {
+            bail!(
+                "{}: attachment {name:?} is not a plain file name: not written",
+                file.display()
+            );
+        }
+        std::fs::write(dir.join(name), data).with_context(|| format!("writing {name}"))?;
+    }
+    let mut truths = Vec::new();
+    for m in recording.of("truth") {
+        let t: SimTruth = decode_fixed(&m.topic.channel(), &m.bytes)?;
+        truths.push(serde_json::json!([t.seq, format!("{:016x}", t.run_digest)]));
+    }
+    std::fs::write(
+        dir.join("truth.json"),
+        serde_json::Value::Array(truths).to_string(),
+    )?;
+    Ok(recording.attachments.len())
+}
+
 /// The MCAP records every file starts with, and the opcodes the tail check reads.
 const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 const OPCODE_FOOTER: u8 = 0x02;
