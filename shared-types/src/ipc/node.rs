@@ -11,8 +11,8 @@ use super::{Domain, IpcError, Svc};
 use crate::topics::{self, FixedTopic, SliceTopic, Topic};
 use crate::topics::{
     CmdReceiptTopic, CmdVelTopic, GoalTopic, InitialPoseTopic, LocalizationTopic, MapTopic,
-    ObstaclesTopic, OdomTopic, ParameterTopic, ParticlesTopic, PlanTopic, RawPlanTopic, ScanTopic,
-    StatusTopic, TrajectoriesTopic, TruthTopic,
+    ObstaclesTopic, OdomTopic, ParameterTopic, ParticlesTopic, PlanTopic, PlannedTickTopic,
+    RawPlanTopic, ScanTopic, StatusTopic, TrajectoriesTopic, TruthTopic,
 };
 use core::fmt::Debug;
 use core::time::Duration;
@@ -346,6 +346,9 @@ impl Node {
             }
             InitialPoseTopic::NAME => {
                 held::<InitialPoseTopic, _>(self.fixed_service::<InitialPoseTopic>()?.1)
+            }
+            PlannedTickTopic::NAME => {
+                held::<PlannedTickTopic, _>(self.fixed_service::<PlannedTickTopic>()?.1)
             }
             _ => {
                 return Err(create_err(
