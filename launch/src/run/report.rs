@@ -261,6 +261,10 @@ pub fn summary(report: &Value, svg: &Path) -> String {
     } else {
         format!(" ({})", refused.join("; "))
     };
+    // what two lockstep runs compare by
+    let digest = report["run_digest"]
+        .as_str()
+        .map_or(String::new(), |d| format!(", run digest {d}"));
     let measured_by = match report["latency_source"].as_str() {
         Some("base") => ", reported by the base",
         Some("launcher") => ", observed by the launcher on cmd_vel",
@@ -273,7 +277,7 @@ pub fn summary(report: &Value, svg: &Path) -> String {
          driven length     {} m (global path {} m)\n\
          total turning     {} deg\n\
          {truth}\
-         {time}    {} s (wall {} s, {} ticks, {} clock)\n\
+         {time}    {} s (wall {} s, {} ticks, {} clock{digest})\n\
          rejected messages {}{refused}\n\
          loop latency      p50 {} us  p90 {} us  p99 {} us  p99.9 {} us  max {} us  (n = {}{measured_by})\n\
          picture           {}\n",
