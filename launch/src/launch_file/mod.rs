@@ -778,28 +778,32 @@ impl LaunchFile {
                     .with_context(|| format!("copying {} for a rerun", from.display()))?;
                 Ok(to)
             };
-            let yaml = copy(map)?;
-            if map.extension().is_some_and(|e| e == "yaml" || e == "yml") {
+            let is_yaml = map.extension().is_some_and(|e| e == "yaml" || e == "yml");
+            let beside = if is_yaml {
                 let text = std::fs::read_to_string(map)?;
                 let parsed = map_server::ros::parse_yaml(&text, map)?;
                 let image = copy(&parsed.image)?;
-                // the copied YAML must name the copied image, wherever the original's was
-                let original = text
+                let image_name = image.file_name().unwrap().to_string_lossy().into_owned();
+                // the YAML beside it names the copied image, wherever the original's was
+                let rewritten: Vec<String> = text
                     .lines()
                     .map(|l| {
                         if l.trim_start().starts_with("image:") {
-                            format!("image: {}", image.file_name().unwrap().to_string_lossy())
+                            format!("image: {image_name}")
                         } else {
                             l.to_string()
                         }
                     })
-                    .collect::<Vec<_>>()
-                    .join("\n");
-                std::fs::write(&yaml, original + "\n")?;
+                    .collect();
+                let yaml = dir.join(map.file_name().context("a map file has a name")?);
+                std::fs::write(&yaml, rewritten.join("\n") + "\n")?;
                 files.push(image);
-            }
-            lf.map = yaml.file_name().unwrap().to_string_lossy().into_owned();
-            files.push(yaml);
+                yaml
+            } else {
+                copy(map)?
+            };
+            lf.map = beside.file_name().unwrap().to_string_lossy().into_owned();
+            files.push(beside);
         }
         let text = toml::to_string(&lf).context("writing the launch file for a rerun")?;
         let launch = dir.join("launch.toml");

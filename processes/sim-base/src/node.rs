@@ -102,7 +102,7 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
         .then(|| node.slice_subscriber::<PlanTopic>())
         .transpose()?;
     let hold = opts.hold_until_plan && lockstep;
-    let planned_sub = (opts.wait_for_planner && opts.clock == Clock::Lockstep)
+    let planned_sub = (opts.wait_for_planner && lockstep)
         .then(|| node.subscriber::<PlannedTickTopic>())
         .transpose()?;
     let mut planner = PlannerWait::default();
@@ -220,7 +220,7 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
             }
         }
         if let Some(sub) = &localization_sub {
-            wait_for_localization(sub, tick, deadline)?;
+            wait_for_answer(sub, tick, deadline, |e| e.odom_seq)?;
             rejections.check("localization", sub, &status_pub);
         }
         rejections.check("cmd_vel", &cmd_sub, &status_pub);
@@ -384,15 +384,11 @@ struct PlannerWait {
     /// False once a wait ran out, until the planner answers again (a restarted planner
     /// misses the tick it started in; a gone one would otherwise cost every tick the timeout).
     answering: bool,
-    timeouts: u64,
 }
 
 impl Default for PlannerWait {
     fn default() -> Self {
-        PlannerWait {
-            answering: true,
-            timeouts: 0,
-        }
+        PlannerWait { answering: true }
     }
 }
 
@@ -411,53 +407,34 @@ impl PlannerWait {
             0.0
         };
         let deadline = Instant::now() + Duration::from_secs_f64(timeout);
-        loop {
-            while let Some(p) = sub.receive()? {
-                if p.odom_seq == tick {
-                    self.answering = true;
-                    return Ok(true);
-                }
-            }
-            let now = Instant::now();
-            if now >= deadline || Node::termination_requested() {
-                break;
-            }
-            if let Some(p) = sub.wait(deadline - now)? {
-                if p.odom_seq == tick {
-                    self.answering = true;
-                    return Ok(true);
-                }
-            }
-        }
-        if self.answering {
-            self.timeouts += 1;
+        let answered = wait_for_answer(sub, tick, deadline, |p| p.odom_seq)?;
+        if !answered && self.answering {
             tracing::warn!(
                 "the global planner did not answer tick {tick} within {} s: stepping on without \
                  it until it answers again (this run does not repeat bit for bit)",
                 opts.planner_timeout
             );
         }
-        self.answering = false;
-        Ok(false)
+        self.answering = answered;
+        Ok(answered)
     }
 }
 
-/// Waits until the localization answering tick `tick` (or a later one) is in, or `deadline`.
-fn wait_for_localization(
-    sub: &shared_types::ipc::Subscriber<LocalizationTopic>,
+/// Waits until `sub` brings the answer to tick `tick` (a message of that tick or a later one,
+/// by `tick_of`), or `deadline` passes (what is already in is looked at even then); whether it
+/// came.
+fn wait_for_answer<T: FixedTopic>(
+    sub: &shared_types::ipc::Subscriber<T>,
     tick: u64,
     deadline: Instant,
-) -> anyhow::Result<()> {
+    tick_of: impl Fn(&T::Payload) -> u64,
+) -> anyhow::Result<bool> {
     loop {
-        let now = Instant::now();
-        if now >= deadline || Node::termination_requested() {
-            return Ok(());
-        }
-        let Some(e) = sub.wait(deadline - now)? else {
-            return Ok(());
-        };
-        if e.odom_seq >= tick {
-            return Ok(());
+        let left = deadline.saturating_duration_since(Instant::now());
+        match sub.wait(left)? {
+            Some(m) if tick_of(&m) >= tick => return Ok(true),
+            Some(_) => {}
+            None => return Ok(false),
         }
     }
 }
