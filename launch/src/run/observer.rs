@@ -1,6 +1,12 @@
 //! The launcher's own look at `cmd_vel`, for a base that does not say when it received each
 //! command: a thread of its own that takes every command as it comes and stamps it, waiting
 //! as the stack's processes wait (so the local planner pays no notification while it polls).
+//!
+//! The thread runs at the idle priority, so on a busy machine it may stand still for seconds,
+//! anywhere, holding whatever it holds: the launcher's loop never waits on it. The arrivals
+//! cross in a vector the loop only takes when the thread does not hold it (a channel's reader
+//! waits for a writer it finds half-way through a send; the loop then stood still for
+//! seconds at a time and missed what happened meanwhile).
 
 use super::measure::CommandArrival;
 use anyhow::Context;
@@ -8,8 +14,8 @@ use shared_types::clock::monotonic_ns;
 use shared_types::ipc::{Domain, Node, WaitStrategy, Waiter};
 use shared_types::topics::{CmdVelTopic, OBSERVER_BUFFER};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver};
-use std::sync::Arc;
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex, TryLockError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -19,7 +25,7 @@ const STOP_CHECK: Duration = Duration::from_millis(100);
 /// A running observer of `cmd_vel`.
 pub struct CommandObserver {
     stop: Arc<AtomicBool>,
-    arrivals: Receiver<CommandArrival>,
+    arrivals: Arrivals,
     thread: Option<JoinHandle<anyhow::Result<()>>>,
 }
 
@@ -28,7 +34,8 @@ impl CommandObserver {
     /// subscription exists, so no later command is missed.
     pub fn start(namespace: &str, domain: &Domain, wait: WaitStrategy) -> anyhow::Result<Self> {
         let stop = Arc::new(AtomicBool::new(false));
-        let (tx, arrivals) = mpsc::channel();
+        let arrivals = Arrivals::default();
+        let seen = arrivals.clone();
         let (opened_tx, opened) = mpsc::sync_channel::<anyhow::Result<()>>(1);
         let (ns, asked_to_stop) = (namespace.to_string(), stop.clone());
         let domain = domain.clone();
@@ -60,7 +67,7 @@ impl CommandObserver {
                     let mut arrived_ns = None;
                     sub.wait_each(&mut waiter, Instant::now() + STOP_CHECK, |c| {
                         let at = *arrived_ns.get_or_insert_with(monotonic_ns);
-                        let _ = tx.send(CommandArrival::observed(&c, at));
+                        seen.push(CommandArrival::observed(&c, at));
                     })?;
                 }
                 Ok(())
@@ -76,9 +83,9 @@ impl CommandObserver {
         })
     }
 
-    /// The commands observed since the last call, oldest first.
-    pub fn arrivals(&self) -> impl Iterator<Item = CommandArrival> + '_ {
-        self.arrivals.try_iter()
+    /// The commands observed since the last call, oldest first (see [`Arrivals::take_now`]).
+    pub fn arrivals(&self) -> Vec<CommandArrival> {
+        self.arrivals.take_now()
     }
 
     /// Asks the thread to stop, without waiting for it: at SCHED_IDLE it may not run for a
@@ -99,11 +106,74 @@ impl CommandObserver {
     }
 }
 
+/// The arrivals the observer's thread hands the launcher's loop.
+#[derive(Debug, Clone, Default)]
+struct Arrivals(Arc<Mutex<Vec<CommandArrival>>>);
+
+impl Arrivals {
+    /// Appends one (the thread may wait for the loop: it takes the vector for a moment only).
+    fn push(&self, a: CommandArrival) {
+        let mut seen = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        seen.push(a);
+    }
+
+    /// Everything appended since the last call, oldest first; nothing while the thread holds
+    /// the vector (it comes with the next call): the caller never waits for the thread.
+    fn take_now(&self) -> Vec<CommandArrival> {
+        match self.0.try_lock() {
+            Ok(mut seen) => std::mem::take(&mut *seen),
+            Err(TryLockError::WouldBlock) => Vec::new(),
+            Err(TryLockError::Poisoned(p)) => std::mem::take(&mut *p.into_inner()),
+        }
+    }
+}
+
 impl Drop for CommandObserver {
     fn drop(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared_types::messages::{CmdVel, Twist2D};
+
+    fn arrival(seq: u64) -> CommandArrival {
+        let c = CmdVel {
+            odom_seq: seq,
+            twist: Twist2D::ZERO,
+            ..CmdVel::default()
+        };
+        CommandArrival::observed(&c, seq)
+    }
+
+    #[test]
+    fn the_loop_takes_what_came_and_never_waits_for_a_thread_that_holds_the_arrivals() {
+        let a = Arrivals::default();
+        a.push(arrival(1));
+        a.push(arrival(2));
+        assert_eq!(a.take_now(), vec![arrival(1), arrival(2)]);
+        assert!(a.take_now().is_empty());
+        // the thread stands still while it holds the vector (preempted at the idle priority)
+        let held = a.0.clone();
+        let (locked_tx, locked) = mpsc::channel();
+        let (release_tx, release) = mpsc::channel::<()>();
+        let holder = std::thread::spawn(move || {
+            let mut v = held.lock().unwrap();
+            v.push(arrival(3));
+            locked_tx.send(()).unwrap();
+            release.recv().unwrap();
+        });
+        locked.recv().unwrap();
+        // not waited for: nothing now ...
+        assert!(a.take_now().is_empty());
+        release_tx.send(()).unwrap();
+        holder.join().unwrap();
+        // ... and everything with the next look
+        assert_eq!(a.take_now(), vec![arrival(3)]);
     }
 }

@@ -495,6 +495,16 @@ impl<'a> Watch<'a> {
     /// After the last look: the arrivals and odometry still unread, and the faults' records
     /// closed.
     pub(super) fn finish(mut self) -> anyhow::Result<Supervised> {
+        // What the stack said up to the run's last tick: the loop may have stood still between
+        // its look at `status` and its look at the truth that ended the run (the machine was
+        // busy), and what was said meanwhile is still queued. What was said after that tick
+        // (the base steps on until it is stopped) is past the run.
+        self.read_status()?;
+        if let Some(end) = self.sup.truth.filter(|_| self.simulated) {
+            let end_s = end.sim_time_ns as f64 * 1e-9;
+            keep_until(&mut self.sup.replans, end_s);
+            keep_until(&mut self.sup.recoveries, end_s);
+        }
         if self.observing {
             self.take_arrivals();
             if let Some(o) = &self.sup.observer {
@@ -516,6 +526,11 @@ impl<'a> Watch<'a> {
         }
         Ok(self.sup)
     }
+}
+
+/// Drops the events (`{at_s, ...}`) of `events` after `end_s`, the run's last tick \[s\].
+fn keep_until(events: &mut Vec<Value>, end_s: f64) {
+    events.retain(|e| e["at_s"].as_f64().is_none_or(|at| at <= end_s + 1e-9));
 }
 
 /// Adds the totals of a simulated base's earlier instances to its newest truth.
@@ -595,5 +610,25 @@ impl ProgressLine {
         if self.tty {
             eprintln!();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn what_was_said_after_the_run_s_last_tick_is_not_the_run_s() {
+        let mut events = vec![
+            json!({"at_s": 7.0, "reason": "path blocked"}),
+            json!({"at_s": 50.7, "reason": "at the last tick"}),
+            json!({"at_s": 52.0, "reason": "after it"}),
+        ];
+        keep_until(&mut events, 50.7);
+        let reasons: Vec<&str> = events
+            .iter()
+            .map(|e| e["reason"].as_str().unwrap())
+            .collect();
+        assert_eq!(reasons, ["path blocked", "at the last tick"]);
     }
 }
