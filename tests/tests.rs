@@ -37,3 +37,5 @@ mod split;
 mod docs_commands;
 // Odometry that drifts as a real base's does, and the robot on the map.
 mod localization;
+// People who do not yield: the robot gets out of their way, and a collision says who moved.
+mod yielding;

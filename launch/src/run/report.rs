@@ -9,6 +9,7 @@ use crate::svg;
 use global_planner::Plan;
 use serde_json::{json, Value};
 use shared_types::grid::OccupancyGrid;
+use shared_types::messages::{CollisionBlame, CollisionWith};
 use std::collections::BTreeMap;
 
 /// The picture draws the odometry alone beside the truth once it ends this far off \[m\].
@@ -105,6 +106,18 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
     let run_digest = truth
         .filter(|_| lf.clock == Clock::Lockstep)
         .map_or(Value::Null, |t| json!(format!("{:016x}", t.run_digest)));
+    // the first collision: what with, and who moved
+    let collision = truth.filter(|t| t.collisions > 0).map_or(Value::Null, |t| {
+        let name = |w: Option<&'static str>| w.unwrap_or("?");
+        json!({
+            "at": [t.collision_pose.x, t.collision_pose.y],
+            "with": name(CollisionWith::from_wire(t.collision_with).map(CollisionWith::name)),
+            "blame": name(CollisionBlame::from_wire(t.collision_blame).map(CollisionBlame::name)),
+            "robot_speed_toward_mps": t.collision_robot_speed,
+            "obstacle_speed_mps": t.collision_obstacle_speed,
+            "what_happened": super::watch::collision_words(&t),
+        })
+    });
     let mut report = json!({
         "name": lf.name,
         "namespace": namespace,
@@ -152,6 +165,8 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
             _ => Value::Null,
         },
     });
+    report["collision"] = collision;
+    report["yields"] = json!({"count": sup.yields.len(), "events": sup.yields});
     report["run_digest"] = run_digest;
     // which robot drove: its footprint and hardware limits
     report["robot"] = json!(lf.robot);
@@ -228,9 +243,12 @@ pub fn summary(report: &Value, svg: &Path) -> String {
     let recoveries = report["recoveries"].as_array().map_or(0, Vec::len);
     let truth = if report["truth"] == true {
         format!(
-            "min clearance     {} m\ncollisions        {}\n",
+            "min clearance     {} m\ncollisions        {}{}\n",
             f(g("min_clearance_m")),
-            g("collisions")
+            g("collisions"),
+            report["collision"]["what_happened"]
+                .as_str()
+                .map_or(String::new(), |w| format!(" ({w})"))
         )
     } else {
         "ground truth      none (not a simulated base): no collisions or clearance\n".into()
@@ -273,7 +291,7 @@ pub fn summary(report: &Value, svg: &Path) -> String {
     };
     format!(
         "outcome           {}\n\
-         replans           {} ({} recoveries)\n\
+         replans           {} ({} recoveries, {} yields)\n\
          driven length     {} m (global path {} m)\n\
          total turning     {} deg\n\
          {truth}\
@@ -284,6 +302,7 @@ pub fn summary(report: &Value, svg: &Path) -> String {
         outcome,
         report["replans"]["count"],
         recoveries,
+        report["yields"]["count"],
         f(g("driven_length_m")),
         f(g("global_path_length_m")),
         f(g("total_turning_deg")),

@@ -113,6 +113,8 @@ pub(super) struct Supervised {
     pub(super) reason: Option<String>,
     /// The global planner's replans after the first plan: `{at_s, reason}`.
     pub(super) replans: Vec<Value>,
+    /// The local planner's yields to moving obstacles: `{at_s, to, obstacle_speed_mps}`.
+    pub(super) yields: Vec<Value>,
     /// The local planner's recoveries: `{kind, at_s, blocked_by}`.
     pub(super) recoveries: Vec<Value>,
 }
@@ -155,6 +157,7 @@ impl Supervised {
             faults: Vec::new(),
             reason: None,
             replans: Vec::new(),
+            yields: Vec::new(),
             recoveries: Vec::new(),
         }
     }

@@ -158,6 +158,11 @@ impl<'a> Watch<'a> {
                         .replans
                         .push(json!({"at_s": at_s, "reason": s.text()}));
                 }
+                Some(StatusEvent::Yielding) => self.sup.yields.push(json!({
+                    "at_s": at_s,
+                    "to": s.text(),
+                    "obstacle_speed_mps": s.value,
+                })),
                 Some(StatusEvent::Recovery) => self.sup.recoveries.push(json!({
                     "kind": RecoveryKind::from_wire(s.code).map_or("?", RecoveryKind::name),
                     "at_s": at_s,
@@ -418,7 +423,12 @@ impl<'a> Watch<'a> {
         };
         if let Some(t) = self.sup.truth.filter(|t| t.collisions > 0) {
             let c = t.collision_pose;
-            let why = format!("collided at ({:.2}, {:.2}) after {now:.1} s", c.x, c.y);
+            let why = format!(
+                "collided at ({:.2}, {:.2}) after {now:.1} s: {}",
+                c.x,
+                c.y,
+                collision_words(&t)
+            );
             return Some((Outcome::Collision, why));
         }
         if let Some(t) = self.robot {
@@ -504,6 +514,7 @@ impl<'a> Watch<'a> {
             let end_s = end.sim_time_ns as f64 * 1e-9;
             keep_until(&mut self.sup.replans, end_s);
             keep_until(&mut self.sup.recoveries, end_s);
+            keep_until(&mut self.sup.yields, end_s);
         }
         if self.observing {
             self.take_arrivals();
@@ -525,6 +536,34 @@ impl<'a> Watch<'a> {
             }
         }
         Ok(self.sup)
+    }
+}
+
+/// Who did what in the first collision of `t`, in words.
+pub(super) fn collision_words(t: &SimTruth) -> String {
+    let blame = CollisionBlame::from_wire(t.collision_blame).unwrap_or(CollisionBlame::None);
+    let speed = t.collision_robot_speed.abs();
+    let what = match CollisionWith::from_wire(t.collision_with) {
+        Some(CollisionWith::MovingObstacle) => {
+            let obstacle = format!("a moving obstacle ({:.2} m/s)", t.collision_obstacle_speed);
+            return match blame {
+                CollisionBlame::Standing => format!("{obstacle} ran into the robot standing"),
+                CollisionBlame::MovingAway => {
+                    format!("{obstacle} ran into the robot moving away from it at {speed:.2} m/s")
+                }
+                _ => format!("the robot, moving toward it at {speed:.2} m/s, met {obstacle}"),
+            };
+        }
+        Some(CollisionWith::ParkedObstacle) => "a parked obstacle",
+        Some(CollisionWith::Map) => "the map's obstacles",
+        _ => return "with something the truth does not name".into(),
+    };
+    match blame {
+        CollisionBlame::MovingToward => format!("the robot drove into {what} at {speed:.2} m/s"),
+        CollisionBlame::MovingAway => {
+            format!("the robot touched {what} moving away from it at {speed:.2} m/s")
+        }
+        _ => format!("the robot touched {what} standing"),
     }
 }
 
@@ -630,5 +669,28 @@ mod tests {
             .map(|e| e["reason"].as_str().unwrap())
             .collect();
         assert_eq!(reasons, ["path blocked", "at the last tick"]);
+    }
+
+    #[test]
+    fn a_collision_is_told_with_who_moved() {
+        let mut t = SimTruth {
+            collisions: 1,
+            collision_with: CollisionWith::MovingObstacle as u32,
+            collision_blame: CollisionBlame::Standing as u32,
+            collision_obstacle_speed: 0.5,
+            ..SimTruth::default()
+        };
+        assert_eq!(
+            collision_words(&t),
+            "a moving obstacle (0.50 m/s) ran into the robot standing"
+        );
+        t.collision_blame = CollisionBlame::MovingToward as u32;
+        t.collision_robot_speed = 0.3;
+        assert!(collision_words(&t).starts_with("the robot, moving toward it at 0.30 m/s"));
+        t.collision_with = CollisionWith::Map as u32;
+        assert_eq!(
+            collision_words(&t),
+            "the robot drove into the map's obstacles at 0.30 m/s"
+        );
     }
 }

@@ -94,6 +94,15 @@ pub struct LocalPlannerConfig {
     /// the clearance term. A rollout only sees `predict_time` ahead, too short to turn aside in
     /// time from something coming head-on; 0 turns the extension off \[s\]. Default 4.0.
     pub obstacle_horizon: f64,
+    /// A moving obstacle's swept region over the obstacle horizon widens by this share of its
+    /// speed for every second ahead: its estimated velocity is uncertain, and people turn. A
+    /// rollout that leaves the robot standing where an obstacle's swept region reaches it is
+    /// inadmissible whenever another rollout is not. Default 0.1.
+    pub obstacle_speed_uncertainty: f64,
+    /// Obstacles slower than this have no swept region: seen from a robot driving past it, a
+    /// parked cart's visible outline slides, and its track seems to move at up to a fifth of
+    /// a metre per second; people walk at 0.3 m/s and faster [m/s]. Default 0.25.
+    pub sweep_speed: f64,
     /// Cell size of the per-cycle memo of clearances along rollouts: a rollout's point takes
     /// the clearance of its memo cell's centre less half the cell's diagonal (clearance changes
     /// by at most the distance moved), so it is never overestimated. Points within three cells
@@ -123,6 +132,8 @@ pub struct LocalPlannerConfig {
     pub occupied_threshold: i8,
     /// The recoveries of a blocked robot (`[local_planner.recovery]`).
     pub recovery: crate::recovery::RecoveryConfig,
+    /// Getting out of the way of what does not yield (`[local_planner.yielding]`).
+    pub yielding: crate::yielding::YieldConfig,
 }
 
 impl Default for LocalPlannerConfig {
@@ -153,6 +164,8 @@ impl Default for LocalPlannerConfig {
             min_safety_margin: 0.03,
             tight_path_slack: 0.05,
             obstacle_horizon: 4.0,
+            obstacle_speed_uncertainty: 0.1,
+            sweep_speed: 0.25,
             clearance_memo_cell: 0.02,
             sub_target_radius: 0.6,
             goal_tolerance: 0.25,
@@ -162,6 +175,7 @@ impl Default for LocalPlannerConfig {
             command_agreement: 0.1,
             occupied_threshold: 65,
             recovery: crate::recovery::RecoveryConfig::default(),
+            yielding: crate::yielding::YieldConfig::default(),
         }
     }
 }
@@ -219,12 +233,18 @@ impl LocalPlannerConfig {
             ("min_safety_margin", self.min_safety_margin),
             ("tight_path_slack", self.tight_path_slack),
             ("obstacle_horizon", self.obstacle_horizon),
+            (
+                "obstacle_speed_uncertainty",
+                self.obstacle_speed_uncertainty,
+            ),
+            ("sweep_speed", self.sweep_speed),
             ("clearance_memo_cell", self.clearance_memo_cell),
             ("progress_distance", self.progress_distance),
             ("command_agreement", self.command_agreement),
         ])?;
         config::occupancy("occupied_threshold", self.occupied_threshold)?;
         self.recovery.validate().map_err(|e| e.within("recovery"))?;
+        self.yielding.validate().map_err(|e| e.within("yielding"))?;
         if let Some(r) = &self.robot_limits {
             let pairs = [
                 ("max_v", self.max_v, r.max_v),

@@ -6,6 +6,8 @@
 //! - [`tracks`]: scan points the map does not explain, cut into objects and tracked from scan
 //!   to scan, each with its own velocity.
 //! - [`recovery`]: what a blocked robot tries, in order: wait, clear and replan, back up, spin.
+//! - [`yielding`]: getting out of the way of a moving obstacle that would reach the robot
+//!   where it stands, and waiting there until it has passed.
 //! - [`tick`]: one tick as the process runs it: scan in, cycle, recoveries, command.
 //! - [`planner_loop`]: the planner from tick to tick: which map, which plans, the newest scan.
 //! - [`dwa`]: the window, the motion model (eq. 4), the evaluation (eq. 5, 6), the adaptive
@@ -35,9 +37,11 @@ pub mod planner_loop;
 pub mod recovery;
 pub mod tick;
 pub mod tracks;
+pub mod yielding;
 
 pub use config::{LocalPlannerConfig, ParameterError, RobotLimits, Variant};
 pub use dwa::{Decision, LocalPlanner, RobotState, RolloutView, Rollouts};
 pub use planner_loop::PlannerLoop;
 pub use recovery::{Recoveries, RecoveryConfig, RecoveryState, RecoveryUpdate};
-pub use tick::{tick, TickInput, TickOutcome, TickScan, TickTimes};
+pub use tick::{tick, Behaviours, TickInput, TickOutcome, TickScan, TickTimes};
+pub use yielding::{YieldConfig, YieldStart, YieldUpdate, Yielding};

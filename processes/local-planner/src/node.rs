@@ -232,6 +232,7 @@ pub fn run(
         let TickOutcome {
             decision,
             recovery,
+            yielding,
             twist,
             state,
         } = planner_loop.tick(
@@ -324,6 +325,22 @@ pub fn run(
             st.value = planner.config().recovery.clear_radius_m;
             status_pub.send(st)?;
         }
+        if let Some(y) = yielding.started {
+            let what = format!(
+                "an obstacle at ({:.2}, {:.2}) coming at {:.2} m/s: {} to ({:.2}, {:.2})",
+                y.obstacle.0,
+                y.obstacle.1,
+                y.obstacle_speed,
+                if y.reverse { "backing up" } else { "going" },
+                y.refuge.0,
+                y.refuge.1
+            );
+            tracing::warn!("yielding at ({:.2}, {:.2}) to {what}", o.pose.x, o.pose.y);
+            let mut st = Status::new(ProcessKind::LocalPlanner, StatusEvent::Yielding, &what)
+                .at(o.sim_time_ns);
+            st.value = y.obstacle_speed;
+            status_pub.send(st)?;
+        }
         if let Some(reason) = &recovery.gave_up {
             tracing::error!("gave up: {reason}");
             status_pub.send(
@@ -342,6 +359,9 @@ pub fn run(
                         o.stamp_ns.saturating_sub(s) as f64 * 1e-9
                     ),
                 }
+            }
+            PlannerState::Tracking if last_state == PlannerState::Yielding => {
+                tracing::info!("the way is clear again: driving on");
             }
             PlannerState::Lost if last_state != PlannerState::Lost => {
                 tracing::warn!("localization lost: turning in place to relocalize");

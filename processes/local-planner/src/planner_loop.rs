@@ -3,10 +3,9 @@
 //! newest scan's stamp). The process and `viewer check` (a recording's inputs replayed) drive
 //! this one type, so a replay decides as the process did.
 
-use crate::tick::{tick, TickInput, TickOutcome, TickScan};
+use crate::tick::{tick, Behaviours, TickInput, TickOutcome, TickScan};
 use crate::{
-    Decision, LocalPlanner, LocalPlannerConfig, ParameterError, Recoveries, RecoveryUpdate,
-    RobotState,
+    Decision, LocalPlanner, LocalPlannerConfig, ParameterError, RecoveryUpdate, RobotState,
 };
 use shared_types::config::ConfigError;
 use shared_types::frames::{Correction, MapFrame};
@@ -22,8 +21,8 @@ use shared_types::messages::{
 pub struct PlannerLoop {
     /// The DWA planner.
     pub planner: LocalPlanner,
-    /// What it tries when blocked.
-    pub recoveries: Recoveries,
+    /// What it does when blocked, or in a moving obstacle's way.
+    pub behaviours: Behaviours,
     stale_ns: u64,
     /// Whether the odometry's age when it came counts (not under the lockstep clock, where the
     /// base waits for the answer and the age is the machine's load, not the robot's).
@@ -49,10 +48,10 @@ impl PlannerLoop {
     /// A loop with `config`, before any input.
     pub fn new(config: LocalPlannerConfig) -> Result<Self, ConfigError> {
         let stale_ns = (config.stale_timeout * 1e9) as u64;
-        let recoveries = Recoveries::new(config.recovery.clone());
+        let behaviours = Behaviours::new(&config);
         Ok(Self {
             planner: LocalPlanner::new(config)?,
-            recoveries,
+            behaviours,
             stale_ns,
             judge_delivery: true,
             map_id: None,
@@ -110,7 +109,7 @@ impl PlannerLoop {
             self.planner.set_path(&[]);
         }
         if self.plan_goal_seq != Some(header.goal_seq) {
-            self.recoveries.reset();
+            self.behaviours.recoveries.reset();
         }
         self.plan_goal_seq = Some(header.goal_seq);
         self.plan_seq = header.seq;
@@ -181,7 +180,7 @@ impl PlannerLoop {
             stale,
             plans: self.plans_received,
         };
-        let outcome = tick(&mut self.planner, &mut self.recoveries, input, None);
+        let outcome = tick(&mut self.planner, &mut self.behaviours, input, None);
         self.last_command = Some(outcome.twist);
         outcome
     }
@@ -232,6 +231,7 @@ impl PlannerLoop {
                 sub_target: 0,
                 admissible: 0,
                 samples: 0,
+                threatened: false,
             },
             recovery: RecoveryUpdate {
                 twist: Some(twist),
@@ -244,6 +244,7 @@ impl PlannerLoop {
                     )
                 }),
             },
+            yielding: Default::default(),
             twist,
             state: PlannerState::Lost,
         }

@@ -486,6 +486,7 @@ mod tests {
             sub_target: 1,
             admissible: usize::from(v > 0.0),
             samples: 18,
+            threatened: false,
         }
     }
 

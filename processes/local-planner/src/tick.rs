@@ -4,6 +4,7 @@
 
 use crate::dwa::{Decision, LocalPlanner, RobotState};
 use crate::recovery::{Recoveries, RecoveryUpdate};
+use crate::yielding::{YieldUpdate, Yielding};
 use shared_types::geometry::ScanGeometry;
 use shared_types::messages::{PlannerState, Twist2D};
 use std::time::Instant;
@@ -39,6 +40,8 @@ pub struct TickOutcome {
     pub decision: Decision,
     /// What the recoveries did.
     pub recovery: RecoveryUpdate,
+    /// What yielding did.
+    pub yielding: YieldUpdate,
     /// The command to send.
     pub twist: Twist2D,
     /// The state it is sent with.
@@ -56,12 +59,33 @@ pub struct TickTimes {
     pub tick: f64,
 }
 
-/// Runs one tick: takes the scan in when one came, runs the cycle, consults `recoveries`, and
-/// chooses the command: zero when the inputs are stale, the recovery's while one runs, else
-/// the cycle's. With `times`, records where the time went.
+/// The behaviours a tick consults after its DWA cycle, in order: yielding to a moving obstacle
+/// comes before the recoveries of a blocked robot.
+#[derive(Debug, Clone, Default)]
+pub struct Behaviours {
+    /// Getting out of a moving obstacle's way.
+    pub yielding: Yielding,
+    /// What a blocked robot tries.
+    pub recoveries: Recoveries,
+}
+
+impl Behaviours {
+    /// Both with the parameters of `config`.
+    pub fn new(config: &crate::LocalPlannerConfig) -> Self {
+        Behaviours {
+            yielding: Yielding::new(config.yielding.clone()),
+            recoveries: Recoveries::new(config.recovery.clone()),
+        }
+    }
+}
+
+/// Runs one tick: takes the scan in when one came, runs the cycle, consults the behaviours,
+/// and chooses the command: zero when the inputs are stale, yielding's while the robot yields,
+/// the recovery's while one runs, else the cycle's. With `times`, records where the time
+/// went.
 pub fn tick(
     planner: &mut LocalPlanner,
-    recoveries: &mut Recoveries,
+    behaviours: &mut Behaviours,
     input: TickInput,
     times: Option<&mut TickTimes>,
 ) -> TickOutcome {
@@ -79,9 +103,19 @@ pub fn tick(
     let scanned = started.map(|_| Instant::now());
     let decision = planner.step(robot, now);
     let stepped = started.map(|_| Instant::now());
-    let recovery = recoveries.update(planner, &decision, robot, now, plans);
+    let yielding = behaviours.yielding.update(planner, &decision, robot, now);
+    // while the robot yields it is not blocked: the recoveries wait
+    let recovery = if yielding.twist.is_some() {
+        RecoveryUpdate::default()
+    } else {
+        behaviours
+            .recoveries
+            .update(planner, &decision, robot, now, plans)
+    };
     let (twist, state) = if stale {
         (Twist2D::ZERO, PlannerState::Stale)
+    } else if let Some(twist) = yielding.twist {
+        (twist, PlannerState::Yielding)
     } else if let Some(twist) = recovery.twist {
         (twist, PlannerState::Blocked)
     } else {
@@ -99,6 +133,7 @@ pub fn tick(
     TickOutcome {
         decision,
         recovery,
+        yielding,
         twist,
         state,
     }

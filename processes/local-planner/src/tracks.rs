@@ -49,6 +49,17 @@ impl Track {
     }
 }
 
+/// How far ahead a moving track's swept region reaches, and how it widens.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sweep {
+    /// Over this long \[s\].
+    pub horizon: f64,
+    /// Widened by this share of the track's speed for every second ahead.
+    pub uncertainty: f64,
+    /// Tracks slower than this sweep nothing \[m/s\].
+    pub min_speed: f64,
+}
+
 /// The tracks of the latest scan, with buffers reused from scan to scan.
 #[derive(Debug, Clone, Default)]
 pub struct Tracker {
@@ -179,6 +190,45 @@ impl Tracker {
         best
     }
 
+    /// The tracks that sweep a region: moving at least at `sweep.min_speed`.
+    fn sweeping(&self, sweep: &Sweep) -> impl Iterator<Item = &Track> + '_ {
+        let min_speed = sweep.min_speed.max(MOVING_SPEED);
+        self.tracks
+            .iter()
+            .filter(move |t| t.velocity.0.hypot(t.velocity.1) >= min_speed)
+    }
+
+    /// The least gap between a robot of `radius` standing at `p` from time `t0` to `t0 +
+    /// sweep.horizon` \[s\] and the sweeping tracks, each a disc about its centroid moving at
+    /// its estimated velocity and widened by `sweep.uncertainty` times its speed for every
+    /// second ahead (what its swept region leaves of the robot's place); `cap` when nothing
+    /// sweeps or nothing comes nearer. Negative: the robot standing there is hit.
+    pub fn standing_gap(&self, p: Point, radius: f64, t0: f64, sweep: &Sweep, cap: f64) -> f64 {
+        self.sweeping(sweep)
+            .map(|t| swept_gap(t, p, t0, sweep) - radius)
+            .fold(cap, f64::min)
+    }
+
+    /// As [`Tracker::standing_gap`] from now, over the tracks that move toward `p` only
+    /// (+inf when none does).
+    pub fn approaching_gap(&self, p: Point, radius: f64, sweep: &Sweep) -> f64 {
+        self.sweeping(sweep)
+            .filter(|t| {
+                let (dx, dy) = (p.0 - t.centroid.0, p.1 - t.centroid.1);
+                dx * t.velocity.0 + dy * t.velocity.1 > 0.0
+            })
+            .map(|t| swept_gap(t, p, 0.0, sweep) - radius)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The sweeping track whose swept region (as [`Tracker::standing_gap`]) comes nearest to
+    /// a robot of `radius` standing at `p` from now, and that gap; `None` when nothing sweeps.
+    pub fn nearest_sweep(&self, p: Point, radius: f64, sweep: &Sweep) -> Option<(&Track, f64)> {
+        self.sweeping(sweep)
+            .map(|t| (t, swept_gap(t, p, 0.0, sweep) - radius))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
     /// The closest the robot comes to a moving track after a rollout that ends at `end` (x, y,
     /// heading) at time `t_end` with speed `v`, when both go on straight for `horizon` \[s\];
     /// `cap` when nothing moves or nothing comes nearer.
@@ -209,6 +259,35 @@ impl Tracker {
         }
         best2.sqrt()
     }
+}
+
+/// The least distance from `p` to the surface of track `t`'s disc (about its centroid, its
+/// radius widened by `sweep.uncertainty` times its speed per second) while it moves at its
+/// velocity from time `t0` to `t0 + sweep.horizon` \[m\].
+///
+/// With the track's motion along unit vector u at speed s, and `p` at `a` along u and `b`
+/// across it from the centroid, the distance at time t is sqrt((a - s t)^2 + b^2) - r - k s t
+/// (k = `uncertainty`): convex in t, least where (a - s t) = -k b / sqrt(1 - k^2) (just past
+/// the closest approach, as the widening grows), clamped to the interval; for k >= 1 the
+/// widening outruns the motion and the least is at the interval's end.
+fn swept_gap(t: &Track, p: Point, t0: f64, sweep: &Sweep) -> f64 {
+    let (horizon, uncertainty) = (sweep.horizon, sweep.uncertainty);
+    let (vx, vy) = t.velocity;
+    let s = vx.hypot(vy);
+    let (dx, dy) = (p.0 - t.centroid.0, p.1 - t.centroid.1);
+    let at = |time: f64| (dx - vx * time).hypot(dy - vy * time) - t.radius - uncertainty * s * time;
+    if s <= 0.0 {
+        return at(t0);
+    }
+    let (ux, uy) = (vx / s, vy / s);
+    let (a, b) = (dx * ux + dy * uy, (dx * uy - dy * ux).abs());
+    let k = uncertainty.max(0.0);
+    let time = if k >= 1.0 {
+        t0 + horizon
+    } else {
+        ((a + k * b / (1.0 - k * k).sqrt()) / s).clamp(t0, t0 + horizon)
+    };
+    at(time)
 }
 
 #[cfg(test)]
@@ -270,6 +349,71 @@ mod tests {
         assert!(tr.clearance(x, y, 1.0, 5.0) < 1e-9);
         let now = tr.clearance(x, y, 0.0, 5.0);
         assert!(now > 0.4, "{now}");
+    }
+
+    /// Four seconds ahead, widened by `uncertainty`, for anything faster than 0.15 m/s.
+    fn sweep(uncertainty: f64) -> Sweep {
+        Sweep {
+            horizon: 4.0,
+            uncertainty,
+            min_speed: 0.15,
+        }
+    }
+
+    /// A walker of radius 0.3 seen from the origin, coming down the x axis at 0.5 m/s from
+    /// x = 4 m: its track after a second of scans.
+    fn walker_coming() -> Tracker {
+        let mut tr = Tracker::default();
+        for k in 0..11 {
+            let t = k as f64 * 0.1;
+            tr.update((0.0, 0.0), &disc((4.0 - 0.5 * t, 0.0), 0.3, (0.0, 0.0)), t);
+        }
+        tr
+    }
+
+    #[test]
+    fn standing_in_a_walker_s_way_is_hit_and_beside_it_is_not() {
+        let tr = walker_coming();
+        // on its line, 2 m ahead of it: reached within 4 s
+        assert!(tr.standing_gap((1.5, 0.0), 0.2, 0.0, &sweep(0.2), 5.0) < 0.0);
+        // beside its line: it passes 1 m off, less the widening of its uncertain heading
+        let beside = tr.standing_gap((1.5, 1.0), 0.2, 0.0, &sweep(0.2), 5.0);
+        assert!(beside > 0.05 && beside < 0.5, "{beside}");
+        // far ahead on its line, out of the horizon's reach
+        assert!(tr.standing_gap((-6.0, 0.0), 0.2, 0.0, &sweep(0.2), 5.0) > 1.0);
+        // behind it: it moves away
+        let behind = tr.standing_gap((4.5, 0.0), 0.2, 0.0, &sweep(0.0), 5.0);
+        assert!(behind > 0.5, "{behind}");
+        let (track, gap) = tr.nearest_sweep((1.5, 0.0), 0.2, &sweep(0.2)).unwrap();
+        assert!(track.moves() && gap < 0.0);
+    }
+
+    #[test]
+    fn the_swept_gap_is_the_least_over_the_interval() {
+        let tr = walker_coming();
+        let t = &tr.tracks()[0];
+        for (p, t0, k) in [
+            ((1.5, 0.7), 0.0, 0.2),
+            ((0.0, -1.2), 1.0, 0.5),
+            ((3.0, 0.3), 0.5, 0.0),
+        ] {
+            let sampled = (0..=4000)
+                .map(|i| t0 + 4.0 * i as f64 / 4000.0)
+                .map(|time| {
+                    let c = (
+                        t.centroid.0 + t.velocity.0 * time,
+                        t.centroid.1 + t.velocity.1 * time,
+                    );
+                    let s = t.velocity.0.hypot(t.velocity.1);
+                    (p.0 - c.0).hypot(p.1 - c.1) - t.radius - k * s * time
+                })
+                .fold(f64::INFINITY, f64::min);
+            let exact = swept_gap(t, p, t0, &sweep(k));
+            assert!(
+                (exact - sampled).abs() < 1e-3,
+                "{p:?}: {exact} vs {sampled}"
+            );
+        }
     }
 
     #[test]

@@ -24,7 +24,7 @@ pub use world::{ObstacleSpec, Shape, ShapeKind, World};
 
 use serde::{Deserialize, Serialize};
 use shared_types::config::{ConfigError, Configuration};
-use shared_types::messages::{Pose2D, Twist2D};
+use shared_types::messages::{CollisionBlame, CollisionWith, Pose2D, Twist2D};
 
 /// A scenario file: extra obstacles the planner's map does not have.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -78,6 +78,19 @@ pub struct Collision {
     pub t: f64,
     /// The robot's pose.
     pub pose: Pose2D,
+    /// What it hit.
+    pub with: CollisionWith,
+    /// The robot's speed toward what it hit (negative: away) \[m/s\].
+    pub robot_speed_toward: f64,
+    /// The speed of what it hit \[m/s\].
+    pub obstacle_speed: f64,
+}
+
+impl Collision {
+    /// What the robot was doing: moving toward what it hit, standing, or moving away.
+    pub fn blame(&self) -> CollisionBlame {
+        CollisionBlame::of(self.robot_speed_toward)
+    }
 }
 
 /// The simulation: world, base, laser and ground truth.
@@ -162,7 +175,50 @@ impl Sim {
             }
         }
         if c < 0.0 && self.collisions.is_empty() {
-            self.collisions.push(Collision { t: self.t, pose: p });
+            let collision = self.collision_at(p);
+            self.collisions.push(collision);
+        }
+    }
+
+    /// The collision of the robot at `p` now: the nearest of the map and the obstacles is
+    /// what it hit, and the robot's velocity along the line to it says what it was doing.
+    fn collision_at(&self, p: Pose2D) -> Collision {
+        const REACH: f64 = 5.0;
+        let (map_d, map_toward) = self.world.nearest_solid(p.x, p.y, REACH);
+        let mut hit = (map_d, map_toward, CollisionWith::Map, (0.0, 0.0));
+        for o in self.world.obstacles.iter().filter(|o| o.present(self.t)) {
+            let d = self.world.obstacle_distance(o, self.t, p.x, p.y);
+            if d < hit.0 {
+                let (with, velocity) = if o.moves() {
+                    (CollisionWith::MovingObstacle, o.velocity(self.t))
+                } else {
+                    (CollisionWith::ParkedObstacle, (0.0, 0.0))
+                };
+                hit = (
+                    d,
+                    self.world.toward_obstacle(o, self.t, p.x, p.y),
+                    with,
+                    velocity,
+                );
+            }
+        }
+        let (_, (tx, ty), with, (ovx, ovy)) = hit;
+        // the robot's velocity in the map frame, along the unit line to what it hit
+        let tw = self.base.twist;
+        let (s, co) = p.yaw.sin_cos();
+        let (vx, vy) = (tw.v_x * co - tw.v_y * s, tw.v_x * s + tw.v_y * co);
+        let len = tx.hypot(ty);
+        let robot_speed_toward = if len > 0.0 {
+            (vx * tx + vy * ty) / len
+        } else {
+            tw.v_x
+        };
+        Collision {
+            t: self.t,
+            pose: p,
+            with,
+            robot_speed_toward,
+            obstacle_speed: ovx.hypot(ovy),
         }
     }
 
@@ -256,6 +312,54 @@ mod tests {
         assert!(sim.collisions.is_empty());
     }
 
+    /// A run of the robot at `start` with `twist` for ten seconds, among `obstacles` on the
+    /// paper's map: its first collision.
+    fn first_collision(start: Pose2D, twist: Twist2D, obstacles: Vec<ObstacleSpec>) -> Collision {
+        let world = World {
+            grid: shared_types::grid::paper(),
+            obstacles,
+        };
+        let mut sim = Sim::new(world, start, BaseConfig::default(), LaserConfig::default());
+        for _ in 0..100 {
+            sim.step(Some(twist), 0.1);
+        }
+        *sim.collisions.first().expect("a collision")
+    }
+
+    #[test]
+    fn a_collision_says_whether_the_robot_moved_toward_stood_or_moved_away() {
+        let still = Twist2D::ZERO;
+        // a walker at 0.5 m/s runs into a robot standing in its way
+        let walker = ObstacleSpec::circle(0.25, [8.0, 3.0], Some([-0.5, 0.0]));
+        let c = first_collision(Pose2D::new(5.0, 3.0, 0.0), still, vec![walker.clone()]);
+        assert_eq!(
+            (c.with, c.blame()),
+            (CollisionWith::MovingObstacle, CollisionBlame::Standing)
+        );
+        assert!((c.obstacle_speed - 0.5).abs() < 1e-6, "{c:?}");
+        // ... into one driving away from it, slower than it walks
+        let away = Twist2D { v_x: -0.2, ..still };
+        let c = first_collision(Pose2D::new(5.0, 3.0, 0.0), away, vec![walker.clone()]);
+        assert_eq!(c.blame(), CollisionBlame::MovingAway, "{c:?}");
+        assert!((c.robot_speed_toward + 0.2).abs() < 0.05, "{c:?}");
+        // ... and a robot driving at it meets it head-on
+        let toward = Twist2D { v_x: 0.3, ..still };
+        let c = first_collision(Pose2D::new(5.0, 3.0, 0.0), toward, vec![walker]);
+        assert_eq!(c.blame(), CollisionBlame::MovingToward, "{c:?}");
+        // a parked box driven into
+        let parked = ObstacleSpec {
+            shape: world::ShapeKind::Box,
+            size: [0.5, 0.5],
+            ..ObstacleSpec::circle(0.25, [7.0, 3.0], None)
+        };
+        let c = first_collision(Pose2D::new(5.0, 3.0, 0.0), toward, vec![parked]);
+        assert_eq!(
+            (c.with, c.blame()),
+            (CollisionWith::ParkedObstacle, CollisionBlame::MovingToward)
+        );
+        assert_eq!(c.obstacle_speed, 0.0);
+    }
+
     #[test]
     fn driving_into_a_wall_is_a_collision_and_the_robot_stops() {
         let world = World {
@@ -283,6 +387,12 @@ mod tests {
         assert_eq!(sim.collisions.len(), 1);
         let c = sim.collisions[0];
         assert!(c.pose.y < 0.7 + 1e-9 && c.pose.y > 0.5, "{c:?}");
+        // driven into the wall: the robot's fault, at its full speed
+        assert_eq!(
+            (c.with, c.blame()),
+            (CollisionWith::Map, CollisionBlame::MovingToward)
+        );
+        assert!((c.robot_speed_toward - 1.0).abs() < 1e-6, "{c:?}");
         let stopped = sim.base.pose;
         sim.step(
             Some(Twist2D {

@@ -312,6 +312,12 @@ pub fn run(opts: &Options, mut sim: Sim, limits: TwistLimits) -> anyhow::Result<
             run_digest: digest.value(),
             ..SimTruth::default()
         };
+        if let Some(c) = sim.collisions.first() {
+            truth.collision_with = c.with as u32;
+            truth.collision_blame = c.blame() as u32;
+            truth.collision_robot_speed = c.robot_speed_toward;
+            truth.collision_obstacle_speed = c.obstacle_speed;
+        }
         let moving: Vec<(f64, f64)> = sim
             .world
             .obstacles

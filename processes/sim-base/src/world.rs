@@ -132,6 +132,14 @@ impl ObstacleSpec {
         Ok(())
     }
 
+    /// Velocity at simulated time `t` \[m/s\]: how it moved over the last millisecond before
+    /// `t` (its paths are straight segments, so this is the segment's).
+    pub fn velocity(&self, t: f64) -> (f64, f64) {
+        const H: f64 = 1e-3;
+        let (a, b) = (self.position(t - H), self.position(t));
+        ((b.0 - a.0) / H, (b.1 - a.1) / H)
+    }
+
     /// Centre at simulated time `t` \[s\].
     pub fn position(&self, t: f64) -> (f64, f64) {
         let t = (t - self.delay).max(0.0);
@@ -184,24 +192,59 @@ impl World {
     /// Distance from point (x, y) to the nearest solid cell's square within `reach` \[m\]
     /// (`reach` when none is nearer); 0 inside one.
     pub fn grid_clearance(&self, x: f64, y: f64, reach: f64) -> f64 {
+        self.nearest_solid(x, y, reach).0
+    }
+
+    /// [`World::grid_clearance`], and the offset from (x, y) to the nearest point of that
+    /// square (zero when none is within `reach`, or inside one) \[m\].
+    pub fn nearest_solid(&self, x: f64, y: f64, reach: f64) -> (f64, (f64, f64)) {
         let info = &self.grid.info;
         let res = info.resolution;
         let (gx, gy) = info.world_to_grid(x, y);
         let (px, py) = (gx / res, gy / res);
         let k = (reach / res).ceil() as i64 + 1;
         let (c0, r0) = (px.floor() as i64, py.floor() as i64);
-        let mut best = reach / res;
+        let mut best = (reach / res, (0.0, 0.0));
         for r in r0 - k..=r0 + k {
             for c in c0 - k..=c0 + k {
                 if !self.solid(c, r) {
                     continue;
                 }
-                let dx = (c as f64 - px).max(0.0).max(px - (c as f64 + 1.0));
-                let dy = (r as f64 - py).max(0.0).max(py - (r as f64 + 1.0));
-                best = best.min(dx.hypot(dy));
+                // toward the square: positive when it lies that way
+                let dx = (c as f64 - px).max(0.0) - (px - (c as f64 + 1.0)).max(0.0);
+                let dy = (r as f64 - py).max(0.0) - (py - (r as f64 + 1.0)).max(0.0);
+                let d = dx.hypot(dy);
+                if d < best.0 {
+                    best = (d, (dx, dy));
+                }
             }
         }
-        best * res
+        // grid axes to the map's (the grid may be rotated by its origin's yaw)
+        let (s, co) = info.origin.yaw.sin_cos();
+        let (dx, dy) = best.1;
+        (
+            best.0 * res,
+            ((dx * co - dy * s) * res, (dx * s + dy * co) * res),
+        )
+    }
+
+    /// The offset from (x, y) to obstacle `o`'s nearest surface point at time `t` (its centre
+    /// from inside it) \[m\].
+    pub fn toward_obstacle(&self, o: &ObstacleSpec, t: f64, x: f64, y: f64) -> (f64, f64) {
+        let (cx, cy) = o.position(t);
+        match o.geometry() {
+            Shape::Circle { .. } => (cx - x, cy - y),
+            Shape::Box { size } => {
+                let (hx, hy) = (size[0] / 2.0, size[1] / 2.0);
+                let (qx, qy) = ((x - cx).clamp(-hx, hx), (y - cy).clamp(-hy, hy));
+                let (ox, oy) = (cx + qx - x, cy + qy - y);
+                if ox == 0.0 && oy == 0.0 {
+                    (cx - x, cy - y)
+                } else {
+                    (ox, oy)
+                }
+            }
+        }
     }
 
     /// Distance from (x, y) to obstacle `o`'s surface at time `t` (0 inside).

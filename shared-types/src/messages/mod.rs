@@ -1,7 +1,7 @@
 //! The payloads on the wire: `#[repr(C)]`, no pointers, no heap, no `Drop`.
 //!
 //! Every type carries an explicit `#[type_name]` with the contract's version in it
-//! (`zeronav::v8::CmdVel`, [`crate::contract`]), so a base written in C, C++ or Python that
+//! (`zeronav::v9::CmdVel`, [`crate::contract`]), so a base written in C, C++ or Python that
 //! declares the same layout and name connects to the same service (iceoryx2 compares both),
 //! and a base built for another version of the contract is refused by name, never read with
 //! the wrong layout. Fields are ordered 8-byte first and padded explicitly (`_reserved`), so

@@ -96,6 +96,11 @@ pub enum StatusEvent {
     /// [`super::LocalizationState`], `value` the position's standard deviation \[m\], `text`
     /// why).
     Localization = 14,
+    /// local-planner: the robot stood where a moving obstacle's swept region would reach it
+    /// and no command got it out: it goes to a place out of the way and waits there until the
+    /// obstacle has passed (`text` what it yields to and where it goes, `value` the
+    /// obstacle's speed \[m/s\]).
+    Yielding = 15,
 }
 
 impl StatusEvent {
@@ -117,6 +122,7 @@ impl StatusEvent {
             12 => Self::OdometryStopped,
             13 => Self::OdometryResumed,
             14 => Self::Localization,
+            15 => Self::Yielding,
             _ => return None,
         })
     }
@@ -139,6 +145,7 @@ impl StatusEvent {
             Self::OdometryStopped => "odometry_stopped",
             Self::OdometryResumed => "odometry_resumed",
             Self::Localization => "localization",
+            Self::Yielding => "yielding",
         }
     }
 }
@@ -185,7 +192,7 @@ pub const PARAMETER_NAME_LEN: usize = 48;
 /// while it runs (from a viewer); it answers on `status` (event `parameter`).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v8::ParameterSet")]
+#[type_name("zeronav::v9::ParameterSet")]
 pub struct ParameterSet {
     /// Increments with every request from one sender.
     pub seq: u64,
@@ -238,7 +245,7 @@ pub const STATUS_TEXT_LEN: usize = 192;
 /// The `status` topic: per-process state and events, for the launcher and `topic echo`.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v8::Status")]
+#[type_name("zeronav::v9::Status")]
 pub struct Status {
     /// Increments with every status message from one process.
     pub seq: u64,

@@ -7,7 +7,7 @@
 use crate::config::LocalPlannerConfig;
 use crate::dwa::{LocalPlanner, RobotState};
 use crate::obstacles::DistanceField;
-use crate::recovery::Recoveries;
+use crate::tick::Behaviours;
 use crate::tick::{tick, TickInput, TickScan, TickTimes};
 use shared_types::geometry::ScanGeometry;
 use shared_types::grid::OccupancyGrid;
@@ -115,19 +115,19 @@ pub fn replay_planner(
     grid: &OccupancyGrid,
     size: Size,
     recording: &Recording,
-) -> (LocalPlanner, Recoveries) {
+) -> (LocalPlanner, Behaviours) {
     let config = size.config();
-    let recoveries = Recoveries::new(config.recovery.clone());
+    let behaviours = Behaviours::new(&config);
     let mut planner = LocalPlanner::new(config).expect("bench configurations are valid");
     planner.set_map(grid);
     planner.set_path(&recording.plan);
-    (planner, recoveries)
+    (planner, behaviours)
 }
 
 /// Runs recorded tick `i` on `planner` as the process would, timing its parts.
 pub fn replay_tick(
     planner: &mut LocalPlanner,
-    recoveries: &mut Recoveries,
+    behaviours: &mut Behaviours,
     recording: &Recording,
     i: usize,
 ) -> TickTimes {
@@ -150,7 +150,7 @@ pub fn replay_tick(
         plans: 1,
     };
     let mut times = TickTimes::default();
-    std::hint::black_box(tick(planner, recoveries, input, Some(&mut times)));
+    std::hint::black_box(tick(planner, behaviours, input, Some(&mut times)));
     times
 }
 
@@ -164,9 +164,9 @@ pub fn replay(
 ) -> Vec<TickTimes> {
     let mut times = Vec::with_capacity(passes * recording.ticks.len());
     for _ in 0..passes {
-        let (mut planner, mut recoveries) = replay_planner(grid, size, recording);
+        let (mut planner, mut behaviours) = replay_planner(grid, size, recording);
         for i in 0..recording.ticks.len() {
-            times.push(replay_tick(&mut planner, &mut recoveries, recording, i));
+            times.push(replay_tick(&mut planner, &mut behaviours, recording, i));
         }
     }
     times
@@ -186,10 +186,10 @@ mod tests {
         );
         assert!(rec.ticks.windows(2).all(|w| w[1].now > w[0].now));
         let grid = shared_types::grid::paper();
-        let (mut planner, mut recoveries) = replay_planner(&grid, Size::Paper, &rec);
+        let (mut planner, mut behaviours) = replay_planner(&grid, Size::Paper, &rec);
         let seen: Vec<bool> = (0..rec.ticks.len())
             .map(|i| {
-                replay_tick(&mut planner, &mut recoveries, &rec, i);
+                replay_tick(&mut planner, &mut behaviours, &rec, i);
                 planner
                     .tracks()
                     .iter()

@@ -13,10 +13,12 @@
 pub mod blockage;
 pub mod clearance;
 pub mod progress;
+pub mod refuge;
 pub mod rollout;
 pub mod score;
 pub mod window;
 
+pub use refuge::Refuge;
 pub use score::{heading_score, Weights};
 pub use window::{motion_step, turning_reach_speed, window_samples, VelocityWindow};
 
@@ -75,6 +77,10 @@ pub struct Decision {
     pub admissible: usize,
     /// Samples rolled out this cycle.
     pub samples: usize,
+    /// The robot stands in a moving obstacle's way (its swept region over the obstacle
+    /// horizon reaches where the robot is) and the command does not take it out: every
+    /// admissible rollout ends in some obstacle's way too, or none is admissible.
+    pub threatened: bool,
 }
 
 /// The local planner: DWA over a distance field and the latest scan, tracking sub-targets.
@@ -368,6 +374,7 @@ impl LocalPlanner {
             sub_target,
             admissible: 0,
             samples: 0,
+            threatened: false,
         };
         let fixed = wire_weights(&Weights::fixed(&c));
         let Some(goal) = self.goal() else {
@@ -433,6 +440,13 @@ impl LocalPlanner {
                 }
             }
         }
+        // A rollout that leaves the robot in a moving obstacle's way is inadmissible whenever
+        // another one is not: back off, step aside, or drive on out of its way.
+        let out_of_way = self.samples.iter().filter(|s| !s.in_way).count();
+        if out_of_way > 0 && out_of_way < self.samples.len() {
+            self.samples.retain(|s| !s.in_way);
+        }
+        let threatened = out_of_way == 0 && self.in_way((robot.x, robot.y), 0.0);
         let admissible = self.samples.len();
         self.last_cycle = Some(Cycle {
             robot,
@@ -447,6 +461,7 @@ impl LocalPlanner {
             sub_target: self.sub_target,
             admissible,
             samples: rolled,
+            threatened,
         };
         if admissible == 0 {
             let twist = self.braking_command(&c, robot, &window, steps);

@@ -8,6 +8,7 @@ use super::score::{heading_score, Sample};
 use super::window::{motion_step, VelocityWindow};
 use super::{LocalPlanner, RobotState};
 use crate::config::LocalPlannerConfig;
+use crate::tracks::Sweep;
 use shared_types::geometry::angle_diff;
 use shared_types::messages::{Pose2D, Twist2D};
 
@@ -63,14 +64,45 @@ impl LocalPlanner {
             return None;
         }
         let end = Pose2D::new(x, y, yaw);
-        let ahead = self.closest_approach(end, v, steps as f64 * c.sim_step, min_clear);
+        let t_end = steps as f64 * c.sim_step;
+        let ahead = self.closest_approach(end, v, t_end, min_clear);
         Some(Sample {
             v,
             w,
             head: heading_score(end, targets.sub_target),
             dist: min_clear.min(ahead).min(c.dist_cap),
             smooth: targets.smooth_point.map_or(0.0, |p| heading_score(end, p)),
+            in_way: self.in_way((x, y), t_end),
         })
+    }
+
+    /// True when the robot standing at `p` from time `t0` on is in a moving obstacle's way:
+    /// its swept region over the obstacle horizon (widened by its uncertainty) comes within
+    /// the safety margin of the robot.
+    pub fn in_way(&self, p: (f64, f64), t0: f64) -> bool {
+        self.sweep_gap(p, t0) < self.config.safety_margin
+    }
+
+    /// How the moving obstacles' swept regions reach and widen, by the configuration.
+    pub(super) fn sweep(&self) -> Sweep {
+        let c = &self.config;
+        Sweep {
+            horizon: c.obstacle_horizon,
+            uncertainty: c.obstacle_speed_uncertainty,
+            min_speed: c.sweep_speed,
+        }
+    }
+
+    /// The least gap between the robot standing at `p` from time `t0` on and the moving
+    /// obstacles' swept regions over the obstacle horizon \[m\] (+inf: nothing moves, or the
+    /// horizon is 0).
+    pub fn sweep_gap(&self, p: (f64, f64), t0: f64) -> f64 {
+        let c = &self.config;
+        if c.obstacle_horizon <= 0.0 {
+            return f64::INFINITY;
+        }
+        self.tracker
+            .standing_gap(p, c.robot_radius, t0, &self.sweep(), f64::INFINITY)
     }
 
     /// The closest the robot comes to a moving unmapped point after a rollout that ends at

@@ -64,6 +64,9 @@ pub(crate) struct Sample {
     pub(crate) dist: f64,
     /// Heading toward the smooth point \[rad\].
     pub(crate) smooth: f64,
+    /// The robot standing where the rollout ends is in a moving obstacle's way: its swept
+    /// region over the obstacle horizon reaches within the safety margin.
+    pub(crate) in_way: bool,
 }
 
 /// eq. 5 / 6: each sample's weighted sum of its terms, each normalised by its sum over all
@@ -133,6 +136,7 @@ mod tests {
             head,
             dist,
             smooth: 0.0,
+            in_way: false,
         };
         // clearances of 0.01 vs 0.02 m weigh as much as 1 vs 2 m: only ratios count
         let samples = [sample(0.5, 1.0, 0.01), sample(0.5, 1.0, 0.02)];
