@@ -229,6 +229,18 @@ impl Tracker {
             .min_by(|a, b| a.1.total_cmp(&b.1))
     }
 
+    /// The distance from (x, y) to the nearest point of a track that has stood still for
+    /// `settled_s` \[s\] (slower than `sweep.min_speed`: parked); `cap` when none is nearer.
+    pub fn still_clearance(&self, x: f64, y: f64, sweep: &Sweep, settled_s: f64, cap: f64) -> f64 {
+        let min_speed = sweep.min_speed.max(MOVING_SPEED);
+        self.tracks
+            .iter()
+            .filter(|t| t.velocity.0.hypot(t.velocity.1) < min_speed && t.tracked_s() >= settled_s)
+            .flat_map(|t| t.points.iter())
+            .map(|&(px, py)| (px - x).hypot(py - y))
+            .fold(cap, f64::min)
+    }
+
     /// The closest the robot comes to a moving track after a rollout that ends at `end` (x, y,
     /// heading) at time `t_end` with speed `v`, when both go on straight for `horizon` \[s\];
     /// `cap` when nothing moves or nothing comes nearer.

@@ -1,7 +1,7 @@
 //! Yielding to what does not yield. When the robot stands in a moving obstacle's way (its swept
-//! region over the obstacle horizon reaches where the robot is) and no command of the DWA takes
-//! it out ([`Decision::threatened`]: in an aisle beside a parked cart, with a person walking
-//! at it), it goes to the nearest place out of every moving obstacle's way that it reaches
+//! region over the obstacle horizon reaches where the robot is), hemmed in by what does not
+//! move, and no command of the DWA takes it out ([`Decision::threatened`]: in an aisle beside a
+//! parked cart, with a person walking at it), it goes to the nearest place out of every moving obstacle's way that it reaches
 //! within its limits, forward or backing up ([`LocalPlanner::refuge`]), waits there until
 //! nothing comes at it, then the DWA drives on.
 //!
@@ -154,12 +154,17 @@ impl Yielding {
         let here = (robot.x, robot.y);
         match self.stage {
             None => {
-                // a robot that moves on steers and brakes as the DWA's blocked cycle has it
-                // (the arcs that keep the most clearance from where things will be): stopping
-                // to back away would carry it on toward what comes. One that stops within a
-                // ring step stands in the way, which the DWA cannot help.
-                let stopping_m = robot.v * robot.v / (2.0 * planner.config().acc_v);
-                if decision.threatened && stopping_m <= self.config.ring_step_m {
+                // Only a robot whose way is blocked by something the map does not have (a
+                // parked cart within dist_safe, where the adaptive rule starts to care) yields,
+                // once it stops within a ring step: where only what moves blocks it, the DWA's
+                // blocked cycle steers along the arc that keeps the most clearance from where
+                // things will be, and in the open a turn aside is quicker than a retreat; a
+                // robot that still moves would be carried on toward what comes.
+                let c = planner.config();
+                let stopping_m = robot.v * robot.v / (2.0 * c.acc_v);
+                let parked_near =
+                    planner.parked_clearance((robot.x, robot.y)) - c.robot_radius < c.dist_safe;
+                if decision.threatened && stopping_m <= self.config.ring_step_m && parked_near {
                     return self.start(planner, robot, now);
                 }
                 YieldUpdate::default()

@@ -125,10 +125,10 @@ mod tests {
             assert_eq!(PlanStatus::from_wire(v).unwrap() as u32, v);
         }
         assert_eq!(PlanStatus::from_wire(4), None);
-        for v in 0..6 {
+        for v in 0..7 {
             assert_eq!(PlannerState::from_wire(v).unwrap() as u32, v);
         }
-        assert_eq!(PlannerState::from_wire(6), None);
+        assert_eq!(PlannerState::from_wire(7), None);
         for v in 0..7 {
             assert_eq!(ProcessKind::from_wire(v).unwrap() as u32, v);
         }
@@ -137,10 +137,16 @@ mod tests {
             assert_eq!(LocalizationState::from_wire(v).unwrap() as u32, v);
         }
         assert_eq!(LocalizationState::from_wire(3), None);
-        for v in 0..15 {
+        for v in 0..16 {
             assert_eq!(StatusEvent::from_wire(v).unwrap() as u32, v);
         }
-        assert_eq!(StatusEvent::from_wire(15), None);
+        assert_eq!(StatusEvent::from_wire(16), None);
+        for v in 0..4 {
+            assert_eq!(CollisionWith::from_wire(v).unwrap() as u32, v);
+            assert_eq!(CollisionBlame::from_wire(v).unwrap() as u32, v);
+        }
+        assert_eq!(CollisionWith::from_wire(4), None);
+        assert_eq!(CollisionBlame::from_wire(4), None);
         for v in 0..4 {
             assert_eq!(RecoveryKind::from_wire(v).unwrap() as u32, v);
         }

@@ -12,6 +12,8 @@ const WAY_STEP: f64 = 0.05;
 /// Off the heading to its place by more than this, the robot stops and turns in place first
 /// \[rad\].
 pub(crate) const TURN_FIRST: f64 = 0.35;
+/// A tracked object slower than the sweep speed for this long is parked \[s\].
+pub const SETTLED_S: f64 = 1.0;
 
 /// A place out of the way, and how the robot gets there.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -119,6 +121,14 @@ impl LocalPlanner {
             let tau = start_s + travel_time(f * len, speed, c.acc_v);
             self.clearance_at(from.0 + f * dx, from.1 + f * dy, tau) >= floor
         })
+    }
+
+    /// The distance from `p` to the nearest tracked object the map does not have that has
+    /// stood still for [`SETTLED_S`] (a parked cart; not a person who paused) \[m\]; +inf
+    /// without one.
+    pub fn parked_clearance(&self, p: (f64, f64)) -> f64 {
+        self.tracker
+            .still_clearance(p.0, p.1, &self.sweep(), SETTLED_S, f64::INFINITY)
     }
 
     /// True when a moving obstacle comes at `p` (it moves toward it) and its swept region over
