@@ -100,6 +100,27 @@ fn bench(json: bool) -> anyhow::Result<i32> {
             }),
         );
     }
+    // the cycle with people tracked around the robot, against the same cycle without
+    let cycle_us = |walkers: usize| {
+        let (mut planner, robot) =
+            local_planner::bench::setup_with_walkers(&grid, Size::Paper, walkers);
+        let us = sorted(
+            (0..2000)
+                .map(|_| {
+                    let t = std::time::Instant::now();
+                    std::hint::black_box(planner.step(robot, 1.0));
+                    t.elapsed().as_secs_f64() * 1e6
+                })
+                .collect(),
+        );
+        quantile(&us, 0.5)
+    };
+    let (none, five) = (cycle_us(0), cycle_us(5));
+    out.insert(
+        "tracked_obstacles".into(),
+        serde_json::json!({"size": "paper", "none_p50_us": none, "five_p50_us": five,
+            "ratio": five / none}),
+    );
     let v = serde_json::Value::Object(out);
     if json {
         println!("{v}");
@@ -125,6 +146,14 @@ fn bench(json: bool) -> anyhow::Result<i32> {
                 f("scan_ingest", "p99_us"),
             );
         }
+        let t = &v["tracked_obstacles"];
+        println!(
+            "paper  cycle with 5 people tracked around the robot p50 {:.1} us, with none {:.1} us \
+             ({:.2}x)",
+            t["five_p50_us"].as_f64().unwrap_or(0.0),
+            t["none_p50_us"].as_f64().unwrap_or(0.0),
+            t["ratio"].as_f64().unwrap_or(0.0)
+        );
     }
     Ok(0)
 }

@@ -109,6 +109,64 @@ pub fn setup(grid: &OccupancyGrid, size: Size) -> (LocalPlanner, RobotState) {
     (planner, robot)
 }
 
+/// [`setup`]'s planner and robot with `walkers` people of radius 0.3 m around the robot (2.5 to
+/// 4 m away, spread over the half ahead), each walking at 0.5 m/s in its own direction, tracked
+/// over a second of scans (the map's ranges cut short where a beam meets a person): the cycle
+/// the tracked-obstacles benchmark times, at `now` 1 s.
+pub fn setup_with_walkers(
+    grid: &OccupancyGrid,
+    size: Size,
+    walkers: usize,
+) -> (LocalPlanner, RobotState) {
+    const RADIUS: f64 = 0.3;
+    const SPEED: f64 = 0.5;
+    let (mut planner, robot) = setup(grid, size);
+    let field = DistanceField::new(grid, 65);
+    let map_ranges = synthesise_scan(&field, (robot.x, robot.y, robot.yaw), 360, 30.0);
+    let people: Vec<((f64, f64), (f64, f64))> = (0..walkers)
+        .map(|i| {
+            let f = (i as f64 + 0.5) / walkers.max(1) as f64;
+            let bearing = robot.yaw + (f - 0.5) * std::f64::consts::PI;
+            let d = 2.5 + 1.5 * f;
+            let heading = bearing + std::f64::consts::PI + (f - 0.5);
+            (
+                (robot.x + d * bearing.cos(), robot.y + d * bearing.sin()),
+                (SPEED * heading.cos(), SPEED * heading.sin()),
+            )
+        })
+        .collect();
+    for k in 0..=10 {
+        let t = k as f64 * 0.1;
+        let ranges: Vec<f32> = map_ranges
+            .iter()
+            .enumerate()
+            .map(|(i, &r)| {
+                let a = robot.yaw + i as f64 * std::f64::consts::TAU / 360.0;
+                let (dx, dy) = (a.cos(), a.sin());
+                people.iter().fold(r, |r, &((x, y), (vx, vy))| {
+                    // the beam's first meeting with the person's circle
+                    let (cx, cy) = (x + vx * t - robot.x, y + vy * t - robot.y);
+                    let along = cx * dx + cy * dy;
+                    let off2 = cx * cx + cy * cy - along * along;
+                    if along <= 0.0 || off2 > RADIUS * RADIUS {
+                        return r;
+                    }
+                    r.min((along - (RADIUS * RADIUS - off2).sqrt()) as f32)
+                })
+            })
+            .collect();
+        let geometry = ScanGeometry {
+            pose: robot.pose(),
+            angle_min: 0.0,
+            angle_increment: 1f64.to_radians(),
+            range_min: 0.05,
+            range_max: 30.0,
+        };
+        planner.set_scan(&geometry, &ranges, t);
+    }
+    (planner, robot)
+}
+
 /// A planner of `size` on `grid`, following `recording`'s plan, as a process has it when the
 /// recorded ticks begin.
 pub fn replay_planner(
@@ -175,6 +233,20 @@ pub fn replay(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_walkers_of_the_tracked_obstacles_workload_are_tracked_moving() {
+        let grid = shared_types::grid::paper();
+        let (mut planner, robot) = setup_with_walkers(&grid, Size::Paper, 5);
+        let moving = planner
+            .tracks()
+            .iter()
+            .filter(|t| (t.velocity.0.hypot(t.velocity.1) - 0.5).abs() < 0.15)
+            .count();
+        assert_eq!(moving, 5, "{:?}", planner.tracks());
+        let d = planner.step(robot, 1.0);
+        assert!(d.samples > 0, "{d:?}");
+    }
 
     #[test]
     fn the_shipped_recording_sees_the_moving_obstacle_for_part_of_the_way() {
