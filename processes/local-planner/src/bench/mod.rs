@@ -82,6 +82,17 @@ pub fn synthesise_scan(
         .collect()
 }
 
+/// The bench scans' geometry: 360 beams 1 deg apart from the robot, 0.05 to 30 m.
+fn scan_geometry(robot: RobotState) -> ScanGeometry {
+    ScanGeometry {
+        pose: robot.pose(),
+        angle_min: 0.0,
+        angle_increment: 1f64.to_radians(),
+        range_min: 0.05,
+        range_max: 30.0,
+    }
+}
+
 /// A planner set up for `size` on `grid` (the paper map: start area, path toward the first
 /// sub-target), and the robot state it is timed at.
 pub fn setup(grid: &OccupancyGrid, size: Size) -> (LocalPlanner, RobotState) {
@@ -98,14 +109,7 @@ pub fn setup(grid: &OccupancyGrid, size: Size) -> (LocalPlanner, RobotState) {
     };
     let field = DistanceField::new(grid, 65);
     let ranges = synthesise_scan(&field, (robot.x, robot.y, robot.yaw), 360, 30.0);
-    let geometry = ScanGeometry {
-        pose: robot.pose(),
-        angle_min: 0.0,
-        angle_increment: 1f64.to_radians(),
-        range_min: 0.05,
-        range_max: 30.0,
-    };
-    planner.set_scan(&geometry, &ranges, 0.0);
+    planner.set_scan(&scan_geometry(robot), &ranges, 0.0);
     (planner, robot)
 }
 
@@ -155,14 +159,7 @@ pub fn setup_with_walkers(
                 })
             })
             .collect();
-        let geometry = ScanGeometry {
-            pose: robot.pose(),
-            angle_min: 0.0,
-            angle_increment: 1f64.to_radians(),
-            range_min: 0.05,
-            range_max: 30.0,
-        };
-        planner.set_scan(&geometry, &ranges, t);
+        planner.set_scan(&scan_geometry(robot), &ranges, t);
     }
     (planner, robot)
 }
