@@ -177,8 +177,10 @@ impl Tracker {
         for t in &self.tracks {
             let (dx, dy) = (t.velocity.0 * tau, t.velocity.1 * tau);
             let (qx, qy) = (x - dx, y - dy);
-            // the whole object is farther than the best so far
-            if (qx - t.centroid.0).hypot(qy - t.centroid.1) - t.radius >= best {
+            // the whole object is farther than the best so far (compared squared: no root)
+            let (cx, cy) = (qx - t.centroid.0, qy - t.centroid.1);
+            let reach = best + t.radius;
+            if cx * cx + cy * cy >= reach * reach {
                 continue;
             }
             let mut best2 = best * best;

@@ -113,8 +113,8 @@ pub fn setup(grid: &OccupancyGrid, size: Size) -> (LocalPlanner, RobotState) {
     (planner, robot)
 }
 
-/// [`setup`]'s planner and robot with `walkers` people of radius 0.3 m around the robot (2.5 to
-/// 4 m away, spread over the half ahead), each walking at 0.5 m/s in its own direction, tracked
+/// [`setup`]'s planner and robot with `walkers` people of radius 0.3 m ahead of the robot (3 to
+/// 4.5 m away, spread over 90 deg), each walking at 0.5 m/s across the line to it, tracked
 /// over a second of scans (the map's ranges cut short where a beam meets a person): the cycle
 /// the tracked-obstacles benchmark times, at `now` 1 s.
 pub fn setup_with_walkers(
@@ -130,9 +130,9 @@ pub fn setup_with_walkers(
     let people: Vec<((f64, f64), (f64, f64))> = (0..walkers)
         .map(|i| {
             let f = (i as f64 + 0.5) / walkers.max(1) as f64;
-            let bearing = robot.yaw + (f - 0.5) * std::f64::consts::PI;
-            let d = 2.5 + 1.5 * f;
-            let heading = bearing + std::f64::consts::PI + (f - 0.5);
+            let bearing = robot.yaw + (f - 0.5) * 0.5 * std::f64::consts::PI;
+            let d = 3.0 + 1.5 * f;
+            let heading = bearing + std::f64::consts::FRAC_PI_2;
             (
                 (robot.x + d * bearing.cos(), robot.y + d * bearing.sin()),
                 (SPEED * heading.cos(), SPEED * heading.sin()),
@@ -241,8 +241,9 @@ mod tests {
             .filter(|t| (t.velocity.0.hypot(t.velocity.1) - 0.5).abs() < 0.15)
             .count();
         assert_eq!(moving, 5, "{:?}", planner.tracks());
+        // people around it, none in its way: it drives on
         let d = planner.step(robot, 1.0);
-        assert!(d.samples > 0, "{d:?}");
+        assert!(d.admissible > 0 && !d.threatened, "{d:?}");
     }
 
     #[test]

@@ -101,9 +101,16 @@ impl LocalPlanner {
     /// [`Self::clearance_at`] for rollouts: the static part through this cycle's memo (a lower
     /// bound within half a memo cell's diagonal), the moving part exact.
     pub(super) fn rollout_clearance(&self, x: f64, y: f64, tau: f64) -> f64 {
+        self.rollout_clearance_below(x, y, tau, f64::INFINITY)
+    }
+
+    /// [`Self::rollout_clearance`] where only a value below `below` matters (a rollout's least
+    /// clearance so far): exact below it, `below` itself otherwise, so tracked objects farther
+    /// than that are skipped whole.
+    pub(super) fn rollout_clearance_below(&self, x: f64, y: f64, tau: f64, below: f64) -> f64 {
         let memo_cell = self.config.clearance_memo_cell;
         if memo_cell <= 0.0 {
-            return self.clearance_at(x, y, tau);
+            return self.moving_clearance(x, y, tau, self.static_clearance(x, y).min(below));
         }
         let mut memo = self.memo.borrow_mut();
         let near = MEMO_EXACT_CELLS * memo_cell;
@@ -118,7 +125,7 @@ impl LocalPlanner {
             } else {
                 self.static_clearance(x, y)
             };
-            return self.moving_clearance(x, y, tau, static_);
+            return self.moving_clearance(x, y, tau, static_.min(below));
         }
         let static_ = match memo.cell_of(x, y) {
             Some((i, centre)) => {
@@ -130,6 +137,6 @@ impl LocalPlanner {
             }
             None => self.static_clearance(x, y),
         };
-        self.moving_clearance(x, y, tau, static_)
+        self.moving_clearance(x, y, tau, static_.min(below))
     }
 }

@@ -42,7 +42,8 @@ impl LocalPlanner {
             y += step * sin;
             (sin, cos) = (sin * dcos + cos * dsin, cos * dcos - sin * dsin);
             yaw += w * c.sim_step;
-            let d = self.rollout_clearance(x, y, (k + 1) as f64 * c.sim_step);
+            // only a clearance below the least so far changes anything (it is above the floor)
+            let d = self.rollout_clearance_below(x, y, (k + 1) as f64 * c.sim_step, min_clear);
             if d <= floor {
                 return None;
             }
@@ -181,7 +182,7 @@ impl LocalPlanner {
         for k in 0..steps {
             pose = motion_step(pose, twist, c.sim_step);
             let tau = (k + 1) as f64 * c.sim_step;
-            min_clear = min_clear.min(self.rollout_clearance(pose.x, pose.y, tau));
+            min_clear = min_clear.min(self.rollout_clearance_below(pose.x, pose.y, tau, min_clear));
         }
         min_clear
     }
