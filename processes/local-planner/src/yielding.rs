@@ -1,9 +1,9 @@
 //! Yielding to what does not yield. When the robot stands in a moving obstacle's way (its swept
-//! region over the obstacle horizon reaches where the robot is), hemmed in by what does not
-//! move, and no command of the DWA takes it out ([`Decision::threatened`]: in an aisle beside a
-//! parked cart, with a person walking at it), it goes to the nearest place out of every moving obstacle's way that it reaches
-//! within its limits, forward or backing up ([`LocalPlanner::refuge`]), waits there until
-//! nothing comes at it, then the DWA drives on.
+//! region over the obstacle horizon reaches where the robot is) beside a parked object, and no
+//! command of the DWA takes it out ([`Decision::threatened`]: in an aisle beside a parked cart,
+//! with a person walking at it), it goes to the nearest place out of every moving obstacle's
+//! way that it reaches within its limits, forward or backing up ([`LocalPlanner::refuge`]),
+//! waits there until nothing comes at it, then the DWA drives on.
 //!
 //! The DWA cannot do this itself: its window holds the paper's forward speeds only, and it
 //! scores progress toward the sub-target, not getting out of someone's way.
@@ -103,7 +103,7 @@ pub struct YieldStart {
     pub refuge: (f64, f64),
     /// Whether it backs up to get there.
     pub reverse: bool,
-    /// The obstacle it gets out of the way of: its centroid \[m\] and speed \[m/s\].
+    /// The obstacle it gets out of the way of: its centroid \[m\].
     pub obstacle: (f64, f64),
     /// Its speed \[m/s\].
     pub obstacle_speed: f64,
@@ -132,11 +132,6 @@ impl Yielding {
             config,
             stage: None,
         }
-    }
-
-    /// True while the robot goes out of the way or waits there.
-    pub fn active(&self) -> bool {
-        self.stage.is_some()
     }
 
     /// After the cycle `decision` of `planner` at `robot` and time `now` \[s\].
@@ -174,16 +169,6 @@ impl Yielding {
                     self.stage = None;
                     return YieldUpdate::default();
                 }
-                tracing::debug!(
-                    "yielding: going to ({:.2}, {:.2}) from ({:.2}, {:.2}, {:.2}) v {:.2} w {:.2}",
-                    refuge.point.0,
-                    refuge.point.1,
-                    robot.x,
-                    robot.y,
-                    robot.yaw,
-                    robot.v,
-                    robot.w
-                );
                 let (dx, dy) = (refuge.point.0 - robot.x, refuge.point.1 - robot.y);
                 if dx.hypot(dy) < ARRIVED_M {
                     tracing::debug!("yielding: there, waiting");
@@ -275,7 +260,9 @@ fn go_to(planner: &LocalPlanner, robot: RobotState, refuge: &Refuge, speed: f64)
     let w_want = (HEADING_GAIN * err).clamp(-c.max_w, c.max_w);
     let t = c.control_period;
     Twist2D {
-        v_x: v_want.clamp(robot.v - c.acc_v * t, robot.v + c.acc_v * t),
+        v_x: v_want
+            .clamp(robot.v - c.acc_v * t, robot.v + c.acc_v * t)
+            .clamp(-c.max_v, c.max_v),
         v_y: 0.0,
         w: w_want
             .clamp(robot.w - c.acc_w * t, robot.w + c.acc_w * t)

@@ -52,10 +52,11 @@ impl LocalPlanner {
                 let p = (robot.x + r * a.cos(), robot.y + r * a.sin());
                 let (reverse, turn) = heading_to(robot.yaw, a);
                 let keeps_going = moving && (robot.v < 0.0) == reverse && turn <= TURN_FIRST;
-                let (origin, stop_s) = if keeps_going || !moving {
-                    ((robot.x, robot.y), 0.0)
-                } else {
+                let brakes = moving && !keeps_going;
+                let (origin, stop_s) = if brakes {
                     (stop_at, brake_s)
+                } else {
+                    ((robot.x, robot.y), 0.0)
                 };
                 let (dx, dy) = (p.0 - origin.0, p.1 - origin.1);
                 let (reverse, turn) = heading_to(robot.yaw, dy.atan2(dx));
@@ -66,20 +67,20 @@ impl LocalPlanner {
                 };
                 let start_s = stop_s + turn_s;
                 let eta = start_s + travel_time(dx.hypot(dy), y.speed, c.acc_v);
-                candidates.push((eta, start_s, origin, p, reverse));
+                candidates.push((eta, start_s, brakes, origin, p, reverse));
             }
         }
         candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
         let braking_clear = !moving || self.braking_is_clear(robot, stop_at, 0.0, brake_s);
         candidates
             .into_iter()
-            .find(|&(eta, start_s, origin, p, _)| {
-                (origin == (robot.x, robot.y) || braking_clear)
+            .find(|&(eta, start_s, brakes, origin, p, _)| {
+                (!brakes || braking_clear)
                     && self.clearance_at(p.0, p.1, eta) >= c.robot_radius + c.safety_margin
                     && self.sweep_gap(p, eta) >= y.refuge_clearance_m.max(c.safety_margin)
                     && self.way_is_clear_from(origin, p, start_s, y.speed)
             })
-            .map(|(eta_s, _, _, point, reverse)| Refuge {
+            .map(|(eta_s, _, _, _, point, reverse)| Refuge {
                 point,
                 reverse,
                 eta_s,
