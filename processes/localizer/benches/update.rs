@@ -4,7 +4,7 @@
 //!
 //! Run: `cargo bench -p localizer --bench update`.
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
 use localizer::{LikelihoodField, LocalizerConfig, ParticleFilter};
 use shared_types::geometry::ScanGeometry;
 use shared_types::messages::Pose2D;
@@ -12,6 +12,7 @@ use shared_types::random::Noise;
 use sim_base::laser::{self, LaserConfig};
 use sim_base::World;
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 
 fn update(c: &mut Criterion) {
     let grid = shared_types::grid::paper();
@@ -53,17 +54,23 @@ fn update(c: &mut Criterion) {
         // one update first, so that the filter's buffers exist as in a running process
         let w = filter.weigh(&field, &geometry, &ranges);
         filter.resample(&field, w);
+        // each iteration updates the same cloud, reset (untimed) into the buffers of the one
+        // before, as a running filter updates without allocating
         group.bench_function(format!("{particles}_particles_60_beams"), |b| {
-            b.iter_batched(
-                || filter.clone(),
-                |mut filter| {
-                    filter.predict(before, truth);
-                    let w = filter.weigh(&field, &geometry, black_box(&ranges));
-                    filter.resample(&field, w);
-                    black_box(filter.estimate())
-                },
-                BatchSize::SmallInput,
-            )
+            b.iter_custom(|iterations| {
+                let mut work = filter.clone();
+                let mut timed = Duration::ZERO;
+                for _ in 0..iterations {
+                    work.clone_from(&filter);
+                    let start = Instant::now();
+                    work.predict(before, truth);
+                    let w = work.weigh(&field, &geometry, black_box(&ranges));
+                    work.resample(&field, w);
+                    black_box(work.estimate());
+                    timed += start.elapsed();
+                }
+                timed
+            })
         });
     }
     group.finish();

@@ -46,8 +46,9 @@ pub const LATTICE_M: f64 = 0.05;
 /// No occupied cell within reach.
 const NONE: u32 = u32::MAX;
 
-/// [`LikelihoodField`]'s table of log-likelihoods.
-#[derive(Debug, Clone, Default)]
+/// [`LikelihoodField`]'s table of log-likelihoods. Invariant: `log` holds `width x height`
+/// entries, both at least 1 (look-ups rely on it).
+#[derive(Debug, Clone)]
 struct LogTable {
     /// The scan's range_max it was made for \[m\] (its uniform part depends on it).
     range_max: f64,
@@ -58,6 +59,19 @@ struct LogTable {
     /// `ln(z_hit * gaussian(d) + z_rand / range_max)` at each lattice point, row-major,
     /// inside a border of its value far from every obstacle (off the map).
     log: Vec<f32>,
+}
+
+impl LogTable {
+    /// The table before [`LikelihoodField::prepare`]: one entry, NaN, made for no range_max.
+    fn unprepared() -> Self {
+        LogTable {
+            range_max: f64::NAN,
+            per_step: 1.0,
+            width: 1,
+            height: 1,
+            log: vec![f32::NAN],
+        }
+    }
 }
 
 impl LikelihoodField {
@@ -78,14 +92,14 @@ impl LikelihoodField {
             z_rand: config.z_rand,
             free,
             is_free,
-            table: LogTable::default(),
+            table: LogTable::unprepared(),
         }
     }
 
     /// Tabulates the log-likelihoods for scans of `range_max` (once; again only when a scan
     /// of another range_max comes).
     pub fn prepare(&mut self, range_max: f64) {
-        if self.table.range_max == range_max && !self.table.log.is_empty() {
+        if self.is_prepared_for(range_max) {
             return;
         }
         let info = self.info;
@@ -139,8 +153,8 @@ impl LikelihoodField {
     }
 
     /// The table entry of lattice-frame (c, r): its lattice point's, or one of the border's
-    /// off the map. Branch-free, so that a loop over many end points vectorises all but the
-    /// look-up.
+    /// off the map (NaN included). Branch-free, so that a loop over many end points
+    /// vectorises all but the look-up ([`Self::log_at`]).
     #[inline(always)]
     pub fn lattice_index(&self, c: f32, r: f32) -> u32 {
         let t = &self.table;
@@ -153,10 +167,19 @@ impl LikelihoodField {
         (r * t.width as i32 + c) as u32
     }
 
-    /// The tabulated log-likelihood at `index` ([`Self::lattice_index`]).
+    /// The tabulated log-likelihood at `index`, which [`Self::lattice_index`] gave.
     #[inline(always)]
     pub fn log_at(&self, index: u32) -> f32 {
-        self.table.log[index as usize]
+        let log = &self.table.log;
+        debug_assert!((index as usize) < log.len());
+        // SAFETY: `lattice_index` clamps to c < width and r < height, and the table holds
+        // width x height entries (`LogTable`'s invariant, kept by every constructor)
+        unsafe { *log.get_unchecked(index as usize) }
+    }
+
+    /// Whether the table is made for scans of `range_max` ([`Self::prepare`]).
+    pub fn is_prepared_for(&self, range_max: f64) -> bool {
+        self.table.range_max == range_max
     }
 
     /// The grid's geometry.

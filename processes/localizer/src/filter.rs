@@ -27,7 +27,7 @@ pub struct Estimate {
 }
 
 /// The particles and what the filter keeps between updates.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct ParticleFilter {
     config: LocalizerConfig,
     particles: Vec<Particle>,
@@ -48,6 +48,30 @@ struct Scratch {
     cloud: LatticeCloud,
     log_fit: Vec<f32>,
     next: Vec<Particle>,
+}
+
+/// The working buffers carry nothing from one update to the next: a clone starts with its
+/// own, and `clone_from` keeps the ones it has (a filter reset to another's state then
+/// updates without allocating, as a running one does).
+impl Clone for ParticleFilter {
+    fn clone(&self) -> Self {
+        ParticleFilter {
+            config: self.config.clone(),
+            particles: self.particles.clone(),
+            noise: self.noise.clone(),
+            w_slow: self.w_slow,
+            w_fast: self.w_fast,
+            most: self.most,
+            scratch: Scratch::default(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.config.clone_from(&source.config);
+        self.particles.clone_from(&source.particles);
+        self.noise.clone_from(&source.noise);
+        (self.w_slow, self.w_fast, self.most) = (source.w_slow, source.w_fast, source.most);
+    }
 }
 
 impl ParticleFilter {
@@ -184,6 +208,10 @@ impl ParticleFilter {
         geometry: &ScanGeometry,
         ranges: &[f32],
     ) -> f64 {
+        assert!(
+            field.is_prepared_for(geometry.range_max),
+            "the likelihood field is not prepared for the scan's range_max"
+        );
         let beams = chosen_beams(geometry, ranges, self.config.max_beams);
         if beams.is_empty() {
             return 0.0;
@@ -368,8 +396,29 @@ impl LatticeCloud {
     }
 
     /// Adds to each particle's `log` the log-likelihood of the beam that ends at (bx, by)
-    /// lattice steps in the robot's frame.
+    /// lattice steps in the robot's frame: in 256-bit registers where the CPU has AVX2 (the
+    /// same operations in the same order, so the same sums to the bit), else in 128-bit ones.
     fn add_beam(&self, field: &LikelihoodField, bx: f32, by: f32, log: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above
+            return unsafe { self.add_beam_avx2(field, bx, by, log) };
+        }
+        self.add_beam_portable(field, bx, by, log)
+    }
+
+    /// [`Self::add_beam`] compiled for AVX2 (without FMA, which would round differently).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn add_beam_avx2(&self, field: &LikelihoodField, bx: f32, by: f32, log: &mut [f32]) {
+        self.add_beam_portable(field, bx, by, log)
+    }
+
+    #[inline(always)]
+    fn add_beam_portable(&self, field: &LikelihoodField, bx: f32, by: f32, log: &mut [f32]) {
         let columns = self.x.chunks_exact(LANES).zip(self.y.chunks_exact(LANES));
         let turns = self
             .sin
@@ -518,6 +567,32 @@ mod tests {
         assert_eq!(distinct(std::iter::empty(), 0), 0);
         // a full table's worth of collisions still counts right
         assert_eq!(distinct((0..1000u64).map(|k| k << 40), 1000), 1000);
+    }
+
+    #[test]
+    fn every_build_of_a_beam_s_look_ups_sums_the_same_to_the_bit() {
+        let config = LocalizerConfig::default();
+        let mut field = LikelihoodField::new(&shared_types::grid::paper(), &config);
+        field.prepare(10.0);
+        // particles over the whole map and off it (the border), and a NaN pose
+        let mut particles = ParticleFilter::anywhere(config, &field)
+            .particles()
+            .to_vec();
+        particles[0].pose = Pose2D::new(-40.0, 80.0, 1.0);
+        particles[1].pose = Pose2D::new(f64::NAN, 2.0, 0.0);
+        let mut cloud = LatticeCloud::default();
+        cloud.fill(&particles, &field);
+        let scale = field.lattice_per_m() as f32;
+        let (mut dispatched, mut portable) = (vec![0.0; cloud.x.len()], vec![0.0; cloud.x.len()]);
+        for beam in 0..60 {
+            let angle = beam as f32 * 0.1;
+            let (bx, by) = (3.0 * scale * angle.cos(), 3.0 * scale * angle.sin());
+            cloud.add_beam(&field, bx, by, &mut dispatched);
+            cloud.add_beam_portable(&field, bx, by, &mut portable);
+        }
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&dispatched), bits(&portable));
+        assert!(portable.iter().all(|v| v.is_finite()));
     }
 
     #[test]
