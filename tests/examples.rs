@@ -217,7 +217,7 @@ fn the_python_base_refuses_a_stack_of_another_contract_version_naming_both() {
     assert_eq!(base.status.code(), Some(1), "stderr {err}");
     for part in [
         &format!("zeronav/{ns}/scan speaks contract v4"),
-        "this base speaks contract v9",
+        "this base speaks contract v10",
         "shared-types/CHANGELOG.md",
     ] {
         assert!(err.contains(part), "{err:?} does not say {part:?}");

@@ -145,3 +145,63 @@ fn an_offset_odom_frame_a_forward_laser_twist_stamped_bad_messages_and_stopped_o
     );
     assert_eq!(pause["nonzero_after_zero"], 0, "{pause:#}");
 }
+
+#[test]
+fn a_ros2_robot_that_localizes_itself_is_driven_on_its_own_map_to_odom_and_stopped_without_it() {
+    // the robot's odometry drifts as a real wheel base's (v 2 % long, w 5 %, a yaw-rate bias
+    // of 0.005 rad/s); its own localization publishes map -> odom on /tf at 5 Hz, beside its
+    // odom -> base_link; at tick 150 it falls silent for 1.5 s of wall time (6 s of the
+    // robot's, whose clock runs 4x)
+    let text = std::fs::read_to_string(launch_file("ros2-base.toml")).unwrap();
+    let text = text
+        .replace(
+            "name = \"ros2-base\"",
+            "name = \"ros2-base\"\nlocalization = \"base\"",
+        )
+        .replace("map_to_odom = [0.0, 0.0, 0.0]", "map_to_odom = \"tf\"");
+    assert!(text.contains("localization = \"base\"") && text.contains("map_to_odom = \"tf\""));
+    let file = out_dir("ros2-own-tf").with_extension("toml");
+    std::fs::create_dir_all(file.parent().unwrap()).unwrap();
+    std::fs::write(&file, text).unwrap();
+    let (robot, r) = drive(
+        "ros2-own-tf",
+        &file,
+        &[
+            "--odometry-error",
+            "1.02",
+            "1.05",
+            "0.005",
+            "--tf-rate",
+            "5",
+            "--tf-pause-at-tick",
+            "150",
+            "--tf-pause-for",
+            "1.5",
+        ],
+    );
+    assert_reached(&robot, &r);
+    assert_eq!(
+        r["localization"]["source"], "base",
+        "{:#}",
+        r["localization"]
+    );
+    // what the run would have been on the odometry alone: this far off the robot's true pose
+    // by the end (a stack that took it as the pose on the map drives that far wrong)
+    let drift = robot["odometry_error_m"].as_f64().unwrap();
+    assert!(
+        drift > 0.5,
+        "the odometry was only {drift} m off: {robot:#}"
+    );
+    // the silent localization: a zero twist once the newest transform is tf_timeout (1 s,
+    // 10 ticks) older than the odometry, nothing but zeros after it until map -> odom returns
+    let pause = &robot["tf_pause"];
+    let after = pause["first_zero_after_ticks"]
+        .as_u64()
+        .unwrap_or_else(|| panic!("no zero twist while the transform was missing: {pause:#}"));
+    assert!((8..=12).contains(&after), "{pause:#}");
+    assert_eq!(pause["nonzero_after_zero"], 0, "{pause:#}");
+    assert!(
+        robot["transforms_sent"].as_u64().unwrap() > 100,
+        "{robot:#}"
+    );
+}

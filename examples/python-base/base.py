@@ -24,7 +24,7 @@ import iceoryx2 as iox2
 
 # The version of the contract this base speaks (shared-types/CHANGELOG.md lists every one): it
 # is in every type name, and the stack's event services carry it as an attribute.
-CONTRACT_VERSION = 9
+CONTRACT_VERSION = 10
 VERSION_KEY = iox2.AttributeKey.new("zeronav.contract")
 CHANGELOG = "shared-types/CHANGELOG.md"
 

@@ -1,6 +1,6 @@
 //! The contract's version, and what a process built for another version is told.
 //!
-//! Every payload's iceoryx2 type name carries the version (`zeronav::v9::CmdVel`), so
+//! Every payload's iceoryx2 type name carries the version (`zeronav::v10::CmdVel`), so
 //! iceoryx2 refuses a service of another version by name before a byte is read with the wrong
 //! layout; the IPC layer then reads the other side's type from the service's static
 //! configuration and says which version each side speaks ([`ContractMismatch`]). Every event
@@ -10,7 +10,7 @@
 
 /// The version of the contract this build speaks; `shared-types/CHANGELOG.md` lists every
 /// version and what changed.
-pub const CONTRACT_VERSION: u32 = 9;
+pub const CONTRACT_VERSION: u32 = 10;
 
 /// The attribute key of the contract version on the stack's event services (value: the
 /// version as decimal text, e.g. "6").
@@ -19,7 +19,7 @@ pub const VERSION_ATTRIBUTE: &str = "zeronav.contract";
 /// Where the changes between versions are listed.
 pub const CHANGELOG: &str = "shared-types/CHANGELOG.md";
 
-/// The contract version a payload type name declares: `zeronav::v9::CmdVel` is 6;
+/// The contract version a payload type name declares: `zeronav::v10::CmdVel` is 6;
 /// `zeronav::CmdVel` (the names of v1 to v4 carried none) and foreign names are `None`.
 pub fn version_of(type_name: &str) -> Option<u32> {
     let rest = type_name.strip_prefix("zeronav::v")?;
@@ -30,7 +30,7 @@ pub fn version_of(type_name: &str) -> Option<u32> {
 /// One side's payload type on a service: its iceoryx2 type name and size.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct PayloadType {
-    /// iceoryx2's type name, e.g. `zeronav::v9::CmdVel`.
+    /// iceoryx2's type name, e.g. `zeronav::v10::CmdVel`.
     pub name: String,
     /// Its size in bytes.
     pub size: usize,
@@ -83,7 +83,7 @@ mod tests {
         let e = ContractMismatch {
             service: "zeronav/ns/cmd_vel".into(),
             ours: PayloadType {
-                name: "zeronav::v9::CmdVel".into(),
+                name: "zeronav::v10::CmdVel".into(),
                 size: 88,
             },
             theirs: PayloadType {
@@ -94,7 +94,7 @@ mod tests {
         let text = e.to_string();
         for part in [
             "zeronav/ns/cmd_vel",
-            "contract v9 (zeronav::v9::CmdVel, 88 bytes)",
+            "contract v10 (zeronav::v10::CmdVel, 88 bytes)",
             "v4 or earlier",
             "zeronav::CmdVel, 80 bytes",
             CHANGELOG,

@@ -27,8 +27,8 @@ struct CmdVelBeforePlanSeq {
 /// `Odometry` as a later version of the contract would name it.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v10::Odometry")]
-struct OdometryV10 {
+#[type_name("zeronav::v11::Odometry")]
+struct OdometryV11 {
     seq: u64,
     stamp_ns: u64,
     sim_time_ns: u64,
@@ -42,7 +42,7 @@ impl Validate for CmdVelBeforePlanSeq {
     }
 }
 
-impl Validate for OdometryV10 {
+impl Validate for OdometryV11 {
     fn validate(&self) -> Result<(), InvalidMessage> {
         Ok(())
     }
@@ -55,8 +55,8 @@ shared_types::fixed_topic! {
 }
 
 shared_types::fixed_topic! {
-    /// `odom` as a base of v10 publishes it.
-    NewerOdomTopic: OdometryV10, name = "odom", history = 0, buffer = 4,
+    /// `odom` as a base of v11 publishes it.
+    NewerOdomTopic: OdometryV11, name = "odom", history = 0, buffer = 4,
     max_buffer = shared_types::topics::OBSERVER_BUFFER
 }
 
@@ -79,12 +79,12 @@ fn a_base_opening_cmd_vel_with_the_layout_before_plan_seq_is_told_both_versions(
         &err.to_string(),
         &[
             &format!("zeronav/{ns}/cmd_vel"),
-            "contract v9 (zeronav::v9::CmdVel, 88 bytes)",
+            "contract v10 (zeronav::v10::CmdVel, 88 bytes)",
             "v4 or earlier",
             "zeronav::CmdVel, 80 bytes",
         ],
     );
-    assert_eq!(CONTRACT_VERSION, 9);
+    assert_eq!(CONTRACT_VERSION, 10);
 }
 
 #[test]
@@ -100,8 +100,8 @@ fn the_stack_opening_odom_that_a_newer_base_created_is_told_both_versions() {
         &err.to_string(),
         &[
             &format!("zeronav/{ns}/odom"),
-            "contract v10 (zeronav::v10::Odometry, 72 bytes)",
-            "this process speaks contract v9 (zeronav::v9::Odometry, 72 bytes)",
+            "contract v11 (zeronav::v11::Odometry, 72 bytes)",
+            "this process speaks contract v10 (zeronav::v10::Odometry, 72 bytes)",
         ],
     );
 }

@@ -1,7 +1,9 @@
 """A fake ROS 2 robot for zeronav's bridge, on Cyclone DDS (a different DDS implementation from
 the bridge's RustDDS): a unicycle with a ray-cast laser on the map the bridge publishes, that
 publishes nav_msgs/Odometry and sensor_msgs/LaserScan and follows geometry_msgs/Twist, and
-checks that it never touches an obstacle.
+checks that it never touches an obstacle. Its odometry may drift as a real wheel base's does
+(scale errors and a yaw-rate bias); its own localization may then publish map -> odom on /tf
+(exact, from the true pose, as a well-tuned AMCL would), and may stop doing so for a while.
 
     peer.py scenario --launch BIN --launch-file F --namespace NS --out DIR --summary FILE [...]
         the robot, and `launch run F` beside it; a ROS node that joins late and reads /map;
@@ -111,6 +113,12 @@ class Robot:
         self.grid = None
         self.truth = tuple(args.start)
         self.map_to_odom = tuple(args.map_to_odom)
+        # what the wheels report: the true start in the odom frame, then integrated with the
+        # odometry's errors
+        self.odom = compose(inverse(self.map_to_odom), self.truth)
+        self.tf_w = None
+        if args.tf_rate > 0:
+            self.tf_w = DataWriter(dp, Topic(dp, ros.ros_topic("/tf"), ros.TFMessage), qos=ros.reliable(100))
         self.laser = (args.laser_x, 0.0, 0.0)
         self.summary = {
             "ticks": 0,
@@ -119,6 +127,8 @@ class Robot:
             "commands": 0,
             "latency_ms": [],
             "pause": None,
+            "tf_pause": None,
+            "transforms_sent": 0,
             "error": None,
         }
 
@@ -153,7 +163,7 @@ class Robot:
                 intensities=[],
             )
         )
-        ox, oy, oyaw = compose(inverse(self.map_to_odom), self.truth)
+        ox, oy, oyaw = self.odom
         odom = ros.Odometry(
             header=ros.Header(stamp=stamp, frame_id="odom"),
             child_frame_id="base_link",
@@ -163,6 +173,28 @@ class Robot:
         odom.twist.twist.linear = ros.Vector3(x=v, y=0.0, z=0.0)
         odom.twist.twist.angular = ros.Vector3(x=0.0, y=0.0, z=w)
         self.odom_w.write(odom)
+
+    def publish_tf(self, t):
+        """The robot's localization: map -> odom (from the true pose: what a localization
+        that is right reports), with odom -> base_link beside it as a robot's /tf has it."""
+        stamp = ros.Time.of_seconds(CLOCK_START + t)
+        mx, my, myaw = compose(self.truth, inverse(self.odom))
+
+        def stamped(parent, child, x, y, yaw):
+            return ros.TransformStamped(
+                header=ros.Header(stamp=stamp, frame_id=parent),
+                child_frame_id=child,
+                transform=ros.Transform(
+                    translation=ros.Vector3(x=x, y=y, z=0.0), rotation=yaw_quaternion(yaw)
+                ),
+            )
+
+        ox, oy, oyaw = self.odom
+        self.tf_w.write(ros.TFMessage(transforms=[
+            stamped("odom", "base_link", ox, oy, oyaw),
+            stamped("map", "odom", mx, my, myaw),
+        ]))
+        self.summary["transforms_sent"] += 1
 
     def publish_bad(self, t):
         """What the bridge must refuse: an odometry message with a NaN position, and a scan
@@ -217,6 +249,9 @@ class Robot:
         except Exception as e:  # the summary says what went wrong
             self.summary["error"] = f"the robot failed: {e!r}"
         self.summary["final_pose"] = list(self.truth)
+        # where the odometry alone would put the robot on the map, against the truth
+        believed = compose(self.map_to_odom, self.odom)
+        self.summary["odometry_error_m"] = math.hypot(believed[0] - self.truth[0], believed[1] - self.truth[1])
 
     def drive(self, stop):
         dt = 1.0 / self.args.rate
@@ -224,6 +259,10 @@ class Robot:
         v = w = 0.0
         cmd, cmd_at = (0.0, 0.0), -math.inf
         t, next_tick = 0.0, time.monotonic()
+        tf_every = max(1, round(self.args.rate / self.args.tf_rate)) if self.args.tf_rate > 0 else 0
+        tf_pause = None  # (tick, wall time) the robot's localization fell silent
+        tf_pause_commands = []
+        v_scale, w_scale, bias = self.args.odometry_error
         while not stop.is_set():
             if self.args.pause_at_tick and self.summary["ticks"] == self.args.pause_at_tick and self.summary["pause"] is None:
                 self.pause(self.args.pause_for)
@@ -231,6 +270,22 @@ class Robot:
                 cmd_at = -math.inf
             if self.args.bad_at_tick and self.summary["ticks"] == self.args.bad_at_tick:
                 self.publish_bad(t)
+            ticks = self.summary["ticks"]
+            if self.args.tf_pause_at_tick and ticks == self.args.tf_pause_at_tick and tf_pause is None:
+                tf_pause = (ticks, time.monotonic())
+            silent = tf_pause is not None and time.monotonic() - tf_pause[1] < self.args.tf_pause_for
+            if tf_pause is not None and not silent and self.summary["tf_pause"] is None:
+                zero = next((k for k, cv, cw in tf_pause_commands if cv == 0.0 and cw == 0.0), None)
+                self.summary["tf_pause"] = {
+                    "at_tick": tf_pause[0],
+                    "commands": len(tf_pause_commands),
+                    "first_zero_after_ticks": None if zero is None else zero - tf_pause[0],
+                    "nonzero_after_zero": sum(
+                        1 for k, cv, cw in tf_pause_commands if zero is not None and k > zero and (cv != 0.0 or cw != 0.0)
+                    ),
+                }
+            if tf_every and ticks % tf_every == 0 and not silent:
+                self.publish_tf(t)
             self.publish(t, v, w)
             sent = time.monotonic()
             next_tick += period
@@ -239,11 +294,17 @@ class Robot:
                 self.summary["latency_ms"].append((got[0][0] - sent) * 1e3)
                 self.summary["commands"] += len(got)
                 cmd, cmd_at = (got[-1][1].linear.x, got[-1][1].angular.z), got[-1][0]
+                if silent:
+                    tf_pause_commands += [(ticks, c.linear.x, c.angular.z) for _, c in got]
             target = cmd if time.monotonic() - cmd_at <= CMD_TIMEOUT else (0.0, 0.0)
             v += max(-ACC_V * dt, min(ACC_V * dt, target[0] - v))
             w += max(-ACC_W * dt, min(ACC_W * dt, target[1] - w))
             x, y, yaw = self.truth
             self.truth = (x + v * math.cos(yaw) * dt, y + v * math.sin(yaw) * dt, yaw + w * dt)
+            # the wheels' report of the same motion, with their errors
+            ov, ow = v * v_scale, w * w_scale + bias
+            x, y, yaw = self.odom
+            self.odom = (x + ov * math.cos(yaw) * dt, y + ov * math.sin(yaw) * dt, yaw + ow * dt)
             t += dt
             self.summary["ticks"] += 1
             c = self.grid.clearance(self.truth[0], self.truth[1])
@@ -353,6 +414,12 @@ def main():
     s.add_argument("--pause-at-tick", type=int, default=0)
     s.add_argument("--pause-for", type=float, default=0.0, help="wall seconds without odometry")
     s.add_argument("--bad-at-tick", type=int, default=0, help="publish a NaN odometry and a scan of the wrong length before this tick")
+    s.add_argument("--odometry-error", type=float, nargs=3, default=[1.0, 1.0, 0.0],
+                   metavar=("V_SCALE", "W_SCALE", "YAW_RATE_BIAS"),
+                   help="the odometry reports v * V_SCALE and w * W_SCALE + YAW_RATE_BIAS [rad/s]")
+    s.add_argument("--tf-rate", type=float, default=0.0, help="map -> odom on /tf at this rate [Hz]; 0: none")
+    s.add_argument("--tf-pause-at-tick", type=int, default=0)
+    s.add_argument("--tf-pause-for", type=float, default=0.0, help="wall seconds without map -> odom")
     s.add_argument("--timeout", type=float, default=180.0)
     s.add_argument("launch_args", nargs="*")
     m = sub.add_parser("listen-map")

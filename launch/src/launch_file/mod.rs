@@ -610,6 +610,7 @@ impl LaunchFile {
             }
         }
         self.validate_domains()?;
+        self.validate_own_localization()?;
         if !self.namespace.is_empty() {
             shared_types::topics::check_namespace(&self.namespace)
                 .map_err(|e| ConfigError::invalid("namespace", e.to_string()))?;
@@ -638,6 +639,37 @@ impl LaunchFile {
             }
         }
         Ok(())
+    }
+
+    /// A ROS 2 robot's map -> odom from its own `/tf` (`ros2_bridge.map_to_odom = "tf"`) is
+    /// the base localizing itself, and only that: the two settings go together.
+    fn validate_own_localization(&self) -> Result<(), ConfigError> {
+        let from_tf = self
+            .ros2_bridge
+            .as_ref()
+            .and_then(|t| t.get("map_to_odom"))
+            .is_some_and(|v| v.as_str() == Some("tf"));
+        let bridged = self
+            .processes
+            .get("base")
+            .is_some_and(|b| b.command == "ros2-bridge");
+        match (from_tf, self.localization) {
+            (false, Localization::Base) if bridged => Err(ConfigError::invalid(
+                "localization",
+                "\"base\" with ros2-bridge and a fixed ros2_bridge.map_to_odom: nothing would \
+                 publish the robot's pose on the map (write map_to_odom = \"tf\" to take the \
+                 robot's own from /tf)",
+            )),
+            (true, Localization::Base) | (false, _) => Ok(()),
+            (true, other) => Err(ConfigError::invalid(
+                "localization",
+                format!(
+                    "{:?} with ros2_bridge.map_to_odom = \"tf\": a robot whose own localization \
+                     publishes map -> odom localizes itself (write localization = \"base\")",
+                    other.name()
+                ),
+            )),
+        }
     }
 
     /// A hardware limit written in `[base]` (sim-base's table) instead of `[robot]` is refused

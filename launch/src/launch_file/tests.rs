@@ -318,3 +318,31 @@ fn a_robot_profile_that_is_missing_or_wrong_is_refused_saying_why() {
     assert!(e.contains("robot.max_v"), "{e}");
     let _ = std::fs::remove_file(&bad);
 }
+
+#[test]
+fn a_ros2_robot_s_own_map_to_odom_goes_with_localization_by_the_base() {
+    let parse = |localization: &str, map_to_odom: &str| {
+        let text = format!(
+            "localization = \"{localization}\"\n{MINIMAL}[processes.base]\n\
+             command = \"ros2-bridge\"\nsimulated = false\n[ros2_bridge]\n\
+             map_to_odom = {map_to_odom}\n"
+        );
+        LaunchFile::parse(&text, Path::new("ros2.toml")).map_err(|e| e.to_string())
+    };
+    assert_eq!(
+        parse("base", "\"tf\"").unwrap().localization,
+        Localization::Base
+    );
+    assert!(parse("localizer", "[1.0, 0.0, 0.0]").is_ok());
+    // the robot's own transform beside the stack's localizer (or none): refused
+    for other in ["localizer", "odometry"] {
+        let err = parse(other, "\"tf\"").unwrap_err();
+        assert!(
+            err.contains("localization") && err.contains("map_to_odom = \"tf\""),
+            "{err}"
+        );
+    }
+    // a base said to localize itself whose bridge would publish no pose on the map
+    let err = parse("base", "[0.0, 0.0, 0.0]").unwrap_err();
+    assert!(err.contains("map_to_odom = \"tf\""), "{err}");
+}

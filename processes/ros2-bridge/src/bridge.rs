@@ -1,6 +1,8 @@
 //! The bridge as a base: a ROS 2 robot's odometry and laser become zeronav's `odom` and `scan`
 //! (each odometry message a tick), zeronav's `cmd_vel` becomes the robot's twist; the map and
-//! the plan go out for RViz and Foxglove, with the map -> odom transform.
+//! the plan go out for RViz and Foxglove, with the map -> odom transform. A robot that
+//! localizes itself (`map_to_odom = "tf"`) has its own map -> odom read from `/tf` instead, at
+//! each odometry message's stamp, and published on `localization`.
 //!
 //! One thread sleeps in one `epoll` on the DDS readers and the zeronav subscribers, so a
 //! message on either side is handled as it arrives, and wakes for nothing else but the
@@ -10,18 +12,21 @@ use crate::config::Ros2BridgeConfig;
 use crate::convert::{self, CentredScan};
 use crate::dds;
 use crate::ros_msgs::{self, type_names, Header, LaserScan, Odometry, Time};
+use crate::tf::{Gap, TransformBuffer};
 use anyhow::Context as _;
 use ros2_client::{Publisher as RosPublisher, Subscription};
 use rustdds::mio1::{unix::SourceFd, Events, Interest, Poll, Token};
 use shared_types::cli::RejectionReport;
 use shared_types::clock::monotonic_ns;
+use shared_types::geometry::compose;
 use shared_types::ipc::{Node, Publisher, SlicePublisher, SliceSubscriber, Subscriber, Wakeable};
 use shared_types::messages::{
-    CmdReceipt, Odometry as ZeronavOdometry, Pose2D, ProcessKind, ScanHeader, Status, StatusEvent,
-    Twist2D,
+    CmdReceipt, LocalizationState, Odometry as ZeronavOdometry, Pose2D, PoseEstimate, ProcessKind,
+    ScanHeader, Status, StatusEvent, Twist2D,
 };
 use shared_types::topics::{
-    CmdReceiptTopic, CmdVelTopic, MapTopic, OdomTopic, PlanTopic, ScanTopic, StatusTopic,
+    CmdReceiptTopic, CmdVelTopic, LocalizationTopic, MapTopic, OdomTopic, PlanTopic, ScanTopic,
+    StatusTopic,
 };
 use shared_types::TwistLimits;
 use std::time::{Duration, Instant};
@@ -29,6 +34,7 @@ use std::time::{Duration, Instant};
 /// Names the ROS side's refusals in logs and on `status`.
 const ROS_ODOM: &str = "ros odom";
 const ROS_SCAN: &str = "ros scan";
+const ROS_TF: &str = "ros tf";
 const CMD_VEL: &str = "cmd_vel";
 
 /// A scan older than this beside the odometry it goes out with is not re-timed to it: the
@@ -46,6 +52,7 @@ const SCAN: Token = Token(1);
 const CMD: Token = Token(2);
 const MAP: Token = Token(3);
 const PLAN: Token = Token(4);
+const TF: Token = Token(5);
 
 /// The robot's command topic, as the launch file chose it.
 enum CommandPublisher {
@@ -84,6 +91,22 @@ pub struct Counts {
     pub held: u64,
     /// Zero twists the watchdog sent.
     pub watchdog_stops: u64,
+    /// map -> odom transforms taken from the robot's `/tf`.
+    pub transforms: u64,
+    /// Times the robot was stopped for want of a current map -> odom.
+    pub transform_stops: u64,
+}
+
+/// The robot's own localization (`map_to_odom = "tf"`): its transforms, where the estimate
+/// goes, and whether the robot stands for want of a current one.
+struct OwnLocalization {
+    tf_in: Subscription<ros_msgs::TfMessage>,
+    out: Publisher<LocalizationTopic>,
+    transforms: TransformBuffer,
+    seq: u64,
+    /// The robot's stamp \[ns\] of the first odometry message without a current transform,
+    /// while there is none.
+    stopped_since_ns: Option<i64>,
 }
 
 /// The newest scan and when it was taken (the ROS stamp \[ns\]).
@@ -114,7 +137,10 @@ pub struct Bridge {
     cmd_out: CommandPublisher,
     map_out: RosPublisher<ros_msgs::OccupancyGrid>,
     plan_out: RosPublisher<ros_msgs::Path>,
-    tf_out: RosPublisher<ros_msgs::TfMessage>,
+    /// map -> odom out, when it is fixed.
+    tf_out: Option<RosPublisher<ros_msgs::TfMessage>>,
+    /// map -> odom in, when the robot localizes itself.
+    own: Option<OwnLocalization>,
     _ros_node: ros2_client::Node,
     _context: ros2_client::Context,
     // the loop's state
@@ -197,7 +223,18 @@ impl Bridge {
             type_names::tf(),
             &dds::qos(crate::config::Reliability::Reliable),
         )?;
-        let tf_out = ros.create_publisher(&tf_topic, None)?;
+        let (tf_out, own) = if config.fixed_map_to_odom().is_some() {
+            (Some(ros.create_publisher(&tf_topic, None)?), None)
+        } else {
+            let own = OwnLocalization {
+                tf_in: ros.create_subscription(&tf_topic, None)?,
+                out: node.publisher::<LocalizationTopic>()?,
+                transforms: TransformBuffer::default(),
+                seq: 0,
+                stopped_since_ns: None,
+            };
+            (None, Some(own))
+        };
 
         let poll = Poll::new().context("creating the bridge's poll")?;
         let mut bridge = Self {
@@ -222,6 +259,7 @@ impl Bridge {
             map_out,
             plan_out,
             tf_out,
+            own,
             _ros_node: ros,
             _context: context,
             poll,
@@ -243,6 +281,9 @@ impl Bridge {
         let registry = self.poll.registry();
         registry.register(&mut self.odom_in, ODOM, Interest::READABLE)?;
         registry.register(&mut self.scan_in, SCAN, Interest::READABLE)?;
+        if let Some(own) = &mut self.own {
+            registry.register(&mut own.tf_in, TF, Interest::READABLE)?;
+        }
         for (fd, token) in [
             (self.cmd_in.wake_fd(), CMD),
             (self.map_in.wake_fd(), MAP),
@@ -285,6 +326,7 @@ impl Bridge {
             // every source is looked at on every wake: a look at an empty one costs nothing,
             // and the order (scan before odometry, commands after) is the contract's
             self.take_scans();
+            self.take_transforms();
             self.take_odometry()?;
             self.take_commands()?;
             self.take_map_and_plan()?;
@@ -292,12 +334,14 @@ impl Bridge {
         }
         tracing::info!(
             "stopping: {} odometry messages forwarded, {} scans, {} commands ({} held back, {} \
-             watchdog stops), {} refused",
+             watchdog stops), {} map -> odom transforms ({} stops for want of one), {} refused",
             self.counts.odometry,
             self.counts.scans,
             self.counts.commands,
             self.counts.held,
             self.counts.watchdog_stops,
+            self.counts.transforms,
+            self.counts.transform_stops,
             self.rejections.total()
         );
         let _ = self.cmd_out.publish(Twist2D::ZERO);
@@ -355,7 +399,9 @@ impl Bridge {
                     continue;
                 }
             };
-            match convert::odometry_in_map(&odom, self.config.map_to_odom()) {
+            // a robot that localizes itself: its odometry stays in its odom frame
+            let map_to_odom = self.config.fixed_map_to_odom().unwrap_or_default();
+            match convert::odometry_in_map(&odom, map_to_odom) {
                 Ok((pose, twist)) => self.tick(&odom, pose, twist)?,
                 Err(why) => self
                     .rejections
@@ -364,13 +410,51 @@ impl Bridge {
         }
     }
 
-    /// One tick: the newest scan (at the pose the robot had when it was taken), then the
-    /// odometry, then the map -> odom transform at the odometry's stamp.
+    /// The robot's map -> odom transforms on `/tf` (the others are not the bridge's).
+    fn take_transforms(&mut self) {
+        let Some(own) = &mut self.own else {
+            return;
+        };
+        loop {
+            match own.tf_in.take() {
+                Ok(Some((tf, _))) => {
+                    for t in &tf.transforms {
+                        let frames = (&self.config.map_frame, &self.config.odom_frame);
+                        match convert::map_to_odom_of(t, frames.0, frames.1) {
+                            Some(Ok((stamp_ns, transform))) => {
+                                own.transforms.insert(stamp_ns, transform);
+                                self.counts.transforms += 1;
+                            }
+                            Some(Err(why)) => {
+                                self.rejections
+                                    .note(ROS_TF, 1, &why.to_string(), &self.status)
+                            }
+                            None => {}
+                        }
+                    }
+                }
+                Ok(None) => return,
+                Err(e) => self
+                    .rejections
+                    .note(ROS_TF, 1, &format!("{e:?}"), &self.status),
+            }
+        }
+    }
+
+    /// One tick: the robot's own map -> odom at the odometry's stamp when it localizes
+    /// itself, then the newest scan (at the pose the robot had when it was taken), then the
+    /// odometry, then the fixed map -> odom transform.
     fn tick(&mut self, odom: &Odometry, pose: Pose2D, twist: Twist2D) -> anyhow::Result<()> {
         let stamp_ns = odom.header.stamp.to_nanos();
         let first = *self.first_stamp_ns.get_or_insert(stamp_ns);
         let seq = self.seq;
         self.seq += 1;
+        self.localize(
+            seq,
+            stamp_ns,
+            stamp_ns.saturating_sub(first).max(0) as u64,
+            pose,
+        )?;
         if let Some(newest) = &mut self.newest_scan {
             let age_s = (stamp_ns - newest.stamp_ns) as f64 * 1e-9;
             let scan_pose = if age_s.abs() <= MAX_SCAN_AGE.as_secs_f64() {
@@ -407,7 +491,9 @@ impl Bridge {
         })?;
         self.counts.odometry += 1;
         self.last_odometry = Some(Instant::now());
-        self.publish_tf(odom.header.stamp);
+        if let Some(map_to_odom) = self.config.fixed_map_to_odom() {
+            self.publish_tf(odom.header.stamp, map_to_odom);
+        }
         if let Some(since) = self.stopped_since.take() {
             let missing = since.elapsed().as_secs_f64() + self.config.cmd_timeout;
             tracing::info!("odometry is back after {missing:.2} s: commands go through again");
@@ -422,8 +508,99 @@ impl Bridge {
         Ok(())
     }
 
-    fn publish_tf(&self, stamp: Time) {
-        let t = convert::ros_pose(self.config.map_to_odom());
+    /// A robot that localizes itself: its map -> odom at the odometry's stamp goes out on
+    /// `localization` (before the odometry, so that every consumer puts the tick on the map
+    /// with its own transform); with none current, the robot is stopped until one comes.
+    fn localize(
+        &mut self,
+        seq: u64,
+        stamp_ns: i64,
+        sim_time_ns: u64,
+        odom_pose: Pose2D,
+    ) -> anyhow::Result<()> {
+        let Some(own) = &mut self.own else {
+            return Ok(());
+        };
+        let timeout_ns = (self.config.tf_timeout * 1e9) as i64;
+        match own.transforms.at(stamp_ns, timeout_ns) {
+            Ok(map_to_odom) => {
+                own.seq += 1;
+                own.out.send(PoseEstimate {
+                    seq: own.seq,
+                    stamp_ns: monotonic_ns(),
+                    odom_seq: seq,
+                    sim_time_ns,
+                    update_ns: 0,
+                    map_to_odom,
+                    pose: compose(map_to_odom, odom_pose),
+                    // the robot's /tf carries no covariance; its particles are its own
+                    covariance: [0.0; 9],
+                    particles: 0,
+                    state: LocalizationState::Tracking as u32,
+                    updated: 1,
+                    _reserved: 0,
+                })?;
+                if let Some(since_ns) = own.stopped_since_ns.take() {
+                    let missing = (stamp_ns - since_ns) as f64 * 1e-9 + self.config.tf_timeout;
+                    tracing::info!(
+                        "map -> odom on {} is current again: commands go through",
+                        self.config.tf_topic
+                    );
+                    let mut s = Status::new(
+                        ProcessKind::Base,
+                        StatusEvent::TransformResumed,
+                        &format!("map -> odom on {} is current again", self.config.tf_topic),
+                    );
+                    s.value = missing;
+                    self.status.send(s)?;
+                }
+            }
+            Err(gap) if own.stopped_since_ns.is_none() => {
+                own.stopped_since_ns = Some(stamp_ns);
+                let (text, value) = match gap {
+                    Gap::Missing => (
+                        format!(
+                            "no {} -> {} on {} yet: is the robot's localization running?",
+                            self.config.map_frame, self.config.odom_frame, self.config.tf_topic
+                        ),
+                        0.0,
+                    ),
+                    Gap::Stale { age_s } => (
+                        format!(
+                            "the newest {} -> {} on {} is {age_s:.2} s older than the odometry \
+                             (tf_timeout {} s)",
+                            self.config.map_frame,
+                            self.config.odom_frame,
+                            self.config.tf_topic,
+                            self.config.tf_timeout
+                        ),
+                        age_s,
+                    ),
+                };
+                tracing::warn!("{text}: commanding zero, holding commands back until it comes");
+                self.cmd_out.publish(Twist2D::ZERO)?;
+                self.counts.transform_stops += 1;
+                let mut s = Status::new(ProcessKind::Base, StatusEvent::TransformStopped, &text);
+                s.value = value;
+                self.status.send(s)?;
+            }
+            Err(_) => {}
+        }
+        Ok(())
+    }
+
+    /// Whether the robot stands for want of a current map -> odom.
+    fn without_transform(&self) -> bool {
+        self.own
+            .as_ref()
+            .is_some_and(|own| own.stopped_since_ns.is_some())
+    }
+
+    fn publish_tf(&self, stamp: Time, map_to_odom: Pose2D) {
+        let Some(tf_out) = &self.tf_out else {
+            return;
+        };
+        let t = convert::ros_pose(map_to_odom);
         let tf = ros_msgs::TfMessage {
             transforms: vec![ros_msgs::TransformStamped {
                 header: Header {
@@ -437,7 +614,7 @@ impl Bridge {
                 },
             }],
         };
-        if let Err(e) = self.tf_out.publish(tf) {
+        if let Err(e) = tf_out.publish(tf) {
             tracing::debug!("{}: {e:?}", self.config.tf_topic);
         }
     }
@@ -453,7 +630,7 @@ impl Bridge {
             // never command the robot from data older than the timeout, nor while its
             // odometry is missing
             let age = Duration::from_nanos(received.saturating_sub(cmd.odom_stamp_ns));
-            if self.stopped_since.is_some() || age > self.cmd_timeout {
+            if self.stopped_since.is_some() || self.without_transform() || age > self.cmd_timeout {
                 self.counts.held += 1;
                 continue;
             }

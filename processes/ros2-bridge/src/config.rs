@@ -15,6 +15,50 @@ pub enum Reliability {
     BestEffort,
 }
 
+/// Where map -> odom comes from (REP-105).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "MapToOdomToml", into = "MapToOdomToml")]
+pub enum MapToOdom {
+    /// A fixed transform, `[x, y, yaw]` \[m, m, rad\]: the robot's odometry is taken as its
+    /// pose on the map once composed with it (the bridge publishes it on `/tf`).
+    Fixed([f64; 3]),
+    /// `"tf"`: the robot localizes itself (its AMCL or slam_toolbox publishes map -> odom on
+    /// `/tf`); the bridge reads it by the odometry's stamp and publishes it on `localization`
+    /// (with `localization = "base"`).
+    Tf,
+}
+
+/// [`MapToOdom`] as a launch file writes it.
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum MapToOdomToml {
+    Fixed([f64; 3]),
+    Name(String),
+}
+
+impl TryFrom<MapToOdomToml> for MapToOdom {
+    type Error = String;
+
+    fn try_from(value: MapToOdomToml) -> Result<Self, String> {
+        match value {
+            MapToOdomToml::Fixed(pose) => Ok(Self::Fixed(pose)),
+            MapToOdomToml::Name(name) if name == "tf" => Ok(Self::Tf),
+            MapToOdomToml::Name(name) => Err(format!(
+                "map_to_odom = {name:?}: neither \"tf\" (from the robot's /tf) nor [x, y, yaw]"
+            )),
+        }
+    }
+}
+
+impl From<MapToOdom> for MapToOdomToml {
+    fn from(value: MapToOdom) -> Self {
+        match value {
+            MapToOdom::Fixed(pose) => Self::Fixed(pose),
+            MapToOdom::Tf => Self::Name("tf".into()),
+        }
+    }
+}
+
 /// The `[ros2_bridge]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -45,9 +89,14 @@ pub struct Ros2BridgeConfig {
     pub map_frame: String,
     pub odom_frame: String,
     pub base_frame: String,
-    /// Where the odometry frame's origin is in the map frame, `[x, y, yaw]` \[m, m, rad\]:
-    /// the robot's odometry (x, y, yaw) is at `map_to_odom` composed with it.
-    pub map_to_odom: [f64; 3],
+    /// Where the odometry frame's origin is in the map frame: fixed, `[x, y, yaw]` \[m, m,
+    /// rad\] (the robot's odometry (x, y, yaw) is at `map_to_odom` composed with it), or
+    /// `"tf"`, the robot's own (see [`MapToOdom`]).
+    pub map_to_odom: MapToOdom,
+    /// With `map_to_odom = "tf"`: an odometry message this much newer than the newest map ->
+    /// odom transform \[s, the robot's clock\] stops the robot (commanded zero, commands held
+    /// back) until a transform comes again (Nav2's `transform_tolerance` default).
+    pub tf_timeout: f64,
     /// Where the laser is mounted in base_link, `[x, y, yaw]` \[m, m, rad\].
     pub laser_pose: [f64; 3],
     /// Odometry missing for longer than this \[s\]: the robot is commanded zero and commands
@@ -83,7 +132,8 @@ impl Default for Ros2BridgeConfig {
             map_frame: "map".into(),
             odom_frame: "odom".into(),
             base_frame: "base_link".into(),
-            map_to_odom: [0.0; 3],
+            map_to_odom: MapToOdom::Fixed([0.0; 3]),
+            tf_timeout: 1.0,
             laser_pose: [0.0; 3],
             cmd_timeout: 0.5,
             max_v: table_iii_max_v(),
@@ -208,10 +258,11 @@ impl Ros2BridgeConfig {
                 return Err(field(name, "\"\"".into(), "a frame needs a name"));
             }
         }
-        for (name, pose) in [
-            ("map_to_odom", &self.map_to_odom),
-            ("laser_pose", &self.laser_pose),
-        ] {
+        let fixed = match &self.map_to_odom {
+            MapToOdom::Fixed(pose) => pose,
+            MapToOdom::Tf => &[0.0; 3],
+        };
+        for (name, pose) in [("map_to_odom", fixed), ("laser_pose", &self.laser_pose)] {
             if !pose.iter().all(|v| v.is_finite()) {
                 return Err(field(
                     name,
@@ -222,6 +273,7 @@ impl Ros2BridgeConfig {
         }
         for (name, value) in [
             ("cmd_timeout", self.cmd_timeout),
+            ("tf_timeout", self.tf_timeout),
             ("max_v", self.max_v),
             ("max_w", self.max_w),
         ] {
@@ -237,10 +289,12 @@ impl Ros2BridgeConfig {
         Ok(())
     }
 
-    /// The map -> odom transform.
-    pub fn map_to_odom(&self) -> Pose2D {
-        let [x, y, yaw] = self.map_to_odom;
-        Pose2D::new(x, y, yaw)
+    /// The fixed map -> odom transform; `None` when it comes from the robot's `/tf`.
+    pub fn fixed_map_to_odom(&self) -> Option<Pose2D> {
+        match self.map_to_odom {
+            MapToOdom::Fixed([x, y, yaw]) => Some(Pose2D::new(x, y, yaw)),
+            MapToOdom::Tf => None,
+        }
     }
 
     /// The laser's pose in base_link.
@@ -309,6 +363,30 @@ mod tests {
         assert!(e.to_string().contains("odom_qos"), "{e}");
         let e = load("[ros2_bridge]\nlaser_offset = [0.1, 0.0, 0.0]\n").unwrap_err();
         assert!(e.to_string().contains("laser_offset"), "{e}");
+    }
+
+    #[test]
+    fn map_to_odom_is_fixed_or_the_robot_s_own_from_tf() {
+        let c = load("[ros2_bridge]\nmap_to_odom = [1.0, -2.0, 0.3]\n").unwrap();
+        assert_eq!(c.fixed_map_to_odom(), Some(Pose2D::new(1.0, -2.0, 0.3)));
+        let c = load("[ros2_bridge]\nmap_to_odom = \"tf\"\ntf_timeout = 0.4\n").unwrap();
+        assert_eq!(
+            (c.map_to_odom, c.fixed_map_to_odom()),
+            (MapToOdom::Tf, None)
+        );
+        assert_eq!(c.tf_timeout, 0.4);
+        // written back as it was read
+        let text = toml::to_string(&c).unwrap();
+        assert!(text.contains("map_to_odom = \"tf\""), "{text}");
+        let e = load("[ros2_bridge]\nmap_to_odom = \"amcl\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("map_to_odom = \"amcl\"") && e.contains("\"tf\""),
+            "{e}"
+        );
+        let e = load("[ros2_bridge]\nmap_to_odom = \"tf\"\ntf_timeout = -1.0\n").unwrap_err();
+        assert!(e.to_string().contains("tf_timeout"), "{e}");
     }
 
     #[test]

@@ -12,8 +12,14 @@ pub enum Refusal {
     #[error("{field} is {value}, not a finite number")]
     NotFinite { field: &'static str, value: f64 },
     /// The orientation is not a rotation.
-    #[error("pose.orientation ({x}, {y}, {z}, {w}) is not a unit quaternion")]
-    NotAQuaternion { x: f64, y: f64, z: f64, w: f64 },
+    #[error("{field} ({x}, {y}, {z}, {w}) is not a unit quaternion")]
+    NotAQuaternion {
+        field: &'static str,
+        x: f64,
+        y: f64,
+        z: f64,
+        w: f64,
+    },
     /// The scan's beam count disagrees with its angles.
     #[error(
         "{count} ranges, but angle_min {angle_min}, angle_max {angle_max} and angle_increment \
@@ -107,6 +113,7 @@ pub fn odometry_in_map(odom: &Odometry, map_to_odom: Pose2D) -> Result<(Pose2D, 
     let y = finite("pose.position.y", p.position.y)?;
     let q = p.orientation;
     let yaw = yaw_of(&q).ok_or(Refusal::NotAQuaternion {
+        field: "pose.orientation",
         x: q.x,
         y: q.y,
         z: q.z,
@@ -119,6 +126,34 @@ pub fn odometry_in_map(odom: &Odometry, map_to_odom: Pose2D) -> Result<(Pose2D, 
         w: finite("twist.angular.z", t.angular.z)?,
     };
     Ok((compose(map_to_odom, Pose2D::new(x, y, yaw)), twist))
+}
+
+/// The map -> odom transform in one of `/tf`'s transforms, with its stamp \[ns\]: `None`
+/// when it is another frame's (a robot's `/tf` carries odom -> base_link and the rest too).
+/// Frame names compare without a leading `/` (tf2 drops it).
+pub fn map_to_odom_of(
+    t: &ros_msgs::TransformStamped,
+    map_frame: &str,
+    odom_frame: &str,
+) -> Option<Result<(i64, Pose2D), Refusal>> {
+    let bare = |f: &str| f.trim_start_matches('/').to_string();
+    if bare(&t.header.frame_id) != bare(map_frame) || bare(&t.child_frame_id) != bare(odom_frame) {
+        return None;
+    }
+    Some((|| {
+        let v = &t.transform.translation;
+        let x = finite("transform.translation.x", v.x)?;
+        let y = finite("transform.translation.y", v.y)?;
+        let q = t.transform.rotation;
+        let yaw = yaw_of(&q).ok_or(Refusal::NotAQuaternion {
+            field: "transform.rotation",
+            x: q.x,
+            y: q.y,
+            z: q.z,
+            w: q.w,
+        })?;
+        Ok((t.header.stamp.to_nanos(), Pose2D::new(x, y, yaw)))
+    })())
 }
 
 /// A scan as zeronav's contract has it: the laser at the robot's centre, uniform beams,
@@ -319,6 +354,59 @@ mod tests {
     use super::*;
     use crate::ros_msgs::{Header, PoseWithCovariance, Twist, TwistWithCovariance, Vector3};
     use std::f64::consts::{PI, TAU};
+
+    fn transform(parent: &str, child: &str, x: f64, q: Quaternion) -> ros_msgs::TransformStamped {
+        ros_msgs::TransformStamped {
+            header: Header {
+                stamp: ros_msgs::Time::from_nanos(1_500_000_000),
+                frame_id: parent.into(),
+            },
+            child_frame_id: child.into(),
+            transform: ros_msgs::Transform {
+                translation: Vector3 { x, y: -1.0, z: 0.0 },
+                rotation: q,
+            },
+        }
+    }
+
+    #[test]
+    fn map_to_odom_is_read_from_its_own_transform_only_and_checked() {
+        let q = quaternion_of_yaw(0.5);
+        let (stamp, t) = map_to_odom_of(&transform("map", "odom", 2.0, q), "map", "odom")
+            .unwrap()
+            .unwrap();
+        assert_eq!(stamp, 1_500_000_000);
+        assert!((t.x - 2.0).abs() < 1e-12 && (t.y + 1.0).abs() < 1e-12);
+        assert!((t.yaw - 0.5).abs() < 1e-12);
+        // tf2's leading slash is the same frame
+        assert!(map_to_odom_of(&transform("/map", "odom", 2.0, q), "map", "odom").is_some());
+        // another frame's transform is none of the bridge's business
+        assert!(map_to_odom_of(&transform("odom", "base_link", 2.0, q), "map", "odom").is_none());
+        assert!(matches!(
+            map_to_odom_of(&transform("map", "odom", f64::NAN, q), "map", "odom"),
+            Some(Err(Refusal::NotFinite {
+                field: "transform.translation.x",
+                ..
+            }))
+        ));
+        let not_a_rotation = Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 0.0,
+        };
+        assert!(matches!(
+            map_to_odom_of(
+                &transform("map", "odom", 2.0, not_a_rotation),
+                "map",
+                "odom"
+            ),
+            Some(Err(Refusal::NotAQuaternion {
+                field: "transform.rotation",
+                ..
+            }))
+        ));
+    }
 
     fn odometry(x: f64, y: f64, q: Quaternion, v: f64, w: f64) -> Odometry {
         Odometry {

@@ -10,3 +10,4 @@ pub mod config;
 pub mod convert;
 pub mod dds;
 pub mod ros_msgs;
+pub mod tf;

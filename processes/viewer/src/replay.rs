@@ -638,7 +638,7 @@ mod tests {
         for part in [
             "/zeronav/cmd_vel",
             "v4 or earlier (zeronav::CmdVel)",
-            "contract v9 (zeronav::v9::CmdVel)",
+            "contract v10 (zeronav::v10::CmdVel)",
             "shared-types/CHANGELOG.md",
         ] {
             assert!(text.contains(part), "{text:?} does not say {part:?}");

@@ -46,7 +46,7 @@ impl LocalizationState {
 /// (`pose_in_map = map_to_odom * odom_pose`), so the control loop never waits for it.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::PoseEstimate")]
+#[type_name("zeronav::v10::PoseEstimate")]
 pub struct PoseEstimate {
     /// Increments with every estimate from one sender.
     pub seq: u64,
@@ -87,7 +87,7 @@ impl PoseEstimate {
 /// "2D Pose Estimate"); the localizer starts over around it.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::InitialPose")]
+#[type_name("zeronav::v10::InitialPose")]
 pub struct InitialPose {
     /// Increments with every pose from one sender.
     pub seq: u64,
@@ -104,7 +104,7 @@ pub struct InitialPose {
 /// `count` [`Pose2D`], equally weighted (published after resampling).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::ParticlesHeader")]
+#[type_name("zeronav::v10::ParticlesHeader")]
 pub struct ParticlesHeader {
     /// The [`PoseEstimate::seq`] these particles belong to.
     pub seq: u64,

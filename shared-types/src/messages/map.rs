@@ -10,7 +10,7 @@ use iceoryx2::prelude::ZeroCopySend;
 /// lower-left corner is `origin + (c, r) * resolution` (rotated by the origin's yaw).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::GridHeader")]
+#[type_name("zeronav::v10::GridHeader")]
 pub struct GridHeader {
     /// Increments when the map changes; a restarted map-server serving the same file starts at
     /// the same `map_id` (see below), so subscribers can tell "same map again" from "new map".

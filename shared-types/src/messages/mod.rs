@@ -1,7 +1,7 @@
 //! The payloads on the wire: `#[repr(C)]`, no pointers, no heap, no `Drop`.
 //!
 //! Every type carries an explicit `#[type_name]` with the contract's version in it
-//! (`zeronav::v9::CmdVel`, [`crate::contract`]), so a base written in C, C++ or Python that
+//! (`zeronav::v10::CmdVel`, [`crate::contract`]), so a base written in C, C++ or Python that
 //! declares the same layout and name connects to the same service (iceoryx2 compares both),
 //! and a base built for another version of the contract is refused by name, never read with
 //! the wrong layout. Fields are ordered 8-byte first and padded explicitly (`_reserved`), so
@@ -137,10 +137,10 @@ mod tests {
             assert_eq!(LocalizationState::from_wire(v).unwrap() as u32, v);
         }
         assert_eq!(LocalizationState::from_wire(3), None);
-        for v in 0..16 {
+        for v in 0..18 {
             assert_eq!(StatusEvent::from_wire(v).unwrap() as u32, v);
         }
-        assert_eq!(StatusEvent::from_wire(16), None);
+        assert_eq!(StatusEvent::from_wire(18), None);
         for v in 0..4 {
             assert_eq!(CollisionWith::from_wire(v).unwrap() as u32, v);
             assert_eq!(CollisionBlame::from_wire(v).unwrap() as u32, v);

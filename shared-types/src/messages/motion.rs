@@ -7,7 +7,7 @@ use iceoryx2::prelude::ZeroCopySend;
 /// The `goal` topic: where the robot should go.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::Goal")]
+#[type_name("zeronav::v10::Goal")]
 pub struct Goal {
     /// Increments with every new goal from one sender.
     pub seq: u64,
@@ -24,7 +24,7 @@ pub struct Goal {
 /// The `odom` topic: the base's pose and velocity, once per control tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::Odometry")]
+#[type_name("zeronav::v10::Odometry")]
 pub struct Odometry {
     /// Tick number; the local planner echoes it in [`CmdVel::odom_seq`].
     pub seq: u64,
@@ -46,7 +46,7 @@ pub struct Odometry {
 /// nothing within `range_max` reads `+inf`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::ScanHeader")]
+#[type_name("zeronav::v10::ScanHeader")]
 pub struct ScanHeader {
     /// Tick number: the same as the odometry taken at the same tick.
     pub seq: u64,
@@ -122,7 +122,7 @@ impl PlannerState {
 /// The DWA weights a command was chosen with (eq. 5 and 6), published so they can be plotted.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::DwaWeights")]
+#[type_name("zeronav::v10::DwaWeights")]
 pub struct DwaWeights {
     /// Heading toward the sub-target.
     pub alpha: f32,
@@ -137,7 +137,7 @@ pub struct DwaWeights {
 /// The `cmd_vel` topic: the local planner's answer to one odometry message.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::CmdVel")]
+#[type_name("zeronav::v10::CmdVel")]
 pub struct CmdVel {
     /// The commanded velocity in the body frame.
     pub twist: Twist2D,
@@ -165,7 +165,7 @@ pub struct CmdVel {
 /// launcher observes `cmd_vel` itself when a base does not report).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::CmdReceipt")]
+#[type_name("zeronav::v10::CmdReceipt")]
 pub struct CmdReceipt {
     /// The command's [`CmdVel::odom_seq`].
     pub odom_seq: u64,

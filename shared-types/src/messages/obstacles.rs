@@ -11,7 +11,7 @@ use iceoryx2::prelude::ZeroCopySend;
 /// `sim_step`), so a viewer redraws it exactly.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::TrajectoriesHeader")]
+#[type_name("zeronav::v10::TrajectoriesHeader")]
 pub struct TrajectoriesHeader {
     /// The odometry message of the cycle.
     pub odom_seq: u64,
@@ -33,7 +33,7 @@ pub struct TrajectoriesHeader {
 /// One rollout of a cycle (an element of the `trajectories` topic).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::Rollout")]
+#[type_name("zeronav::v10::Rollout")]
 pub struct Rollout {
     /// Forward velocity \[m/s\].
     pub v: f64,
@@ -56,7 +56,7 @@ pub struct Rollout {
 /// obstacle layer.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::ObstaclesHeader")]
+#[type_name("zeronav::v10::ObstaclesHeader")]
 pub struct ObstaclesHeader {
     /// The `seq` of the scan the obstacles were seen in.
     pub scan_seq: u64,
@@ -73,7 +73,7 @@ pub struct ObstaclesHeader {
 /// One tracked obstacle (an element of the `obstacles` topic).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::TrackedObstacle")]
+#[type_name("zeronav::v10::TrackedObstacle")]
 pub struct TrackedObstacle {
     /// Centre of its points in the map frame \[m\].
     pub x: f64,

@@ -42,7 +42,7 @@ impl PlanStatus {
 /// Header of the `plan` topic; the path follows as a `[Pose2D]` slice of `count` points.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::PlanHeader")]
+#[type_name("zeronav::v10::PlanHeader")]
 pub struct PlanHeader {
     /// Increments with every plan.
     pub seq: u64,
@@ -73,7 +73,7 @@ super::layout!(PlanHeader, size = 56);
 /// the launch file and its seeds decide, not the machine's load.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::PlannedTick")]
+#[type_name("zeronav::v10::PlannedTick")]
 pub struct PlannedTick {
     /// The tick (odometry seq) taken in.
     pub odom_seq: u64,

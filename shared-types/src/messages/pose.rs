@@ -5,7 +5,7 @@ use iceoryx2::prelude::ZeroCopySend;
 /// A pose on the plane: position \[m\] and heading \[rad\], in the frame its message names.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::Pose2D")]
+#[type_name("zeronav::v10::Pose2D")]
 pub struct Pose2D {
     /// x \[m\].
     pub x: f64,
@@ -27,7 +27,7 @@ impl Pose2D {
 /// A differential-drive base always has `v_y = 0`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::Twist2D")]
+#[type_name("zeronav::v10::Twist2D")]
 pub struct Twist2D {
     /// Forward speed [m/s].
     pub v_x: f64,

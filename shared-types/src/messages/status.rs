@@ -101,6 +101,14 @@ pub enum StatusEvent {
     /// obstacle has passed (`text` what it yields to and where it goes, `value` the
     /// obstacle's speed \[m/s\]).
     Yielding = 15,
+    /// base (a bridge to a robot that localizes itself): the robot's map -> odom transform
+    /// is missing, or older than the odometry by more than its timeout; the robot is
+    /// commanded zero and commands are held back until a transform comes (`value` how much
+    /// older \[s\], 0 when none came yet).
+    TransformStopped = 16,
+    /// base (a bridge to a robot that localizes itself): map -> odom is current again,
+    /// commands go through (`value` how long it was missing \[s, the robot's clock\]).
+    TransformResumed = 17,
 }
 
 impl StatusEvent {
@@ -123,6 +131,8 @@ impl StatusEvent {
             13 => Self::OdometryResumed,
             14 => Self::Localization,
             15 => Self::Yielding,
+            16 => Self::TransformStopped,
+            17 => Self::TransformResumed,
             _ => return None,
         })
     }
@@ -146,6 +156,8 @@ impl StatusEvent {
             Self::OdometryResumed => "odometry_resumed",
             Self::Localization => "localization",
             Self::Yielding => "yielding",
+            Self::TransformStopped => "transform_stopped",
+            Self::TransformResumed => "transform_resumed",
         }
     }
 }
@@ -192,7 +204,7 @@ pub const PARAMETER_NAME_LEN: usize = 48;
 /// while it runs (from a viewer); it answers on `status` (event `parameter`).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::ParameterSet")]
+#[type_name("zeronav::v10::ParameterSet")]
 pub struct ParameterSet {
     /// Increments with every request from one sender.
     pub seq: u64,
@@ -245,7 +257,7 @@ pub const STATUS_TEXT_LEN: usize = 192;
 /// The `status` topic: per-process state and events, for the launcher and `topic echo`.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::Status")]
+#[type_name("zeronav::v10::Status")]
 pub struct Status {
     /// Increments with every status message from one process.
     pub seq: u64,

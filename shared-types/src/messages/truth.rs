@@ -9,7 +9,7 @@ pub const TRUTH_OBSTACLES: usize = 8;
 /// Percentiles of one latency distribution \[ns\].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::LatencySummary")]
+#[type_name("zeronav::v10::LatencySummary")]
 pub struct LatencySummary {
     /// Samples recorded.
     pub count: u64,
@@ -29,7 +29,7 @@ pub struct LatencySummary {
 /// report (a real base does not publish it).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("zeronav::v9::SimTruth")]
+#[type_name("zeronav::v10::SimTruth")]
 pub struct SimTruth {
     /// Tick number (the odometry's seq).
     pub seq: u64,
