@@ -331,10 +331,12 @@ mod tests {
     use super::*;
 
     fn load(text: &str) -> Result<Ros2BridgeConfig, ConfigError> {
+        // a file of its own for each call: the tests run in parallel
+        static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let path = std::env::temp_dir().join(format!(
-            "zeronav-ros2-config-{}-{}.toml",
-            std::process::id(),
-            text.len()
+            "zeronav-ros2-config-{}-{call}.toml",
+            std::process::id()
         ));
         std::fs::write(&path, text).unwrap();
         let r = Ros2BridgeConfig::load(&path);
