@@ -143,20 +143,22 @@ fn a_split_run_reaches_the_goal_in_lockstep_with_the_map_and_plan_across_the_tun
 fn in_a_realtime_split_run_each_domain_sees_the_others_services_only_through_the_tunnel() {
     let (ns, out) = (namespace("split-realtime"), out_dir("split-realtime"));
     let child = start_split(&ns, &out, &[]);
-    // once the plan has crossed, both domains hold everything they will
+    // every crossing topic in both domains (the server can plan before the robot's
+    // processes have opened theirs), and then what does not cross is looked for
+    let crossings = ["map", "goal", "plan", "status", "odom"];
     let deadline = Instant::now() + Duration::from_secs(60);
-    while !topics_in("robot", &ns).contains(&"plan".to_string()) {
+    let (robot, server) = loop {
+        let (robot, server) = (topics_in("robot", &ns), topics_in("server", &ns));
+        let both = |t: &&str| robot.contains(&t.to_string()) && server.contains(&t.to_string());
+        if crossings.iter().all(both) {
+            break (robot, server);
+        }
         assert!(
             Instant::now() < deadline,
-            "no plan in domain robot after 60 s"
+            "after 60 s, robot: {robot:?}, server: {server:?}"
         );
         std::thread::sleep(Duration::from_millis(200));
-    }
-    let (robot, server) = (topics_in("robot", &ns), topics_in("server", &ns));
-    for crossing in ["map", "goal", "plan", "status", "odom"] {
-        assert!(robot.contains(&crossing.to_string()), "robot: {robot:?}");
-        assert!(server.contains(&crossing.to_string()), "server: {server:?}");
-    }
+    };
     // raw_plan is the global planner's and does not cross; truth, cmd_vel and cmd_receipt
     // are the robot's and nobody on the server asks for them
     assert!(!robot.contains(&"raw_plan".to_string()), "robot: {robot:?}");
