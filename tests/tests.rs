@@ -26,6 +26,8 @@ mod lockstep;
 mod sweep;
 // `launch experiment clutter`: BARN-style cluttered fields and BARN's metric.
 mod clutter;
+// `launch experiment encounters`: people who never yield, met in aisles.
+mod encounters;
 // The viewer: recorded runs read back with an independent reader, replay and rerun.
 mod viewer;
 // ros2-bridge with a fake ROS 2 robot on Cyclone DDS, inside a loopback-only namespace.

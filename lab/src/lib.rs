@@ -8,6 +8,7 @@
 //!   with intervals; [`boxplot`]: its box plots.
 //! - [`trials`]: many lockstep runs of one launch file (random pairs, parked boxes), in parallel.
 //! - [`clutter`]: `lab experiment clutter`, BARN-style cluttered fields and BARN's metric.
+//! - [`encounters`]: `lab experiment encounters`, people who never yield met in aisles.
 //! - [`bench`]: `lab bench latency`, the control loop's round trip side by side with other
 //!   transports and middlewares; [`host`]: what the machine itself does to a thread.
 //! - [`planner`]: `lab plan`, `scen` and `compare`, the global planner on map files.
@@ -16,6 +17,7 @@
 pub mod bench;
 pub mod boxplot;
 pub mod clutter;
+pub mod encounters;
 pub mod experiment;
 pub mod host;
 pub mod planner;

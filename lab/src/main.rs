@@ -76,11 +76,17 @@ enum Cmd {
     /// each kept only when the global planner finds a way through, and scores each run with
     /// BARN's metric; clutter.json, the maps and a box plot.
     ///
+    /// `encounters` has a person who never yields meet the robot in aisles 1.2 to 3.0 m wide
+    /// (head-on, crossing at a junction, walking ahead of it; 0.3 to 1.2 m/s; with and
+    /// without a cart where they meet), each once more without the person: per encounter
+    /// whether the aisle leaves the robot room to get out of the way, the collision and its
+    /// blame, the time lost and the least gap; encounters.json and a box plot (--quick: ten).
+    ///
     /// `sweep` puts Tables I and II to many problems on every shipped map (or --maps): per map
     /// and pooled, the median improved/traditional ratios with 95 % bootstrap intervals, each
     /// claim marked holds / does not hold / inconclusive; sweep.json and a box plot per ratio.
     Experiment {
-        /// Which experiment: `paper`, `robustness`, `clutter` or `sweep`.
+        /// Which experiment: `paper`, `robustness`, `clutter`, `encounters` or `sweep`.
         which: String,
         /// Where results.json and the SVGs go.
         #[arg(long, default_value = "out/experiment")]
@@ -99,7 +105,7 @@ enum Cmd {
         /// robustness, clutter and sweep: the seed the pairs (worlds) are drawn with.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// sweep: 3 problems per map, for a check that it runs.
+        /// sweep: 3 problems per map; encounters: ten encounters; for a check that it runs.
         #[arg(long)]
         quick: bool,
         /// robustness: the base's odometry drifts as a real wheel base's (2 % on the
@@ -255,6 +261,13 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     print!("{}", lab::clutter::clutter_table(&runs));
                     println!("results: {}", out.join("clutter.json").display());
                 }
+                "encounters" => {
+                    let base = launch::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))?
+                        .with_odometry_as_map();
+                    let (runs, left_out) = lab::encounters::experiment(&base, quick, &out)?;
+                    print!("{}", lab::encounters::encounters_table(&runs, &left_out));
+                    println!("results: {}", out.join("encounters.json").display());
+                }
                 "sweep" => {
                     let maps = if maps.is_empty() {
                         lab::sweep::default_maps(std::path::Path::new("tests/data"))?
@@ -273,7 +286,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
                     println!("  ({:.1} s)", started.elapsed().as_secs_f64());
                 }
                 _ => bail!(
-                    "unknown experiment {which:?}; the experiments are: paper, robustness, clutter, sweep"
+                    "unknown experiment {which:?}; the experiments are: paper, robustness, clutter, encounters, sweep"
                 ),
             }
             Ok(0)

@@ -116,7 +116,8 @@ enum Cmd {
         command: Vec<String>,
     },
     /// Experiments through the real processes: `paper` (Tables I, II, V, Fig. 8, Fig. 10),
-    /// `robustness`, `sweep`. Forwards to `lab experiment` (`launch experiment --help`).
+    /// `robustness`, `clutter`, `encounters`, `sweep`. Forwards to `lab experiment`
+    /// (`launch experiment --help`).
     #[command(disable_help_flag = true)]
     Experiment {
         /// `lab experiment`'s arguments.
