@@ -45,6 +45,7 @@ pub mod clock;
 pub mod config;
 pub mod contract;
 pub mod digest;
+pub mod distance;
 pub mod frames;
 pub mod geometry;
 pub mod grid;

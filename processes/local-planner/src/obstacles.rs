@@ -5,7 +5,7 @@
 use shared_types::geometry::ScanGeometry;
 use shared_types::grid::{GridInfo, OccupancyGrid};
 
-const NONE: u32 = u32::MAX;
+const NONE: u32 = shared_types::distance::NO_CELL;
 
 /// floor() as an integer without a libm call (the hot path of every clearance query).
 #[inline]
@@ -14,8 +14,8 @@ fn floor_i64(v: f64) -> i64 {
     t - (v < t as f64) as i64
 }
 
-/// For every cell, the nearest obstacle cell (by centre distance): an exact Euclidean
-/// distance transform with feature (Felzenszwalb and Huttenlocher 2012), linear in cells.
+/// For every cell, the nearest obstacle cell (by centre distance,
+/// [`shared_types::distance`]), and the clearance queries on it.
 #[derive(Debug, Clone)]
 pub struct DistanceField {
     info: GridInfo,
@@ -28,96 +28,12 @@ impl DistanceField {
     /// Builds the field; cells >= `occupied_threshold` or unknown (-1) are obstacles.
     pub fn new(grid: &OccupancyGrid, occupied_threshold: i8) -> Self {
         let info = grid.info;
-        let (w, h) = (info.width, info.height);
         let obstacle: Vec<bool> = grid
             .cells
             .iter()
             .map(|&c| c < 0 || c >= occupied_threshold)
             .collect();
-        // Pass 1, per column: the nearest obstacle row (exact in 1D, two sweeps).
-        let mut near_row = vec![NONE; w * h];
-        for c in 0..w {
-            let mut last = NONE;
-            for r in 0..h {
-                if obstacle[r * w + c] {
-                    last = r as u32;
-                }
-                near_row[r * w + c] = last;
-            }
-            let mut next = NONE;
-            for r in (0..h).rev() {
-                if obstacle[r * w + c] {
-                    next = r as u32;
-                }
-                let here = near_row[r * w + c];
-                let better = match (here, next) {
-                    (NONE, n) => n,
-                    (p, NONE) => p,
-                    (p, n) => {
-                        if (r as i64 - p as i64).abs() <= (n as i64 - r as i64).abs() {
-                            p
-                        } else {
-                            n
-                        }
-                    }
-                };
-                near_row[r * w + c] = better;
-            }
-        }
-        // Pass 2, per row: lower envelope of parabolas f(q) + (x - q)^2 over columns q.
-        let mut nearest = vec![NONE; w * h];
-        let mut v = vec![0usize; w];
-        let mut z = vec![0f64; w + 1];
-        let mut f = vec![0f64; w];
-        for r in 0..h {
-            let mut sites = 0usize;
-            for q in 0..w {
-                let nr = near_row[r * w + q];
-                f[q] = if nr == NONE {
-                    f64::INFINITY
-                } else {
-                    ((nr as f64) - r as f64).powi(2)
-                };
-            }
-            // build the envelope of the finite parabolas
-            for q in 0..w {
-                if f[q].is_infinite() {
-                    continue;
-                }
-                loop {
-                    if sites == 0 {
-                        v[0] = q;
-                        z[0] = f64::NEG_INFINITY;
-                        z[1] = f64::INFINITY;
-                        sites = 1;
-                        break;
-                    }
-                    let p = v[sites - 1];
-                    let s = ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64))
-                        / (2.0 * (q as f64 - p as f64));
-                    if s <= z[sites - 1] {
-                        sites -= 1;
-                        continue;
-                    }
-                    v[sites] = q;
-                    z[sites] = s;
-                    z[sites + 1] = f64::INFINITY;
-                    sites += 1;
-                    break;
-                }
-            }
-            if sites == 0 {
-                continue;
-            }
-            let mut k = 0;
-            for x in 0..w {
-                while z[k + 1] < x as f64 {
-                    k += 1;
-                }
-                let q = v[k];
-                nearest[r * w + x] = (near_row[r * w + q] as usize * w + q) as u32;
-            }
-        }
+        let nearest = shared_types::distance::nearest_obstacles(&info, &obstacle);
         DistanceField {
             info,
             exact_within: 1.0,
