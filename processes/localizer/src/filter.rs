@@ -169,12 +169,15 @@ impl ParticleFilter {
         let std_rot1 = (a[0] * rot1 * rot1 + a[1] * trans * trans).sqrt();
         let std_trans = (a[2] * trans * trans + a[3] * (rot1 * rot1 + rot2 * rot2)).sqrt();
         let std_rot2 = (a[0] * rot2 * rot2 + a[1] * trans * trans).sqrt();
+        // three draws a particle: a pair, and every other particle's third from a pair too
+        let mut spare = None;
         for p in &mut self.particles {
-            let (n1, n2, n3) = (
-                self.noise.standard_normal(),
-                self.noise.standard_normal(),
-                self.noise.standard_normal(),
-            );
+            let (n1, n2) = self.noise.gaussian_pair();
+            let n3 = spare.take().unwrap_or_else(|| {
+                let (a, b) = self.noise.gaussian_pair();
+                spare = Some(b);
+                a
+            });
             let r1 = rot1 - std_rot1 * n1;
             let t = trans - std_trans * n2;
             let r2 = rot2 - std_rot2 * n3;

@@ -3,6 +3,7 @@
 //! near anything on the way ([`crate::yielding`] takes it there).
 
 use super::{LocalPlanner, RobotState};
+use crate::tracks::Sweep;
 use crate::yielding::YieldConfig;
 use shared_types::geometry::angle_diff;
 use std::f64::consts::{PI, TAU};
@@ -67,20 +68,21 @@ impl LocalPlanner {
                 };
                 let start_s = stop_s + turn_s;
                 let eta = start_s + travel_time(dx.hypot(dy), y.speed, c.acc_v);
-                candidates.push((eta, start_s, brakes, origin, p, reverse));
+                candidates.push((eta, stop_s, start_s, brakes, origin, p, reverse));
             }
         }
         candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
         let braking_clear = !moving || self.braking_is_clear(robot, stop_at, 0.0, brake_s);
         candidates
             .into_iter()
-            .find(|&(eta, start_s, brakes, origin, p, _)| {
+            .find(|&(eta, stop_s, start_s, brakes, origin, p, _)| {
                 (!brakes || braking_clear)
                     && self.clearance_at(p.0, p.1, eta) >= c.robot_radius + c.safety_margin
                     && self.sweep_gap(p, eta) >= y.refuge_clearance_m.max(c.safety_margin)
+                    && self.turn_is_clear(origin, stop_s, start_s)
                     && self.way_is_clear_from(origin, p, start_s, y.speed)
             })
-            .map(|(eta_s, _, _, _, point, reverse)| Refuge {
+            .map(|(eta_s, _, _, _, _, point, reverse)| Refuge {
                 point,
                 reverse,
                 eta_s,
@@ -106,6 +108,24 @@ impl LocalPlanner {
             let tau = start_s + brake_s * (1.0 - (1.0 - f).sqrt());
             self.clearance_at(robot.x + f * dx, robot.y + f * dy, tau) >= floor
         })
+    }
+
+    /// True when no moving obstacle's swept region comes within the crawl margin of the robot
+    /// standing at `at` from `from_s` to `until_s` \[s\] from now, turning in place there
+    /// before it drives to its place (a place judged only from when the robot is there would
+    /// leave it turning in the way of whoever passes meanwhile).
+    fn turn_is_clear(&self, at: (f64, f64), from_s: f64, until_s: f64) -> bool {
+        let c = &self.config;
+        if until_s <= from_s {
+            return true;
+        }
+        let sweep = Sweep {
+            horizon: until_s - from_s,
+            ..self.sweep()
+        };
+        self.tracker
+            .standing_gap(at, c.robot_radius, from_s, &sweep, f64::INFINITY)
+            >= c.min_safety_margin
     }
 
     /// True when the straight way from `from` to `p`, begun at `start_s` from now and driven
