@@ -1,6 +1,6 @@
 //! The nearest obstacle cell of every cell of an occupancy grid: an exact Euclidean distance
-//! transform with feature (Felzenszwalb and Huttenlocher 2012), linear in cells. The local
-//! planner's clearance and the localizer's likelihood field both stand on it.
+//! transform with feature (Felzenszwalb and Huttenlocher 2012), linear in cells, on which the
+//! local planner's clearance stands.
 
 use crate::grid::GridInfo;
 
