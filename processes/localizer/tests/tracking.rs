@@ -176,12 +176,15 @@ fn carried_away(seed: u64) {
         Localizer::new(&grid, config, Some(start)),
         Some((kidnap_tick, -2.0, 0.0)),
     );
-    // on the robot until it was carried: the estimate it held is then 2 m off (whether an
-    // update shows that depends on how soon the whole-map search after the detection finds
-    // the robot: at once, for some seeds)
+    // on the robot until it was carried, 2 m off after it
     let before = d.errors.iter().rfind(|e| e.0 <= kidnap_tick).unwrap();
     assert!(before.1 < 0.05, "{:?}", d.errors);
     let after: Vec<&(usize, f64)> = d.errors.iter().filter(|e| e.0 > kidnap_tick).collect();
+    assert!(
+        after[0].1 > 1.5,
+        "the kidnapping did not show: {:?}",
+        d.errors
+    );
     let found = after.iter().position(|e| e.1 < 0.15).expect("found again");
     eprintln!(
         "kidnapped, seed {seed}: found again after {:.1} s, {found} updates",
