@@ -16,15 +16,30 @@ pub fn init_logging() {
 /// `info,rustdds=warn`) where `RUST_LOG` is unset: for a process whose libraries log their
 /// routine at `info`.
 pub fn init_logging_filtered(default_filter: &str) {
-    use tracing_subscriber::EnvFilter;
+    init_logging_observed(default_filter, tracing_subscriber::layer::Identity::new());
+}
+
+/// As [`init_logging_filtered`], with `observer` beside the log: a layer that sees the events
+/// its own filter lets through, whatever `RUST_LOG` says (a tunnel learns of the peers its
+/// TLS link refused from the link's warnings).
+pub fn init_logging_observed<L>(default_filter: &str, observer: L)
+where
+    L: tracing_subscriber::Layer<tracing_subscriber::Registry> + Send + Sync + 'static,
+{
+    use tracing_subscriber::layer::SubscriberExt;
+    use tracing_subscriber::util::SubscriberInitExt;
+    use tracing_subscriber::{EnvFilter, Layer};
     let filter =
         EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(default_filter));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
+    let log = tracing_subscriber::fmt::layer()
         .with_writer(std::io::stderr)
         .with_target(false)
         .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .without_time()
+        .with_filter(filter);
+    let _ = tracing_subscriber::registry()
+        .with(observer)
+        .with(log)
         .try_init();
 }
 

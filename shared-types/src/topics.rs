@@ -26,13 +26,13 @@ pub trait Topic {
 /// A topic whose payload is one fixed-size struct.
 pub trait FixedTopic: Topic {
     /// The payload type.
-    type Payload: Debug + Copy + ZeroCopySend + Validate + 'static;
+    type Payload: Debug + Copy + ZeroCopySend + Validate + AnyBitPattern + 'static;
 }
 
 /// A topic whose payload is a slice of elements with a header carrying the metadata.
 pub trait SliceTopic: Topic {
     /// The user header with the metadata (sizes, stamps).
-    type Header: Debug + Copy + Default + ZeroCopySend + 'static;
+    type Header: Debug + Copy + Default + ZeroCopySend + AnyBitPattern + 'static;
     /// The slice's element type.
     type Element: Debug + Copy + ZeroCopySend + AnyBitPattern + 'static;
     /// Checks that the header and the slice agree and hold sane values.
@@ -132,6 +132,23 @@ pub fn read_slice_from_bytes<T: AnyBitPattern>(bytes: &[u8]) -> Option<Vec<T>> {
     bytes.chunks_exact(size).map(read_from_bytes).collect()
 }
 
+/// The whole number of `T`s in `bytes`, borrowed when `bytes` is aligned for `T` (no copy),
+/// copied otherwise; `None` when the length is not a multiple.
+pub fn slice_from_bytes<T: AnyBitPattern>(bytes: &[u8]) -> Option<std::borrow::Cow<'_, [T]>> {
+    let size = core::mem::size_of::<T>();
+    if size == 0 || !bytes.len().is_multiple_of(size) {
+        return None;
+    }
+    if bytes.as_ptr().align_offset(core::mem::align_of::<T>()) == 0 {
+        // SAFETY: aligned for T, a whole number of Ts long, borrowed for as long as `bytes`,
+        // and any bit pattern is a T (AnyBitPattern).
+        let values =
+            unsafe { core::slice::from_raw_parts(bytes.as_ptr().cast::<T>(), bytes.len() / size) };
+        return Some(std::borrow::Cow::Borrowed(values));
+    }
+    read_slice_from_bytes(bytes).map(std::borrow::Cow::Owned)
+}
+
 /// Declares a topic of one fixed-size payload: a unit struct with [`Topic`] and [`FixedTopic`].
 ///
 /// ```
@@ -188,6 +205,100 @@ macro_rules! slice_topic {
             }
         }
     };
+}
+
+/// Why a message that arrived as bytes (from another host, through a tunnel) is not let in.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RefusedFrame {
+    /// The bytes are not the topic's layout (another version of the contract, or not ours).
+    #[error(
+        "{topic}: a {header}-byte header and {payload} bytes of payload are not its layout \
+         ({expected})"
+    )]
+    Layout {
+        /// The topic.
+        topic: &'static str,
+        /// The header's length.
+        header: usize,
+        /// The payload's length.
+        payload: usize,
+        /// What the topic's messages are.
+        expected: String,
+    },
+    /// The message breaks the contract.
+    #[error("{topic}: {invalid}")]
+    Invalid {
+        /// The topic.
+        topic: &'static str,
+        /// What is wrong.
+        invalid: InvalidMessage,
+    },
+    /// No topic of the stack has this name.
+    #[error("{0:?} is no topic of the stack")]
+    NoSuchTopic(String),
+}
+
+/// Checks a message of `topic` given as its user header's and its payload's bytes (as
+/// iceoryx2's tunnel carries it): the layout, then every check a subscriber of the stack
+/// makes ([`Validate`], [`SliceTopic::validate`]). What passes can be published as it is.
+pub fn check_frame(topic: &str, header: &[u8], payload: &[u8]) -> Result<(), RefusedFrame> {
+    fn fixed<T: FixedTopic>(header: &[u8], payload: &[u8]) -> Result<(), RefusedFrame> {
+        let layout = || RefusedFrame::Layout {
+            topic: T::NAME,
+            header: header.len(),
+            payload: payload.len(),
+            expected: format!("no header, {} bytes", size_of::<T::Payload>()),
+        };
+        if !header.is_empty() || payload.len() != size_of::<T::Payload>() {
+            return Err(layout());
+        }
+        let message = read_from_bytes::<T::Payload>(payload).ok_or_else(layout)?;
+        message.validate().map_err(|invalid| RefusedFrame::Invalid {
+            topic: T::NAME,
+            invalid,
+        })
+    }
+    fn slice<T: SliceTopic>(header: &[u8], payload: &[u8]) -> Result<(), RefusedFrame> {
+        let layout = || RefusedFrame::Layout {
+            topic: T::NAME,
+            header: header.len(),
+            payload: payload.len(),
+            expected: format!(
+                "a {}-byte header, whole {}-byte elements",
+                size_of::<T::Header>(),
+                size_of::<T::Element>()
+            ),
+        };
+        if header.len() != size_of::<T::Header>() {
+            return Err(layout());
+        }
+        let h = read_from_bytes::<T::Header>(header).ok_or_else(layout)?;
+        let elements = slice_from_bytes::<T::Element>(payload).ok_or_else(layout)?;
+        T::validate(&h, &elements).map_err(|invalid| RefusedFrame::Invalid {
+            topic: T::NAME,
+            invalid,
+        })
+    }
+    match topic {
+        MapTopic::NAME => slice::<MapTopic>(header, payload),
+        ScanTopic::NAME => slice::<ScanTopic>(header, payload),
+        PlanTopic::NAME => slice::<PlanTopic>(header, payload),
+        RawPlanTopic::NAME => slice::<RawPlanTopic>(header, payload),
+        TrajectoriesTopic::NAME => slice::<TrajectoriesTopic>(header, payload),
+        ObstaclesTopic::NAME => slice::<ObstaclesTopic>(header, payload),
+        ParticlesTopic::NAME => slice::<ParticlesTopic>(header, payload),
+        LocalizationTopic::NAME => fixed::<LocalizationTopic>(header, payload),
+        InitialPoseTopic::NAME => fixed::<InitialPoseTopic>(header, payload),
+        GoalTopic::NAME => fixed::<GoalTopic>(header, payload),
+        OdomTopic::NAME => fixed::<OdomTopic>(header, payload),
+        CmdVelTopic::NAME => fixed::<CmdVelTopic>(header, payload),
+        CmdReceiptTopic::NAME => fixed::<CmdReceiptTopic>(header, payload),
+        StatusTopic::NAME => fixed::<StatusTopic>(header, payload),
+        ParameterTopic::NAME => fixed::<ParameterTopic>(header, payload),
+        TruthTopic::NAME => fixed::<TruthTopic>(header, payload),
+        PlannedTickTopic::NAME => fixed::<PlannedTickTopic>(header, payload),
+        other => Err(RefusedFrame::NoSuchTopic(other.to_string())),
+    }
 }
 
 /// Most publishers of one topic: `status` has one per process of the stack, and any topic may
@@ -429,5 +540,74 @@ mod tests {
         assert_eq!(OdomTopic::HISTORY, 0);
         assert_eq!(ParameterTopic::HISTORY, 16);
         assert_eq!(LocalizationTopic::HISTORY, 1);
+    }
+
+    #[test]
+    fn a_frame_is_let_in_only_with_its_topic_s_layout_and_contract() {
+        let mut goal = Goal::default();
+        goal.pose.x = 28.0;
+        assert_eq!(check_frame("goal", &[], bytes_of(&goal)), Ok(()));
+        goal.pose.x = f64::NAN;
+        let e = check_frame("goal", &[], bytes_of(&goal)).unwrap_err();
+        assert!(
+            matches!(e, RefusedFrame::Invalid { topic: "goal", .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains("pose.x"), "{e}");
+        // a command's bytes are not a goal, nor is a goal with a header
+        let cmd = CmdVel::default();
+        assert!(matches!(
+            check_frame("goal", &[], bytes_of(&cmd)),
+            Err(RefusedFrame::Layout { topic: "goal", .. })
+        ));
+        assert!(matches!(
+            check_frame("goal", &[0; 8], bytes_of(&Goal::default())),
+            Err(RefusedFrame::Layout { .. })
+        ));
+        // a map whose header disagrees with its cells, and one that agrees
+        let header = GridHeader {
+            resolution: 0.5,
+            width: 4,
+            height: 2,
+            ..Default::default()
+        };
+        let cells = [0i8; 8];
+        assert_eq!(
+            check_frame("map", bytes_of(&header), bytes_of_slice(&cells)),
+            Ok(())
+        );
+        let e = check_frame("map", bytes_of(&header), bytes_of_slice(&cells[..7])).unwrap_err();
+        assert!(
+            matches!(e, RefusedFrame::Invalid { topic: "map", .. }),
+            "{e}"
+        );
+        assert!(matches!(
+            check_frame("map", &[1, 2, 3], &[]),
+            Err(RefusedFrame::Layout { topic: "map", .. })
+        ));
+        // a slice read in place or copied, whatever its alignment
+        let bytes: Vec<u8> = (0..17u8).collect();
+        for start in [0, 1] {
+            let read = slice_from_bytes::<f32>(&bytes[start..start + 16]).unwrap();
+            assert_eq!(
+                read[1].to_bits(),
+                u32::from_le_bytes([4, 5, 6, 7].map(|b| b + start as u8))
+            );
+        }
+        assert!(slice_from_bytes::<f32>(&bytes[..5]).is_none());
+        // every topic of the stack is known
+        for topic in ALL {
+            assert!(
+                !matches!(
+                    check_frame(topic, &[], &[]),
+                    Err(RefusedFrame::NoSuchTopic(_))
+                ),
+                "{topic}"
+            );
+        }
+        assert!(matches!(
+            check_frame("teleport", &[], &[]),
+            Err(RefusedFrame::NoSuchTopic(_))
+        ));
     }
 }

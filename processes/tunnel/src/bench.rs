@@ -21,7 +21,8 @@ const ENDPOINT: &str = "tcp/127.0.0.1:7451";
 const ECHO_IDLE: Duration = Duration::from_secs(3);
 
 fn open_zenoh(endpoints: Endpoints) -> anyhow::Result<zenoh::Session> {
-    let config = crate::endpoints::zenoh_config(&endpoints, 100).map_err(anyhow::Error::msg)?;
+    let config = crate::endpoints::zenoh_config(&endpoints, &Default::default(), 100)
+        .map_err(anyhow::Error::msg)?;
     zenoh::open(config)
         .wait()
         .map_err(|e| anyhow::anyhow!("opening the Zenoh session: {e}"))

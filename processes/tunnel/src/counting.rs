@@ -11,14 +11,21 @@
 //! A stream given a rate limit ([`Traffic::limit_rate`]) crosses at most that often, each time
 //! its newest message: the frames the link hands over in between replace one another, and
 //! the newest goes at the first propagation after the period.
+//!
+//! What comes in is checked, not trusted ([`Traffic::let_in`]): a message reaches this domain
+//! only on a topic that crosses into it, and only when it passes the contract's checks; a
+//! service a peer offers that does not cross is never bridged. Everything refused is counted
+//! and logged with the identities of the peers linked.
 
+use crate::tls::LinkedPeer;
 use iceoryx2_bb_elementary::generation::Generation;
 use iceoryx2_link_backend::service_description::{ServiceDescriptor, ServiceTypes};
+use iceoryx2_link_backend::AllowList;
 use iceoryx2_link_backend::{Reactive, WakeHandle};
 use iceoryx2_link_carrier::{Announcement, Carrier, Channel, Frame, Offer, PeerId};
 use shared_types::clock::monotonic_ns;
 use shared_types::messages::PlanHeader;
-use shared_types::topics::{read_from_bytes, PlanTopic, Topic};
+use shared_types::topics::{check_frame, read_from_bytes, PlanTopic, Topic};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
@@ -100,6 +107,48 @@ pub struct TrafficLog {
     pub peers: BTreeSet<PeerId>,
     /// The services a message arrived on since the tunnel last took this set.
     pub arrived: BTreeSet<String>,
+    /// The services that cross (bridged by the link); `None`: every one offered.
+    crossing: Option<AllowList>,
+    /// The services whose messages are let in from the peers; `None`: every crossing one.
+    inbound: Option<BTreeSet<String>>,
+    /// What came in and was not let in, by service.
+    pub refused: BTreeMap<String, RefusedMessages>,
+    /// The services peers offered that do not cross (never bridged), each once, by peer.
+    pub refused_offers: BTreeSet<(PeerId, String)>,
+    /// Every peer linked so far, by id, as last listed.
+    pub linked: BTreeMap<PeerId, LinkedPeer>,
+}
+
+/// The messages of one service that were not let in.
+#[derive(Debug, Default, Clone)]
+pub struct RefusedMessages {
+    /// How many.
+    pub messages: u64,
+    /// Why the last one was refused.
+    pub last_reason: String,
+    last_logged: Option<Instant>,
+}
+
+/// How often one service's refused messages are logged.
+const REFUSAL_LOG_PERIOD: Duration = Duration::from_secs(5);
+
+impl TrafficLog {
+    /// The peers linked now or before, for a log line: `server (0a1b...)`.
+    fn peer_names(&self) -> String {
+        if self.linked.is_empty() {
+            return "no peer listed yet".into();
+        }
+        let names: Vec<String> = self.linked.values().map(peer_name).collect();
+        names.join(", ")
+    }
+}
+
+/// A peer as the log names it: its certificate's name and its id.
+fn peer_name(p: &LinkedPeer) -> String {
+    match &p.identity {
+        Some(name) => format!("{name} ({})", p.id),
+        None => format!("{} ({}, unauthenticated)", p.id, p.address),
+    }
 }
 
 /// The shared handle on a [`TrafficLog`].
@@ -158,6 +207,70 @@ impl Traffic {
             .is_some_and(|s| s.limit.is_some())
     }
 
+    /// Bridges only the services `crossing` admits; lets messages in only on `inbound` (full
+    /// service names). Until called, everything offered crosses and comes in.
+    pub fn restrict(&self, crossing: AllowList, inbound: BTreeSet<String>) {
+        let mut log = self.lock();
+        log.crossing = Some(crossing);
+        log.inbound = Some(inbound);
+    }
+
+    /// Takes note of the peers Zenoh lists as linked now.
+    pub fn note_linked(&self, peers: Vec<LinkedPeer>) {
+        let mut log = self.lock();
+        for p in peers {
+            log.linked.insert(p.id, p);
+        }
+    }
+
+    /// Whether a message that arrived on `service` (a `topic`'s, whose frames have a
+    /// `header_len`-byte user header) may be published in this domain: `Err` with why not,
+    /// counted and logged.
+    pub fn let_in(
+        &self,
+        service: &str,
+        topic: &str,
+        header_len: usize,
+        bytes: &[u8],
+    ) -> Result<(), String> {
+        let inbound = self
+            .lock()
+            .inbound
+            .as_ref()
+            .is_none_or(|i| i.contains(service));
+        let checked = if !inbound {
+            Err(format!(
+                "{topic} does not cross into this domain (it is sent from here)"
+            ))
+        } else if bytes.len() < header_len {
+            Err(format!(
+                "{topic}: {} bytes cannot hold its {header_len}-byte header",
+                bytes.len()
+            ))
+        } else {
+            let (header, payload) = bytes.split_at(header_len);
+            check_frame(topic, header, payload).map_err(|e| e.to_string())
+        };
+        let Err(reason) = checked else {
+            return Ok(());
+        };
+        let mut log = self.lock();
+        let peers = log.peer_names();
+        let r = log.refused.entry(service.to_string()).or_default();
+        r.messages += 1;
+        r.last_reason.clone_from(&reason);
+        if r.last_logged
+            .is_none_or(|t| t.elapsed() >= REFUSAL_LOG_PERIOD)
+        {
+            r.last_logged = Some(Instant::now());
+            tracing::warn!(
+                "refused a message from the peers ({peers}): {reason} ({} refused on {topic})",
+                r.messages
+            );
+        }
+        Err(reason)
+    }
+
     /// Sends `service`'s last frame again at the next propagation, if one was sent.
     pub fn resend(&self, service: &str) {
         if let Some(s) = self.lock().services.get_mut(service) {
@@ -195,11 +308,32 @@ impl<C: Carrier> Carrier for Counting<C> {
 
     fn offers(&self, callback: &mut dyn FnMut(Offer)) -> Result<(), Self::ListError> {
         let mut peers = Vec::new();
+        let mut not_crossing = Vec::new();
+        let crossing = self.traffic.lock().crossing.clone();
         let listed = self.inner.offers(&mut |offer| {
             peers.push(offer.peer);
+            let name = offer.descriptor.name.as_str();
+            if crossing.as_ref().is_some_and(|c| !c.admits(name)) {
+                not_crossing.push((offer.peer, name.to_string()));
+            }
             callback(offer)
         });
-        self.traffic.lock().peers.extend(peers);
+        let mut log = self.traffic.lock();
+        log.peers.extend(peers);
+        for offer in not_crossing {
+            if !log.refused_offers.contains(&offer) {
+                let peer = log
+                    .linked
+                    .get(&offer.0)
+                    .map(peer_name)
+                    .unwrap_or_else(|| offer.0.to_string());
+                tracing::warn!(
+                    "peer {peer} offers {}, which does not cross here: not bridged",
+                    offer.1
+                );
+                log.refused_offers.insert(offer);
+            }
+        }
         listed
     }
 
@@ -214,7 +348,8 @@ impl<C: Carrier> Carrier for Counting<C> {
             ServiceTypes::PublishSubscribe(types) => {
                 let is_plan = service.ends_with(&format!("/{}", PlanTopic::NAME));
                 Kind::Data {
-                    plan_header: is_plan.then_some(types.user_header.size),
+                    header_len: types.user_header.size,
+                    is_plan,
                 }
             }
         };
@@ -225,9 +360,12 @@ impl<C: Carrier> Carrier for Counting<C> {
                 .entry(service.clone())
                 .or_default();
         }
+        // `zeronav/NAMESPACE/TOPIC`
+        let topic = service.rsplit('/').next().unwrap_or_default().to_string();
         Ok(CountingChannel {
             inner,
             service,
+            topic,
             kind,
             traffic: self.traffic.clone(),
         })
@@ -242,17 +380,19 @@ impl<C: Carrier + Reactive> Reactive for Counting<C> {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Kind {
+    /// An event service's notifications (no data: they wake subscribers).
     Event,
-    /// A publish-subscribe service; for the plan, the size of its user header.
-    Data {
-        plan_header: Option<usize>,
-    },
+    /// A publish-subscribe service: the size of its frames' user header, and whether it is
+    /// the plan's.
+    Data { header_len: usize, is_plan: bool },
 }
 
 /// One service's channel, counted.
 pub struct CountingChannel<H: Channel> {
     inner: H,
     service: String,
+    /// The topic of a data channel (the service name's last part).
+    topic: String,
     kind: Kind,
     traffic: Traffic,
 }
@@ -335,27 +475,48 @@ impl<H: Channel> Channel for CountingChannel<H> {
         if let Some((header_len, newest)) = self.due_limited() {
             self.send_kept(header_len, &newest, false)?;
         }
-        let (kind, traffic, service) = (self.kind, &self.traffic, &self.service);
-        self.inner.receive(|bytes| {
-            let mut log = traffic.lock();
-            match kind {
-                Kind::Event => log.notifications.add(bytes.len()),
-                Kind::Data { plan_header } => {
-                    if let Some(h) = plan_header.and_then(|n| plan_header_of(bytes, n)) {
-                        if log.last_plan_seq.is_none_or(|seen| h.seq > seen) {
-                            log.last_plan_seq = Some(h.seq);
-                            let delivery = monotonic_ns().saturating_sub(h.stamp_ns);
-                            log.plan_delivery_ns.push(delivery);
-                        }
+        let (kind, traffic, service, topic) =
+            (self.kind, &self.traffic, &self.service, &self.topic);
+        // a refused frame is dropped and the next one taken, until one is let in or none is
+        // left
+        let mut on_frame = Some(on_frame);
+        loop {
+            let taken = self.inner.receive(|bytes| {
+                if let Kind::Data { header_len, .. } = kind {
+                    if traffic.let_in(service, topic, header_len, bytes).is_err() {
+                        return None;
                     }
-                    let s = log.services.entry(service.clone()).or_default();
-                    s.received.add(bytes.len());
-                    log.arrived.insert(service.clone());
                 }
+                let mut log = traffic.lock();
+                match kind {
+                    Kind::Event => log.notifications.add(bytes.len()),
+                    Kind::Data {
+                        header_len,
+                        is_plan,
+                    } => {
+                        if let Some(h) =
+                            is_plan.then(|| plan_header_of(bytes, header_len)).flatten()
+                        {
+                            if log.last_plan_seq.is_none_or(|seen| h.seq > seen) {
+                                log.last_plan_seq = Some(h.seq);
+                                let delivery = monotonic_ns().saturating_sub(h.stamp_ns);
+                                log.plan_delivery_ns.push(delivery);
+                            }
+                        }
+                        let s = log.services.entry(service.clone()).or_default();
+                        s.received.add(bytes.len());
+                        log.arrived.insert(service.clone());
+                    }
+                }
+                drop(log);
+                on_frame.take().map(|f| f(bytes))
+            })?;
+            match taken {
+                None => return Ok(None),
+                Some(Some(r)) => return Ok(Some(r)),
+                Some(None) => continue,
             }
-            drop(log);
-            on_frame(bytes)
-        })
+        }
     }
 }
 
@@ -393,7 +554,11 @@ mod tests {
         CountingChannel {
             inner: Recorder::default(),
             service: service.into(),
-            kind: Kind::Data { plan_header: None },
+            topic: service.rsplit('/').next().unwrap().into(),
+            kind: Kind::Data {
+                header_len: 0,
+                is_plan: false,
+            },
             traffic: traffic.clone(),
         }
     }
@@ -475,5 +640,77 @@ mod tests {
         assert_eq!(traffic.lock().services["status"].coalesced, 0);
         assert!(!traffic.is_rate_limited("status"));
         assert_eq!(traffic.next_crossing(Instant::now()), None);
+    }
+
+    /// A channel that hands over the frames it was given, one per `receive`.
+    struct Queue(std::collections::VecDeque<Vec<u8>>);
+
+    impl Channel for Queue {
+        type Error = std::io::Error;
+        fn send(&mut self, _: Frame<'_>) -> Result<(), Self::Error> {
+            Ok(())
+        }
+        fn receive<R>(&mut self, f: impl FnOnce(&[u8]) -> R) -> Result<Option<R>, Self::Error> {
+            Ok(self.0.pop_front().map(|b| f(&b)))
+        }
+    }
+
+    fn queue(traffic: &Traffic, service: &str, frames: Vec<Vec<u8>>) -> CountingChannel<Queue> {
+        CountingChannel {
+            inner: Queue(frames.into()),
+            service: service.into(),
+            topic: service.rsplit('/').next().unwrap().into(),
+            kind: Kind::Data {
+                header_len: 0,
+                is_plan: false,
+            },
+            traffic: traffic.clone(),
+        }
+    }
+
+    #[test]
+    fn only_valid_messages_on_topics_that_cross_into_the_domain_come_in() {
+        use shared_types::messages::{Goal, Odometry};
+        use shared_types::topics::bytes_of;
+        let traffic = Traffic::default();
+        let (goal, odom) = ("zeronav/t/goal", "zeronav/t/odom");
+        traffic.restrict(
+            AllowList::new(&[goal, odom]),
+            [goal.to_string()].into_iter().collect(),
+        );
+        let mut nan = Goal::default();
+        nan.pose.y = f64::NAN;
+        let mut fine = Goal::default();
+        fine.pose.x = 3.0;
+        let frames = vec![
+            bytes_of(&nan).to_vec(),
+            vec![1, 2, 3],
+            bytes_of(&fine).to_vec(),
+        ];
+        let mut goals = queue(&traffic, goal, frames);
+        // the two bad ones are dropped on the way to the good one
+        let got = goals.receive(|b| b.to_vec()).unwrap();
+        assert_eq!(got.as_deref(), Some(bytes_of(&fine)));
+        assert!(goals.receive(|b| b.to_vec()).unwrap().is_none());
+        // odometry is sent from here: whatever comes in on it stays out
+        let mut odoms = queue(
+            &traffic,
+            odom,
+            vec![bytes_of(&Odometry::default()).to_vec()],
+        );
+        assert!(odoms.receive(|b| b.to_vec()).unwrap().is_none());
+        let log = traffic.lock();
+        assert_eq!(log.refused[goal].messages, 2);
+        assert!(
+            log.refused[goal].last_reason.contains("layout"),
+            "{:?}",
+            log.refused
+        );
+        assert_eq!(log.refused[odom].messages, 1);
+        assert!(log.refused[odom]
+            .last_reason
+            .contains("does not cross into"));
+        assert_eq!(log.services[goal].received.messages, 1);
+        assert!(!log.services.contains_key(odom), "nothing received on odom");
     }
 }

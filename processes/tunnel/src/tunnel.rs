@@ -3,7 +3,9 @@
 //! topics' own notifications (a local process sent something), never polling.
 
 use crate::counting::{Counting, Traffic};
-use crate::endpoints::zenoh_config;
+use crate::endpoints::{zenoh_config, Security};
+use crate::refusals::Refusals;
+use crate::tls::linked_peers;
 use anyhow::{bail, Context};
 use iceoryx2::prelude::*;
 use iceoryx2_integrations_zenoh_link_carrier::ZenohCarrier;
@@ -13,9 +15,11 @@ use iceoryx2_link_tunnel::Tunnel;
 use serde_json::{json, Value};
 use shared_types::ipc::{wait_any, Domain, Endpoints, Fd, HeldTopic, Node, Wakeable};
 use shared_types::topics;
+use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use zenoh::Wait;
 
 /// What one tunnel carries, where, and how it reports.
 #[derive(Debug, Clone)]
@@ -26,8 +30,15 @@ pub struct TunnelOptions {
     pub domain: Domain,
     /// Its Zenoh endpoints.
     pub endpoints: Endpoints,
+    /// How its links are secured (mutual TLS, or plain TCP).
+    pub security: Security,
     /// The topics that cross, by name (`map`, `plan`, ...).
     pub topics: Vec<String>,
+    /// The crossing topics whose messages are let in from the peers (those sent in other
+    /// domains); `None`: all of them.
+    pub inbound: Option<Vec<String>>,
+    /// Where the TLS listener's refusals are gathered (see [`crate::refusals`]).
+    pub refusals: Refusals,
     /// Streams this side sends at most this often, each time its newest message
     /// (topic, Hz): the tunnel is then not woken by their every message.
     pub max_rates: Vec<(String, f64)>,
@@ -68,6 +79,14 @@ pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
             );
         }
     }
+    if let Some(t) = opts
+        .inbound
+        .iter()
+        .flatten()
+        .find(|t| !opts.topics.contains(t))
+    {
+        bail!("--inbound {t}: it does not cross (no --topic {t})");
+    }
     for (t, hz) in &opts.max_rates {
         if let Some(why) = topics::max_rate_refused(t, *hz, &opts.topics) {
             bail!("--max-rate {t}={hz}: {why}");
@@ -94,17 +113,34 @@ pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
             admitted.push(format!("{}/joins", h.service()));
         }
     }
-    let mut link = open_link(opts, &traffic, admitted)?;
+    let inbound: BTreeSet<String> = opts
+        .topics
+        .iter()
+        .filter(|t| opts.inbound.as_ref().is_none_or(|i| i.contains(t)))
+        .map(|t| topics::service_name(&opts.namespace, t))
+        .collect();
+    traffic.restrict(AllowList::new(&admitted), inbound);
+    let (mut link, session) = open_link(opts, &traffic, admitted)?;
     let wake = link
         .listener()
         .map_err(|e| anyhow::anyhow!("the link's listener: {e:?}"))?;
     tracing::info!(
-        "domain {}: carrying {} of namespace {} over {:?} (listen) {:?} (connect)",
+        "domain {}: carrying {} of namespace {} over {:?} (listen) {:?} (connect), {}; \
+         letting in {}",
         opts.domain,
         opts.topics.join(", "),
         opts.namespace,
         opts.endpoints.listen,
-        opts.endpoints.connect
+        opts.endpoints.connect,
+        match &opts.security.tls {
+            Some(t) => format!("mutual TLS under the CA {}", t.ca.display()),
+            None => "plain TCP: unauthenticated".into(),
+        },
+        match &opts.inbound {
+            Some(i) if i.is_empty() => "nothing".into(),
+            Some(i) => i.join(", "),
+            None => "every crossing topic".into(),
+        }
     );
     println!("ready");
     std::io::stdout().flush()?;
@@ -192,6 +228,7 @@ pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
         }
         announce_arrivals(&held, &opts.topics, &traffic)?;
         if Instant::now() >= next_stats {
+            traffic.note_linked(linked_peers(&session));
             write_stats(opts, &traffic, slowest_discovery)?;
             next_stats = Instant::now() + STATS_PERIOD;
         }
@@ -200,6 +237,7 @@ pub fn run(opts: &TunnelOptions) -> anyhow::Result<i32> {
     if let Err(e) = link.propagate() {
         tracing::warn!("propagation: {e:?}");
     }
+    traffic.note_linked(linked_peers(&session));
     write_stats(opts, &traffic, slowest_discovery)?;
     tracing::info!("stopped");
     Ok(0)
@@ -225,12 +263,13 @@ fn announce_arrivals(
     Ok(())
 }
 
-/// The link over the counting Zenoh carrier, admitting the crossing services only.
+/// The link over the counting Zenoh carrier, admitting the crossing services only, and its
+/// Zenoh session (which lists the peers linked).
 fn open_link(
     opts: &TunnelOptions,
     traffic: &Traffic,
     admitted: Vec<String>,
-) -> anyhow::Result<ZenohLink> {
+) -> anyhow::Result<(ZenohLink, zenoh::Session)> {
     let config = opts.domain.config()?;
     let name = format!("tunnel-link@{}", opts.namespace);
     let node = NodeBuilder::new()
@@ -239,20 +278,24 @@ fn open_link(
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .map_err(|e| anyhow::anyhow!("the link's node in domain {}: {e:?}", opts.domain))?;
-    let zenoh = zenoh_config(&opts.endpoints, RECONNECT_MS).map_err(anyhow::Error::msg)?;
-    let carrier = ZenohCarrier::create(zenoh).map_err(|e| {
+    let zenoh =
+        zenoh_config(&opts.endpoints, &opts.security, RECONNECT_MS).map_err(anyhow::Error::msg)?;
+    let session = zenoh::open(zenoh).wait().map_err(|e| {
         anyhow::anyhow!(
             "opening the Zenoh session ({e}) on {:?} / {:?}: is the port taken?",
             opts.endpoints.listen,
             opts.endpoints.connect
         )
     })?;
+    let carrier = ZenohCarrier::open(session.clone())
+        .map_err(|e| anyhow::anyhow!("the Zenoh carrier: {e:?}"))?;
     let allow = AllowList::new(&admitted);
-    Ok(Link::new(
+    let link = Link::new(
         node,
         Tunnel::new(Counting::new(carrier, traffic.clone()), &config),
     )
-    .with_filter(move |name: &ServiceName| allow.admits(name.as_str())))
+    .with_filter(move |name: &ServiceName| allow.admits(name.as_str()));
+    Ok((link, session))
 }
 
 /// What crossed, as JSON: per topic both ways, the notifications, and the plan's delivery.
@@ -281,11 +324,50 @@ pub fn stats_json(opts: &TunnelOptions, traffic: &Traffic) -> Value {
         let i = ((delivery.len() - 1) as f64 * q).round() as usize;
         json!(delivery[i] as f64 / 1e3)
     };
+    let topic_of = |service: &str| service.strip_prefix(&prefix).unwrap_or(service).to_string();
+    let refused: serde_json::Map<String, Value> = log
+        .refused
+        .iter()
+        .map(|(service, r)| {
+            let value = json!({"messages": r.messages, "last_reason": r.last_reason});
+            (topic_of(service), value)
+        })
+        .collect();
+    let peers: Vec<Value> = log
+        .linked
+        .values()
+        .map(|p| {
+            json!({"id": p.id.to_string(), "identity": p.identity, "address": p.address,
+                   "authenticated": p.authenticated})
+        })
+        .collect();
+    let refused_offers: Vec<Value> = log
+        .refused_offers
+        .iter()
+        .map(|(peer, service)| {
+            let identity = log.linked.get(peer).and_then(|p| p.identity.clone());
+            json!({"peer": peer.to_string(), "identity": identity, "topic": topic_of(service)})
+        })
+        .collect();
+    let refused_peers: Vec<Value> = opts
+        .refusals
+        .all()
+        .into_iter()
+        .map(|r| {
+            json!({"address": r.address, "reason": r.reason, "attempts": r.attempts,
+                   "first_s": r.first_s, "last_s": r.last_s})
+        })
+        .collect();
     json!({
         "domain": opts.domain.name(),
         "namespace": opts.namespace,
         "listen": opts.endpoints.listen,
         "connect": opts.endpoints.connect,
+        "authenticated": opts.security.tls.is_some() && !opts.security.insecure_tcp,
+        "peers": peers,
+        "refused_peers": refused_peers,
+        "refused_offers": refused_offers,
+        "refused": refused,
         "topics": per_topic,
         "notifications": {"messages": log.notifications.messages, "bytes": log.notifications.bytes},
         "plan_delivery_us": {

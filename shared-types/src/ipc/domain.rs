@@ -91,8 +91,10 @@ impl std::fmt::Display for Domain {
 /// Why an endpoint was refused.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum EndpointError {
-    /// Not `tcp/HOST:PORT`.
-    #[error("{flag} {endpoint}: not tcp/HOST:PORT (e.g. tcp/127.0.0.1:7447)")]
+    /// Not `tcp/ADDRESS:PORT` or `tls/ADDRESS:PORT`.
+    #[error(
+        "{flag} {endpoint}: not tcp/ADDRESS:PORT or tls/ADDRESS:PORT (e.g. tls/127.0.0.1:7447)"
+    )]
     Form {
         /// `--listen` or `--connect`.
         flag: &'static str,
@@ -124,8 +126,48 @@ pub struct Endpoints {
     pub connect: Vec<String>,
 }
 
+/// A tunnel endpoint's transport.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Transport {
+    /// Plain TCP: anyone who reaches the address may join.
+    Tcp,
+    /// TLS: the peers show certificates (mutual authentication when the tunnel is given a CA).
+    Tls,
+}
+
+/// An endpoint's transport and address: `tcp/ADDRESS:PORT` or `tls/ADDRESS:PORT`, the
+/// address an IP address (what a certificate's name is checked against on connecting).
+pub fn parse_endpoint(endpoint: &str) -> Option<(Transport, std::net::SocketAddr)> {
+    let (transport, address) = if let Some(a) = endpoint.strip_prefix("tcp/") {
+        (Transport::Tcp, a)
+    } else {
+        (Transport::Tls, endpoint.strip_prefix("tls/")?)
+    };
+    Some((transport, address.parse().ok()?))
+}
+
 impl Endpoints {
-    /// Checks every endpoint: `tcp/HOST:PORT` with an IP address that is not a wildcard.
+    /// Every endpoint, listening ones first.
+    pub fn all(&self) -> impl Iterator<Item = &String> {
+        self.listen.iter().chain(&self.connect)
+    }
+
+    /// Whether any endpoint uses `transport` (on checked endpoints).
+    pub fn uses(&self, transport: Transport) -> bool {
+        self.all()
+            .any(|e| parse_endpoint(e).is_some_and(|(t, _)| t == transport))
+    }
+
+    /// The endpoints whose address is not a loopback one (on checked endpoints): traffic
+    /// that leaves the machine.
+    pub fn off_loopback(&self) -> Vec<&String> {
+        self.all()
+            .filter(|e| parse_endpoint(e).is_some_and(|(_, a)| !a.ip().is_loopback()))
+            .collect()
+    }
+
+    /// Checks every endpoint: `tcp/ADDRESS:PORT` or `tls/ADDRESS:PORT` with an IP address
+    /// that is not a wildcard.
     pub fn check(&self) -> Result<(), EndpointError> {
         if self.listen.is_empty() && self.connect.is_empty() {
             return Err(EndpointError::None);
@@ -145,8 +187,7 @@ fn check_one(flag: &'static str, endpoint: &str) -> Result<(), EndpointError> {
         flag,
         endpoint: endpoint.to_string(),
     };
-    let address = endpoint.strip_prefix("tcp/").ok_or_else(form)?;
-    let address: std::net::SocketAddr = address.parse().map_err(|_| form())?;
+    let (_, address) = parse_endpoint(endpoint).ok_or_else(form)?;
     if address.ip().is_unspecified() {
         return Err(EndpointError::Wildcard {
             flag,
@@ -185,13 +226,19 @@ mod tests {
     }
 
     #[test]
-    fn only_tcp_to_a_named_address_and_port_is_accepted() {
+    fn only_tcp_or_tls_to_a_named_address_and_port_is_accepted() {
         assert!(endpoints(&["tcp/127.0.0.1:7447"], &[]).check().is_ok());
         assert!(endpoints(&[], &["tcp/[::1]:7447"]).check().is_ok());
+        let tls = endpoints(&["tls/127.0.0.1:7447"], &["tls/10.0.0.2:7447"]);
+        assert!(tls.check().is_ok());
+        assert!(tls.uses(Transport::Tls) && !tls.uses(Transport::Tcp));
+        assert_eq!(tls.off_loopback(), vec!["tls/10.0.0.2:7447"]);
         assert_eq!(endpoints(&[], &[]).check(), Err(EndpointError::None));
         for bad in [
             "tcp/0.0.0.0:7447",
+            "tls/0.0.0.0:7447",
             "tcp/[::]:7447",
+            "quic/127.0.0.1:7447",
             "udp/127.0.0.1:7447",
             "tcp/localhost:7447",
             "tcp/127.0.0.1",

@@ -68,7 +68,7 @@ mod versions;
 pub mod waiter;
 
 pub use discovery::{list_services, ServiceEntry};
-pub use domain::{Domain, EndpointError, Endpoints, DOMAIN_ENV};
+pub use domain::{parse_endpoint, Domain, EndpointError, Endpoints, Transport, DOMAIN_ENV};
 pub use error::IpcError;
 pub use iceoryx2::prelude::ZeroCopySend;
 pub use node::{quiet_iceoryx2_logs, HeldTopic, Node};
