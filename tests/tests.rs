@@ -35,6 +35,9 @@ mod ros2;
 // A run split across two domains joined by iceoryx2's tunnel over Zenoh, inside a loopback-only
 // namespace.
 mod split;
+// The split run over mutual TLS: peers without our CA's certificate refused, a peer with one
+// kept to what the launch file lets in.
+mod split_tls;
 // The commands of the README and docs/ work as written.
 mod docs_commands;
 // Odometry that drifts as a real base's does, and the robot on the map.

@@ -124,6 +124,15 @@ enum Cmd {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
+    /// Make a CA and a certificate per host for the tunnels' mutual TLS, e.g. `launch certs
+    /// certs/ --hosts robot,server --address server=10.0.0.2`, and print the launch file's
+    /// lines. Forwards to `zeronav-tunnel certs` (`launch certs --help`).
+    #[command(disable_help_flag = true)]
+    Certs {
+        /// `zeronav-tunnel certs`'s arguments.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// Benchmarks: `latency`, the control loop's round trip through each waiting strategy,
     /// a Unix socket, a 1M-cell grid, DDS, Zenoh and the real stack, side by side. Forwards to
     /// `lab bench` (`launch bench --help`).
@@ -156,15 +165,21 @@ fn numbers(text: &str, what: &str, n: &[usize]) -> anyhow::Result<Vec<f64>> {
 /// Runs `lab SUBCOMMAND ARGS` (the lab binary beside this one) and exits with its status: the
 /// experiments and benchmarks live in the lab, which links every planner's library.
 fn forward_to_lab(subcommand: &str, args: &[String]) -> anyhow::Result<i32> {
-    let lab = run::resolve("lab");
-    let status = std::process::Command::new(&lab)
+    forward("lab", subcommand, args)
+}
+
+/// Runs `PROGRAM SUBCOMMAND ARGS` (a binary of the stack beside this one) and exits with its
+/// status.
+fn forward(program: &str, subcommand: &str, args: &[String]) -> anyhow::Result<i32> {
+    let exe = run::resolve(program);
+    let status = std::process::Command::new(&exe)
         .arg(subcommand)
         .args(args)
         .status()
         .with_context(|| {
             format!(
                 "starting {} (built with the stack: cargo build --release --workspace --bins)",
-                lab.display()
+                exe.display()
             )
         })?;
     Ok(status.code().unwrap_or(1))
@@ -233,6 +248,8 @@ fn run(args: Args) -> anyhow::Result<i32> {
         }
         Cmd::Experiment { args } => forward_to_lab("experiment", &args),
         Cmd::Bench { args } => forward_to_lab("bench", &args),
+        // the tunnel's crate is the one that links the TLS stack
+        Cmd::Certs { args } => forward("zeronav-tunnel", "certs", &args),
         Cmd::Run {
             file,
             clock,

@@ -26,13 +26,13 @@ pub trait Topic {
 /// A topic whose payload is one fixed-size struct.
 pub trait FixedTopic: Topic {
     /// The payload type.
-    type Payload: Debug + Copy + ZeroCopySend + Validate + AnyBitPattern + 'static;
+    type Payload: Debug + Copy + ZeroCopySend + Validate + 'static;
 }
 
 /// A topic whose payload is a slice of elements with a header carrying the metadata.
 pub trait SliceTopic: Topic {
     /// The user header with the metadata (sizes, stamps).
-    type Header: Debug + Copy + Default + ZeroCopySend + AnyBitPattern + 'static;
+    type Header: Debug + Copy + Default + ZeroCopySend + 'static;
     /// The slice's element type.
     type Element: Debug + Copy + ZeroCopySend + AnyBitPattern + 'static;
     /// Checks that the header and the slice agree and hold sane values.
@@ -242,7 +242,10 @@ pub enum RefusedFrame {
 /// iceoryx2's tunnel carries it): the layout, then every check a subscriber of the stack
 /// makes ([`Validate`], [`SliceTopic::validate`]). What passes can be published as it is.
 pub fn check_frame(topic: &str, header: &[u8], payload: &[u8]) -> Result<(), RefusedFrame> {
-    fn fixed<T: FixedTopic>(header: &[u8], payload: &[u8]) -> Result<(), RefusedFrame> {
+    fn fixed<T: FixedTopic>(header: &[u8], payload: &[u8]) -> Result<(), RefusedFrame>
+    where
+        T::Payload: AnyBitPattern,
+    {
         let layout = || RefusedFrame::Layout {
             topic: T::NAME,
             header: header.len(),
@@ -258,7 +261,10 @@ pub fn check_frame(topic: &str, header: &[u8], payload: &[u8]) -> Result<(), Ref
             invalid,
         })
     }
-    fn slice<T: SliceTopic>(header: &[u8], payload: &[u8]) -> Result<(), RefusedFrame> {
+    fn slice<T: SliceTopic>(header: &[u8], payload: &[u8]) -> Result<(), RefusedFrame>
+    where
+        T::Header: AnyBitPattern,
+    {
         let layout = || RefusedFrame::Layout {
             topic: T::NAME,
             header: header.len(),

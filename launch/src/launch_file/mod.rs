@@ -94,58 +94,6 @@ pub struct ProcessSpec {
     pub domain: Option<String>,
 }
 
-/// One domain of a split run (`[domains.NAME]`): a host, in effect, with its own iceoryx2
-/// domain, joined to the others by its tunnel.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DomainSpec {
-    /// Zenoh endpoints its tunnel accepts peers on, e.g. `tcp/127.0.0.1:7447`.
-    #[serde(default)]
-    pub listen: Vec<String>,
-    /// Zenoh endpoints of peers its tunnel reaches out to (retrying until they are up).
-    #[serde(default)]
-    pub connect: Vec<String>,
-    /// The topics that cross its tunnel. Default: map, goal, plan, status, odom,
-    /// localization (scan and cmd_vel, the tight loop, stay where they are unless listed).
-    #[serde(default = "crossing_by_default")]
-    pub topics: Vec<String>,
-    /// Streams its tunnel sends at most this often [Hz], each time the newest message: the
-    /// far side gets the latest state, and the base need not notify the tunnel of every
-    /// tick. Default: the odometry at 10 Hz when it crosses ([`RATE_LIMITED_BY_DEFAULT`]);
-    /// `{}` lets every message cross.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_rate_hz: Option<BTreeMap<String, f64>>,
-}
-
-impl DomainSpec {
-    /// The streams sent at a limited rate, and how often [Hz]: `max_rate_hz`, or by default
-    /// those of [`RATE_LIMITED_BY_DEFAULT`] that cross.
-    pub fn max_rates(&self) -> BTreeMap<String, f64> {
-        match &self.max_rate_hz {
-            Some(given) => given.clone(),
-            None => RATE_LIMITED_BY_DEFAULT
-                .iter()
-                .filter(|(t, _)| self.topics.iter().any(|c| c == t))
-                .map(|(t, hz)| (t.to_string(), *hz))
-                .collect(),
-        }
-    }
-}
-
-/// The streams a tunnel sends at a limited rate unless its domain says otherwise [Hz]: the
-/// global planner samples the robot's pose (for a replan's start), so the latest ten times
-/// a second serves it, and a base that had to notify the tunnel of every odometry message
-/// would pay for it on the control loop (`docs/latency.md`).
-pub const RATE_LIMITED_BY_DEFAULT: [(&str, f64); 1] = [("odom", 10.0)];
-
-/// The topics that cross a tunnel unless a domain lists its own.
-pub const CROSSING_BY_DEFAULT: [&str; 6] =
-    ["map", "goal", "plan", "status", "odom", "localization"];
-
-fn crossing_by_default() -> Vec<String> {
-    CROSSING_BY_DEFAULT.iter().map(|t| t.to_string()).collect()
-}
-
 fn is_zero(v: &u8) -> bool {
     *v == 0
 }
@@ -398,6 +346,11 @@ impl LaunchFile {
             if beside.exists() {
                 f.map = beside.to_string_lossy().into_owned();
             }
+        }
+        // so are a domain's TLS credentials
+        let folder = path.parent().unwrap_or(Path::new(""));
+        for d in f.domains.values_mut() {
+            d.anchor_paths(folder);
         }
         let given = std::mem::take(&mut f.processes);
         f.processes = default_processes();
@@ -723,74 +676,6 @@ impl LaunchFile {
         Ok(())
     }
 
-    /// Checks `[domains]` and the processes' `domain`: names, endpoints, topics, and that
-    /// every process of a split run names a declared domain.
-    fn validate_domains(&self) -> Result<(), ConfigError> {
-        for (name, d) in &self.domains {
-            let field = |f: &str| format!("domains.{name}{f}");
-            shared_types::ipc::Domain::named(name)
-                .map_err(|e| ConfigError::invalid(&field(""), e.to_string()))?;
-            let endpoints = shared_types::ipc::Endpoints {
-                listen: d.listen.clone(),
-                connect: d.connect.clone(),
-            };
-            endpoints
-                .check()
-                .map_err(|e| ConfigError::invalid(&field(""), e.to_string()))?;
-            if d.topics.is_empty() {
-                return Err(ConfigError::invalid(
-                    &field(".topics"),
-                    "empty: nothing would cross",
-                ));
-            }
-            if let Some(t) = d
-                .topics
-                .iter()
-                .find(|t| !shared_types::topics::ALL.contains(&t.as_str()))
-            {
-                return Err(ConfigError::invalid(
-                    &field(".topics"),
-                    format!(
-                        "{t:?} is no topic; the topics are {}",
-                        shared_types::topics::ALL.join(", ")
-                    ),
-                ));
-            }
-            for (t, hz) in &d.max_rates() {
-                if let Some(why) = shared_types::topics::max_rate_refused(t, *hz, &d.topics) {
-                    let field = field(&format!(".max_rate_hz.{t}"));
-                    return Err(ConfigError::invalid(&field, why));
-                }
-            }
-        }
-        for role in self.roles() {
-            let p = &self.processes[role];
-            let field = format!("processes.{role}.domain");
-            match (&p.domain, self.domains.is_empty()) {
-                (Some(d), _) if !self.domains.contains_key(d) => {
-                    let known: Vec<&str> = self.domains.keys().map(String::as_str).collect();
-                    return Err(ConfigError::invalid(
-                        &field,
-                        format!("{d:?} is not among [domains] ({})", known.join(", ")),
-                    ));
-                }
-                (None, false) => {
-                    return Err(ConfigError::invalid(
-                        &field,
-                        "missing: in a run with [domains] every process names its domain",
-                    ))
-                }
-                _ => {}
-            }
-        }
-        Ok(())
-    }
-
-    /// The domain of the base, whose launcher observes the loop; `None` without domains.
-    pub fn base_domain(&self) -> Option<&str> {
-        self.processes["base"].domain.as_deref()
-    }
-
     /// Writes into `dir` what reruns this run on another machine: `launch.toml` (this launch
     /// file as it runs, overrides and robot profile applied, a fresh namespace, its map file
     /// copied beside it: the YAML and its image, or a MovingAI .map) and the map's files. The
@@ -892,6 +777,9 @@ impl LaunchFile {
         })
     }
 }
+
+mod domains;
+pub use domains::{DomainSpec, TlsSpec, CROSSING_BY_DEFAULT, RATE_LIMITED_BY_DEFAULT};
 
 #[cfg(test)]
 mod tests;

@@ -158,8 +158,10 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
             "missed_deadlines": only_truth(json!("truth")),
         },
         "processes": processes,
+        "faults": sup.faults.iter().cloned()
+            .chain(super::tunnels::refused_peer_faults(crossed.as_ref()))
+            .collect::<Vec<_>>(),
         "domains": domains_report(lf, crossed),
-        "faults": sup.faults,
         "min_obstacle_gap_m": match truth {
             Some(t) if moving => finite(t.min_obstacle_gap_m),
             _ => Value::Null,
@@ -279,6 +281,7 @@ pub fn summary(report: &Value, svg: &Path) -> String {
     } else {
         format!(" ({})", refused.join("; "))
     };
+    let tunnels = tunnels_line(&report["domains"]);
     // what two lockstep runs compare by
     let digest = report["run_digest"]
         .as_str()
@@ -297,6 +300,7 @@ pub fn summary(report: &Value, svg: &Path) -> String {
          {truth}\
          {time}    {} s (wall {} s, {} ticks, {} clock{digest})\n\
          rejected messages {}{refused}\n\
+         {tunnels}\
          loop latency      p50 {} us  p90 {} us  p99 {} us  p99.9 {} us  max {} us  (n = {}{measured_by})\n\
          picture           {}\n",
         outcome,
@@ -319,6 +323,53 @@ pub fn summary(report: &Value, svg: &Path) -> String {
         l["count"],
         svg.display()
     )
+}
+
+/// The summary's line on a split run's tunnels: per domain, whether its links are
+/// authenticated, the peers linked (by certificate name), the peers refused and the messages
+/// not let in; empty for a run in one domain.
+fn tunnels_line(domains: &Value) -> String {
+    let Some(domains) = domains.as_object() else {
+        return String::new();
+    };
+    let count = |v: &Value| v.as_array().map_or(0, Vec::len);
+    let parts: Vec<String> =
+        domains
+            .iter()
+            .filter(|(_, d)| d["tunnel"].is_object())
+            .map(|(name, d)| {
+                let t = &d["tunnel"];
+                let peers: Vec<String> = t["peers"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .map(|p| match p["identity"].as_str() {
+                        Some(id) => id.to_string(),
+                        None => {
+                            format!("{} (unauthenticated)", p["address"].as_str().unwrap_or("?"))
+                        }
+                    })
+                    .collect();
+                let refused_messages: u64 = t["refused"]
+                    .as_object()
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|(_, r)| r["messages"].as_u64())
+                    .sum();
+                format!(
+                "{name}: {}, peers [{}], {} refused peers, {} offers and {} messages not let in",
+                if t["authenticated"] == true { "mutual TLS" } else { "plain TCP" },
+                peers.join(", "),
+                count(&t["refused_peers"]),
+                count(&t["refused_offers"]),
+                refused_messages
+            )
+            })
+            .collect();
+    if parts.is_empty() {
+        return String::new();
+    }
+    format!("tunnels           {}\n", parts.join("; "))
 }
 
 /// A split run's domains: each one's processes and what crossed its tunnel (messages and
@@ -375,6 +426,7 @@ pub(super) fn write_served(
     crossed: Value,
     out: &Path,
 ) -> anyhow::Result<Value> {
+    let faults = super::tunnels::refused_peer_faults(Some(&crossed));
     let mut domains = domains_report(lf, Some(crossed));
     if let Value::Object(all) = &mut domains {
         all.retain(|name, _| name == domain);
@@ -385,6 +437,7 @@ pub(super) fn write_served(
         "served_domain": domain,
         "outcome": outcome,
         "processes": processes_report(procs),
+        "faults": faults,
         "domains": domains,
     });
     std::fs::write(

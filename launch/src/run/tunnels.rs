@@ -84,6 +84,28 @@ impl Tunnels {
             for (t, hz) in &spec.max_rates() {
                 command.arg("--max-rate").arg(format!("{t}={hz}"));
             }
+            command.arg(format!("--inbound={}", lf.inbound(domain).join(",")));
+            if let Some(tls) = &spec.tls {
+                command
+                    .arg("--tls-ca")
+                    .arg(&tls.ca)
+                    .arg("--tls-cert")
+                    .arg(&tls.cert)
+                    .arg("--tls-key")
+                    .arg(&tls.key);
+                if spec.insecure {
+                    command.arg("--insecure-tcp");
+                }
+            }
+            let open = spec.unauthenticated_off_loopback();
+            if !open.is_empty() {
+                eprintln!(
+                    "launch: warning: domain {domain}'s tunnel takes unauthenticated peers off \
+                     this machine ({}): anyone who reaches it may join and send; give the domain \
+                     tls (docs/split-runs.md)",
+                    open.join(", ")
+                );
+            }
             let what = format!("the tunnel of domain {domain}");
             let log = logs.join(format!("tunnel-{domain}.log"));
             let sidecar = Sidecar::start(&what, command, &log)?;
@@ -170,5 +192,53 @@ impl Tunnels {
             by_domain.insert(end.domain, value);
         }
         json!(by_domain)
+    }
+}
+
+/// The faults a split run's tunnels saw in what crossed them (`crossed`, by domain): each
+/// peer their TLS listeners refused, with its address and the reason.
+pub(super) fn refused_peer_faults(crossed: Option<&Value>) -> Vec<Value> {
+    let Some(Value::Object(by_domain)) = crossed else {
+        return Vec::new();
+    };
+    let mut faults = Vec::new();
+    for (domain, stats) in by_domain {
+        let instances =
+            std::iter::once(stats).chain(stats["earlier"].as_array().into_iter().flatten());
+        for instance in instances {
+            for r in instance["refused_peers"].as_array().into_iter().flatten() {
+                faults.push(json!({
+                    "process": format!("{KILL_PREFIX}{domain}"),
+                    "fault": "peer refused",
+                    "address": r["address"],
+                    "reason": r["reason"],
+                    "attempts": r["attempts"],
+                }));
+            }
+        }
+    }
+    faults
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_refused_peer_of_every_instance_is_a_fault() {
+        let refused = |address: &str| {
+            json!({"refused_peers": [{"address": address, "reason": "peer sent no certificates",
+                                      "attempts": 3, "first_s": 0.5, "last_s": 1.5}]})
+        };
+        let mut server = refused("127.0.0.1:40000");
+        server["earlier"] = json!([refused("127.0.0.1:41000"), null]);
+        let crossed = json!({"server": server, "robot": {"refused_peers": []}, "lost": null});
+        let faults = refused_peer_faults(Some(&crossed));
+        assert_eq!(faults.len(), 2, "{faults:?}");
+        assert_eq!(faults[0]["process"], "tunnel:server");
+        assert_eq!(faults[0]["address"], "127.0.0.1:40000");
+        assert_eq!(faults[1]["address"], "127.0.0.1:41000");
+        assert_eq!(faults[0]["reason"], "peer sent no certificates");
+        assert!(refused_peer_faults(None).is_empty());
     }
 }

@@ -229,13 +229,19 @@ fn make_certs(
         if made.new_ca { "made" } else { "kept" },
         made.ca.display()
     );
-    println!("in the launch file (paths relative to it), one line per domain:");
+    println!("in the launch file, a line per domain (paths may be made relative to the file):");
+    let absolute = |p: &std::path::Path| {
+        std::path::absolute(p)
+            .unwrap_or_else(|_| p.to_path_buf())
+            .display()
+            .to_string()
+    };
     for (host, cert, key) in &made.hosts {
         println!(
             "[domains.{host}]\ntls = {{ ca = {:?}, cert = {:?}, key = {:?} }}",
-            made.ca.display().to_string(),
-            cert.display().to_string(),
-            key.display().to_string()
+            absolute(&made.ca),
+            absolute(cert),
+            absolute(key)
         );
     }
     Ok(0)

@@ -34,9 +34,13 @@ impl TlsFiles {
         ] {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("{flag} {}", path.display()))?;
-            if !text.contains(&format!("-----BEGIN {label}-----"))
-                && !(label == "PRIVATE KEY" && text.contains(" PRIVATE KEY-----"))
-            {
+            // a key may be PKCS#8 (`PRIVATE KEY`) or of one algorithm (`EC PRIVATE KEY`)
+            let pem = if label == "PRIVATE KEY" {
+                text.contains(" PRIVATE KEY-----")
+            } else {
+                text.contains(&format!("-----BEGIN {label}-----"))
+            };
+            if !pem {
                 bail!(
                     "{flag} {}: no PEM {} in it (`launch certs` makes them)",
                     path.display(),
