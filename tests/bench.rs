@@ -41,14 +41,22 @@ fn the_latency_benchmark_reports_every_case_and_the_machine() {
     assert_eq!(code, 0, "bench latency failed: {err}");
     let v: Value = serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("{e}: {out}"));
     assert_eq!(v["ticks"], 60);
-    for case in ["adaptive", "block", "spin", "uds", "ros2_dds", "zenoh"] {
+    for case in [
+        "adaptive",
+        "block",
+        "spin",
+        "uds",
+        "ros2_dds",
+        "zenoh",
+        "zenoh_tls",
+    ] {
         let t = &v["transport"][case];
         ordered(t, case, &["p50", "p90", "p99", "p999", "max"]);
         // every counted round trip, the ticks shared out over the rounds
         assert_eq!(t["count"], 60, "{case}");
         assert!(t["cpu_percent"].as_f64().unwrap() > 0.0, "{case}");
     }
-    for side in ["iceoryx2", "uds", "tunnel"] {
+    for side in ["iceoryx2", "uds", "tunnel", "tunnel_tls"] {
         ordered(&v["grid_1m"][side], side, &["p50", "p99"]);
     }
     for stack in ["stack", "stack_viewer", "stack_observed", "stack_rt"] {

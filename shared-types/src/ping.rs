@@ -41,6 +41,7 @@ pub trait PingLink {
 /// the peer is stopped (SIGTERM) whatever happens.
 pub fn ping<L: PingLink>(
     echo_exe: &Path,
+    echo_args: &[String],
     ticks: u64,
     rate: f64,
     warmup: u64,
@@ -49,6 +50,7 @@ pub fn ping<L: PingLink>(
     let mut link = open()?;
     let mut peer = std::process::Command::new(echo_exe)
         .arg("bench-echo")
+        .args(echo_args)
         .stdin(std::process::Stdio::null())
         .stdout(std::process::Stdio::null())
         .spawn()

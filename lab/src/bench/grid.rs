@@ -151,21 +151,43 @@ const GRID_PATIENCE: Duration = Duration::from_secs(5);
 
 /// The grid's delivery from one domain to another through two tunnels (`zeronav-tunnel`,
 /// Zenoh over TCP on loopback, inside a network namespace of their own): the `map` topic
-/// published in one domain and received in the other, as a map crosses to a robot.
-pub(super) fn grid_tunnel(count: u64) -> anyhow::Result<Value> {
+/// published in one domain and received in the other, as a map crosses to a robot. With
+/// `tls`, over mutual TLS, with certificates `zeronav-tunnel certs` makes for the run.
+pub(super) fn grid_tunnel(count: u64, tls: bool) -> anyhow::Result<Value> {
     let ns = launch::run::unique_namespace("bench-tunnel");
     let (from, to) = (Domain::named("bench-from")?, Domain::named("bench-to")?);
     let tunnel = launch::run::resolve("zeronav-tunnel");
     let t = tunnel.display();
+    let certs = std::env::temp_dir().join(format!("zeronav-bench-certs-{ns}"));
+    let (transport, credentials) = if tls {
+        let made = std::process::Command::new(&tunnel)
+            .arg("certs")
+            .arg(&certs)
+            .args(["--hosts", "bench-from,bench-to", "--days", "1"])
+            .stdout(std::process::Stdio::null())
+            .status()
+            .context("zeronav-tunnel certs")?;
+        if !made.success() {
+            bail!("zeronav-tunnel certs {}: {made}", certs.display());
+        }
+        let c = certs.display();
+        let files = |host: &str| {
+            format!("--tls-ca {c}/ca.pem --tls-cert {c}/{host}.pem --tls-key {c}/{host}.key")
+        };
+        ("tls", [files("bench-from"), files("bench-to")])
+    } else {
+        ("tcp", [String::new(), String::new()])
+    };
+    let [from_tls, to_tls] = &credentials;
     // both ends in one namespace (its loopback joins them), stopped together; at the normal
     // scheduler (niceness 10), not SCHED_IDLE, which a machine busy with anything else
     // would starve: what is timed here is the tunnel itself
     let script = format!(
         "trap 'kill $A $B' TERM INT; \
          ZERONAV_DOMAIN=bench-from {t} --namespace {ns} --topic map --scheduling nice \
-         --listen tcp/127.0.0.1:7452 & A=$!; \
+         --listen {transport}/127.0.0.1:7452 {from_tls} & A=$!; \
          ZERONAV_DOMAIN=bench-to {t} --namespace {ns} --topic map --scheduling nice \
-         --connect tcp/127.0.0.1:7452 & B=$!; \
+         --connect {transport}/127.0.0.1:7452 {to_tls} & B=$!; \
          wait"
     );
     let mut ends = launch::netns::isolated("sh", &["-c", &script])
@@ -229,5 +251,6 @@ pub(super) fn grid_tunnel(count: u64) -> anyhow::Result<Value> {
     // SAFETY: kill(2) on our own child's pid.
     unsafe { libc::kill(ends.id() as i32, libc::SIGTERM) };
     let _ = ends.wait();
+    let _ = std::fs::remove_dir_all(&certs);
     measured
 }

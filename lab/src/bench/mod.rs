@@ -9,14 +9,15 @@
 //!   `TwistStamped` back, reliable QoS, RustDDS through ros2-client) between two ros2-bridge
 //!   processes inside a network namespace with only loopback ([`launch::netns`]); `zenoh` the
 //!   same over Zenoh pub/sub (the `zenoh` crate's defaults, TCP on loopback, scouting off)
-//!   between two zeronav-tunnel processes, in a namespace of its own too.
+//!   between two zeronav-tunnel processes, in a namespace of its own too; `zenoh_tls` the same
+//!   over mutual TLS (certificates made for the run, as `launch certs` makes the tunnels').
 //! - `grid_1m`: a 1,000,000-cell grid every 2 ms (on a fixed schedule), through the IPC layer
 //!   with its default waiting strategy on both sides and over the blocking Unix socket.
 //!   `p50`/`p99` are its delivery (from the sender's stamp until the receiver holds the grid,
 //!   one way, as the stack's "odom delivery"); `round_trip` adds the small acknowledgement
 //!   that answers it. `tunnel`: the grid as the `map` topic from one domain to another through
 //!   two zeronav-tunnel processes (Zenoh over TCP on loopback, in a loopback-only namespace),
-//!   every 20 ms, its delivery only.
+//!   every 20 ms, its delivery only; `tunnel_tls` the same over mutual TLS.
 //! - `stack`: the real four processes on the paper map at the rate, scheduled as
 //!   `launch/paper.toml` leaves them (normally); `stack_rt`: the same with the base and the
 //!   local planner at SCHED_FIFO priority [`STACK_RT_PRIORITY`] on CPUs of their own (see
@@ -127,6 +128,7 @@ fn transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
     let mut uds = Tally::new();
     let mut ros2 = Tally::new();
     let mut zenoh = Tally::new();
+    let mut zenoh_tls = Tally::new();
     for round in 0..ROUNDS {
         let n = ticks / ROUNDS + u64::from(round < ticks % ROUNDS);
         if n == 0 {
@@ -137,8 +139,16 @@ fn transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
             periodic(tally, ex, n, rate)?;
         }
         periodic(&mut uds, UdsExchange::start(&this_exe()?)?, n, rate)?;
-        isolated_ping(&mut ros2, "ros2-bridge", "ros2_dds", n, rate)?;
-        isolated_ping(&mut zenoh, "zeronav-tunnel", "zenoh", n, rate)?;
+        isolated_ping(&mut ros2, "ros2-bridge", "ros2_dds", n, rate, &[])?;
+        isolated_ping(&mut zenoh, "zeronav-tunnel", "zenoh", n, rate, &[])?;
+        isolated_ping(
+            &mut zenoh_tls,
+            "zeronav-tunnel",
+            "zenoh_tls",
+            n,
+            rate,
+            &["--tls"],
+        )?;
     }
     let mut out = serde_json::Map::new();
     for (s, tally) in STRATEGIES.iter().zip(&ipc) {
@@ -147,41 +157,47 @@ fn transport(ticks: u64, rate: f64) -> anyhow::Result<Value> {
     out.insert("uds".into(), uds.stats());
     out.insert("ros2_dds".into(), ros2.stats());
     out.insert("zenoh".into(), zenoh.stats());
+    out.insert("zenoh_tls".into(), zenoh_tls.stats());
     Ok(Value::Object(out))
 }
 
 /// One round of a case run by `program bench-ping` inside a network namespace of its own
 /// ([`launch::netns`]), each round after [`WARMUP_TICKS`] uncounted ones: `ros2_dds` (two
 /// ros2-bridge processes over DDS, RustDDS, reliable) and `zenoh` (two zeronav-tunnel
-/// processes over Zenoh pub/sub, TCP), both on loopback.
+/// processes over Zenoh pub/sub, TCP; `extra` `--tls` for mutual TLS), all on loopback.
 fn isolated_ping(
     tally: &mut Tally,
     program: &str,
     case: &str,
     ticks: u64,
     rate: f64,
+    extra: &[&str],
 ) -> anyhow::Result<()> {
     let exe = launch::run::resolve(program);
-    let out = launch::netns::isolated(
-        &exe,
-        &[
-            "bench-ping",
-            "--ticks",
-            &ticks.to_string(),
-            "--rate",
-            &rate.to_string(),
-            "--warmup",
-            &WARMUP_TICKS.to_string(),
-        ],
-    )
-    .stderr(std::process::Stdio::inherit())
-    .output()
-    .with_context(|| {
-        format!(
-            "starting {} bench-ping in a network namespace",
-            exe.display()
-        )
-    })?;
+    let (ticks, rate, warmup) = (
+        ticks.to_string(),
+        rate.to_string(),
+        WARMUP_TICKS.to_string(),
+    );
+    let mut args = vec![
+        "bench-ping",
+        "--ticks",
+        &ticks,
+        "--rate",
+        &rate,
+        "--warmup",
+        &warmup,
+    ];
+    args.extend_from_slice(extra);
+    let out = launch::netns::isolated(&exe, &args)
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .with_context(|| {
+            format!(
+                "starting {} bench-ping in a network namespace",
+                exe.display()
+            )
+        })?;
     if !out.status.success() {
         bail!("the {case} case failed ({})", out.status);
     }
@@ -223,7 +239,8 @@ pub fn latency(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value
     let grid_1m = json!({
         "iceoryx2": grid::grid_ipc(grid_count)?,
         "uds": grid::grid_uds(grid_count)?,
-        "tunnel": grid::grid_tunnel(grid_count.min(TUNNEL_GRIDS))?,
+        "tunnel": grid::grid_tunnel(grid_count.min(TUNNEL_GRIDS), false)?,
+        "tunnel_tls": grid::grid_tunnel(grid_count.min(TUNNEL_GRIDS), true)?,
     });
     let period = Duration::from_secs_f64(1.0 / rate);
     let host_before = host::probe(HOST_PROBE, period);
@@ -295,7 +312,15 @@ pub fn table(v: &Value) -> String {
         "{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n",
         "transport", "p50", "p90", "p99", "p99.9", "max", "cpu %"
     );
-    for k in ["adaptive", "block", "spin", "uds", "ros2_dds", "zenoh"] {
+    for k in [
+        "adaptive",
+        "block",
+        "spin",
+        "uds",
+        "ros2_dds",
+        "zenoh",
+        "zenoh_tls",
+    ] {
         let t = &v["transport"][k];
         s += &format!(
             "{:<22} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}\n",
@@ -328,6 +353,11 @@ pub fn table(v: &Value) -> String {
         "1,000,000-cell grid through the tunnel (Zenoh, TCP on loopback) delivery p50 {} p99 {}\n",
         f(&g["tunnel"]["p50"]),
         f(&g["tunnel"]["p99"])
+    );
+    s += &format!(
+        "1,000,000-cell grid through the tunnel over mutual TLS          delivery p50 {} p99 {}\n",
+        f(&g["tunnel_tls"]["p50"]),
+        f(&g["tunnel_tls"]["p99"])
     );
     for key in [
         "stack",

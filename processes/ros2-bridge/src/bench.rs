@@ -129,7 +129,7 @@ pub fn ping(
     rate: f64,
     warmup: u64,
 ) -> anyhow::Result<PingResult> {
-    shared_types::ping::ping(echo_exe, ticks, rate, warmup, || {
+    shared_types::ping::ping(echo_exe, &[], ticks, rate, warmup, || {
         let context = dds::context(loopback())?;
         let mut node = dds::node(&context, "zeronav_bench_base")?;
         let qos = dds::qos(Reliability::Reliable);

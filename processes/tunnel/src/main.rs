@@ -111,10 +111,17 @@ enum Subcommand {
         rate: f64,
         #[arg(long, default_value_t = 20)]
         warmup: u64,
+        /// Over mutual TLS (`zenoh_tls`), with certificates made for the run.
+        #[arg(long)]
+        tls: bool,
     },
     /// The planner-like side.
     #[command(name = "bench-echo", hide = true)]
-    Echo,
+    Echo {
+        /// The folder of certificates the base-like side made (over mutual TLS).
+        #[arg(long, value_name = "DIR")]
+        tls_dir: Option<PathBuf>,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -162,17 +169,19 @@ fn main() {
             addresses,
             days,
         }) => shared_types::cli::exit("zeronav-tunnel", make_certs(&dir, &hosts, &addresses, days)),
-        Some(Subcommand::Echo) => {
-            shared_types::cli::exit("zeronav-tunnel", bench::echo().map(|()| 0))
-        }
+        Some(Subcommand::Echo { tls_dir }) => shared_types::cli::exit(
+            "zeronav-tunnel",
+            bench::echo(tls_dir.as_deref()).map(|()| 0),
+        ),
         Some(Subcommand::Ping {
             ticks,
             rate,
             warmup,
+            tls,
         }) => {
             let measured = std::env::current_exe()
                 .map_err(anyhow::Error::from)
-                .and_then(|exe| bench::ping(&exe, ticks, rate, warmup))
+                .and_then(|exe| bench::ping(&exe, ticks, rate, warmup, tls))
                 .and_then(|r| Ok(serde_json::to_string(&r)?))
                 .map(|json| {
                     println!("{json}");
