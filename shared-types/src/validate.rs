@@ -360,11 +360,17 @@ pub fn validate_grid(header: &GridHeader, cells: &[i8]) -> Result<(), InvalidMes
         limits::MAX_RESOLUTION,
     )?;
     pose(["origin.x", "origin.y", "origin.yaw"], &header.origin)?;
-    if let Some(index) = cells.iter().position(|&c| !(-1..=100).contains(&c)) {
-        return Err(InvalidMessage::BadCell {
-            index,
-            value: cells[index],
-        });
+    // a branch-free pass over blocks (vectorised), then the first bad cell of a bad block
+    const BLOCK: usize = 4096;
+    let bad = |c: i8| !(-1..=100).contains(&c);
+    for (b, block) in cells.chunks(BLOCK).enumerate() {
+        if block.iter().fold(false, |any, &c| any | bad(c)) {
+            let index = b * BLOCK + block.iter().position(|&c| bad(c)).expect("a bad cell");
+            return Err(InvalidMessage::BadCell {
+                index,
+                value: cells[index],
+            });
+        }
     }
     Ok(())
 }
