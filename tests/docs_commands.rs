@@ -88,12 +88,15 @@ fn binary_of(c: &DocCommand) -> Option<String> {
     c.program.strip_prefix("target/release/").map(String::from)
 }
 
-/// Arguments that name a file of the tree: relative paths with a directory, not outputs.
+/// Arguments that name a file of the tree: relative paths with a directory, not outputs
+/// (what follows `--out` or `--record`, and the folder `certs` writes).
 fn named_files(c: &DocCommand) -> Vec<&str> {
     let mut files = Vec::new();
+    // `certs DIR` writes DIR
     let mut after_output_flag = false;
-    for a in &c.args {
-        let output = after_output_flag;
+    let certs = c.args.first().is_some_and(|a| a == "certs");
+    for (i, a) in c.args.iter().enumerate() {
+        let output = after_output_flag || (certs && i == 1);
         after_output_flag = matches!(a.as_str(), "--out" | "--record");
         if !output && !a.starts_with('-') && a.contains('/') && !a.contains(':') {
             files.push(a.as_str());

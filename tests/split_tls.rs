@@ -324,3 +324,38 @@ fn a_peer_with_a_valid_certificate_gets_nothing_in_that_does_not_cross_into_the_
     // nothing of it reached the robot's processes: no message refused by them
     assert_eq!(r["rejected_messages"], 0, "{r:#}");
 }
+
+#[test]
+fn the_tunnel_is_the_only_crate_of_the_workspace_that_links_the_tls_stack() {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    for stack in ["rustls", "ring"] {
+        let out = Command::new(&cargo)
+            .current_dir(root())
+            .args([
+                "tree",
+                "--offline",
+                "--workspace",
+                "-e",
+                "normal",
+                "--prefix",
+                "none",
+            ])
+            .args(["-i", stack])
+            .output()
+            .expect("cargo tree");
+        assert!(
+            out.status.success(),
+            "cargo tree -i {stack}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let ours = format!("({}/", root().display());
+        let mut crates: Vec<String> = String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter(|l| l.contains(&ours) && !l.contains("/vendor/"))
+            .filter_map(|l| l.split_whitespace().next().map(String::from))
+            .collect();
+        crates.sort();
+        crates.dedup();
+        assert_eq!(crates, ["tunnel"], "{stack} is linked by {crates:?}");
+    }
+}

@@ -199,6 +199,100 @@ fn domains_are_checked_with_the_field_named() {
 }
 
 #[test]
+fn a_tls_domain_needs_its_files_and_tls_endpoints_and_lets_in_what_others_publish() {
+    let dir = std::env::temp_dir().join(format!("zeronav-lf-tls-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("certs")).unwrap();
+    for f in [
+        "ca.pem",
+        "robot.pem",
+        "robot.key",
+        "server.pem",
+        "server.key",
+    ] {
+        std::fs::write(dir.join("certs").join(f), "x").unwrap();
+    }
+    let split = |server: &str, robot: &str| {
+        let mut text = MINIMAL.to_string();
+        for (role, d) in [
+            ("map-server", "server"),
+            ("global-planner", "server"),
+            ("local-planner", "robot"),
+            ("base", "robot"),
+        ] {
+            text += &format!("[processes.{role}]\ndomain = \"{d}\"\n");
+        }
+        text += &format!("[domains.server]\n{server}\n[domains.robot]\n{robot}\n");
+        LaunchFile::parse(&text, &dir.join("split.toml")).map_err(|e| e.to_string())
+    };
+    let tls = |host: &str| {
+        format!(
+            "tls = {{ ca = \"certs/ca.pem\", cert = \"certs/{host}.pem\", key = \"certs/{host}.key\" }}"
+        )
+    };
+    let server = format!("listen = [\"tls/127.0.0.1:7448\"]\n{}", tls("server"));
+    let robot = format!("connect = [\"tls/127.0.0.1:7448\"]\n{}", tls("robot"));
+    let f = split(&server, &robot).unwrap();
+    // the files are the launch file's neighbours
+    let robot_tls = f.domains["robot"].tls.as_ref().unwrap();
+    assert_eq!(robot_tls.ca, dir.join("certs/ca.pem"));
+    assert_eq!(robot_tls.key, dir.join("certs/robot.key"));
+    // what crosses into each: what the other side publishes (the goal from the base's launcher)
+    assert_eq!(f.inbound("robot"), ["map", "plan", "status"]);
+    assert_eq!(f.inbound("server"), ["goal", "status", "odom"]);
+    assert!(f.domains["robot"].unauthenticated_off_loopback().is_empty());
+    for (robot, field, says) in [
+        (
+            format!("connect = [\"tcp/127.0.0.1:7448\"]\n{}", tls("robot")),
+            "domains.robot",
+            "insecure = true",
+        ),
+        (
+            "connect = [\"tcp/127.0.0.1:7448\"]\ninsecure = true".to_string(),
+            "domains.robot.insecure",
+            "beside tls",
+        ),
+        (
+            "connect = [\"tls/127.0.0.1:7448\"]".to_string(),
+            "domains.robot",
+            "needs tls",
+        ),
+        (
+            robot.replace("robot.pem", "nope.pem"),
+            "domains.robot.tls.cert",
+            "no such file",
+        ),
+        (
+            format!("{robot}\ninbound = [\"cmd_vel\"]"),
+            "domains.robot.inbound",
+            "does not cross",
+        ),
+    ] {
+        let e = split(&server, &robot).unwrap_err();
+        assert!(e.contains(field) && e.contains(says), "{robot}: {e}");
+    }
+    // plain TCP beside TLS on purpose, and a given inbound list
+    let insecure =
+        format!("{robot}\nlisten = [\"tcp/10.0.0.5:7449\"]\ninsecure = true\ninbound = [\"map\"]");
+    let f = split(&server, &insecure).unwrap();
+    assert_eq!(f.inbound("robot"), ["map"]);
+    assert_eq!(
+        f.domains["robot"].unauthenticated_off_loopback(),
+        ["tcp/10.0.0.5:7449"]
+    );
+    // a plain domain off loopback loads (and is warned of when its tunnel starts)
+    let plain = split(
+        "listen = [\"tcp/10.0.0.2:7447\"]",
+        "connect = [\"tcp/10.0.0.2:7447\"]",
+    )
+    .unwrap();
+    assert_eq!(
+        plain.domains["server"].unauthenticated_off_loopback(),
+        ["tcp/10.0.0.2:7447"]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn paper_toml_copies_the_defaults() {
     // paper.toml spells out the paper's parameters; they must be the code's defaults
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("paper.toml");
