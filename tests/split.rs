@@ -183,21 +183,8 @@ const BOTH_ENDED_WELL: &str = "S=$?; wait $R; R=$?; echo server=$S robot=$R; tes
 /// Runs `script` with `sh` inside one loopback-only network namespace, `$LAUNCH` the launcher
 /// and `$SPLIT` the split launch file, and checks that it succeeded; returns its stdout.
 fn in_one_namespace(script: &str) -> String {
-    let output = Command::new(bin("launch"))
-        .args(["netns", "--", "sh", "-c", script])
-        .env("LAUNCH", bin("launch"))
-        .env("SPLIT", launch_file("split.toml"))
-        .stdin(Stdio::null())
-        .output()
-        .expect("launch netns");
-    assert!(
-        output.status.success(),
-        "{script}: {}\n{}\n{}",
-        output.status,
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8_lossy(&output.stdout).into_owned()
+    let split = std::path::PathBuf::from(launch_file("split.toml"));
+    in_netns(script, &[("LAUNCH", bin("launch")), ("SPLIT", split)])
 }
 
 #[test]

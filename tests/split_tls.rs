@@ -9,7 +9,7 @@ use shared_types::ipc::{Domain, Node};
 use shared_types::messages::{CmdVel, Odometry, PlanHeader, Pose2D};
 use shared_types::topics::{CmdVelTopic, OdomTopic, PlanTopic};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 use std::time::Duration;
@@ -69,23 +69,15 @@ fn foreign_certs() -> PathBuf {
 /// script); its stdout.
 fn in_namespace(script: &str) -> String {
     let python = python_env("zenoh", &root().join("tests/split/requirements.txt"));
-    let output = Command::new(bin("launch"))
-        .args(["netns", "--", "sh", "-c", script])
-        .env("LAUNCH", bin("launch"))
-        .env("TUNNEL", bin("zeronav-tunnel"))
-        .env("PY", python.join("python"))
-        .env("INTRUDER", root().join("tests/split/intruder.py"))
-        .stdin(Stdio::null())
-        .output()
-        .expect("launch netns");
-    assert!(
-        output.status.success(),
-        "{script}: {}\n{}\n{}",
-        output.status,
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8_lossy(&output.stdout).into_owned()
+    in_netns(
+        script,
+        &[
+            ("LAUNCH", bin("launch")),
+            ("TUNNEL", bin("zeronav-tunnel")),
+            ("PY", python.join("python")),
+            ("INTRUDER", root().join("tests/split/intruder.py")),
+        ],
+    )
 }
 
 /// The certificate names of the peers a domain's tunnel was linked to.

@@ -344,3 +344,25 @@ pub fn python_env(name: &str, requirements: &Path) -> PathBuf {
     std::fs::write(&marker, wanted).expect("writing the venv's marker");
     venv.join("bin")
 }
+
+/// Runs `script` with `sh` inside one loopback-only network namespace (`launch netns`), with
+/// `env` set, and checks that it succeeded; returns its stdout.
+pub fn in_netns(script: &str, env: &[(&str, PathBuf)]) -> String {
+    let mut command = Command::new(bin("launch"));
+    command.args(["netns", "--", "sh", "-c", script]);
+    for (name, value) in env {
+        command.env(name, value);
+    }
+    let output = command
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("launch netns");
+    assert!(
+        output.status.success(),
+        "{script}: {}\n{}\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}

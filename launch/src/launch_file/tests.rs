@@ -111,20 +111,24 @@ fn a_process_asks_for_cpus_and_a_real_time_priority_under_the_realtime_clock_onl
     }
 }
 
+/// A launch file split as split.toml is (planners of the map on `server`, the loop on
+/// `robot`), with `domains` after it.
+fn split_text(domains: &str) -> String {
+    let mut text = MINIMAL.to_string();
+    for (role, d) in [
+        ("map-server", "server"),
+        ("global-planner", "server"),
+        ("local-planner", "robot"),
+        ("base", "robot"),
+    ] {
+        text += &format!("[processes.{role}]\ndomain = \"{d}\"\n");
+    }
+    text + domains
+}
+
 #[test]
 fn domains_are_checked_with_the_field_named() {
-    let split = |domains: &str| {
-        let mut text = MINIMAL.to_string();
-        for (role, d) in [
-            ("map-server", "server"),
-            ("global-planner", "server"),
-            ("local-planner", "robot"),
-            ("base", "robot"),
-        ] {
-            text += &format!("[processes.{role}]\ndomain = \"{d}\"\n");
-        }
-        text + domains
-    };
+    let split = |domains: &str| split_text(domains);
     let good = "[domains.server]\nlisten = [\"tcp/127.0.0.1:7447\"]\n\
                 [domains.robot]\nconnect = [\"tcp/127.0.0.1:7447\"]\n\
                 max_rate_hz = { odom = 10.0 }\n";
@@ -212,16 +216,9 @@ fn a_tls_domain_needs_its_files_and_tls_endpoints_and_lets_in_what_others_publis
         std::fs::write(dir.join("certs").join(f), "x").unwrap();
     }
     let split = |server: &str, robot: &str| {
-        let mut text = MINIMAL.to_string();
-        for (role, d) in [
-            ("map-server", "server"),
-            ("global-planner", "server"),
-            ("local-planner", "robot"),
-            ("base", "robot"),
-        ] {
-            text += &format!("[processes.{role}]\ndomain = \"{d}\"\n");
-        }
-        text += &format!("[domains.server]\n{server}\n[domains.robot]\n{robot}\n");
+        let text = split_text(&format!(
+            "[domains.server]\n{server}\n[domains.robot]\n{robot}\n"
+        ));
         LaunchFile::parse(&text, &dir.join("split.toml")).map_err(|e| e.to_string())
     };
     let tls = |host: &str| {
