@@ -141,17 +141,19 @@ pub trait Configuration: serde::de::DeserializeOwned {
     fn validate(&self) -> Result<(), ConfigError>;
 }
 
-/// Why a configuration file could not be used.
+/// Why a configuration file could not be used. Its message holds the whole reason (the file,
+/// then why), and it has no separate `source`: an error chain printed link by link would
+/// say the reason twice.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum LoadError {
     /// The file could not be read.
-    #[error("{}: cannot read: {source}", path.display())]
+    #[error("{}: cannot read: {reason}", path.display())]
     Read {
         /// The file.
         path: PathBuf,
         /// The operating system's reason.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// The file is not valid TOML for the type (a syntax error, a wrong type, an unknown key).
     #[error("{}: {message}", path.display())]
@@ -162,12 +164,12 @@ pub enum LoadError {
         message: String,
     },
     /// A value is out of range.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {reason}", path.display())]
     Invalid {
         /// The file.
         path: PathBuf,
         /// Which value, and why.
-        source: ConfigError,
+        reason: ConfigError,
     },
 }
 
@@ -177,18 +179,18 @@ pub fn parse<C: Configuration>(text: &str, path: &Path) -> Result<C, LoadError> 
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
-    config.validate().map_err(|source| LoadError::Invalid {
+    config.validate().map_err(|reason| LoadError::Invalid {
         path: path.to_path_buf(),
-        source,
+        reason,
     })?;
     Ok(config)
 }
 
 /// Reads, parses and checks the configuration file `path`.
 pub fn load<C: Configuration>(path: &Path) -> Result<C, LoadError> {
-    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
+    let text = std::fs::read_to_string(path).map_err(|reason| LoadError::Read {
         path: path.to_path_buf(),
-        source,
+        reason,
     })?;
     parse(&text, path)
 }
@@ -196,6 +198,23 @@ pub fn load<C: Configuration>(path: &Path) -> Result<C, LoadError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_load_error_says_its_reason_once_when_its_chain_is_printed() {
+        use std::error::Error;
+        let invalid = LoadError::Invalid {
+            path: "robot.toml".into(),
+            reason: ConfigError::invalid("robot.max_v", "must be > 0"),
+        };
+        let unreadable = LoadError::Read {
+            path: "robot.toml".into(),
+            reason: std::io::Error::from(std::io::ErrorKind::NotFound),
+        };
+        for e in [invalid, unreadable] {
+            assert!(e.source().is_none(), "{e}");
+            assert!(e.to_string().starts_with("robot.toml: "), "{e}");
+        }
+    }
 
     #[derive(Debug, serde::Deserialize)]
     #[serde(deny_unknown_fields)]

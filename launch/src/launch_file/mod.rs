@@ -382,14 +382,14 @@ impl LaunchFile {
         }
         f.origin = path.display().to_string();
         f.refuse_base_limits()
-            .map_err(|source| LoadError::Invalid {
+            .map_err(|reason| LoadError::Invalid {
                 path: path.to_path_buf(),
-                source,
+                reason,
             })?;
         f.apply_robot();
-        f.validate().map_err(|source| LoadError::Invalid {
+        f.validate().map_err(|reason| LoadError::Invalid {
             path: path.to_path_buf(),
-            source,
+            reason,
         })?;
         Ok(f)
     }
@@ -432,9 +432,9 @@ impl LaunchFile {
         lp.acc_v = lp.acc_v.min(r.acc_v);
         lp.acc_w = lp.acc_w.min(r.acc_w);
         self.apply_robot();
-        self.validate().map_err(|source| LoadError::Invalid {
+        self.validate().map_err(|reason| LoadError::Invalid {
             path: path.to_path_buf(),
-            source,
+            reason,
         })?;
         self.origin = format!("{} with the robot of {}", self.origin, path.display());
         Ok(self)
@@ -480,9 +480,9 @@ impl LaunchFile {
 
     /// Reads and parses a launch file.
     pub fn load(path: &Path) -> Result<Self, LoadError> {
-        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
+        let text = std::fs::read_to_string(path).map_err(|reason| LoadError::Read {
             path: path.to_path_buf(),
-            source,
+            reason,
         })?;
         Self::parse(&text, path)
     }
