@@ -66,6 +66,8 @@ pub(super) struct Watch<'a> {
     base_offset: SimTruth,
     /// Where and when (simulated s) the robot last made progress.
     progress_anchor: (f64, f64, f64),
+    /// The same, followed through the truths as they are read (for the tick that ends a run).
+    truth_anchor: (f64, f64, f64),
     /// `--kill`s still to carry out.
     pending_kills: Vec<(String, f64)>,
     /// A process that died and was not restarted, for the reason of what follows.
@@ -75,8 +77,9 @@ pub(super) struct Watch<'a> {
     /// When the truth first showed the local planner's command saying "reached" [simulated
     /// s]: the tick itself, however late the launcher looks.
     pub(super) truth_reached_at: Option<f64>,
-    /// The truth's tick that ends the run is in (the first at rest after the goal, or of the
-    /// first collision): later ones are not taken, so the report is of that tick.
+    /// The truth's tick that ends the run is in (the first at rest after the goal, of the
+    /// first collision, at the time limit, or without progress for [`STUCK_AFTER_S`]): later
+    /// ones are not taken, so the report is of that tick however late the launcher looks.
     truth_final: bool,
     wall_start: Instant,
     wall_limit: Duration,
@@ -112,6 +115,7 @@ impl<'a> Watch<'a> {
             robot: None,
             base_offset: SimTruth::default(),
             progress_anchor: (lf.scenario.start[0], lf.scenario.start[1], 0.0),
+            truth_anchor: (lf.scenario.start[0], lf.scenario.start[1], 0.0),
             pending_kills: overrides.kills.clone(),
             dead: None,
             reached_at: None,
@@ -276,9 +280,13 @@ impl<'a> Watch<'a> {
     }
 
     /// Whether the truth `t` is of the tick that ends the run: the first at rest (or
-    /// [`REST_WAIT_S`] on) after the tick whose command said "reached", or the first collision.
+    /// [`REST_WAIT_S`] on) after the tick whose command said "reached", the first collision,
+    /// the first at the time limit, or the first [`STUCK_AFTER_S`] after the last progress.
     fn ends_the_run(&mut self, t: &SimTruth) -> bool {
         let sim_s = t.sim_time_ns as f64 * 1e-9;
+        advance_anchor(&mut self.truth_anchor, &t.pose, sim_s);
+        let out_of_time = sim_s >= self.lf.time_limit_s;
+        let stuck = sim_s - self.truth_anchor.2 > STUCK_AFTER_S;
         if t.planner_state == PlannerState::GoalReached as u32 {
             self.truth_reached_at.get_or_insert(sim_s);
         }
@@ -286,7 +294,7 @@ impl<'a> Watch<'a> {
         let at_rest = self
             .truth_reached_at
             .is_some_and(|at| resting || sim_s - at > REST_WAIT_S);
-        at_rest || t.collisions > 0
+        at_rest || t.collisions > 0 || out_of_time || stuck
     }
 
     /// Follows the robot through the ticks read: its trajectory, whether it stopped after a
@@ -311,10 +319,7 @@ impl<'a> Watch<'a> {
                     f["_waiting_stop"] = json!(false);
                 }
             }
-            let (ax, ay, _) = self.progress_anchor;
-            if (pose.x - ax).hypot(pose.y - ay) >= PROGRESS_M {
-                self.progress_anchor = (pose.x, pose.y, sim_s);
-            }
+            advance_anchor(&mut self.progress_anchor, &pose, sim_s);
             self.robot = Some(tick);
         }
     }
@@ -572,6 +577,14 @@ fn keep_until(events: &mut Vec<Value>, end_s: f64) {
     events.retain(|e| e["at_s"].as_f64().is_none_or(|at| at <= end_s + 1e-9));
 }
 
+/// Moves `anchor` (where and when the robot last made progress) to `pose` at `sim_s` when the
+/// robot is [`PROGRESS_M`] or more from it.
+fn advance_anchor(anchor: &mut (f64, f64, f64), pose: &Pose2D, sim_s: f64) {
+    if (pose.x - anchor.0).hypot(pose.y - anchor.1) >= PROGRESS_M {
+        *anchor = (pose.x, pose.y, sim_s);
+    }
+}
+
 /// Adds the totals of a simulated base's earlier instances to its newest truth.
 fn carry_totals(t: &mut SimTruth, earlier: &SimTruth) {
     if earlier.seq == 0 {
@@ -669,6 +682,18 @@ mod tests {
             .map(|e| e["reason"].as_str().unwrap())
             .collect();
         assert_eq!(reasons, ["path blocked", "at the last tick"]);
+    }
+
+    #[test]
+    fn progress_is_anchored_where_the_robot_got_half_a_metre_from_the_last_anchor() {
+        let mut anchor = (0.0, 0.0, 0.0);
+        for (i, x) in [0.2, 0.49, 0.5, 0.9, 1.0].iter().enumerate() {
+            advance_anchor(&mut anchor, &Pose2D::new(*x, 0.0, 0.0), i as f64);
+        }
+        // moved at 0.5 (tick 2) and at 1.0 (tick 4), not in between
+        assert_eq!(anchor, (1.0, 0.0, 4.0));
+        advance_anchor(&mut anchor, &Pose2D::new(1.2, 0.3, 0.0), 5.0);
+        assert_eq!(anchor.2, 4.0, "0.36 m is no progress");
     }
 
     #[test]
