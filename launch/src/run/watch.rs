@@ -279,14 +279,19 @@ impl<'a> Watch<'a> {
         Ok(())
     }
 
+    /// Whether the run's time limit has passed at `sim_s`.
+    fn out_of_time(&self, sim_s: f64) -> bool {
+        sim_s >= self.lf.time_limit_s
+    }
+
     /// Whether the truth `t` is of the tick that ends the run: the first at rest (or
     /// [`REST_WAIT_S`] on) after the tick whose command said "reached", the first collision,
     /// the first at the time limit, or the first [`STUCK_AFTER_S`] after the last progress.
     fn ends_the_run(&mut self, t: &SimTruth) -> bool {
         let sim_s = t.sim_time_ns as f64 * 1e-9;
         advance_anchor(&mut self.truth_anchor, &t.pose, sim_s);
-        let out_of_time = sim_s >= self.lf.time_limit_s;
-        let stuck = sim_s - self.truth_anchor.2 > STUCK_AFTER_S;
+        let out_of_time = self.out_of_time(sim_s);
+        let stuck = stuck(self.truth_anchor, sim_s);
         if t.planner_state == PlannerState::GoalReached as u32 {
             self.truth_reached_at.get_or_insert(sim_s);
         }
@@ -437,11 +442,11 @@ impl<'a> Watch<'a> {
             return Some((Outcome::Collision, why));
         }
         if let Some(t) = self.robot {
-            if now >= self.lf.time_limit_s {
+            if self.out_of_time(now) {
                 let why = format!("the time limit of {} s passed", self.lf.time_limit_s);
                 return Some((Outcome::Timeout, because(why)));
             }
-            if now - self.progress_anchor.2 > STUCK_AFTER_S {
+            if stuck(self.progress_anchor, now) {
                 let why = format!(
                     "no progress of {PROGRESS_M} m for {STUCK_AFTER_S} s (at ({:.2}, {:.2}))",
                     t.pose.x, t.pose.y
@@ -583,6 +588,12 @@ fn advance_anchor(anchor: &mut (f64, f64, f64), pose: &Pose2D, sim_s: f64) {
     if (pose.x - anchor.0).hypot(pose.y - anchor.1) >= PROGRESS_M {
         *anchor = (pose.x, pose.y, sim_s);
     }
+}
+
+/// Whether a robot whose last progress is `anchor` is stuck at `sim_s`: no progress for
+/// [`STUCK_AFTER_S`].
+fn stuck(anchor: (f64, f64, f64), sim_s: f64) -> bool {
+    sim_s - anchor.2 > STUCK_AFTER_S
 }
 
 /// Adds the totals of a simulated base's earlier instances to its newest truth.

@@ -223,21 +223,26 @@ impl Traffic {
         }
     }
 
+    /// Whether messages that arrive on `service` may come in at all (it crosses into this
+    /// domain), as [`Traffic::restrict`] said; a channel asks once, when it opens.
+    pub fn lets_in(&self, service: &str) -> bool {
+        self.lock()
+            .inbound
+            .as_ref()
+            .is_none_or(|i| i.contains(service))
+    }
+
     /// Whether a message that arrived on `service` (a `topic`'s, whose frames have a
-    /// `header_len`-byte user header) may be published in this domain: `Err` with why not,
-    /// counted and logged.
+    /// `header_len`-byte user header; `inbound` what [`Traffic::lets_in`] said of it) may be
+    /// published in this domain: `Err` with why not, counted and logged.
     pub fn let_in(
         &self,
         service: &str,
         topic: &str,
+        inbound: bool,
         header_len: usize,
         bytes: &[u8],
     ) -> Result<(), String> {
-        let inbound = self
-            .lock()
-            .inbound
-            .as_ref()
-            .is_none_or(|i| i.contains(service));
         let checked = if !inbound {
             Err(format!(
                 "{topic} does not cross into this domain (it is sent from here)"
@@ -350,6 +355,7 @@ impl<C: Carrier> Carrier for Counting<C> {
                 Kind::Data {
                     header_len: types.user_header.size,
                     is_plan,
+                    inbound: self.traffic.lets_in(&service),
                 }
             }
         };
@@ -382,9 +388,13 @@ impl<C: Carrier + Reactive> Reactive for Counting<C> {
 enum Kind {
     /// An event service's notifications (no data: they wake subscribers).
     Event,
-    /// A publish-subscribe service: the size of its frames' user header, and whether it is
-    /// the plan's.
-    Data { header_len: usize, is_plan: bool },
+    /// A publish-subscribe service: the size of its frames' user header, whether it is the
+    /// plan's, and whether its messages may come in (it crosses into this domain).
+    Data {
+        header_len: usize,
+        is_plan: bool,
+        inbound: bool,
+    },
 }
 
 /// One service's channel, counted.
@@ -482,8 +492,16 @@ impl<H: Channel> Channel for CountingChannel<H> {
         let mut on_frame = Some(on_frame);
         loop {
             let taken = self.inner.receive(|bytes| {
-                if let Kind::Data { header_len, .. } = kind {
-                    if traffic.let_in(service, topic, header_len, bytes).is_err() {
+                if let Kind::Data {
+                    header_len,
+                    inbound,
+                    ..
+                } = kind
+                {
+                    if traffic
+                        .let_in(service, topic, inbound, header_len, bytes)
+                        .is_err()
+                    {
                         return None;
                     }
                 }
@@ -493,6 +511,7 @@ impl<H: Channel> Channel for CountingChannel<H> {
                     Kind::Data {
                         header_len,
                         is_plan,
+                        ..
                     } => {
                         if let Some(h) =
                             is_plan.then(|| plan_header_of(bytes, header_len)).flatten()
@@ -532,10 +551,12 @@ fn plan_header_of(frame: &[u8], header_len: usize) -> Option<PlanHeader> {
 mod tests {
     use super::*;
 
-    /// A channel that keeps what it is asked to send.
+    /// A channel that keeps what it is asked to send and hands over the frames it was given,
+    /// one per `receive`.
     #[derive(Default)]
     struct Recorder {
         sent: Vec<Vec<u8>>,
+        incoming: std::collections::VecDeque<Vec<u8>>,
     }
 
     impl Channel for Recorder {
@@ -544,23 +565,36 @@ mod tests {
             self.sent.push(frame.to_bytes());
             Ok(())
         }
-        fn receive<R>(&mut self, _: impl FnOnce(&[u8]) -> R) -> Result<Option<R>, Self::Error> {
-            Ok(None)
+        fn receive<R>(&mut self, f: impl FnOnce(&[u8]) -> R) -> Result<Option<R>, Self::Error> {
+            Ok(self.incoming.pop_front().map(|b| f(&b)))
         }
     }
 
-    fn channel(traffic: &Traffic, service: &str) -> CountingChannel<Recorder> {
+    /// A data channel of `service` (no user header) over a [`Recorder`] holding `incoming`.
+    fn channel_with(
+        traffic: &Traffic,
+        service: &str,
+        incoming: Vec<Vec<u8>>,
+    ) -> CountingChannel<Recorder> {
         traffic.lock().services.entry(service.into()).or_default();
         CountingChannel {
-            inner: Recorder::default(),
+            inner: Recorder {
+                sent: Vec::new(),
+                incoming: incoming.into(),
+            },
             service: service.into(),
             topic: service.rsplit('/').next().unwrap().into(),
             kind: Kind::Data {
                 header_len: 0,
                 is_plan: false,
+                inbound: traffic.lets_in(service),
             },
             traffic: traffic.clone(),
         }
+    }
+
+    fn channel(traffic: &Traffic, service: &str) -> CountingChannel<Recorder> {
+        channel_with(traffic, service, Vec::new())
     }
 
     fn send(c: &mut CountingChannel<Recorder>, byte: u8) {
@@ -642,32 +676,6 @@ mod tests {
         assert_eq!(traffic.next_crossing(Instant::now()), None);
     }
 
-    /// A channel that hands over the frames it was given, one per `receive`.
-    struct Queue(std::collections::VecDeque<Vec<u8>>);
-
-    impl Channel for Queue {
-        type Error = std::io::Error;
-        fn send(&mut self, _: Frame<'_>) -> Result<(), Self::Error> {
-            Ok(())
-        }
-        fn receive<R>(&mut self, f: impl FnOnce(&[u8]) -> R) -> Result<Option<R>, Self::Error> {
-            Ok(self.0.pop_front().map(|b| f(&b)))
-        }
-    }
-
-    fn queue(traffic: &Traffic, service: &str, frames: Vec<Vec<u8>>) -> CountingChannel<Queue> {
-        CountingChannel {
-            inner: Queue(frames.into()),
-            service: service.into(),
-            topic: service.rsplit('/').next().unwrap().into(),
-            kind: Kind::Data {
-                header_len: 0,
-                is_plan: false,
-            },
-            traffic: traffic.clone(),
-        }
-    }
-
     #[test]
     fn only_valid_messages_on_topics_that_cross_into_the_domain_come_in() {
         use shared_types::messages::{Goal, Odometry};
@@ -687,13 +695,13 @@ mod tests {
             vec![1, 2, 3],
             bytes_of(&fine).to_vec(),
         ];
-        let mut goals = queue(&traffic, goal, frames);
+        let mut goals = channel_with(&traffic, goal, frames);
         // the two bad ones are dropped on the way to the good one
         let got = goals.receive(|b| b.to_vec()).unwrap();
         assert_eq!(got.as_deref(), Some(bytes_of(&fine)));
         assert!(goals.receive(|b| b.to_vec()).unwrap().is_none());
         // odometry is sent from here: whatever comes in on it stays out
-        let mut odoms = queue(
+        let mut odoms = channel_with(
             &traffic,
             odom,
             vec![bytes_of(&Odometry::default()).to_vec()],
@@ -711,6 +719,9 @@ mod tests {
             .last_reason
             .contains("does not cross into"));
         assert_eq!(log.services[goal].received.messages, 1);
-        assert!(!log.services.contains_key(odom), "nothing received on odom");
+        assert_eq!(
+            log.services[odom].received.messages, 0,
+            "nothing in on odom"
+        );
     }
 }
