@@ -1,13 +1,13 @@
-//! `launch experiment clutter`: BARN-style cluttered fields, driven by a round robot the size
-//! of a small AMR at 2 m/s through gaps the old lethal inflation (radius plus every margin)
-//! closed; each world's map, run and BARN metric written.
+//! `launch experiment clutter`: BARN-style cluttered fields, driven by a Jackal-sized rectangle
+//! and its circumscribed circle at 2 m/s through gaps the old lethal inflation (radius plus
+//! every margin) closed; each world's map, run and BARN metric written.
 
 use serde_json::Value;
 use std::time::Duration;
 use zeronav::{out_dir, root, run};
 
 #[test]
-fn the_round_robot_crosses_cluttered_fields_without_touching_anything() {
+fn a_rectangle_and_a_circle_cross_cluttered_fields_without_touching_anything() {
     let out = out_dir("clutter");
     let launch_dir = root().join("launch");
     let (code, stdout, stderr) = run(
@@ -27,22 +27,39 @@ fn the_round_robot_crosses_cluttered_fields_without_touching_anything() {
         Duration::from_secs(180),
     );
     assert_eq!(code, 0, "stdout {stdout}\nstderr {stderr}");
-    assert!(stdout.contains("circle-0.27: 4 worlds"), "{stdout}");
+    let robots = ["rectangle-0.42x0.33", "circle-0.27"];
+    for robot in robots {
+        assert!(stdout.contains(&format!("{robot}: 4 worlds")), "{stdout}");
+    }
     let v: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("clutter.json")).unwrap()).unwrap();
     let runs = v["runs"].as_array().unwrap();
-    assert_eq!(runs.len(), 4);
+    assert_eq!(runs.len(), 8);
     for r in runs {
+        let robot = r["robot"].as_str().unwrap();
+        assert!(robots.contains(&robot), "{r}");
         assert_eq!(r["outcome"], "reached", "{r}");
         assert_eq!(r["collisions"], 0, "{r}");
         // a 10 m crossing at up to 2 m/s in 100 s: BARN's metric lies in (1/8, 1/2]
         let metric = r["metric"].as_f64().unwrap();
         assert!(metric > 0.125 && metric <= 0.5, "{r}");
         let world = format!("world{:03}", r["world"].as_u64().unwrap());
-        assert!(out.join(format!("circle-0.27/{world}.yaml")).exists());
-        assert!(out
-            .join(format!("circle-0.27/{world}/report.json"))
-            .exists());
+        assert!(out.join(format!("{robot}/{world}.yaml")).exists());
+        let report: Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(format!("{robot}/{world}/report.json"))).unwrap(),
+        )
+        .unwrap();
+        // the base measured the body it drove: the polygon's, the circle's
+        assert!(
+            report["min_clearance_m"].as_f64().unwrap() > 0.0,
+            "{robot} {world}"
+        );
+        let footprint = &report["robot"]["footprint"];
+        assert_eq!(
+            footprint.is_array(),
+            robot.starts_with("rectangle"),
+            "{report}"
+        );
     }
     // tight fields: every path passes closer to an obstacle than the radius and every margin
     // (0.27 + 0.1 + 0.05 m), and some world has no way through at all for a planner that

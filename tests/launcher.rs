@@ -504,7 +504,10 @@ fn another_robot_drives_the_paper_scenario_from_its_profile() {
     assert_eq!(r["outcome"], "reached", "{r}");
     assert_eq!(r["collisions"], 0);
     // the Jackal's body and limits drove, the paper's local planner at its own 1 m/s
-    assert_eq!(r["robot"]["radius"], 0.33);
+    assert_eq!(
+        r["robot"]["footprint"][0],
+        serde_json::json!([0.254, 0.215])
+    );
     assert_eq!(r["robot"]["max_v"], 2.0);
     assert!(r["min_clearance_m"].as_f64().unwrap() > 0.0);
     let (code, _, stderr) = launch_run(

@@ -77,10 +77,18 @@ fn a_recorded_lockstep_run_reads_back_whole_with_an_independent_reader() {
         ("/local_planner/trajectories", "foxglove.SceneUpdate"),
         ("/log", "foxglove.Log"),
         ("/particles", "foxglove.PosesInFrame"),
+        ("/footprint", "foxglove.SceneUpdate"),
     ] {
         assert_eq!(ch[topic]["schema"], schema, "{topic}: {}", ch[topic]);
         assert_eq!(ch[topic]["message_encoding"], "protobuf", "{topic}");
     }
+    // the robot's outline, once a second of the run's time
+    let drawn = ch["/footprint"]["count"].as_u64().unwrap() as f64;
+    let seconds = r["sim_time_s"].as_f64().unwrap();
+    assert!(
+        drawn >= seconds - 1.0 && drawn <= seconds + 3.0,
+        "{drawn} footprints in {seconds} s"
+    );
     for topic in ["/cmd_vel", "/latency"] {
         assert_eq!(ch[topic]["message_encoding"], "json", "{topic}");
         assert_eq!(ch[topic]["schema_encoding"], "jsonschema", "{topic}");

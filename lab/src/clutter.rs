@@ -341,23 +341,55 @@ pub fn barn_metric(success: bool, time_s: f64, path_length_m: f64, reference_spe
     optimal / time_s.clamp(2.0 * optimal, 8.0 * optimal)
 }
 
-/// A robot the experiment drives through the worlds: round, with a Jackal's speed.
+/// A robot the experiment drives through the worlds, with a Jackal's speed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClutterRobot {
     /// A name for folders and tables.
     pub name: String,
-    /// Its `[robot]` table (radius and hardware limits); the local planner drives at them.
+    /// Its `[robot]` table (footprint and hardware limits); the local planner drives at them.
     pub robot: launch::launch_file::RobotSpec,
 }
 
 impl ClutterRobot {
+    /// A Jackal-sized rectangle, 0.42 x 0.33 m about its centre, with a Jackal's limits (as
+    /// [`ClutterRobot::jackal_circle`]).
+    pub fn jackal_rectangle() -> Self {
+        let circle = Self::jackal_circle();
+        ClutterRobot {
+            name: "rectangle-0.42x0.33".into(),
+            robot: launch::launch_file::RobotSpec {
+                radius: None,
+                footprint: vec![
+                    [0.21, 0.165],
+                    [-0.21, 0.165],
+                    [-0.21, -0.165],
+                    [0.21, -0.165],
+                ],
+                ..circle.robot
+            },
+        }
+    }
+
+    /// The robots `--robot` names: `rectangle`, `circle`, or both (`None`), rectangle first.
+    pub fn named(name: Option<&str>) -> anyhow::Result<Vec<Self>> {
+        match name {
+            None => Ok(vec![Self::jackal_rectangle(), Self::jackal_circle()]),
+            Some("rectangle") => Ok(vec![Self::jackal_rectangle()]),
+            Some("circle") => Ok(vec![Self::jackal_circle()]),
+            Some(other) => anyhow::bail!(
+                "--robot {other:?}: the clutter robots are `rectangle` (0.42 x 0.33 m) and \
+                 `circle` (0.27 m)"
+            ),
+        }
+    }
+
     /// The circumscribed circle of a 0.42 x 0.33 m base (0.27 m) with a Jackal's limits:
     /// 2 m/s, 2 rad/s, 2 m/s^2 and 4 rad/s^2.
     pub fn jackal_circle() -> Self {
         ClutterRobot {
             name: "circle-0.27".into(),
             robot: launch::launch_file::RobotSpec {
-                radius: 0.27,
+                radius: Some(0.27),
                 max_v: 2.0,
                 max_w: 2.0,
                 acc_v: 2.0,
@@ -430,7 +462,7 @@ pub fn experiment(
         lf.time_limit_s = TIME_LIMIT_S;
         let dir = out.join(&robot.name);
         std::fs::create_dir_all(&dir).with_context(|| dir.display().to_string())?;
-        let worlds = worlds(&spec, &lf.global_planner, robot.robot.radius, count, seed)?;
+        let worlds = worlds(&spec, &lf.global_planner, robot.robot.radius(), count, seed)?;
         let mut drives = Vec::new();
         for w in &worlds {
             let name = format!("world{:03}", w.index);

@@ -437,7 +437,7 @@ pub fn experiment(
         kept.push((*e, t));
     }
     let results = trials::run_each(&drives, out, parallel)?;
-    let (radius, crawl) = (lf.robot.radius, lf.local_planner.min_safety_margin);
+    let (radius, crawl) = (lf.robot.radius(), lf.local_planner.min_safety_margin);
     let runs: Vec<EncounterRun> = kept
         .iter()
         .zip(results)

@@ -71,10 +71,11 @@ enum Cmd {
     /// turn, and on each map random start/goal pairs, with and without a box parked on each
     /// path; it prints the reached rate of each set and how every other run ended.
     ///
-    /// `clutter` drives a round robot the size of a small AMR (0.27 m, 2 m/s) through
-    /// cluttered fields made as the BARN benchmark makes them (--pairs worlds, from --seed),
-    /// each kept only when the global planner finds a way through, and scores each run with
-    /// BARN's metric; clutter.json, the maps and a box plot.
+    /// `clutter` drives a Jackal-sized rectangle (0.42 x 0.33 m, 2 m/s) and the circle around
+    /// it (0.27 m) through cluttered fields made as the BARN benchmark makes them (--pairs
+    /// worlds, alias --worlds, from --seed), each kept only when the global planner finds a
+    /// way through, and scores each run with BARN's metric; clutter.json, the maps and a box
+    /// plot (--robot rectangle or circle: one of them).
     ///
     /// `encounters` has a person who never yields meet the robot in aisles 1.2 to 3.0 m wide
     /// (head-on, crossing at a junction, walking ahead of it; 0.3 to 1.2 m/s; with and
@@ -100,8 +101,11 @@ enum Cmd {
         #[arg(long, num_args = 1..)]
         maps: Vec<PathBuf>,
         /// robustness and sweep: start/goal pairs (problems) per map; clutter: worlds.
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, visible_alias = "worlds", default_value_t = 20)]
         pairs: usize,
+        /// clutter: only this robot (`rectangle` or `circle`); both by default.
+        #[arg(long)]
+        robot: Option<String>,
         /// robustness, clutter and sweep: the seed the pairs (worlds) are drawn with.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -231,6 +235,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
             pairs,
             seed,
             quick,
+            robot,
             drifting_odometry,
         } => {
             match which.as_str() {
@@ -256,7 +261,7 @@ fn run(args: Args) -> anyhow::Result<i32> {
                 "clutter" => {
                     let base = launch::launch_file::LaunchFile::load(&launch_dir.join("paper.toml"))?
                         .with_odometry_as_map();
-                    let robots = [lab::clutter::ClutterRobot::jackal_circle()];
+                    let robots = lab::clutter::ClutterRobot::named(robot.as_deref())?;
                     let runs = lab::clutter::experiment(&base, &robots, pairs, seed, &out)?;
                     print!("{}", lab::clutter::clutter_table(&runs));
                     println!("results: {}", out.join("clutter.json").display());

@@ -5,6 +5,9 @@
 use shared_types::grid::OccupancyGrid;
 use std::fmt::Write;
 
+/// How far apart along the trajectory the picture draws the robot's footprint \[m\].
+pub const FOOTPRINT_EVERY_M: f64 = 1.0;
+
 /// What to draw.
 #[derive(Debug, Default)]
 pub struct Picture<'a> {
@@ -22,6 +25,8 @@ pub struct Picture<'a> {
     pub odometry_alone: &'a [(f64, f64)],
     /// Tracks of moving obstacles.
     pub obstacle_tracks: &'a [Vec<(f64, f64)>],
+    /// The robot's footprint, as outlines in the map frame, along the way.
+    pub footprints: &'a [Vec<(f64, f64)>],
     /// The scenario's obstacles (the static ones are drawn where they stand).
     pub scenario_obstacles: &'a [sim_base::world::ObstacleSpec],
     /// Start and goal.
@@ -65,6 +70,11 @@ fn legend(pic: &Picture) -> Vec<(&'static str, &'static str)> {
             pic.odometry_alone.len() >= 2,
             r##"stroke="#7a4fb5" stroke-width="2" stroke-dasharray="2 3""##,
             "the odometry alone",
+        ),
+        (
+            !pic.footprints.is_empty(),
+            r##"stroke="#444" stroke-width="1.2""##,
+            "the robot's footprint, every metre",
         ),
         (
             !pic.obstacle_tracks.is_empty(),
@@ -180,6 +190,17 @@ pub fn render(grid: &OccupancyGrid, pic: &Picture) -> String {
             px(b.0),
             py(b.1),
             speed_colour(b.2, pic.max_speed)
+        );
+    }
+    for outline in pic.footprints {
+        let d: Vec<String> = outline
+            .iter()
+            .map(|&(x, y)| format!("{:.2},{:.2}", px(x), py(y)))
+            .collect();
+        let _ = writeln!(
+            s,
+            r##"<polygon points="{}" fill="none" stroke="#444" stroke-width="1.2"/>"##,
+            d.join(" ")
         );
     }
     polyline(
@@ -332,6 +353,43 @@ mod tests {
         );
         assert!(svg.contains("t &lt;1&gt;"));
         assert!(svg.matches("<line").count() >= 2);
+    }
+
+    #[test]
+    fn the_footprint_is_drawn_where_the_robot_was() {
+        let grid = map_server::load("paper").unwrap();
+        let rectangle = shared_types::footprint::Footprint::polygon(
+            "f",
+            &[
+                [0.21, 0.165],
+                [-0.21, 0.165],
+                [-0.21, -0.165],
+                [0.21, -0.165],
+            ],
+        )
+        .unwrap();
+        let outlines = vec![
+            rectangle.outline(shared_types::messages::Pose2D::new(3.0, 3.0, 0.0)),
+            rectangle.outline(shared_types::messages::Pose2D::new(5.0, 4.0, 0.5)),
+        ];
+        let pic = Picture {
+            footprints: &outlines,
+            start: (3.0, 3.0),
+            goal: (28.0, 20.0),
+            max_speed: 1.0,
+            ..Picture::default()
+        };
+        let svg = render(&grid, &pic);
+        assert_eq!(svg.matches("<polygon").count(), 2);
+        assert!(svg.contains("the robot's footprint, every metre"));
+        let without = render(
+            &grid,
+            &Picture {
+                footprints: &[],
+                ..pic
+            },
+        );
+        assert!(!without.contains("<polygon") && !without.contains("footprint"));
     }
 
     #[test]

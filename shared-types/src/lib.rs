@@ -46,6 +46,7 @@ pub mod config;
 pub mod contract;
 pub mod digest;
 pub mod distance;
+pub mod footprint;
 pub mod frames;
 pub mod geometry;
 pub mod grid;

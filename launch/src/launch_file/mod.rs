@@ -6,6 +6,7 @@ use local_planner::{LocalPlannerConfig, RobotLimits};
 use localizer::LocalizerConfig;
 use serde::{Deserialize, Serialize};
 use shared_types::config::{self, ConfigError, LoadError};
+use shared_types::footprint::Footprint;
 use sim_base::{BaseConfig, LaserConfig, ObstacleSpec};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -119,10 +120,19 @@ pub struct ScenarioSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotSpec {
-    /// Footprint radius \[m\]; sets the DWA's radius, the base's footprint and, with the DWA's
-    /// margins and `path_margin`, the global planner's lethal radius and inflation cost
-    /// (`LaunchFile::apply_robot`). Default 0.2.
-    pub radius: f64,
+    /// A round robot's radius \[m\]; sets the DWA's radius, the base's footprint and, with the
+    /// DWA's margins and `path_margin`, the global planner's lethal radius and inflation cost
+    /// (`LaunchFile::apply_robot`). Default 0.2; not given with a `footprint`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// A robot that is not round: its polygon in base_link, REP-103 (x forward, y left),
+    /// `[[x, y], ...]` \[m\], convex or concave, around the origin (the point it turns about).
+    /// The DWA and the base use the polygon; the global planner is lethal within the radius
+    /// the DWA keeps beside it (its inscribed one, within the local planner's
+    /// `footprint_tolerance`) and costs out to the circumscribed one plus the margins.
+    /// Default none (the circle of `radius`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub footprint: Vec<[f64; 2]>,
     /// Clearance the global path keeps, where the map leaves room, beyond the local planner's
     /// full safety margin \[m\]: the global planner's inflation cost reaches that far. The
     /// local planner may only drive as fast as it can stop within the clearance it has beyond
@@ -146,7 +156,8 @@ impl Default for RobotSpec {
     fn default() -> Self {
         let base = BaseConfig::default();
         Self {
-            radius: 0.2,
+            radius: None,
+            footprint: Vec::new(),
             path_margin: 0.05,
             max_v: base.max_v,
             max_w: base.max_w,
@@ -158,6 +169,32 @@ impl Default for RobotSpec {
 }
 
 impl RobotSpec {
+    /// A round robot's radius when none is given \[m\].
+    pub const DEFAULT_RADIUS: f64 = 0.2;
+
+    /// The robot's footprint; an error names `robot.radius` beside a `robot.footprint`, or
+    /// what is wrong with the polygon.
+    pub fn footprint(&self) -> Result<Footprint, ConfigError> {
+        if let (Some(_), false) = (self.radius, self.footprint.is_empty()) {
+            return Err(ConfigError::invalid(
+                "robot.radius",
+                "give either radius (a round robot) or footprint (a polygon), not both",
+            ));
+        }
+        let radius = self.radius.unwrap_or(Self::DEFAULT_RADIUS);
+        config::non_negative(&[("robot.radius", radius)])?;
+        Footprint::from_spec("robot.footprint", radius, &self.footprint)
+    }
+
+    /// The radius of the circle around the robot \[m\]: a round robot's own, a polygon's
+    /// circumscribed one.
+    pub fn radius(&self) -> f64 {
+        match self.footprint() {
+            Ok(f) => f.circumscribed_radius(),
+            Err(_) => self.radius.unwrap_or(Self::DEFAULT_RADIUS),
+        }
+    }
+
     /// The hardware limits by name: `robot.NAME`, and the field of the same name in
     /// `[base]` (sim-base's) and in `[local_planner]` (which may use less).
     fn limits(&self) -> [(&'static str, f64); 5] {
@@ -498,25 +535,41 @@ impl LaunchFile {
     ///
     /// The robot's hardware limits are the base's: sim-base drives with exactly them.
     pub fn apply_robot(&mut self) {
+        if self.robot.footprint.is_empty() {
+            self.robot.radius.get_or_insert(RobotSpec::DEFAULT_RADIUS);
+        }
         let r = &self.robot;
         (self.base.max_v, self.base.max_w) = (r.max_v, r.max_w);
         (self.base.acc_v, self.base.acc_w) = (r.acc_v, r.acc_w);
         self.base.emergency_decel = r.emergency_decel;
+        // a polygon: the DWA and the base take it; a round robot: its radius
+        let (round, polygon) = match r.radius {
+            Some(radius) => (radius, Vec::new()),
+            None => (r.radius(), r.footprint.clone()),
+        };
+        self.local_planner.robot_radius = round;
+        self.local_planner.footprint = polygon.clone();
+        self.base.robot_radius = round;
+        self.base.footprint = polygon;
+        // what the DWA keeps beside the body (a round robot's radius, a polygon's covering
+        // discs'), and what a turn in place sweeps
+        let (beside, around) = match local_planner::Body::of(&self.local_planner) {
+            Ok(body) => (body.radius, body.circumscribed),
+            Err(_) => (round, round),
+        };
         let lp = &self.local_planner;
-        let keep_off = r.radius + lp.safety_margin + r.path_margin;
+        let keep_off = around + lp.safety_margin + r.path_margin;
         let g = &mut self.global_planner;
-        g.lethal_radius_m = r.radius + lp.min_safety_margin;
+        g.lethal_radius_m = beside + lp.min_safety_margin;
         g.inflation_radius_m = keep_off;
         g.obstacle_layer.lethal_radius_m = keep_off;
-        g.obstacle_layer.blocking_clearance_m = r.radius + lp.safety_margin;
-        self.local_planner.robot_radius = self.robot.radius;
+        g.obstacle_layer.blocking_clearance_m = around + lp.safety_margin;
         self.local_planner.robot_limits = Some(RobotLimits {
             max_v: r.max_v,
             max_w: r.max_w,
             acc_v: r.acc_v,
             acc_w: r.acc_w,
         });
-        self.base.robot_radius = self.robot.radius;
     }
 
     /// Checks the values; the error names the field.
@@ -526,7 +579,7 @@ impl LaunchFile {
             ("rate", self.rate),
             ("time_limit_s", self.time_limit_s),
         ])?;
-        config::non_negative(&[("robot.radius", self.robot.radius)])?;
+        self.robot.footprint()?;
         self.validate_limits()?;
         for role in self.processes.keys() {
             if !ROLES.contains(&role.as_str()) {

@@ -373,10 +373,17 @@ fn every_robot_profile_drives_every_shipped_launch_file_within_its_limits() {
             assert_eq!((f.base.max_v, f.base.max_w), (r.max_v, r.max_w), "{name}");
             assert!(lp.max_v <= r.max_v && lp.max_w <= r.max_w, "{name}");
             assert!(lp.acc_v <= r.acc_v && lp.acc_w <= r.acc_w, "{name}");
-            // and its radius the footprint everywhere
-            assert_eq!(lp.robot_radius, r.radius);
-            assert_eq!(f.base.robot_radius, r.radius);
-            assert!(f.global_planner.lethal_radius_m > r.radius);
+            // and its footprint everywhere: the local planner's and the base's, the global
+            // planner lethal beyond the inscribed radius and costing beyond the circumscribed
+            assert_eq!(lp.robot_radius, r.radius());
+            assert_eq!(f.base.robot_radius, r.radius());
+            assert_eq!(
+                (&lp.footprint, &f.base.footprint),
+                (&r.footprint, &r.footprint)
+            );
+            let footprint = r.footprint().unwrap();
+            assert!(f.global_planner.lethal_radius_m > footprint.inscribed_radius());
+            assert!(f.global_planner.inflation_radius_m > footprint.circumscribed_radius());
         }
     }
     let f = LaunchFile::load(&dir.join("paper.toml")).unwrap();
@@ -389,6 +396,51 @@ fn every_robot_profile_drives_every_shipped_launch_file_within_its_limits() {
     assert_eq!(burger.local_planner.max_v, 0.22);
     assert_eq!(burger.local_planner.max_w, f.local_planner.max_w);
     assert_eq!(burger.laser.range_max, 3.5);
+    // the Jackal is a polygon, the burger a circle
+    let jackal = f
+        .with_robot_profile(&dir.join("robots/jackal.toml"))
+        .unwrap();
+    assert_eq!(jackal.robot.footprint.len(), 4);
+    assert!((jackal.robot.radius() - 0.254f64.hypot(0.215)).abs() < 1e-12);
+    assert!(burger.robot.footprint.is_empty() && burger.robot.radius() == 0.105);
+}
+
+#[test]
+fn a_footprint_is_checked_at_load_and_not_given_with_a_radius() {
+    let parse = |extra: &str| {
+        LaunchFile::parse(&format!("{MINIMAL}{extra}"), Path::new("robot.toml"))
+            .map_err(|e| e.to_string())
+    };
+    let both =
+        "[robot]\nradius = 0.2\nfootprint = [[0.2, 0.1], [-0.2, 0.1], [-0.2, -0.1], [0.2, -0.1]]\n";
+    let err = parse(both).unwrap_err();
+    assert!(
+        err.contains("robot.radius") && err.contains("not both"),
+        "{err}"
+    );
+    let outside = "[robot]\nfootprint = [[1.0, 1.0], [2.0, 1.0], [2.0, 2.0]]\n";
+    let err = parse(outside).unwrap_err();
+    assert!(
+        err.contains("robot.footprint") && err.contains("origin"),
+        "{err}"
+    );
+    // a 0.4 x 0.2 m rectangle: lethal beyond its half width (as the DWA's discs cover it),
+    // costed out to its corners plus the margins
+    let f = parse("[robot]\nfootprint = [[0.2, 0.1], [-0.2, 0.1], [-0.2, -0.1], [0.2, -0.1]]\n")
+        .unwrap();
+    let g = &f.global_planner;
+    let crawl = f.local_planner.min_safety_margin;
+    let tolerance = f.local_planner.footprint_tolerance;
+    assert!(
+        g.lethal_radius_m > 0.1 + crawl && g.lethal_radius_m <= 0.1 + tolerance + crawl + 1e-12
+    );
+    let corner = 0.2f64.hypot(0.1);
+    let full = corner + f.local_planner.safety_margin + f.robot.path_margin;
+    assert!(
+        (g.inflation_radius_m - full).abs() < 1e-12,
+        "{}",
+        g.inflation_radius_m
+    );
 }
 
 #[test]

@@ -195,7 +195,18 @@ pub(super) fn write(run: Finished, out: &Path) -> anyhow::Result<RunResult> {
         .iter()
         .map(|p| p.2)
         .fold(lf.local_planner.max_v.min(1e9), f64::max);
+    // the robot's body along the way and where it ended
+    let footprint = lf.robot.footprint().ok();
+    let last = truth.map(|t| t.pose);
+    let footprints: Vec<Vec<(f64, f64)>> = footprint.as_ref().map_or(Vec::new(), |f| {
+        sup.footprint_poses
+            .iter()
+            .chain(last.iter())
+            .map(|&p| f.outline(p))
+            .collect()
+    });
     let picture = svg::Picture {
+        footprints: &footprints,
         title: format!(
             "{} — {} after {:.1} s, driven {:.2} m",
             if lf.name.is_empty() { "run" } else { &lf.name },

@@ -100,6 +100,9 @@ pub(super) struct Supervised {
     /// The observer's thread, asked to stop; joined once the run's processes are stopped.
     pub(super) observer: Option<CommandObserver>,
     pub(super) trajectory: Vec<(f64, f64, f64)>,
+    /// The true pose every [`crate::svg::FOOTPRINT_EVERY_M`] driven and the last one, where the
+    /// picture draws the robot's footprint.
+    pub(super) footprint_poses: Vec<Pose2D>,
     /// A simulated base's odometry as the stack put it on the map (the estimate), and as it
     /// came (the odometry alone), each tick, beside the true trajectory.
     pub(super) estimated: Vec<(f64, f64)>,
@@ -149,6 +152,7 @@ impl Supervised {
             observed: None,
             observer: None,
             trajectory: Vec::new(),
+            footprint_poses: Vec::new(),
             estimated: Vec::new(),
             odometry_alone: Vec::new(),
             obstacle_tracks: Vec::new(),

@@ -63,10 +63,10 @@ impl Viewer {
             .env(DOMAIN_ENV, domain.unwrap_or(""));
         if let Some(a) = &opts.foxglove {
             command.args(["--foxglove", a]);
-            if let Some(config) = attach.iter().find(|p| p.ends_with("local_planner.toml")) {
-                // the parameters Foxglove lists and changes live
-                command.arg("--local-planner-config").arg(config);
-            }
+        }
+        if let Some(config) = attach.iter().find(|p| p.ends_with("local_planner.toml")) {
+            // the parameters Foxglove lists and changes live, and the footprint drawn
+            command.arg("--local-planner-config").arg(config);
         }
         if let Some(r) = &opts.record {
             command.arg("--record").arg(r);

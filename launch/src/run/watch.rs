@@ -310,6 +310,13 @@ impl<'a> Watch<'a> {
             self.sup
                 .trajectory
                 .push((pose.x, pose.y, tick.twist.v_x.abs()));
+            let drawn = &mut self.sup.footprint_poses;
+            let far = drawn.last().is_none_or(|p| {
+                (p.x - pose.x).hypot(p.y - pose.y) >= crate::svg::FOOTPRINT_EVERY_M
+            });
+            if far {
+                drawn.push(pose);
+            }
             // did the robot have to stop after a kill? (only a stop soon after it counts; the
             // stop at the goal is not one)
             for f in self.sup.faults.iter_mut() {

@@ -1,11 +1,12 @@
 //! The local planner at the three sizes of `local-planner bench` (the paper's Table IV, Nav2
 //! DWB's default, an MPPI-sized batch): one DWA cycle at a fixed state, and the whole tick as
-//! the process runs it over the ticks recorded along the paper's dynamic scenario.
+//! the process runs it over the ticks recorded along the paper's dynamic scenario; the paper-size
+//! cycle of a round robot beside a rectangle's.
 //! Run: `cargo bench -p local-planner --bench dwa`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use local_planner::bench::{replay_planner, replay_tick, setup, Size};
-use local_planner::TickTimes;
+use local_planner::{LocalPlannerConfig, TickTimes};
 use shared_types::ticks::Recording;
 use std::time::Duration;
 
@@ -20,6 +21,30 @@ fn cycles(c: &mut Criterion) {
             format!("{}_{}x{}", size.name(), d.samples, size.config().sizes().1),
             |b| b.iter(|| planner.step(robot, 0.0)),
         );
+    }
+    group.finish();
+}
+
+/// The paper-size cycle of [`cycles`] for a round robot and for a rectangle of about its size
+/// (0.4 x 0.3 m, its covering discs queried at every rollout step), side by side.
+fn footprints(c: &mut Criterion) {
+    let grid = shared_types::grid::paper();
+    let mut group = c.benchmark_group("dwa_cycle_footprint");
+    let rectangle = vec![[0.2, 0.15], [-0.2, 0.15], [-0.2, -0.15], [0.2, -0.15]];
+    for (name, footprint) in [("circle", Vec::new()), ("rectangle", rectangle)] {
+        let (mut planner, robot) = setup(&grid, Size::Paper);
+        let config = LocalPlannerConfig {
+            footprint,
+            ..planner.config().clone()
+        };
+        planner.reconfigure(config).expect("a valid footprint");
+        planner.set_map(&grid);
+        let d = planner.step(robot, 0.0);
+        assert!(d.admissible > 0, "{name}: nothing admissible");
+        let discs = planner.body().disc_count();
+        group.bench_function(format!("paper_{name}_{discs}_discs"), |b| {
+            b.iter(|| planner.step(robot, 0.0))
+        });
     }
     group.finish();
 }
@@ -60,5 +85,5 @@ fn ticks(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, cycles, ticks);
+criterion_group!(benches, cycles, footprints, ticks);
 criterion_main!(benches);

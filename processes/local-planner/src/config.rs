@@ -69,6 +69,16 @@ pub struct LocalPlannerConfig {
     pub adaptive_gain: f64,
     /// Robot radius: trajectories never come closer to an obstacle \[m\]. Default 0.2.
     pub robot_radius: f64,
+    /// The robot's polygon in base_link, when it is not round (a launch file's
+    /// `robot.footprint`, which the launcher copies here): rollouts keep the polygon at each
+    /// step's pose clear, through the discs that cover it
+    /// ([`shared_types::footprint::Footprint::discs`]). Empty: the circle of `robot_radius`.
+    /// Default empty.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub footprint: Vec<[f64; 2]>,
+    /// How far the discs covering a polygon footprint may reach beyond its sides \[m\]: more
+    /// discs (a clearance lookup each per rollout step) for less. Default 0.015.
+    pub footprint_tolerance: f64,
     /// The robot's hardware limits (a launch file's `[robot]`, which the launcher copies
     /// here): this table's `max_v`, `max_w`, `acc_v` and `acc_w` may be lower, never higher,
     /// also when changed while the planner runs. None: unchecked. Default none.
@@ -160,6 +170,8 @@ impl Default for LocalPlannerConfig {
             adaptive_gain: 0.5,
             robot_limits: None,
             robot_radius: 0.2,
+            footprint: Vec::new(),
+            footprint_tolerance: 0.015,
             safety_margin: 0.1,
             min_safety_margin: 0.03,
             tight_path_slack: 0.05,
@@ -229,6 +241,7 @@ impl LocalPlannerConfig {
             ("gamma", self.gamma),
             ("smooth_weight", self.smooth_weight),
             ("robot_radius", self.robot_radius),
+            ("footprint_tolerance", self.footprint_tolerance),
             ("safety_margin", self.safety_margin),
             ("min_safety_margin", self.min_safety_margin),
             ("tight_path_slack", self.tight_path_slack),
@@ -243,6 +256,7 @@ impl LocalPlannerConfig {
             ("command_agreement", self.command_agreement),
         ])?;
         config::occupancy("occupied_threshold", self.occupied_threshold)?;
+        crate::dwa::body::Body::of(self)?;
         self.recovery.validate().map_err(|e| e.within("recovery"))?;
         self.yielding.validate().map_err(|e| e.within("yielding"))?;
         if let Some(r) = &self.robot_limits {

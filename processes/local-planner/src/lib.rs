@@ -40,6 +40,7 @@ pub mod tracks;
 pub mod yielding;
 
 pub use config::{LocalPlannerConfig, ParameterError, RobotLimits, Variant};
+pub use dwa::body::Body;
 pub use dwa::{Decision, LocalPlanner, RobotState, RolloutView, Rollouts};
 pub use planner_loop::PlannerLoop;
 pub use recovery::{Recoveries, RecoveryConfig, RecoveryState, RecoveryUpdate};

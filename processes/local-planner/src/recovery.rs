@@ -319,7 +319,9 @@ impl Recoveries {
                             from: (from.0, from.1, robot.yaw),
                             plans: plans_then,
                         };
-                        episode.spin.1 >= c.spin_rad || (drives && episode.spin.1 > 0.1)
+                        episode.spin.1 >= c.spin_rad
+                            || (drives && episode.spin.1 > 0.1)
+                            || !planner.turn_is_free(robot.pose())
                     }
                 };
                 if !done {
@@ -388,6 +390,12 @@ impl Recoveries {
             // nothing to back into: on to the next
             self.tried
                 .push(format!("{} (not: no room behind)", kind.name()));
+            return self.start(episode, k + 1, planner, robot, now, plans);
+        }
+        if kind == RecoveryKind::Spin && !planner.turn_is_free(robot.pose()) {
+            // a polygon's corners would sweep into what is near
+            self.tried
+                .push(format!("{} (not: no room to turn)", kind.name()));
             return self.start(episode, k + 1, planner, robot, now, plans);
         }
         if kind == RecoveryKind::Spin {

@@ -157,8 +157,9 @@ impl Yielding {
                 // robot that still moves would be carried on toward what comes.
                 let c = planner.config();
                 let stopping_m = robot.v * robot.v / (2.0 * c.acc_v);
-                let parked_near =
-                    planner.parked_clearance((robot.x, robot.y)) - c.robot_radius < c.dist_safe;
+                let parked_near = planner.parked_clearance((robot.x, robot.y))
+                    - planner.body().circumscribed
+                    < c.dist_safe;
                 if decision.threatened && stopping_m <= self.config.ring_step_m && parked_near {
                     return self.start(planner, robot, now);
                 }

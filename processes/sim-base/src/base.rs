@@ -1,11 +1,12 @@
 //! The base: a differential drive (unicycle) integrating the last accepted command exactly
 //! along its arc, with the velocity and acceleration limits of Table III enforced as a real
 //! base's controller enforces them, an emergency deceleration for stale commands, and
-//! collision detection of its circular footprint.
+//! collision detection of its footprint (a circle or a polygon).
 
 use crate::odometry::OdometryError;
 use serde::{Deserialize, Serialize};
 use shared_types::config::{self, ConfigError};
+use shared_types::footprint::Footprint;
 use shared_types::messages::{Pose2D, Twist2D};
 
 /// The base's parameters.
@@ -28,6 +29,10 @@ pub struct BaseConfig {
     pub cmd_timeout: f64,
     /// Footprint radius \[m\]. Default 0.2.
     pub robot_radius: f64,
+    /// The footprint's polygon in base_link (the launch file's `robot.footprint`); empty:
+    /// the circle of `robot_radius`. Default empty.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub footprint: Vec<[f64; 2]>,
     /// How the published odometry errs, as a real wheel base's does; none (the default):
     /// the odometry is the true pose.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -44,6 +49,7 @@ impl Default for BaseConfig {
             emergency_decel: 2.0,
             cmd_timeout: 0.5,
             robot_radius: 0.2,
+            footprint: Vec::new(),
             odometry_error: None,
         }
     }
@@ -61,10 +67,18 @@ impl BaseConfig {
             ("cmd_timeout", self.cmd_timeout),
         ])?;
         config::non_negative(&[("robot_radius", self.robot_radius)])?;
+        self.footprint()?;
         match &self.odometry_error {
             Some(e) => e.validate().map_err(|e| e.within("odometry_error")),
             None => Ok(()),
         }
+    }
+}
+
+impl BaseConfig {
+    /// The robot's footprint: the polygon when there is one, else the circle.
+    pub fn footprint(&self) -> Result<Footprint, ConfigError> {
+        Footprint::from_spec("footprint", self.robot_radius, &self.footprint)
     }
 }
 

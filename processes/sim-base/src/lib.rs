@@ -24,6 +24,7 @@ pub use world::{ObstacleSpec, Shape, ShapeKind, World};
 
 use serde::{Deserialize, Serialize};
 use shared_types::config::{ConfigError, Configuration};
+use shared_types::footprint::Footprint;
 use shared_types::messages::{CollisionBlame, CollisionWith, Pose2D, Twist2D};
 
 /// A scenario file: extra obstacles the planner's map does not have.
@@ -121,6 +122,8 @@ pub struct Sim {
     pub min_clearance: f64,
     /// Smallest surface-to-surface distance to each moving obstacle \[m\].
     pub closest_approach: Vec<f64>,
+    /// The robot's footprint (from `config`).
+    pub footprint: Footprint,
 }
 
 impl Sim {
@@ -129,7 +132,13 @@ impl Sim {
         let n = world.obstacles.len();
         let noise = shared_types::random::Noise::new(laser.seed);
         let odometry = WheelOdometry::new(config.odometry_error.clone(), start);
+        // a config that failed its validation falls back to the circle
+        let footprint = config
+            .footprint()
+            .or_else(|_| Footprint::circle(config.robot_radius.max(0.0)))
+            .expect("a circle of a radius >= 0 is a footprint");
         let mut sim = Sim {
+            footprint,
             world,
             base: Base {
                 pose: start,
@@ -156,11 +165,14 @@ impl Sim {
     pub fn clearance(&self) -> f64 {
         let p = self.base.pose;
         let reach = 5.0;
-        let mut d = self.world.grid_clearance(p.x, p.y, reach);
+        let mut d = self.world.footprint_gap(&self.footprint, p, reach).0;
         for o in self.world.obstacles.iter().filter(|o| o.present(self.t)) {
-            d = d.min(self.world.obstacle_distance(o, self.t, p.x, p.y));
+            d = d.min(
+                self.world
+                    .footprint_obstacle_gap(o, self.t, &self.footprint, p),
+            );
         }
-        d - self.config.robot_radius
+        d
     }
 
     fn update_truth(&mut self) {
@@ -169,8 +181,9 @@ impl Sim {
         let p = self.base.pose;
         for (i, o) in self.world.obstacles.iter().enumerate() {
             if o.moves() && o.present(self.t) {
-                let gap =
-                    self.world.obstacle_distance(o, self.t, p.x, p.y) - self.config.robot_radius;
+                let gap = self
+                    .world
+                    .footprint_obstacle_gap(o, self.t, &self.footprint, p);
                 self.closest_approach[i] = self.closest_approach[i].min(gap);
             }
         }
@@ -184,10 +197,12 @@ impl Sim {
     /// what it hit, and the robot's velocity along the line to it says what it was doing.
     fn collision_at(&self, p: Pose2D) -> Collision {
         const REACH: f64 = 5.0;
-        let (map_d, map_toward) = self.world.nearest_solid(p.x, p.y, REACH);
+        let (map_d, map_toward) = self.world.footprint_gap(&self.footprint, p, REACH);
         let mut hit = (map_d, map_toward, CollisionWith::Map, (0.0, 0.0));
         for o in self.world.obstacles.iter().filter(|o| o.present(self.t)) {
-            let d = self.world.obstacle_distance(o, self.t, p.x, p.y);
+            let d = self
+                .world
+                .footprint_obstacle_gap(o, self.t, &self.footprint, p);
             if d < hit.0 {
                 let (with, velocity) = if o.moves() {
                     (CollisionWith::MovingObstacle, o.velocity(self.t))
@@ -196,7 +211,8 @@ impl Sim {
                 };
                 hit = (
                     d,
-                    self.world.toward_obstacle(o, self.t, p.x, p.y),
+                    self.world
+                        .toward_obstacle_from(o, self.t, &self.footprint, p),
                     with,
                     velocity,
                 );
@@ -358,6 +374,81 @@ mod tests {
             (CollisionWith::ParkedObstacle, CollisionBlame::MovingToward)
         );
         assert_eq!(c.obstacle_speed, 0.0);
+    }
+
+    #[test]
+    fn a_rectangle_collides_where_its_polygon_touches_not_its_circle() {
+        // 0.42 x 0.33 m, driven -y from (3, 2) toward the wall surface at y = 0.5: its front
+        // edge, 0.21 m ahead of the centre, touches first (the circle around it, 0.267 m)
+        let config = BaseConfig {
+            footprint: vec![
+                [0.21, 0.165],
+                [-0.21, 0.165],
+                [-0.21, -0.165],
+                [0.21, -0.165],
+            ],
+            ..BaseConfig::default()
+        };
+        let world = World {
+            grid: shared_types::grid::paper(),
+            obstacles: vec![],
+        };
+        let mut facing = Sim::new(
+            world.clone(),
+            Pose2D::new(3.0, 2.0, -std::f64::consts::FRAC_PI_2),
+            config.clone(),
+            LaserConfig::default(),
+        );
+        for _ in 0..400 {
+            let forward = Twist2D {
+                v_x: 0.1,
+                v_y: 0.0,
+                w: 0.0,
+            };
+            facing.step(Some(forward), 0.1);
+        }
+        let c = facing.collisions.first().copied().expect("no collision");
+        assert!(
+            c.pose.y < 0.5 + 0.21 + 1e-6 && c.pose.y > 0.5 + 0.21 - 0.011,
+            "touched at y = {} (the circle would at {})",
+            c.pose.y,
+            0.5 + 0.21f64.hypot(0.165)
+        );
+        assert!(facing.clearance() < 0.0);
+        // beside the wall, its long side 0.035 m from it (inside the circle's reach)
+        let side = Sim::new(
+            world.clone(),
+            Pose2D::new(3.0, 0.5 + 0.2, 0.0),
+            config.clone(),
+            LaserConfig::default(),
+        );
+        assert!(side.collisions.is_empty());
+        assert!(
+            (side.clearance() - (0.2 - 0.165)).abs() < 1e-5,
+            "{}",
+            side.clearance()
+        );
+        // a disc obstacle beside the long side, nearer than the circle's reach
+        let obstacles = vec![ObstacleSpec::circle(
+            0.1,
+            [5.0, 5.0 + 0.165 + 0.05 + 0.1],
+            None,
+        )];
+        let beside = Sim::new(
+            World {
+                grid: shared_types::grid::paper(),
+                obstacles,
+            },
+            Pose2D::new(5.0, 5.0, 0.0),
+            config,
+            LaserConfig::default(),
+        );
+        assert!(beside.collisions.is_empty());
+        assert!(
+            (beside.clearance() - 0.05).abs() < 1e-5,
+            "{}",
+            beside.clearance()
+        );
     }
 
     #[test]

@@ -120,7 +120,10 @@ fn parse_kidnap(text: &str, sim: &Sim) -> anyhow::Result<(f64, Pose2D)> {
     if !v.iter().all(|f| f.is_finite()) || t < 0.0 {
         bail!("--kidnap {text:?}: T must be >= 0 s and every value finite");
     }
-    let clearance = sim.world.grid_clearance(x, y, 5.0) - sim.config.robot_radius;
+    let clearance = sim
+        .world
+        .footprint_gap(&sim.footprint, Pose2D::new(x, y, yaw), 5.0)
+        .0;
     if clearance < 0.0 {
         bail!("--kidnap {text:?}: ({x}, {y}) puts the robot inside an obstacle of the map");
     }

@@ -4,7 +4,9 @@
 
 use serde::{Deserialize, Serialize};
 use shared_types::config::{self, ConfigError};
+use shared_types::footprint::Footprint;
 use shared_types::grid::OccupancyGrid;
+use shared_types::messages::Pose2D;
 
 /// An obstacle's shape kind, as a scenario names it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -245,6 +247,107 @@ impl World {
                 }
             }
         }
+    }
+
+    /// The signed gap from the robot's `footprint` at `pose` to the nearest solid cell within
+    /// `reach` of its centre (`reach` less the radius when none is that near) \[m\], and the
+    /// offset from the robot's centre to that cell's point nearest the robot (zero when none
+    /// is within `reach`). A round robot's gap is its centre's clearance less its radius; a
+    /// polygon's is exact (parry2d), over the cells that can be nearer than its centre's
+    /// nearest one.
+    pub fn footprint_gap(
+        &self,
+        footprint: &Footprint,
+        pose: Pose2D,
+        reach: f64,
+    ) -> (f64, (f64, f64)) {
+        let (centre, toward) = self.nearest_solid(pose.x, pose.y, reach);
+        if !footprint.is_polygon() {
+            return (centre - footprint.inscribed_radius(), toward);
+        }
+        let info = &self.grid.info;
+        let res = info.resolution;
+        let circumscribed = footprint.circumscribed_radius();
+        // the body is no farther from a cell than its centre is, so the nearest cell to the
+        // body lies within the centre's clearance plus the circumscribed radius
+        let window = centre.min(reach) + circumscribed;
+        let (gx, gy) = info.world_to_grid(pose.x, pose.y);
+        let (px, py) = (gx / res, gy / res);
+        let k = (window / res).ceil() as i64 + 1;
+        let (c0, r0) = (px.floor() as i64, py.floor() as i64);
+        let (s, co) = info.origin.yaw.sin_cos();
+        let mut best = (reach - footprint.inscribed_radius(), (0.0, 0.0));
+        let mut nearest_cell = None;
+        for r in r0 - k..=r0 + k {
+            for c in c0 - k..=c0 + k {
+                if !self.solid(c, r) {
+                    continue;
+                }
+                // the cell's centre in the map frame
+                let (u, v) = ((c as f64 + 0.5) * res, (r as f64 + 0.5) * res);
+                let cell = (
+                    info.origin.x + u * co - v * s,
+                    info.origin.y + u * s + v * co,
+                );
+                // nothing of the body is nearer than the centre less the circumscribed radius
+                let lower = (cell.0 - pose.x).hypot(cell.1 - pose.y)
+                    - circumscribed
+                    - res * std::f64::consts::FRAC_1_SQRT_2;
+                if lower >= best.0 {
+                    continue;
+                }
+                let gap = footprint.gap_to_square(pose, cell, res, info.origin.yaw);
+                if gap < best.0 {
+                    best.0 = gap;
+                    nearest_cell = Some(cell);
+                }
+            }
+        }
+        if let Some(cell) = nearest_cell {
+            let p = footprint.nearest_point_of_square(pose, cell, res, info.origin.yaw);
+            best.1 = (p.0 - pose.x, p.1 - pose.y);
+        }
+        best
+    }
+
+    /// The signed gap from the robot's `footprint` at `pose` to obstacle `o` at time `t` \[m\]
+    /// (a round robot's: the centre's distance less its radius, as [`World::obstacle_distance`]
+    /// measures it).
+    pub fn footprint_obstacle_gap(
+        &self,
+        o: &ObstacleSpec,
+        t: f64,
+        footprint: &Footprint,
+        pose: Pose2D,
+    ) -> f64 {
+        if !footprint.is_polygon() {
+            return self.obstacle_distance(o, t, pose.x, pose.y) - footprint.inscribed_radius();
+        }
+        let centre = o.position(t);
+        match o.geometry() {
+            Shape::Circle { radius } => footprint.gap_to_disc(pose, centre, radius),
+            Shape::Box { size } => footprint.gap_to_box(pose, centre, size),
+        }
+    }
+
+    /// The offset from the robot's centre to obstacle `o`'s point nearest the robot's
+    /// `footprint` at `pose` at time `t` \[m\] ([`World::toward_obstacle`] for a round robot).
+    pub fn toward_obstacle_from(
+        &self,
+        o: &ObstacleSpec,
+        t: f64,
+        footprint: &Footprint,
+        pose: Pose2D,
+    ) -> (f64, f64) {
+        if !footprint.is_polygon() {
+            return self.toward_obstacle(o, t, pose.x, pose.y);
+        }
+        let centre = o.position(t);
+        let p = match o.geometry() {
+            Shape::Circle { radius } => footprint.nearest_point_of_disc(pose, centre, radius),
+            Shape::Box { size } => footprint.nearest_point_of_box(pose, centre, size),
+        };
+        (p.0 - pose.x, p.1 - pose.y)
     }
 
     /// Distance from (x, y) to obstacle `o`'s surface at time `t` (0 inside).

@@ -321,6 +321,36 @@ pub fn trajectories(
     }
 }
 
+/// The robot's footprint as a scene: its outline (base_link, as
+/// [`shared_types::footprint::Footprint::outline`] gives it at the origin) drawn in the
+/// base_link frame and locked to it, so it moves with the robot between updates.
+pub fn footprint(clock: &Clock, stamp_ns: u64, outline: &[(f64, f64)]) -> SceneUpdate {
+    let points = outline
+        .iter()
+        .map(|&(x, y)| point(&Pose2D::new(x, y, 0.0)))
+        .collect();
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![SceneEntity {
+            timestamp: Some(clock.timestamp(stamp_ns)),
+            frame_id: BASE_FRAME.into(),
+            id: "footprint".into(),
+            frame_locked: true,
+            lines: vec![LinePrimitive {
+                r#type: line_primitive::Type::LineLoop as i32,
+                pose: Some(pose(&Pose2D::new(0.0, 0.0, 0.0))),
+                thickness: 0.03,
+                scale_invariant: false,
+                points,
+                color: Some(rgba(0.1, 0.1, 0.1, 0.9)),
+                colors: Vec::new(),
+                indices: Vec::new(),
+            }],
+            ..Default::default()
+        }],
+    }
+}
+
 /// A point of a line, just above the grid so it is not hidden by it.
 fn point(p: &Pose2D) -> Point3 {
     Point3 {
@@ -549,6 +579,18 @@ mod tests {
         assert!((end.x - 3.0).abs() < 1e-9 && (end.y - 2.0).abs() < 1e-9);
         assert!(lines[1].thickness > lines[0].thickness);
         assert!(lines[2].color.unwrap().a < lines[0].color.unwrap().a);
+    }
+
+    #[test]
+    fn the_footprint_is_a_loop_locked_to_the_base() {
+        let outline = [(0.2, 0.1), (-0.2, 0.1), (-0.2, -0.1), (0.2, -0.1)];
+        let scene = footprint(&Clock::identity(), 5, &outline);
+        let e = &scene.entities[0];
+        assert_eq!((e.frame_id.as_str(), e.frame_locked), (BASE_FRAME, true));
+        let line = &e.lines[0];
+        assert_eq!(line.r#type, line_primitive::Type::LineLoop as i32);
+        assert_eq!(line.points.len(), 4);
+        assert_eq!((line.points[1].x, line.points[1].y), (-0.2, 0.1));
     }
 
     #[test]

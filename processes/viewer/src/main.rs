@@ -37,8 +37,8 @@ struct Args {
     #[arg(long, value_name = "FILE")]
     attach: Vec<PathBuf>,
     /// The local planner's configuration (its `[local_planner]` table as TOML), whose
-    /// numeric parameters Foxglove's parameters panel lists and changes live (defaults
-    /// without it).
+    /// numeric parameters Foxglove's parameters panel lists and changes live, and whose
+    /// footprint `/footprint` draws (defaults without it).
     #[arg(long, value_name = "FILE")]
     local_planner_config: Option<PathBuf>,
     /// How often to look at the topics [ms].
@@ -149,6 +149,13 @@ fn view(args: &Args) -> anyhow::Result<i32> {
         Some(p) => shared_types::config::load(p)?,
         None => Default::default(),
     };
+    // the robot as the local planner sees it: its polygon, or the circle of its radius
+    let outline = shared_types::footprint::Footprint::from_spec(
+        "local_planner.footprint",
+        planner_config.robot_radius,
+        &planner_config.footprint,
+    )?
+    .outline(shared_types::messages::Pose2D::new(0.0, 0.0, 0.0));
     let parameters = viewer::live::LocalPlannerParameters::new(planner_config, &listener);
     let server = match args.foxglove {
         Some(addr) => Some(
@@ -173,7 +180,7 @@ fn view(args: &Args) -> anyhow::Result<i32> {
     };
     let node = Node::new(&args.namespace, "viewer")?;
     let client_events = server.is_some().then_some(client_events);
-    let mut viewer = viewer::node::Viewer::new(&node, &ctx, client_events)?;
+    let mut viewer = viewer::node::Viewer::new(&node, &ctx, client_events)?.with_footprint(outline);
     if let Some(s) = &server {
         tracing::info!(
             "Foxglove: open a connection to ws://{}:{}",

@@ -50,11 +50,12 @@ pub struct Channels {
     log: Channel<Log>,
     trajectories: Channel<SceneUpdate>,
     particles: Channel<PosesInFrame>,
+    footprint: Channel<SceneUpdate>,
     raw: BTreeMap<&'static str, Arc<RawChannel>>,
 }
 
 /// The Foxglove topics of the views, for the launcher, the layout and the tests.
-pub const VIEW_TOPICS: [&str; 13] = [
+pub const VIEW_TOPICS: [&str; 14] = [
     "/map",
     "/scan",
     "/odom",
@@ -68,6 +69,7 @@ pub const VIEW_TOPICS: [&str; 13] = [
     "/log",
     "/local_planner/trajectories",
     "/particles",
+    "/footprint",
 ];
 
 impl Channels {
@@ -91,6 +93,7 @@ impl Channels {
             log: ctx.channel_builder("/log").build(),
             trajectories: ctx.channel_builder("/local_planner/trajectories").build(),
             particles: ctx.channel_builder("/particles").build(),
+            footprint: ctx.channel_builder("/footprint").build(),
             raw,
         })
     }
@@ -244,7 +247,13 @@ pub struct Viewer {
     pub seen: Seen,
     /// What map -> odom the views have had.
     localized: MapToOdom,
+    /// The robot's outline in base_link, drawn on `/footprint`, and the odometry stamp it
+    /// was last drawn at (every [`FOOTPRINT_PERIOD_NS`], for viewers that join late).
+    footprint: (Vec<(f64, f64)>, Option<u64>),
 }
+
+/// How often the footprint is drawn again \[ns of odometry time\].
+const FOOTPRINT_PERIOD_NS: u64 = 1_000_000_000;
 
 /// The map -> odom transform the viewer has logged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -338,7 +347,14 @@ impl Viewer {
             latched: Latched::default(),
             seen: Seen::default(),
             localized: MapToOdom::Unknown,
+            footprint: (Vec::new(), None),
         })
+    }
+
+    /// Draws the robot as `outline` (base_link) on `/footprint` from the next odometry on.
+    pub fn with_footprint(mut self, outline: Vec<(f64, f64)>) -> Self {
+        self.footprint = (outline, None);
+        self
     }
 
     /// Takes every message that came since the last look; returns the largest number taken
@@ -349,6 +365,7 @@ impl Viewer {
         let latched = &mut self.latched;
         let seen = &mut self.seen;
         let localized = &mut self.localized;
+        let (outline, drawn_ns) = &mut self.footprint;
         let mut most = 0;
         while let Some(s) = p.map.receive()? {
             let (h, cells) = (s.user_header(), s.payload());
@@ -409,6 +426,12 @@ impl Viewer {
             let t = clock.unix_ns(o.stamp_ns);
             ch.odom.log_with_time(&convert::odometry(&clock, o), t);
             ch.tf.log_with_time(&convert::base_transform(&clock, o), t);
+            let due = drawn_ns.is_none_or(|d| o.stamp_ns >= d.saturating_add(FOOTPRINT_PERIOD_NS));
+            if !outline.is_empty() && due {
+                let view = convert::footprint(&clock, o.stamp_ns, outline);
+                ch.footprint.log_with_time(&view, t);
+                *drawn_ns = Some(o.stamp_ns);
+            }
             if *localized == MapToOdom::Unknown {
                 // the odometry is the map until an estimate says otherwise
                 let identity = convert::odometry_on_map(&clock, o.stamp_ns, None);

@@ -2,6 +2,7 @@
 //! there is more room to turn.
 
 use super::{LocalPlanner, RobotState};
+use shared_types::messages::Pose2D;
 
 /// Steps along a straight line when checking it \[m\].
 const LINE_STEP: f64 = 0.05;
@@ -17,21 +18,23 @@ impl LocalPlanner {
     /// is inside the margin (the laser sees behind: the scan covers the full circle).
     pub fn clear_behind(&self, robot: RobotState, distance: f64) -> bool {
         let c = &self.config;
-        let floor = (c.robot_radius + c.safety_margin)
-            .min(self.clearance(robot.x, robot.y))
-            .max(c.robot_radius);
+        let radius = self.body.radius;
+        let floor = (radius + c.safety_margin)
+            .min(self.body_clearance_at(robot.pose(), 0.0))
+            .max(radius);
         let (s, co) = robot.yaw.sin_cos();
         let steps = (distance.max(0.0) / LINE_STEP).ceil() as usize;
         (1..=steps).all(|k| {
             let d = (k as f64 * LINE_STEP).min(distance);
-            self.clearance(robot.x - d * co, robot.y - d * s) > floor - 1e-9
+            let back = Pose2D::new(robot.x - d * co, robot.y - d * s, robot.yaw);
+            self.body_clearance_at(back, 0.0) > floor - 1e-9
         })
     }
 
     /// +1 when turning left (counter-clockwise) leads toward more room than turning right,
     /// else -1: the clearance a robot length ahead, a quarter turn either way.
     pub fn freer_side(&self, robot: RobotState) -> f64 {
-        let reach = 2.0 * self.config.robot_radius + 0.3;
+        let reach = 2.0 * self.body.circumscribed + 0.3;
         let room = |turn: f64| {
             let a = robot.yaw + turn;
             self.clearance(robot.x + reach * a.cos(), robot.y + reach * a.sin())
@@ -47,12 +50,16 @@ impl LocalPlanner {
     /// (and where) and the map's, each when it is within `dist_safe` of the robot's body, the
     /// distance at which the adaptive rule starts to care; when neither is, the nearer.
     pub fn what_blocks(&self, robot: RobotState) -> String {
-        let radius = self.config.robot_radius;
-        let map = self
-            .field
-            .as_ref()
-            .map_or(f64::INFINITY, |f| f.clearance(robot.x, robot.y))
-            - radius;
+        let radius = self.body.circumscribed;
+        let map = match &self.field {
+            Some(f) => {
+                let body = self.body.centres((robot.x, robot.y), robot.yaw.sin_cos());
+                body.map(|(x, y, offset)| f.clearance(x, y) + offset)
+                    .fold(f64::INFINITY, f64::min)
+                    - self.body.radius
+            }
+            None => f64::INFINITY,
+        };
         let unmapped = self
             .tracker
             .tracks()

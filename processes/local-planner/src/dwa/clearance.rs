@@ -4,8 +4,8 @@
 
 use super::LocalPlanner;
 
-/// Rollout points within this many memo cells of the robot get exact clearances (see
-/// `LocalPlannerConfig::clearance_memo_cell`).
+/// Rollout points within this many memo cells of where a covering disc of the robot starts
+/// get exact clearances (see `LocalPlannerConfig::clearance_memo_cell`).
 const MEMO_EXACT_CELLS: f64 = 3.0;
 
 /// A memo of the static clearance (map and mapped scan points: what does not move) on a fine
@@ -13,10 +13,11 @@ const MEMO_EXACT_CELLS: f64 = 3.0;
 /// cross the same ground again and again, so most points are answered by a lookup.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct ClearanceMemo {
-    /// The robot's position this cycle: points near it are not memoised.
-    robot: (f64, f64),
-    /// The exact static clearance at the robot's position, once computed.
-    at_robot: Option<f64>,
+    /// Where each of the robot's covering discs is this cycle (a round robot's one: the
+    /// robot's position): points near them are not memoised.
+    starts: Vec<(f64, f64)>,
+    /// The exact static clearance at each start, once computed.
+    at_start: Vec<Option<f64>>,
     origin: (f64, f64),
     cell: f64,
     inv_cell: f64,
@@ -28,13 +29,22 @@ pub(crate) struct ClearanceMemo {
 }
 
 impl ClearanceMemo {
-    /// Starts a cycle: a window of `2 * reach` around `centre` with cells of `cell` \[m\].
-    pub(crate) fn begin(&mut self, centre: (f64, f64), reach: f64, cell: f64) {
+    /// Starts a cycle: a window of `2 * reach` around `centre` with cells of `cell` \[m\],
+    /// the robot's discs at `starts` (its centre alone for a round robot).
+    pub(crate) fn begin(
+        &mut self,
+        centre: (f64, f64),
+        starts: impl Iterator<Item = (f64, f64)>,
+        reach: f64,
+        cell: f64,
+    ) {
         self.cell = cell;
         self.inv_cell = 1.0 / cell;
         self.side = ((2.0 * reach * self.inv_cell).ceil() as usize).max(1);
-        self.robot = centre;
-        self.at_robot = None;
+        self.starts.clear();
+        self.starts.extend(starts);
+        self.at_start.clear();
+        self.at_start.resize(self.starts.len(), None);
         self.origin = (centre.0 - reach, centre.1 - reach);
         let n = self.side * self.side;
         if self.stamp.len() < n {
@@ -51,11 +61,15 @@ impl ClearanceMemo {
     /// The memo cell of (x, y) and its centre, when inside the window.
     #[inline]
     fn cell_of(&self, x: f64, y: f64) -> Option<(usize, (f64, f64))> {
-        let cx = ((x - self.origin.0) * self.inv_cell).floor();
-        let cy = ((y - self.origin.1) * self.inv_cell).floor();
-        if cx < 0.0 || cy < 0.0 || cx >= self.side as f64 || cy >= self.side as f64 {
+        let (fx, fy) = (
+            (x - self.origin.0) * self.inv_cell,
+            (y - self.origin.1) * self.inv_cell,
+        );
+        // outside the window (and NaN) first: then truncation is the floor, without libm
+        if !(fx >= 0.0 && fy >= 0.0 && fx < self.side as f64 && fy < self.side as f64) {
             return None;
         }
+        let (cx, cy) = ((fx as usize) as f64, (fy as usize) as f64);
         let centre = (
             self.origin.0 + (cx + 0.5) * self.cell,
             self.origin.1 + (cy + 0.5) * self.cell,
@@ -98,30 +112,46 @@ impl LocalPlanner {
         self.tracker.clearance(x, y, tau, nearer)
     }
 
-    /// [`Self::clearance_at`] for rollouts: the static part through this cycle's memo (a lower
-    /// bound within half a memo cell's diagonal), the moving part exact.
-    pub(super) fn rollout_clearance(&self, x: f64, y: f64, tau: f64) -> f64 {
-        self.rollout_clearance_below(x, y, tau, f64::INFINITY)
-    }
-
-    /// [`Self::rollout_clearance`] where only a value below `below` matters (a rollout's least
+    /// [`Self::clearance_at`] for rollouts, at the centre (x, y) of the robot's covering disc
+    /// `disc` (its index in the body): the static part through this cycle's memo (a lower
+    /// bound within half a memo cell's diagonal; exact near where that disc starts the
+    /// cycle), the moving part exact. Only a value below `below` matters (a rollout's least
     /// clearance so far): exact below it, `below` itself otherwise, so tracked objects farther
     /// than that are skipped whole.
-    pub(super) fn rollout_clearance_below(&self, x: f64, y: f64, tau: f64, below: f64) -> f64 {
-        let memo_cell = self.config.clearance_memo_cell;
-        if memo_cell <= 0.0 {
+    pub(super) fn disc_clearance_below(
+        &self,
+        disc: usize,
+        x: f64,
+        y: f64,
+        tau: f64,
+        below: f64,
+    ) -> f64 {
+        if self.config.clearance_memo_cell <= 0.0 {
             return self.moving_clearance(x, y, tau, self.static_clearance(x, y).min(below));
         }
-        let mut memo = self.memo.borrow_mut();
+        self.disc_clearance_in(&mut self.memo.borrow_mut(), disc, x, y, tau, below)
+    }
+
+    /// [`Self::disc_clearance_below`] with the memo borrowed (once for all of a body's discs);
+    /// the memo is in use (`clearance_memo_cell` > 0).
+    #[inline]
+    pub(super) fn disc_clearance_in(
+        &self,
+        memo: &mut ClearanceMemo,
+        disc: usize,
+        x: f64,
+        y: f64,
+        tau: f64,
+        below: f64,
+    ) -> f64 {
+        let memo_cell = self.config.clearance_memo_cell;
         let near = MEMO_EXACT_CELLS * memo_cell;
-        let (rx, ry) = memo.robot;
-        let d2 = (x - rx) * (x - rx) + (y - ry) * (y - ry);
+        let (sx, sy) = memo.starts[disc];
+        let d2 = (x - sx) * (x - sx) + (y - sy) * (y - sy);
         if d2 < near * near {
-            // every rollout starts at the robot (and one that stands still stays there)
+            // every rollout starts there (and one that stands still stays there)
             let static_ = if d2 == 0.0 {
-                *memo
-                    .at_robot
-                    .get_or_insert_with(|| self.static_clearance(x, y))
+                *memo.at_start[disc].get_or_insert_with(|| self.static_clearance(x, y))
             } else {
                 self.static_clearance(x, y)
             };

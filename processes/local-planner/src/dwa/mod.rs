@@ -11,6 +11,7 @@
 //! ([`progress`]).
 
 pub mod blockage;
+pub mod body;
 pub mod clearance;
 pub mod progress;
 pub mod refuge;
@@ -25,6 +26,7 @@ pub use window::{motion_step, turning_reach_speed, window_samples, VelocityWindo
 use crate::config::{LocalPlannerConfig, Variant};
 use crate::obstacles::{DistanceField, ScanObstacles};
 use crate::tracks::{Track, Tracker, MAX_OBSTACLE_SPEED};
+use body::Body;
 use clearance::ClearanceMemo;
 use progress::ProgressChecker;
 use rollout::Targets;
@@ -87,6 +89,8 @@ pub struct Decision {
 #[derive(Debug, Clone)]
 pub struct LocalPlanner {
     config: LocalPlannerConfig,
+    /// The footprint as the clearance queries see it.
+    body: Body,
     field: Option<DistanceField>,
     scan: ScanObstacles,
     /// Scan points the map does not explain (something not on the map), as tracked objects
@@ -145,6 +149,7 @@ impl LocalPlanner {
         config.validate()?;
         let (n, _) = config.sizes();
         Ok(LocalPlanner {
+            body: Body::of(&config)?,
             config,
             field: None,
             scan: ScanObstacles::default(),
@@ -165,6 +170,11 @@ impl LocalPlanner {
         &self.config
     }
 
+    /// The footprint as the clearance queries see it.
+    pub fn body(&self) -> &Body {
+        &self.body
+    }
+
     /// Runs the next cycles with `config` (validated), keeping the map, path, scan and tracks.
     /// The distance field stays as the map was built with
     /// ([`LocalPlannerConfig::MAP_PARAMETERS`] take effect with the next map).
@@ -175,6 +185,7 @@ impl LocalPlanner {
         config.validate()?;
         let (n, _) = config.sizes();
         self.samples.reserve(n.saturating_sub(self.samples.len()));
+        self.body = Body::of(&config)?;
         self.config = config;
         Ok(())
     }
@@ -183,7 +194,7 @@ impl LocalPlanner {
     pub fn set_map(&mut self, grid: &shared_types::grid::OccupancyGrid) {
         let mut field = DistanceField::new(grid, self.config.occupied_threshold);
         // exact wherever admissibility is decided: within the radius plus a cell
-        field.set_exact_within(self.config.robot_radius + grid.info.resolution);
+        field.set_exact_within(self.body.radius + grid.info.resolution);
         self.field = Some(field);
     }
 
@@ -221,7 +232,7 @@ impl LocalPlanner {
     /// it will be, not where it was.
     pub fn set_scan(&mut self, geometry: &ScanGeometry, ranges: &[f32], stamp_s: f64) {
         let c = &self.config;
-        let reach = c.max_v * c.predict_time + c.dist_cap + c.robot_radius;
+        let reach = c.max_v * c.predict_time + c.dist_cap + self.body.circumscribed;
         // what may move matters from farther away: as far as the robot and an obstacle can
         // close within the obstacle horizon
         let unmapped_reach = reach + (c.max_v + MAX_OBSTACLE_SPEED) * c.obstacle_horizon;
@@ -258,19 +269,21 @@ impl LocalPlanner {
     }
 
     /// True when the global path ahead, as far as a rollout reaches from the robot's place
-    /// on it, passes closer to the map's obstacles than the robot radius plus the full safety
-    /// margin and `tight_path_slack` (the robot strays that far from a path it tracks): the
-    /// global planner took a gap that narrow on purpose (its lethal radius is the crawl
-    /// margin's), and the robot must slow down to follow it.
+    /// on it, takes the robot's body (facing along the path) closer to the map's obstacles than
+    /// the robot radius plus the full safety margin and `tight_path_slack` (the robot strays
+    /// that far from a path it tracks): the global planner took a gap that narrow on purpose
+    /// (its lethal radius is the crawl margin's), and the robot must slow down to follow it.
     fn path_is_tight(&self, robot: RobotState) -> bool {
         const STEP: f64 = 0.05;
         let c = &self.config;
-        let room = c.robot_radius + c.safety_margin + c.tight_path_slack;
-        let mut left = c.max_v * c.predict_time + c.robot_radius;
+        let room = self.body.radius + c.safety_margin + c.tight_path_slack;
+        let mut left = c.max_v * c.predict_time + self.body.circumscribed;
         let from = self.sub_target.saturating_sub(1);
         let mut start = progress::nearest_on_segment(&self.path, from, (robot.x, robot.y));
         for &next in &self.path[from + 1..] {
             let len = (next.0 - start.0).hypot(next.1 - start.1);
+            // the body along the path, facing the way it goes
+            let heading = (next.1 - start.1).atan2(next.0 - start.0);
             let n = (len.min(left) / STEP).ceil() as usize;
             for k in 0..=n {
                 let f = if len > 0.0 {
@@ -282,7 +295,7 @@ impl LocalPlanner {
                     start.0 + f * (next.0 - start.0),
                     start.1 + f * (next.1 - start.1),
                 );
-                if self.static_clearance(x, y) < room {
+                if self.body_static_within(Pose2D::new(x, y, heading), room) {
                     return true;
                 }
             }
@@ -393,9 +406,10 @@ impl LocalPlanner {
         // path, or was pushed there): with the full margin back, every way out of where it
         // stands would be inadmissible. Never near what the map does not have (a box, a
         // person): that keeps the full margin.
-        let room = c.robot_radius + c.safety_margin;
-        let inside = self.static_clearance(robot.x, robot.y) < room;
-        let unmapped_near = self.unmapped_clearance(robot.x, robot.y) < room + c.tight_path_slack;
+        let room = self.body.radius + c.safety_margin;
+        let inside = self.body_static_clearance(robot.pose()) < room;
+        let unmapped_near = self.unmapped_clearance(robot.x, robot.y)
+            < self.body.circumscribed + c.safety_margin + c.tight_path_slack;
         self.tight = !unmapped_near && (inside || self.path_is_tight(robot));
         let targets = Targets {
             sub_target: self.path[self.sub_target],
@@ -408,7 +422,7 @@ impl LocalPlanner {
         // weights: fixed for classic, adapted to the current clearance otherwise
         let mut weights = match c.variant {
             Variant::Classic => Weights::fixed(&c),
-            _ => Weights::adaptive(&c, self.clearance(robot.x, robot.y)),
+            _ => Weights::adaptive(&c, self.body_clearance_at(robot.pose(), 0.0)),
         };
         if targets.smooth_point.is_some() {
             weights.smooth = c.smooth_weight;
@@ -425,10 +439,16 @@ impl LocalPlanner {
         let steps = (c.predict_time / c.sim_step).round() as usize;
         if c.clearance_memo_cell > 0.0 {
             // as far as a rollout reaches, plus a cell
-            let reach = c.max_v.max(c.max_vy) * c.predict_time + c.clearance_memo_cell;
-            self.memo
-                .get_mut()
-                .begin((robot.x, robot.y), reach, c.clearance_memo_cell);
+            let reach = c.max_v.max(c.max_vy) * c.predict_time
+                + (self.body.circumscribed - self.body.radius)
+                + c.clearance_memo_cell;
+            let starts = self.body.centres((robot.x, robot.y), robot.yaw.sin_cos());
+            self.memo.get_mut().begin(
+                (robot.x, robot.y),
+                starts.map(|(x, y, _)| (x, y)),
+                reach,
+                c.clearance_memo_cell,
+            );
         }
         self.samples.clear();
         let mut rolled = 0;
@@ -682,7 +702,8 @@ mod tests {
         let ranges = scan_of_disc(pose, (2.0, 1.6), 0.3);
         lp.set_scan(&scan_geometry(pose), &ranges, 0.0);
         let cell = lp.config.clearance_memo_cell;
-        lp.memo.get_mut().begin((pose.0, pose.1), 2.5, cell);
+        let start = std::iter::once((pose.0, pose.1));
+        lp.memo.get_mut().begin((pose.0, pose.1), start, 2.5, cell);
         let mut seed = 12345u64;
         let mut uniform = || {
             seed = seed
@@ -693,7 +714,7 @@ mod tests {
         for _ in 0..20_000 {
             let (x, y) = (0.1 + 3.5 * uniform(), 0.1 + 3.0 * uniform());
             let exact = lp.clearance_at(x, y, 0.0);
-            let memo = lp.rollout_clearance(x, y, 0.0);
+            let memo = lp.disc_clearance_below(0, x, y, 0.0, f64::INFINITY);
             assert!(memo <= exact + 1e-6, "over at ({x}, {y}): {memo} > {exact}");
             assert!(
                 memo >= exact - cell * std::f64::consts::SQRT_2 - 1e-6,
@@ -777,6 +798,55 @@ mod tests {
             furthest < 5.0,
             "drove through with the full margin: x = {furthest}"
         );
+    }
+
+    #[test]
+    fn a_rectangle_drives_lengthwise_through_a_gap_its_circumscribed_circle_does_not_fit() {
+        // 0.42 x 0.33 m: the circle around it is 0.53 m wide, the gap 0.5 m
+        let rectangle = body::rectangle();
+        let mut lp = planner_before_a_gap(0.5, rectangle.clone());
+        let body = lp.body().clone();
+        let mut robot = RobotState {
+            x: 1.0,
+            y: 2.0,
+            ..RobotState::default()
+        };
+        let (mut furthest, mut least) = (robot.x, f64::INFINITY);
+        for k in 0..600 {
+            let d = lp.step(robot, k as f64 * 0.1);
+            robot = driven(robot, d.twist);
+            furthest = furthest.max(robot.x);
+            // each covering disc's own gap to the walls
+            least = least.min(lp.body_clearance_at(robot.pose(), 0.0) - body.radius);
+            if d.state == PlannerState::GoalReached {
+                break;
+            }
+        }
+        assert!(furthest > 8.5, "stopped at x = {furthest}");
+        assert!(least > 0.0, "a disc of the body touched the wall: {least}");
+        // the round robot around the same footprint cannot pass
+        let round = LocalPlannerConfig {
+            robot_radius: body.circumscribed,
+            ..LocalPlannerConfig::default()
+        };
+        let (furthest, _, _) = drive_through(&mut planner_before_a_gap(0.5, round));
+        assert!(furthest < 5.0, "the circle drove through: x = {furthest}");
+    }
+
+    #[test]
+    fn a_rectangle_turns_in_place_only_where_its_corners_sweep_free_space() {
+        // facing through a 0.5 m wide gap: its corners reach 0.27 m from the centre
+        let rectangle = body::rectangle();
+        let lp = planner_before_a_gap(0.5, rectangle);
+        let in_gap = Pose2D::new(5.05, 2.0, 0.0);
+        assert!(!lp.turn_is_free(in_gap));
+        assert!(lp.turn_is_free(Pose2D::new(3.0, 2.0, 0.0)));
+        // the body's clearance there is the walls' beside it: positive facing along the gap,
+        // none across it (the rectangle's length would be in the wall)
+        let radius = lp.body().radius;
+        assert!(lp.body_clearance_at(in_gap, 0.0) - radius > 0.0);
+        let across = Pose2D::new(5.05, 2.0, std::f64::consts::FRAC_PI_2);
+        assert!(lp.body_clearance_at(across, 0.0) - radius < 0.0);
     }
 
     #[test]

@@ -77,7 +77,7 @@ impl LocalPlanner {
             .into_iter()
             .find(|&(eta, stop_s, start_s, brakes, origin, p, _)| {
                 (!brakes || braking_clear)
-                    && self.clearance_at(p.0, p.1, eta) >= c.robot_radius + c.safety_margin
+                    && self.clearance_at(p.0, p.1, eta) >= self.body.circumscribed + c.safety_margin
                     && self.sweep_gap(p, eta) >= y.refuge_clearance_m.max(c.safety_margin)
                     && self.turn_is_clear(origin, stop_s, start_s)
                     && self.way_is_clear_from(origin, p, start_s, y.speed)
@@ -99,7 +99,7 @@ impl LocalPlanner {
         brake_s: f64,
     ) -> bool {
         let c = &self.config;
-        let floor = c.robot_radius + c.min_safety_margin;
+        let floor = self.body.circumscribed + c.min_safety_margin;
         let (dx, dy) = (to.0 - robot.x, to.1 - robot.y);
         let steps = (dx.hypot(dy) / WAY_STEP).ceil().max(1.0) as usize;
         (0..=steps).all(|k| {
@@ -124,7 +124,7 @@ impl LocalPlanner {
             ..self.sweep()
         };
         self.tracker
-            .standing_gap(at, c.robot_radius, from_s, &sweep, f64::INFINITY)
+            .standing_gap(at, self.body.circumscribed, from_s, &sweep, f64::INFINITY)
             >= c.min_safety_margin
     }
 
@@ -133,7 +133,7 @@ impl LocalPlanner {
     /// everything, moving obstacles where they are when the robot passes.
     fn way_is_clear_from(&self, from: (f64, f64), p: (f64, f64), start_s: f64, speed: f64) -> bool {
         let c = &self.config;
-        let floor = c.robot_radius + c.min_safety_margin;
+        let floor = self.body.circumscribed + c.min_safety_margin;
         let (dx, dy) = (p.0 - from.0, p.1 - from.1);
         let len = dx.hypot(dy);
         let steps = (len / WAY_STEP).ceil().max(1.0) as usize;
@@ -156,7 +156,7 @@ impl LocalPlanner {
     /// the obstacle horizon passes nearer than `clearance` to a robot standing there.
     pub fn comes_at(&self, p: (f64, f64), clearance: f64) -> bool {
         self.tracker
-            .approaching_gap(p, self.config.robot_radius, &self.sweep())
+            .approaching_gap(p, self.body.circumscribed, &self.sweep())
             < clearance
     }
 
@@ -164,7 +164,7 @@ impl LocalPlanner {
     /// its centroid \[m\] and speed \[m/s\]; `None` when nothing sweeps.
     pub fn nearest_sweep(&self, p: (f64, f64)) -> Option<((f64, f64), f64)> {
         self.tracker
-            .nearest_sweep(p, self.config.robot_radius, &self.sweep())
+            .nearest_sweep(p, self.body.circumscribed, &self.sweep())
             .map(|(t, _)| (t.centroid, t.velocity.0.hypot(t.velocity.1)))
     }
 }

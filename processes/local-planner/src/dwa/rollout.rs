@@ -34,16 +34,18 @@ impl LocalPlanner {
         let (mut sin, mut cos) = yaw.sin_cos();
         let (dsin, dcos) = (w * c.sim_step).sin_cos();
         let step = v * c.sim_step;
-        let mut min_clear = self.rollout_clearance(x, y, 0.0);
+        let mut min_clear = self.body_rollout_clearance((x, y), (sin, cos), 0.0, f64::INFINITY);
         let margin = self.margin(v);
-        let floor = clearance_floor(c, margin, min_clear);
+        let radius = self.body.radius;
+        let floor = clearance_floor(radius, margin, min_clear);
         for k in 0..steps {
             x += step * cos;
             y += step * sin;
             (sin, cos) = (sin * dcos + cos * dsin, cos * dcos - sin * dsin);
             yaw += w * c.sim_step;
             // only a clearance below the least so far changes anything (it is above the floor)
-            let d = self.rollout_clearance_below(x, y, (k + 1) as f64 * c.sim_step, min_clear);
+            let tau = (k + 1) as f64 * c.sim_step;
+            let d = self.body_rollout_clearance((x, y), (sin, cos), tau, min_clear);
             if d <= floor {
                 return None;
             }
@@ -56,8 +58,8 @@ impl LocalPlanner {
         // the margin for its whole horizon, so nothing is nearer on its way. Without that
         // floor, a gap that leaves just the margin (one the global path fits through) could
         // only be crawled through.
-        let free = if floor < c.robot_radius + margin {
-            min_clear - c.robot_radius
+        let free = if floor < radius + margin {
+            min_clear - radius
         } else {
             (min_clear - floor).max(margin)
         };
@@ -103,7 +105,7 @@ impl LocalPlanner {
             return f64::INFINITY;
         }
         self.tracker
-            .standing_gap(p, c.robot_radius, t0, &self.sweep(), f64::INFINITY)
+            .standing_gap(p, self.body.circumscribed, t0, &self.sweep(), f64::INFINITY)
     }
 
     /// The closest the robot comes to a moving unmapped point after a rollout that ends at
@@ -178,11 +180,14 @@ impl LocalPlanner {
             v_y: 0.0,
             w,
         };
-        let mut min_clear = self.rollout_clearance(pose.x, pose.y, 0.0);
+        let heading = |pose: Pose2D| pose.yaw.sin_cos();
+        let mut min_clear =
+            self.body_rollout_clearance((pose.x, pose.y), heading(pose), 0.0, f64::INFINITY);
         for k in 0..steps {
             pose = motion_step(pose, twist, c.sim_step);
             let tau = (k + 1) as f64 * c.sim_step;
-            min_clear = min_clear.min(self.rollout_clearance_below(pose.x, pose.y, tau, min_clear));
+            min_clear =
+                self.body_rollout_clearance((pose.x, pose.y), heading(pose), tau, min_clear);
         }
         min_clear
     }
@@ -244,13 +249,11 @@ impl LocalPlanner {
     }
 }
 
-/// The clearance a rollout must stay above: the robot radius plus its `margin`, or, when the
-/// robot already is inside the margin (pushed there by something that moved), just below
+/// The clearance a rollout must stay above: the robot `radius` plus its `margin`, or, when
+/// the robot already is inside the margin (pushed there by something that moved), just below
 /// where it is, so that rollouts that do not go deeper stay admissible and the robot can back
 /// out instead of freezing. Never the radius itself: that is a collision.
-fn clearance_floor(c: &LocalPlannerConfig, margin: f64, start_clearance: f64) -> f64 {
+fn clearance_floor(radius: f64, margin: f64, start_clearance: f64) -> f64 {
     const SLACK: f64 = 1e-6;
-    (c.robot_radius + margin)
-        .min(start_clearance - SLACK)
-        .max(c.robot_radius)
+    (radius + margin).min(start_clearance - SLACK).max(radius)
 }
