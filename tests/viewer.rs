@@ -82,13 +82,6 @@ fn a_recorded_lockstep_run_reads_back_whole_with_an_independent_reader() {
         assert_eq!(ch[topic]["schema"], schema, "{topic}: {}", ch[topic]);
         assert_eq!(ch[topic]["message_encoding"], "protobuf", "{topic}");
     }
-    // the robot's outline, once a second of the run's time
-    let drawn = ch["/footprint"]["count"].as_u64().unwrap() as f64;
-    let seconds = r["sim_time_s"].as_f64().unwrap();
-    assert!(
-        drawn >= seconds - 1.0 && drawn <= seconds + 3.0,
-        "{drawn} footprints in {seconds} s"
-    );
     for topic in ["/cmd_vel", "/latency"] {
         assert_eq!(ch[topic]["message_encoding"], "json", "{topic}");
         assert_eq!(ch[topic]["schema_encoding"], "jsonschema", "{topic}");
@@ -123,6 +116,12 @@ fn a_recorded_lockstep_run_reads_back_whole_with_an_independent_reader() {
     for topic in ["/odom", "/scan"] {
         assert_eq!(ch[topic]["count"], n, "{topic}");
     }
+    // the robot's outline with every tenth odometry message, from the first
+    assert_eq!(
+        ch["/footprint"]["count"],
+        n.div_ceil(10),
+        "footprints for {n} ticks"
+    );
     // odom -> base_link each tick, map -> odom with each estimate (the localizer answers
     // every tick in lockstep), and the identity once, with the first odometry, when it came
     // before the first estimate

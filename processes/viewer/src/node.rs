@@ -247,13 +247,14 @@ pub struct Viewer {
     pub seen: Seen,
     /// What map -> odom the views have had.
     localized: MapToOdom,
-    /// The robot's outline in base_link, drawn on `/footprint`, and the odometry stamp it
-    /// was last drawn at (every [`FOOTPRINT_PERIOD_NS`], for viewers that join late).
-    footprint: (Vec<(f64, f64)>, Option<u64>),
+    /// The robot's outline in base_link, drawn on `/footprint` with the first odometry and
+    /// every [`FOOTPRINT_EVERY`] after it, for viewers that join late.
+    footprint: Vec<(f64, f64)>,
 }
 
-/// How often the footprint is drawn again \[ns of odometry time\].
-const FOOTPRINT_PERIOD_NS: u64 = 1_000_000_000;
+/// The footprint is drawn again with every this many odometry messages (a second at the
+/// paper's 10 Hz; by count, so a lockstep run draws as many as a realtime one).
+const FOOTPRINT_EVERY: u64 = 10;
 
 /// The map -> odom transform the viewer has logged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -347,13 +348,13 @@ impl Viewer {
             latched: Latched::default(),
             seen: Seen::default(),
             localized: MapToOdom::Unknown,
-            footprint: (Vec::new(), None),
+            footprint: Vec::new(),
         })
     }
 
     /// Draws the robot as `outline` (base_link) on `/footprint` from the next odometry on.
     pub fn with_footprint(mut self, outline: Vec<(f64, f64)>) -> Self {
-        self.footprint = (outline, None);
+        self.footprint = outline;
         self
     }
 
@@ -365,7 +366,7 @@ impl Viewer {
         let latched = &mut self.latched;
         let seen = &mut self.seen;
         let localized = &mut self.localized;
-        let (outline, drawn_ns) = &mut self.footprint;
+        let outline = &self.footprint;
         let mut most = 0;
         while let Some(s) = p.map.receive()? {
             let (h, cells) = (s.user_header(), s.payload());
@@ -426,11 +427,9 @@ impl Viewer {
             let t = clock.unix_ns(o.stamp_ns);
             ch.odom.log_with_time(&convert::odometry(&clock, o), t);
             ch.tf.log_with_time(&convert::base_transform(&clock, o), t);
-            let due = drawn_ns.is_none_or(|d| o.stamp_ns >= d.saturating_add(FOOTPRINT_PERIOD_NS));
-            if !outline.is_empty() && due {
+            if !outline.is_empty() && o.seq % FOOTPRINT_EVERY == 0 {
                 let view = convert::footprint(&clock, o.stamp_ns, outline);
                 ch.footprint.log_with_time(&view, t);
-                *drawn_ns = Some(o.stamp_ns);
             }
             if *localized == MapToOdom::Unknown {
                 // the odometry is the map until an estimate says otherwise

@@ -20,7 +20,6 @@ pub struct Body {
     discs: Vec<(f64, f64, f64)>,
     /// The largest disc's radius \[m\]: the robot radius of the oriented checks.
     pub radius: f64,
-
     /// The most the body's clearance can be below the clearance at its centre \[m\]: the
     /// largest of a disc's distance from the centre less its offset (a clearance changes by
     /// no more than the distance moved). 0 for a round robot.
