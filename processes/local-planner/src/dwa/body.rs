@@ -103,8 +103,9 @@ impl LocalPlanner {
         centre - self.body.spread < room && self.body_static_clearance(pose) < room
     }
 
-    /// [`Self::disc_clearance_below`] for the whole body at (x, y) heading (sin, cos): only
-    /// a value below `below` matters.
+    /// The body's clearance at (x, y) heading (sin, cos) for rollouts, `tau` \[s\] ahead
+    /// ([`Self::disc_clearance_in`] at each disc, the memo borrowed once; without the memo,
+    /// exact): only a value below `below` matters.
     #[inline]
     pub(super) fn body_rollout_clearance(
         &self,
@@ -113,17 +114,15 @@ impl LocalPlanner {
         tau: f64,
         below: f64,
     ) -> f64 {
-        if self.body.is_round() || self.config.clearance_memo_cell <= 0.0 {
-            let mut least = below;
-            for (disc, (x, y, offset)) in self.body.centres(at, heading).enumerate() {
-                let d = self.disc_clearance_below(disc, x, y, tau, least - offset);
-                least = least.min(d + offset);
+        let mut least = below;
+        if self.config.clearance_memo_cell <= 0.0 {
+            for (x, y, offset) in self.body.centres(at, heading) {
+                let static_ = self.static_clearance(x, y).min(least - offset);
+                least = least.min(self.moving_clearance(x, y, tau, static_) + offset);
             }
             return least;
         }
-        // the memo borrowed once for all the discs
         let mut memo = self.memo.borrow_mut();
-        let mut least = below;
         for (disc, (x, y, offset)) in self.body.centres(at, heading).enumerate() {
             let d = self.disc_clearance_in(&mut memo, disc, x, y, tau, least - offset);
             least = least.min(d + offset);

@@ -108,32 +108,16 @@ impl LocalPlanner {
         self.moving_clearance(x, y, 0.0, f64::INFINITY)
     }
 
-    fn moving_clearance(&self, x: f64, y: f64, tau: f64, nearer: f64) -> f64 {
+    pub(super) fn moving_clearance(&self, x: f64, y: f64, tau: f64, nearer: f64) -> f64 {
         self.tracker.clearance(x, y, tau, nearer)
     }
 
     /// [`Self::clearance_at`] for rollouts, at the centre (x, y) of the robot's covering disc
-    /// `disc` (its index in the body): the static part through this cycle's memo (a lower
-    /// bound within half a memo cell's diagonal; exact near where that disc starts the
-    /// cycle), the moving part exact. Only a value below `below` matters (a rollout's least
-    /// clearance so far): exact below it, `below` itself otherwise, so tracked objects farther
-    /// than that are skipped whole.
-    pub(super) fn disc_clearance_below(
-        &self,
-        disc: usize,
-        x: f64,
-        y: f64,
-        tau: f64,
-        below: f64,
-    ) -> f64 {
-        if self.config.clearance_memo_cell <= 0.0 {
-            return self.moving_clearance(x, y, tau, self.static_clearance(x, y).min(below));
-        }
-        self.disc_clearance_in(&mut self.memo.borrow_mut(), disc, x, y, tau, below)
-    }
-
-    /// [`Self::disc_clearance_below`] with the memo borrowed (once for all of a body's discs);
-    /// the memo is in use (`clearance_memo_cell` > 0).
+    /// `disc` (its index in the body), with this cycle's memo (`clearance_memo_cell` > 0):
+    /// the static part through the memo (a lower bound within half a memo cell's diagonal;
+    /// exact near where that disc starts the cycle), the moving part exact. Only a value below
+    /// `below` matters (a rollout's least clearance so far): exact below it, `below` itself
+    /// otherwise, so tracked objects farther than that are skipped whole.
     #[inline]
     pub(super) fn disc_clearance_in(
         &self,

@@ -714,7 +714,7 @@ mod tests {
         for _ in 0..20_000 {
             let (x, y) = (0.1 + 3.5 * uniform(), 0.1 + 3.0 * uniform());
             let exact = lp.clearance_at(x, y, 0.0);
-            let memo = lp.disc_clearance_below(0, x, y, 0.0, f64::INFINITY);
+            let memo = lp.body_rollout_clearance((x, y), (0.0, 1.0), 0.0, f64::INFINITY);
             assert!(memo <= exact + 1e-6, "over at ({x}, {y}): {memo} > {exact}");
             assert!(
                 memo >= exact - cell * std::f64::consts::SQRT_2 - 1e-6,
