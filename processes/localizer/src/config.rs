@@ -104,7 +104,8 @@ pub struct LocalizerConfig {
     /// ... and its last (the refinement's resolution) \[m\]; the yaw step shrinks with it.
     /// Default 0.0025.
     pub refine_min_step_m: f64,
-    /// A refined pose farther than this from the filter's is not taken \[m\]. Default 0.3.
+    /// A refined pose farther than this from the filter's estimate (carried by the odometry
+    /// between updates) is not taken \[m\]. Default 0.3.
     pub refine_max_shift_m: f64,
     /// Seed of the filter's random numbers. Default 1.
     pub seed: u64,

@@ -24,6 +24,9 @@ pub struct LikelihoodField {
     origin: (f64, f64, f64, f64),
     /// The nearest occupied cell of each cell (index), `NONE` beyond the likelihood's reach.
     nearest: Vec<u32>,
+    /// The nearest cell that is not occupied, of each cell (index), `NONE` beyond the
+    /// likelihood's reach: where an obstacle's surface is, seen from inside it.
+    surface: Vec<u32>,
     /// `laser_likelihood_max_dist` \[m\].
     max_dist: f64,
     /// `z_hit`, `2 sigma_hit^2` \[m^2\] and `z_rand`.
@@ -46,8 +49,8 @@ pub const LATTICE_M: f64 = 0.05;
 /// No occupied cell within reach.
 const NONE: u32 = u32::MAX;
 
-/// [`LikelihoodField`]'s table of log-likelihoods. Invariant: `log` holds `width x height`
-/// entries, both at least 1 (look-ups rely on it).
+/// [`LikelihoodField`]'s table of log-likelihoods. Invariant: `log` and `occupied` hold
+/// `width x height` entries, both at least 1 (look-ups rely on it).
 #[derive(Debug, Clone)]
 struct LogTable {
     /// The scan's range_max it was made for \[m\] (its uniform part depends on it).
@@ -59,6 +62,8 @@ struct LogTable {
     /// `ln(z_hit * gaussian(d) + z_rand / range_max)` at each lattice point, row-major,
     /// inside a border of its value far from every obstacle (off the map).
     log: Vec<f32>,
+    /// Whether each lattice point is in an occupied cell of the map (the border is not).
+    occupied: Vec<bool>,
 }
 
 impl LogTable {
@@ -70,6 +75,7 @@ impl LogTable {
             width: 1,
             height: 1,
             log: vec![f32::NAN],
+            occupied: vec![false],
         }
     }
 }
@@ -85,7 +91,8 @@ impl LikelihoodField {
         LikelihoodField {
             info: grid.info,
             origin: (grid.info.origin.x, grid.info.origin.y, sin, cos),
-            nearest: nearest_occupied(grid, config.laser_likelihood_max_dist),
+            nearest: nearest_site(grid, config.laser_likelihood_max_dist, |c| c >= OCCUPIED_AT),
+            surface: nearest_site(grid, config.laser_likelihood_max_dist, |c| c < OCCUPIED_AT),
             max_dist: config.laser_likelihood_max_dist,
             z_hit: config.z_hit,
             two_sigma2: 2.0 * config.sigma_hit * config.sigma_hit,
@@ -112,15 +119,18 @@ impl LikelihoodField {
         // a border of `far` all round: a clamped look-up off the map lands on it
         let (bordered_w, bordered_h) = (width + 2, height + 2);
         let mut log = Vec::with_capacity(bordered_w * bordered_h);
+        let mut occupied = Vec::with_capacity(bordered_w * bordered_h);
         for r in 0..bordered_h {
             for c in 0..bordered_w {
                 if c == 0 || r == 0 || c == bordered_w - 1 || r == bordered_h - 1 {
                     log.push(far);
+                    occupied.push(false);
                     continue;
                 }
                 let (gx, gy) = ((c as f64 - 0.5) * step, (r as f64 - 0.5) * step);
                 let (x, y) = info.grid_to_world(gx, gy);
                 log.push(log_of(self.obstacle_distance(x, y)));
+                occupied.push(self.is_occupied(x, y));
             }
         }
         self.table = LogTable {
@@ -129,6 +139,7 @@ impl LikelihoodField {
             width: bordered_w,
             height: bordered_h,
             log,
+            occupied,
         };
     }
 
@@ -177,6 +188,13 @@ impl LikelihoodField {
         unsafe { *log.get_unchecked(index as usize) }
     }
 
+    /// Whether the lattice point at `index` ([`Self::lattice_index`]) is in an occupied cell
+    /// of the map: [`Self::is_occupied`] at the lattice's resolution, for a particle's pose.
+    #[inline(always)]
+    pub fn occupied_at(&self, index: u32) -> bool {
+        self.table.occupied[index as usize]
+    }
+
     /// Whether the table is made for scans of `range_max` ([`Self::prepare`]).
     pub fn is_prepared_for(&self, range_max: f64) -> bool {
         self.table.range_max == range_max
@@ -202,7 +220,9 @@ impl LikelihoodField {
         self.z_hit * (-d * d / self.two_sigma2).exp()
     }
 
-    /// Distance from map-frame (x, y) to the surface of the nearest occupied cell \[m\], at
+    /// Distance from map-frame (x, y) to the nearest obstacle surface \[m\]: outside
+    /// obstacles to the nearest occupied cell, inside one to the nearest cell that is not (a
+    /// return that ends deep inside a wall is as far off as one that ends short of it); at
     /// most `laser_likelihood_max_dist` (also off the map).
     pub fn obstacle_distance(&self, x: f64, y: f64) -> f64 {
         let info = &self.info;
@@ -214,7 +234,11 @@ impl LikelihoodField {
             return self.max_dist;
         }
         // truncation is the floor of what is not negative
-        let site = self.nearest[info.index(px as usize, py as usize)];
+        let cell = info.index(px as usize, py as usize);
+        let mut site = self.nearest[cell];
+        if site == cell as u32 {
+            site = self.surface[cell];
+        }
         if site == NONE {
             return self.max_dist;
         }
@@ -248,6 +272,15 @@ impl LikelihoodField {
             .is_some_and(|(c, r)| self.is_free[self.info.index(c, r)])
     }
 
+    /// Whether map-frame (x, y) is in an occupied cell of the map: where no robot stands.
+    #[inline]
+    pub fn is_occupied(&self, x: f64, y: f64) -> bool {
+        self.info.world_to_cell(x, y).is_some_and(|(c, r)| {
+            let i = self.info.index(c, r);
+            self.nearest[i] == i as u32
+        })
+    }
+
     /// `Ok` when map-frame (x, y) is in a free cell; else the centre of the free cell nearest
     /// to it (`None` when the map has no free cell).
     pub fn check_free(&self, x: f64, y: f64) -> Result<(), Option<(f64, f64)>> {
@@ -267,17 +300,18 @@ impl LikelihoodField {
     }
 }
 
-/// For every cell, its nearest occupied cell (by centre distance) within `cap` \[m\] of it,
-/// else `NONE`: a multi-source propagation of each cell's nearest obstacle over the 8
-/// neighbours in order of distance (exact but for rare ties, within a fraction of a cell).
-fn nearest_occupied(grid: &OccupancyGrid, cap: f64) -> Vec<u32> {
+/// For every cell, its nearest site (a cell whose occupancy `is_site`, by centre distance)
+/// within `cap` \[m\] of it, else `NONE`: a multi-source propagation of each cell's nearest
+/// site over the 8 neighbours in order of distance (exact but for rare ties, within a
+/// fraction of a cell).
+fn nearest_site(grid: &OccupancyGrid, cap: f64, is_site: impl Fn(i8) -> bool) -> Vec<u32> {
     let info = grid.info;
     let (w, h) = (info.width, info.height);
     let mut nearest: Vec<u32> = vec![NONE; w * h];
     let mut best: Vec<f64> = vec![f64::INFINITY; w * h];
     let mut queue = BinaryHeap::new();
     for (i, &c) in grid.cells.iter().enumerate() {
-        if c >= OCCUPIED_AT {
+        if is_site(c) {
             nearest[i] = i as u32;
             best[i] = 0.0;
             queue.push(Reverse((0u64, i as u32)));
@@ -316,7 +350,7 @@ mod tests {
     #[test]
     fn distances_match_brute_force_on_the_paper_map() {
         let grid = shared_types::grid::paper();
-        let nearest = nearest_occupied(&grid, 100.0);
+        let nearest = nearest_site(&grid, 100.0, |c| c >= OCCUPIED_AT);
         let info = grid.info;
         let w = info.width;
         let d: Vec<f64> = (0..nearest.len())
@@ -360,11 +394,16 @@ mod tests {
         .unwrap();
         let config = LocalizerConfig::default();
         let f = LikelihoodField::new(&grid, &config);
-        let on_wall = f.hit(0.25, 0.25);
+        let on_wall = f.hit(2.25, 0.5);
         let near = f.hit(0.75, 0.75);
         let middle = f.hit(2.25, 1.25);
         assert!((on_wall - config.z_hit).abs() < 1e-12);
         assert!(on_wall > near && near > middle, "{on_wall} {near} {middle}");
+        // inside a wall, the distance is to its surface: 0.2 m deep in the bottom wall, and
+        // from the corner cell's centre to the free cell diagonally inside
+        assert!((f.obstacle_distance(2.25, 0.3) - 0.2).abs() < 1e-12);
+        assert!((f.obstacle_distance(0.25, 0.25) - 0.125f64.sqrt()).abs() < 1e-12);
+        assert!(f.is_occupied(0.25, 0.25) && !f.is_occupied(2.25, 1.25));
         // 0.25 m from the wall's surface (the wall cells end at y = 0.5)
         assert!((f.obstacle_distance(2.25, 0.75) - 0.25).abs() < 1e-12);
         assert_eq!(

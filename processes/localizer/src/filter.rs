@@ -169,15 +169,12 @@ impl ParticleFilter {
         let std_rot1 = (a[0] * rot1 * rot1 + a[1] * trans * trans).sqrt();
         let std_trans = (a[2] * trans * trans + a[3] * (rot1 * rot1 + rot2 * rot2)).sqrt();
         let std_rot2 = (a[0] * rot2 * rot2 + a[1] * trans * trans).sqrt();
-        // three draws a particle: a pair, and every other particle's third from a pair too
-        let mut spare = None;
         for p in &mut self.particles {
-            let (n1, n2) = self.noise.gaussian_pair();
-            let n3 = spare.take().unwrap_or_else(|| {
-                let (a, b) = self.noise.gaussian_pair();
-                spare = Some(b);
-                a
-            });
+            let (n1, n2, n3) = (
+                self.noise.normal(),
+                self.noise.normal(),
+                self.noise.normal(),
+            );
             let r1 = rot1 - std_rot1 * n1;
             let t = trans - std_trans * n2;
             let r2 = rot2 - std_rot2 * n3;
@@ -196,9 +193,10 @@ impl ParticleFilter {
     /// Weighs every particle by how well the scan fits the map from its pose: the likelihood
     /// field model (Probabilistic Robotics, Table 6.3), the product over `max_beams` beams,
     /// each raised to `beam_weight`,
-    /// evenly spread, of `z_hit * gaussian(distance to the nearest obstacle) + z_rand /
+    /// evenly spread, of `z_hit * gaussian(distance to the nearest obstacle surface) + z_rand /
     /// range_max`, taken as a sum of logarithms (readings that are NaN or out of range carry
-    /// nothing, REP-117); then normalised. Returns the measurement likelihood the recovery
+    /// nothing, REP-117); a particle inside an obstacle of the map weighs nothing; then
+    /// normalised. Returns the measurement likelihood the recovery
     /// follows: the weighted mean of each particle's likelihood per beam (the geometric mean
     /// over its beams), which does not depend on how many beams or particles there are.
     /// `field` must be prepared for the scan's range_max ([`LikelihoodField::prepare`]).
@@ -231,7 +229,16 @@ impl ParticleFilter {
         for &(bx, by) in &beams {
             cloud.add_beam(field, bx as f32, by as f32, log_fit);
         }
-        let log_fit = &log_fit[..self.particles.len()];
+        let log_fit = &mut log_fit[..self.particles.len()];
+        // the map as a prior on the pose (Probabilistic Robotics, 5.6, p(x | m)): no robot
+        // stands inside an obstacle, however well a scan from there fits (a box's face on a
+        // wall's, seen from beyond the wall)
+        for (k, log) in log_fit.iter_mut().enumerate() {
+            if field.occupied_at(field.lattice_index(cloud.x[k], cloud.y[k])) {
+                *log = f32::NEG_INFINITY;
+            }
+        }
+        let log_fit = &log_fit[..];
         let w_avg: f64 = self
             .particles
             .iter()

@@ -58,6 +58,13 @@ pub struct Localizer {
     /// The odometry pose the estimate's pose holds at (the last update's, or the last scan
     /// match's).
     fixed_at: Option<Pose2D>,
+    /// The particles' mean pose at the last update, before any scan match: carried by the
+    /// odometry, what every scan match is held to (within `refine_max_shift_m`, outside
+    /// obstacles). Each match starts where the one before ended, so the pose does not flicker
+    /// between look-alike fits; held to nothing but the one before, a robot standing still
+    /// while its odometry's heading drifts would slide, a scan at a time, until a box's face
+    /// sat on a wall's.
+    filtered: Pose2D,
     state: LocalizationState,
     /// The share of the last update's returns that ended on the map from the estimate
     /// ([`refine::match_ratio`]), and how many updates in a row it was below
@@ -87,6 +94,7 @@ impl Localizer {
             field,
             filter,
             last_update: None,
+            filtered: estimate.pose,
             estimate,
             fixed_at: None,
             state: LocalizationState::Initializing,
@@ -103,6 +111,7 @@ impl Localizer {
         let std = [c.initial_std_xy, c.initial_std_xy, c.initial_std_yaw];
         self.filter = ParticleFilter::around(c.clone(), pose, std);
         self.estimate = self.filter.estimate();
+        self.filtered = self.estimate.pose;
         self.last_update = None;
         self.fixed_at = None;
         self.state = LocalizationState::Initializing;
@@ -148,12 +157,14 @@ impl Localizer {
         self.field.prepare(geometry.range_max);
         let w_avg = self.filter.weigh(&self.field, geometry, ranges);
         self.estimate = self.filter.estimate();
+        self.filtered = self.estimate.pose;
         self.filter.resample(&self.field, w_avg);
         self.last_update = Some((odom, time_s));
         self.update_now = false;
         self.fixed_at = Some(odom);
         if self.config.refine && self.state == LocalizationState::Tracking {
-            self.estimate.pose = self.refined(self.estimate.pose, geometry, ranges);
+            let filtered = self.estimate.pose;
+            self.estimate.pose = self.refined(filtered, filtered, geometry, ranges);
         }
         self.note_match(geometry, ranges);
         match self.next_state() {
@@ -178,11 +189,13 @@ impl Localizer {
         if !(c.refine && c.refine_every_scan && self.state == LocalizationState::Tracking) {
             return Step::Unchanged;
         }
-        let Some(map_to_odom) = self.map_to_odom() else {
+        let (Some(map_to_odom), Some((updated_at, _))) = (self.map_to_odom(), self.last_update)
+        else {
             return Step::Unchanged;
         };
+        let filtered = compose(compose(self.filtered, invert(updated_at)), odom);
         self.field.prepare(geometry.range_max);
-        self.estimate.pose = self.refined(compose(map_to_odom, odom), geometry, ranges);
+        self.estimate.pose = self.refined(compose(map_to_odom, odom), filtered, geometry, ranges);
         self.fixed_at = Some(odom);
         self.note_match(geometry, ranges);
         if self.mismatches >= MISMATCHES_LOST {
@@ -213,11 +226,39 @@ impl Localizer {
         self.update_now = true;
     }
 
-    /// `pose` matched against the scan taken there ([`refine::refine`]).
-    fn refined(&self, pose: Pose2D, geometry: &ScanGeometry, ranges: &[f32]) -> Pose2D {
-        // the scan's own pose is the odometry's; it is matched from `pose`
-        let from = ScanGeometry { pose, ..*geometry };
-        refine::refine(&self.field, pose, &from, ranges, &self.config)
+    /// The scan matched to the map ([`refine::refine`]) from `start`, taken only within
+    /// `refine_max_shift_m` of the filter's estimate `filtered` and outside obstacles; else
+    /// matched from `filtered` itself, or `filtered` when that match is not taken either.
+    fn refined(
+        &self,
+        start: Pose2D,
+        filtered: Pose2D,
+        geometry: &ScanGeometry,
+        ranges: &[f32],
+    ) -> Pose2D {
+        let taken = |p: &Pose2D| {
+            (p.x - filtered.x).hypot(p.y - filtered.y) <= self.config.refine_max_shift_m
+                && !self.field.is_occupied(p.x, p.y)
+        };
+        let matched = |from: Pose2D| {
+            // the scan's own pose is the odometry's; it is matched from `from`
+            let scan = ScanGeometry {
+                pose: from,
+                ..*geometry
+            };
+            refine::refine(&self.field, from, &scan, ranges, &self.config)
+        };
+        let from_start = matched(start);
+        if taken(&from_start) {
+            return from_start;
+        }
+        if start != filtered {
+            let from_filtered = matched(filtered);
+            if taken(&from_filtered) {
+                return from_filtered;
+            }
+        }
+        filtered
     }
 
     /// The state after an update: confident once the spread is small, lost when a confident

@@ -11,8 +11,9 @@ use crate::filter::chosen_beams;
 use shared_types::geometry::{angle_diff, ScanGeometry};
 use shared_types::messages::Pose2D;
 
-/// The pose near `start` at which the scan fits the map best, within `refine_max_shift_m`;
-/// `start` itself when no better one is there (or the scan has no returns).
+/// The pose near `start` at which the scan fits the map best, by a hill climb from it;
+/// `start` itself when no better one is there (or the scan has no returns). The caller
+/// decides whether to take it (the localizer keeps it near the filter's estimate).
 pub fn refine(
     field: &LikelihoodField,
     start: Pose2D,
@@ -61,10 +62,6 @@ pub fn refine(
             step_m /= 2.0;
             step_rad /= 2.0;
         }
-    }
-    let shift = (best.x - start.x).hypot(best.y - start.y);
-    if shift > c.refine_max_shift_m {
-        return start;
     }
     best
 }

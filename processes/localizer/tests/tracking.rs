@@ -180,12 +180,17 @@ fn carried_away(seed: u64) {
     let before = d.errors.iter().rfind(|e| e.0 <= kidnap_tick).unwrap();
     assert!(before.1 < 0.05, "{:?}", d.errors);
     let after: Vec<&(usize, f64)> = d.errors.iter().filter(|e| e.0 > kidnap_tick).collect();
+    let state_at = |tick: usize| d.states.iter().find(|s| s.0 == tick).unwrap().1;
+    // the first update after it does not pass a stale estimate off as the robot's pose
     assert!(
-        after[0].1 > 1.5,
+        after[0].1 > 1.5 || state_at(after[0].0) == LocalizationState::Lost,
         "the kidnapping did not show: {:?}",
         d.errors
     );
-    let found = after.iter().position(|e| e.1 < 0.15).expect("found again");
+    let found = after
+        .iter()
+        .position(|e| e.1 < 0.15 && state_at(e.0) == LocalizationState::Tracking)
+        .expect("found again");
     eprintln!(
         "kidnapped, seed {seed}: found again after {:.1} s, {found} updates",
         (after[found].0 - kidnap_tick) as f64 * 0.1
@@ -211,4 +216,61 @@ fn carried_away(seed: u64) {
         d.states
     );
     assert_eq!(d.states.last().unwrap().1, LocalizationState::Tracking);
+}
+
+/// The worst error of the estimate over a minute and a half standing still at `stop` after
+/// driving north up to it at 0.5 m/s from y 4.9 past the paper run's box at (9.48, 6.63),
+/// the odometry a real wheel base's (its heading drifting while it stands, below the update
+/// gates at first, then past them), the filter seeded with `seed`.
+fn standing_beside_a_box(stop: (f64, f64), seed: u64) -> f64 {
+    let grid = shared_types::grid::paper();
+    let parked = sim_base::ObstacleSpec {
+        shape: sim_base::ShapeKind::Box,
+        size: [0.6, 0.6],
+        ..sim_base::ObstacleSpec::circle(0.3, [9.48, 6.63], None)
+    };
+    let mut laser = Laser::among(&grid, vec![parked]);
+    let start = Pose2D::new(stop.0, 4.9, std::f64::consts::FRAC_PI_2);
+    let mut odometry = WheelOdometry::new(Some(OdometryError::real_wheels()), start);
+    let config = LocalizerConfig {
+        seed,
+        ..LocalizerConfig::default()
+    };
+    let mut localizer = Localizer::new(&grid, config, Some((start, [0.05, 0.05, 0.03])));
+    let (mut truth, dt) = (start, 0.1);
+    let driving = ((stop.1 - start.y) / 0.5 / dt).round() as usize;
+    let mut worst = 0.0f64;
+    for tick in 1..=driving + 900 {
+        let v = if tick <= driving { 0.5 } else { 0.0 };
+        let next = arc(truth, v, 0.0, dt);
+        let twist = Twist2D {
+            v_x: v,
+            v_y: 0.0,
+            w: 0.0,
+        };
+        odometry.follow(truth, next, twist, dt);
+        truth = next;
+        let (geometry, ranges) = laser.scan(truth, odometry.pose());
+        localizer.step(odometry.pose(), tick as f64 * dt, &geometry, ranges);
+        assert_eq!(
+            localizer.state(),
+            LocalizationState::Tracking,
+            "tick {tick}"
+        );
+        let believed = compose(localizer.map_to_odom().unwrap(), odometry.pose());
+        worst = worst.max((believed.x - truth.x).hypot(believed.y - truth.y));
+    }
+    worst
+}
+
+#[test]
+fn a_robot_standing_still_beside_a_box_stays_where_it_is() {
+    // between the box and the block west of it (its face at x 8.5): seen from 0.35 m too
+    // far west, inside the block, the scan fits the map about as well
+    for stop in [(8.94, 6.16), (8.86, 6.7)] {
+        for seed in 1..=6 {
+            let worst = standing_beside_a_box(stop, seed);
+            assert!(worst < 0.08, "at {stop:?}, seed {seed}: {worst:.3} m off");
+        }
+    }
 }

@@ -461,10 +461,21 @@ impl LocalPlanner {
             }
         }
         // A rollout that leaves the robot in a moving obstacle's way is inadmissible whenever
-        // another one is not: back off, step aside, or drive on out of its way.
-        let out_of_way = self.samples.iter().filter(|s| !s.in_way).count();
+        // another one is not: back off, step aside, or drive on out of its way. When every
+        // one does, only the one that leaves it least deep in the way is admissible: scored
+        // toward the sub-target, the robot would drive on at what comes (head-on, that is
+        // into it), and standing, it waits for it.
+        let in_way = |s: &Sample| s.way_gap < c.safety_margin;
+        let out_of_way = self.samples.iter().filter(|s| !in_way(s)).count();
         if out_of_way > 0 && out_of_way < self.samples.len() {
-            self.samples.retain(|s| !s.in_way);
+            self.samples.retain(|s| !in_way(s));
+        } else if out_of_way == 0 {
+            let least_deep = self
+                .samples
+                .iter()
+                .map(|s| s.way_gap)
+                .fold(f64::NEG_INFINITY, f64::max);
+            self.samples.retain(|s| s.way_gap >= least_deep);
         }
         let threatened = out_of_way == 0 && self.in_way((robot.x, robot.y), 0.0);
         let admissible = self.samples.len();
@@ -652,6 +663,60 @@ mod tests {
     }
 
     #[test]
+    fn when_every_command_ends_in_a_walker_s_way_the_one_least_deep_in_it_is_taken() {
+        // a disc 4.5 m away, ahead and to the left, coming at 0.6 m/s at where the robot will
+        // be: every command of the window is admissible for its 2 s, and every one leaves the
+        // robot in the disc's way then
+        let mut lp = planner_in_a_room();
+        let robot = RobotState {
+            x: 4.0,
+            y: 5.0,
+            v: 0.4,
+            ..RobotState::default()
+        };
+        let pose = (robot.x, robot.y, robot.yaw);
+        let (sin, cos) = 40f64.to_radians().sin_cos();
+        for k in 0..10 {
+            let t = k as f64 * 0.1;
+            let along = 4.5 - 0.6 * t;
+            let ranges = scan_of_disc(pose, (4.8 + along * cos, 5.0 + along * sin), 0.3);
+            lp.set_scan(&scan_geometry(pose), &ranges, t);
+        }
+        let d = lp.step(robot, 1.0);
+        assert_eq!(d.state, PlannerState::Tracking, "{d:?}");
+        // where each of the window's commands leaves the robot, and the room the disc's swept
+        // region leaves it there
+        let c = lp.config.clone();
+        let steps = (c.predict_time / c.sim_step).round() as usize;
+        let t_end = steps as f64 * c.sim_step;
+        let room = |twist: Twist2D| {
+            let mut p = robot.pose();
+            for _ in 0..steps {
+                p = motion_step(p, twist, c.sim_step);
+            }
+            lp.sweep_gap((p.x, p.y), t_end)
+        };
+        let window = lp.last_cycle.unwrap().window;
+        let most = window
+            .v_samples(c.v_resolution)
+            .flat_map(|v| window.w_samples(c.w_resolution).map(move |w| (v, w)))
+            .map(|(v, w)| {
+                room(Twist2D {
+                    v_x: v,
+                    v_y: 0.0,
+                    w,
+                })
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            most < c.safety_margin,
+            "some command leaves the way: {most}"
+        );
+        // (within what the rollouts' own stepping leaves)
+        assert!(room(d.twist) > most - 0.005, "{} of {most}", room(d.twist));
+    }
+
+    #[test]
     fn a_new_path_from_where_the_robot_is_is_taken_without_a_stop() {
         // driving at 0.8 m/s along y = 5, a replan bends the way up past x = 10
         let mut lp = planner_in_a_room();
@@ -692,6 +757,43 @@ mod tests {
         let d = lp.step(robot, 0.0);
         assert_eq!(d.state, PlannerState::Tracking, "{d:?}");
         assert!(d.twist.v_x > 0.0, "frozen at the wall: {d:?}");
+    }
+
+    #[test]
+    fn a_blocked_robot_backed_against_a_wall_by_a_walker_does_not_drive_into_the_wall() {
+        // heading down toward the bottom wall (its cells end at y = 0.1) at 0.1 m/s, 0.1 m
+        // from its face, a disc coming at it at 1 m/s from behind and to the left: every
+        // rollout meets the disc, and the arcs that keep the most room from it lead into the
+        // wall
+        let mut lp = planner_in_a_room();
+        let robot = RobotState {
+            x: 6.0,
+            y: 0.4,
+            yaw: -0.6,
+            v: 0.1,
+            ..RobotState::default()
+        };
+        let pose = (robot.x, robot.y, robot.yaw);
+        let (sin, cos) = (0.6f64.sin(), 0.6f64.cos());
+        for k in 0..10 {
+            let t = k as f64 * 0.1;
+            let along = 1.4 - t;
+            let ranges = scan_of_disc(pose, (6.0 - along * cos, robot.y + along * sin), 0.3);
+            lp.set_scan(&scan_geometry(pose), &ranges, t);
+        }
+        let d = lp.step(robot, 1.0);
+        assert_eq!(d.state, PlannerState::Blocked, "{d:?}");
+        let c = lp.config.clone();
+        let mut p = robot.pose();
+        for _ in 0..(c.predict_time / c.sim_step).round() as usize {
+            p = motion_step(p, d.twist, c.sim_step);
+            let clear = lp.body_static_clearance(p);
+            assert!(
+                clear >= lp.body.radius,
+                "{:?} meets the wall at {p:?}: {clear}",
+                d.twist
+            );
+        }
     }
 
     #[test]

@@ -75,7 +75,7 @@ impl LocalPlanner {
             head: heading_score(end, targets.sub_target),
             dist: min_clear.min(ahead).min(c.dist_cap),
             smooth: targets.smooth_point.map_or(0.0, |p| heading_score(end, p)),
-            in_way: self.in_way((x, y), t_end),
+            way_gap: self.sweep_gap((x, y), t_end),
         })
     }
 
@@ -125,7 +125,9 @@ impl LocalPlanner {
     /// allow, the yaw rate free within the window, steered to the arc that keeps the most
     /// clearance. An obstacle coming at the robot is not escaped by stopping: while
     /// something unmapped moves, every reachable speed is a candidate too, and the arc that
-    /// keeps the most clearance wins (the slower one on a tie).
+    /// keeps the most clearance wins (the slower one on a tie). An arc that would put the robot
+    /// against the map on its way is never taken: being run into is the mover's doing,
+    /// driving into a wall the robot's.
     pub(super) fn braking_command(
         &self,
         c: &LocalPlannerConfig,
@@ -152,7 +154,9 @@ impl LocalPlanner {
         let mut best: (f64, f64, f64) = (f64::NEG_INFINITY, braked, 0.0);
         for v in speeds.v_samples(c.v_resolution) {
             for w in speeds.w_samples(c.w_resolution) {
-                let clear = self.arc_clearance(c, robot, v, w, steps);
+                let Some(clear) = self.arc_clearance(c, robot, v, w, steps) else {
+                    continue;
+                };
                 if clear > best.0 + 1e-9 || (clear > best.0 - 1e-9 && v < best.1) {
                     best = (clear, v, w);
                 }
@@ -165,7 +169,8 @@ impl LocalPlanner {
         }
     }
 
-    /// The smallest clearance along the arc of (v, w) over `steps` (no admissibility test).
+    /// The smallest clearance along the arc of (v, w) over `steps` (no admissibility test);
+    /// `None` when the arc moves the robot into contact with the map.
     fn arc_clearance(
         &self,
         c: &LocalPlannerConfig,
@@ -173,7 +178,7 @@ impl LocalPlanner {
         v: f64,
         w: f64,
         steps: usize,
-    ) -> f64 {
+    ) -> Option<f64> {
         let mut pose = robot.pose();
         let twist = Twist2D {
             v_x: v,
@@ -185,11 +190,14 @@ impl LocalPlanner {
             self.body_rollout_clearance((pose.x, pose.y), heading(pose), 0.0, f64::INFINITY);
         for k in 0..steps {
             pose = motion_step(pose, twist, c.sim_step);
+            if (v, w) != (0.0, 0.0) && self.body_static_within(pose, self.body.radius) {
+                return None;
+            }
             let tau = (k + 1) as f64 * c.sim_step;
             min_clear =
                 self.body_rollout_clearance((pose.x, pose.y), heading(pose), tau, min_clear);
         }
-        min_clear
+        Some(min_clear)
     }
 
     /// The turn in place to make when turning in place is all the robot may do (every

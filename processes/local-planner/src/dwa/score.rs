@@ -64,9 +64,10 @@ pub(crate) struct Sample {
     pub(crate) dist: f64,
     /// Heading toward the smooth point \[rad\].
     pub(crate) smooth: f64,
-    /// The robot standing where the rollout ends is in a moving obstacle's way: its swept
-    /// region over the obstacle horizon reaches within the safety margin.
-    pub(crate) in_way: bool,
+    /// The gap between the robot standing where the rollout ends and the moving obstacles'
+    /// swept regions over the obstacle horizon \[m\] (+inf: nothing moves); below the safety
+    /// margin, it stands in their way.
+    pub(crate) way_gap: f64,
 }
 
 /// eq. 5 / 6: each sample's weighted sum of its terms, each normalised by its sum over all
@@ -136,7 +137,7 @@ mod tests {
             head,
             dist,
             smooth: 0.0,
-            in_way: false,
+            way_gap: f64::INFINITY,
         };
         // clearances of 0.01 vs 0.02 m weigh as much as 1 vs 2 m: only ratios count
         let samples = [sample(0.5, 1.0, 0.01), sample(0.5, 1.0, 0.02)];

@@ -33,6 +33,14 @@ impl Laser {
         }
     }
 
+    /// The laser in a world of `grid` and `obstacles` the map does not hold.
+    #[allow(dead_code)] // each test file compiles this module; not every one uses this
+    pub fn among(grid: &OccupancyGrid, obstacles: Vec<sim_base::ObstacleSpec>) -> Self {
+        let mut laser = Laser::on(grid);
+        laser.world.obstacles = obstacles;
+        laser
+    }
+
     /// A scan taken from `truth`, stamped with the odometry pose `odom`: its geometry and
     /// ranges.
     pub fn scan(&mut self, truth: Pose2D, odom: Pose2D) -> (ScanGeometry, &[f32]) {
