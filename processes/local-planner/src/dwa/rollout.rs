@@ -126,8 +126,8 @@ impl LocalPlanner {
     /// clearance. An obstacle coming at the robot is not escaped by stopping: while
     /// something unmapped moves, every reachable speed is a candidate too, and the arc that
     /// keeps the most clearance wins (the slower one on a tie). An arc that would put the robot
-    /// against the map on its way is never taken: being run into is the mover's doing,
-    /// driving into a wall the robot's.
+    /// against the map on its way is taken only when every arc would: being run into is the
+    /// mover's doing, driving into a wall the robot's.
     pub(super) fn braking_command(
         &self,
         c: &LocalPlannerConfig,
@@ -150,27 +150,31 @@ impl LocalPlanner {
                 ..*window
             }
         };
-        // (clearance, v, w) of the best arc so far
-        let mut best: (f64, f64, f64) = (f64::NEG_INFINITY, braked, 0.0);
+        // (off the map, clearance, v, w) of the best arc so far
+        let mut best: (bool, f64, f64, f64) = (false, f64::NEG_INFINITY, braked, 0.0);
         for v in speeds.v_samples(c.v_resolution) {
             for w in speeds.w_samples(c.w_resolution) {
-                let Some(clear) = self.arc_clearance(c, robot, v, w, steps) else {
-                    continue;
+                let (clear, meets_map) = self.arc_clearance(c, robot, v, w, steps);
+                let off_map = !meets_map;
+                let better = if off_map != best.0 {
+                    off_map
+                } else {
+                    clear > best.1 + 1e-9 || (clear > best.1 - 1e-9 && v < best.2)
                 };
-                if clear > best.0 + 1e-9 || (clear > best.0 - 1e-9 && v < best.1) {
-                    best = (clear, v, w);
+                if better {
+                    best = (off_map, clear, v, w);
                 }
             }
         }
         Twist2D {
-            v_x: best.1,
+            v_x: best.2,
             v_y: 0.0,
-            w: best.2,
+            w: best.3,
         }
     }
 
-    /// The smallest clearance along the arc of (v, w) over `steps` (no admissibility test);
-    /// `None` when the arc moves the robot into contact with the map.
+    /// The smallest clearance along the arc of (v, w) over `steps` (no admissibility test),
+    /// and whether the arc moves the robot into contact with the map.
     fn arc_clearance(
         &self,
         c: &LocalPlannerConfig,
@@ -178,7 +182,7 @@ impl LocalPlanner {
         v: f64,
         w: f64,
         steps: usize,
-    ) -> Option<f64> {
+    ) -> (f64, bool) {
         let mut pose = robot.pose();
         let twist = Twist2D {
             v_x: v,
@@ -188,16 +192,16 @@ impl LocalPlanner {
         let heading = |pose: Pose2D| pose.yaw.sin_cos();
         let mut min_clear =
             self.body_rollout_clearance((pose.x, pose.y), heading(pose), 0.0, f64::INFINITY);
+        let mut meets_map = false;
         for k in 0..steps {
             pose = motion_step(pose, twist, c.sim_step);
-            if (v, w) != (0.0, 0.0) && self.body_static_within(pose, self.body.radius) {
-                return None;
-            }
+            meets_map = meets_map
+                || (v, w) != (0.0, 0.0) && self.body_static_within(pose, self.body.radius);
             let tau = (k + 1) as f64 * c.sim_step;
             min_clear =
                 self.body_rollout_clearance((pose.x, pose.y), heading(pose), tau, min_clear);
         }
-        Some(min_clear)
+        (min_clear, meets_map)
     }
 
     /// The turn in place to make when turning in place is all the robot may do (every
