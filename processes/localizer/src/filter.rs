@@ -238,7 +238,7 @@ impl ParticleFilter {
                 *log = f32::NEG_INFINITY;
             }
         }
-        let log_fit = &log_fit[..];
+        let log_fit = &*log_fit;
         let w_avg: f64 = self
             .particles
             .iter()

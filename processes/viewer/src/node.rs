@@ -427,7 +427,8 @@ impl Viewer {
             let t = clock.unix_ns(o.stamp_ns);
             ch.odom.log_with_time(&convert::odometry(&clock, o), t);
             ch.tf.log_with_time(&convert::base_transform(&clock, o), t);
-            if !outline.is_empty() && o.seq % FOOTPRINT_EVERY == 0 {
+            // by the messages seen, not the base's seq: a base's first seq may be anything
+            if !outline.is_empty() && seen.odom.seen.is_multiple_of(FOOTPRINT_EVERY) {
                 let view = convert::footprint(&clock, o.stamp_ns, outline);
                 ch.footprint.log_with_time(&view, t);
             }

@@ -465,7 +465,7 @@ impl LocalPlanner {
         // one does, only the one that leaves it least deep in the way is admissible: scored
         // toward the sub-target, the robot would drive on at what comes (head-on, that is
         // into it), and standing, it waits for it.
-        let in_way = |s: &Sample| s.way_gap < c.safety_margin;
+        let in_way = |s: &Sample| rollout::in_way_at(s.way_gap, c.safety_margin);
         let out_of_way = self.samples.iter().filter(|s| !in_way(s)).count();
         if out_of_way > 0 && out_of_way < self.samples.len() {
             self.samples.retain(|s| !in_way(s));
@@ -610,6 +610,20 @@ mod tests {
             .collect()
     }
 
+    /// A second of scans (10 Hz) from `robot` of a disc of 0.3 m whose centre at time t is
+    /// `centre(t)`: enough for the tracker to know its velocity.
+    fn see_disc_moving(
+        lp: &mut LocalPlanner,
+        robot: (f64, f64, f64),
+        centre: impl Fn(f64) -> (f64, f64),
+    ) {
+        for k in 0..10 {
+            let t = k as f64 * 0.1;
+            let ranges = scan_of_disc(robot, centre(t), 0.3);
+            lp.set_scan(&scan_geometry(robot), &ranges, t);
+        }
+    }
+
     #[test]
     fn a_head_on_obstacle_beyond_the_rollouts_is_seen_and_makes_the_robot_turn_aside() {
         // The disc is 6 m ahead on the path, coming at 0.5 m/s: no 2 s rollout reaches it,
@@ -622,12 +636,7 @@ mod tests {
             ..RobotState::default()
         };
         let pose = (robot.x, robot.y, robot.yaw);
-        for k in 0..10 {
-            let t = k as f64 * 0.1;
-            let centre = (10.0 - 0.5 * t, 5.0);
-            let ranges = scan_of_disc(pose, centre, 0.3);
-            lp.set_scan(&scan_geometry(pose), &ranges, t);
-        }
+        see_disc_moving(&mut lp, pose, |t| (10.0 - 0.5 * t, 5.0));
         assert_eq!(lp.tracks().len(), 1, "{:?}", lp.tracks());
         let (vx, vy) = lp.tracks()[0].velocity;
         assert!(
@@ -647,11 +656,7 @@ mod tests {
         // near as the window's samples allow); with it, it turns harder
         let mut blind = planner_in_a_room();
         blind.config.obstacle_horizon = 0.0;
-        for k in 0..10 {
-            let t = k as f64 * 0.1;
-            let ranges = scan_of_disc(pose, (10.0 - 0.5 * t, 5.0), 0.3);
-            blind.set_scan(&scan_geometry(pose), &ranges, t);
-        }
+        see_disc_moving(&mut blind, pose, |t| (10.0 - 0.5 * t, 5.0));
         let held = blind.step(robot, 1.0);
         eprintln!("aware {:?}, blind {:?}", aware.twist, held.twist);
         assert!(held.twist.w.abs() <= lp.config.w_resolution);
@@ -676,12 +681,10 @@ mod tests {
         };
         let pose = (robot.x, robot.y, robot.yaw);
         let (sin, cos) = 40f64.to_radians().sin_cos();
-        for k in 0..10 {
-            let t = k as f64 * 0.1;
+        see_disc_moving(&mut lp, pose, |t| {
             let along = 4.5 - 0.6 * t;
-            let ranges = scan_of_disc(pose, (4.8 + along * cos, 5.0 + along * sin), 0.3);
-            lp.set_scan(&scan_geometry(pose), &ranges, t);
-        }
+            (4.8 + along * cos, 5.0 + along * sin)
+        });
         let d = lp.step(robot, 1.0);
         assert_eq!(d.state, PlannerState::Tracking, "{d:?}");
         // where each of the window's commands leaves the robot, and the room the disc's swept
@@ -775,12 +778,10 @@ mod tests {
         };
         let pose = (robot.x, robot.y, robot.yaw);
         let (sin, cos) = (0.6f64.sin(), 0.6f64.cos());
-        for k in 0..10 {
-            let t = k as f64 * 0.1;
+        see_disc_moving(&mut lp, pose, |t| {
             let along = 1.4 - t;
-            let ranges = scan_of_disc(pose, (6.0 - along * cos, robot.y + along * sin), 0.3);
-            lp.set_scan(&scan_geometry(pose), &ranges, t);
-        }
+            (6.0 - along * cos, robot.y + along * sin)
+        });
         let d = lp.step(robot, 1.0);
         assert_eq!(d.state, PlannerState::Blocked, "{d:?}");
         let c = lp.config.clone();

@@ -83,7 +83,7 @@ impl LocalPlanner {
     /// its swept region over the obstacle horizon (widened by its uncertainty) comes within
     /// the safety margin of the robot.
     pub fn in_way(&self, p: (f64, f64), t0: f64) -> bool {
-        self.sweep_gap(p, t0) < self.config.safety_margin
+        in_way_at(self.sweep_gap(p, t0), self.config.safety_margin)
     }
 
     /// How the moving obstacles' swept regions reach and widen, by the configuration.
@@ -259,6 +259,12 @@ impl LocalPlanner {
             .filter(|&w| w * side > 0.0)
             .max_by(|a, b| (a * side).total_cmp(&(b * side)))
     }
+}
+
+/// Whether a gap to the swept regions ([`LocalPlanner::sweep_gap`]) leaves the robot in their
+/// way: below the safety margin.
+pub(super) fn in_way_at(gap: f64, safety_margin: f64) -> bool {
+    gap < safety_margin
 }
 
 /// The clearance a rollout must stay above: the robot `radius` plus its `margin`, or, when
