@@ -70,9 +70,32 @@ fn assert_reached(robot: &Value, r: &Value) {
 }
 
 #[test]
-fn a_ros2_robot_on_cyclone_dds_reaches_the_paper_goal_and_a_late_node_gets_the_map() {
-    let (robot, r) = drive("ros2-paper", Path::new(&launch_file("ros2-base.toml")), &[]);
+fn a_ros2_robot_whose_odometry_drifts_is_localized_to_the_paper_goal_and_a_late_node_gets_the_map()
+{
+    // the shipped file: the stack's localizer on the robot's /scan; the robot's odometry
+    // drifts as a real wheel base's (v 2 % long, w 5 %, a yaw-rate bias of 0.005 rad/s)
+    let (robot, r) = drive(
+        "ros2-paper",
+        Path::new(&launch_file("ros2-base.toml")),
+        &["--odometry-error", "1.02", "1.05", "0.005"],
+    );
     assert_reached(&robot, &r);
+    assert_eq!(
+        r["localization"]["source"], "localizer",
+        "{:#}",
+        r["localization"]
+    );
+    // on the odometry alone the robot would be this far off by the end; the map -> odom the
+    // bridge put on /tf (the localizer's) puts it where it is
+    let drift = robot["odometry_error_m"].as_f64().unwrap();
+    assert!(
+        drift > 0.5,
+        "the odometry was only {drift} m off: {robot:#}"
+    );
+    let seen = robot["tf_pose_error_m"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("no map -> odom from the bridge: {robot:#}"));
+    assert!(seen < 0.15, "/tf puts the robot {seen} m off: {robot:#}");
     // the map went out as ROS has it: 1 m cells of the paper's 32 x 24 m, some occupied
     let late = &robot["late_map"];
     assert_eq!(late["frame_id"], "map", "{late:#}");
@@ -154,10 +177,7 @@ fn a_ros2_robot_that_localizes_itself_is_driven_on_its_own_map_to_odom_and_stopp
     // robot's, whose clock runs 4x)
     let text = std::fs::read_to_string(launch_file("ros2-base.toml")).unwrap();
     let text = text
-        .replace(
-            "name = \"ros2-base\"",
-            "name = \"ros2-base\"\nlocalization = \"base\"",
-        )
+        .replace("localization = \"localizer\"", "localization = \"base\"")
         .replace("map_to_odom = [0.0, 0.0, 0.0]", "map_to_odom = \"tf\"");
     assert!(text.contains("localization = \"base\"") && text.contains("map_to_odom = \"tf\""));
     let file = out_dir("ros2-own-tf").with_extension("toml");

@@ -3,7 +3,8 @@ the bridge's RustDDS): a unicycle with a ray-cast laser on the map the bridge pu
 publishes nav_msgs/Odometry and sensor_msgs/LaserScan and follows geometry_msgs/Twist, and
 checks that it never touches an obstacle. Its odometry may drift as a real wheel base's does
 (scale errors and a yaw-rate bias); its own localization may then publish map -> odom on /tf
-(exact, from the true pose, as a well-tuned AMCL would), and may stop doing so for a while.
+(exact, from the true pose, as a well-tuned AMCL would), and may stop doing so for a while;
+otherwise it reads the bridge's map -> odom from /tf, and says where that puts it.
 
     peer.py scenario --launch BIN --launch-file F --namespace NS --out DIR --summary FILE [...]
         the robot, and `launch run F` beside it; a ROS node that joins late and reads /map;
@@ -81,20 +82,39 @@ class Grid:
         return float(d - self.res / 2)
 
     def ranges(self, x, y, yaw, angles):
-        """Ray-cast ranges from (x, y) heading yaw, one per angle; inf where nothing is hit."""
-        step = self.res / 4
-        r = np.arange(RANGE_MIN, RANGE_MAX, step)
-        a = yaw + angles[:, None]
-        px = x + r[None, :] * np.cos(a)
-        py = y + r[None, :] * np.sin(a)
-        ix = np.floor((px - self.ox) / self.res).astype(np.int64)
-        iy = np.floor((py - self.oy) / self.res).astype(np.int64)
-        off = (ix < 0) | (iy < 0) | (ix >= self.w) | (iy >= self.h)
-        hit = off.copy()
-        inside = ~off
-        hit[inside] = self.occupied[iy[inside], ix[inside]]
-        first = hit.argmax(axis=1)
-        out = np.where(hit.any(axis=1), r[first], np.inf)
+        """Ray-cast ranges from (x, y) heading yaw, one per angle, to the first occupied cell's
+        edge (exact: the cells each beam crosses in turn, Amanatides and Woo 1987); inf where
+        nothing is hit within RANGE_MAX."""
+        a = yaw + angles
+        dx, dy = np.cos(a), np.sin(a)
+        gx, gy = (x - self.ox) / self.res, (y - self.oy) / self.res  # in cells
+        n = len(angles)
+        ix = np.full(n, math.floor(gx), dtype=np.int64)
+        iy = np.full(n, math.floor(gy), dtype=np.int64)
+        step_x, step_y = np.where(dx > 0, 1, -1), np.where(dy > 0, 1, -1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            delta_x = np.where(dx != 0, np.abs(1.0 / dx), np.inf)
+            delta_y = np.where(dy != 0, np.abs(1.0 / dy), np.inf)
+            next_x = np.where(dx > 0, (ix + 1 - gx) / dx, np.where(dx < 0, (ix - gx) / dx, np.inf))
+            next_y = np.where(dy > 0, (iy + 1 - gy) / dy, np.where(dy < 0, (iy - gy) / dy, np.inf))
+        out = np.full(n, np.inf)
+        done = np.zeros(n, dtype=bool)
+        reach = RANGE_MAX / self.res
+        for _ in range(int(2 * reach) + 4):
+            across_x = next_x < next_y
+            t = np.where(across_x, next_x, next_y)
+            ix = np.where(across_x, ix + step_x, ix)
+            iy = np.where(across_x, iy, iy + step_y)
+            next_x = np.where(across_x, next_x + delta_x, next_x)
+            next_y = np.where(across_x, next_y, next_y + delta_y)
+            off = (ix < 0) | (iy < 0) | (ix >= self.w) | (iy >= self.h)
+            hit = off.copy()
+            hit[~off] = self.occupied[iy[~off], ix[~off]]
+            new = hit & ~done & (t <= reach)
+            out[new] = t[new] * self.res
+            done |= hit | (t > reach)
+            if done.all():
+                break
         return out.astype(np.float32)
 
 
@@ -116,9 +136,14 @@ class Robot:
         # what the wheels report: the true start in the odom frame, then integrated with the
         # odometry's errors
         self.odom = compose(inverse(self.map_to_odom), self.truth)
-        self.tf_w = None
+        self.tf_w = self.tf_r = None
+        tf_topic = Topic(dp, ros.ros_topic("/tf"), ros.TFMessage)
         if args.tf_rate > 0:
-            self.tf_w = DataWriter(dp, Topic(dp, ros.ros_topic("/tf"), ros.TFMessage), qos=ros.reliable(100))
+            self.tf_w = DataWriter(dp, tf_topic, qos=ros.reliable(100))
+        else:
+            # the bridge's map -> odom: where ROS tools see the robot
+            self.tf_r = DataReader(dp, tf_topic, qos=ros.reliable(100))
+        self.bridge_map_to_odom = None
         self.laser = (args.laser_x, 0.0, 0.0)
         self.summary = {
             "ticks": 0,
@@ -252,6 +277,23 @@ class Robot:
         # where the odometry alone would put the robot on the map, against the truth
         believed = compose(self.map_to_odom, self.odom)
         self.summary["odometry_error_m"] = math.hypot(believed[0] - self.truth[0], believed[1] - self.truth[1])
+        # where the bridge's newest map -> odom on /tf puts it
+        self.take_bridge_tf()
+        if self.bridge_map_to_odom is not None:
+            seen = compose(self.bridge_map_to_odom, self.odom)
+            self.summary["tf_pose_error_m"] = math.hypot(seen[0] - self.truth[0], seen[1] - self.truth[1])
+
+    def take_bridge_tf(self):
+        if self.tf_r is None:
+            return
+        for m in self.tf_r.take(N=256):
+            if not isinstance(m, ros.TFMessage):
+                continue
+            for t in m.transforms:
+                if t.header.frame_id == "map" and t.child_frame_id == "odom":
+                    q = t.transform.rotation
+                    yaw = 2.0 * math.atan2(q.z, q.w)
+                    self.bridge_map_to_odom = (t.transform.translation.x, t.transform.translation.y, yaw)
 
     def drive(self, stop):
         dt = 1.0 / self.args.rate
@@ -288,6 +330,7 @@ class Robot:
                 self.publish_tf(t)
             self.publish(t, v, w)
             sent = time.monotonic()
+            self.take_bridge_tf()
             next_tick += period
             got = self.commands(next_tick)
             if got:

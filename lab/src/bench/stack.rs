@@ -122,7 +122,9 @@ pub(super) fn stack_ros2(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Re
 pub fn stack_ros2_inside(launch_dir: &Path, ticks: u64, rate: f64) -> anyhow::Result<Value> {
     let out = std::env::temp_dir().join(format!("zeronav-bench-ros2-{}", std::process::id()));
     std::fs::create_dir_all(&out)?;
-    let mut lf = launch::launch_file::LaunchFile::load(&launch_dir.join("ros2-base.toml"))?;
+    // the bench robot's scans are empty: the loop is measured as `stack`'s, on the odometry
+    let mut lf = launch::launch_file::LaunchFile::load(&launch_dir.join("ros2-base.toml"))?
+        .with_odometry_as_map();
     lf.rate = rate;
     let [x, y, yaw] = lf.scenario.start;
     let robot = std::process::Command::new(run::resolve("ros2-bridge"))

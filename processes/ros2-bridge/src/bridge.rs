@@ -2,7 +2,9 @@
 //! (each odometry message a tick), zeronav's `cmd_vel` becomes the robot's twist; the map and
 //! the plan go out for RViz and Foxglove, with the map -> odom transform. A robot that
 //! localizes itself (`map_to_odom = "tf"`) has its own map -> odom read from `/tf` instead, at
-//! each odometry message's stamp, and published on `localization`.
+//! each odometry message's stamp, and published on `localization`. With the fixed transform,
+//! the stack's own estimate (the localizer's, on `localization`) corrects it on `/tf`: ROS
+//! tools see the robot where the stack believes it is.
 //!
 //! One thread sleeps in one `epoll` on the DDS readers and the zeronav subscribers, so a
 //! message on either side is handled as it arrives, and wakes for nothing else but the
@@ -139,6 +141,10 @@ pub struct Bridge {
     plan_out: RosPublisher<ros_msgs::Path>,
     /// map -> odom out, when it is fixed.
     tf_out: Option<RosPublisher<ros_msgs::TfMessage>>,
+    /// The stack's estimates, when map -> odom is fixed: a localizer's correction of it.
+    estimate_in: Option<Subscriber<LocalizationTopic>>,
+    /// The newest estimate's map -> odom (zeronav's odom frame is the fixed transform's map).
+    correction: Pose2D,
     /// map -> odom in, when the robot localizes itself.
     own: Option<OwnLocalization>,
     _ros_node: ros2_client::Node,
@@ -223,8 +229,15 @@ impl Bridge {
             type_names::tf(),
             &dds::qos(crate::config::Reliability::Reliable),
         )?;
-        let (tf_out, own) = if config.fixed_map_to_odom().is_some() {
-            (Some(ros.create_publisher(&tf_topic, None)?), None)
+        let (tf_out, own, estimate_in) = if config.fixed_map_to_odom().is_some() {
+            // taken when a transform goes out, never waited for
+            let estimates = node.subscriber::<LocalizationTopic>()?;
+            estimates.never_notify();
+            (
+                Some(ros.create_publisher(&tf_topic, None)?),
+                None,
+                Some(estimates),
+            )
         } else {
             let own = OwnLocalization {
                 tf_in: ros.create_subscription(&tf_topic, None)?,
@@ -233,7 +246,7 @@ impl Bridge {
                 seq: 0,
                 stopped_since_ns: None,
             };
-            (None, Some(own))
+            (None, Some(own), None)
         };
 
         let poll = Poll::new().context("creating the bridge's poll")?;
@@ -259,6 +272,8 @@ impl Bridge {
             map_out,
             plan_out,
             tf_out,
+            estimate_in,
+            correction: Pose2D::default(),
             own,
             _ros_node: ros,
             _context: context,
@@ -443,7 +458,7 @@ impl Bridge {
 
     /// One tick: the robot's own map -> odom at the odometry's stamp when it localizes
     /// itself, then the newest scan (at the pose the robot had when it was taken), then the
-    /// odometry, then the fixed map -> odom transform.
+    /// odometry, then the fixed map -> odom transform (corrected by the stack's newest estimate).
     fn tick(&mut self, odom: &Odometry, pose: Pose2D, twist: Twist2D) -> anyhow::Result<()> {
         let stamp_ns = odom.header.stamp.to_nanos();
         let first = *self.first_stamp_ns.get_or_insert(stamp_ns);
@@ -492,7 +507,16 @@ impl Bridge {
         self.counts.odometry += 1;
         self.last_odometry = Some(Instant::now());
         if let Some(map_to_odom) = self.config.fixed_map_to_odom() {
-            self.publish_tf(odom.header.stamp, map_to_odom);
+            if let Some(e) = self
+                .estimate_in
+                .as_ref()
+                .map(|s| s.latest())
+                .transpose()?
+                .flatten()
+            {
+                self.correction = e.map_to_odom;
+            }
+            self.publish_tf(odom.header.stamp, compose(self.correction, map_to_odom));
         }
         if let Some(since) = self.stopped_since.take() {
             let missing = since.elapsed().as_secs_f64() + self.config.cmd_timeout;
