@@ -679,19 +679,26 @@ impl LaunchFile {
     }
 
     /// A hardware limit written in `[base]` (sim-base's table) instead of `[robot]` is refused
-    /// naming both: the limits live in one place, or the base and the planner disagree.
+    /// naming both: the limits live in one place, or the base and the planner disagree. The
+    /// robot's own value there is no disagreement: a run's saved launch file
+    /// (`config/launch.toml`, a recording's) carries the copies the launcher made.
     fn refuse_base_limits(&self) -> Result<(), ConfigError> {
-        let d = BaseConfig::default();
-        let b = &self.base;
+        let (d, b, r) = (BaseConfig::default(), &self.base, &self.robot);
         let written = [
-            ("max_v", b.max_v, d.max_v),
-            ("max_w", b.max_w, d.max_w),
-            ("acc_v", b.acc_v, d.acc_v),
-            ("acc_w", b.acc_w, d.acc_w),
-            ("emergency_decel", b.emergency_decel, d.emergency_decel),
+            ("max_v", b.max_v, d.max_v, r.max_v),
+            ("max_w", b.max_w, d.max_w, r.max_w),
+            ("acc_v", b.acc_v, d.acc_v, r.acc_v),
+            ("acc_w", b.acc_w, d.acc_w, r.acc_w),
+            (
+                "emergency_decel",
+                b.emergency_decel,
+                d.emergency_decel,
+                r.emergency_decel,
+            ),
         ];
-        match written.into_iter().find(|&(_, v, default)| v != default) {
-            Some((name, v, _)) => Err(ConfigError::invalid(
+        let differs = |&(_, v, default, robot): &(&str, f64, f64, f64)| v != default && v != robot;
+        match written.into_iter().find(differs) {
+            Some((name, v, _, _)) => Err(ConfigError::invalid(
                 &format!("base.{name}"),
                 format!(
                     "the robot's hardware limits live in [robot]: write robot.{name} = {v} \

@@ -489,3 +489,31 @@ fn a_ros2_robot_s_own_map_to_odom_goes_with_localization_by_the_base() {
     let err = parse("base", "[0.0, 0.0, 0.0]").unwrap_err();
     assert!(err.contains("map_to_odom = \"tf\""), "{err}");
 }
+
+#[test]
+fn a_run_s_saved_launch_file_with_a_robot_profile_loads_back_as_it_ran() {
+    // the launcher copies the robot's limits into sim-base's table; the saved file carries
+    // the copies and must still load (a rerun, `launch replay --check`), to the same file
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = dir.join("paper.toml");
+    let profile = LaunchFile::robot_profile_path("jackal", &file).unwrap();
+    let lf = LaunchFile::load(&file)
+        .unwrap()
+        .with_robot_profile(&profile)
+        .unwrap();
+    assert_eq!(lf.base.max_v, 2.0);
+    let out = std::env::temp_dir().join(format!("zeronav-rerun-file-{}", std::process::id()));
+    let files = lf.write_rerun(&out).unwrap();
+    let back = LaunchFile::load(&files[0]);
+    let _ = std::fs::remove_dir_all(&out);
+    let back = back.unwrap();
+    assert_eq!((&back.robot, &back.base), (&lf.robot, &lf.base));
+    // a limit in the base's table that is neither the default nor the robot's is refused
+    let err = LaunchFile::parse(
+        &format!("{MINIMAL}[robot]\nmax_v = 2.0\n[base]\nmax_v = 1.5\n"),
+        Path::new("x.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("base.max_v"), "{err}");
+}
