@@ -137,6 +137,21 @@ fn a_split_run_reaches_the_goal_in_lockstep_with_the_map_and_plan_across_the_tun
     let r = finish(start_split(&ns, &out, &["--clock", "lockstep"]), &out);
     assert_split_run(&r);
     assert_clean_everywhere(&ns);
+    // a lockstep run keeps the CPUs busy: its tunnels run at a niceness, not SCHED_IDLE
+    for domain in ["robot", "server"] {
+        assert_tunnel_scheduled(&out, domain, "at niceness 10");
+    }
+}
+
+/// The tunnel of `domain` said it was scheduled `how` (`at SCHED_IDLE`, `at niceness 10`).
+fn assert_tunnel_scheduled(out: &std::path::Path, domain: &str, how: &str) {
+    let log = out.join(format!("logs/tunnel-{domain}.log"));
+    let text = std::fs::read_to_string(&log).unwrap_or_else(|e| panic!("{}: {e}", log.display()));
+    assert!(
+        text.contains(&format!("scheduled {how}")),
+        "{}:\n{text}",
+        log.display()
+    );
 }
 
 #[test]
@@ -174,6 +189,10 @@ fn in_a_realtime_split_run_each_domain_sees_the_others_services_only_through_the
     assert_split_run(&r);
     assert_eq!(r["clock"], "realtime");
     assert_clean_everywhere(&ns);
+    // in real time the tunnels take only a CPU the loop leaves free
+    for domain in ["robot", "server"] {
+        assert_tunnel_scheduled(&out, domain, "at SCHED_IDLE");
+    }
 }
 
 /// The end of a script that ran the server's launcher in the foreground and the robot's as
@@ -221,7 +240,7 @@ fn two_launchers_with_only_robot_and_only_server_reach_the_goal_whoever_starts_f
     let script = format!(
         "$LAUNCH run $SPLIT --only robot --namespace {ns} --out {r} --quiet --clock lockstep \
          >/dev/null 2>&1 & R=$!; sleep 2; \
-         $LAUNCH run $SPLIT --only server --namespace {ns} --out {s} --quiet >/dev/null 2>&1; \
+         timeout {SERVER_LIMIT_S} $LAUNCH run $SPLIT --only server --namespace {ns} --out {s} --quiet >/dev/null 2>&1; \
          {BOTH_ENDED_WELL}",
         r = robot.display(),
         s = server.display()
@@ -316,7 +335,7 @@ fn the_server_killed_mid_run_and_restarted_leaves_the_robot_on_its_last_plan_and
          S=$!; sleep 1; \
          $LAUNCH run $SPLIT --only robot --namespace {ns} --out {r} --quiet >/dev/null 2>&1 & \
          R=$!; sleep 4; pkill -9 -P $S; kill -9 $S; sleep 2; \
-         $LAUNCH run $SPLIT --only server --namespace {ns} --out {s2} --quiet >/dev/null 2>&1; \
+         timeout {SERVER_LIMIT_S} $LAUNCH run $SPLIT --only server --namespace {ns} --out {s2} --quiet >/dev/null 2>&1; \
          {BOTH_ENDED_WELL}",
         s1 = first.display(),
         r = robot.display(),

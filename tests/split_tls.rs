@@ -190,7 +190,7 @@ fn over_mutual_tls_two_launchers_with_only_reach_the_goal() {
     let script = format!(
         "$LAUNCH run {file} --only robot --namespace {ns} --out {r} --quiet --clock lockstep \
          >/dev/null 2>&1 & R=$!; sleep 2; \
-         $LAUNCH run {file} --only server --namespace {ns} --out {s} --quiet >/dev/null 2>&1; \
+         timeout {SERVER_LIMIT_S} $LAUNCH run {file} --only server --namespace {ns} --out {s} --quiet >/dev/null 2>&1; \
          S=$?; wait $R; R=$?; echo server=$S robot=$R; test $S = 0 -a $R = 0",
         r = robot.display(),
         s = server.display()

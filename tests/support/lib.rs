@@ -8,6 +8,11 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
+/// How long a test lets a server's launcher (`--only server`) run in the foreground \[s\]: it
+/// serves until the robot's launcher ends the run, and after a robot's launcher that failed
+/// it would serve on forever (`timeout SERVER_LIMIT_S launch run ...`).
+pub const SERVER_LIMIT_S: u32 = 240;
+
 /// The workspace root (this package's manifest directory).
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -85,6 +85,11 @@ impl Tunnels {
                 command.arg("--max-rate").arg(format!("{t}={hz}"));
             }
             command.arg(format!("--inbound={}", lf.inbound(domain).join(",")));
+            // a lockstep run keeps the CPUs busy on purpose: at SCHED_IDLE the tunnel would
+            // wait for a CPU nothing wants while the stack waits for what it carries
+            if lf.clock == crate::launch_file::Clock::Lockstep {
+                command.args(["--scheduling", "nice"]);
+            }
             if let Some(tls) = &spec.tls {
                 command
                     .arg("--tls-ca")

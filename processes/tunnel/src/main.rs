@@ -192,11 +192,18 @@ fn main() {
         None => {}
     }
     // before Zenoh starts its threads, which inherit it
-    if let Err(e) = schedule(args.scheduling) {
-        tracing::warn!(
+    match schedule(args.scheduling) {
+        Ok(()) => tracing::info!(
+            "scheduled {}",
+            match args.scheduling {
+                Scheduling::Idle => "at SCHED_IDLE",
+                Scheduling::Nice => "at niceness 10",
+            }
+        ),
+        Err(e) => tracing::warn!(
             "running at the normal priority ({:?} refused: {e})",
             args.scheduling
-        );
+        ),
     }
     shared_types::cli::exit(
         "zeronav-tunnel",
