@@ -69,6 +69,21 @@ fn assert_reached(robot: &Value, r: &Value) {
     );
 }
 
+/// The run's pose on the map came from `source`, and it had to: on the robot's odometry alone
+/// the stack would have driven this far off its true pose by the end.
+fn assert_localized_by(robot: &Value, r: &Value, source: &str) {
+    assert_eq!(
+        r["localization"]["source"], source,
+        "{:#}",
+        r["localization"]
+    );
+    let drift = robot["odometry_error_m"].as_f64().unwrap();
+    assert!(
+        drift > 0.5,
+        "the odometry was only {drift} m off: {robot:#}"
+    );
+}
+
 #[test]
 fn a_ros2_robot_whose_odometry_drifts_is_localized_to_the_paper_goal_and_a_late_node_gets_the_map()
 {
@@ -80,18 +95,8 @@ fn a_ros2_robot_whose_odometry_drifts_is_localized_to_the_paper_goal_and_a_late_
         &["--odometry-error", "1.02", "1.05", "0.005"],
     );
     assert_reached(&robot, &r);
-    assert_eq!(
-        r["localization"]["source"], "localizer",
-        "{:#}",
-        r["localization"]
-    );
-    // on the odometry alone the robot would be this far off by the end; the map -> odom the
-    // bridge put on /tf (the localizer's) puts it where it is
-    let drift = robot["odometry_error_m"].as_f64().unwrap();
-    assert!(
-        drift > 0.5,
-        "the odometry was only {drift} m off: {robot:#}"
-    );
+    assert_localized_by(&robot, &r, "localizer");
+    // the map -> odom the bridge put on /tf (the localizer's) puts the robot where it is
     let seen = robot["tf_pose_error_m"]
         .as_f64()
         .unwrap_or_else(|| panic!("no map -> odom from the bridge: {robot:#}"));
@@ -200,18 +205,7 @@ fn a_ros2_robot_that_localizes_itself_is_driven_on_its_own_map_to_odom_and_stopp
         ],
     );
     assert_reached(&robot, &r);
-    assert_eq!(
-        r["localization"]["source"], "base",
-        "{:#}",
-        r["localization"]
-    );
-    // what the run would have been on the odometry alone: this far off the robot's true pose
-    // by the end (a stack that took it as the pose on the map drives that far wrong)
-    let drift = robot["odometry_error_m"].as_f64().unwrap();
-    assert!(
-        drift > 0.5,
-        "the odometry was only {drift} m off: {robot:#}"
-    );
+    assert_localized_by(&robot, &r, "base");
     // the silent localization: a zero twist once the newest transform is tf_timeout (1 s,
     // 10 ticks) older than the odometry, nothing but zeros after it until map -> odom returns
     let pause = &robot["tf_pause"];
