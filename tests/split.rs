@@ -353,3 +353,19 @@ fn the_server_killed_mid_run_and_restarted_leaves_the_robot_on_its_last_plan_and
     assert_eq!(report(&second)["outcome"], "reached");
     assert_clean_everywhere(&ns);
 }
+
+#[test]
+fn a_robot_s_launcher_whose_server_never_comes_says_what_its_localizer_waits_for() {
+    // no server: the map never crosses, and the localizer is ready only on the map
+    let (ns, out) = (namespace("split-lonely"), out_dir("split-lonely"));
+    let child = start_split(&ns, &out, &["--only", "robot", "--clock", "lockstep"]);
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("localizer did not report ready within 20 s")
+            && stderr.contains(&format!("waiting for the map on zeronav/{ns}/map")),
+        "{stderr}"
+    );
+    assert_clean_everywhere(&ns);
+}

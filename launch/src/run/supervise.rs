@@ -326,8 +326,12 @@ pub(super) fn start_in_order(
                 return Ok(false);
             }
             if Instant::now() > deadline {
+                // what it was doing: the last thing it said (waiting for the map, say)
+                let said = last_error_line(&p.log)
+                    .map(|line| format!(": {line}"))
+                    .unwrap_or_default();
                 bail!(
-                    "{role} did not report ready within {} s (see {})",
+                    "{role} did not report ready within {} s{said} (see {})",
                     READY_TIMEOUT.as_secs(),
                     p.log.display()
                 );

@@ -91,6 +91,7 @@ pub fn run(
     let mut start = start;
     // ready once the filter is on the map: the base starts after, and its first tick is
     // answered as every other
+    tracing::info!("waiting for the map on zeronav/{namespace}/map");
     while filter.is_none() {
         if Node::termination_requested() {
             return Ok(());
