@@ -491,7 +491,7 @@ fn a_goal_made_unreachable_during_a_run_ends_it_promptly_as_no_path_with_the_rea
 }
 
 #[test]
-fn another_robot_drives_the_paper_scenario_from_its_profile() {
+fn another_robot_drives_the_paper_scenario_from_its_profile_and_its_saved_file_runs_it_again() {
     let (ns, out) = (namespace("robot-jackal"), out_dir("robot-jackal"));
     let (code, stdout, stderr) = launch_run(
         &launch_file("paper.toml"),
@@ -510,6 +510,23 @@ fn another_robot_drives_the_paper_scenario_from_its_profile() {
     );
     assert_eq!(r["robot"]["max_v"], 2.0);
     assert!(r["min_clearance_m"].as_f64().unwrap() > 0.0);
+    assert_eq!(r["localization"]["source"], "localizer");
+    // the launch file in its config/ (the profile's limits copied into sim-base's table)
+    // runs it again as it ran
+    let saved = out.join("config/launch.toml");
+    let (ns_again, again) = (
+        namespace("robot-jackal-again"),
+        out_dir("robot-jackal-again"),
+    );
+    let (code, stdout, stderr) = launch_run(saved.to_str().unwrap(), &ns_again, &again, &[]);
+    assert_eq!(code, 0, "{}: {stdout}\n{stderr}", saved.display());
+    let second = report(&again);
+    assert_eq!(
+        second["clock"], "lockstep",
+        "the saved file keeps its clock"
+    );
+    assert_eq!(second["robot"], r["robot"]);
+    assert_eq!(second["run_digest"], r["run_digest"]);
     let (code, _, stderr) = launch_run(
         &launch_file("paper.toml"),
         &ns,

@@ -147,30 +147,3 @@ fn a_box_parked_on_a_random_pair_on_depot_repeats_bit_for_bit_under_load() {
     assert_eq!(r["collisions"], 0, "{r}");
     assert!(r["replans"]["count"].as_u64().unwrap() > 0, "{r}");
 }
-
-#[test]
-fn a_run_s_saved_launch_file_runs_it_again_to_the_same_digest() {
-    // the paper run driving a Jackal (a profile's limits copied into sim-base's table), with
-    // the localizer: the launch file in its config/ runs it again as it ran
-    let (ns, out) = (namespace("saved-first"), out_dir("saved-first"));
-    let (code, stdout, stderr) = launch_run(
-        &launch_file("paper.toml"),
-        &ns,
-        &out,
-        &["--clock", "lockstep", "--robot", "jackal"],
-    );
-    assert_eq!(code, 0, "{stdout}\n{stderr}");
-    let first = report(&out);
-    let saved = out.join("config/launch.toml");
-    let (ns, again) = (namespace("saved-again"), out_dir("saved-again"));
-    let (code, stdout, stderr) = launch_run(saved.to_str().unwrap(), &ns, &again, &[]);
-    assert_eq!(code, 0, "{}: {stdout}\n{stderr}", saved.display());
-    let second = report(&again);
-    assert_eq!(
-        second["clock"], "lockstep",
-        "the saved file keeps its clock"
-    );
-    assert_eq!(second["robot"], first["robot"]);
-    assert_eq!(second["run_digest"], first["run_digest"]);
-    assert_eq!(first["localization"]["source"], "localizer");
-}

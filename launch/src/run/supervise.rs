@@ -327,21 +327,17 @@ pub(super) fn start_in_order(
             }
             if Instant::now() > deadline {
                 // what it was doing: the last thing it said (waiting for the map, say)
-                let said = last_error_line(&p.log)
-                    .map(|line| format!(": {line}"))
-                    .unwrap_or_default();
                 bail!(
-                    "{role} did not report ready within {} s{said} (see {})",
+                    "{role} did not report ready within {} s{} (see {})",
                     READY_TIMEOUT.as_secs(),
+                    last_said(&p.log),
                     p.log.display()
                 );
             }
             if let Some(Ok(Some(status))) = p.child.as_mut().map(Child::try_wait) {
-                let why = last_error_line(&p.log)
-                    .map(|line| format!(": {line}"))
-                    .unwrap_or_default();
                 bail!(
-                    "{role} exited with {status} before it was ready{why} (see {})",
+                    "{role} exited with {status} before it was ready{} (see {})",
+                    last_said(&p.log),
                     p.log.display()
                 );
             }
@@ -370,6 +366,13 @@ pub(super) fn start_in_order(
         }
     }
     Ok(true)
+}
+
+/// The last thing a process's log said, as ": LINE" to follow a message, or nothing.
+fn last_said(log: &Path) -> String {
+    last_error_line(log)
+        .map(|line| format!(": {line}"))
+        .unwrap_or_default()
 }
 
 /// The last line of a process's log that reports an error (an `ERROR` record, or the

@@ -507,14 +507,10 @@ impl Bridge {
         self.counts.odometry += 1;
         self.last_odometry = Some(Instant::now());
         if let Some(map_to_odom) = self.config.fixed_map_to_odom() {
-            if let Some(e) = self
-                .estimate_in
-                .as_ref()
-                .map(|s| s.latest())
-                .transpose()?
-                .flatten()
-            {
-                self.correction = e.map_to_odom;
+            if let Some(estimates) = &self.estimate_in {
+                if let Some(e) = estimates.latest()? {
+                    self.correction = e.map_to_odom;
+                }
             }
             self.publish_tf(odom.header.stamp, compose(self.correction, map_to_odom));
         }
